@@ -1,0 +1,30 @@
+# Shortcuts; the README gives the same commands spelled out.
+PY := .venv/bin/python
+
+.PHONY: setup house test golden acceptance bench clean
+
+.venv/bin/render: pyproject.toml
+	python3 -m venv .venv
+	.venv/bin/pip install -q -e '.[test]'
+	touch $@
+
+setup: .venv/bin/render
+
+house: setup
+	.venv/bin/render house -o house.png
+
+test: setup
+	$(PY) -m pytest -q
+
+golden: setup
+	$(PY) -m pytest -q tests/test_golden.py --golden-update
+
+acceptance: setup
+	$(PY) ../shared/acceptance/check.py --render .venv/bin/render
+
+bench:
+	bash bench/setup-peers.sh
+	$(PY) bench/run.py
+
+clean:
+	rm -rf build dist *.egg-info .pytest_cache .hypothesis

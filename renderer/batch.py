@@ -1,0 +1,113 @@
+"""The polygon batch that flows between the geometry stages.
+
+Convex polygons over shared vertices, struct of arrays. Every stage takes one and returns a
+new one (clipping and splitting append vertices; culling and HSR select and reorder faces).
+
+xyzw : (V, 4) float64, positions in ``space`` ('world', 'clip', 'npc' or 'device');
+    w is 1 outside clip space.
+attr : (V, K) float64, per-vertex attributes interpolated wherever a vertex is made between
+    others (clipping, BSP and depth-sort splits): colours, normals, uv, world position.
+    ``attr_names`` names the columns, e.g. ('r', 'g', 'b', 'a', 'nx', 'ny', 'nz').
+start : (F + 1,) int64 CSR offsets into ``vert``.
+vert : (N,) int64 vertex indices, polygons counter-clockwise seen from outside.
+face : (F,) int64, the scene face each polygon comes from (kept through clipping and
+    splitting, so the shading stage finds the face's material and the tests the visible face).
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .jit import kernel
+
+
+@dataclass(frozen=True)
+class Polys:
+    xyzw: np.ndarray
+    attr: np.ndarray
+    start: np.ndarray
+    vert: np.ndarray
+    face: np.ndarray
+    space: str
+    attr_names: tuple = ()
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.start) - 1
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.xyzw)
+
+    def n_triangles(self) -> int:
+        return int(np.sum(np.diff(self.start) - 2)) if self.n_faces else 0
+
+    def replace(self, **changes) -> "Polys":
+        return dataclasses.replace(self, **changes)
+
+    def select(self, keep: np.ndarray) -> "Polys":
+        """The faces where ``keep`` is True, or at the indices ``keep`` gives, in that order.
+
+        Vertices are shared, not copied.
+        """
+        keep = np.asarray(keep)
+        idx = np.flatnonzero(keep) if keep.dtype == bool else keep.astype(np.int64)
+        start, vert = select_csr(self.start, self.vert, idx)
+        return self.replace(start=start, vert=vert, face=self.face[idx])
+
+    def polygon(self, f: int) -> np.ndarray:
+        """(n, 4) positions of face f (for tests and debugging)."""
+        return self.xyzw[self.vert[self.start[f]:self.start[f + 1]]]
+
+
+def from_scene(scene, attr_names=()) -> Polys:
+    """World-space batch of a Scene, with the named per-vertex attribute columns."""
+    V = scene.n_vertices
+    xyzw = np.ones((V, 4))
+    xyzw[:, :3] = scene.positions
+    cols = []
+    for name in attr_names:
+        cols.append(_scene_column(scene, name))
+    attr = np.column_stack(cols) if cols else np.zeros((V, 0))
+    return Polys(xyzw=xyzw, attr=np.ascontiguousarray(attr, dtype=np.float64),
+                 start=scene.poly_start, vert=scene.poly_vert,
+                 face=np.arange(scene.n_faces, dtype=np.int64), space="world",
+                 attr_names=tuple(attr_names))
+
+
+_COLUMNS = {"r": ("vertex_colors", 0), "g": ("vertex_colors", 1), "b": ("vertex_colors", 2),
+            "a": ("vertex_colors", 3), "nx": ("vertex_normals", 0), "ny": ("vertex_normals", 1),
+            "nz": ("vertex_normals", 2), "s": ("uv", 0), "t": ("uv", 1),
+            "wx": ("positions", 0), "wy": ("positions", 1), "wz": ("positions", 2)}
+
+
+def _scene_column(scene, name):
+    field, k = _COLUMNS[name]
+    arr = getattr(scene, field)
+    if arr is None:
+        raise ValueError(f"scene has no {field} for attribute {name}")
+    return np.asarray(arr, dtype=np.float64)[:, k]
+
+
+@kernel
+def _gather(start, vert, idx, out_start, out_vert):
+    o = 0
+    out_start[0] = 0
+    for i in range(len(idx)):
+        f = idx[i]
+        for k in range(start[f], start[f + 1]):
+            out_vert[o] = vert[k]
+            o += 1
+        out_start[i + 1] = o
+
+
+def select_csr(start: np.ndarray, vert: np.ndarray, idx: np.ndarray):
+    """CSR arrays of the polygons ``idx`` (in that order)."""
+    idx = np.ascontiguousarray(idx, dtype=np.int64)
+    total = int(np.sum(start[idx + 1] - start[idx])) if len(idx) else 0
+    out_start = np.empty(len(idx) + 1, np.int64)
+    out_vert = np.empty(total, np.int64)
+    _gather(start, vert, idx, out_start, out_vert)
+    return out_start, out_vert

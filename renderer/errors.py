@@ -1,0 +1,14 @@
+"""Errors a user can cause, reported as one line and exit status 1."""
+
+
+class RenderError(Exception):
+    """A problem with the input or the request, explained in one line."""
+
+
+class SceneError(RenderError):
+    """A scene file that cannot be read or makes no sense."""
+
+    def __init__(self, path, problem):
+        super().__init__(f"{path}: {problem}")
+        self.path = path
+        self.problem = problem

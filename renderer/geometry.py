@@ -1,0 +1,178 @@
+"""Polygon geometry shared by several stages: Newell normals, planes, degeneracy."""
+from __future__ import annotations
+
+import numpy as np
+
+from .jit import kernel
+
+
+@kernel
+def _newell(points, start, vert, out):
+    """Newell's method: robust normal of a planar polygon, length = 2 * area."""
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        nx = ny = nz = 0.0
+        for k in range(s, e):
+            a = vert[k]
+            b = vert[k + 1] if k + 1 < e else vert[s]
+            ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
+            bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
+            nx += (ay - by) * (az + bz)
+            ny += (az - bz) * (ax + bx)
+            nz += (ax - bx) * (ay + by)
+        out[f, 0] = nx
+        out[f, 1] = ny
+        out[f, 2] = nz
+
+
+def newell_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 Newell normals of CSR polygons; the length is twice the area."""
+    out = np.empty((len(start) - 1, 3))
+    _newell(np.ascontiguousarray(points[:, :3], dtype=np.float64), start, vert, out)
+    return out
+
+
+def degenerate_faces(points, start, vert) -> np.ndarray:
+    """(F,) bool: faces with zero area or a vertex repeated consecutively."""
+    normals = newell_normals(points, start, vert)
+    area2 = np.linalg.norm(normals, axis=1)
+    scale = np.ptp(points, axis=0).max() if len(points) else 1.0
+    scale = scale if scale > 0 else 1.0
+    tiny = area2 <= 1e-14 * scale * scale
+    nxt = np.arange(1, len(vert) + 1)
+    nxt[start[1:] - 1] = start[:-1]
+    same = vert == vert[nxt]
+    repeated = np.zeros(len(start) - 1, bool)
+    if same.any():
+        face_of = np.repeat(np.arange(len(start) - 1), np.diff(start))
+        repeated[face_of[same]] = True
+    return tiny | repeated
+
+
+def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Indices of the convex hull of (n, 2) points, counter-clockwise (Andrew's monotone chain)."""
+    pts = np.asarray(points, dtype=np.float64)
+    order = np.lexsort((pts[:, 1], pts[:, 0]))
+
+    def cross(o, a, b):
+        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - \
+               (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
+
+    lower, upper = [], []
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= 0:
+            lower.pop()
+        lower.append(i)
+    for i in order[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= 0:
+            upper.pop()
+        upper.append(i)
+    return np.array(lower[:-1] + upper[:-1], dtype=np.int64)
+
+
+@kernel
+def _fan(start, vert, tri, poly):
+    t = 0
+    for f in range(len(start) - 1):
+        s = start[f]
+        for k in range(s + 1, start[f + 1] - 1):
+            tri[t, 0] = vert[s]
+            tri[t, 1] = vert[k]
+            tri[t, 2] = vert[k + 1]
+            poly[t] = f
+            t += 1
+
+
+def fan_triangles(start: np.ndarray, vert: np.ndarray):
+    """Fan every convex polygon from its first vertex.
+
+    Returns (T, 3) int64 vertex indices and (T,) int64 index of the polygon of each triangle.
+    """
+    n_tri = int(len(vert) - 2 * (len(start) - 1))
+    tri = np.empty((max(n_tri, 0), 3), np.int64)
+    poly = np.empty(max(n_tri, 0), np.int64)
+    _fan(start, vert, tri, poly)
+    return tri, poly
+
+@kernel
+def _edge_keys(start, vert, ids, keys):
+    """Undirected edge key * 2 + direction bit for every polygon edge; -1 for a loop edge."""
+    n = np.int64(ids.max()) + 1
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for k in range(s, e):
+            a = ids[vert[k]]
+            b = ids[vert[k + 1]] if k + 1 < e else ids[vert[s]]
+            if a == b:
+                keys[k] = -1
+            elif a < b:
+                keys[k] = (a * n + b) * 2
+            else:
+                keys[k] = (b * n + a) * 2 + 1
+
+
+@kernel
+def _paired(sorted_keys):
+    m = len(sorted_keys)
+    if m % 2 or (m and sorted_keys[0] < 0):
+        return False
+    for i in range(0, m, 2):
+        a, b = sorted_keys[i], sorted_keys[i + 1]
+        # the same undirected edge, once in each direction, and no third use
+        if (a >> 1) != (b >> 1) or (a & 1) != 0 or (b & 1) != 1:
+            return False
+    return True
+
+
+def edge_pairing(start, vert, ids) -> bool:
+    """Every edge (after mapping vertices through ``ids``) used once each way."""
+    keys = np.empty(len(vert), np.int64)
+    _edge_keys(start, vert, np.ascontiguousarray(ids, dtype=np.int64), keys)
+    keys.sort()
+    return bool(_paired(keys))
+
+
+@kernel
+def _runs(order, q, out):
+    cur = -1
+    for i in range(len(order)):
+        j = order[i]
+        if i == 0 or q[j, 0] != q[order[i - 1], 0] or q[j, 1] != q[order[i - 1], 1] \
+                or q[j, 2] != q[order[i - 1], 2]:
+            cur += 1
+        out[j] = cur
+
+
+def merge_coincident(positions: np.ndarray, decimals: int = 9) -> np.ndarray:
+    """(V,) int64 id per vertex, equal for vertices at the same (rounded) position."""
+    q = np.round(np.asarray(positions, np.float64), decimals) + 0.0  # -0.0 == 0.0
+    order = np.lexsort((q[:, 2], q[:, 1], q[:, 0]))
+    out = np.empty(len(q), np.int64)
+    _runs(order, q, out)
+    return out
+
+
+@kernel
+def _used_bounds(points, vert, lo, hi):
+    for c in range(3):
+        lo[c] = np.inf
+        hi[c] = -np.inf
+    for k in range(len(vert)):
+        v = vert[k]
+        for c in range(3):
+            x = points[v, c]
+            if x < lo[c]:
+                lo[c] = x
+            if x > hi[c]:
+                hi[c] = x
+
+
+def used_bounds(points: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(2, 3) min and max over the vertices that polygons use (the first 3 columns)."""
+    lo = np.empty(3)
+    hi = np.empty(3)
+    if len(vert) == 0:
+        return np.zeros((2, 3))
+    _used_bounds(np.ascontiguousarray(points[:, :3]) if points.shape[1] != 3 else points,
+                 vert, lo, hi)
+    return np.array([lo, hi])

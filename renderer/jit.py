@@ -1,0 +1,13 @@
+"""The one place numba's flags are chosen.
+
+``cache=True`` so that a second run does not pay the JIT: numba keeps the compiled code beside
+the module when that folder is writable and falls back to a per-user cache folder otherwise
+(``NUMBA_CACHE_DIR`` overrides both). ``fastmath`` stays off: pictures must be reproducible
+to the bit, and depth tests must see IEEE comparisons.
+"""
+import numba
+
+kernel = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+parallel_kernel = numba.njit(cache=True, nogil=True, fastmath=False, parallel=True,
+                             error_model="numpy")
+prange = numba.prange

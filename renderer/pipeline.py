@@ -1,0 +1,235 @@
+"""The viewing pipeline end to end (§10.3.2): a Scene and options in, a picture out.
+
+    world --view--> clip space --clip--> --divide--> NPC --cull--> --hsr--> device
+          --raster--> visibility buffer --shade--> RGBA
+
+Every stage is a function from batch to batch; this module only chooses the stages from the
+options, threads the batch through them and times each one (``--stats``).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import batch as batch_mod
+from . import clip as clip_mod
+from . import cull as cull_mod
+from . import project, raster, shade
+from .errors import RenderError
+from .geometry import fan_triangles, used_bounds
+from .view import ViewModel, resolve, standard_view
+
+HSR_BACKENDS = ("zbuffer", "depthsort", "bsp")
+SHADINGS = ("auto", "flat", "gouraud")
+CLIP_MODES = ("none", "front", "back", "both")
+FRAMES = ("fit", "window")
+
+#: bytes per pixel the raster stage holds: visibility id, depth, float RGBA, RGBA8, bary
+BYTES_PER_PIXEL = 4 + 4 + 16 + 4 + 8
+MAX_PIXELS = 1 << 28
+
+
+@dataclass(frozen=True)
+class RenderOptions:
+    view: ViewModel | str = "isometric"
+    size: tuple = (800, 600)
+    hsr: str = "zbuffer"
+    cull: bool | None = None          # None: cull closed, consistently oriented meshes only
+    clip: str = "none"                # front/back planes of the view model
+    frame: str = "fit"                # fit the picture to the image, or map the window
+    margin: float = 0.05
+    depth_bits: int = 32
+    shading: str = "auto"
+    background: tuple = (1.0, 1.0, 1.0, 1.0)
+    seed: int = 0
+    ssaa: int = 1
+
+
+@dataclass
+class Result:
+    """rgba: (H, W, 4) uint8 picture. tri_id: (H, W) int32 raster triangle per pixel, -1
+    for the background (at the supersampled size). tri_face: (T,) scene face of each raster
+    triangle. depth: the depth buffer. stats: timings and counts."""
+
+    rgba: np.ndarray
+    tri_id: np.ndarray
+    tri_face: np.ndarray
+    depth: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def face_id(self) -> np.ndarray:
+        """(H, W) int64 scene face seen at each pixel, -1 for the background."""
+        if len(self.tri_face) == 0:
+            return np.full(self.tri_id.shape, -1, np.int64)
+        return np.where(self.tri_id >= 0, self.tri_face[np.maximum(self.tri_id, 0)], -1)
+
+
+class Timer:
+    def __init__(self):
+        self.stats = {"seconds": {}}
+        self._t = time.perf_counter()
+
+    def lap(self, stage: str):
+        now = time.perf_counter()
+        self.stats["seconds"][stage] = self.stats["seconds"].get(stage, 0.0) + now - self._t
+        self._t = now
+
+
+def check_size(width: int, height: int, ssaa: int = 1):
+    """Refuse absurd image sizes before allocating anything."""
+    if width <= 0 or height <= 0:
+        raise RenderError(f"image size {width}x{height} must be positive")
+    pixels = width * height * ssaa * ssaa
+    if pixels > MAX_PIXELS:
+        need = pixels * BYTES_PER_PIXEL / 2 ** 30
+        raise RenderError(f"image size {width}x{height}"
+                          + (f" with {ssaa}x supersampling" if ssaa > 1 else "")
+                          + f" would need about {need:.1f} GiB of frame buffers; "
+                            f"the limit is {MAX_PIXELS // 2 ** 20} Mpixels")
+
+
+def view_model(view) -> ViewModel:
+    if isinstance(view, ViewModel):
+        return view
+    try:
+        return standard_view(str(view))
+    except KeyError:
+        raise RenderError(f"unknown view '{view}'") from None
+
+
+def render(scene, options: RenderOptions = RenderOptions()) -> Result:
+    """Render one view of a scene into an RGBA picture."""
+    width, height = (int(v) for v in options.size)
+    ssaa = int(options.ssaa)
+    check_size(width, height, ssaa)
+    vm = view_model(options.view)
+    if options.hsr not in HSR_BACKENDS:
+        raise RenderError(f"unknown hidden-surface backend '{options.hsr}'")
+    timer = Timer()
+    stats = timer.stats
+    W, H = width * ssaa, height * ssaa
+
+    cull_back = scene.closed if options.cull is None else bool(options.cull)
+    shading = options.shading
+    if shading == "auto":
+        # VRML (§10.7.3): flat for plain polygons, Gouraud where colours come per vertex
+        shading = "gouraud" if scene.vertex_colors is not None else "flat"
+    towards_eye = -vm.dop_world()
+    two_sided = not cull_back
+
+    # ---- world: per-vertex attributes that must survive clipping and splitting
+    if shading == "gouraud":
+        lit = shade.vertex_lighting(scene, towards_eye, two_sided)
+        polys = batch_mod.from_scene(scene)
+        polys = polys.replace(attr=np.ascontiguousarray(lit), attr_names=("r", "g", "b"))
+    else:
+        polys = batch_mod.from_scene(scene)
+    stats["triangles_in"] = scene.n_triangles()
+    stats["polygons_in"] = scene.n_faces
+    clip_front = options.clip in ("front", "both")
+    clip_back = options.clip in ("back", "both")
+    viewing = resolve(vm, scene.bounds(), clip_front=clip_front, clip_back=clip_back)
+    timer.lap("prepare")
+
+    # ---- hierarchical culling of parts by bounding box, then world -> clip
+    polys = _cull_parts(scene, polys, viewing.clip_from_world, stats)
+    polys = _transform(polys, viewing.clip_from_world)
+    timer.lap("view")
+
+    # ---- clip: near/front/back planes now; side planes with the window when it is literal
+    mask = clip_mod.NEAR | clip_mod.FAR
+    if options.frame == "window":
+        mask |= clip_mod.SIDES
+    polys, cstats = clip_mod.clip(polys, mask)
+    cstats["triangles_out"] = polys.n_triangles()
+    stats["clip"] = cstats
+    timer.lap("clip")
+
+    polys = project.to_npc(polys)
+    polys, kstats = cull_mod.cull(polys, back_faces=cull_back)
+    kstats["back_face_culling"] = cull_back
+    stats["cull"] = kstats
+    timer.lap("cull")
+
+    # ---- hidden-surface removal in object space: order (and split) the polygons
+    depth_test = True
+    if options.hsr == "depthsort":
+        from .hsr import depthsort
+
+        polys, hstats = depthsort.depth_sort(polys)
+        stats["depthsort"] = hstats
+        depth_test = False
+    elif options.hsr == "bsp":
+        from .hsr import bsp
+
+        polys, hstats = bsp.order_for_view(scene, polys, viewing, seed=options.seed)
+        stats["bsp"] = hstats
+        depth_test = False
+    timer.lap("hsr")
+
+    # ---- workstation transformation
+    if options.frame == "window":
+        umin, vmin, umax, vmax = vm.window
+        ws = project.window_workstation(W, H, (umax - umin) / (vmax - vmin))
+    else:
+        ws = project.fit_workstation(used_bounds(polys.xyzw, polys.vert)[:, :2], W, H,
+                                     options.margin)
+    polys = project.to_device(polys, ws)
+    tri, tri_poly = fan_triangles(polys.start, polys.vert)
+    stats["triangles_raster"] = len(tri)
+    timer.lap("device")
+
+    frame = raster.rasterize(polys.xyzw, tri, W, H, depth_test=depth_test,
+                             depth_bits=options.depth_bits, want_bary=shading == "gouraud")
+    timer.lap("raster")
+
+    tri_face = polys.face[tri_poly]
+    background = np.asarray(options.background, np.float32)
+    if shading == "gouraud":
+        picture = shade.resolve_gouraud(frame.tri_id, frame.bary, tri, polys.attr[:, :3],
+                                        background)
+    else:
+        face_rgb = shade.face_lighting(scene, towards_eye, two_sided)
+        picture = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
+    rgba = shade.to_rgba8(picture, ssaa)
+    timer.lap("shade")
+
+    stats["seconds"]["total"] = sum(v for k, v in stats["seconds"].items())
+    stats["pixels"] = W * H
+    stats["shading"] = shading
+    stats["view"] = vm.name
+    return Result(rgba=rgba, tri_id=frame.tri_id, tri_face=tri_face, depth=frame.depth,
+                  stats=stats)
+
+
+def _transform(polys, clip_from_world):
+    xyzw = polys.xyzw @ clip_from_world.T
+    return polys.replace(xyzw=np.ascontiguousarray(xyzw), space="clip")
+
+
+def _cull_parts(scene, polys, clip_from_world, stats):
+    """Drop whole parts whose bounding box lies outside the near or far plane (§10.3.2)."""
+    ps = scene.part_start
+    if ps is None or len(ps) <= 2:
+        stats["parts_culled"] = 0
+        return polys
+    keep = np.ones(scene.n_faces, bool)
+    dropped = 0
+    for p in range(len(ps) - 1):
+        f0, f1 = ps[p], ps[p + 1]
+        if f1 <= f0:
+            continue
+        v = scene.poly_vert[scene.poly_start[f0]:scene.poly_start[f1]]
+        pts = scene.positions[v]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])]) @ clip_from_world.T
+        d = corners @ clip_mod.PLANES[4:].T  # far, near
+        if np.any(np.all(d < 0, axis=0)):
+            keep[f0:f1] = False
+            dropped += 1
+    stats["parts_culled"] = dropped
+    return polys.select(keep) if dropped else polys

@@ -1,0 +1,224 @@
+"""Triangle set-up and scan conversion into a visibility buffer (§10.3.6).
+
+The raster stage writes, per pixel, which triangle is seen there (``tri_id``, -1 for the
+background), its depth, and optionally the perspective-correct barycentric coordinates of
+the pixel centre in that triangle. Shading is a later, separate pass over these buffers
+(``shade``), so flat, Gouraud and Phong shading and texturing all reuse one rasteriser.
+
+- Vertices are snapped to a fixed-point grid of 1/256 pixel and edge functions are exact
+  64-bit integers, so a pixel centre on an edge shared by two triangles is decided the same
+  way from both sides: a tie-break rule on the edge's inward normal (the top-left rule in
+  another guise) gives it to exactly one of them. Shared edges are drawn exactly once.
+- Each span is found exactly from the three edge functions, then walked left to right with
+  the depth step of eq. (10.4): z_{k+1} = z_k + dz/dx.
+- Depth: float32, or 24-bit integers (``depth_bits=24``). Larger z is nearer (NPC).
+- With ``depth_test`` off the triangles are painted in the given order (painter's algorithm,
+  for the depth-sort and BSP backends).
+- Rows are dealt to threads in blocks of 8 interleaved: every pixel is written by one thread,
+  in triangle order, so the picture does not depend on the number of threads.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .jit import parallel_kernel, prange
+
+SUBPIXEL_BITS = 8
+ONE = 1 << SUBPIXEL_BITS
+HALF = ONE >> 1
+BLOCK_SHIFT = 3
+GUARD = float(1 << 23)  # |device coordinate| kept below 2^23 px so products fit in int64
+DEPTH24 = float((1 << 24) - 1)
+
+
+@dataclass
+class Frame:
+    """The visibility buffer of one render.
+
+    tri_id : (H, W) int32, index of the triangle seen at each pixel, -1 for the background.
+    depth : (H, W) float32 NPC depth (or int32 24-bit depth), larger is nearer.
+    bary : (H, W, 2) float32 perspective-correct barycentrics of vertices 1 and 2, or None.
+    """
+
+    tri_id: np.ndarray
+    depth: np.ndarray
+    bary: np.ndarray | None
+
+
+@parallel_kernel
+def _snap(xyzw, fx, fy):
+    for i in prange(len(xyzw)):
+        x = min(max(xyzw[i, 0], -GUARD), GUARD)
+        y = min(max(xyzw[i, 1], -GUARD), GUARD)
+        fx[i] = np.int64(np.round(x * ONE))
+        fy[i] = np.int64(np.round(y * ONE))
+
+
+@parallel_kernel
+def _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
+            ids, want_bary, bary, nparts):
+    for part in prange(nparts):
+        for t in range(len(tri)):
+            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            x0, y0 = fx[i0], fy[i0]
+            x1, y1 = fx[i1], fy[i1]
+            x2, y2 = fx[i2], fy[i2]
+            area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+            if area2 == 0:
+                continue
+            swapped = False
+            if area2 < 0:
+                # make the edge functions positive inside whatever the winding on screen
+                i1, i2 = i2, i1
+                x1, y1, x2, y2 = x2, y2, x1, y1
+                area2 = -area2
+                swapped = True
+            # pixels whose centres (px + 1/2) fall in the bounding box
+            xmin = (min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS
+            xmax = (max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS
+            ymin = (min(y0, y1, y2) - HALF + ONE - 1) >> SUBPIXEL_BITS
+            ymax = (max(y0, y1, y2) - HALF) >> SUBPIXEL_BITS
+            xmin = max(xmin, 0)
+            ymin = max(ymin, 0)
+            xmax = min(xmax, width - 1)
+            ymax = min(ymax, height - 1)
+            if xmin > xmax or ymin > ymax:
+                continue
+            b0 = ymin >> BLOCK_SHIFT
+            b1 = ymax >> BLOCK_SHIFT
+            if b1 - b0 + 1 < nparts:
+                mine = False
+                for b in range(b0, b1 + 1):
+                    if b % nparts == part:
+                        mine = True
+                if not mine:
+                    continue
+            # edge k goes from vertex k+1 to k+2 and is opposite vertex k:
+            # E_k(p) = a_k px + b_k py + c_k, positive inside
+            a_0, b_0 = y1 - y2, x2 - x1
+            a_1, b_1 = y2 - y0, x0 - x2
+            a_2, b_2 = y0 - y1, x1 - x0
+            c_0 = -(a_0 * x1 + b_0 * y1)
+            c_1 = -(a_1 * x2 + b_1 * y2)
+            c_2 = -(a_2 * x0 + b_2 * y0)
+            # tie-break on the inward normal: exactly one of two triangles sharing an edge
+            # owns the pixel centres on it
+            t_0 = 0 if (a_0 > 0 or (a_0 == 0 and b_0 > 0)) else 1
+            t_1 = 0 if (a_1 > 0 or (a_1 == 0 and b_1 > 0)) else 1
+            t_2 = 0 if (a_2 > 0 or (a_2 == 0 and b_2 > 0)) else 1
+            # depth plane of the triangle in pixel units
+            fx0, fy0 = x0 / ONE, y0 / ONE
+            ex1, ey1 = (x1 - x0) / ONE, (y1 - y0) / ONE
+            ex2, ey2 = (x2 - x0) / ONE, (y2 - y0) / ONE
+            dz1 = z[i1] - z[i0]
+            dz2 = z[i2] - z[i0]
+            det = ex1 * ey2 - ex2 * ey1
+            dzdx = (dz1 * ey2 - dz2 * ey1) / det
+            dzdy = (dz2 * ex1 - dz1 * ex2) / det
+            if want_bary:
+                q0, q1, q2 = 1.0 / w[i0], 1.0 / w[i1], 1.0 / w[i2]
+            px0 = (xmin << SUBPIXEL_BITS) + HALF
+            for iy in range(ymin, ymax + 1):
+                if ((iy >> BLOCK_SHIFT) % nparts) != part:
+                    continue
+                py = (iy << SUBPIXEL_BITS) + HALF
+                e_0 = a_0 * px0 + b_0 * py + c_0
+                e_1 = a_1 * px0 + b_1 * py + c_1
+                e_2 = a_2 * px0 + b_2 * py + c_2
+                lo = 0
+                hi = xmax - xmin
+                # exact span: e_k + a_k ONE j >= t_k for j in [lo, hi]
+                s = a_0 * ONE
+                if s > 0:
+                    lo = max(lo, -((e_0 - t_0) // s))
+                elif s < 0:
+                    hi = min(hi, (e_0 - t_0) // (-s))
+                elif e_0 < t_0:
+                    continue
+                s = a_1 * ONE
+                if s > 0:
+                    lo = max(lo, -((e_1 - t_1) // s))
+                elif s < 0:
+                    hi = min(hi, (e_1 - t_1) // (-s))
+                elif e_1 < t_1:
+                    continue
+                s = a_2 * ONE
+                if s > 0:
+                    lo = max(lo, -((e_2 - t_2) // s))
+                elif s < 0:
+                    hi = min(hi, (e_2 - t_2) // (-s))
+                elif e_2 < t_2:
+                    continue
+                if lo > hi:
+                    continue
+                zz = z[i0] + dzdx * (xmin + lo + 0.5 - fx0) + dzdy * (iy + 0.5 - fy0)
+                for j in range(lo, hi + 1):
+                    ix = xmin + j
+                    if depth_test:
+                        if int_depth:
+                            zc = min(max(zz, 0.0), 1.0)
+                            zi = np.int32(zc * DEPTH24 + 0.5)
+                            if zi <= zbuf_i[iy, ix]:
+                                zz += dzdx
+                                continue
+                            zbuf_i[iy, ix] = zi
+                        else:
+                            zf = np.float32(zz)
+                            if zf <= zbuf_f[iy, ix]:
+                                zz += dzdx
+                                continue
+                            zbuf_f[iy, ix] = zf
+                    elif int_depth:
+                        zbuf_i[iy, ix] = np.int32(min(max(zz, 0.0), 1.0) * DEPTH24 + 0.5)
+                    else:
+                        zbuf_f[iy, ix] = np.float32(zz)
+                    ids[iy, ix] = t
+                    if want_bary:
+                        l0 = (e_0 + a_0 * ONE * j) * q0
+                        l1 = (e_1 + a_1 * ONE * j) * q1
+                        l2 = (e_2 + a_2 * ONE * j) * q2
+                        total = l0 + l1 + l2
+                        if swapped:
+                            bary[iy, ix, 0] = np.float32(l2 / total)
+                            bary[iy, ix, 1] = np.float32(l1 / total)
+                        else:
+                            bary[iy, ix, 0] = np.float32(l1 / total)
+                            bary[iy, ix, 1] = np.float32(l2 / total)
+                    zz += dzdx
+
+
+def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
+              depth_test: bool = True, depth_bits: int = 32, want_bary: bool = False,
+              threads: int | None = None) -> Frame:
+    """Scan-convert device-space triangles into a visibility buffer.
+
+    xyzw : (V, 4) float64 device coordinates: pixel x, pixel y (rows down), NPC depth, clip w.
+    tri : (T, 3) int64 vertex indices, in drawing order (matters without the depth test).
+    """
+    if depth_bits not in (24, 32):
+        raise ValueError("depth_bits must be 24 or 32")
+    V = len(xyzw)
+    fx = np.empty(V, np.int64)
+    fy = np.empty(V, np.int64)
+    xyzw = np.ascontiguousarray(xyzw, dtype=np.float64)
+    _snap(xyzw, fx, fy)
+    z = np.ascontiguousarray(xyzw[:, 2])
+    w = np.ascontiguousarray(xyzw[:, 3])
+    int_depth = depth_bits == 24
+    if int_depth:
+        zbuf_i = np.full((height, width), -1, np.int32)
+        zbuf_f = np.zeros((1, 1), np.float32)
+    else:
+        zbuf_f = np.full((height, width), -np.inf, np.float32)
+        zbuf_i = np.zeros((1, 1), np.int32)
+    ids = np.full((height, width), -1, np.int32)
+    bary = np.zeros((height, width, 2) if want_bary else (1, 1, 2), np.float32)
+    nparts = threads or numba.get_num_threads()
+    tri = np.ascontiguousarray(tri, dtype=np.int64).reshape(-1, 3)
+    _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbuf_i, ids,
+            want_bary, bary, nparts)
+    return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,
+                 bary=bary if want_bary else None)

@@ -1,0 +1,240 @@
+"""The scene batch: world-space convex polygons over shared vertices (struct of arrays).
+
+Every loader and every built-in scene produces a :class:`Scene`; every later stage reads one.
+Polygons are stored CSR-style, as MKPOL cells are: ``poly_vert[poly_start[f]:poly_start[f+1]]``
+are the vertex indices of face ``f`` in order, counter-clockwise when seen from outside
+(the external normal follows the right-hand rule). Faces are planar and convex; loaders
+triangulate anything else.
+"""
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import SceneError
+
+
+@dataclass(frozen=True)
+class Material:
+    """VRML97 Material node fields (§10.7.1) plus an optional diffuse texture."""
+
+    name: str = "default"
+    diffuse: tuple = (0.8, 0.8, 0.8)
+    ambient_intensity: float = 0.2
+    specular: tuple = (0.0, 0.0, 0.0)
+    emissive: tuple = (0.0, 0.0, 0.0)
+    shininess: float = 0.2
+    transparency: float = 0.0
+    texture: object = None  # (h, w, 4) uint8 image, or None
+
+
+@dataclass(frozen=True)
+class Light:
+    """VRML97 light (§10.7.1): kind is 'directional', 'point' or 'spot'."""
+
+    kind: str
+    on: bool = True
+    intensity: float = 1.0
+    ambient_intensity: float = 0.0
+    color: tuple = (1.0, 1.0, 1.0)
+    location: tuple = (0.0, 0.0, 1.0)
+    direction: tuple = (0.0, 0.0, -1.0)
+    radius: float = 100.0
+    attenuation: tuple = (1.0, 0.0, 0.0)
+    beam_width: float = 1.570796
+    cut_off_angle: float = 0.785398
+
+
+@dataclass(frozen=True)
+class Scene:
+    """World-space polygons and their attributes.
+
+    positions : (V, 3) float64, world coordinates (WC3), node transforms already applied.
+    poly_start : (F + 1,) int64, CSR offsets into ``poly_vert``; ``poly_start[0] == 0``.
+    poly_vert : (N,) int64, vertex indices of each face in order.
+    face_material : (F,) int32, index into ``materials``.
+    materials : tuple of Material, at least one.
+    vertex_colors : (V, 4) float32 RGBA in 0..1, or None.
+    vertex_normals : (V, 3) float64 unit normals, or None.
+    uv : (V, 2) float64 texture coordinates, or None.
+    part_start : (P + 1,) int64, CSR offsets of faces per part (scene-graph node), so that a
+        whole part can be culled by its bounding box; a single part when not given.
+    part_names : tuple of str, one per part.
+    closed : True when every edge is shared by exactly two faces with opposite directions
+        (closed and consistently oriented), which makes back-face culling safe.
+    lights : tuple of Light.
+    """
+
+    name: str
+    positions: np.ndarray
+    poly_start: np.ndarray
+    poly_vert: np.ndarray
+    face_material: np.ndarray
+    materials: tuple
+    vertex_colors: np.ndarray | None = None
+    vertex_normals: np.ndarray | None = None
+    uv: np.ndarray | None = None
+    part_start: np.ndarray | None = None
+    part_names: tuple = ()
+    closed: bool = False
+    lights: tuple = ()
+    notes: tuple = field(default=(), compare=False)
+    cache: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.poly_start) - 1
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.positions)
+
+    @property
+    def face_sizes(self) -> np.ndarray:
+        return np.diff(self.poly_start)
+
+    def n_triangles(self) -> int:
+        """Triangles after fanning every convex polygon."""
+        return int(np.sum(self.face_sizes - 2))
+
+    def bounds(self) -> np.ndarray:
+        """(2, 3) min and max corner of the vertices that faces use."""
+        if "bounds" not in self.cache:
+            from .geometry import used_bounds
+
+            self.cache["bounds"] = used_bounds(self.positions, self.poly_vert)
+        return self.cache["bounds"]
+
+    def unit_normals(self) -> np.ndarray:
+        """(F, 3) unit external normals of the faces (Newell; zero for a degenerate face)."""
+        if "unit_normals" not in self.cache:
+            from .geometry import newell_normals
+
+            n = newell_normals(self.positions, self.poly_start, self.poly_vert)
+            length = np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+            self.cache["unit_normals"] = n / np.where(length > 0, length, 1.0)
+        return self.cache["unit_normals"]
+
+    def face_colors(self) -> np.ndarray:
+        """(F, 3) float32 diffuse colour of each face's material."""
+        table = np.array([m.diffuse for m in self.materials], dtype=np.float32).reshape(-1, 3)
+        return table[self.face_material]
+
+    def replace(self, **changes) -> "Scene":
+        return dataclasses.replace(self, **changes)
+
+
+def face_normals(positions: np.ndarray, poly_start: np.ndarray, poly_vert: np.ndarray):
+    """(F, 3) Newell normals (unnormalised: length is twice the polygon's area)."""
+    from .geometry import newell_normals
+
+    return newell_normals(positions, poly_start, poly_vert)
+
+
+def make_scene(name, positions, poly_start, poly_vert, face_material=None, materials=None,
+               *, source=None, check_closed=True, **extra) -> Scene:
+    """Validate raw arrays and build a Scene.
+
+    Raises SceneError (naming ``source``) for non-finite coordinates, out-of-range or negative
+    indices, faces with fewer than three vertices and scenes without faces. Zero-area and
+    repeated-vertex faces are dropped with a warning when others remain.
+    """
+    where = source or name
+    positions = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
+    poly_start = np.ascontiguousarray(poly_start, dtype=np.int64)
+    poly_vert = np.ascontiguousarray(poly_vert, dtype=np.int64)
+    n_faces = len(poly_start) - 1
+    if n_faces <= 0 or len(poly_vert) == 0:
+        raise SceneError(where, "the scene has no faces")
+    if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or np.any(np.diff(poly_start) < 0):
+        raise SceneError(where, "inconsistent face offsets")
+    if not np.all(np.isfinite(positions)):
+        bad = int(np.argmax(~np.all(np.isfinite(positions), axis=1)))
+        raise SceneError(where, f"vertex {bad + 1} has a non-finite coordinate (NaN or inf)")
+    if np.abs(positions).max(initial=0.0) > 1e150:
+        raise SceneError(where, "coordinates beyond 1e150 cannot be rendered reliably")
+    if poly_vert.min() < 0 or poly_vert.max() >= len(positions):
+        bad = int(poly_vert[(poly_vert < 0) | (poly_vert >= len(positions))][0])
+        raise SceneError(where, f"a face refers to vertex {bad + 1}, but there are "
+                                f"{len(positions)} vertices")
+    sizes = np.diff(poly_start)
+    if sizes.min() < 3:
+        f = int(np.argmax(sizes < 3))
+        raise SceneError(where, f"face {f + 1} has {sizes[f]} vertices; a face needs at least 3")
+    if face_material is None:
+        face_material = np.zeros(n_faces, np.int32)
+    face_material = np.ascontiguousarray(face_material, dtype=np.int32)
+    if materials is None or len(materials) == 0:
+        materials = (Material(),)
+    materials = tuple(materials)
+
+    from .geometry import degenerate_faces
+
+    bad = degenerate_faces(positions, poly_start, poly_vert)
+    notes = list(extra.pop("notes", ()))
+    if bad.any():
+        if bad.all():
+            raise SceneError(where, "every face is degenerate (zero area or repeated vertices)")
+        msg = f"{where}: dropped {int(bad.sum())} degenerate face(s) (zero area or repeated vertices)"
+        warnings.warn(msg, SceneWarning, stacklevel=2)
+        notes.append(msg)
+        keep = ~bad
+        poly_start, poly_vert, kept_idx = select_faces(poly_start, poly_vert, keep)
+        face_material = face_material[keep]
+        part_start = extra.get("part_start")
+        if part_start is not None:
+            # part offsets count kept faces only
+            csum = np.concatenate([[0], np.cumsum(keep)])
+            extra["part_start"] = csum[np.asarray(part_start, np.int64)]
+    part_start = extra.pop("part_start", None)
+    if part_start is None:
+        part_start = np.array([0, len(poly_start) - 1], np.int64)
+    part_names = tuple(extra.pop("part_names", ())) or tuple(
+        f"part{i}" for i in range(len(part_start) - 1))
+    closed = extra.pop("closed", None)
+    if closed is None:
+        closed = is_closed_oriented(poly_start, poly_vert, positions) if check_closed else False
+    return Scene(name=name, positions=positions, poly_start=poly_start, poly_vert=poly_vert,
+                 face_material=face_material, materials=materials,
+                 part_start=np.asarray(part_start, np.int64), part_names=part_names,
+                 closed=bool(closed), notes=tuple(notes), **extra)
+
+
+class SceneWarning(UserWarning):
+    """Something in a scene was repaired or ignored; the render goes on."""
+
+
+def select_faces(poly_start, poly_vert, keep):
+    """CSR arrays of the faces where ``keep`` is True, and their old indices."""
+    keep = np.asarray(keep, bool)
+    sizes = np.diff(poly_start)[keep]
+    idx = np.nonzero(keep)[0]
+    new_start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    take = np.repeat(poly_start[:-1][keep], sizes) + (
+        np.arange(new_start[-1]) - np.repeat(new_start[:-1], sizes))
+    return new_start, poly_vert[take], idx
+
+
+def is_closed_oriented(poly_start, poly_vert, positions=None) -> bool:
+    """True when every edge is used exactly twice, once in each direction.
+
+    That is a closed surface whose faces all turn the same way, so that back-face culling is
+    safe. When the plain test fails, vertices at the same position are merged and the test
+    repeated, so that meshes whose vertices are split per face (as glTF exporters do) still
+    count as closed.
+    """
+    from .geometry import edge_pairing
+
+    if edge_pairing(poly_start, poly_vert, np.arange(int(poly_vert.max()) + 1)):
+        return True
+    if positions is None or len(positions) == 0:
+        return False
+    from .geometry import merge_coincident
+
+    ids = merge_coincident(positions)
+    if ids.max() + 1 == len(positions):
+        return False
+    return edge_pairing(poly_start, poly_vert, ids)

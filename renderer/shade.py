@@ -1,0 +1,160 @@
+"""Shading: from the visibility buffer to colours (§10.4).
+
+Lighting is computed in world space, never in NPC (the perspective transformation does not
+preserve angles). For now: ambient plus Lambert diffuse from a headlight, a directional light
+shining along the direction of projection, as VRML's headlight does (§10.7.1):
+
+    I = emissive + diffuse * (ambient_intensity + max(0, N . L))
+
+Open surfaces are lit on both sides (|N . L|). The result is a colour per face (flat) or per
+vertex (Gouraud, when the scene gives colours per vertex), resolved per pixel from the
+visibility buffer by ``resolve``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import newell_normals
+from .jit import parallel_kernel, prange
+
+
+def headlight_intensity(normals: np.ndarray, towards_eye: np.ndarray,
+                        two_sided: bool) -> np.ndarray:
+    """Lambert factor of unit normals (n, 3) for a light along ``towards_eye`` (3,)."""
+    cos = normals @ towards_eye
+    return np.abs(cos) if two_sided else np.maximum(cos, 0.0)
+
+
+@parallel_kernel
+def _face_lighting(normals, face_material, diffuse, ambient, emissive, light, two_sided, out):
+    for f in prange(len(normals)):
+        m = face_material[f]
+        cos = normals[f, 0] * light[0] + normals[f, 1] * light[1] + normals[f, 2] * light[2]
+        lam = abs(cos) if two_sided else max(cos, 0.0)
+        for c in range(3):
+            v = emissive[m, c] + diffuse[m, c] * (ambient[m] + lam)
+            out[f, c] = min(max(v, 0.0), 1.0)
+
+
+def material_table(scene):
+    """Per material: diffuse (M, 3), ambient intensity (M,), emissive (M, 3), float64."""
+    mats = scene.materials
+    return (np.array([m.diffuse for m in mats], np.float64).reshape(-1, 3),
+            np.array([m.ambient_intensity for m in mats], np.float64),
+            np.array([m.emissive for m in mats], np.float64).reshape(-1, 3))
+
+
+def face_lighting(scene, towards_eye: np.ndarray, two_sided: bool) -> np.ndarray:
+    """(F, 3) float32 flat colour of each scene face under the headlight."""
+    diffuse, ambient, emissive = material_table(scene)
+    out = np.empty((scene.n_faces, 3), np.float32)
+    _face_lighting(scene.unit_normals(), scene.face_material, diffuse, ambient, emissive,
+                   np.asarray(towards_eye, np.float64), two_sided, out)
+    return out
+
+
+def vertex_lighting(scene, towards_eye: np.ndarray, two_sided: bool) -> np.ndarray:
+    """(V, 3) float64 lit colour per vertex (vertex colours times the headlight factor)."""
+    if scene.vertex_normals is not None:
+        n = scene.vertex_normals
+    else:
+        n = _vertex_normals_from_faces(scene)
+    lam = headlight_intensity(n, towards_eye, two_sided)
+    # the material of the first face using each vertex gives ambient and emissive terms
+    first_face = np.zeros(scene.n_vertices, np.int64)
+    face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
+    first_face[scene.poly_vert[::-1]] = face_of[::-1]
+    mats = scene.materials
+    ambient = np.array([m.ambient_intensity for m in mats])[scene.face_material[first_face]]
+    colour = scene.vertex_colors[:, :3] if scene.vertex_colors is not None else \
+        scene.face_colors()[first_face]
+    return np.clip(colour * (ambient + lam)[:, None], 0.0, 1.0)
+
+
+def _vertex_normals_from_faces(scene) -> np.ndarray:
+    """Area-weighted average of the Newell normals of the faces around each vertex."""
+    fn = newell_normals(scene.positions, scene.poly_start, scene.poly_vert)
+    face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
+    vn = np.zeros((scene.n_vertices, 3))
+    np.add.at(vn, scene.poly_vert, fn[face_of])
+    length = np.linalg.norm(vn, axis=1, keepdims=True)
+    return vn / np.where(length > 0, length, 1.0)
+
+
+@parallel_kernel
+def _resolve_flat(ids, tri_face, face_rgb, background, out):
+    H, W = ids.shape
+    for y in prange(H):
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                for c in range(4):
+                    out[y, x, c] = background[c]
+            else:
+                f = tri_face[t]
+                for c in range(3):
+                    out[y, x, c] = face_rgb[f, c]
+                out[y, x, 3] = 1.0
+
+
+@parallel_kernel
+def _resolve_gouraud(ids, bary, tri_vert, vertex_rgb, background, out):
+    """Eqs. 10.13-10.15 with perspective-correct weights: interpolate vertex colours."""
+    H, W = ids.shape
+    for y in prange(H):
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                for c in range(4):
+                    out[y, x, c] = background[c]
+            else:
+                b1 = bary[y, x, 0]
+                b2 = bary[y, x, 1]
+                b0 = 1.0 - b1 - b2
+                i0, i1, i2 = tri_vert[t, 0], tri_vert[t, 1], tri_vert[t, 2]
+                for c in range(3):
+                    out[y, x, c] = (b0 * vertex_rgb[i0, c] + b1 * vertex_rgb[i1, c]
+                                    + b2 * vertex_rgb[i2, c])
+                out[y, x, 3] = 1.0
+
+
+def resolve_flat(ids, tri_face, face_rgb, background) -> np.ndarray:
+    """(H, W, 4) float32 picture: each pixel takes its face's colour."""
+    out = np.empty(ids.shape + (4,), np.float32)
+    _resolve_flat(ids, np.ascontiguousarray(tri_face, dtype=np.int64),
+                  np.ascontiguousarray(face_rgb, dtype=np.float32),
+                  np.asarray(background, np.float32), out)
+    return out
+
+
+def resolve_gouraud(ids, bary, tri_vert, vertex_rgb, background) -> np.ndarray:
+    """(H, W, 4) float32 picture from colours per vertex of the raster triangles."""
+    out = np.empty(ids.shape + (4,), np.float32)
+    _resolve_gouraud(ids, bary, np.ascontiguousarray(tri_vert, dtype=np.int64),
+                     np.ascontiguousarray(vertex_rgb, dtype=np.float32),
+                     np.asarray(background, np.float32), out)
+    return out
+
+
+@parallel_kernel
+def _quantise(picture, ssaa, out):
+    """Average ssaa x ssaa samples per pixel and round to 8 bits."""
+    H, W = out.shape[0], out.shape[1]
+    inv = 1.0 / (ssaa * ssaa)
+    for y in prange(H):
+        for x in range(W):
+            for c in range(4):
+                acc = 0.0
+                for j in range(ssaa):
+                    for i in range(ssaa):
+                        acc += picture[y * ssaa + j, x * ssaa + i, c]
+                v = acc * inv * 255.0 + 0.5
+                out[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+
+
+def to_rgba8(picture: np.ndarray, ssaa: int = 1) -> np.ndarray:
+    """(H, W, 4) uint8 from a float picture in 0..1, averaging ssaa x ssaa samples."""
+    H, W = picture.shape[0] // ssaa, picture.shape[1] // ssaa
+    out = np.empty((H, W, 4), np.uint8)
+    _quantise(picture, ssaa, out)
+    return out

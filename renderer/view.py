@@ -1,0 +1,347 @@
+"""View models (§10.1–10.2, Script 10.2.1) and the matrices of the viewing pipeline.
+
+A view model is the PHIGS septuple ``vrp, vpn, vuv, prp, window, front, back``: vrp, vpn, vuv
+in world coordinates (WC3); prp, window = (umin, vmin, umax, vmax), front and back in view
+reference coordinates (VRC, the uvn system). The projection is central (perspective) when prp
+is a centre of projection, parallel otherwise with DOP = window centre - prp.
+
+Spaces and the matrices between them (xFromY names):
+
+    world --vrc_from_world--> VRC --clip_from_vrc--> clip (homogeneous) --divide--> NPC
+
+NPC is right-handed with the eye at the point at infinity of +z: x, y in [-1, 1] over the
+window, z the perspective depth in [0, 1], 1 at the near plane and 0 at the far one, so that a
+larger z is nearer the viewer. Clip space is the homogeneous form of NPC: -w <= x, y <= w and
+0 <= z <= w inside the view volume.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import RenderError
+
+PERSPECTIVE = "perspective"
+PARALLEL = "parallel"
+
+
+def arc(degrees: float, cents: float = 0.0) -> float:
+    """Script 10.2.1: degrees and sixtieths to radians."""
+    return (degrees + cents / 60.0) * math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class ViewModel:
+    """The PHIGS septuple plus the projection type and a description."""
+
+    name: str
+    vrp: tuple
+    vpn: tuple
+    vuv: tuple
+    prp: tuple
+    window: tuple = (-1.0, -1.0, 1.0, 1.0)
+    front: float = 1.0
+    back: float = -1.0
+    projection: str = PARALLEL
+    kind: str = ""
+
+    def __post_init__(self):
+        for label in ("vrp", "vpn", "vuv", "prp"):
+            v = np.asarray(getattr(self, label), dtype=float)
+            if v.shape != (3,) or not np.all(np.isfinite(v)):
+                raise RenderError(f"view {self.name}: {label} must be three finite numbers")
+            object.__setattr__(self, label, tuple(float(x) for x in v))
+        w = np.asarray(self.window, dtype=float)
+        if w.shape != (4,) or not np.all(np.isfinite(w)) or w[2] <= w[0] or w[3] <= w[1]:
+            raise RenderError(f"view {self.name}: window must be umin,vmin,umax,vmax "
+                              "with umin < umax and vmin < vmax")
+        object.__setattr__(self, "window", tuple(float(x) for x in w))
+        if np.linalg.norm(self.vpn) == 0:
+            raise RenderError(f"view {self.name}: vpn must not be the zero vector")
+        if np.linalg.norm(np.cross(self.vuv, self.vpn)) < 1e-12 * np.linalg.norm(self.vuv) * \
+                np.linalg.norm(self.vpn) or np.linalg.norm(self.vuv) == 0:
+            raise RenderError(f"view {self.name}: vuv must not be parallel to vpn (§10.8.1)")
+        if self.projection not in (PERSPECTIVE, PARALLEL):
+            raise RenderError(f"view {self.name}: projection must be perspective or parallel")
+        if self.projection == PERSPECTIVE and self.prp[2] <= 0:
+            raise RenderError(f"view {self.name}: a perspective needs prp with n > 0 "
+                              "(the eye in front of the view plane)")
+        if self.projection == PARALLEL and abs(self.dop_vrc()[2]) < 1e-12:
+            raise RenderError(f"view {self.name}: the direction of projection "
+                              "(window centre - prp) is parallel to the view plane")
+        if not math.isfinite(self.front) or not math.isfinite(self.back):
+            raise RenderError(f"view {self.name}: front and back must be finite")
+
+    # ---- derived quantities -------------------------------------------------------------
+    @property
+    def is_perspective(self) -> bool:
+        return self.projection == PERSPECTIVE
+
+    def uvn(self) -> np.ndarray:
+        """(3, 3) rows u, v, n: the VRC axes in world coordinates (§10.1.1)."""
+        n = np.asarray(self.vpn, float)
+        n = n / np.linalg.norm(n)
+        u = np.cross(np.asarray(self.vuv, float), n)
+        u = u / np.linalg.norm(u)
+        v = np.cross(n, u)
+        return np.array([u, v, n])
+
+    def window_centre(self) -> np.ndarray:
+        umin, vmin, umax, vmax = self.window
+        return np.array([(umin + umax) / 2, (vmin + vmax) / 2, 0.0])
+
+    def dop_vrc(self) -> np.ndarray:
+        """Direction of projection in VRC: window centre - prp."""
+        return self.window_centre() - np.asarray(self.prp, float)
+
+    def dop_world(self) -> np.ndarray:
+        """Unit direction of projection in world coordinates (from the eye into the scene)."""
+        if self.is_perspective:
+            d = -self.uvn()[2]
+        else:
+            d = self.dop_vrc() @ self.uvn()
+        return d / np.linalg.norm(d)
+
+    def cop_world(self) -> np.ndarray:
+        """Centre of projection in world coordinates (perspective only)."""
+        return np.asarray(self.vrp, float) + np.asarray(self.prp, float) @ self.uvn()
+
+    def eye_world(self) -> np.ndarray:
+        """The eye as a homogeneous world point: the COP, or the point at infinity of -DOP."""
+        if self.is_perspective:
+            return np.append(self.cop_world(), 1.0)
+        return np.append(-self.dop_world(), 0.0)
+
+    def describe(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "projection": self.projection,
+                "vrp": self.vrp, "vpn": self.vpn, "vuv": self.vuv, "prp": self.prp,
+                "window": self.window, "front": self.front, "back": self.back}
+
+
+# ---- the matrices -------------------------------------------------------------------------
+
+def vrc_from_world(vm: ViewModel) -> np.ndarray:
+    """(4, 4) view orientation matrix: translate vrp to the origin, rotate uvn onto xyz."""
+    r = np.eye(4)
+    r[:3, :3] = vm.uvn()
+    t = np.eye(4)
+    t[:3, 3] = -np.asarray(vm.vrp, float)
+    return r @ t
+
+
+def clip_from_vrc(vm: ViewModel, n_near: float, n_far: float) -> np.ndarray:
+    """(4, 4) view mapping from VRC to clip space, for depths n_far < n_near along n.
+
+    Parallel: shear along the DOP onto the view plane, window to [-1, 1], n to [0, 1].
+    Perspective: project from prp onto the view plane n = 0 (w = distance to the eye / prp_n,
+    so that w = 1 on the view plane) and make z the perspective depth, affine in 1/distance.
+    """
+    umin, vmin, umax, vmax = vm.window
+    su, sv = 2.0 / (umax - umin), 2.0 / (vmax - vmin)
+    cu, cv = (umin + umax) / 2.0, (vmin + vmax) / 2.0
+    m = np.zeros((4, 4))
+    if not vm.is_perspective:
+        du, dv, dn = vm.dop_vrc()
+        shu, shv = -du / dn, -dv / dn  # u' = u + shu * n moves a point along the DOP to n = 0
+        depth = n_near - n_far
+        m[0] = [su, 0.0, su * shu, -su * cu]
+        m[1] = [0.0, sv, sv * shv, -sv * cv]
+        m[2] = [0.0, 0.0, 1.0 / depth, -n_far / depth]
+        m[3] = [0.0, 0.0, 0.0, 1.0]
+        return m
+    pu, pv, pn = vm.prp
+    # a point (u, v, n) at distance d = pn - n in front of the eye meets the view plane at
+    # u' = pu + (u - pu) * pn / d; with w = d / pn, u' * w = u - pu * n / pn is linear.
+    d_near, d_far = pn - n_near, pn - n_far
+    k = 1.0 / d_near - 1.0 / d_far
+    m[0] = [su, 0.0, -su * (pu - cu) / pn, -su * cu]
+    m[1] = [0.0, sv, -sv * (pv - cv) / pn, -sv * cv]
+    # z_npc = (1/d - 1/d_far) / k, times w = d / pn: (1 - d / d_far) / (pn k), d = pn - n
+    m[2] = [0.0, 0.0, 1.0 / (d_far * pn * k), (1.0 - pn / d_far) / (pn * k)]
+    m[3] = [0.0, 0.0, -1.0 / pn, 1.0]
+    return m
+
+
+# ---- the fifteen standard view models of Script 10.2.1 ------------------------------------
+
+def _models():
+    s3, s2 = math.sqrt(3.0), math.sqrt(2.0)
+    sa = lambda d, c: math.sin(arc(d, c))  # noqa: E731
+    P, O = PERSPECTIVE, PARALLEL
+    w = (-1.0, -1.0, 1.0, 1.0)
+    rows = [
+        ("onepoint", (0, 5, 4), (1, 0, 0), (0, 0, 1), (0, 0, 35), 0, -1, P, "1-point perspective"),
+        ("twopoints", (0, 0, 4), (3, 2, 0), (0, 0, 1), (0, 0, 35), 0, -1, P, "2-point perspective"),
+        ("threepoints", (0, 0, 4), (3, 2, 1), (0, 0, 1), (0, 0, 35), 0, -1, P,
+         "3-point perspective"),
+        ("orthox", (0, 0, 0), (1, 0, 0), (0, 0, 1), (0, 0, 1), 1, -1, O, "orthographic"),
+        ("orthoy", (0, 0, 0), (0, 1, 0), (0, 0, 1), (0, 0, 1), 1, -1, O, "orthographic"),
+        ("orthoz", (0, 0, 0), (0, 0, 1), (0, -1, 0), (0, 0, 1), 1, -1, O, "orthographic"),
+        ("isometric", (0, 0, 0), (sa(35, 20),) * 3, (0, 0, 1), (0, 0, 25), 1, -1, O,
+         "orthogonal axonometric (isometric)"),
+        ("dimetric", (0, 0, 0), (sa(19, 32), sa(61, 50), sa(19, 32)), (0, 0, 1), (0, 0, 25),
+         1, -1, O, "orthogonal axonometric (dimetric)"),
+        ("trimetric", (0, 0, 0), (sa(27, 30), sa(60, 30), sa(9, 50)), (0, 0, 1), (0, 0, 25),
+         1, -1, O, "orthogonal axonometric (trimetric)"),
+        ("centralCavalier", (0, 0, 0), (0, 0, 1), (-1, -1, 0), (0, -1, 1), 1, -1, O,
+         "oblique (military cavalier)"),
+        ("leftCavalier", (0, 0, 0), (0, 0, 1), (-0.5, -s3 / 2, 0), (0, -1, 1), 1, -1, O,
+         "oblique (military cavalier)"),
+        ("rightCavalier", (0, 0, 0), (0, 0, 1), (-s3 / 2, -0.5, 0), (0, -1, 1), 1, -1, O,
+         "oblique (military cavalier)"),
+        ("cabinet", (0, 0, 0), (0, 1, 0), (0, 0, 1), (-s2 / 4, s2 / 4, 1), 1, -1, O,
+         "oblique (cabinet)"),
+        ("xCavalier", (0, 0, 0), (0, 0, 1), (0, -1, 0), (0, -1, 1), 1, -1, O,
+         "oblique (side cavalier)"),
+        ("yCavalier", (0, 0, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 1), 1, -1, O,
+         "oblique (front cavalier)"),
+    ]
+    return {r[0]: ViewModel(name=r[0], vrp=r[1], vpn=r[2], vuv=r[3], prp=r[4], window=w,
+                            front=float(r[5]), back=float(r[6]), projection=r[7], kind=r[8])
+            for r in rows}
+
+
+STANDARD_VIEWS: dict[str, ViewModel] = _models()
+
+
+def standard_view(name: str) -> ViewModel:
+    """A standard view model by name, matched case-insensitively."""
+    for key, vm in STANDARD_VIEWS.items():
+        if key.lower() == name.lower():
+            return vm
+    raise KeyError(name)
+
+
+def look_at(eye, target, up=(0.0, 0.0, 1.0), fov_degrees: float = 40.0,
+            name: str = "custom") -> ViewModel:
+    """Perspective from eye E looking at T with up U and a vertical field of view F.
+
+    The view plane passes through the target; the window is square and spans the field of
+    view there, so that ``--frame window`` shows exactly that cone.
+    """
+    eye = np.asarray(eye, float)
+    target = np.asarray(target, float)
+    d = float(np.linalg.norm(eye - target))
+    if d == 0 or not math.isfinite(d):
+        raise RenderError("eye and target must be distinct finite points")
+    if not 0 < fov_degrees < 180:
+        raise RenderError("field of view must be between 0 and 180 degrees")
+    half = d * math.tan(math.radians(fov_degrees) / 2)
+    return ViewModel(name=name, vrp=tuple(target), vpn=tuple(eye - target), vuv=tuple(up),
+                     prp=(0.0, 0.0, d), window=(-half, -half, half, half), front=d * 0.999,
+                     back=-d * 1e3, projection=PERSPECTIVE, kind="perspective (look-at)")
+
+
+def view_from_mapping(data: dict, name: str = "custom") -> ViewModel:
+    """A view model from a dict (TOML/JSON view file): either the septuple or eye/target."""
+    data = {k.lower(): v for k, v in data.items()}
+    if "eye" in data:
+        return look_at(data["eye"], data.get("target", (0, 0, 0)), data.get("up", (0, 0, 1)),
+                       float(data.get("fov", 40.0)), name=data.get("name", name))
+    base = None
+    if "base" in data:
+        try:
+            base = standard_view(str(data["base"]))
+        except KeyError:
+            raise RenderError(f"unknown base view '{data['base']}'") from None
+    fields = {}
+    for key in ("vrp", "vpn", "vuv", "prp", "window", "front", "back", "projection"):
+        if key in data:
+            fields[key] = data[key]
+        elif base is not None:
+            fields[key] = getattr(base, key)
+    missing = [k for k in ("vpn", "prp") if k not in fields]
+    if missing:
+        raise RenderError(f"view file lacks {', '.join(missing)}")
+    fields.setdefault("vrp", (0, 0, 0))
+    fields.setdefault("vuv", (0, 0, 1))
+    fields.setdefault("window", (-1, -1, 1, 1))
+    fields.setdefault("front", 1.0)
+    fields.setdefault("back", -1.0)
+    fields.setdefault("projection", PARALLEL)
+    try:
+        fields["front"] = float(fields["front"])
+        fields["back"] = float(fields["back"])
+    except (TypeError, ValueError):
+        raise RenderError("front and back must be numbers") from None
+    return ViewModel(name=data.get("name", name), kind="custom " + str(fields["projection"]),
+                     **fields)
+
+
+def load_view_file(path) -> ViewModel:
+    """Read a TOML or JSON view file."""
+    import pathlib
+
+    p = pathlib.Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as e:
+        raise RenderError(f"{p}: cannot read view file ({e.strerror})") from None
+    try:
+        if p.suffix.lower() == ".json":
+            data = json.loads(raw.decode("utf-8"))
+        else:
+            import tomllib
+
+            data = tomllib.loads(raw.decode("utf-8"))
+    except (ValueError, UnicodeDecodeError) as e:
+        raise RenderError(f"{p}: not a valid view file ({str(e).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise RenderError(f"{p}: a view file holds a table of view parameters")
+    if "view" in data and isinstance(data["view"], dict):
+        data = data["view"]
+    try:
+        return view_from_mapping(data, name=p.stem)
+    except (TypeError, ValueError) as e:
+        raise RenderError(f"{p}: {e}") from None
+
+
+@dataclass(frozen=True)
+class Viewing:
+    """A view model resolved against a scene: matrices and depth range for one render."""
+
+    model: ViewModel
+    vrc_from_world: np.ndarray
+    clip_from_vrc: np.ndarray
+    n_near: float
+    n_far: float
+    clip_front: bool = False
+    clip_back: bool = False
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def clip_from_world(self) -> np.ndarray:
+        return self.clip_from_vrc @ self.vrc_from_world
+
+
+def resolve(vm: ViewModel, bounds_points: np.ndarray, clip_front=False, clip_back=False,
+            ) -> Viewing:
+    """Choose the near and far depths for a scene and build the matrices.
+
+    Without front/back clipping the depth range is fitted to the scene, so that depth
+    precision is spent where geometry is. A perspective always keeps a near plane in front of
+    the eye (§10.2.1 "Interior perspective"): nothing behind the viewer is projected.
+    """
+    m = vrc_from_world(vm)
+    pts = np.asarray(bounds_points, float).reshape(-1, 3)
+    n = (pts @ m[:3, :3].T + m[:3, 3])[:, 2]
+    lo, hi = float(n.min()), float(n.max())
+    pad = max(hi - lo, 1e-9 * max(1.0, abs(hi), abs(lo))) * 1e-4
+    n_near, n_far = hi + pad, lo - pad
+    if vm.is_perspective:
+        pn = vm.prp[2]
+        span = max(pn - n_far, 1e-9)
+        # the nearest allowed depth: not closer to the eye than 1e-4 of the scene's depth
+        n_near = min(n_near, pn - span * 1e-4)
+    if clip_front:
+        n_near = vm.front if not vm.is_perspective else min(vm.front, vm.prp[2] - 1e-9)
+    if clip_back:
+        n_far = vm.back
+    if n_near <= n_far:
+        raise RenderError(f"view {vm.name}: the front plane (n = {n_near:g}) is not in front "
+                          f"of the back plane (n = {n_far:g})")
+    return Viewing(vm, m, clip_from_vrc(vm, n_near, n_far), n_near, n_far,
+                   clip_front, clip_back)
