@@ -114,9 +114,10 @@ def image(scene, output, fmt, view, view_file, vrp, vpn, vuv, prp, window, front
           frame, margin, shading, depth_bits, ssaa, seed, stats, quiet, debug):
     """Render SCENE (a file: OBJ, glTF, GLB, PLY, STL, OFF; or a built-in scene name such
     as 'house') through a view model and write the picture to OUT."""
+    params = dict(locals())
     from .render import run
 
-    run(**locals())
+    run(**params)
 
 
 @cli.command()

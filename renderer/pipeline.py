@@ -121,18 +121,23 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     two_sided = not cull_back
 
     # ---- world: per-vertex attributes that must survive clipping and splitting
+    polys = batch_mod.from_scene(scene)
     if shading == "gouraud":
-        lit = shade.vertex_lighting(scene, towards_eye, two_sided)
-        polys = batch_mod.from_scene(scene)
-        polys = polys.replace(attr=np.ascontiguousarray(lit), attr_names=("r", "g", "b"))
-    else:
-        polys = batch_mod.from_scene(scene)
+        attr, names = shade.vertex_attributes(scene)
+        polys = polys.replace(attr=attr, attr_names=names)
     stats["triangles_in"] = scene.n_triangles()
     stats["polygons_in"] = scene.n_faces
     clip_front = options.clip in ("front", "both")
     clip_back = options.clip in ("back", "both")
     viewing = resolve(vm, scene.bounds(), clip_front=clip_front, clip_back=clip_back)
     timer.lap("prepare")
+
+    # ---- BSP: the tree is built once per scene in world space and traversed from the eye;
+    # the order survives clipping and culling, which keep the polygons' sequence
+    depth_test = options.hsr == "zbuffer"
+    if options.hsr == "bsp":
+        polys, stats["bsp"] = bsp_order(scene, polys, vm, options.seed)
+        timer.lap("hsr")
 
     # ---- hierarchical culling of parts by bounding box, then world -> clip
     polys = _cull_parts(scene, polys, viewing.clip_from_world, stats)
@@ -154,21 +159,12 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     stats["cull"] = kstats
     timer.lap("cull")
 
-    # ---- hidden-surface removal in object space: order (and split) the polygons
-    depth_test = True
+    # ---- depth-sort in NPC: order (and split) the visible polygons back to front
     if options.hsr == "depthsort":
         from .hsr import depthsort
 
-        polys, hstats = depthsort.depth_sort(polys)
-        stats["depthsort"] = hstats
-        depth_test = False
-    elif options.hsr == "bsp":
-        from .hsr import bsp
-
-        polys, hstats = bsp.order_for_view(scene, polys, viewing, seed=options.seed)
-        stats["bsp"] = hstats
-        depth_test = False
-    timer.lap("hsr")
+        polys, stats["depthsort"] = depthsort.depth_sort(polys)
+        timer.lap("hsr")
 
     # ---- workstation transformation
     if options.frame == "window":
@@ -189,8 +185,8 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     tri_face = polys.face[tri_poly]
     background = np.asarray(options.background, np.float32)
     if shading == "gouraud":
-        picture = shade.resolve_gouraud(frame.tri_id, frame.bary, tri, polys.attr[:, :3],
-                                        background)
+        lit = shade.light_vertices(polys.attr, towards_eye, two_sided)
+        picture = shade.resolve_gouraud(frame.tri_id, frame.bary, tri, lit, background)
     else:
         face_rgb = shade.face_lighting(scene, towards_eye, two_sided)
         picture = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
@@ -203,6 +199,23 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     stats["view"] = vm.name
     return Result(rgba=rgba, tri_id=frame.tri_id, tri_face=tri_face, depth=frame.depth,
                   stats=stats)
+
+
+def bsp_tree(scene, polys, seed: int):
+    """The scene's BSP tree for this attribute layout, built on first use and kept."""
+    from .hsr.bsp import BSPTree
+
+    key = ("bsp", seed, polys.attr_names)
+    if key not in scene.cache:
+        scene.cache[key] = BSPTree.build(polys, seed=seed)
+    return scene.cache[key]
+
+
+def bsp_order(scene, polys, vm: ViewModel, seed: int):
+    """World polygons back to front from the view model's eye (Script 10.3.8)."""
+    tree = bsp_tree(scene, polys, seed)
+    ordered = tree.order(vm.eye_world(), front_to_back=False)
+    return ordered, dict(tree.stats)
 
 
 def _transform(polys, clip_from_world):

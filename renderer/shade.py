@@ -53,22 +53,44 @@ def face_lighting(scene, towards_eye: np.ndarray, two_sided: bool) -> np.ndarray
     return out
 
 
-def vertex_lighting(scene, towards_eye: np.ndarray, two_sided: bool) -> np.ndarray:
-    """(V, 3) float64 lit colour per vertex (vertex colours times the headlight factor)."""
+def vertex_attributes(scene):
+    """(V, 7) float64 view-independent attributes for Gouraud shading and their names:
+    base colour, ambient intensity and unit normal per vertex. They are interpolated through
+    clipping and splitting; lighting happens afterwards (``light_vertices``)."""
     if scene.vertex_normals is not None:
         n = scene.vertex_normals
     else:
         n = _vertex_normals_from_faces(scene)
-    lam = headlight_intensity(n, towards_eye, two_sided)
-    # the material of the first face using each vertex gives ambient and emissive terms
+    # the material of the first face using each vertex gives colour and ambient terms
     first_face = np.zeros(scene.n_vertices, np.int64)
     face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
     first_face[scene.poly_vert[::-1]] = face_of[::-1]
-    mats = scene.materials
-    ambient = np.array([m.ambient_intensity for m in mats])[scene.face_material[first_face]]
-    colour = scene.vertex_colors[:, :3] if scene.vertex_colors is not None else \
-        scene.face_colors()[first_face]
-    return np.clip(colour * (ambient + lam)[:, None], 0.0, 1.0)
+    diffuse, ambient, _ = material_table(scene)
+    mat = scene.face_material[first_face]
+    colour = scene.vertex_colors[:, :3] if scene.vertex_colors is not None else diffuse[mat]
+    attr = np.column_stack([colour, ambient[mat], n]).astype(np.float64)
+    return np.ascontiguousarray(attr), ("r", "g", "b", "ka", "nx", "ny", "nz")
+
+
+@parallel_kernel
+def _light_vertices(attr, light, two_sided, out):
+    for i in prange(len(attr)):
+        nx, ny, nz = attr[i, 4], attr[i, 5], attr[i, 6]
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        cos = 0.0
+        if length > 0:
+            cos = (nx * light[0] + ny * light[1] + nz * light[2]) / length
+        lam = abs(cos) if two_sided else max(cos, 0.0)
+        for c in range(3):
+            out[i, c] = min(max(attr[i, c] * (attr[i, 3] + lam), 0.0), 1.0)
+
+
+def light_vertices(attr, towards_eye, two_sided) -> np.ndarray:
+    """(V, 3) lit colour per vertex from ``vertex_attributes`` columns (eq. 10.13)."""
+    out = np.empty((len(attr), 3), np.float32)
+    _light_vertices(np.ascontiguousarray(attr), np.asarray(towards_eye, np.float64),
+                    two_sided, out)
+    return out
 
 
 def _vertex_normals_from_faces(scene) -> np.ndarray:

@@ -1,0 +1,30 @@
+"""Shared test options and fixtures."""
+import os
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import settings
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+# a longer fuzzing campaign: HYPOTHESIS_PROFILE=long pytest ...
+settings.register_profile("default", deadline=None)
+settings.register_profile("long", deadline=None, max_examples=5000)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_MODELS = ROOT.parent / "shared" / "models"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--golden-update", action="store_true",
+                     help="rewrite the golden images from the current renderer")
+
+
+@pytest.fixture(scope="session")
+def models() -> Path:
+    """The third-party test models (shared/models beside the checkout)."""
+    if not SHARED_MODELS.is_dir():
+        pytest.fail(f"third-party models not found at {SHARED_MODELS}")
+    return SHARED_MODELS
