@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .jit import kernel
+from .jit import kernel, parallel_kernel, prange
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,10 @@ class Polys:
         Vertices are shared, not copied.
         """
         keep = np.asarray(keep)
-        idx = np.flatnonzero(keep) if keep.dtype == bool else keep.astype(np.int64)
+        if keep.dtype == bool:
+            start, vert = compact_csr(self.start, self.vert, keep)
+            return self.replace(start=start, vert=vert, face=self.face[keep])
+        idx = keep.astype(np.int64)
         start, vert = select_csr(self.start, self.vert, idx)
         return self.replace(start=start, vert=vert, face=self.face[idx])
 
@@ -110,4 +113,26 @@ def select_csr(start: np.ndarray, vert: np.ndarray, idx: np.ndarray):
     out_start = np.empty(len(idx) + 1, np.int64)
     out_vert = np.empty(total, np.int64)
     _gather(start, vert, idx, out_start, out_vert)
+    return out_start, out_vert
+
+
+@parallel_kernel
+def _compact(start, vert, keep, new_index, out_start, out_vert):
+    for f in prange(len(keep)):
+        if keep[f]:
+            j = new_index[f]
+            o = out_start[j]
+            for k in range(start[f], start[f + 1]):
+                out_vert[o + k - start[f]] = vert[k]
+
+
+def compact_csr(start: np.ndarray, vert: np.ndarray, keep: np.ndarray):
+    """CSR arrays of the polygons where ``keep`` is True, order kept (parallel copy)."""
+    sizes = np.diff(start)
+    sizes = np.where(keep, sizes, 0)
+    out_start = np.zeros(int(np.count_nonzero(keep)) + 1, np.int64)
+    np.cumsum(sizes[keep], out=out_start[1:])
+    new_index = np.cumsum(keep) - 1
+    out_vert = np.empty(int(out_start[-1]), np.int64)
+    _compact(start, vert, keep, new_index, out_start, out_vert)
     return out_start, out_vert

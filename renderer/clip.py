@@ -151,11 +151,16 @@ def outcodes(polys: Polys, mask: int = ALL) -> np.ndarray:
     return out
 
 
-def clip(polys: Polys, mask: int = ALL) -> tuple[Polys, dict]:
-    """Clip a clip-space batch against the planes in ``mask``; returns the batch and counts."""
+def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None
+         ) -> tuple[Polys, dict]:
+    """Clip a clip-space batch against the planes in ``mask``; returns the batch and counts.
+
+    ``codes`` are the vertices' outcodes for ``mask`` when already known (``transform``).
+    """
     assert polys.space == "clip", polys.space
     F = polys.n_faces
-    codes = outcodes(polys, mask)
+    if codes is None:
+        codes = outcodes(polys, mask)
     c_and = np.empty(F, np.int32)
     c_or = np.empty(F, np.int32)
     _classify(codes, polys.start, polys.vert, c_and, c_or)

@@ -89,6 +89,9 @@ def fan_triangles(start: np.ndarray, vert: np.ndarray):
     Returns (T, 3) int64 vertex indices and (T,) int64 index of the polygon of each triangle.
     """
     n_tri = int(len(vert) - 2 * (len(start) - 1))
+    if n_tri == len(start) - 1:
+        # triangles only: the vertex list already is the triangle list
+        return vert.reshape(-1, 3), np.arange(n_tri, dtype=np.int64)
     tri = np.empty((max(n_tri, 0), 3), np.int64)
     poly = np.empty(max(n_tri, 0), np.int64)
     _fan(start, vert, tri, poly)

@@ -16,7 +16,7 @@ import numpy as np
 from . import batch as batch_mod
 from . import clip as clip_mod
 from . import cull as cull_mod
-from . import project, raster, shade
+from . import project, raster, shade, transform
 from .errors import RenderError
 from .geometry import fan_triangles, used_bounds
 from .view import ViewModel, resolve, standard_view
@@ -121,34 +121,46 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     two_sided = not cull_back
 
     # ---- world: per-vertex attributes that must survive clipping and splitting
-    polys = batch_mod.from_scene(scene)
+    attr, attr_names = np.zeros((scene.n_vertices, 0)), ()
     if shading == "gouraud":
-        attr, names = shade.vertex_attributes(scene)
-        polys = polys.replace(attr=attr, attr_names=names)
+        attr, attr_names = shade.vertex_attributes(scene)
     stats["triangles_in"] = scene.n_triangles()
     stats["polygons_in"] = scene.n_faces
     clip_front = options.clip in ("front", "both")
     clip_back = options.clip in ("back", "both")
     viewing = resolve(vm, scene.bounds(), clip_front=clip_front, clip_back=clip_back)
+    visible_parts = _parts_in_view(scene, viewing.clip_from_world, stats)
     timer.lap("prepare")
 
     # ---- BSP: the tree is built once per scene in world space and traversed from the eye;
     # the order survives clipping and culling, which keep the polygons' sequence
     depth_test = options.hsr == "zbuffer"
     if options.hsr == "bsp":
-        polys, stats["bsp"] = bsp_order(scene, polys, vm, options.seed)
+        world = batch_mod.from_scene(scene).replace(attr=attr, attr_names=attr_names)
+        world, stats["bsp"] = bsp_order(scene, world, vm, options.seed)
+        if visible_parts is not None:
+            world = world.select(visible_parts[world.face])
         timer.lap("hsr")
 
-    # ---- hierarchical culling of parts by bounding box, then world -> clip
-    polys = _cull_parts(scene, polys, viewing.clip_from_world, stats)
-    polys = _transform(polys, viewing.clip_from_world)
-    timer.lap("view")
-
-    # ---- clip: near/front/back planes now; side planes with the window when it is literal
+    # ---- world -> clip, with outcodes for near/front/back planes, and the side planes
+    # when the window is mapped literally (a fitted frame holds the whole picture)
     mask = clip_mod.NEAR | clip_mod.FAR
     if options.frame == "window":
         mask |= clip_mod.SIDES
-    polys, cstats = clip_mod.clip(polys, mask)
+    if options.hsr == "bsp":
+        polys, codes = transform.to_clip(world, viewing.clip_from_world, mask)
+    else:
+        start, vert, face = scene.poly_start, scene.poly_vert, None
+        if visible_parts is not None:
+            face = np.flatnonzero(visible_parts)
+            start, vert = batch_mod.select_csr(start, vert, face)
+        polys, codes = transform.to_clip(
+            scene.positions, viewing.clip_from_world, mask, start=start, vert=vert,
+            face=face if face is not None else np.arange(scene.n_faces, dtype=np.int64),
+            attr=attr, attr_names=attr_names)
+    timer.lap("view")
+
+    polys, cstats = clip_mod.clip(polys, mask, codes)
     cstats["triangles_out"] = polys.n_triangles()
     stats["clip"] = cstats
     timer.lap("clip")
@@ -173,24 +185,30 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     else:
         ws = project.fit_workstation(used_bounds(polys.xyzw, polys.vert)[:, :2], W, H,
                                      options.margin)
-    polys = project.to_device(polys, ws)
     tri, tri_poly = fan_triangles(polys.start, polys.vert)
     stats["triangles_raster"] = len(tri)
     timer.lap("device")
 
+    # the workstation transformation is applied while snapping vertices to the pixel grid
     frame = raster.rasterize(polys.xyzw, tri, W, H, depth_test=depth_test,
-                             depth_bits=options.depth_bits, want_bary=shading == "gouraud")
+                             depth_bits=options.depth_bits, want_bary=shading == "gouraud",
+                             workstation=ws)
     timer.lap("raster")
 
-    tri_face = polys.face[tri_poly]
     background = np.asarray(options.background, np.float32)
     if shading == "gouraud":
         lit = shade.light_vertices(polys.attr, towards_eye, two_sided)
-        picture = shade.resolve_gouraud(frame.tri_id, frame.bary, tri, lit, background)
+        rgba = shade.to_rgba8(shade.resolve_gouraud(frame.tri_id, frame.bary, tri, lit,
+                                                    background), ssaa)
     else:
-        face_rgb = shade.face_lighting(scene, towards_eye, two_sided)
-        picture = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
-    rgba = shade.to_rgba8(picture, ssaa)
+        # light only the polygons that are left, one colour each
+        poly_rgb = shade.face_lighting(scene, towards_eye, two_sided, faces=polys.face)
+        if ssaa == 1:
+            rgba = shade.resolve_flat8(frame.tri_id, tri_poly, poly_rgb, background)
+        else:
+            rgba = shade.to_rgba8(shade.resolve_flat(frame.tri_id, tri_poly, poly_rgb,
+                                                     background), ssaa)
+    tri_face = polys.face[tri_poly]
     timer.lap("shade")
 
     stats["seconds"]["total"] = sum(v for k, v in stats["seconds"].items())
@@ -218,31 +236,32 @@ def bsp_order(scene, polys, vm: ViewModel, seed: int):
     return ordered, dict(tree.stats)
 
 
-def _transform(polys, clip_from_world):
-    xyzw = polys.xyzw @ clip_from_world.T
-    return polys.replace(xyzw=np.ascontiguousarray(xyzw), space="clip")
-
-
-def _cull_parts(scene, polys, clip_from_world, stats):
-    """Drop whole parts whose bounding box lies outside the near or far plane (§10.3.2)."""
+def _parts_in_view(scene, clip_from_world, stats):
+    """(F,) bool of faces whose part's bounding box is not wholly beyond the near or far
+    plane, or None when no part is culled (hierarchical culling, §10.3.2)."""
     ps = scene.part_start
+    stats["parts_culled"] = 0
     if ps is None or len(ps) <= 2:
-        stats["parts_culled"] = 0
-        return polys
-    keep = np.ones(scene.n_faces, bool)
-    dropped = 0
-    for p in range(len(ps) - 1):
-        f0, f1 = ps[p], ps[p + 1]
-        if f1 <= f0:
-            continue
-        v = scene.poly_vert[scene.poly_start[f0]:scene.poly_start[f1]]
-        pts = scene.positions[v]
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                            for z in (lo[2], hi[2])]) @ clip_from_world.T
-        d = corners @ clip_mod.PLANES[4:].T  # far, near
-        if np.any(np.all(d < 0, axis=0)):
-            keep[f0:f1] = False
-            dropped += 1
-    stats["parts_culled"] = dropped
-    return polys.select(keep) if dropped else polys
+        return None
+    boxes = part_boxes(scene)
+    corners = np.array([[i & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], float)
+    pts = boxes[:, 0, None, :] + corners[None] * (boxes[:, 1] - boxes[:, 0])[:, None, :]
+    h = np.concatenate([pts, np.ones(pts.shape[:2] + (1,))], axis=2) @ clip_from_world.T
+    d = h @ clip_mod.PLANES[4:].T  # (P, 8, 2): far, near
+    out = np.any(np.all(d < 0, axis=1), axis=1)
+    if not out.any():
+        return None
+    stats["parts_culled"] = int(out.sum())
+    return np.repeat(~out, np.diff(ps))
+
+
+def part_boxes(scene) -> np.ndarray:
+    """(P, 2, 3) bounding box of each part's vertices (kept with the scene)."""
+    if "part_boxes" not in scene.cache:
+        ps = scene.part_start
+        boxes = np.zeros((len(ps) - 1, 2, 3))
+        for p in range(len(ps) - 1):  # one step per scene-graph node, not per polygon
+            v = scene.poly_vert[scene.poly_start[ps[p]]:scene.poly_start[ps[p + 1]]]
+            boxes[p] = used_bounds(scene.positions, v)
+        scene.cache["part_boxes"] = boxes
+    return scene.cache["part_boxes"]

@@ -49,10 +49,11 @@ class Frame:
 
 
 @parallel_kernel
-def _snap(xyzw, fx, fy):
+def _snap(xyzw, sx, sy, ox, oy, fx, fy):
+    """Device coordinates (x_dev = ox + sx x, y_dev = oy - sy y) on the fixed-point grid."""
     for i in prange(len(xyzw)):
-        x = min(max(xyzw[i, 0], -GUARD), GUARD)
-        y = min(max(xyzw[i, 1], -GUARD), GUARD)
+        x = min(max(ox + sx * xyzw[i, 0], -GUARD), GUARD)
+        y = min(max(oy - sy * xyzw[i, 1], -GUARD), GUARD)
         fx[i] = np.int64(np.round(x * ONE))
         fy[i] = np.int64(np.round(y * ONE))
 
@@ -192,10 +193,12 @@ def _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbu
 
 def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
               depth_test: bool = True, depth_bits: int = 32, want_bary: bool = False,
-              threads: int | None = None) -> Frame:
-    """Scan-convert device-space triangles into a visibility buffer.
+              threads: int | None = None, workstation=None) -> Frame:
+    """Scan-convert triangles into a visibility buffer.
 
-    xyzw : (V, 4) float64 device coordinates: pixel x, pixel y (rows down), NPC depth, clip w.
+    xyzw : (V, 4) float64 device coordinates: pixel x, pixel y (rows down), NPC depth, clip
+        w; or NPC coordinates when ``workstation`` (a ``project.Workstation``) is given, which
+        then maps x and y to pixels on the way.
     tri : (T, 3) int64 vertex indices, in drawing order (matters without the depth test).
     """
     if depth_bits not in (24, 32):
@@ -204,7 +207,11 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     fx = np.empty(V, np.int64)
     fy = np.empty(V, np.int64)
     xyzw = np.ascontiguousarray(xyzw, dtype=np.float64)
-    _snap(xyzw, fx, fy)
+    if workstation is None:
+        _snap(xyzw, 1.0, -1.0, 0.0, 0.0, fx, fy)
+    else:
+        ws = workstation
+        _snap(xyzw, ws.scale_x, ws.scale_y, ws.offset_x, ws.offset_y, fx, fy)
     z = np.ascontiguousarray(xyzw[:, 2])
     w = np.ascontiguousarray(xyzw[:, 3])
     int_depth = depth_bits == 24

@@ -44,12 +44,33 @@ def material_table(scene):
             np.array([m.emissive for m in mats], np.float64).reshape(-1, 3))
 
 
-def face_lighting(scene, towards_eye: np.ndarray, two_sided: bool) -> np.ndarray:
-    """(F, 3) float32 flat colour of each scene face under the headlight."""
+@parallel_kernel
+def _face_lighting_of(faces, normals, face_material, diffuse, ambient, emissive, light,
+                      two_sided, out):
+    for i in prange(len(faces)):
+        f = faces[i]
+        m = face_material[f]
+        cos = normals[f, 0] * light[0] + normals[f, 1] * light[1] + normals[f, 2] * light[2]
+        lam = abs(cos) if two_sided else max(cos, 0.0)
+        for c in range(3):
+            v = emissive[m, c] + diffuse[m, c] * (ambient[m] + lam)
+            out[i, c] = min(max(v, 0.0), 1.0)
+
+
+def face_lighting(scene, towards_eye: np.ndarray, two_sided: bool,
+                  faces: np.ndarray | None = None) -> np.ndarray:
+    """(F, 3) float32 flat colour under the headlight of each scene face, or of the faces
+    listed in ``faces`` (one row each, in that order)."""
     diffuse, ambient, emissive = material_table(scene)
-    out = np.empty((scene.n_faces, 3), np.float32)
-    _face_lighting(scene.unit_normals(), scene.face_material, diffuse, ambient, emissive,
-                   np.asarray(towards_eye, np.float64), two_sided, out)
+    light = np.asarray(towards_eye, np.float64)
+    if faces is None:
+        out = np.empty((scene.n_faces, 3), np.float32)
+        _face_lighting(scene.unit_normals(), scene.face_material, diffuse, ambient, emissive,
+                       light, two_sided, out)
+        return out
+    out = np.empty((len(faces), 3), np.float32)
+    _face_lighting_of(np.ascontiguousarray(faces, np.int64), scene.unit_normals(),
+                      scene.face_material, diffuse, ambient, emissive, light, two_sided, out)
     return out
 
 
@@ -138,6 +159,28 @@ def _resolve_gouraud(ids, bary, tri_vert, vertex_rgb, background, out):
                     out[y, x, c] = (b0 * vertex_rgb[i0, c] + b1 * vertex_rgb[i1, c]
                                     + b2 * vertex_rgb[i2, c])
                 out[y, x, 3] = 1.0
+
+
+@parallel_kernel
+def _resolve_flat8(ids, tri_face, face_rgb, background, out):
+    """The flat picture straight to 8 bits (no supersampling to average)."""
+    H, W = ids.shape
+    for y in prange(H):
+        for x in range(W):
+            t = ids[y, x]
+            for c in range(4):
+                v = background[c] if t < 0 else (face_rgb[tri_face[t], c] if c < 3 else 1.0)
+                v = v * 255.0 + 0.5
+                out[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+
+
+def resolve_flat8(ids, tri_face, face_rgb, background) -> np.ndarray:
+    """(H, W, 4) uint8 picture: each pixel takes its face's colour."""
+    out = np.empty(ids.shape + (4,), np.uint8)
+    _resolve_flat8(ids, np.ascontiguousarray(tri_face, dtype=np.int64),
+                   np.ascontiguousarray(face_rgb, dtype=np.float32),
+                   np.asarray(background, np.float32), out)
+    return out
 
 
 def resolve_flat(ids, tri_face, face_rgb, background) -> np.ndarray:
