@@ -1,0 +1,130 @@
+"""What ``render info SCENE`` reports: counts, bounds, materials, topology."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def edge_topology(scene) -> dict:
+    """Edge counts after merging vertices at the same place (glTF splits them per face).
+
+    Returns a dict with ``edges`` (distinct undirected edges), ``boundary`` (used by one
+    face), ``non_manifold`` (used by three or more faces) and ``misoriented`` (shared by two
+    faces that run it in the same direction).
+    """
+    from .geometry import merge_coincident
+
+    vid = merge_coincident(scene.positions)[scene.poly_vert]
+    start = scene.poly_start
+    nxt = np.arange(1, len(vid) + 1)
+    nxt[start[1:] - 1] = start[:-1]
+    a, b = vid, vid[nxt]
+    keep = a != b
+    a, b = a[keep], b[keep]
+    n = int(vid.max()) + 1 if len(vid) else 1
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * n + hi
+    uniq, inv, count = np.unique(key, return_inverse=True, return_counts=True)
+    forward = np.bincount(inv.reshape(-1), weights=(a < b), minlength=len(uniq))
+    pair = count == 2
+    misoriented = pair & (forward != 1)
+    return {"edges": int(len(uniq)), "boundary": int(np.sum(count == 1)),
+            "non_manifold": int(np.sum(count > 2)), "misoriented": int(np.sum(misoriented))}
+
+
+def scene_info(scene) -> dict:
+    """A plain dict (JSON-serialisable) describing a Scene.
+
+    Keys: name, vertices, faces, triangles, polygons ({vertex count: faces}), parts
+    ([{name, faces}]), bounds ({min, max, size} lists of 3 floats), materials ([{name,
+    diffuse, transparency, texture: [w, h] or None}]), vertex_colors, vertex_normals, uv
+    (bools), closed (closed and consistently oriented, so back faces may be culled),
+    topology (see :func:`edge_topology`), lights (count) and notes (list of str).
+    """
+    sizes = scene.face_sizes
+    counts = np.bincount(sizes)
+    polygons = {int(k): int(c) for k, c in enumerate(counts) if c}
+    parts = []
+    ps = scene.part_start
+    for k, name in enumerate(scene.part_names):
+        parts.append({"name": name, "faces": int(ps[k + 1] - ps[k])})
+    lo, hi = scene.bounds()
+    used = np.bincount(scene.face_material, minlength=len(scene.materials))
+    materials = []
+    for k, m in enumerate(scene.materials):
+        tex = m.texture
+        materials.append({
+            "name": m.name,
+            "diffuse": [round(float(c), 4) for c in m.diffuse],
+            "transparency": round(float(m.transparency), 4),
+            "texture": None if tex is None else [int(tex.shape[1]), int(tex.shape[0])],
+            "faces": int(used[k]),
+        })
+    return {
+        "name": scene.name,
+        "vertices": int(scene.n_vertices),
+        "faces": int(scene.n_faces),
+        "triangles": int(scene.n_triangles()),
+        "polygons": polygons,
+        "parts": parts,
+        "bounds": {"min": [float(x) for x in lo], "max": [float(x) for x in hi],
+                   "size": [float(x) for x in hi - lo]},
+        "materials": materials,
+        "vertex_colors": scene.vertex_colors is not None,
+        "vertex_normals": scene.vertex_normals is not None,
+        "uv": scene.uv is not None,
+        "closed": bool(scene.closed),
+        "topology": edge_topology(scene),
+        "lights": len(scene.lights),
+        "notes": list(scene.notes),
+    }
+
+
+def _g(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def format_info(info: dict) -> str:
+    """Readable text of :func:`scene_info`'s dict, one fact per line."""
+    yes = {True: "yes", False: "no"}
+    poly = ", ".join(f"{c:,} {_polygon_word(k)}" for k, c in sorted(info["polygons"].items()))
+    b = info["bounds"]
+    topo = info["topology"]
+    lines = [
+        f"scene      {info['name']}",
+        f"vertices   {info['vertices']:,}",
+        f"faces      {info['faces']:,} ({poly})",
+        f"triangles  {info['triangles']:,} after fanning",
+        f"bounds     min ({', '.join(map(_g, b['min']))})  max ({', '.join(map(_g, b['max']))})",
+        f"size       {' x '.join(map(_g, b['size']))}",
+        f"per vertex colours {yes[info['vertex_colors']]}, normals {yes[info['vertex_normals']]}, "
+        f"texture coordinates {yes[info['uv']]}",
+        f"closed and consistently oriented: {yes[info['closed']]}"
+        + ("" if info["closed"] else
+           f" ({topo['boundary']:,} boundary, {topo['non_manifold']:,} non-manifold, "
+           f"{topo['misoriented']:,} misoriented edges)"),
+    ]
+    if info.get("lights"):
+        lines.append(f"lights     {info['lights']}")
+    lines.append(f"parts      {len(info['parts'])}")
+    for p in info["parts"][:20]:
+        lines.append(f"  {p['name']}: {p['faces']:,} faces")
+    if len(info["parts"]) > 20:
+        lines.append(f"  ... and {len(info['parts']) - 20} more")
+    lines.append(f"materials  {len(info['materials'])}")
+    for m in info["materials"][:20]:
+        extra = ""
+        if m["texture"]:
+            extra += f", texture {m['texture'][0]}x{m['texture'][1]}"
+        if m["transparency"]:
+            extra += f", transparency {m['transparency']:g}"
+        lines.append(f"  {m['name']}: diffuse ({', '.join(f'{c:g}' for c in m['diffuse'])})"
+                     f"{extra}, {m['faces']:,} faces")
+    if len(info["materials"]) > 20:
+        lines.append(f"  ... and {len(info['materials']) - 20} more")
+    for note in info["notes"]:
+        lines.append(f"note: {note}")
+    return "\n".join(lines)
+
+
+def _polygon_word(k: int) -> str:
+    return {3: "triangles", 4: "quads"}.get(k, f"{k}-gons")

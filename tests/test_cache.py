@@ -1,0 +1,84 @@
+"""Cold start: compiled kernels are cached, also when the package folder is read-only and
+when several renders start at once (SPEC §10, `make -j`)."""
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+# the installed layout: the checkout's folders under the one namespace (pyproject.toml)
+LAYOUT = {"cli": "vrender/cli", "renderer": "vrender/renderer", "scenes": "vrender/scenes"}
+
+
+def install_copy(dest: Path) -> Path:
+    """Lay the package out as a wheel would, without any compiled-kernel cache."""
+    for src, rel in LAYOUT.items():
+        shutil.copytree(ROOT / src, dest / rel,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    return dest
+
+
+def render_cmd(site: Path, *args):
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); from vrender.cli.main import main; "
+            "sys.exit(main(sys.argv[2:]))")
+    return [sys.executable, "-c", code, str(site), *args]
+
+
+def read_only(cmd, site: Path):
+    """Run cmd with ``site`` read-only: permissions for an ordinary user; root, who may
+    write anywhere, gets a read-only bind mount in a private mount namespace."""
+    if os.geteuid() != 0:
+        for dirpath, _, _ in os.walk(site):
+            os.chmod(dirpath, 0o555)
+        return cmd
+    script = 'mount --bind "$0" "$0" && mount -o remount,bind,ro "$0" && exec "$@"'
+    return ["unshare", "-m", "sh", "-c", script, str(site), *cmd]
+
+
+@pytest.mark.slow
+def test_read_only_install_falls_back_to_a_user_cache(tmp_path):
+    site = install_copy(tmp_path / "site")
+    home = tmp_path / "home"
+    work = tmp_path / "work"
+    home.mkdir()
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"))
+    times = []
+    for name in ("first.png", "second.png"):
+        cmd = read_only(render_cmd(site, "house", "-o", str(work / name), "--size", "64x48"),
+                        site)
+        t = time.perf_counter()
+        p = subprocess.run(cmd, env=env, cwd=work, capture_output=True, timeout=900)
+        times.append(time.perf_counter() - t)
+        assert p.returncode == 0, p.stderr.decode()
+    assert not list(site.rglob("*.nbi")), "the read-only package folder was written to"
+    cached = list((home / ".cache").rglob("*.nbi"))
+    assert cached, "no kernel cache was written under the user's cache folder"
+    assert (work / "first.png").read_bytes() == (work / "second.png").read_bytes()
+    # the second start loads instead of compiling
+    assert times[1] < times[0] / 2, times
+
+
+@pytest.mark.slow
+def test_renders_started_together_on_a_cold_cache_all_succeed_alike(tmp_path):
+    site = install_copy(tmp_path / "site")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    n = 4
+    procs = [subprocess.Popen(render_cmd(site, "house", "--view", "trimetric", "-o",
+                                         str(tmp_path / f"out{i}.png"), "--size", "96x72"),
+                              env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+             for i in range(n)]
+    for p in procs:
+        _, err = p.communicate(timeout=900)
+        assert p.returncode == 0, err.decode()
+    alone = subprocess.run(render_cmd(site, "house", "--view", "trimetric", "-o",
+                                      str(tmp_path / "alone.png"), "--size", "96x72"),
+                           env=env, capture_output=True, timeout=900)
+    assert alone.returncode == 0
+    reference = (tmp_path / "alone.png").read_bytes()
+    assert all((tmp_path / f"out{i}.png").read_bytes() == reference for i in range(n))
