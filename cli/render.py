@@ -107,7 +107,8 @@ def print_stats(s: dict):
         lines.append(f"  {stage:<14s} {sec * 1e3:10.2f} ms")
     clip, cull = s.get("clip", {}), s.get("cull", {})
     lines.append(f"  triangles in {s['triangles_in']}, after clipping "
-                 f"{_tri_after(s)}, rasterised {s['triangles_raster']}")
+                 f"{_tri_after(s)}, after culling and hidden-surface removal (rasterised) "
+                 f"{s['triangles_raster']}")
     lines.append(f"  polygons in {s['polygons_in']}; parts culled {s.get('parts_culled', 0)}; "
                  f"clipping: {clip.get('outside', 0)} outside, {clip.get('clipped', 0)} cut; "
                  f"back faces culled {cull.get('culled', 0)}"

@@ -129,7 +129,12 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     clip_front = options.clip in ("front", "both")
     clip_back = options.clip in ("back", "both")
     viewing = resolve(vm, scene.bounds(), clip_front=clip_front, clip_back=clip_back)
-    visible_parts = _parts_in_view(scene, viewing.clip_from_world, stats)
+    # near/front/back planes always; the side planes when the window is mapped literally
+    # (a fitted frame holds the whole picture)
+    mask = clip_mod.NEAR | clip_mod.FAR
+    if options.frame == "window":
+        mask |= clip_mod.SIDES
+    visible_parts = _parts_in_view(scene, viewing.clip_from_world, mask, stats)
     timer.lap("prepare")
 
     # ---- BSP: the tree is built once per scene in world space and traversed from the eye;
@@ -142,11 +147,7 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
             world = world.select(visible_parts[world.face])
         timer.lap("hsr")
 
-    # ---- world -> clip, with outcodes for near/front/back planes, and the side planes
-    # when the window is mapped literally (a fitted frame holds the whole picture)
-    mask = clip_mod.NEAR | clip_mod.FAR
-    if options.frame == "window":
-        mask |= clip_mod.SIDES
+    # ---- world -> clip, with the outcodes of the vertices for the clipping planes
     if options.hsr == "bsp":
         polys, codes = transform.to_clip(world, viewing.clip_from_world, mask)
     else:
@@ -236,9 +237,10 @@ def bsp_order(scene, polys, vm: ViewModel, seed: int):
     return ordered, dict(tree.stats)
 
 
-def _parts_in_view(scene, clip_from_world, stats):
-    """(F,) bool of faces whose part's bounding box is not wholly beyond the near or far
-    plane, or None when no part is culled (hierarchical culling, §10.3.2)."""
+def _parts_in_view(scene, clip_from_world, mask, stats):
+    """(F,) bool of faces whose part's bounding box is not wholly outside one of the
+    clipping planes in ``mask``, or None when no part is culled (hierarchical culling,
+    §10.3.2)."""
     ps = scene.part_start
     stats["parts_culled"] = 0
     if ps is None or len(ps) <= 2:
@@ -247,7 +249,8 @@ def _parts_in_view(scene, clip_from_world, stats):
     corners = np.array([[i & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], float)
     pts = boxes[:, 0, None, :] + corners[None] * (boxes[:, 1] - boxes[:, 0])[:, None, :]
     h = np.concatenate([pts, np.ones(pts.shape[:2] + (1,))], axis=2) @ clip_from_world.T
-    d = h @ clip_mod.PLANES[4:].T  # (P, 8, 2): far, near
+    planes = clip_mod.PLANES[[p for p in range(6) if mask & (1 << p)]]
+    d = h @ planes.T  # (P, 8, planes)
     out = np.any(np.all(d < 0, axis=1), axis=1)
     if not out.any():
         return None

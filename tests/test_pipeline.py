@@ -174,3 +174,14 @@ def test_custom_parallel_view_model():
     r = render(cube_scene(), RenderOptions(view=vm, size=(100, 100)))
     ys, xs = np.nonzero(mask_of(r))
     assert xs.max() - xs.min() == pytest.approx(ys.max() - ys.min(), abs=1)
+
+
+def test_parts_wholly_outside_the_window_are_culled_before_clipping():
+    scene = coloured_boxes(((-0.5, -0.5, -0.1), (0.5, 0.5, 0.1), BLUE),
+                           ((5, 5, -0.1), (6, 6, 0.1), RED))
+    parts = scene.replace(part_start=np.array([0, 6, 12]), part_names=("in", "out"))
+    r = render(parts, RenderOptions(view="orthoz", size=(100, 100), frame="window"))
+    assert r.stats["parts_culled"] == 1
+    assert r.stats["clip"]["polygons_in"] == 6
+    fitted = render(parts, RenderOptions(view="orthoz", size=(100, 100)))
+    assert fitted.stats["parts_culled"] == 0
