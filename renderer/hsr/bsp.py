@@ -1,0 +1,400 @@
+"""Binary space partition of a world-space batch, and its traversals (§10.3.5).
+
+The tree is built once per scene in world coordinates and reused for every view (scene
+coherence): only the traversal depends on the eye.
+
+Construction. The root of every subtree is the plane of one of ``candidates`` polygons drawn
+at random from the subtree's list (4-8 in the book), the one minimising
+``split_weight * splits + |above - below|``: few new polygons, and halves of similar size.
+When the list is long the candidates are scored on a random sample of it, so choosing a root
+costs O(candidates * sample) rather than O(candidates * n). Polygons spanning the plane are
+split (attributes interpolated along the cut edges, face ids kept); polygons lying in it
+(within ``eps``) are stored at the node. Randomness comes from a splitmix64 stream seeded by a
+``numpy.random.Generator``, so the same seed gives the same tree.
+
+Everything is iterative over flat arrays: the lists of the pending subtrees live in one
+buffer used as a stack (the list being split is always the last one in it, so its children
+overwrite it), which keeps memory linear even for a convex polyhedron, whose tree is a chain
+of depth n.
+
+Storage. ``node_plane`` (n, 4) unit planes a x + b y + c z + d = 0, ``node_child`` (n, 2)
+child indices below / above (-1 for none), ``node_start`` (n + 1,) CSR of each node's
+coplanar polygons, which are stored in node order in ``polys``.
+
+Traversal (Scripts 10.3.8 and 10.3.9). The eye is a homogeneous point (x, y, z, w), so the
+side of a plane is the sign of ``plane . eye`` both for a centre of projection (w = 1) and for
+the point at infinity of a parallel projection (w = 0, the direction towards the viewer).
+Back-to-front visits the subtree on the far side, the node, then the near side; front-to-back
+is its exact reverse (also inside a node).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..batch import Polys
+from ..jit import kernel
+from .depthsort import _attr2d, _grow_f2, _grow_i1, _plane_box, _sides, _split
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31 = np.uint64(30), np.uint64(27), np.uint64(31)
+
+# classification of a polygon against a node's plane
+_ON, _ABOVE, _BELOW, _SPAN = 0, 1, 2, 3
+
+
+@kernel
+def _rand_below(rng, n):
+    """A splitmix64 draw reduced to [0, n)."""
+    rng[0] += _GOLDEN
+    z = rng[0]
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    z = z ^ (z >> _S31)
+    return np.int64(z % np.uint64(n))
+
+
+@kernel
+def _classify(X, S, PV, f, plane, eps):
+    pos, neg = _sides(X, S, PV, f, plane[0], plane[1], plane[2], plane[3], eps)
+    if pos and neg:
+        return _SPAN
+    if pos:
+        return _ABOVE
+    if neg:
+        return _BELOW
+    return _ON
+
+
+@kernel
+def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap):
+    """Build the tree; returns the grown polygon arrays, the node arrays and the counters."""
+    n0 = len(S) - 1
+    K = A.shape[1]
+    nv = X.shape[0]
+    npoly = n0
+    cap = 2 * n0 + 16
+    Xg = np.empty((nv + 2 * n0 + 16, 4))
+    Xg[:nv] = X
+    Ag = np.empty((nv + 2 * n0 + 16, K))
+    Ag[:nv] = A
+    Sg = np.empty(cap + 1, np.int64)
+    Sg[:n0 + 1] = S
+    PVg = np.empty(len(PV) + 4 * n0 + 16, np.int64)
+    PVg[:len(PV)] = PV
+    Fg = np.empty(cap, np.int64)
+    Fg[:n0] = FACE
+    PB = np.empty((cap, 10))
+    for f in range(n0):
+        _plane_box(Xg, Sg, PVg, f, PB[f])
+
+    rng = np.empty(1, np.uint64)
+    rng[0] = np.uint64(seed)
+    ids = np.empty(2 * n0 + 16, np.int64)
+    m = 0
+    for f in range(n0):
+        if keep[f]:
+            ids[m] = f
+            m += 1
+    code = np.empty(m + 16, np.int64)
+    sample = np.empty(sample_cap, np.int64)
+    dist = np.empty(8)
+    cut = np.empty(8, np.int64)
+    # pending subtrees: offset and length of their list in ids, parent node, side, depth
+    w_off = np.empty(64, np.int64)
+    w_cnt = np.empty(64, np.int64)
+    w_par = np.empty(64, np.int64)
+    w_side = np.empty(64, np.int64)
+    w_dep = np.empty(64, np.int64)
+    wn = 0
+    if m > 0:
+        w_off[0], w_cnt[0], w_par[0], w_side[0], w_dep[0] = 0, m, -1, 0, 1
+        wn = 1
+    node_plane = np.empty((64, 4))
+    node_child = np.empty(128, np.int64)
+    node_start = np.zeros(65, np.int64)
+    node_poly = np.empty(m + 16, np.int64)
+    nn = 0
+    splits = 0
+    max_depth = 0
+
+    while wn > 0:
+        wn -= 1
+        off, cnt, parent, side, depth = w_off[wn], w_cnt[wn], w_par[wn], w_side[wn], w_dep[wn]
+
+        # the root: the best of n_cand distinct random polygons of the list
+        best = 0
+        if cnt > 1:
+            nc = min(n_cand, cnt)
+            for c in range(nc):
+                j = c + _rand_below(rng, cnt - c)
+                ids[off + c], ids[off + j] = ids[off + j], ids[off + c]
+            n_sample = min(cnt, sample_cap)
+            if n_sample < cnt:
+                for k in range(n_sample):
+                    sample[k] = ids[off + _rand_below(rng, cnt)]
+            best_cost = np.inf
+            for c in range(nc):
+                r = ids[off + c]
+                above = below = spans = 0
+                for k in range(n_sample):
+                    # the whole list when short, else a random sample (the same for all)
+                    q = ids[off + k] if n_sample == cnt else sample[k]
+                    if q == r:
+                        continue
+                    cls = _classify(Xg, Sg, PVg, q, PB[r], eps)
+                    if cls == _ABOVE:
+                        above += 1
+                    elif cls == _BELOW:
+                        below += 1
+                    elif cls == _SPAN:
+                        spans += 1
+                        above += 1
+                        below += 1
+                cost = split_weight * spans + abs(above - below)
+                if cost < best_cost:
+                    best_cost = cost
+                    best = c
+        root = ids[off + best]
+
+        node = nn
+        nn += 1
+        if nn > node_plane.shape[0]:
+            node_plane = _grow_f2(node_plane, nn)
+            node_child = _grow_i1(node_child, 2 * node_plane.shape[0])
+            node_start = _grow_i1(node_start, node_plane.shape[0] + 1)
+        for k in range(4):
+            node_plane[node, k] = PB[root, k]
+        node_child[2 * node] = -1
+        node_child[2 * node + 1] = -1
+        if parent >= 0:
+            node_child[2 * parent + side] = node
+        max_depth = max(max_depth, depth)
+
+        # classify the list against the root's plane
+        code = _grow_i1(code, cnt)
+        n_on = n_above = n_below = n_span = 0
+        span_verts = 0
+        for k in range(cnt):
+            q = ids[off + k]
+            cls = _ON if q == root else _classify(Xg, Sg, PVg, q, PB[root], eps)
+            code[k] = cls
+            if cls == _ON:
+                n_on += 1
+            elif cls == _ABOVE:
+                n_above += 1
+            elif cls == _BELOW:
+                n_below += 1
+            else:
+                n_span += 1
+                span_verts += Sg[q + 1] - Sg[q]
+
+        # room for the pieces of the spanning polygons
+        Xg = _grow_f2(Xg, nv + span_verts + 2 * n_span)
+        Ag = _grow_f2(Ag, nv + span_verts + 2 * n_span)
+        Sg = _grow_i1(Sg, npoly + 2 * n_span + 1)
+        PVg = _grow_i1(PVg, Sg[npoly] + 2 * span_verts + 4 * n_span)
+        Fg = _grow_i1(Fg, npoly + 2 * n_span)
+        PB = _grow_f2(PB, npoly + 2 * n_span)
+        node_poly = _grow_i1(node_poly, node_start[node] + n_on)
+        top = off + cnt
+        ids = _grow_i1(ids, top + cnt + n_span)
+
+        # children lists go past the end of the buffer, then down over this list
+        n_a = n_above + n_span
+        ia = top
+        ib = top + n_a
+        io = node_start[node]
+        for k in range(cnt):
+            q = ids[off + k]
+            cls = code[k]
+            if cls == _ON:
+                node_poly[io] = q
+                io += 1
+            elif cls == _ABOVE:
+                ids[ia] = q
+                ia += 1
+            elif cls == _BELOW:
+                ids[ib] = q
+                ib += 1
+            else:
+                msz = Sg[q + 1] - Sg[q]
+                if dist.shape[0] < msz:
+                    dist = np.empty(msz)
+                    cut = np.empty(msz, np.int64)
+                nv = _split(Xg, Ag, Sg, PVg, Fg, q, PB[root, 0], PB[root, 1], PB[root, 2],
+                            PB[root, 3], eps, nv, npoly, dist, cut)
+                for piece in range(npoly, npoly + 2):
+                    _plane_box(Xg, Sg, PVg, piece, PB[piece])
+                    for kk in range(4):
+                        PB[piece, kk] = PB[q, kk]
+                ids[ia] = npoly
+                ia += 1
+                ids[ib] = npoly + 1
+                ib += 1
+                npoly += 2
+                splits += 1
+        node_start[node + 1] = io
+        n_b = ib - (top + n_a)
+        for k in range(n_a + n_b):
+            ids[off + k] = ids[top + k]
+
+        # the below list is last in the buffer, so it is popped (and overwritten) first
+        if wn + 2 > w_off.shape[0]:
+            w_off = _grow_i1(w_off, wn + 2)
+            w_cnt = _grow_i1(w_cnt, wn + 2)
+            w_par = _grow_i1(w_par, wn + 2)
+            w_side = _grow_i1(w_side, wn + 2)
+            w_dep = _grow_i1(w_dep, wn + 2)
+        for child_side in (1, 0):
+            c_off = off if child_side == 1 else off + n_a
+            c_cnt = n_a if child_side == 1 else n_b
+            if c_cnt == 0:
+                continue
+            w_off[wn], w_cnt[wn], w_par[wn], w_side[wn], w_dep[wn] = (
+                c_off, c_cnt, node, child_side, depth + 1)
+            wn += 1
+
+    counters = np.array([splits, max_depth], np.int64)
+    return (Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly],
+            node_plane[:nn].copy(), node_child[:2 * nn].reshape(nn, 2).copy(),
+            node_start[:nn + 1].copy(), node_poly[:node_start[nn]].copy(), counters)
+
+
+@kernel
+def _traverse(node_plane, node_child, node_start, eye, front_to_back, out):
+    """In-order traversal with an explicit stack (Scripts 10.3.8, 10.3.9).
+
+    ``out`` receives polygon indices; a stack entry ~v (negative) means "emit node v".
+    """
+    n_nodes = node_plane.shape[0]
+    if n_nodes == 0:
+        return 0
+    stack = np.empty(2 * n_nodes + 4, np.int64)
+    stack[0] = 0
+    sp = 1
+    n = 0
+    while sp > 0:
+        sp -= 1
+        x = stack[sp]
+        if x < 0:
+            v = ~x
+            s, e = node_start[v], node_start[v + 1]
+            for k in range(e - s):
+                out[n] = e - 1 - k if front_to_back else s + k
+                n += 1
+            continue
+        side = (node_plane[x, 0] * eye[0] + node_plane[x, 1] * eye[1]
+                + node_plane[x, 2] * eye[2] + node_plane[x, 3] * eye[3])
+        eye_above = side >= 0.0
+        below, above = node_child[x, 0], node_child[x, 1]
+        # back-to-front: the half-space without the eye first; front-to-back: with it
+        if eye_above != front_to_back:
+            first, second = below, above
+        else:
+            first, second = above, below
+        if second >= 0:
+            stack[sp] = second
+            sp += 1
+        stack[sp] = ~x
+        sp += 1
+        if first >= 0:
+            stack[sp] = first
+            sp += 1
+    return n
+
+
+@dataclass
+class BSPTree:
+    """A BSP tree over a world-space batch, stored as flat arrays (see the module docstring).
+
+    polys : Polys, space 'world', the tree's polygons (split pieces included) in node order.
+    node_plane : (n, 4) float64, unit plane of each node, a x + b y + c z + d = 0.
+    node_child : (n, 2) int64, the below (negative side) and above child, -1 if none.
+    node_start : (n + 1,) int64, node v holds polygons node_start[v]:node_start[v + 1].
+    stats : dict, build figures; ``order`` adds its last traversal time.
+    """
+
+    polys: Polys
+    node_plane: np.ndarray
+    node_child: np.ndarray
+    node_start: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+    @classmethod
+    def build(cls, polys: Polys, seed: int = 0, candidates: int = 6, *,
+              split_weight: float = 4.0, sample: int = 256,
+              eps: float | None = None) -> "BSPTree":
+        """Build the tree of a world-space batch (§10.3.5, "Tree construction").
+
+        Parameters
+        ----------
+        polys : Polys, space 'world' (w = 1), convex planar polygons in any order.
+        seed : int, seeds ``numpy.random.default_rng``; equal seeds give equal trees.
+        candidates : int, random polygons whose planes are tried for each root (4-8).
+        split_weight : float, cost of one split against one polygon of imbalance.
+        sample : int, at most this many polygons of a list score the candidates.
+        eps : float, distance within which a vertex is on a plane; default 1e-9 times the
+            diagonal of the batch's bounding box.
+        """
+        if polys.space != "world":
+            raise ValueError(f"the BSP tree is built in world space, not {polys.space!r}")
+        if candidates < 1:
+            raise ValueError("candidates must be at least 1")
+        t0 = time.perf_counter()
+        xyzw = np.ascontiguousarray(polys.xyzw, dtype=np.float64)
+        if polys.n_vertices:
+            diag = float(np.linalg.norm(np.ptp(xyzw[:, :3], axis=0)))
+        else:
+            diag = 1.0
+        if eps is None:
+            eps = 1e-9 * (diag if diag > 0 else 1.0)
+        from ..geometry import newell_normals
+
+        area2 = np.linalg.norm(newell_normals(xyzw, polys.start, polys.vert), axis=1)
+        keep = area2 > 1e-14 * max(diag, 1e-300) ** 2
+        state = np.random.default_rng(seed).integers(0, 2 ** 63, dtype=np.uint64)
+        X, A, S, PV, F, plane, child, nstart, npoly, counters = _build(
+            xyzw, _attr2d(polys),
+            np.ascontiguousarray(polys.start, dtype=np.int64),
+            np.ascontiguousarray(polys.vert, dtype=np.int64),
+            np.ascontiguousarray(polys.face, dtype=np.int64), keep, float(eps),
+            np.uint64(state), int(candidates), float(split_weight), int(max(sample, 1)))
+        grown = polys.replace(xyzw=X.copy(), attr=A.copy(), start=S.copy(), vert=PV.copy(),
+                              face=F.copy())
+        stored = grown.select(npoly)
+        splits, depth = (int(c) for c in counters)
+        n_in = int(keep.sum())
+        stats = {"nodes": len(plane), "splits": splits, "depth": depth,
+                 "polygons_in": polys.n_faces, "degenerate": int(polys.n_faces - n_in),
+                 "polygons_out": stored.n_faces,
+                 "growth": stored.n_faces / n_in if n_in else 1.0,
+                 "build_seconds": time.perf_counter() - t0}
+        return cls(stored, plane, child, nstart, stats)
+
+    def order(self, eye, front_to_back: bool = False) -> Polys:
+        """The tree's polygons ordered for an eye (Script 10.3.8, or 10.3.9).
+
+        Parameters
+        ----------
+        eye : (4,) float, homogeneous world point: (COP, 1) for a perspective, (-DOP, 0), the
+            point at infinity towards the viewer, for a parallel projection
+            (``ViewModel.eye_world()``).
+        front_to_back : bool, nearest first instead of farthest first.
+
+        Returns
+        -------
+        Polys, space 'world', every polygon of the tree once.
+        """
+        eye = np.asarray(eye, dtype=np.float64).reshape(4)
+        t0 = time.perf_counter()
+        out = np.empty(self.polys.n_faces, np.int64)
+        n = _traverse(self.node_plane, self.node_child, self.node_start, eye,
+                      bool(front_to_back), out)
+        result = self.polys.select(out[:n])
+        self.stats["order_seconds"] = time.perf_counter() - t0
+        return result

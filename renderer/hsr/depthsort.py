@@ -1,0 +1,646 @@
+"""Depth-sort: Newell, Newell and Sancha's ordering of NPC polygons (§10.3.3).
+
+Input: culled, clipped, NPC-mapped but unordered convex polygons (Script 10.3.6's black box).
+Output: the same surface back-to-front (farthest first), with polygons split where the
+visibility relation has a cycle or two polygons intersect (Fig. 10.25), ready for a painter.
+
+The NPC eye is the point at infinity of +z and a larger z is nearer, so the pre-sort of
+Script 10.3.4 ("minimal z first") puts the farthest polygon at the head of the list.
+
+How the list is kept. The head P is compared with every polygon Q that may conflict with it
+(Script 10.3.2); when Q must be painted first, Q is moved in front of P and becomes the new
+head. The list is therefore a *stack* of moved polygons (the prefix, top = head) followed by a
+heap of the others ordered on (min z, index). A polygon on the stack is "marked": the stack
+is a chain in which every entry must be painted before the one below it, so a stacked Q that
+would move again closes a cycle of the visibility relation, and one polygon of the pair is
+split by the plane of the other instead.
+
+How pairs are pruned. Only polygons whose xy bounding boxes meet can conflict: a uniform grid
+over the xy boxes yields the candidates of each head, so a scene whose depth complexity is
+bounded costs about n log n (the heap) instead of the bubble-sort's n^2.
+
+Tolerances (NPC units, ``eps``). A vertex within ``eps`` of a plane is *on* it: edge-sharing
+and coplanar polygons, and polygons touching at a vertex, are not split and are ordered by the
+plane tests; projections that only touch (overlap narrower than ``eps``) do not conflict.
+This replaces the book's 1.001 explosion, which moves geometry and still fails on slivers.
+An edge is cut only when its ends are farther than ``eps`` on opposite sides, so a cut vertex
+is never within ``eps`` of an existing one and a vertex near the plane goes to both pieces.
+A piece inherits its parent's plane instead of refitting one to a possibly thin polygon.
+
+Attributes of cut vertices are interpolated perspective-correctly: in NPC and device space the
+batch keeps clip w in its last column, and 1/w is affine in the image.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..batch import Polys
+from ..jit import kernel
+
+# polygon states in the depth-sort list
+_HEAP, _STACK, _OUT, _DEAD = 0, 1, 2, 3
+# outcomes of the pair test
+_OK, _MOVE, _SPLIT = 0, 1, 2
+# columns of the per-polygon float table: plane (a, b, c, d), then the box
+_A, _B, _C, _D, _XMIN, _XMAX, _YMIN, _YMAX, _ZMIN, _ZMAX = range(10)
+_NCOL = 10
+# the longest cycle searched for a pair of polygons that cut each other
+_CYCLE_SEARCH = 48
+
+
+# ---- growable storage (a kernel may rebind its own locals to a larger copy) ---------------
+
+@kernel
+def _grow_f2(a, need):
+    if need <= a.shape[0]:
+        return a
+    b = np.empty((max(need, 2 * a.shape[0] + 16), a.shape[1]), np.float64)
+    b[:a.shape[0]] = a
+    return b
+
+
+@kernel
+def _grow_i1(a, need):
+    if need <= a.shape[0]:
+        return a
+    b = np.empty(max(need, 2 * a.shape[0] + 16), np.int64)
+    b[:a.shape[0]] = a
+    return b
+
+
+@kernel
+def _grow_f1(a, need):
+    if need <= a.shape[0]:
+        return a
+    b = np.empty(max(need, 2 * a.shape[0] + 16), np.float64)
+    b[:a.shape[0]] = a
+    return b
+
+
+# ---- planes, boxes and the split shared with the BSP builder ------------------------------
+
+@kernel
+def _plane_box(X, S, PV, f, out):
+    """Unit Newell plane and box of polygon f into out[:10]; returns twice the area."""
+    s, e = S[f], S[f + 1]
+    nx = ny = nz = 0.0
+    cx = cy = cz = 0.0
+    out[_XMIN] = out[_YMIN] = out[_ZMIN] = np.inf
+    out[_XMAX] = out[_YMAX] = out[_ZMAX] = -np.inf
+    for k in range(s, e):
+        a = PV[k]
+        b = PV[k + 1] if k + 1 < e else PV[s]
+        ax, ay, az = X[a, 0], X[a, 1], X[a, 2]
+        bx, by, bz = X[b, 0], X[b, 1], X[b, 2]
+        nx += (ay - by) * (az + bz)
+        ny += (az - bz) * (ax + bx)
+        nz += (ax - bx) * (ay + by)
+        cx += ax
+        cy += ay
+        cz += az
+        out[_XMIN] = min(out[_XMIN], ax)
+        out[_XMAX] = max(out[_XMAX], ax)
+        out[_YMIN] = min(out[_YMIN], ay)
+        out[_YMAX] = max(out[_YMAX], ay)
+        out[_ZMIN] = min(out[_ZMIN], az)
+        out[_ZMAX] = max(out[_ZMAX], az)
+    m = e - s
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if length > 0.0:
+        nx, ny, nz = nx / length, ny / length, nz / length
+    out[_A], out[_B], out[_C] = nx, ny, nz
+    out[_D] = -(nx * cx + ny * cy + nz * cz) / max(m, 1)
+    return length
+
+
+@kernel
+def _sides(X, S, PV, f, a, b, c, d, eps):
+    """Whether polygon f has a vertex strictly above (> eps) / below (< -eps) a plane."""
+    pos = False
+    neg = False
+    for k in range(S[f], S[f + 1]):
+        v = PV[k]
+        dist = a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d
+        if dist > eps:
+            pos = True
+        elif dist < -eps:
+            neg = True
+    return pos, neg
+
+
+@kernel
+def _split(X, A, S, PV, FACE, f, a, b, c, d, eps, nv, npoly, dist, cut):
+    """Cut convex polygon f by the plane (a, b, c, d) (Fig. 10.25).
+
+    Appends the piece above the plane as polygon ``npoly`` and the piece below it as
+    ``npoly + 1``, each keeping f's orientation and face id; vertices within eps of the plane
+    belong to both pieces, and a crossing edge gets one new vertex shared by both. Capacity
+    for m + 2 vertices, 2 polygons and 2m + 4 indices must be there. Returns the new vertex
+    count. Positions are interpolated linearly in the batch's space, attributes with the
+    projective weight of the last column (clip w), which is 1 in world space.
+    """
+    s, e = S[f], S[f + 1]
+    m = e - s
+    K = A.shape[1]
+    for i in range(m):
+        v = PV[s + i]
+        dist[i] = a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        di, dj = dist[i], dist[j]
+        cut[i] = -1
+        if (di > eps and dj < -eps) or (di < -eps and dj > eps):
+            va, vb = PV[s + i], PV[s + j]
+            t = di / (di - dj)
+            for k in range(3):
+                X[nv, k] = X[va, k] + t * (X[vb, k] - X[va, k])
+            wa, wb = X[va, 3], X[vb, 3]
+            if wa > 0.0 and wb > 0.0:
+                inv_w = (1.0 - t) / wa + t / wb
+                u = (t / wb) / inv_w
+                X[nv, 3] = 1.0 / inv_w
+            else:
+                u = t
+                X[nv, 3] = wa + t * (wb - wa)
+            for k in range(K):
+                A[nv, k] = A[va, k] + u * (A[vb, k] - A[va, k])
+            cut[i] = nv
+            nv += 1
+    out = S[npoly]
+    for i in range(m):
+        if dist[i] >= -eps:
+            PV[out] = PV[s + i]
+            out += 1
+        if cut[i] >= 0:
+            PV[out] = cut[i]
+            out += 1
+    S[npoly + 1] = out
+    for i in range(m):
+        if dist[i] <= eps:
+            PV[out] = PV[s + i]
+            out += 1
+        if cut[i] >= 0:
+            PV[out] = cut[i]
+            out += 1
+    S[npoly + 2] = out
+    FACE[npoly] = FACE[f]
+    FACE[npoly + 1] = FACE[f]
+    return nv
+
+
+# ---- the pair test of Script 10.3.2 --------------------------------------------------------
+
+@kernel
+def _overlap_xy(X, S, PV, p, q, eps):
+    """Exact overlap of the xy projections of two convex polygons (separating axes).
+
+    Projections that only touch, or whose common part is thinner than eps, do not overlap;
+    a polygon seen edge-on projects to a segment and overlaps nothing.
+    """
+    for r in range(2):
+        f = p if r == 0 else q
+        s, e = S[f], S[f + 1]
+        for k in range(s, e):
+            v0 = PV[k]
+            v1 = PV[k + 1] if k + 1 < e else PV[s]
+            ex = X[v1, 0] - X[v0, 0]
+            ey = X[v1, 1] - X[v0, 1]
+            length = np.sqrt(ex * ex + ey * ey)
+            if length <= 1e-300:
+                continue
+            ax, ay = -ey / length, ex / length
+            lo1 = lo2 = np.inf
+            hi1 = hi2 = -np.inf
+            for kk in range(S[p], S[p + 1]):
+                v = PV[kk]
+                t = ax * X[v, 0] + ay * X[v, 1]
+                lo1 = min(lo1, t)
+                hi1 = max(hi1, t)
+            for kk in range(S[q], S[q + 1]):
+                v = PV[kk]
+                t = ax * X[v, 0] + ay * X[v, 1]
+                lo2 = min(lo2, t)
+                hi2 = max(hi2, t)
+            if hi1 <= lo2 + eps or hi2 <= lo1 + eps:
+                return False
+    return True
+
+
+@kernel
+def _depth_test(X, S, PV, PB, p, q, eps, vtol):
+    """Script 10.3.2 for head p against q: _OK (p cannot cover q), _MOVE (q must be painted
+    before p: the converse tests hold), or _SPLIT (the planes cut each other).
+
+    Planes are oriented with c >= 0, so the eye (+z at infinity) is on their positive side;
+    a plane with |c| <= vtol contains the eye, and then either side separates (§10.3.3 case 1).
+    """
+    # z, x, y extents (eq. 10.3): p wholly farther than q, or beside it
+    if PB[p, _ZMAX] <= PB[q, _ZMIN] + eps:
+        return _OK
+    if PB[p, _XMAX] <= PB[q, _XMIN] + eps or PB[q, _XMAX] <= PB[p, _XMIN] + eps:
+        return _OK
+    if PB[p, _YMAX] <= PB[q, _YMIN] + eps or PB[q, _YMAX] <= PB[p, _YMIN] + eps:
+        return _OK
+    # the eye and p on opposite sides of h_q
+    p_pos, p_neg = _sides(X, S, PV, p, PB[q, _A], PB[q, _B], PB[q, _C], PB[q, _D], eps)
+    q_vertical = PB[q, _C] <= vtol
+    if not p_pos or (q_vertical and not p_neg):
+        return _OK
+    # the eye and q on the same side of h_p
+    q_pos, q_neg = _sides(X, S, PV, q, PB[p, _A], PB[p, _B], PB[p, _C], PB[p, _D], eps)
+    p_vertical = PB[p, _C] <= vtol
+    if not q_neg or (p_vertical and not q_pos):
+        return _OK
+    if not _overlap_xy(X, S, PV, p, q, eps):
+        return _OK
+    # Swap(p, q): the same tests for the converse pair
+    if PB[q, _ZMAX] <= PB[p, _ZMIN] + eps:
+        return _MOVE
+    if not q_pos or not p_neg:
+        return _MOVE
+    return _SPLIT
+
+
+# ---- the heap of unmoved polygons, ordered on (min z, index) -------------------------------
+
+@kernel
+def _before(hk, hi, i, j):
+    return hk[i] < hk[j] or (hk[i] == hk[j] and hi[i] < hi[j])
+
+
+@kernel
+def _heap_push(hk, hi, n, key, idx):
+    hk[n] = key
+    hi[n] = idx
+    i = n
+    while i > 0:
+        parent = (i - 1) // 2
+        if _before(hk, hi, i, parent):
+            hk[i], hk[parent] = hk[parent], hk[i]
+            hi[i], hi[parent] = hi[parent], hi[i]
+            i = parent
+        else:
+            break
+    return n + 1
+
+
+@kernel
+def _heap_pop(hk, hi, n):
+    n -= 1
+    hk[0] = hk[n]
+    hi[0] = hi[n]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= n:
+            break
+        best = left
+        if left + 1 < n and _before(hk, hi, left + 1, left):
+            best = left + 1
+        if _before(hk, hi, best, i):
+            hk[i], hk[best] = hk[best], hk[i]
+            hi[i], hi[best] = hi[best], hi[i]
+            i = best
+        else:
+            break
+    return n
+
+
+# ---- the uniform grid over xy boxes --------------------------------------------------------
+
+@kernel
+def _cell_range(PB, f, gx0, gy0, cell, nx, ny):
+    i0 = min(max(int((PB[f, _XMIN] - gx0) / cell), 0), nx - 1)
+    i1 = min(max(int((PB[f, _XMAX] - gx0) / cell), 0), nx - 1)
+    j0 = min(max(int((PB[f, _YMIN] - gy0) / cell), 0), ny - 1)
+    j1 = min(max(int((PB[f, _YMAX] - gy0) / cell), 0), ny - 1)
+    return i0, i1, j0, j1
+
+
+# ---- the depth-sort ------------------------------------------------------------------------
+
+@kernel
+def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, gx0, gy0, cell, nx, ny):
+    """Scripts 10.3.2-10.3.6 over flat arrays; see the module docstring for the list.
+
+    Returns the grown arrays, the counts, the output order and the counters
+    (pair tests, splits, moves, unresolved cycles, degenerate polygons).
+    """
+    n0 = len(S) - 1
+    K = A.shape[1]
+    nv = X.shape[0]
+    npoly = n0
+    cap = 2 * n0 + 16
+    Xg = np.empty((nv + 2 * n0 + 16, 4))
+    Xg[:nv] = X
+    Ag = np.empty((nv + 2 * n0 + 16, K))
+    Ag[:nv] = A
+    Sg = np.empty(cap + 1, np.int64)
+    Sg[:n0 + 1] = S
+    PVg = np.empty(len(PV) + 4 * n0 + 16, np.int64)
+    PVg[:len(PV)] = PV
+    Fg = np.empty(cap, np.int64)
+    Fg[:n0] = FACE
+    PB = np.empty((cap, _NCOL))
+    state = np.empty(cap, np.int64)
+    stamp = np.zeros(cap, np.int64)
+    hk = np.empty(cap)
+    hi = np.empty(cap, np.int64)
+    stack = np.empty(cap, np.int64)
+    order = np.empty(cap, np.int64)
+    cand = np.empty(64, np.int64)
+    dist = np.empty(8, np.float64)
+    cut = np.empty(8, np.int64)
+    cell_head = -np.ones(nx * ny, np.int64)
+    e_next = np.empty(4 * n0 + 16, np.int64)
+    e_poly = np.empty(4 * n0 + 16, np.int64)
+    ne = 0
+    hn = 0
+    sp = 0
+    n_out = 0
+    n_degenerate = 0
+    tests = 0
+    splits = 0
+    moves = 0
+    unresolved = 0
+
+    # pre-sort (Script 10.3.4): degenerate polygons cover nothing and go first
+    for f in range(n0):
+        area2 = _plane_box(Xg, Sg, PVg, f, PB[f])
+        if PB[f, _C] < 0.0:
+            for k in range(4):
+                PB[f, k] = -PB[f, k]
+        if not area2 > 0.0:
+            state[f] = _OUT
+            order[n_out] = f
+            n_out += 1
+            n_degenerate += 1
+            continue
+        state[f] = _HEAP
+        hn = _heap_push(hk, hi, hn, PB[f, _ZMIN], f)
+        i0, i1, j0, j1 = _cell_range(PB, f, gx0, gy0, cell, nx, ny)
+        need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
+        e_next = _grow_i1(e_next, need)
+        e_poly = _grow_i1(e_poly, need)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                c = j * nx + i
+                e_poly[ne] = f
+                e_next[ne] = cell_head[c]
+                cell_head[c] = ne
+                ne += 1
+
+    query = 0
+    while True:
+        # the head of the list: top of the stack of moved polygons, else the heap's minimum
+        while sp > 0 and state[stack[sp - 1]] != _STACK:
+            sp -= 1
+        if sp > 0:
+            p = stack[sp - 1]
+            on_stack = True
+        else:
+            while hn > 0 and state[hi[0]] != _HEAP:
+                hn = _heap_pop(hk, hi, hn)
+            if hn == 0:
+                break
+            p = hi[0]
+            on_stack = False
+
+        # candidates: alive polygons whose xy boxes meet p's and not wholly nearer than p
+        query += 1
+        nc = 0
+        i0, i1, j0, j1 = _cell_range(PB, p, gx0, gy0, cell, nx, ny)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                en = cell_head[j * nx + i]
+                while en >= 0:
+                    q = e_poly[en]
+                    en = e_next[en]
+                    if q == p or stamp[q] == query:
+                        continue
+                    stamp[q] = query
+                    st = state[q]
+                    if st != _HEAP and st != _STACK:
+                        continue
+                    if PB[p, _ZMAX] <= PB[q, _ZMIN] + eps:
+                        continue
+                    if PB[p, _XMAX] <= PB[q, _XMIN] + eps or PB[q, _XMAX] <= PB[p, _XMIN] + eps:
+                        continue
+                    if PB[p, _YMAX] <= PB[q, _YMIN] + eps or PB[q, _YMAX] <= PB[p, _YMIN] + eps:
+                        continue
+                    cand = _grow_i1(cand, nc + 1)
+                    cand[nc] = q
+                    nc += 1
+
+        # the first conflicting q in list order: stacked ones (a cycle) before the heap
+        best = -1
+        best_code = _OK
+        best_stacked = False
+        for k in range(nc):
+            q = cand[k]
+            tests += 1
+            code = _depth_test(Xg, Sg, PVg, PB, p, q, eps, vtol)
+            if code == _OK:
+                continue
+            stacked = state[q] == _STACK
+            better = False
+            if best < 0:
+                better = True
+            elif stacked and not best_stacked:
+                better = True
+            elif stacked == best_stacked:
+                if PB[q, _ZMIN] < PB[best, _ZMIN] or (PB[q, _ZMIN] == PB[best, _ZMIN] and q < best):
+                    better = True
+            if better:
+                best = q
+                best_code = code
+                best_stacked = stacked
+
+        if best < 0:
+            state[p] = _OUT
+            order[n_out] = p
+            n_out += 1
+            if on_stack:
+                sp -= 1
+            continue
+
+        q = best
+        if best_code == _MOVE and not best_stacked:
+            if not on_stack:
+                state[p] = _STACK
+                stack[sp] = p
+                sp += 1
+            state[q] = _STACK
+            stack[sp] = q
+            sp += 1
+            moves += 1
+            continue
+
+        # a cycle (q already moved) or two planes cutting each other: split (Fig. 10.25)
+        victim = -1
+        knife = -1
+        if splits < max_splits:
+            p_pos, p_neg = _sides(Xg, Sg, PVg, p, PB[q, _A], PB[q, _B], PB[q, _C], PB[q, _D], eps)
+            if p_pos and p_neg:
+                victim, knife = p, q
+            else:
+                q_pos, q_neg = _sides(Xg, Sg, PVg, q, PB[p, _A], PB[p, _B], PB[p, _C],
+                                      PB[p, _D], eps)
+                if q_pos and q_neg:
+                    victim, knife = q, p
+            if victim < 0 and best_stacked:
+                # a cycle whose closing pair does not cut: some other pair of it must
+                k = sp - 1
+                while stack[k] != q:
+                    k -= 1
+                if sp - k <= _CYCLE_SEARCH:
+                    for ia in range(k, sp):
+                        a = stack[ia]
+                        if state[a] != _STACK or victim >= 0:
+                            continue
+                        for ib in range(k, sp):
+                            b = stack[ib]
+                            if b == a or state[b] != _STACK:
+                                continue
+                            a_pos, a_neg = _sides(Xg, Sg, PVg, a, PB[b, _A], PB[b, _B],
+                                                  PB[b, _C], PB[b, _D], eps)
+                            if a_pos and a_neg:
+                                victim, knife = a, b
+                                break
+        if victim < 0:
+            # a cycle that no plane of the pair opens, or the split budget spent: paint p
+            unresolved += 1
+            state[p] = _OUT
+            order[n_out] = p
+            n_out += 1
+            if on_stack:
+                sp -= 1
+            continue
+
+        m = Sg[victim + 1] - Sg[victim]
+        Xg = _grow_f2(Xg, nv + m + 2)
+        Ag = _grow_f2(Ag, nv + m + 2)
+        Sg = _grow_i1(Sg, npoly + 3)
+        PVg = _grow_i1(PVg, Sg[npoly] + 2 * m + 4)
+        Fg = _grow_i1(Fg, npoly + 2)
+        PB = _grow_f2(PB, npoly + 2)
+        state = _grow_i1(state, npoly + 2)
+        stamp = _grow_i1(stamp, npoly + 2)
+        hk = _grow_f1(hk, hn + 2)
+        hi = _grow_i1(hi, hn + 2)
+        stack = _grow_i1(stack, npoly + 2)
+        order = _grow_i1(order, npoly + 2)
+        dist = _grow_f1(dist, m)
+        cut = _grow_i1(cut, m)
+        nv = _split(Xg, Ag, Sg, PVg, Fg, victim, PB[knife, _A], PB[knife, _B], PB[knife, _C],
+                    PB[knife, _D], eps, nv, npoly, dist, cut)
+        if state[victim] == _STACK and victim != p:
+            # the chain above a dead link no longer holds: put those polygons back in the heap
+            k = sp - 1
+            while stack[k] != victim:
+                k -= 1
+            hk = _grow_f1(hk, hn + sp - k + 2)
+            hi = _grow_i1(hi, hn + sp - k + 2)
+            for kk in range(k + 1, sp):
+                r = stack[kk]
+                if state[r] == _STACK:
+                    state[r] = _HEAP
+                    hn = _heap_push(hk, hi, hn, PB[r, _ZMIN], r)
+            sp = k
+        state[victim] = _DEAD
+        splits += 1
+        for piece in range(npoly, npoly + 2):
+            # a piece lies in its parent's plane: inherit it rather than refit a sliver
+            _plane_box(Xg, Sg, PVg, piece, PB[piece])
+            for k in range(4):
+                PB[piece, k] = PB[victim, k]
+            stamp[piece] = 0
+            state[piece] = _HEAP
+            hn = _heap_push(hk, hi, hn, PB[piece, _ZMIN], piece)
+            i0, i1, j0, j1 = _cell_range(PB, piece, gx0, gy0, cell, nx, ny)
+            need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
+            e_next = _grow_i1(e_next, need)
+            e_poly = _grow_i1(e_poly, need)
+            for j in range(j0, j1 + 1):
+                for i in range(i0, i1 + 1):
+                    c = j * nx + i
+                    e_poly[ne] = piece
+                    e_next[ne] = cell_head[c]
+                    cell_head[c] = ne
+                    ne += 1
+        npoly += 2
+
+    counters = np.array([tests, splits, moves, unresolved, n_degenerate], np.int64)
+    return Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly], order[:n_out], counters
+
+
+def _attr2d(polys: Polys) -> np.ndarray:
+    """(V, K) float64 contiguous attributes, K = 0 when the batch has none."""
+    attr = np.asarray(polys.attr, dtype=np.float64)
+    k = attr.shape[1] if attr.ndim == 2 else 0
+    return np.ascontiguousarray(attr.reshape(polys.n_vertices, k))
+
+
+def _grid(polys: Polys):
+    """Origin, cell size and shape of a grid whose cells are about a typical polygon's box."""
+    xy = polys.xyzw[polys.vert, :2]
+    if len(xy) == 0:
+        return 0.0, 0.0, 1.0, 1, 1
+    face_of = np.repeat(np.arange(polys.n_faces), np.diff(polys.start))
+    lo = np.full((polys.n_faces, 2), np.inf)
+    hi = np.full((polys.n_faces, 2), -np.inf)
+    np.minimum.at(lo, face_of, xy)
+    np.maximum.at(hi, face_of, xy)
+    glo, ghi = lo.min(axis=0), hi.max(axis=0)
+    span = max(float(np.max(ghi - glo)), 1e-12)
+    typical = float(np.median(np.max(hi - lo, axis=1)))
+    # cells about twice a typical box, and never more cells than about 4 per polygon
+    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * polys.n_faces)), span / 2048.0)
+    nx = int(np.floor((ghi[0] - glo[0]) / cell)) + 1
+    ny = int(np.floor((ghi[1] - glo[1]) / cell)) + 1
+    return float(glo[0]), float(glo[1]), float(cell), nx, ny
+
+
+def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
+    """Back-to-front order of NPC polygons by Newell's depth-sort (Scripts 10.3.2-10.3.6).
+
+    Parameters
+    ----------
+    polys : Polys, space 'npc' (or 'device'), convex, clipped and culled, in any order.
+        ``xyzw[:, :3]`` are the coordinates tested; ``xyzw[:, 3]`` is clip w (1 for parallel
+        projections), used to interpolate attributes of cut vertices perspective-correctly.
+    eps : float, distance in the batch's units within which a vertex is on a plane and
+        projections are said to touch rather than overlap.
+    max_splits : int, optional; after that many splits a remaining cycle is painted in list
+        order instead of split (counted as ``unresolved``). Default 8 n + 64.
+
+    Returns
+    -------
+    Polys : same space and attributes, polygons farthest first; split pieces carry the source
+        ``face`` and new vertices are appended to ``xyzw`` and ``attr``.
+    stats : dict with n_in, n_out, splits, pair_tests, moves, unresolved, degenerate, seconds.
+    """
+    if polys.space not in ("npc", "device"):
+        raise ValueError(f"depth_sort works in NPC or device space, not {polys.space!r}")
+    t0 = time.perf_counter()
+    n = polys.n_faces
+    if max_splits is None:
+        max_splits = 8 * n + 64
+    gx0, gy0, cell, nx, ny = _grid(polys)
+    X, A, S, PV, F, order, counters = _depth_sort(
+        np.ascontiguousarray(polys.xyzw, dtype=np.float64),
+        _attr2d(polys),
+        np.ascontiguousarray(polys.start, dtype=np.int64),
+        np.ascontiguousarray(polys.vert, dtype=np.int64),
+        np.ascontiguousarray(polys.face, dtype=np.int64),
+        float(eps), 1e-12, int(max_splits), gx0, gy0, cell, nx, ny)
+    grown = polys.replace(xyzw=X.copy(), attr=A.copy(), start=S.copy(), vert=PV.copy(),
+                          face=F.copy())
+    out = grown.select(order)
+    tests, splits, moves, unresolved, degenerate = (int(c) for c in counters)
+    stats = {"n_in": n, "n_out": out.n_faces, "splits": splits, "pair_tests": tests,
+             "moves": moves, "unresolved": unresolved, "degenerate": degenerate,
+             "seconds": time.perf_counter() - t0}
+    return out, stats

@@ -1,0 +1,393 @@
+"""Exact visible fragments: front-to-back with the apparent boundary (§10.3.4, Script 10.3.7).
+
+Polygons come nearest first (a reversed depth-sort, or a BSP front-to-back traversal). Each
+polygon p keeps p - B, where B, the apparent boundary, is the union of everything drawn
+before it; the non-empty remainders are the visible fragments, disjoint, and together they
+cover exactly the union of the input's projections. Vector exporters draw them in any order.
+
+The apparent boundary is never built whole: only the part of B inside p matters, and that is
+the union of the earlier polygons whose projections overlap p's (B grows by whole polygons,
+since the fragment drawn for q joined to B is q itself). A numba kernel lists those pairs
+(a uniform grid over the xy boxes, then the exact separating-axis test), so the work per
+polygon follows its local depth complexity and the run does not become quadratic; polygons
+that nothing earlier overlaps are visible whole, with their exact coordinates, without a
+boolean operation. The one loop over polygons in Python is the sequence of Clipper calls,
+which has no vectorised interface.
+
+The boolean library: pyclipper (Clipper 1, Vatti's algorithm on integer coordinates).
+Measured against shapely 2 (GEOS OverlayNG) on 10k random NPC triangles in front-to-back
+order (14.5k after depth-sort splits, 98k overlapping pairs), subtracting the earlier
+overlapping polygons from each: pyclipper 0.90 s; shapely 3.3 s with vectorised
+``difference`` rounds and 3.9 s with a vectorised union (``buffer(0)``) of each polygon's
+occluders; both gave the union's area to 1e-9. Clipper works on integers, so it never fails
+on nearly degenerate input and its error is a known quantum (about 1e-9 of the picture).
+Coordinates are mapped to integers of magnitude at most 2**29, inside Clipper's fast range
+and small enough for exact int64 areas. Intersections rounded to that grid can leave rings
+about one quantum wide along collinear edges: ``CleanPolygons`` and a width test (twice the
+area over the perimeter) drop rings, and input polygons, thinner than 2 quanta. Vertices of
+the result that are images of input vertices get those vertices' exact coordinates back.
+
+Fragments are polygons with holes, possibly in several pieces: each fragment is a set of rings
+(outer rings counter-clockwise, holes clockwise in the xy frame) to be filled with the
+even-odd (or non-zero) rule, e.g. one SVG path per fragment.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyclipper
+
+from ..batch import Polys
+from ..jit import kernel
+from .depthsort import _attr2d, _grow_i1, _overlap_xy
+
+_QUANTA = float(2 ** 29)
+# rings thinner than this many integer units are rounding artefacts (Clipper's default)
+_SLIVER = 1.415
+
+
+@dataclass(frozen=True)
+class Fragments:
+    """Visible parts of polygons, in the image plane of the batch they came from.
+
+    xy : (R, 2) float64, ring vertices, in the batch's space (NPC or device).
+    z : (R,) float64, depth of each ring vertex on its source polygon's plane.
+    attr : (R, K) float64, the source polygon's attributes at each ring vertex,
+        interpolated perspective-correctly (barycentric in the polygon's fan, weighted by 1/w).
+    ring_start : (n_rings + 1,) int64, CSR offsets of the rings into ``xy``.
+    frag_start : (F + 1,) int64, CSR offsets of each fragment's rings into ``ring_start``.
+    face : (F,) int64, scene face of each fragment.
+    source : (F,) int64, index of the fragment's polygon in the input batch.
+    """
+
+    xy: np.ndarray
+    z: np.ndarray
+    attr: np.ndarray
+    ring_start: np.ndarray
+    frag_start: np.ndarray
+    face: np.ndarray
+    source: np.ndarray
+    space: str
+    attr_names: tuple = ()
+    stats: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def n_fragments(self) -> int:
+        return len(self.frag_start) - 1
+
+    def rings(self, i: int) -> list:
+        """The rings of fragment i as (m, 2) arrays (for tests and debugging)."""
+        return [self.xy[self.ring_start[r]:self.ring_start[r + 1]]
+                for r in range(self.frag_start[i], self.frag_start[i + 1])]
+
+    def areas(self) -> np.ndarray:
+        """(F,) area of each fragment (outer rings minus holes)."""
+        x, y = self.xy[:, 0], self.xy[:, 1]
+        nxt = np.arange(1, len(x) + 1)
+        nxt[self.ring_start[1:] - 1] = self.ring_start[:-1]
+        cross = x * y[nxt] - x[nxt] * y
+        ring = np.add.reduceat(cross, self.ring_start[:-1]) / 2 if len(cross) else np.zeros(0)
+        ring_area = np.zeros(len(self.ring_start) - 1)
+        ring_area[:len(ring)] = ring
+        out = np.zeros(self.n_fragments)
+        frag_of_ring = np.repeat(np.arange(self.n_fragments), np.diff(self.frag_start))
+        np.add.at(out, frag_of_ring, ring_area)
+        return out
+
+
+@kernel
+def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny):
+    """Pairs (i, j), j < i, of convex polygons whose xy projections overlap, grouped by i.
+
+    box : (n, 4) xmin, xmax, ymin, ymax of each polygon; P : (N, 2) its points, polygon i
+    being P[PV[S[i]:S[i + 1]]]. Boxes are pruned by the grid, then the exact separating-axis
+    test drops pairs that only touch. Returns the CSR offsets per i and the js.
+    """
+    n = box.shape[0]
+    head = -np.ones(nx * ny, np.int64)
+    e_next = np.empty(4 * n + 16, np.int64)
+    e_poly = np.empty(4 * n + 16, np.int64)
+    ne = 0
+    stamp = -np.ones(n, np.int64)
+    start = np.zeros(n + 1, np.int64)
+    js = np.empty(4 * n + 16, np.int64)
+    nj = 0
+    for i in range(n):
+        if not alive[i]:
+            start[i + 1] = nj
+            continue
+        i0 = min(max(int((box[i, 0] - gx0) / cell), 0), nx - 1)
+        i1 = min(max(int((box[i, 1] - gx0) / cell), 0), nx - 1)
+        j0 = min(max(int((box[i, 2] - gy0) / cell), 0), ny - 1)
+        j1 = min(max(int((box[i, 3] - gy0) / cell), 0), ny - 1)
+        # the earlier polygons are all in the grid already: query, then insert i
+        for cy in range(j0, j1 + 1):
+            for cx in range(i0, i1 + 1):
+                en = head[cy * nx + cx]
+                while en >= 0:
+                    j = e_poly[en]
+                    en = e_next[en]
+                    if stamp[j] == i:
+                        continue
+                    stamp[j] = i
+                    if (box[j, 0] < box[i, 1] and box[i, 0] < box[j, 1]
+                            and box[j, 2] < box[i, 3] and box[i, 2] < box[j, 3]
+                            and _overlap_xy(P, S, PV, i, j, 0.0)):
+                        js = _grow_i1(js, nj + 1)
+                        js[nj] = j
+                        nj += 1
+        start[i + 1] = nj
+        need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
+        e_next = _grow_i1(e_next, need)
+        e_poly = _grow_i1(e_poly, need)
+        for cy in range(j0, j1 + 1):
+            for cx in range(i0, i1 + 1):
+                c = cy * nx + cx
+                e_poly[ne] = i
+                e_next[ne] = head[c]
+                head[c] = ne
+                ne += 1
+    return start, js[:nj]
+
+
+@kernel
+def _lift(xy, src, X, A, S, PV, z_out, attr_out):
+    """Depth and attributes of image points on their source polygons.
+
+    Each point is located in its convex polygon's fan from the first vertex (the triangle
+    whose smallest barycentric coordinate is largest, so points on edges and just outside by
+    rounding are handled); barycentric weights in the image are turned perspective-correct by
+    dividing by the vertices' clip w (the last column; 1 for parallel projections).
+    """
+    K = A.shape[1]
+    for r in range(xy.shape[0]):
+        f = src[r]
+        s, e = S[f], S[f + 1]
+        px, py = xy[r, 0], xy[r, 1]
+        best = -np.inf
+        b0 = b1 = b2 = 0.0
+        t1 = t2 = -1
+        v0 = PV[s]
+        for k in range(s + 1, e - 1):
+            va, vb = PV[k], PV[k + 1]
+            x0, y0 = X[v0, 0], X[v0, 1]
+            d = (X[va, 0] - x0) * (X[vb, 1] - y0) - (X[vb, 0] - x0) * (X[va, 1] - y0)
+            if d == 0.0:
+                continue
+            wa = ((px - x0) * (X[vb, 1] - y0) - (X[vb, 0] - x0) * (py - y0)) / d
+            wb = ((X[va, 0] - x0) * (py - y0) - (px - x0) * (X[va, 1] - y0)) / d
+            w0 = 1.0 - wa - wb
+            worst = min(w0, min(wa, wb))
+            if worst > best:
+                best = worst
+                b0, b1, b2 = w0, wa, wb
+                t1, t2 = va, vb
+        if t1 < 0:
+            z_out[r] = X[v0, 2]
+            for k in range(K):
+                attr_out[r, k] = A[v0, k]
+            continue
+        z_out[r] = b0 * X[v0, 2] + b1 * X[t1, 2] + b2 * X[t2, 2]
+        q0, q1, q2 = b0, b1, b2
+        if X[v0, 3] > 0.0 and X[t1, 3] > 0.0 and X[t2, 3] > 0.0:
+            q0, q1, q2 = b0 / X[v0, 3], b1 / X[t1, 3], b2 / X[t2, 3]
+            total = q0 + q1 + q2
+            if total != 0.0:
+                q0, q1, q2 = q0 / total, q1 / total, q2 / total
+        for k in range(K):
+            attr_out[r, k] = q0 * A[v0, k] + q1 * A[t1, k] + q2 * A[t2, k]
+
+
+def _oriented_int_paths(polys: Polys):
+    """Each polygon's xy, counter-clockwise, as integer Clipper paths and as floats.
+
+    Returns (N, 2) int64 and (N, 2) float64 points in CSR order, (F,) int64 exact twice-areas
+    before reorienting, and the centre and scale of the integer mapping.
+    """
+    xy = polys.xyzw[:, :2]
+    used = xy[polys.vert] if len(polys.vert) else np.zeros((0, 2))
+    lo = used.min(axis=0) if len(used) else np.zeros(2)
+    hi = used.max(axis=0) if len(used) else np.ones(2)
+    centre = (lo + hi) / 2.0
+    half = float(np.max(hi - lo)) / 2.0
+    # a picture narrower than any float resolution shows nothing: map it to one point
+    scale = _QUANTA / half if half > 1e-290 else 1.0
+    ixy = np.rint((used - centre) * scale).astype(np.int64)
+    sizes = np.diff(polys.start)
+    face_of = np.repeat(np.arange(polys.n_faces), sizes)
+    # exact twice-areas in int64: a fan from the first vertex keeps every product below 2^61
+    # and, the polygons being convex, every partial sum below the whole
+    nxt = _next_in_ring(polys.start)
+    rel = ixy - ixy[np.repeat(polys.start[:-1], sizes)]
+    cross = rel[:, 0] * rel[nxt, 1] - rel[nxt, 0] * rel[:, 1]
+    area2 = np.zeros(polys.n_faces, np.int64)
+    np.add.at(area2, face_of, cross)
+    # reverse clockwise polygons so that non-zero filling of overlapping clips is a union
+    pos = np.arange(len(ixy)) - np.repeat(polys.start[:-1], sizes)
+    rev = np.repeat(area2 < 0, sizes)
+    take = np.where(rev, np.repeat(polys.start[1:], sizes) - 1 - pos, np.arange(len(ixy)))
+    return ixy[take], used[take], area2, centre, scale
+
+
+def visible_fragments(polys: Polys) -> Fragments:
+    """The visible fragments of polygons ordered front-to-back (Script 10.3.7).
+
+    Parameters
+    ----------
+    polys : Polys, space 'npc' or 'device', convex polygons ordered NEAREST FIRST (e.g. a
+        depth-sorted batch reversed, or ``BSPTree.order(eye, front_to_back=True)`` after
+        projection). Only x and y decide visibility; z and w are used to lift the attributes.
+
+    Returns
+    -------
+    Fragments, one per polygon with a visible part, in input order; each keeps its source
+    polygon's ``face``. ``stats``: polygons, fragments, rings, pairs (earlier polygons whose
+    projections overlap a later one's), clipped (polygons that needed a boolean operation),
+    seconds.
+    """
+    if polys.space not in ("npc", "device"):
+        raise ValueError(f"visible fragments are computed in the image plane (NPC or device), "
+                         f"not {polys.space!r}")
+    t0 = time.perf_counter()
+    n = polys.n_faces
+    K = polys.attr.shape[1] if polys.attr.ndim == 2 else 0
+    if n == 0 or len(polys.vert) == 0:
+        return Fragments(np.zeros((0, 2)), np.zeros(0), np.zeros((0, K)), np.zeros(1, np.int64),
+                         np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64),
+                         polys.space, polys.attr_names, {"polygons": n, "fragments": 0,
+                                                         "rings": 0, "pairs": 0, "clipped": 0,
+                                                         "seconds": time.perf_counter() - t0})
+    ixy, fxy, area2, centre, scale = _oriented_int_paths(polys)
+    # polygons thinner than 2 integer units (seen edge-on, or slivers) hide and show nothing
+    edge = ixy[_next_in_ring(polys.start)] - ixy
+    perimeter = np.zeros(n)
+    np.add.at(perimeter, np.repeat(np.arange(n), np.diff(polys.start)),
+              np.hypot(edge[:, 0], edge[:, 1]))
+    alive = np.abs(area2) > 2.0 * perimeter
+    sizes = np.diff(polys.start)
+    face_of = np.repeat(np.arange(n), sizes)
+    box = np.empty((n, 4))
+    lo = np.full((n, 2), np.inf)
+    hi = np.full((n, 2), -np.inf)
+    np.minimum.at(lo, face_of, ixy)
+    np.maximum.at(hi, face_of, ixy)
+    box[:, 0], box[:, 1], box[:, 2], box[:, 3] = lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]
+    gx0, gy0, cell, nx, ny = _grid_for(box[alive])
+    start, js = _earlier_overlaps(box, alive, ixy.astype(np.float64), polys.start,
+                                  np.arange(len(ixy), dtype=np.int64), gx0, gy0, cell, nx, ny)
+
+    paths = ixy.tolist()
+    ring_chunks = []   # per fragment: its rings, floats if whole, Clipper's integers if cut
+    frag_src = []
+    clipped = 0
+    pc = pyclipper.Pyclipper()
+    for i in range(n):
+        if not alive[i]:
+            continue
+        subject = paths[polys.start[i]:polys.start[i + 1]]
+        occ = js[start[i]:start[i + 1]]
+        if len(occ) == 0:
+            # visible whole: keep the exact coordinates rather than their integer image
+            ring_chunks.append([fxy[polys.start[i]:polys.start[i + 1]]])
+            frag_src.append(i)
+            continue
+        clipped += 1
+        pc.Clear()
+        pc.AddPath(subject, pyclipper.PT_SUBJECT, True)
+        pc.AddPaths([paths[polys.start[j]:polys.start[j + 1]] for j in occ],
+                    pyclipper.PT_CLIP, True)
+        rest = pc.Execute(pyclipper.CT_DIFFERENCE, pyclipper.PFT_NONZERO,
+                          pyclipper.PFT_NONZERO)
+        # intersections rounded to the integer grid can leave rings about one quantum wide
+        # along collinear edges: drop vertices within ~1.4 quanta of their neighbours' line
+        rest = [r for r in pyclipper.CleanPolygons(rest, _SLIVER) if not _is_sliver(r)]
+        if rest:
+            ring_chunks.append([np.asarray(r, dtype=np.int64) for r in rest])
+            frag_src.append(i)
+
+    rings = [r for chunk in ring_chunks for r in chunk]
+    rings = _to_floats(rings, ixy, fxy, centre, scale)
+    ring_len = np.array([len(r) for r in rings], dtype=np.int64)
+    ring_start = np.zeros(len(rings) + 1, np.int64)
+    np.cumsum(ring_len, out=ring_start[1:])
+    frag_start = np.zeros(len(ring_chunks) + 1, np.int64)
+    np.cumsum([len(c) for c in ring_chunks], out=frag_start[1:])
+    xy = np.concatenate(rings) if rings else np.zeros((0, 2))
+    source = np.asarray(frag_src, dtype=np.int64)
+    src_of_vertex = np.repeat(np.repeat(source, np.diff(frag_start)), ring_len)
+    z = np.empty(len(xy))
+    attr = np.empty((len(xy), K))
+    _lift(np.ascontiguousarray(xy), src_of_vertex, np.ascontiguousarray(polys.xyzw, dtype=float),
+          _attr2d(polys),
+          polys.start, polys.vert, z, attr)
+    stats = {"polygons": n, "fragments": len(source), "rings": len(rings),
+             "pairs": int(len(js)), "clipped": clipped, "seconds": time.perf_counter() - t0}
+    return Fragments(xy, z, attr, ring_start, frag_start, polys.face[source].copy(), source,
+                     polys.space, polys.attr_names, stats)
+
+
+def _next_in_ring(start: np.ndarray) -> np.ndarray:
+    """(N,) index of the next vertex of each vertex's polygon, wrapping around (CSR order)."""
+    nxt = np.arange(1, start[-1] + 1)
+    nxt[start[1:] - 1] = start[:-1]
+    return nxt
+
+
+def _is_sliver(ring) -> bool:
+    """A ring with under 3 vertices or thinner (2 area / perimeter) than 2 integer units."""
+    if len(ring) < 3:
+        return True
+    area = abs(pyclipper.Area(ring))
+    # no ring longer than the whole picture's perimeter: only small areas can be thin
+    if area >= 8.0 * (_QUANTA + 1.0) * _SLIVER * 2.0:
+        return False
+    r = np.asarray(ring, dtype=np.float64)
+    perimeter = np.sum(np.hypot(*(np.roll(r, -1, axis=0) - r).T))
+    return 2.0 * area < 2.0 * perimeter
+
+
+def _key(ixy: np.ndarray) -> np.ndarray:
+    # |x|, |y| <= 2^29: one int64 per point
+    return (ixy[:, 0] + (1 << 30)) * (1 << 31) + (ixy[:, 1] + (1 << 30))
+
+
+def _to_floats(rings, ixy, fxy, centre, scale):
+    """Rings back to the batch's coordinates.
+
+    Integer rings (Clipper's output) are mapped back, except that a vertex on an input
+    vertex's integer image gets that vertex's exact coordinates, so fragments keep the
+    polygons' own corners and meet the fragments that needed no clipping exactly there.
+    """
+    ints = [k for k, r in enumerate(rings) if r.dtype == np.int64]
+    if not ints:
+        return rings
+    keys = _key(ixy)
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    out = list(rings)
+    pts = np.concatenate([rings[k] for k in ints])
+    k_pts = _key(pts)
+    pos = np.minimum(np.searchsorted(sorted_keys, k_pts), len(sorted_keys) - 1)
+    hit = sorted_keys[pos] == k_pts
+    back = pts / scale + centre
+    back[hit] = fxy[order[pos[hit]]]
+    bounds = np.cumsum([0] + [len(rings[k]) for k in ints])
+    for n, k in enumerate(ints):
+        out[k] = back[bounds[n]:bounds[n + 1]]
+    return out
+
+
+def _grid_for(box: np.ndarray):
+    """Origin, cell size and shape of a grid of cells about twice a typical box."""
+    if len(box) == 0:
+        return 0.0, 0.0, 1.0, 1, 1
+    glo = np.array([box[:, 0].min(), box[:, 2].min()])
+    ghi = np.array([box[:, 1].max(), box[:, 3].max()])
+    span = max(float(np.max(ghi - glo)), 1.0)
+    typical = float(np.median(np.maximum(box[:, 1] - box[:, 0], box[:, 3] - box[:, 2])))
+    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * len(box))), span / 2048.0)
+    nx = int(np.floor((ghi[0] - glo[0]) / cell)) + 1
+    ny = int(np.floor((ghi[1] - glo[1]) / cell)) + 1
+    return float(glo[0]), float(glo[1]), float(cell), nx, ny

@@ -1,0 +1,188 @@
+"""Depth-sort (§10.3.3, Scripts 10.3.2-10.3.6): painting its order is the visible surface."""
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import naive
+from vrender.renderer.batch import Polys
+from vrender.renderer.hsr.depthsort import depth_sort
+
+SETTINGS = settings(max_examples=naive.examples(20), deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+free_xy = st.floats(-1.0, 1.0, allow_nan=False, allow_subnormal=False)
+free_z = st.floats(0.0, 1.0, allow_nan=False, allow_subnormal=False)
+# coordinates on a coarse lattice: shared vertices, shared edges, coplanar and touching faces
+snapped = st.integers(-4, 4).map(lambda k: k / 4.0)
+snapped_z = st.integers(0, 4).map(lambda k: k / 4.0)
+
+
+@st.composite
+def soups(draw, xy=free_xy, z=free_z, max_n=10):
+    n = draw(st.integers(1, max_n))
+    pts = draw(arrays(np.float64, (n, 3, 2), elements=xy))
+    depth = draw(arrays(np.float64, (n, 3, 1), elements=z))
+    return naive.triangles(np.concatenate([pts, depth], axis=2))
+
+
+def assert_paints_visible_surface(polys, n=48):
+    out, stats = depth_sort(polys)
+    bad = naive.compare(polys, out, n)
+    assert not bad.any(), f"{bad.sum()} pixels differ; stats {stats}"
+    return out, stats
+
+
+@SETTINGS
+@given(soups())
+def test_painting_the_order_gives_the_nearest_surface_on_random_soups(polys):
+    """Soups include intersecting triangles and cyclic overlaps; edges' pixels are left out."""
+    assert_paints_visible_surface(polys)
+
+
+@SETTINGS
+@given(soups(xy=snapped, z=snapped_z, max_n=8))
+def test_shared_vertices_edges_and_coplanar_faces_need_no_explosion(polys):
+    assert_paints_visible_surface(polys)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dense_interpenetrating_soup(seed):
+    polys = naive.random_soup(60, 0.35, seed)
+    out, stats = assert_paints_visible_surface(polys, 64)
+    assert stats["splits"] > 0 and stats["unresolved"] == 0
+
+
+def test_three_sticks_are_cyclic_and_come_out_right_after_a_split():
+    sticks = naive.three_sticks()
+    for perm in itertools.permutations(range(3)):
+        assert naive.compare(sticks, sticks.select(np.array(perm)), 64).any(), \
+            "the scene must have no valid order without splitting"
+    out, stats = assert_paints_visible_surface(sticks, 64)
+    assert stats["splits"] >= 1 and stats["unresolved"] == 0
+    assert sorted(set(out.face.tolist())) == [0, 1, 2]
+
+
+def test_two_piercing_triangles_are_split_along_their_intersection():
+    tri = np.array([[[-0.8, -0.5, 0.2], [0.8, -0.5, 0.2], [0.0, 0.8, 0.8]],
+                    [[-0.8, 0.5, 0.2], [0.8, 0.5, 0.2], [0.0, -0.8, 0.8]]])
+    polys = naive.triangles(tri)
+    out, stats = assert_paints_visible_surface(polys, 64)
+    assert stats["splits"] >= 1
+
+
+def test_stacked_squares_come_farthest_first():
+    sq = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
+    zs = [0.8, 0.2, 0.5]
+    pts = np.concatenate([np.column_stack([sq + 0.1 * k, np.full(4, z)])
+                          for k, z in enumerate(zs)])
+    xyzw = np.ones((12, 4))
+    xyzw[:, :3] = pts
+    polys = Polys(xyzw, pts.copy(), np.arange(0, 13, 4), np.arange(12), np.arange(3), "npc")
+    out, stats = depth_sort(polys)
+    assert out.face.tolist() == [1, 2, 0]
+    assert stats["splits"] == 0 and stats["n_out"] == 3
+
+
+def test_a_closed_convex_mesh_seen_from_outside_needs_no_split():
+    world = naive.convex_sphere(24, 16)
+    polys = naive.to_npc_like(world, np.array([0.3, -0.4, 1.0, 0.0]))
+    out, stats = assert_paints_visible_surface(polys, 64)
+    assert stats["splits"] == 0 and stats["unresolved"] == 0
+
+
+def test_splits_keep_area_faces_and_interpolate_attributes_perspective_correctly():
+    # vertices at different clip w: along a cut edge, attributes are affine in clip space,
+    # so a cut at image parameter t takes them at s = t w_a / ((1 - t) w_b + t w_a)
+    tri = np.array([[[-0.8, -0.5, 0.2], [0.8, -0.5, 0.2], [0.0, 0.8, 0.8]],
+                    [[-0.8, 0.5, 0.2], [0.8, 0.5, 0.2], [0.0, -0.8, 0.8]]])
+    polys = naive.triangles(tri)
+    w = np.array([1.0, 2.0, 4.0, 1.5, 3.0, 0.5])
+    polys.xyzw[:, 3] = w
+    attr = np.column_stack([np.ones(6), np.arange(6.0)])
+    polys = polys.replace(attr=attr)
+    out, stats = depth_sort(polys)
+    assert stats["splits"] >= 1
+    assert np.isclose(naive.polygon_areas_xy(out).sum(), naive.polygon_areas_xy(polys).sum())
+    assert sorted(set(out.face.tolist())) == [0, 1]
+    new = np.arange(polys.n_vertices, out.n_vertices)
+    assert len(new) > 0
+    for v in new:
+        # the cut vertex lies on an edge of the triangle its pieces come from
+        found = False
+        owner = np.repeat(np.arange(out.n_faces), np.diff(out.start))[np.argmax(out.vert == v)]
+        for f in [out.face[owner]]:
+            for i in range(3):
+                a, b = 3 * f + i, 3 * f + (i + 1) % 3
+                pa, pb = polys.xyzw[a, :3], polys.xyzw[b, :3]
+                t = np.dot(out.xyzw[v, :3] - pa, pb - pa) / np.dot(pb - pa, pb - pa)
+                if 0 < t < 1 and np.allclose(pa + t * (pb - pa), out.xyzw[v, :3],
+                                                rtol=0, atol=1e-12):
+                    s = t * w[a] / ((1 - t) * w[b] + t * w[a])
+                    assert np.allclose(out.attr[v], (1 - s) * attr[a] + s * attr[b])
+                    assert np.isclose(1 / out.xyzw[v, 3], (1 - t) / w[a] + t / w[b])
+                    found = True
+        assert found
+
+
+def test_degenerate_polygons_go_first_and_cover_nothing():
+    tri = np.array([[[-0.5, -0.5, 0.5], [0.5, -0.5, 0.5], [0.0, 0.5, 0.5]],
+                    [[0.0, 0.0, 0.9], [0.0, 0.0, 0.9], [0.0, 0.0, 0.9]]])
+    out, stats = depth_sort(naive.triangles(tri))
+    assert stats["degenerate"] == 1 and out.face.tolist() == [1, 0]
+
+
+def test_same_input_gives_identical_arrays():
+    polys = naive.random_soup(300, 0.15, 7)
+    a, sa = depth_sort(polys)
+    b, sb = depth_sort(polys)
+    for name in ("xyzw", "attr", "start", "vert", "face"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert {k: v for k, v in sa.items() if k != "seconds"} == \
+        {k: v for k, v in sb.items() if k != "seconds"}
+
+
+def test_pair_tests_grow_like_the_scene_not_its_square():
+    """A soup of small triangles of bounded depth complexity: few pair tests per polygon."""
+    small = naive.random_soup(4000, 0.01, 3)
+    out, stats = depth_sort(small)
+    assert stats["pair_tests"] < 10 * small.n_faces
+    assert stats["n_in"] == 4000 and stats["n_out"] == out.n_faces
+
+
+def test_rejects_world_space():
+    with pytest.raises(ValueError):
+        depth_sort(naive.random_soup(3, 0.1, 0, space="world"))
+
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_painter_raster_of_the_order_matches_the_zbuffer(seed):
+    """The pipeline's rasteriser, when there is one: painting the order without a depth
+    test gives the z-buffer's picture, but for pixels on edges."""
+    raster = pytest.importorskip("vrender.renderer.raster")
+    project = pytest.importorskip("vrender.renderer.project")
+    from vrender.renderer.geometry import fan_triangles
+
+    n = 64
+    polys = naive.random_soup(40, 0.3, seed)
+    ws = project.window_workstation(n, n, 1.0)
+
+    def faces_seen(batch, depth_test):
+        tri, poly = fan_triangles(batch.start, batch.vert)
+        frame = raster.rasterize(batch.xyzw, tri, n, n, depth_test=depth_test, workstation=ws)
+        ids = frame.tri_id
+        return np.where(ids >= 0, batch.face[poly[np.maximum(ids, 0)]], -1)
+
+    out, _ = depth_sort(polys)
+    zbuffer = faces_seen(polys, True)
+    painted = faces_seen(out, False)
+    col, row = np.meshgrid(np.arange(n) + 0.5, np.arange(n) + 0.5)
+    pts = np.column_stack([(col.ravel() - ws.offset_x) / ws.scale_x,
+                           (ws.offset_y - row.ravel()) / ws.scale_y])
+    _, tied = naive.visible(polys, pts, tie=1e-5)  # float32 depths in the z-buffer
+    skip = (tied | naive.near_edges(polys, pts, 2.0 / n)).reshape(n, n)
+    assert np.array_equal(zbuffer[~skip], painted[~skip])
