@@ -4,6 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from vrender.renderer.geometry import convex_hull_2d
 from vrender.renderer.raster import rasterize
 
 
@@ -66,9 +67,18 @@ def fans(draw):
     phase = draw(st.floats(0, 6.3))
     ring = [(cx + r * np.cos(phase + 2 * np.pi * k / n), cy + r * np.sin(phase + 2 * np.pi * k / n))
             for k in range(n)]
-    if draw(st.booleans()):
-        ring = [(round(x * 2) / 2, round(y * 2) / 2) for x, y in ring]  # edges through centres
+    rounded = draw(st.booleans())
+    if rounded:
+        # vertices on half pixels: edges through pixel centres; keep the rounded ring convex
+        pts = np.unique(np.round(np.array(ring) * 2) / 2, axis=0)
+        ring = [tuple(p) for p in pts[convex_hull_2d(pts)]]
+        n = len(ring)
+        if n < 3:
+            ring = [(cx - r, cy - r), (cx + r, cy - r), (cx, cy + r)]
+            n = 3
     centre = (cx + draw(st.floats(-0.3, 0.3)), cy + draw(st.floats(-0.3, 0.3)))
+    if rounded:
+        centre = tuple(np.mean(ring, axis=0))  # rounding may have moved the rim inwards
     pts = [centre] + ring
     tris = [(0, 1 + k, 1 + (k + 1) % n) for k in range(n)]
     return verts(pts), tris
