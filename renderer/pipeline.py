@@ -79,16 +79,54 @@ class Timer:
 
 
 def check_size(width: int, height: int, ssaa: int = 1):
-    """Refuse absurd image sizes before allocating anything."""
+    """Refuse absurd image sizes before allocating anything: beyond MAX_PIXELS, or needing
+    more memory than the machine has available; the message says how much it would take."""
     if width <= 0 or height <= 0:
         raise RenderError(f"image size {width}x{height} must be positive")
     pixels = width * height * ssaa * ssaa
+    need = pixels * BYTES_PER_PIXEL
+    what = (f"image size {width}x{height}" + (f" with {ssaa}x supersampling" if ssaa > 1 else "")
+            + f" would need about {format_bytes(need)} of frame buffers")
     if pixels > MAX_PIXELS:
-        need = pixels * BYTES_PER_PIXEL / 2 ** 30
-        raise RenderError(f"image size {width}x{height}"
-                          + (f" with {ssaa}x supersampling" if ssaa > 1 else "")
-                          + f" would need about {need:.1f} GiB of frame buffers; "
-                            f"the limit is {MAX_PIXELS // 2 ** 20} Mpixels")
+        raise RenderError(f"{what}; the limit is {MAX_PIXELS // 2 ** 20} Mpixels")
+    available = available_memory()
+    if available is not None and need > available:
+        raise RenderError(f"{what}, more than the {format_bytes(available)} of memory "
+                          "available; use a smaller --size or --ssaa")
+
+
+def format_bytes(n: float) -> str:
+    """1.5 GiB, 12.0 TiB, ...: binary units, one decimal."""
+    for unit in ("KiB", "MiB", "GiB", "TiB", "PiB"):
+        n /= 1024.0
+        if n < 1024.0:
+            break
+    else:
+        return f"{n / 1024.0:.3g} EiB"
+    return f"{n:.1f} {unit}"
+
+
+def available_memory() -> int | None:
+    """Bytes this process may still allocate: the kernel's MemAvailable, capped by a
+    cgroup v2 memory limit when there is one; None where neither can be read."""
+    found = []
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    found.append(int(line.split()[1]) * 1024)
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as fh:
+            limit = fh.read().strip()
+        if limit != "max":
+            with open("/sys/fs/cgroup/memory.current") as fh:
+                found.append(int(limit) - int(fh.read().strip()))
+    except (OSError, ValueError):
+        pass
+    return max(min(found), 0) if found else None
 
 
 def view_model(view) -> ViewModel:
@@ -100,8 +138,36 @@ def view_model(view) -> ViewModel:
         raise RenderError(f"unknown view '{view}'") from None
 
 
-def render(scene, options: RenderOptions = RenderOptions()) -> Result:
-    """Render one view of a scene into an RGBA picture."""
+@dataclass
+class Projected:
+    """A scene after the geometry stages, ready for a rasteriser or a vector exporter:
+    ``polys`` are visible-side NPC polygons (in drawing order for the object-space
+    backends), ``workstation`` maps them to pixels."""
+
+    polys: object
+    workstation: object
+    width: int
+    height: int
+    ssaa: int
+    shading: str
+    towards_eye: np.ndarray
+    two_sided: bool
+    depth_test: bool
+    view: ViewModel
+    timer: Timer
+
+    @property
+    def stats(self) -> dict:
+        return self.timer.stats
+
+
+def project_scene(scene, options: RenderOptions = RenderOptions(),
+                  front_to_back: bool = False) -> Projected:
+    """Everything up to the device: view, clipping, culling and object-space HSR.
+
+    With ``front_to_back`` the object-space backends order the polygons nearest first
+    (for the apparent-boundary fragments of Script 10.3.7) instead of back to front.
+    """
     width, height = (int(v) for v in options.size)
     ssaa = int(options.ssaa)
     check_size(width, height, ssaa)
@@ -142,7 +208,7 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     depth_test = options.hsr == "zbuffer"
     if options.hsr == "bsp":
         world = batch_mod.from_scene(scene).replace(attr=attr, attr_names=attr_names)
-        world, stats["bsp"] = bsp_order(scene, world, vm, options.seed)
+        world, stats["bsp"] = bsp_order(scene, world, vm, options.seed, front_to_back)
         if visible_parts is not None:
             world = world.select(visible_parts[world.face])
         timer.lap("hsr")
@@ -177,6 +243,8 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
         from .hsr import depthsort
 
         polys, stats["depthsort"] = depthsort.depth_sort(polys)
+        if front_to_back:
+            polys = polys.select(np.arange(polys.n_faces - 1, -1, -1))
         timer.lap("hsr")
 
     # ---- workstation transformation
@@ -186,12 +254,23 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     else:
         ws = project.fit_workstation(used_bounds(polys.xyzw, polys.vert)[:, :2], W, H,
                                      options.margin)
+    timer.lap("device")
+    return Projected(polys, ws, W, H, ssaa, shading, towards_eye, two_sided, depth_test, vm,
+                     timer)
+
+
+def render(scene, options: RenderOptions = RenderOptions()) -> Result:
+    """Render one view of a scene into an RGBA picture."""
+    pr = project_scene(scene, options)
+    polys, ws, W, H, ssaa = pr.polys, pr.workstation, pr.width, pr.height, pr.ssaa
+    shading, towards_eye, two_sided, timer = pr.shading, pr.towards_eye, pr.two_sided, pr.timer
+    stats, vm = pr.stats, pr.view
     tri, tri_poly = fan_triangles(polys.start, polys.vert)
     stats["triangles_raster"] = len(tri)
     timer.lap("device")
 
     # the workstation transformation is applied while snapping vertices to the pixel grid
-    frame = raster.rasterize(polys.xyzw, tri, W, H, depth_test=depth_test,
+    frame = raster.rasterize(polys.xyzw, tri, W, H, depth_test=pr.depth_test,
                              depth_bits=options.depth_bits, want_bary=shading == "gouraud",
                              workstation=ws)
     timer.lap("raster")
@@ -230,11 +309,28 @@ def bsp_tree(scene, polys, seed: int):
     return scene.cache[key]
 
 
-def bsp_order(scene, polys, vm: ViewModel, seed: int):
-    """World polygons back to front from the view model's eye (Script 10.3.8)."""
+def bsp_order(scene, polys, vm: ViewModel, seed: int, front_to_back: bool = False):
+    """World polygons back to front (Script 10.3.8) or front to back (Script 10.3.9) from
+    the view model's eye."""
     tree = bsp_tree(scene, polys, seed)
-    ordered = tree.order(vm.eye_world(), front_to_back=False)
+    ordered = tree.order(vm.eye_world(), front_to_back=front_to_back)
     return ordered, dict(tree.stats)
+
+
+def fragments(scene, options: RenderOptions = RenderOptions()):
+    """The exact visible fragments of a view in device coordinates (Script 10.3.7): the
+    polygons front to back, each minus the apparent boundary of those before it."""
+    if options.hsr not in ("bsp", "depthsort"):
+        raise RenderError("visible fragments need an object-space backend "
+                          "(--hsr bsp or --hsr depthsort)")
+    from .hsr.fragments import visible_fragments
+
+    pr = project_scene(scene, options, front_to_back=True)
+    device = project.to_device(pr.polys, pr.workstation)
+    frags = visible_fragments(device)
+    pr.timer.lap("fragments")
+    frags.stats.update(pr.stats)
+    return frags
 
 
 def _parts_in_view(scene, clip_from_world, mask, stats):

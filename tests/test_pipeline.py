@@ -165,7 +165,7 @@ def test_stats_count_the_stages():
 
 
 def test_absurd_sizes_are_refused_before_allocating():
-    with pytest.raises(RenderError, match="GiB"):
+    with pytest.raises(RenderError, match="would need about .* of frame buffers"):
         render(cube_scene(), RenderOptions(size=(200000, 200000)))
 
 
