@@ -116,23 +116,36 @@ def select_csr(start: np.ndarray, vert: np.ndarray, idx: np.ndarray):
     return out_start, out_vert
 
 
+@kernel
+def _compact_offsets(start, keep, new_index, out_start):
+    """Prefix sums of the kept polygons' sizes, and each kept polygon's new index."""
+    j = 0
+    o = 0
+    out_start[0] = 0
+    for f in range(len(keep)):
+        if keep[f]:
+            new_index[f] = j
+            o += start[f + 1] - start[f]
+            j += 1
+            out_start[j] = o
+    return j
+
+
 @parallel_kernel
 def _compact(start, vert, keep, new_index, out_start, out_vert):
     for f in prange(len(keep)):
         if keep[f]:
-            j = new_index[f]
-            o = out_start[j]
+            o = out_start[new_index[f]]
             for k in range(start[f], start[f + 1]):
                 out_vert[o + k - start[f]] = vert[k]
 
 
 def compact_csr(start: np.ndarray, vert: np.ndarray, keep: np.ndarray):
-    """CSR arrays of the polygons where ``keep`` is True, order kept (parallel copy)."""
-    sizes = np.diff(start)
-    sizes = np.where(keep, sizes, 0)
-    out_start = np.zeros(int(np.count_nonzero(keep)) + 1, np.int64)
-    np.cumsum(sizes[keep], out=out_start[1:])
-    new_index = np.cumsum(keep) - 1
+    """CSR arrays of the polygons where ``keep`` is True, order kept."""
+    n_keep = int(np.count_nonzero(keep))
+    out_start = np.empty(n_keep + 1, np.int64)
+    new_index = np.empty(len(keep), np.int64)
+    _compact_offsets(start, keep, new_index, out_start)
     out_vert = np.empty(int(out_start[-1]), np.int64)
     _compact(start, vert, keep, new_index, out_start, out_vert)
     return out_start, out_vert

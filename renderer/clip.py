@@ -46,7 +46,8 @@ def _outcodes(xyzw, planes, mask, out):
 
 
 @parallel_kernel
-def _classify(codes, start, vert, out_and, out_or):
+def _classify(codes, start, vert, status, out_or):
+    """Per polygon: 0 all inside, 1 outside one plane, 2 crossing (with the OR of codes)."""
     for f in prange(len(start) - 1):
         a = 0xFF
         o = 0
@@ -54,8 +55,8 @@ def _classify(codes, start, vert, out_and, out_or):
             c = codes[vert[k]]
             a &= c
             o |= c
-        out_and[f] = a
         out_or[f] = o
+        status[f] = 1 if a != 0 else (2 if o != 0 else 0)
 
 
 @kernel
@@ -161,20 +162,20 @@ def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None
     F = polys.n_faces
     if codes is None:
         codes = outcodes(polys, mask)
-    c_and = np.empty(F, np.int32)
+    status = np.empty(F, np.int8)
     c_or = np.empty(F, np.int32)
-    _classify(codes, polys.start, polys.vert, c_and, c_or)
-    outside = c_and != 0
-    crossing = (c_or != 0) & ~outside
+    _classify(codes, polys.start, polys.vert, status, c_or)
+    if not status.any():
+        # nothing outside, nothing to cut: the common case
+        return polys, {"polygons_in": F, "outside": 0, "clipped": 0, "polygons_out": F}
+    outside = status == 1
+    n_out = int(np.count_nonzero(outside))
+    idx = np.flatnonzero(status == 2).astype(np.int64)
+    if len(idx) == 0:
+        return polys.select(~outside), {"polygons_in": F, "outside": n_out, "clipped": 0,
+                                        "polygons_out": F - n_out}
     sizes = np.diff(polys.start).astype(np.int64)
     sizes[outside] = 0
-    idx = np.flatnonzero(crossing).astype(np.int64)
-    n_out = int(np.count_nonzero(outside))
-    if len(idx) == 0:
-        # nothing to cut: the common case costs one outcode pass
-        out = polys if n_out == 0 else polys.select(~outside)
-        return out, {"polygons_in": F, "outside": n_out, "clipped": 0,
-                     "polygons_out": F - n_out}
     clipped_of = np.full(F, -1, np.int64)
     K = polys.attr.shape[1]
     new_rows = np.zeros((0, 4 + K))

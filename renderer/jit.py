@@ -5,7 +5,13 @@ the module when that folder is writable and falls back to a per-user cache folde
 (``NUMBA_CACHE_DIR`` overrides both). ``fastmath`` stays off: pictures must be reproducible
 to the bit, and depth tests must see IEEE comparisons.
 """
-import numba
+import os
+
+# Idle OpenMP workers sleep instead of spinning: renders often run many at once (make -j),
+# and a spinning worker steals the core another render needs. Read when the pool starts.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numba  # noqa: E402
 
 kernel = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
 parallel_kernel = numba.njit(cache=True, nogil=True, fastmath=False, parallel=True,
