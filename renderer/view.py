@@ -295,7 +295,8 @@ def load_view_file(path) -> ViewModel:
         data = data["view"]
     try:
         return view_from_mapping(data, name=p.stem)
-    except (TypeError, ValueError) as e:
+    except (TypeError, ValueError, RenderError) as e:
+        # the message names the file, whatever part of the mapping is wrong
         raise RenderError(f"{p}: {e}") from None
 
 
@@ -327,6 +328,11 @@ def resolve(vm: ViewModel, bounds_points: np.ndarray, clip_front=False, clip_bac
     """
     m = vrc_from_world(vm)
     pts = np.asarray(bounds_points, float).reshape(-1, 3)
+    if len(pts) == 2:
+        # a bounding box (min, max): its eight corners, whatever the direction of n
+        lo, hi = pts
+        pts = np.array([[(lo, hi)[i & 1][0], (lo, hi)[(i >> 1) & 1][1], (lo, hi)[i >> 2][2]]
+                        for i in range(8)])
     n = (pts @ m[:3, :3].T + m[:3, 3])[:, 2]
     lo, hi = float(n.min()), float(n.max())
     pad = max(hi - lo, 1e-9 * max(1.0, abs(hi), abs(lo))) * 1e-4

@@ -185,3 +185,14 @@ def test_parts_wholly_outside_the_window_are_culled_before_clipping():
     assert r.stats["clip"]["polygons_in"] == 6
     fitted = render(parts, RenderOptions(view="orthoz", size=(100, 100)))
     assert fitted.stats["parts_culled"] == 0
+
+
+@pytest.mark.parametrize("vpn", [(1, -1, 0.3), (-1, 2, -0.5), (-1, -1, -1)])
+def test_the_depth_range_holds_the_whole_scene_from_any_direction(vpn):
+    v, f = uv_sphere(8, 16)
+    scene = scene_from(v + [3, -2, 1], f)
+    for projection, prp in (("parallel", (0, 0, 1)), ("perspective", (0, 0, 30))):
+        vm = ViewModel(name="any", vrp=(0, 0, 0), vpn=vpn, vuv=(0, 0, 1), prp=prp,
+                       projection=projection)
+        r = render(scene, RenderOptions(view=vm, size=(64, 64), cull=False))
+        assert r.stats["clip"]["outside"] == 0 and r.stats["clip"]["clipped"] == 0
