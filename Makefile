@@ -28,3 +28,7 @@ bench:
 
 clean:
 	rm -rf build dist *.egg-info .pytest_cache .hypothesis
+
+.PHONY: bench-hsr
+bench-hsr:
+	$(PY) bench/hsr.py

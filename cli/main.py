@@ -145,6 +145,13 @@ def _terminate(signum, frame):
     raise SystemExit(128 + signum)
 
 
+def _help_command(ctx) -> str:
+    """The command whose --help explains the mistake: 'render' for the default command."""
+    if ctx is None or ctx.command.name == RenderGroup.default_command:
+        return "render"
+    return ctx.command_path
+
+
 def main(argv=None):
     signal.signal(signal.SIGTERM, _terminate)
     debug = "--debug" in (argv if argv is not None else sys.argv[1:])
@@ -153,8 +160,14 @@ def main(argv=None):
         return code if isinstance(code, int) else 0
     except click.exceptions.Exit as e:
         return e.exit_code
+    except click.UsageError as e:
+        # one line, like every other error, so that a log of many renders stays readable
+        message = e.format_message().strip().removesuffix(".")
+        click.echo(f"render: usage error: {message}; see '{_help_command(e.ctx)} --help'",
+                   err=True)
+        return e.exit_code
     except click.ClickException as e:
-        e.show()
+        click.echo(f"render: error: {e.format_message()}", err=True)
         return e.exit_code
     except click.exceptions.Abort:
         click.echo("render: interrupted", err=True)
@@ -162,6 +175,10 @@ def main(argv=None):
     except KeyboardInterrupt:
         click.echo("render: interrupted", err=True)
         return 130
+    except SystemExit as e:
+        if e.code == 128 + signal.SIGTERM:
+            click.echo("render: terminated", err=True)
+        raise
     except BrokenPipeError:
         # the reader of '-o -' went away: nothing more to say
         try:
@@ -174,7 +191,10 @@ def main(argv=None):
 
         if debug:
             raise
-        if isinstance(e, RenderError):
+        if isinstance(e, MemoryError):
+            click.echo("render: error: out of memory; try a smaller --size or --ssaa, or a "
+                       "smaller scene", err=True)
+        elif isinstance(e, RenderError):
             click.echo(f"render: error: {e}", err=True)
         else:
             first = str(e).splitlines()[0] if str(e) else ""

@@ -60,11 +60,27 @@ def _classify(codes, start, vert, status, out_or):
 
 
 @kernel
+def _grown(buf, need):
+    """A copy of the (rows, C) buffer with room for at least ``need`` rows."""
+    cap = max(buf.shape[0], 1)
+    while cap < need:
+        cap *= 2
+    out = np.empty((cap, buf.shape[1]))
+    out[:buf.shape[0]] = buf
+    return out
+
+
+@kernel
 def _clip_polygons(xyzw, attr, start, vert, polys, crossing, planes, out_size, out_rows):
     """Sutherland-Hodgman on each polygon in ``polys`` against the planes in its ``crossing``.
 
     Writes the clipped polygons' vertices (4 + K columns) to out_rows, consecutively, and
-    their vertex counts to out_size (0 when nothing is left). Returns the rows used.
+    their vertex counts to out_size (0 when nothing is left). Returns the rows used, or -1
+    when out_rows is too small (then nothing is valid and the caller retries with more).
+
+    A convex polygon gains at most one vertex per plane, but one that is not quite convex
+    (a twisted quad seen edge-on) can gain one per crossing edge: the working buffers grow
+    as needed, never written past their end.
     """
     K = attr.shape[1]
     C = 4 + K
@@ -94,6 +110,11 @@ def _clip_polygons(xyzw, attr, start, vert, polys, crossing, planes, out_size, o
                 break
             if not (crossing[i] & (1 << p)):
                 continue
+            # each vertex yields at most itself and one crossing
+            if dst.shape[0] < 2 * n:
+                dst = _grown(dst, 2 * n)
+            if dist.shape[0] < n:
+                dist = np.empty(2 * n)
             for k in range(n):
                 dist[k] = (planes[p, 0] * src[k, 0] + planes[p, 1] * src[k, 1]
                            + planes[p, 2] * src[k, 2] + planes[p, 3] * src[k, 3])
@@ -115,10 +136,14 @@ def _clip_polygons(xyzw, attr, start, vert, polys, crossing, planes, out_size, o
         if n < 3:
             n = 0
         out_size[i] = n
+        if used + n > out_rows.shape[0]:
+            return -1
         for k in range(n):
             for c in range(C):
                 out_rows[used + k, c] = src[k, c]
         used += n
+        # keep grown buffers for the next polygons (both are at least as large as before)
+        buf_a, buf_b = src, dst
     return used
 
 
@@ -182,11 +207,18 @@ def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None
     clipped_start = np.zeros(1, np.int64)
     if len(idx):
         clipped_of[idx] = np.arange(len(idx))
+        # room for a convex polygon gaining a vertex at each plane; more if that is not
+        # enough (polygons that are not quite convex)
         cap = int(np.sum(sizes[idx] + 6))
-        rows = np.empty((cap, 4 + K))
         csize = np.empty(len(idx), np.int64)
-        used = _clip_polygons(polys.xyzw, np.ascontiguousarray(polys.attr), polys.start,
-                              polys.vert, idx, c_or[idx].astype(np.int64), PLANES, csize, rows)
+        while True:
+            rows = np.empty((cap, 4 + K))
+            used = _clip_polygons(polys.xyzw, np.ascontiguousarray(polys.attr), polys.start,
+                                  polys.vert, idx, c_or[idx].astype(np.int64), PLANES, csize,
+                                  rows)
+            if used >= 0:
+                break
+            cap *= 4
         new_rows = rows[:used]
         sizes[idx] = csize
         clipped_start = np.concatenate([[0], np.cumsum(csize)]).astype(np.int64)

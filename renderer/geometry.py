@@ -32,13 +32,39 @@ def newell_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> n
     return out
 
 
+def normalised_points(points: np.ndarray) -> np.ndarray:
+    """(V, 3) points moved and scaled uniformly into [-1, 1]^3 (centre of the bounding box
+    to the origin, largest extent to 2).
+
+    Newell normals of these are those of the originals times a positive constant, and
+    their products neither overflow for coordinates near 1e150 nor underflow for tiny ones.
+    """
+    pts = np.asarray(points, dtype=np.float64)[:, :3]
+    if len(pts) == 0:
+        return np.zeros((0, 3))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    half = float(np.max(hi - lo)) / 2.0
+    return (pts - (lo + hi) / 2.0) / (half if half > 0 else 1.0)
+
+
+def unit_vectors(v: np.ndarray) -> np.ndarray:
+    """(n, 3) rows scaled to unit length, zero rows left zero; no overflow or underflow
+    whatever the rows' magnitude (each row is first divided by its largest component)."""
+    v = np.asarray(v, dtype=np.float64)
+    big = np.abs(v).max(axis=1, keepdims=True) if len(v) else np.zeros((0, 1))
+    v = v / np.where(big > 0, big, 1.0)
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
+    return v / np.where(length > 0, length, 1.0)
+
+
 def degenerate_faces(points, start, vert) -> np.ndarray:
-    """(F,) bool: faces with zero area or a vertex repeated consecutively."""
-    normals = newell_normals(points, start, vert)
-    area2 = np.linalg.norm(normals, axis=1)
-    scale = np.ptp(points, axis=0).max() if len(points) else 1.0
-    scale = scale if scale > 0 else 1.0
-    tiny = area2 <= 1e-14 * scale * scale
+    """(F,) bool: faces with zero area (relative to the size of the whole point set) or a
+    vertex repeated consecutively."""
+    normals = newell_normals(normalised_points(points), start, vert)
+    # twice the area over half the extent squared: a dimensionless number of order 1 for a
+    # face as big as the scene
+    area2 = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    tiny = area2 <= 4e-14
     nxt = np.arange(1, len(vert) + 1)
     nxt[start[1:] - 1] = start[:-1]
     same = vert == vert[nxt]

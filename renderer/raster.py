@@ -225,6 +225,13 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     bary = np.zeros((height, width, 2) if want_bary else (1, 1, 2), np.float32)
     nparts = threads or numba.get_num_threads()
     tri = np.ascontiguousarray(tri, dtype=np.int64).reshape(-1, 3)
+    finite = np.isfinite(xyzw).all(axis=1)
+    if not finite.all():
+        # a triangle with a NaN or infinite vertex covers nothing (its NaN would snap to an
+        # arbitrary integer): make it a point, whose zero area the kernel skips; the other
+        # triangles keep their indices
+        tri = tri.copy()
+        tri[~finite[tri].all(axis=1)] = 0
     _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbuf_i, ids,
             want_bary, bary, nparts)
     return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,

@@ -16,6 +16,12 @@ import numpy as np
 
 from .errors import SceneError
 
+#: the largest coordinate accepted: products of two coordinates (areas, plane equations)
+#: must stay far from float64 overflow
+MAX_COORDINATE = 1e150
+#: the smallest extent of a scene accepted, for the same reason at the other end
+MIN_EXTENT = 1e-150
+
 
 @dataclass(frozen=True)
 class Material:
@@ -111,11 +117,13 @@ class Scene:
     def unit_normals(self) -> np.ndarray:
         """(F, 3) unit external normals of the faces (Newell; zero for a degenerate face)."""
         if "unit_normals" not in self.cache:
-            from .geometry import newell_normals
+            from .geometry import newell_normals, normalised_points, unit_vectors
 
-            n = newell_normals(self.positions, self.poly_start, self.poly_vert)
-            length = np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
-            self.cache["unit_normals"] = n / np.where(length > 0, length, 1.0)
+            # on normalised points: the directions are the same, and tiny or huge scenes
+            # do not underflow or overflow
+            n = newell_normals(normalised_points(self.positions), self.poly_start,
+                               self.poly_vert)
+            self.cache["unit_normals"] = unit_vectors(n)
         return self.cache["unit_normals"]
 
     def face_colors(self) -> np.ndarray:
@@ -151,19 +159,37 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
         raise SceneError(where, "the scene has no faces")
     if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or np.any(np.diff(poly_start) < 0):
         raise SceneError(where, "inconsistent face offsets")
-    if not np.all(np.isfinite(positions)):
-        bad = int(np.argmax(~np.all(np.isfinite(positions), axis=1)))
-        raise SceneError(where, f"vertex {bad + 1} has a non-finite coordinate (NaN or inf)")
-    if np.abs(positions).max(initial=0.0) > 1e150:
-        raise SceneError(where, "coordinates beyond 1e150 cannot be rendered reliably")
-    if poly_vert.min() < 0 or poly_vert.max() >= len(positions):
-        bad = int(poly_vert[(poly_vert < 0) | (poly_vert >= len(positions))][0])
-        raise SceneError(where, f"a face refers to vertex {bad + 1}, but there are "
-                                f"{len(positions)} vertices")
+    # vertices are named by their 0-based index here: the loaders of 1-based formats (OBJ)
+    # report the file's own numbers and lines before this point
+    finite = np.isfinite(positions)
+    if not finite.all():
+        bad, axis = np.argwhere(~finite)[0]
+        raise SceneError(where, f"vertex {bad} (counting from 0) has a non-finite coordinate "
+                                f"({'xyz'[axis]} = {positions[bad, axis]})")
+    big = np.abs(positions) > MAX_COORDINATE
+    if big.any():
+        bad, axis = np.argwhere(big)[0]
+        raise SceneError(where, f"vertex {bad} (counting from 0) has {'xyz'[axis]} = "
+                                f"{positions[bad, axis]:g}; coordinates beyond "
+                                f"+-{MAX_COORDINATE:g} cannot be rendered reliably")
+    extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
+    if 0.0 < extent < MIN_EXTENT:
+        # areas (products of two coordinate differences) would underflow to zero
+        raise SceneError(where, f"the scene spans only {extent:g}; scenes smaller than "
+                                f"{MIN_EXTENT:g} cannot be rendered reliably (scale it up)")
+    out_of_range = (poly_vert < 0) | (poly_vert >= len(positions))
+    if out_of_range.any():
+        k = int(np.argmax(out_of_range))
+        face = int(np.searchsorted(poly_start, k, side="right")) - 1
+        have = (f"the {len(positions)} vertices are numbered 0 to {len(positions) - 1}"
+                if len(positions) else "there are no vertices")
+        raise SceneError(where, f"face {face} (counting from 0) refers to vertex "
+                                f"{int(poly_vert[k])}, but {have}")
     sizes = np.diff(poly_start)
     if sizes.min() < 3:
         f = int(np.argmax(sizes < 3))
-        raise SceneError(where, f"face {f + 1} has {sizes[f]} vertices; a face needs at least 3")
+        raise SceneError(where, f"face {f} (counting from 0) has {sizes[f]} vertices; a face "
+                                "needs at least 3")
     if face_material is None:
         face_material = np.zeros(n_faces, np.int32)
     face_material = np.ascontiguousarray(face_material, dtype=np.int32)
@@ -171,10 +197,12 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
         materials = (Material(),)
     materials = tuple(materials)
 
+    notes = list(extra.pop("notes", ()))
+    _check_attributes(where, positions, poly_start, poly_vert, extra, notes)
+
     from .geometry import degenerate_faces
 
     bad = degenerate_faces(positions, poly_start, poly_vert)
-    notes = list(extra.pop("notes", ()))
     if bad.any():
         if bad.all():
             raise SceneError(where, "every face is degenerate (zero area or repeated vertices)")
@@ -201,6 +229,40 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
                  face_material=face_material, materials=materials,
                  part_start=np.asarray(part_start, np.int64), part_names=part_names,
                  closed=bool(closed), notes=tuple(notes), **extra)
+
+
+def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):
+    """Per-vertex colours, normals and uv: one row per vertex (the kernels index them without
+    bounds checks), finite colours and uv; non-finite normals, which some exporters write
+    for degenerate triangles, are replaced by the normals of the faces around the vertex."""
+    V = len(positions)
+    for key, widths in (("vertex_colors", (3, 4)), ("vertex_normals", (3,)), ("uv", (2,))):
+        arr = extra.get(key)
+        if arr is None:
+            continue
+        arr = np.asarray(arr)
+        if arr.ndim != 2 or arr.shape[0] != V or arr.shape[1] not in widths:
+            raise SceneError(where, f"{key.replace('_', ' ')} have shape {arr.shape}, "
+                                    f"expected ({V}, {widths[-1]})")
+        finite = np.isfinite(arr).all(axis=1)
+        if finite.all():
+            continue
+        k = int(np.argmax(~finite))
+        if key != "vertex_normals":
+            what = "colour" if key == "vertex_colors" else "texture coordinate"
+            raise SceneError(where, f"vertex {k} (counting from 0) has a non-finite {what}")
+        from .geometry import newell_normals, normalised_points, unit_vectors
+
+        fn = newell_normals(normalised_points(positions), poly_start, poly_vert)
+        face_of = np.repeat(np.arange(len(poly_start) - 1), np.diff(poly_start))
+        acc = np.zeros((V, 3))
+        np.add.at(acc, poly_vert, fn[face_of])
+        fixed = np.where(finite[:, None], arr, unit_vectors(acc))
+        extra[key] = fixed
+        msg = (f"{where}: replaced {int((~finite).sum())} non-finite vertex normal(s) by the "
+               "normals of their faces")
+        warnings.warn(msg, SceneWarning, stacklevel=3)
+        notes.append(msg)
 
 
 class SceneWarning(UserWarning):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import newell_normals
+from .geometry import newell_normals, normalised_points, unit_vectors
 from .jit import parallel_kernel, prange
 
 
@@ -116,12 +116,12 @@ def light_vertices(attr, towards_eye, two_sided) -> np.ndarray:
 
 def _vertex_normals_from_faces(scene) -> np.ndarray:
     """Area-weighted average of the Newell normals of the faces around each vertex."""
-    fn = newell_normals(scene.positions, scene.poly_start, scene.poly_vert)
+    # normalised points: the same weights up to one factor, without overflow or underflow
+    fn = newell_normals(normalised_points(scene.positions), scene.poly_start, scene.poly_vert)
     face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
     vn = np.zeros((scene.n_vertices, 3))
     np.add.at(vn, scene.poly_vert, fn[face_of])
-    length = np.linalg.norm(vn, axis=1, keepdims=True)
-    return vn / np.where(length > 0, length, 1.0)
+    return unit_vectors(vn)
 
 
 @parallel_kernel

@@ -157,6 +157,10 @@ def clip_from_vrc(vm: ViewModel, n_near: float, n_far: float) -> np.ndarray:
     # u' = pu + (u - pu) * pn / d; with w = d / pn, u' * w = u - pu * n / pn is linear.
     d_near, d_far = pn - n_near, pn - n_far
     k = 1.0 / d_near - 1.0 / d_far
+    scale = d_far * pn * k
+    if not (k > 0.0 and math.isfinite(k) and scale != 0.0 and math.isfinite(1.0 / scale)):
+        raise RenderError(f"view {vm.name}: the front and back planes (n = {n_near:g}, "
+                          f"{n_far:g}) are too close together for their distance from the eye")
     m[0] = [su, 0.0, -su * (pu - cu) / pn, -su * cu]
     m[1] = [0.0, sv, -sv * (pv - cv) / pn, -sv * cv]
     # z_npc = (1/d - 1/d_far) / k, times w = d / pn: (1 - d / d_far) / (pn k), d = pn - n
@@ -335,11 +339,19 @@ def resolve(vm: ViewModel, bounds_points: np.ndarray, clip_front=False, clip_bac
                         for i in range(8)])
     n = (pts @ m[:3, :3].T + m[:3, 3])[:, 2]
     lo, hi = float(n.min()), float(n.max())
-    pad = max(hi - lo, 1e-9 * max(1.0, abs(hi), abs(lo))) * 1e-4
+    # every floor relative to the scene, none absolute: a scene scaled by 2^k gets the same
+    # depths (an absolute floor of 1e-13 swamped the depth range of very small scenes)
+    size = float(np.ptp(pts, axis=0).max())
+    # depths are rounded relative to their distance from the eye in a perspective
+    reach = abs(vm.prp[2]) if vm.is_perspective else 0.0
+    pad = max(hi - lo, 1e-9 * max(abs(hi), abs(lo), size, reach)) * 1e-4 or 1e-4
     n_near, n_far = hi + pad, lo - pad
     if vm.is_perspective:
         pn = vm.prp[2]
-        span = max(pn - n_far, 1e-9)
+        if lo >= pn and not clip_front and not clip_back:
+            raise RenderError(f"view {vm.name}: the whole scene is behind the eye (at n = "
+                              f"{pn:g}, the scene at n = {lo:g} to {hi:g}); nothing to see")
+        span = max(pn - n_far, 1e-9 * max(abs(pn), size), 1e-300)
         # the nearest allowed depth: not closer to the eye than 1e-4 of the scene's depth
         n_near = min(n_near, pn - span * 1e-4)
     if clip_front:
@@ -349,5 +361,11 @@ def resolve(vm: ViewModel, bounds_points: np.ndarray, clip_front=False, clip_bac
     if n_near <= n_far:
         raise RenderError(f"view {vm.name}: the front plane (n = {n_near:g}) is not in front "
                           f"of the back plane (n = {n_far:g})")
+    if vm.is_perspective and not clip_back:
+        d_near, d_far = vm.prp[2] - n_near, vm.prp[2] - n_far
+        if d_far < d_near * (1.0 + 1e-6):
+            # a scene very thin for its distance from the eye: 1/d would not tell its near
+            # side from its far side (a zero division); deepen the volume behind it
+            n_far = vm.prp[2] - d_near * (1.0 + 1e-6)
     return Viewing(vm, m, clip_from_vrc(vm, n_near, n_far), n_near, n_far,
                    clip_front, clip_back)

@@ -82,3 +82,53 @@ def test_renders_started_together_on_a_cold_cache_all_succeed_alike(tmp_path):
     assert alone.returncode == 0
     reference = (tmp_path / "alone.png").read_bytes()
     assert all((tmp_path / f"out{i}.png").read_bytes() == reference for i in range(n))
+
+
+# sixteen distinct renders: every standard view of the house, and the jewel
+MAKE_JOBS = [("house", view) for view in (
+    "onepoint", "twopoints", "threepoints", "orthox", "orthoy", "orthoz", "isometric",
+    "dimetric", "trimetric", "centralCavalier", "leftCavalier", "rightCavalier", "cabinet",
+    "xCavalier", "yCavalier")] + [("jewel", "isometric")]
+
+
+def write_makefile(folder: Path, outputs: str) -> Path:
+    """A Makefile with one rule per render, as a user's build would have."""
+    render = Path(sys.executable).with_name("render")
+    lines = [f"RENDER := {render}", f"OUT := {outputs}", "",
+             "all: " + " ".join(f"$(OUT)/{s}-{v}.png" for s, v in MAKE_JOBS), ""]
+    for scene, view in MAKE_JOBS:
+        lines += [f"$(OUT)/{scene}-{view}.png:",
+                  f"\t$(RENDER) {scene} --view {view} --size 120x90 -o $@", ""]
+    path = folder / "Makefile"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def make(folder: Path, jobs: int, outputs: str, env: dict, wrap=lambda cmd: cmd):
+    (folder / outputs).mkdir()
+    cmd = wrap(["make", "-s", f"-j{jobs}", "-f", str(write_makefile(folder, outputs)),
+                "-C", str(folder)])
+    p = subprocess.run(cmd, env=env, capture_output=True, timeout=1800)
+    assert p.returncode == 0, p.stderr.decode()
+    assert p.stderr.decode().strip() == "", "a render said something on stderr"
+    return {f.name: f.read_bytes() for f in sorted((folder / outputs).iterdir())}
+
+
+@pytest.mark.slow
+def test_make_j16_on_a_cold_cache_gives_the_bytes_of_renders_one_by_one(tmp_path):
+    """16 renders started together by `make -j16`, each compiling the kernels into one
+    empty cache folder, all succeed and match the same renders run one at a time; then
+    the cache, made read-only, still serves 16 renders at once."""
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "MAKE"))}
+    env["NUMBA_CACHE_DIR"] = str(cache)
+    together = make(tmp_path, 16, "together", env)
+    assert len(together) == 16
+    assert list(cache.rglob("*.nbi")), "the kernels were not cached"
+    alone = make(tmp_path, 1, "alone", env)
+    assert together == alone
+    frozen = make(tmp_path, 16, "frozen", env, wrap=lambda cmd: read_only(cmd, cache))
+    assert frozen == alone

@@ -4,10 +4,15 @@ The tree is built once per scene in world coordinates and reused for every view 
 coherence): only the traversal depends on the eye.
 
 Construction. The root of every subtree is the plane of one of ``candidates`` polygons drawn
-at random from the subtree's list (4-8 in the book), the one minimising
-``split_weight * splits + |above - below|``: few new polygons, and halves of similar size.
-When the list is long the candidates are scored on a random sample of it, so choosing a root
-costs O(candidates * sample) rather than O(candidates * n). Polygons spanning the plane are
+at random from the subtree's list, the one minimising ``split_weight * splits + |above -
+below|``: few new polygons, and halves of similar size. The book tries 4-8 candidates; the
+default here is 24 with a split weight of 8, because the tree is built once per scene while
+every polygon a split adds is drawn in every frame (on the Stanford bunny 6 candidates and
+weight 4 leave 2.3 times the input polygons, 24 and 8 leave 1.9 times, for about 2.4 times
+the build time). When the list is long the candidates are scored on a random sample of it,
+so choosing a root costs O(candidates * sample) rather than O(candidates * n). Polygons are
+classified from their bounding boxes when a box clears the plane, which the lists carry
+along row for row so that a list is read in order. Polygons spanning the plane are
 split (attributes interpolated along the cut edges, face ids kept); polygons lying in it
 (within ``eps``) are stored at the node. Randomness comes from a splitmix64 stream seeded by a
 ``numpy.random.Generator``, so the same seed gives the same tree.
@@ -36,7 +41,8 @@ import numpy as np
 
 from ..batch import Polys
 from ..jit import kernel
-from .depthsort import _attr2d, _grow_f2, _grow_i1, _plane_box, _sides, _split
+from .depthsort import (_XMAX, _XMIN, _YMAX, _YMIN, _ZMAX, _ZMIN, _attr2d, _grow_f2, _grow_i1,
+                        _plane_box, _split)
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -59,20 +65,26 @@ def _rand_below(rng, n):
 
 
 @kernel
-def _classify(X, S, PV, f, plane, eps):
-    pos, neg = _sides(X, S, PV, f, plane[0], plane[1], plane[2], plane[3], eps)
-    if pos and neg:
-        return _SPAN
-    if pos:
-        return _ABOVE
-    if neg:
-        return _BELOW
-    return _ON
+def _put_box(PB, f, LB, i):
+    """Row i of the list boxes: centre and half extents of polygon f's box."""
+    LB[i, 0] = 0.5 * (PB[f, _XMIN] + PB[f, _XMAX])
+    LB[i, 1] = 0.5 * (PB[f, _YMIN] + PB[f, _YMAX])
+    LB[i, 2] = 0.5 * (PB[f, _ZMIN] + PB[f, _ZMAX])
+    LB[i, 3] = 0.5 * (PB[f, _XMAX] - PB[f, _XMIN])
+    LB[i, 4] = 0.5 * (PB[f, _YMAX] - PB[f, _YMIN])
+    LB[i, 5] = 0.5 * (PB[f, _ZMAX] - PB[f, _ZMIN])
 
 
 @kernel
-def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap):
-    """Build the tree; returns the grown polygon arrays, the node arrays and the counters."""
+def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, sample_cap):
+    """Build the tree; returns the grown polygon arrays, the node arrays and the counters.
+
+    The lists of the pending subtrees live in ``ids`` (polygon indices) and, row for row, in
+    ``LB`` (the centre and half extents of each polygon's box), so that classifying a list
+    reads memory in order: a box clear of the plane by more than ``eps + slack`` decides
+    without the polygon's vertices, and ``slack`` bounds the rounding of both computations,
+    so the answer is always the vertex test's.
+    """
     n0 = len(S) - 1
     K = A.shape[1]
     nv = X.shape[0]
@@ -95,10 +107,12 @@ def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap)
     rng = np.empty(1, np.uint64)
     rng[0] = np.uint64(seed)
     ids = np.empty(2 * n0 + 16, np.int64)
+    LB = np.empty((2 * n0 + 16, 6))
     m = 0
     for f in range(n0):
         if keep[f]:
             ids[m] = f
+            _put_box(PB, f, LB, m)
             m += 1
     code = np.empty(m + 16, np.int64)
     sample = np.empty(sample_cap, np.int64)
@@ -133,28 +147,53 @@ def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap)
             for c in range(nc):
                 j = c + _rand_below(rng, cnt - c)
                 ids[off + c], ids[off + j] = ids[off + j], ids[off + c]
+                for kk in range(6):
+                    LB[off + c, kk], LB[off + j, kk] = LB[off + j, kk], LB[off + c, kk]
             n_sample = min(cnt, sample_cap)
             if n_sample < cnt:
+                # positions in the list of a random sample (the same for every candidate)
                 for k in range(n_sample):
-                    sample[k] = ids[off + _rand_below(rng, cnt)]
+                    sample[k] = off + _rand_below(rng, cnt)
+            else:
+                for k in range(n_sample):
+                    sample[k] = off + k
             best_cost = np.inf
-            for c in range(nc):
+            for c in range(nc if nc > 1 else 0):
                 r = ids[off + c]
+                pa, pb, pc, pd = PB[r, 0], PB[r, 1], PB[r, 2], PB[r, 3]
+                aa, ab, ac = abs(pa), abs(pb), abs(pc)
                 above = below = spans = 0
                 for k in range(n_sample):
-                    # the whole list when short, else a random sample (the same for all)
-                    q = ids[off + k] if n_sample == cnt else sample[k]
+                    if k & 15 == 15 and best_cost < np.inf:
+                        # give up on a candidate that cannot beat the best any more: the
+                        # imbalance changes by at most one per polygon left, spans only grow
+                        left = abs(above - below) - (n_sample - k)
+                        if split_weight * spans + max(left, 0) >= best_cost:
+                            break
+                    i = sample[k]
+                    q = ids[i]
                     if q == r:
                         continue
-                    cls = _classify(Xg, Sg, PVg, q, PB[r], eps)
-                    if cls == _ABOVE:
-                        above += 1
-                    elif cls == _BELOW:
-                        below += 1
-                    elif cls == _SPAN:
-                        spans += 1
-                        above += 1
-                        below += 1
+                    dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
+                    rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
+                    if dc - rad > eps or dc + rad < -eps:
+                        up = np.int64(dc > 0.0)
+                        above += up
+                        below += 1 - up
+                        continue
+                    # the vertices (written out here: a call would count references)
+                    hi = -np.inf
+                    lo = np.inf
+                    for kv in range(Sg[q], Sg[q + 1]):
+                        v = PVg[kv]
+                        sd = pa * Xg[v, 0] + pb * Xg[v, 1] + pc * Xg[v, 2] + pd
+                        hi = max(hi, sd)
+                        lo = min(lo, sd)
+                    pos = np.int64(hi > eps)
+                    neg = np.int64(lo < -eps)
+                    above += pos
+                    below += neg
+                    spans += pos & neg
                 cost = split_weight * spans + abs(above - below)
                 if cost < best_cost:
                     best_cost = cost
@@ -179,9 +218,30 @@ def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap)
         code = _grow_i1(code, cnt)
         n_on = n_above = n_below = n_span = 0
         span_verts = 0
+        pa, pb, pc, pd = PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3]
+        aa, ab, ac = abs(pa), abs(pb), abs(pc)
         for k in range(cnt):
-            q = ids[off + k]
-            cls = _ON if q == root else _classify(Xg, Sg, PVg, q, PB[root], eps)
+            i = off + k
+            q = ids[i]
+            if q == root:
+                cls = _ON
+            else:
+                dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
+                rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
+                if dc - rad > eps:
+                    cls = _ABOVE
+                elif dc + rad < -eps:
+                    cls = _BELOW
+                else:
+                    hi = -np.inf
+                    lo = np.inf
+                    for kv in range(Sg[q], Sg[q + 1]):
+                        v = PVg[kv]
+                        sd = pa * Xg[v, 0] + pb * Xg[v, 1] + pc * Xg[v, 2] + pd
+                        hi = max(hi, sd)
+                        lo = min(lo, sd)
+                    # _ON, _ABOVE, _BELOW, _SPAN = 0, 1, 2, 3
+                    cls = np.int64(hi > eps) + 2 * np.int64(lo < -eps)
             code[k] = cls
             if cls == _ON:
                 n_on += 1
@@ -203,6 +263,7 @@ def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap)
         node_poly = _grow_i1(node_poly, node_start[node] + n_on)
         top = off + cnt
         ids = _grow_i1(ids, top + cnt + n_span)
+        LB = _grow_f2(LB, top + cnt + n_span)
 
         # children lists go past the end of the buffer, then down over this list
         n_a = n_above + n_span
@@ -217,24 +278,29 @@ def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap)
                 io += 1
             elif cls == _ABOVE:
                 ids[ia] = q
+                for kk in range(6):
+                    LB[ia, kk] = LB[off + k, kk]
                 ia += 1
             elif cls == _BELOW:
                 ids[ib] = q
+                for kk in range(6):
+                    LB[ib, kk] = LB[off + k, kk]
                 ib += 1
             else:
                 msz = Sg[q + 1] - Sg[q]
                 if dist.shape[0] < msz:
                     dist = np.empty(msz)
                     cut = np.empty(msz, np.int64)
-                nv = _split(Xg, Ag, Sg, PVg, Fg, q, PB[root, 0], PB[root, 1], PB[root, 2],
-                            PB[root, 3], eps, nv, npoly, dist, cut)
+                nv = _split(Xg, Ag, Sg, PVg, Fg, q, pa, pb, pc, pd, eps, nv, npoly, dist, cut)
                 for piece in range(npoly, npoly + 2):
                     _plane_box(Xg, Sg, PVg, piece, PB[piece])
                     for kk in range(4):
                         PB[piece, kk] = PB[q, kk]
                 ids[ia] = npoly
+                _put_box(PB, npoly, LB, ia)
                 ia += 1
                 ids[ib] = npoly + 1
+                _put_box(PB, npoly + 1, LB, ib)
                 ib += 1
                 npoly += 2
                 splits += 1
@@ -242,6 +308,8 @@ def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap)
         n_b = ib - (top + n_a)
         for k in range(n_a + n_b):
             ids[off + k] = ids[top + k]
+            for kk in range(6):
+                LB[off + k, kk] = LB[top + k, kk]
 
         # the below list is last in the buffer, so it is popped (and overwritten) first
         if wn + 2 > w_off.shape[0]:
@@ -266,45 +334,58 @@ def _build(X, A, S, PV, FACE, keep, eps, seed, n_cand, split_weight, sample_cap)
 
 
 @kernel
-def _traverse(node_plane, node_child, node_start, eye, front_to_back, out):
-    """In-order traversal with an explicit stack (Scripts 10.3.8, 10.3.9).
+def _traverse(node_plane, node_child, node_start, start, vert, face, eye, front_to_back,
+              out_start, out_vert, out_face):
+    """In-order traversal with an explicit stack (Scripts 10.3.8, 10.3.9), writing the
+    polygons (``start``, ``vert``, ``face``, stored in node order) in visiting order into
+    ``out_start``, ``out_vert`` and ``out_face``; returns the number of polygons.
 
-    ``out`` receives polygon indices; a stack entry ~v (negative) means "emit node v".
+    The walk goes down the near-or-far child at once and stacks the other child and the
+    node (a stack entry ~v, negative, means "emit node v"), so the stack holds at most two
+    entries per level and a chain of any depth needs no recursion.
     """
     n_nodes = node_plane.shape[0]
+    out_start[0] = 0
     if n_nodes == 0:
         return 0
     stack = np.empty(2 * n_nodes + 4, np.int64)
-    stack[0] = 0
-    sp = 1
+    sp = 0
     n = 0
-    while sp > 0:
+    o = 0
+    x = 0
+    while True:
+        while x >= 0:
+            side = (node_plane[x, 0] * eye[0] + node_plane[x, 1] * eye[1]
+                    + node_plane[x, 2] * eye[2] + node_plane[x, 3] * eye[3])
+            eye_above = side >= 0.0
+            below, above = node_child[x, 0], node_child[x, 1]
+            # back-to-front: the half-space without the eye first; front-to-back: with it
+            if eye_above != front_to_back:
+                first, second = below, above
+            else:
+                first, second = above, below
+            if second >= 0:
+                stack[sp] = second
+                sp += 1
+            stack[sp] = ~x
+            sp += 1
+            x = first
+        if sp == 0:
+            break
         sp -= 1
         x = stack[sp]
         if x < 0:
             v = ~x
             s, e = node_start[v], node_start[v + 1]
             for k in range(e - s):
-                out[n] = e - 1 - k if front_to_back else s + k
+                p = e - 1 - k if front_to_back else s + k
+                for i in range(start[p], start[p + 1]):
+                    out_vert[o] = vert[i]
+                    o += 1
+                out_face[n] = face[p]
                 n += 1
-            continue
-        side = (node_plane[x, 0] * eye[0] + node_plane[x, 1] * eye[1]
-                + node_plane[x, 2] * eye[2] + node_plane[x, 3] * eye[3])
-        eye_above = side >= 0.0
-        below, above = node_child[x, 0], node_child[x, 1]
-        # back-to-front: the half-space without the eye first; front-to-back: with it
-        if eye_above != front_to_back:
-            first, second = below, above
-        else:
-            first, second = above, below
-        if second >= 0:
-            stack[sp] = second
-            sp += 1
-        stack[sp] = ~x
-        sp += 1
-        if first >= 0:
-            stack[sp] = first
-            sp += 1
+                out_start[n] = o
+            x = -1
     return n
 
 
@@ -326,8 +407,8 @@ class BSPTree:
     stats: dict = field(default_factory=dict)
 
     @classmethod
-    def build(cls, polys: Polys, seed: int = 0, candidates: int = 6, *,
-              split_weight: float = 4.0, sample: int = 256,
+    def build(cls, polys: Polys, seed: int = 0, candidates: int = 24, *,
+              split_weight: float = 8.0, sample: int = 256,
               eps: float | None = None) -> "BSPTree":
         """Build the tree of a world-space batch (§10.3.5, "Tree construction").
 
@@ -335,16 +416,19 @@ class BSPTree:
         ----------
         polys : Polys, space 'world' (w = 1), convex planar polygons in any order.
         seed : int, seeds ``numpy.random.default_rng``; equal seeds give equal trees.
-        candidates : int, random polygons whose planes are tried for each root (4-8).
+        candidates : int, random polygons whose planes are tried for each root (the book
+            uses 4-8; see the module docstring for the default).
         split_weight : float, cost of one split against one polygon of imbalance.
         sample : int, at most this many polygons of a list score the candidates.
-        eps : float, distance within which a vertex is on a plane; default 1e-9 times the
-            diagonal of the batch's bounding box.
+        eps : float >= 0, distance within which a vertex is on a plane; default 1e-9 times
+            the diagonal of the batch's bounding box.
         """
         if polys.space != "world":
             raise ValueError(f"the BSP tree is built in world space, not {polys.space!r}")
         if candidates < 1:
             raise ValueError("candidates must be at least 1")
+        if eps is not None and not eps >= 0:
+            raise ValueError("eps must be a distance, at least 0")
         t0 = time.perf_counter()
         xyzw = np.ascontiguousarray(polys.xyzw, dtype=np.float64)
         if polys.n_vertices:
@@ -353,6 +437,8 @@ class BSPTree:
             diag = 1.0
         if eps is None:
             eps = 1e-9 * (diag if diag > 0 else 1.0)
+        # a bound on the rounding of a plane's value at a vertex or at a box, far above it
+        slack = 1e-12 * float(np.max(np.abs(xyzw[:, :3]))) if polys.n_vertices else 0.0
         from ..geometry import newell_normals
 
         area2 = np.linalg.norm(newell_normals(xyzw, polys.start, polys.vert), axis=1)
@@ -362,7 +448,7 @@ class BSPTree:
             xyzw, _attr2d(polys),
             np.ascontiguousarray(polys.start, dtype=np.int64),
             np.ascontiguousarray(polys.vert, dtype=np.int64),
-            np.ascontiguousarray(polys.face, dtype=np.int64), keep, float(eps),
+            np.ascontiguousarray(polys.face, dtype=np.int64), keep, float(eps), slack,
             np.uint64(state), int(candidates), float(split_weight), int(max(sample, 1)))
         grown = polys.replace(xyzw=X.copy(), attr=A.copy(), start=S.copy(), vert=PV.copy(),
                               face=F.copy())
@@ -392,9 +478,13 @@ class BSPTree:
         """
         eye = np.asarray(eye, dtype=np.float64).reshape(4)
         t0 = time.perf_counter()
-        out = np.empty(self.polys.n_faces, np.int64)
-        n = _traverse(self.node_plane, self.node_child, self.node_start, eye,
-                      bool(front_to_back), out)
-        result = self.polys.select(out[:n])
+        p = self.polys
+        out_start = np.empty(p.n_faces + 1, np.int64)
+        out_vert = np.empty(len(p.vert), np.int64)
+        out_face = np.empty(p.n_faces, np.int64)
+        n = _traverse(self.node_plane, self.node_child, self.node_start, p.start, p.vert,
+                      p.face, eye, bool(front_to_back), out_start, out_vert, out_face)
+        result = p.replace(start=out_start[:n + 1], vert=out_vert[:out_start[n]],
+                           face=out_face[:n])
         self.stats["order_seconds"] = time.perf_counter() - t0
         return result

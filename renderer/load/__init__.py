@@ -60,6 +60,8 @@ def load_file(path) -> "Scene":
         raise SceneError(path, f"unknown format {shown} (known: "
                                + ", ".join(KNOWN_FORMATS) + ")")
     try:
+        if path.stat().st_size == 0:
+            raise SceneError(path, "the file is empty")
         if ext in OBJ_FORMATS:
             from .obj import load_obj
 

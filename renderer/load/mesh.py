@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import struct
 import urllib.parse
 import warnings
@@ -45,35 +46,44 @@ def load_mesh(path) -> "Scene":
     path = Path(path)
     ext = path.suffix.lower()
     fmt = FORMATS[ext]
+    source = str(path)
     if ext == ".glb":
-        doc = _glb_json(path)
+        doc, bin_length = _glb_json(path)
+        _check_gltf(path, doc, bin_length)
     elif ext == ".gltf":
-        doc = _gltf_json(path)
-    else:
-        doc = None
-    if doc is not None:
-        _check_gltf(path, doc)
+        _check_gltf(path, _gltf_json(path), None)
+    elif ext == ".stl":
+        source = _check_stl(path)
+    elif ext == ".off":
+        source = _check_off(path)
+    elif ext == ".ply":
+        _check_ply(path)
 
     import trimesh  # here, not at module level: built-in scenes must not pay for it
 
-    try:
-        loaded = trimesh.load_scene(str(path), file_type=ext[1:], process=False)
-    except SceneError:
-        raise
-    except Exception as exc:  # trimesh raises anything from KeyError to struct.error
-        raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
-    try:
-        return _to_scene(path, loaded, trimesh)
-    except SceneError:
-        raise
-    except Exception as exc:
-        raise SceneError(path, f"malformed {fmt}: {_describe(exc)}") from None
+    # numpy's floating-point warnings from inside trimesh would reach the user as
+    # "render: warning: invalid value encountered in ..." about no line of any file
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            loaded = trimesh.load_scene(source, file_type=ext[1:], process=False)
+        except SceneError:
+            raise
+        except Exception as exc:  # trimesh raises anything from KeyError to struct.error
+            raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
+        try:
+            return _to_scene(path, loaded, trimesh)
+        except SceneError:
+            raise
+        except Exception as exc:
+            raise SceneError(path, f"malformed {fmt}: {_describe(exc)}") from None
 
 
 # ------------------------------------------------------------------------- glTF checks
 
-def _glb_json(path: Path) -> dict:
-    """The JSON chunk of a .glb, after checking the 12-byte header and the chunk header."""
+def _glb_json(path: Path):
+    """The JSON chunk of a .glb and the length of its BIN chunk (None without one), after
+    checking the 12-byte header and that every chunk lies inside the declared length."""
     size = path.stat().st_size
     with open(path, "rb") as fh:
         head = fh.read(20)
@@ -91,11 +101,26 @@ def _glb_json(path: Path) -> dict:
         chunk_len, chunk_type = struct.unpack("<II", head[12:20])
         if chunk_type != 0x4E4F534A:
             raise SceneError(path, "malformed glb: the first chunk is not JSON")
-        if 20 + chunk_len > size:
+        if 20 + chunk_len > length:
             raise SceneError(path, f"truncated glb: JSON chunk says {chunk_len} bytes, "
-                                   f"{size - 20} remain")
+                                   f"{length - 20} remain")
         text = fh.read(chunk_len)
-    return _parse_json(path, text)
+        # the chunks after the JSON: each header must fit, and its length stay in the file
+        bin_length, offset, index = None, 20 + chunk_len, 1
+        while offset < length:
+            fh.seek(offset)
+            head = fh.read(8)
+            if len(head) < 8 or offset + 8 > length:
+                raise SceneError(path, f"truncated glb: chunk {index} has no complete header")
+            chunk_len, chunk_type = struct.unpack("<II", head)
+            if offset + 8 + chunk_len > length:
+                raise SceneError(path, f"truncated glb: chunk {index} says {chunk_len} bytes, "
+                                       f"{length - offset - 8} remain")
+            if chunk_type == 0x004E4942 and bin_length is None:
+                bin_length = chunk_len
+            offset += 8 + chunk_len
+            index += 1
+    return _parse_json(path, text), bin_length
 
 
 def _gltf_json(path: Path) -> dict:
@@ -119,8 +144,9 @@ def _parse_json(path, text: bytes) -> dict:
     return doc
 
 
-def _check_gltf(path: Path, doc: dict) -> None:
-    """Refuse URIs that leave the file's folder and extensions whose data trimesh cannot read."""
+def _check_gltf(path: Path, doc: dict, bin_length: int | None) -> None:
+    """Refuse URIs that leave the file's folder and extensions whose data trimesh cannot read,
+    and declared sizes that the data does not have (``bin_length``: the glb's BIN chunk)."""
     required = doc.get("extensionsRequired") or []
     for ext in _UNSUPPORTED_EXTENSIONS:
         if ext in required:
@@ -155,6 +181,218 @@ def _check_gltf(path: Path, doc: dict) -> None:
                     raise SceneError(path, f"{what}: file {rel!r} not found")
                 warnings.warn(f"{path}: image file {rel!r} not found; rendering without it",
                               SceneWarning, stacklevel=4)
+    _check_sizes(path, doc, bin_length)
+
+
+_COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+_COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
+
+
+def _check_sizes(path: Path, doc: dict, bin_length: int | None) -> None:
+    """Every accessor inside its buffer view, every view inside its buffer, every buffer no
+    longer than its data: a file cannot make the reader allocate what it does not hold."""
+    def whole(value, what):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            raise SceneError(path, f"malformed glTF: {what} is {value!r}, not a count of bytes")
+        return value
+
+    buffers = []
+    for i, buf in enumerate(doc.get("buffers") or []):
+        if not isinstance(buf, dict):
+            raise SceneError(path, f"malformed glTF: buffer {i} is not an object")
+        declared = whole(buf.get("byteLength"), f"buffer {i} byteLength")
+        uri = buf.get("uri")
+        if uri is None:
+            have = bin_length if i == 0 else None
+            if have is None:
+                raise SceneError(path, f"malformed glTF: buffer {i} has no uri and no "
+                                       "binary chunk")
+        elif uri.startswith("data:"):
+            have = _data_uri_length(uri)
+        else:
+            rel = urllib.parse.unquote(urllib.parse.urlsplit(uri).path)
+            have = (path.parent / rel).stat().st_size
+        if have is not None and have < declared:
+            raise SceneError(path, f"truncated glTF: buffer {i} holds {have} bytes, the file "
+                                   f"declares {declared}")
+        buffers.append(declared)
+    views = []
+    for i, view in enumerate(doc.get("bufferViews") or []):
+        if not isinstance(view, dict):
+            raise SceneError(path, f"malformed glTF: buffer view {i} is not an object")
+        b = view.get("buffer")
+        if not isinstance(b, int) or not 0 <= b < len(buffers):
+            raise SceneError(path, f"malformed glTF: buffer view {i} refers to buffer {b!r}, "
+                                   f"but there are {len(buffers)}")
+        offset = whole(view.get("byteOffset", 0), f"buffer view {i} byteOffset")
+        length = whole(view.get("byteLength"), f"buffer view {i} byteLength")
+        if offset + length > buffers[b]:
+            raise SceneError(path, f"malformed glTF: buffer view {i} ends at byte "
+                                   f"{offset + length}, beyond the {buffers[b]} of buffer {b}")
+        views.append((length, view.get("byteStride")))
+    for i, acc in enumerate(doc.get("accessors") or []):
+        if not isinstance(acc, dict):
+            raise SceneError(path, f"malformed glTF: accessor {i} is not an object")
+        count = whole(acc.get("count"), f"accessor {i} count")
+        v = acc.get("bufferView")
+        if v is None or count == 0:
+            continue  # all zeros, or sparse only: nothing is read from a view
+        if not isinstance(v, int) or not 0 <= v < len(views):
+            raise SceneError(path, f"malformed glTF: accessor {i} refers to buffer view {v!r}, "
+                                   f"but there are {len(views)}")
+        kind, ctype = acc.get("type"), acc.get("componentType")
+        if kind not in _COMPONENTS or ctype not in _COMPONENT_BYTES:
+            raise SceneError(path, f"malformed glTF: accessor {i} has type {kind!r} and "
+                                   f"componentType {ctype!r}")
+        element = _COMPONENTS[kind] * _COMPONENT_BYTES[ctype]
+        length, stride = views[v]
+        stride = stride if isinstance(stride, int) and stride > 0 else element
+        need = whole(acc.get("byteOffset", 0), f"accessor {i} byteOffset") \
+            + stride * (count - 1) + element
+        if need > length:
+            raise SceneError(path, f"malformed glTF: accessor {i} declares {count} {kind} "
+                                   f"elements ({need} bytes), but its buffer view holds "
+                                   f"{length}")
+
+
+def _data_uri_length(uri: str) -> int | None:
+    """Bytes a base64 data URI decodes to (None when it is not base64)."""
+    head, _, body = uri.partition(",")
+    if not head.endswith(";base64"):
+        return None
+    body = body.strip()
+    return len(body) * 3 // 4 - body[-2:].count("=")
+
+
+def _check_stl(path: Path) -> str:
+    """A binary STL must be exactly as long as its triangle count says; an ASCII one is read
+    from text decoded here (trimesh's guessing of other encodings needs a package we do not
+    install). Returns what trimesh should read: the path, or a file object."""
+    import io
+
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        head = fh.read(84)
+    count = struct.unpack("<I", head[80:84])[0] if len(head) == 84 else None
+    if count is not None and size == 84 + 50 * count:
+        return str(path)
+    raw = path.read_bytes()
+    if raw.lstrip()[:5].lower() == b"solid" and b"\0" not in raw:
+        text = raw.decode("utf-8", errors="replace")
+        if "endsolid" not in text[-4096:].lower():
+            # trimesh reads a cut ASCII file as whatever facets are complete, or nothing
+            raise SceneError(path, "truncated ASCII STL: it does not end with 'endsolid'")
+        return io.BytesIO(text.encode("utf-8"))
+    if count is None:
+        raise SceneError(path, f"truncated STL: {size} bytes, the binary header alone "
+                               "needs 84")
+    raise SceneError(path, f"truncated or malformed binary STL: the header says {count} "
+                           f"triangles ({84 + 50 * count} bytes), the file has {size} bytes")
+
+
+def _check_ply(path: Path) -> None:
+    """The PLY header, and for an ASCII file as many data lines as its elements declare:
+    trimesh reads a cut ASCII file as a point cloud and a cut header as an IndexError."""
+    with open(path, "rb") as fh:
+        head = fh.read(1 << 16)
+    if not (head.startswith(b"ply") and head[3:4] in (b"\n", b"\r")):
+        raise SceneError(path, f"not a PLY file (starts with {head[:8]!r}, not b'ply')")
+    end = head.find(b"end_header")
+    if end < 0:
+        raise SceneError(path, "truncated PLY: the header has no 'end_header' line"
+                         if len(head) < 1 << 16 else "malformed PLY: header beyond 64 KiB")
+    fmt, elements = None, []
+    for line in head[:end].decode("ascii", errors="replace").splitlines():
+        words = line.split()
+        if words[:1] == ["format"] and len(words) >= 2:
+            fmt = words[1]
+        elif words[:1] == ["element"]:
+            try:
+                elements.append((words[1], int(words[2])))
+            except (IndexError, ValueError):
+                raise SceneError(path, f"malformed PLY header line {line.strip()[:40]!r}") \
+                    from None
+    if fmt is None:
+        raise SceneError(path, "malformed PLY: the header has no 'format' line")
+    if fmt != "ascii":
+        return  # trimesh checks a binary body's length against the header
+    rows = sum(n for _, n in elements)
+    with open(path, "rb") as fh:
+        fh.seek(end)
+        fh.readline()  # the rest of the end_header line
+        lines = sum(1 for line in fh if line.strip())
+    if lines < rows:
+        declared = ", ".join(f"{n} {name}" for name, n in elements)
+        raise SceneError(path, f"truncated ASCII PLY: the header declares {declared} rows, "
+                               f"the file has {lines} data lines")
+
+
+_OFF_HEADER = re.compile(r"(ST)?C?N?OFF")
+
+
+def _check_off(path: Path):
+    """The structure of an OFF file, which trimesh reads without telling what is wrong or
+    with faces of fewer than three vertices silently left out: the header keyword, the
+    counts, enough vertex and face lines, and every face's size and indices. Returns the
+    decoded text for trimesh, as a file object."""
+    import io
+
+    raw = path.read_bytes()
+    text = raw.decode("utf-8", errors="replace")
+    lines = []
+    for number, line in enumerate(text.splitlines(), 1):
+        line = line.split("#", 1)[0].split()
+        if line:
+            lines.append((number, line))
+    if not lines:
+        raise SceneError(path, "empty OFF file")
+    number, first = lines[0]
+    keyword = first[0]
+    if not _OFF_HEADER.fullmatch(keyword):
+        if keyword.endswith("OFF"):
+            raise SceneError(path, f"line {number}: OFF variant '{keyword}' is not supported "
+                                   "(only OFF, COFF, NOFF, CNOFF and STOFF)")
+        raise SceneError(path, f"not an OFF file (line {number} starts with {keyword[:20]!r}, "
+                               "not 'OFF')")
+    if len(first) > 1 and first[1] == "BINARY":
+        raise SceneError(path, "binary OFF files are not supported")
+    counts = first[1:] if len(first) > 1 else None
+    rest = lines[1:]
+    if counts is None:
+        if not rest:
+            raise SceneError(path, "truncated OFF: no vertex and face counts")
+        number, counts = rest[0]
+        rest = rest[1:]
+    try:
+        n_vert, n_face = int(counts[0]), int(counts[1])
+        if n_vert < 0 or n_face < 0:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise SceneError(path, f"line {number}: expected the vertex and face counts, got "
+                               f"{' '.join(counts)[:40]!r}") from None
+    if len(rest) < n_vert + n_face:
+        have_v = min(len(rest), n_vert)
+        raise SceneError(path, f"truncated OFF: the header says {n_vert} vertices and "
+                               f"{n_face} faces, the file has {have_v} vertex and "
+                               f"{len(rest) - have_v} face line(s)")
+    for number, line in rest[n_vert:n_vert + n_face]:
+        try:
+            size = int(line[0])
+            idx = [int(t) for t in line[1:size + 1]]
+        except ValueError:
+            raise SceneError(path, f"line {number}: malformed face {' '.join(line)[:40]!r}") \
+                from None
+        if size < 3:
+            raise SceneError(path, f"line {number}: a face needs at least 3 vertices, this one "
+                                   f"has {size}")
+        if len(idx) < size:
+            raise SceneError(path, f"line {number}: the face says {size} vertices but lists "
+                                   f"{len(idx)}")
+        bad = [i for i in idx if not 0 <= i < n_vert]
+        if bad:
+            raise SceneError(path, f"line {number}: a face refers to vertex {bad[0]}, but the "
+                                   f"{n_vert} vertices are numbered 0 to {n_vert - 1}")
+    return io.BytesIO(text.encode("utf-8"))
 
 
 # ------------------------------------------------------------------------- conversion
@@ -176,9 +414,17 @@ def _to_scene(path: Path, loaded, trimesh):
         if not isinstance(geo, trimesh.Trimesh) or len(geo.faces) == 0:
             skipped += 1
             continue
+        _check_ply_faces(path, geo)
         matrix = np.asarray(matrix, np.float64)
         linear, shift = matrix[:3, :3], matrix[:3, 3]
-        v = np.asarray(geo.vertices, np.float64) @ linear.T + shift
+        v = np.asarray(geo.vertices, np.float64)
+        finite = np.isfinite(v)
+        if not finite.all():
+            # before the transform, which would turn an inf into NaNs in the other axes
+            k, axis = np.argwhere(~finite)[0]
+            raise SceneError(path, f"vertex {k} (counting from 0) of mesh {geom_name!r} has a "
+                                   f"non-finite coordinate ({'xyz'[axis]} = {v[k, axis]})")
+        v = v @ linear.T + shift
         f = np.asarray(geo.faces, np.int64)
         if np.linalg.det(linear) < 0:
             f = f[:, ::-1]
@@ -238,6 +484,43 @@ def _to_scene(path: Path, loaded, trimesh):
                       uv=np.concatenate(uvs) if any_uv else None,
                       part_start=part_start, part_names=_unique_names(part_names),
                       notes=tuple(notes))
+
+
+def _check_ply_faces(path: Path, geo) -> None:
+    """trimesh leaves PLY faces of fewer than three vertices out without a word; the raw
+    face lists it keeps say whether there were any."""
+    raw = (getattr(geo, "metadata", None) or {}).get("_ply_raw")
+    if not raw or "face" not in raw:
+        return
+    data = raw["face"].get("data")
+    lists = None
+    if isinstance(data, dict):
+        lists = next((data[k] for k in ("vertex_indices", "vertex_index") if k in data), None)
+    elif isinstance(data, np.ndarray) and data.dtype.names:
+        name = next((k for k in ("vertex_indices", "vertex_index") if k in data.dtype.names),
+                    data.dtype.names[0])
+        column = data[name]
+        if column.dtype.names and "f0" in column.dtype.names:
+            sizes = np.asarray(column["f0"], np.int64)  # the list counts of a binary file
+            lists = None
+            short = sizes < 3
+            if short.any():
+                k = int(np.argmax(short))
+                raise SceneError(path, f"face {k} (counting from 0) has {sizes[k]} vertices; "
+                                       "a face needs at least 3")
+            return
+        lists = column
+    if lists is None:
+        return
+    if isinstance(lists, np.ndarray) and lists.dtype != object:
+        sizes = np.full(len(lists), lists.shape[1] if lists.ndim == 2 else 1, np.int64)
+    else:
+        sizes = np.fromiter((len(f) for f in lists), np.int64, len(lists))
+    short = sizes < 3
+    if short.any():
+        k = int(np.argmax(short))
+        raise SceneError(path, f"face {k} (counting from 0) has {sizes[k]} vertices; a face "
+                               "needs at least 3")
 
 
 def _visual(geo, materials, material_index, textures):

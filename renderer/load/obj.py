@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..scene import Material, SceneWarning, make_scene
+from ..scene import MAX_COORDINATE, Material, SceneWarning, make_scene
 from .polygons import make_cells
 
 _V, _VT, _VN, _F = 1, 2, 3, 4
@@ -42,6 +42,9 @@ def load_obj(path) -> "Scene":
         raw = path.read_bytes()
     except OSError as exc:
         raise SceneError(path, f"cannot read: {exc.strerror or exc}") from None
+    nul = raw.find(b"\0")
+    if nul >= 0:
+        raise SceneError(path, f"binary data at byte {nul}: not a Wavefront OBJ text file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:  # older exporters write names in Latin-1
@@ -50,6 +53,7 @@ def load_obj(path) -> "Scene":
     heads = _classify(lines)
 
     positions, colors = _parse_vertices(path, lines, lineno, heads)
+    _check_coordinates(path, positions, lineno[heads == _V])
     uvs = _parse_floats(path, lines, lineno, heads, _VT, 2, (1, 3), "texture coordinate")
     normals = _parse_floats(path, lines, lineno, heads, _VN, 3, (3,), "normal")
 
@@ -237,12 +241,25 @@ def _parse_vertices(path, lines, lineno, heads):
     # some writers store 0..255 instead of 0..1
     if rgb.size and rgb.max() > 1.0:
         rgb = rgb / 255.0
-    colors[has_rgb, :3] = rgb
+    # clipped while still float64: a huge value would overflow the float32 cast
+    colors[has_rgb, :3] = np.clip(rgb, 0.0, 1.0)
     has_a = counts == 7
     if has_a.any():
         alpha = flat[offsets[has_a] + 6]
-        colors[has_a, 3] = alpha / 255.0 if alpha.max() > 1.0 else alpha
-    return positions, np.clip(colors, 0.0, 1.0)
+        colors[has_a, 3] = np.clip(alpha / 255.0 if alpha.max() > 1.0 else alpha, 0.0, 1.0)
+    return positions, colors
+
+
+def _check_coordinates(path, positions, rows_lineno):
+    """NaN, infinite (also numbers too large for a double, which read as inf) and absurdly
+    large coordinates are errors that name the file's line."""
+    bad = ~np.isfinite(positions) | (np.abs(positions) > MAX_COORDINATE)
+    if bad.any():
+        k, axis = np.argwhere(bad)[0]
+        value = positions[k, axis]
+        what = (f"is non-finite ({value})" if not np.isfinite(value) else
+                f"= {value:g} is beyond the +-{MAX_COORDINATE:g} that can be rendered reliably")
+        raise SceneError(path, f"line {rows_lineno[k]}: vertex coordinate {'xyz'[axis]} {what}")
 
 
 def _parse_floats(path, lines, lineno, heads, kind, width, allowed, what):
@@ -405,22 +422,23 @@ def _split_vertices(v, vt, vn, n_v, n_vt, n_vn):
 
 
 def _complete_normals(points, start, vert, normals):
-    """Give vertices without a file normal the sum of their faces' normals; unit length."""
-    from ..geometry import newell_normals
+    """Give vertices without a usable file normal (none, zero or not finite) the sum of
+    their faces' normals; unit length."""
+    from ..geometry import newell_normals, normalised_points, unit_vectors
 
-    length = np.linalg.norm(normals, axis=1)
-    missing = length == 0
+    normals = np.where(np.isfinite(normals).all(axis=1, keepdims=True), normals, 0.0)
+    missing = ~normals.any(axis=1)
     if missing.any():
-        fn = newell_normals(points, start, vert)
+        # normalised points: the face normals' directions and relative weights, without
+        # overflow or underflow for huge or tiny models
+        fn = newell_normals(normalised_points(points), start, vert)
         face = np.repeat(np.arange(len(start) - 1), np.diff(start))
         acc = np.zeros_like(normals)
         np.add.at(acc, vert, fn[face])
         normals = normals.copy()
         normals[missing] = acc[missing]
-        length = np.linalg.norm(normals, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out = normals / length[:, None]
-    out[~np.isfinite(out).all(axis=1)] = (0.0, 0.0, 1.0)
+    out = unit_vectors(normals)
+    out[~out.any(axis=1)] = (0.0, 0.0, 1.0)
     return out
 
 
