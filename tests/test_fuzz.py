@@ -728,11 +728,7 @@ def two_boxes_and_a_sphere():
 
 @pytest.mark.parametrize("hsr", [
     "zbuffer",
-    pytest.param("depthsort", marks=pytest.mark.xfail(
-        strict=True, reason="hsr/depthsort.py's tolerances are absolute NPC distances "
-                            "(eps 1e-9, vtol 1e-12), and a fitted frame leaves NPC x, y at "
-                            "the scene's scale: wrong order below a scene size of about 1e-9 "
-                            "(2^-30), and again at 2^460")),
+    "depthsort",
     pytest.param("bsp", marks=pytest.mark.xfail(
         strict=True, reason="hsr/bsp.py tests polygons for zero area with np.linalg.norm of "
                             "raw Newell normals, which underflows to 0 below a scene size of "

@@ -603,6 +603,14 @@ def _grid(polys: Polys):
     return float(glo[0]), float(glo[1]), float(cell), nx, ny
 
 
+def _power_of_two_extent(xy: np.ndarray) -> float:
+    """The power of two at or above the largest |x| or |y| (1 for an empty or zero set)."""
+    m = float(np.abs(xy).max()) if xy.size else 0.0
+    if not (m > 0.0 and np.isfinite(m)):
+        return 1.0
+    return float(2.0 ** np.ceil(np.log2(m)))
+
+
 def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
     """Back-to-front order of NPC polygons by Newell's depth-sort (Scripts 10.3.2-10.3.6).
 
@@ -611,8 +619,9 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
     polys : Polys, space 'npc' (or 'device'), convex, clipped and culled, in any order.
         ``xyzw[:, :3]`` are the coordinates tested; ``xyzw[:, 3]`` is clip w (1 for parallel
         projections), used to interpolate attributes of cut vertices perspective-correctly.
-    eps : float, distance in the batch's units within which a vertex is on a plane and
-        projections are said to touch rather than overlap.
+    eps : float, distance within which a vertex is on a plane and projections are said to
+        touch rather than overlap, in units of the picture's extent (x and y are scaled by a
+        power of two into [-1, 1] for the tests, so the order does not depend on the scale).
     max_splits : int, optional; after that many splits a remaining cycle is painted in list
         order instead of split (counted as ``unresolved``). Default 8 n + 64.
 
@@ -628,15 +637,24 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
     n = polys.n_faces
     if max_splits is None:
         max_splits = 8 * n + 64
-    gx0, gy0, cell, nx, ny = _grid(polys)
+    # the tolerances are distances in units of the picture: scale x and y by a power of two
+    # (exactly, so the order cannot change) to bring them within [-1, 1]; z already is
+    xyzw = np.array(polys.xyzw, dtype=np.float64)
+    scale = _power_of_two_extent(xyzw[polys.vert, :2] if len(polys.vert) else xyzw[:0, :2])
+    xyzw[:, :2] /= scale
+    work = polys.replace(xyzw=xyzw)
+    gx0, gy0, cell, nx, ny = _grid(work)
     X, A, S, PV, F, order, counters = _depth_sort(
-        np.ascontiguousarray(polys.xyzw, dtype=np.float64),
+        xyzw,
         _attr2d(polys),
         np.ascontiguousarray(polys.start, dtype=np.int64),
         np.ascontiguousarray(polys.vert, dtype=np.int64),
         np.ascontiguousarray(polys.face, dtype=np.int64),
         float(eps), 1e-12, int(max_splits), gx0, gy0, cell, nx, ny)
-    grown = polys.replace(xyzw=X.copy(), attr=A.copy(), start=S.copy(), vert=PV.copy(),
+    X = X.copy()
+    X[:, :2] *= scale
+    X[:polys.n_vertices] = polys.xyzw  # the input vertices exactly as they came
+    grown = polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(),
                           face=F.copy())
     out = grown.select(order)
     tests, splits, moves, unresolved, degenerate = (int(c) for c in counters)
