@@ -14,7 +14,8 @@ from .jit import parallel_kernel, prange
 
 @parallel_kernel
 def _signed_area2(xyzw, start, vert, out):
-    """Twice the signed area of each polygon's xy projection (shoelace)."""
+    """Twice the signed area of each polygon's xy projection (shoelace); NaN for a polygon
+    with a vertex that is not finite in x, y or z."""
     for f in prange(len(start) - 1):
         s, e = start[f], start[f + 1]
         acc = 0.0
@@ -22,6 +23,11 @@ def _signed_area2(xyzw, start, vert, out):
         for k in range(s + 1, e - 1):
             a, b = vert[k], vert[k + 1]
             acc += (xyzw[a, 0] - x0) * (xyzw[b, 1] - y0) - (xyzw[b, 0] - x0) * (xyzw[a, 1] - y0)
+        for k in range(s, e):
+            v = vert[k]
+            if not (np.isfinite(xyzw[v, 0]) and np.isfinite(xyzw[v, 1])
+                    and np.isfinite(xyzw[v, 2])):
+                acc = np.nan
         out[f] = acc
 
 
@@ -33,9 +39,13 @@ def signed_areas(polys: Polys) -> np.ndarray:
 
 
 def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
-    """Drop back faces (n_z <= 0) when ``back_faces``; always drop polygons seen edge-on."""
+    """Drop back faces (n_z <= 0) when ``back_faces``; always drop polygons seen edge-on,
+    and polygons that cannot be projected: a vertex cut from a huge polygon can land on the
+    eye plane (w = 0) by rounding, and its NPC coordinates are then not finite."""
     assert polys.space == "npc", polys.space
     area = signed_areas(polys)
-    keep = area > 0 if back_faces else area != 0
-    stats = {"polygons_in": polys.n_faces, "culled": int(polys.n_faces - keep.sum())}
+    finite = np.isfinite(area)
+    keep = finite & (area > 0 if back_faces else area != 0)
+    stats = {"polygons_in": polys.n_faces, "culled": int(polys.n_faces - keep.sum()),
+             "not_finite": int(polys.n_faces - finite.sum())}
     return polys.select(keep), stats

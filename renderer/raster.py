@@ -30,6 +30,7 @@ SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
 HALF = ONE >> 1
 BLOCK_SHIFT = 3
+NARROW = 8  # boxes narrower than this many pixels find their spans by testing centres
 GUARD = float(1 << 23)  # |device coordinate| kept below 2^23 px so products fit in int64
 DEPTH24 = float((1 << 24) - 1)
 
@@ -59,10 +60,34 @@ def _snap(xyzw, sx, sy, ox, oy, fx, fy):
 
 
 @parallel_kernel
-def _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
-            ids, want_bary, bary, nparts):
+def _rows(fy, tri, height, rows):
+    """Rows of pixel centres each triangle's bounding box spans (min > max: none)."""
+    for t in prange(len(tri)):
+        y0, y1, y2 = fy[tri[t, 0]], fy[tri[t, 1]], fy[tri[t, 2]]
+        rows[t, 0] = max((min(y0, y1, y2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
+        rows[t, 1] = min((max(y0, y1, y2) - HALF) >> SUBPIXEL_BITS, height - 1)
+
+
+@parallel_kernel
+def _raster(fx, fy, z, w, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
+            ids, want_bary, bary, nparts, block_owner):
     for part in prange(nparts):
         for t in range(len(tri)):
+            # rows first, from the compact per-triangle array: most triangles are skipped by
+            # the threads that do not own their rows without touching their vertices
+            ymin = rows[t, 0]
+            ymax = rows[t, 1]
+            if ymin > ymax:
+                continue
+            b0 = ymin >> BLOCK_SHIFT
+            b1 = ymax >> BLOCK_SHIFT
+            if b1 - b0 + 1 < nparts:
+                mine = False
+                for b in range(b0, b1 + 1):
+                    if block_owner[b] == part:
+                        mine = True
+                if not mine:
+                    continue
             i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
             x0, y0 = fx[i0], fy[i0]
             x1, y1 = fx[i1], fy[i1]
@@ -80,23 +105,10 @@ def _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbu
             # pixels whose centres (px + 1/2) fall in the bounding box
             xmin = (min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS
             xmax = (max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS
-            ymin = (min(y0, y1, y2) - HALF + ONE - 1) >> SUBPIXEL_BITS
-            ymax = (max(y0, y1, y2) - HALF) >> SUBPIXEL_BITS
             xmin = max(xmin, 0)
-            ymin = max(ymin, 0)
             xmax = min(xmax, width - 1)
-            ymax = min(ymax, height - 1)
-            if xmin > xmax or ymin > ymax:
+            if xmin > xmax:
                 continue
-            b0 = ymin >> BLOCK_SHIFT
-            b1 = ymax >> BLOCK_SHIFT
-            if b1 - b0 + 1 < nparts:
-                mine = False
-                for b in range(b0, b1 + 1):
-                    if b % nparts == part:
-                        mine = True
-                if not mine:
-                    continue
             # edge k goes from vertex k+1 to k+2 and is opposite vertex k:
             # E_k(p) = a_k px + b_k py + c_k, positive inside
             a_0, b_0 = y1 - y2, x2 - x1
@@ -122,37 +134,48 @@ def _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbu
             if want_bary:
                 q0, q1, q2 = 1.0 / w[i0], 1.0 / w[i1], 1.0 / w[i2]
             px0 = (xmin << SUBPIXEL_BITS) + HALF
+            s_0, s_1, s_2 = a_0 * ONE, a_1 * ONE, a_2 * ONE
             for iy in range(ymin, ymax + 1):
-                if ((iy >> BLOCK_SHIFT) % nparts) != part:
+                if block_owner[iy >> BLOCK_SHIFT] != part:
                     continue
                 py = (iy << SUBPIXEL_BITS) + HALF
                 e_0 = a_0 * px0 + b_0 * py + c_0
                 e_1 = a_1 * px0 + b_1 * py + c_1
                 e_2 = a_2 * px0 + b_2 * py + c_2
-                lo = 0
                 hi = xmax - xmin
-                # exact span: e_k + a_k ONE j >= t_k for j in [lo, hi]
-                s = a_0 * ONE
-                if s > 0:
-                    lo = max(lo, -((e_0 - t_0) // s))
-                elif s < 0:
-                    hi = min(hi, (e_0 - t_0) // (-s))
-                elif e_0 < t_0:
-                    continue
-                s = a_1 * ONE
-                if s > 0:
-                    lo = max(lo, -((e_1 - t_1) // s))
-                elif s < 0:
-                    hi = min(hi, (e_1 - t_1) // (-s))
-                elif e_1 < t_1:
-                    continue
-                s = a_2 * ONE
-                if s > 0:
-                    lo = max(lo, -((e_2 - t_2) // s))
-                elif s < 0:
-                    hi = min(hi, (e_2 - t_2) // (-s))
-                elif e_2 < t_2:
-                    continue
+                if hi < NARROW:
+                    # a narrow box: find the span by testing its few pixel centres, cheaper
+                    # than three integer divisions and giving the same exact interval
+                    lo = 0
+                    while lo <= hi and not (e_0 + s_0 * lo >= t_0 and e_1 + s_1 * lo >= t_1
+                                            and e_2 + s_2 * lo >= t_2):
+                        lo += 1
+                    if lo > hi:
+                        continue
+                    while not (e_0 + s_0 * hi >= t_0 and e_1 + s_1 * hi >= t_1
+                               and e_2 + s_2 * hi >= t_2):
+                        hi -= 1
+                else:
+                    lo = 0
+                    # exact span: e_k + s_k j >= t_k for j in [lo, hi], s_k = a_k ONE
+                    if s_0 > 0:
+                        lo = max(lo, -((e_0 - t_0) // s_0))
+                    elif s_0 < 0:
+                        hi = min(hi, (e_0 - t_0) // (-s_0))
+                    elif e_0 < t_0:
+                        continue
+                    if s_1 > 0:
+                        lo = max(lo, -((e_1 - t_1) // s_1))
+                    elif s_1 < 0:
+                        hi = min(hi, (e_1 - t_1) // (-s_1))
+                    elif e_1 < t_1:
+                        continue
+                    if s_2 > 0:
+                        lo = max(lo, -((e_2 - t_2) // s_2))
+                    elif s_2 < 0:
+                        hi = min(hi, (e_2 - t_2) // (-s_2))
+                    elif e_2 < t_2:
+                        continue
                 if lo > hi:
                     continue
                 zz = z[i0] + dzdx * (xmin + lo + 0.5 - fx0) + dzdy * (iy + 0.5 - fy0)
@@ -178,9 +201,9 @@ def _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbu
                         zbuf_f[iy, ix] = np.float32(zz)
                     ids[iy, ix] = t
                     if want_bary:
-                        l0 = (e_0 + a_0 * ONE * j) * q0
-                        l1 = (e_1 + a_1 * ONE * j) * q1
-                        l2 = (e_2 + a_2 * ONE * j) * q2
+                        l0 = (e_0 + s_0 * j) * q0
+                        l1 = (e_1 + s_1 * j) * q1
+                        l2 = (e_2 + s_2 * j) * q2
                         total = l0 + l1 + l2
                         if swapped:
                             bary[iy, ix, 0] = np.float32(l2 / total)
@@ -232,7 +255,11 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
         # triangles keep their indices
         tri = tri.copy()
         tri[~finite[tri].all(axis=1)] = 0
-    _raster(fx, fy, z, w, tri, width, height, depth_test, int_depth, zbuf_f, zbuf_i, ids,
-            want_bary, bary, nparts)
+    rows = np.empty((len(tri), 2), np.int64)
+    _rows(fy, tri, height, rows)
+    # the thread that owns each block of rows (a table: no division per row)
+    block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)
+    _raster(fx, fy, z, w, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
+            ids, want_bary, bary, nparts, block_owner)
     return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,
                  bary=bary if want_bary else None)
