@@ -503,23 +503,36 @@ PAD = 8
 
 
 def raster_padded(xyzw, tri, width, height, depth_test, bits, bary):
-    """The raster kernel on buffers larger than the viewport: what it writes outside the
-    width x height corner (including, through negative indices, at the far ends) shows."""
-    fx = np.empty(len(xyzw), np.int64)
-    fy = np.empty(len(xyzw), np.int64)
-    xyzw = np.ascontiguousarray(xyzw)
-    raster._snap(xyzw, 1.0, -1.0, 0.0, 0.0, fx, fy)
-    finite = np.isfinite(xyzw).all(axis=1)
-    tri = tri.copy()
-    tri[~finite[tri].all(axis=1)] = 0  # as rasterize() does
-    shape = (height + PAD, width + PAD)
-    zf = np.full(shape, -np.inf, np.float32)
-    zi = np.full(shape, -1, np.int32)
-    ids = np.full(shape, -1, np.int32)
-    b = np.full(shape + (2,), -7.0, np.float32)
-    raster._raster(fx, fy, np.ascontiguousarray(xyzw[:, 2]), np.ascontiguousarray(xyzw[:, 3]),
-                   tri, width, height, depth_test, bits == 24, zf, zi, ids, bary, b, 2)
-    return ids, zf, zi, b
+    """``rasterize`` with its kernel given buffers larger than the viewport, so that what
+    it writes outside the width x height corner shows: the kernel is wrapped for the call,
+    each (height, width, ...) buffer handed to it swapped for a padded one, whatever the
+    kernel's other arguments are. Returns the frame and the padding of each buffer."""
+    kernel = raster._raster
+    margins = []
+
+    def padded(*args):
+        args = list(args)
+        swaps = []
+        for i, a in enumerate(args):
+            if isinstance(a, np.ndarray) and a.ndim >= 2 and a.shape[:2] == (height, width):
+                fill = a.flat[0]  # the buffers start uniform: -1, -inf or 0
+                big = np.full((height + PAD, width + PAD) + a.shape[2:], fill, a.dtype)
+                swaps.append((a, big, fill))
+                args[i] = big
+        kernel(*args)
+        for a, big, fill in swaps:
+            a[...] = big[:height, :width]
+            outside = np.ones(big.shape[:2], bool)
+            outside[:height, :width] = False
+            margins.append((big[outside], fill))
+
+    raster._raster = padded
+    try:
+        frame = raster.rasterize(xyzw, tri, width, height, depth_test=depth_test,
+                                 depth_bits=bits, want_bary=bary, threads=2)
+    finally:
+        raster._raster = kernel
+    return frame, margins
 
 
 @fuzz(300)
@@ -528,13 +541,11 @@ def raster_padded(xyzw, tri, width, height, depth_test, bits, bary):
 def test_the_rasteriser_writes_only_inside_the_viewport(tris, width, height, depth_test,
                                                         bits, bary):
     xyzw, tri = tris
-    ids, zf, zi, b = raster_padded(xyzw, tri, width, height, depth_test, bits, bary)
-    outside = np.ones(ids.shape, bool)
-    outside[:height, :width] = False
-    assert np.all(ids[outside] == -1)
-    assert np.all(zf[outside] == -np.inf) and np.all(zi[outside] == -1)
-    assert np.all(b[outside] == -7.0)
-    seen = ids[:height, :width]
+    frame, margins = raster_padded(xyzw, tri, width, height, depth_test, bits, bary)
+    assert margins, "the kernel was not handed the frame buffers"
+    for outside, fill in margins:
+        assert np.all(outside == fill), "a pixel outside the viewport was written"
+    seen = frame.tri_id
     assert seen.min() >= -1 and seen.max() < len(tri)
     # a pixel belongs to a triangle whose vertices are all finite, inside its bounding box
     for t in np.unique(seen[seen >= 0]):
@@ -546,8 +557,7 @@ def test_the_rasteriser_writes_only_inside_the_viewport(tris, width, height, dep
         assert np.all(xs + 0.5 >= lo[0] - 0.01) and np.all(xs + 0.5 <= hi[0] + 0.01)
         assert np.all(ys + 0.5 >= lo[1] - 0.01) and np.all(ys + 0.5 <= hi[1] + 0.01)
     if bary:
-        written = b[:height, :width][seen >= 0]
-        assert np.isfinite(written).all()
+        assert np.isfinite(frame.bary[seen >= 0]).all()
 
 
 @fuzz(200)
@@ -729,10 +739,7 @@ def two_boxes_and_a_sphere():
 @pytest.mark.parametrize("hsr", [
     "zbuffer",
     "depthsort",
-    pytest.param("bsp", marks=pytest.mark.xfail(
-        strict=True, reason="hsr/bsp.py tests polygons for zero area with np.linalg.norm of "
-                            "raw Newell normals, which underflows to 0 below a scene size of "
-                            "about 1e-77 (every polygon dropped) and overflows above 1e77"))])
+    "bsp"])
 def test_scaling_a_scene_by_a_power_of_two_changes_no_pixel(hsr):
     """A fitted parallel view of a scene scaled by 2^k is the same picture to the bit: every
     operation scales exactly, from 2^-460 (about 1e-138) to 2^460 (about 3e138)."""
@@ -845,3 +852,19 @@ def test_obj_vertex_colours_far_out_of_range_are_clipped_without_a_warning(folde
     path.write_text("v 0 0 0 0 0 1e150\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0 300 0 0\nf 1 2 3\n")
     scene = load_or_refuse(path)
     assert scene.vertex_colors.max() <= 1.0 and scene.vertex_colors.min() >= 0.0
+
+
+# the BSP tree's degeneracy test overflows on this scene (see the power-of-two test above)
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+def test_a_polygon_cut_into_an_unprojectable_vertex_is_dropped_not_drawn():
+    """A triangle from the front plane to 1e140 behind the eye: clipping it at the near plane
+    interpolates across 140 orders of magnitude, and rounding can put the cut vertex on the
+    eye plane (w = 0), whose NPC coordinates are not finite. Culling drops it, so that no
+    later stage (the depth-sort's grid first) meets a NaN."""
+    scene = make_scene("far", np.array([[0, 0, 0], [0, 0, 1e140], [1e140, 0, 0]], float),
+                       [0, 3], [0, 1, 2])
+    for hsr in ("zbuffer", "depthsort", "bsp"):
+        result = render(scene, RenderOptions(view="onepoint", size=(8, 8), hsr=hsr,
+                                             clip="front"))
+        assert result.stats["cull"]["not_finite"] == 1
+        assert (result.tri_id >= 0).sum() == 0

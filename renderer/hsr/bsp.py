@@ -430,7 +430,15 @@ class BSPTree:
         if eps is not None and not eps >= 0:
             raise ValueError("eps must be a distance, at least 0")
         t0 = time.perf_counter()
-        xyzw = np.ascontiguousarray(polys.xyzw, dtype=np.float64)
+        # work at unit scale: positions divided by a power of two (exactly, so the tree
+        # cannot change) near their largest magnitude, then the result scaled back
+        xyzw = np.array(polys.xyzw, dtype=np.float64)
+        scale = 1.0
+        if polys.n_vertices:
+            m = float(np.abs(xyzw[:, :3]).max())
+            if m > 0 and np.isfinite(m):
+                scale = float(2.0 ** np.ceil(np.log2(m)))
+            xyzw[:, :3] /= scale
         if polys.n_vertices:
             diag = float(np.linalg.norm(np.ptp(xyzw[:, :3], axis=0)))
         else:
@@ -450,7 +458,12 @@ class BSPTree:
             np.ascontiguousarray(polys.vert, dtype=np.int64),
             np.ascontiguousarray(polys.face, dtype=np.int64), keep, float(eps), slack,
             np.uint64(state), int(candidates), float(split_weight), int(max(sample, 1)))
-        grown = polys.replace(xyzw=X.copy(), attr=A.copy(), start=S.copy(), vert=PV.copy(),
+        X = X.copy()
+        X[:, :3] *= scale
+        X[:polys.n_vertices] = polys.xyzw  # the input vertices exactly as they came
+        plane = plane.copy()
+        plane[:, 3] *= scale  # a x + b y + c z + d s = 0 in the original units
+        grown = polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(),
                               face=F.copy())
         stored = grown.select(npoly)
         splits, depth = (int(c) for c in counters)
