@@ -505,8 +505,8 @@ PAD = 8
 def raster_padded(xyzw, tri, width, height, depth_test, bits, bary):
     """``rasterize`` with its kernel given buffers larger than the viewport, so that what
     it writes outside the width x height corner shows: the kernel is wrapped for the call,
-    each (height, width, ...) buffer handed to it swapped for a padded one, whatever the
-    kernel's other arguments are. Returns the frame and the padding of each buffer."""
+    each (height, width, ...) frame buffer handed to it swapped for a padded one, whatever
+    the kernel's other arguments are. Returns the frame and the padding of each buffer."""
     kernel = raster._raster
     margins = []
 
@@ -514,7 +514,10 @@ def raster_padded(xyzw, tri, width, height, depth_test, bits, bary):
         args = list(args)
         swaps = []
         for i, a in enumerate(args):
-            if isinstance(a, np.ndarray) and a.ndim >= 2 and a.shape[:2] == (height, width):
+            # the frame buffers: 32-bit arrays of the viewport's shape (the triangle and
+            # vertex tables are 64-bit)
+            if isinstance(a, np.ndarray) and a.ndim >= 2 and a.shape[:2] == (height, width) \
+                    and a.dtype in (np.int32, np.float32):
                 fill = a.flat[0]  # the buffers start uniform: -1, -inf or 0
                 big = np.full((height + PAD, width + PAD) + a.shape[2:], fill, a.dtype)
                 swaps.append((a, big, fill))
@@ -681,10 +684,7 @@ def test_the_pipeline_draws_adversarial_scenes_from_adversarial_views(data):
                 assert "\n" not in str(err)
                 event("refused: " + re.sub(r"[-+\d.e]{2,}", "#", str(err))[:70])
                 return
-    if opts.hsr != "bsp":
-        # the BSP tree's degeneracy test still overflows for huge scenes (see
-        # test_scaling_a_scene_by_a_power_of_two_changes_no_pixel)
-        assert not [str(w.message) for w in caught], "numpy warned on the way"
+    assert not [str(w.message) for w in caught], "numpy warned on the way"
     assert_valid_picture(result, scene, size, ssaa)
     event("drawn")
 
@@ -854,8 +854,7 @@ def test_obj_vertex_colours_far_out_of_range_are_clipped_without_a_warning(folde
     assert scene.vertex_colors.max() <= 1.0 and scene.vertex_colors.min() >= 0.0
 
 
-# the BSP tree's degeneracy test overflows on this scene (see the power-of-two test above)
-@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+@pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_a_polygon_cut_into_an_unprojectable_vertex_is_dropped_not_drawn():
     """A triangle from the front plane to 1e140 behind the eye: clipping it at the near plane
     interpolates across 140 orders of magnitude, and rounding can put the cut vertex on the
