@@ -11,8 +11,6 @@ from pathlib import Path
 
 import click
 
-EXTENSION_FORMATS = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".webp": "webp",
-                     ".tif": "tiff", ".tiff": "tiff", ".bmp": "bmp"}
 
 
 def _warn_to_stderr(quiet: bool):
@@ -28,12 +26,14 @@ def output_format(output: str, fmt: str | None) -> str:
         return fmt.lower()
     if output == "-":
         raise click.UsageError("writing to standard output ('-o -') needs --format")
+    from vrender.renderer.export.png import EXTENSIONS
+
     ext = Path(output).suffix.lower()
-    if ext not in EXTENSION_FORMATS:
-        known = ", ".join(sorted(EXTENSION_FORMATS))
+    if ext not in EXTENSIONS:
+        known = ", ".join(sorted(EXTENSIONS))
         raise click.UsageError(f"cannot tell the format of '{output}' from its extension "
                                f"(known: {known}); use --format")
-    return EXTENSION_FORMATS[ext]
+    return EXTENSIONS[ext]
 
 
 def choose_view(view, view_file, vrp, vpn, vuv, prp, window, front, back, projection,

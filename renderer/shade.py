@@ -18,24 +18,6 @@ from .geometry import newell_normals, normalised_points, unit_vectors
 from .jit import parallel_kernel, prange
 
 
-def headlight_intensity(normals: np.ndarray, towards_eye: np.ndarray,
-                        two_sided: bool) -> np.ndarray:
-    """Lambert factor of unit normals (n, 3) for a light along ``towards_eye`` (3,)."""
-    cos = normals @ towards_eye
-    return np.abs(cos) if two_sided else np.maximum(cos, 0.0)
-
-
-@parallel_kernel
-def _face_lighting(normals, face_material, diffuse, ambient, emissive, light, two_sided, out):
-    for f in prange(len(normals)):
-        m = face_material[f]
-        cos = normals[f, 0] * light[0] + normals[f, 1] * light[1] + normals[f, 2] * light[2]
-        lam = abs(cos) if two_sided else max(cos, 0.0)
-        for c in range(3):
-            v = emissive[m, c] + diffuse[m, c] * (ambient[m] + lam)
-            out[f, c] = min(max(v, 0.0), 1.0)
-
-
 def material_table(scene):
     """Per material: diffuse (M, 3), ambient intensity (M,), emissive (M, 3), float64."""
     mats = scene.materials
@@ -64,10 +46,7 @@ def face_lighting(scene, towards_eye: np.ndarray, two_sided: bool,
     diffuse, ambient, emissive = material_table(scene)
     light = np.asarray(towards_eye, np.float64)
     if faces is None:
-        out = np.empty((scene.n_faces, 3), np.float32)
-        _face_lighting(scene.unit_normals(), scene.face_material, diffuse, ambient, emissive,
-                       light, two_sided, out)
-        return out
+        faces = np.arange(scene.n_faces, dtype=np.int64)
     out = np.empty((len(faces), 3), np.float32)
     _face_lighting_of(np.ascontiguousarray(faces, np.int64), scene.unit_normals(),
                       scene.face_material, diffuse, ambient, emissive, light, two_sided, out)
