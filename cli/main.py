@@ -106,12 +106,16 @@ VIEW_NAMES = list(STANDARD_VIEWS)
               help="Supersampling factor per axis (antialiasing).")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Seed of the BSP root choice (reproducible).")
+@click.option("--hsr-budget", type=click.FloatRange(0, None, min_open=True), default=1.0,
+              show_default=True,
+              help="Scale the work the depthsort and bsp backends may do before they give "
+                   "up on a scene (2 allows twice as much).")
 @click.option("--stats", is_flag=True, help="Print timings per stage and counts on stderr.")
 @click.option("-q", "--quiet", is_flag=True, help="No warnings or progress on stderr.")
 @click.option("--debug", is_flag=True, help="Show a traceback on errors.")
 def image(scene, output, fmt, view, view_file, vrp, vpn, vuv, prp, window, front, back,
           projection, eye, target, up, fov, hsr, size, background, transparent, cull, clip,
-          frame, margin, shading, depth_bits, ssaa, seed, stats, quiet, debug):
+          frame, margin, shading, depth_bits, ssaa, seed, hsr_budget, stats, quiet, debug):
     """Render SCENE (a file: OBJ, glTF, GLB, PLY, STL, OFF; or a built-in scene name such
     as 'house') through a view model and write the picture to OUT."""
     params = dict(locals())

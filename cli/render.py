@@ -63,7 +63,7 @@ def choose_view(view, view_file, vrp, vpn, vuv, prp, window, front, back, projec
 
 def run(scene, output, fmt, view, view_file, vrp, vpn, vuv, prp, window, front, back,
         projection, eye, target, up, fov, hsr, size, background, transparent, cull, clip,
-        frame, margin, shading, depth_bits, ssaa, seed, stats, quiet, debug):
+        frame, margin, shading, depth_bits, ssaa, seed, hsr_budget, stats, quiet, debug):
     t0 = time.perf_counter()
     _warn_to_stderr(quiet)
     fmt = output_format(output, fmt)
@@ -86,7 +86,8 @@ def run(scene, output, fmt, view, view_file, vrp, vpn, vuv, prp, window, front, 
 
     options = RenderOptions(view=vm, size=(width, height), hsr=hsr, cull=cull, clip=clip,
                             frame=frame, margin=margin, depth_bits=int(depth_bits),
-                            shading=shading, background=background, seed=seed, ssaa=ssaa)
+                            shading=shading, background=background, seed=seed, ssaa=ssaa,
+                            hsr_budget=hsr_budget)
     result = render(scene_obj, options)
     t_render = time.perf_counter()
     data = png.encode(result.rgba, fmt, transparent=transparent)

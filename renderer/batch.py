@@ -94,24 +94,21 @@ def _scene_column(scene, name):
     return np.asarray(arr, dtype=np.float64)[:, k]
 
 
-@kernel
+@parallel_kernel
 def _gather(start, vert, idx, out_start, out_vert):
-    o = 0
-    out_start[0] = 0
-    for i in range(len(idx)):
+    for i in prange(len(idx)):
         f = idx[i]
+        o = out_start[i] - start[f]
         for k in range(start[f], start[f + 1]):
-            out_vert[o] = vert[k]
-            o += 1
-        out_start[i + 1] = o
+            out_vert[o + k] = vert[k]
 
 
 def select_csr(start: np.ndarray, vert: np.ndarray, idx: np.ndarray):
     """CSR arrays of the polygons ``idx`` (in that order)."""
     idx = np.ascontiguousarray(idx, dtype=np.int64)
-    total = int(np.sum(start[idx + 1] - start[idx])) if len(idx) else 0
-    out_start = np.empty(len(idx) + 1, np.int64)
-    out_vert = np.empty(total, np.int64)
+    out_start = np.zeros(len(idx) + 1, np.int64)
+    np.cumsum(start[idx + 1] - start[idx], out=out_start[1:])
+    out_vert = np.empty(int(out_start[-1]), np.int64)
     _gather(start, vert, idx, out_start, out_vert)
     return out_start, out_vert
 

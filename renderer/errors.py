@@ -12,3 +12,8 @@ class SceneError(RenderError):
         super().__init__(f"{path}: {problem}")
         self.path = path
         self.problem = problem
+
+
+class WorkLimitError(RenderError):
+    """A hidden-surface backend gave up on a scene too large or too tangled for it: the
+    message says how far it went and what to use instead."""

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import kernel
+from .jit import kernel, parallel_kernel, prange
 
 
 @kernel
@@ -96,11 +96,12 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], dtype=np.int64)
 
 
-@kernel
+@parallel_kernel
 def _fan(start, vert, tri, poly):
-    t = 0
-    for f in range(len(start) - 1):
+    # polygon f's triangles start at start[f] - 2 f: no prefix sums needed
+    for f in prange(len(start) - 1):
         s = start[f]
+        t = s - start[0] - 2 * f
         for k in range(s + 1, start[f + 1] - 1):
             tri[t, 0] = vert[s]
             tri[t, 1] = vert[k]
@@ -122,6 +123,7 @@ def fan_triangles(start: np.ndarray, vert: np.ndarray):
     poly = np.empty(max(n_tri, 0), np.int64)
     _fan(start, vert, tri, poly)
     return tri, poly
+
 
 @kernel
 def _edge_keys(start, vert, ids, keys):
@@ -181,27 +183,33 @@ def merge_coincident(positions: np.ndarray, decimals: int = 9) -> np.ndarray:
     return out
 
 
-@kernel
+@parallel_kernel
 def _used_bounds(points, vert, lo, hi):
-    for c in range(3):
-        lo[c] = np.inf
-        hi[c] = -np.inf
-    for k in range(len(vert)):
-        v = vert[k]
-        for c in range(3):
-            x = points[v, c]
-            if x < lo[c]:
-                lo[c] = x
-            if x > hi[c]:
-                hi[c] = x
+    """Row c of lo and hi: the bounds of chunk c of ``vert`` (the caller combines them)."""
+    n_chunks = lo.shape[0]
+    step = (len(vert) + n_chunks - 1) // n_chunks
+    for c in prange(n_chunks):
+        x0 = y0 = z0 = np.inf
+        x1 = y1 = z1 = -np.inf
+        for k in range(c * step, min((c + 1) * step, len(vert))):
+            v = vert[k]
+            x, y, z = points[v, 0], points[v, 1], points[v, 2]
+            x0 = min(x0, x)
+            x1 = max(x1, x)
+            y0 = min(y0, y)
+            y1 = max(y1, y)
+            z0 = min(z0, z)
+            z1 = max(z1, z)
+        lo[c, 0], lo[c, 1], lo[c, 2] = x0, y0, z0
+        hi[c, 0], hi[c, 1], hi[c, 2] = x1, y1, z1
 
 
 def used_bounds(points: np.ndarray, vert: np.ndarray) -> np.ndarray:
     """(2, 3) min and max over the vertices that polygons use (the first 3 columns)."""
-    lo = np.empty(3)
-    hi = np.empty(3)
     if len(vert) == 0:
         return np.zeros((2, 3))
-    _used_bounds(np.ascontiguousarray(points[:, :3]) if points.shape[1] != 3 else points,
-                 vert, lo, hi)
-    return np.array([lo, hi])
+    n_chunks = 8
+    lo = np.empty((n_chunks, 3))
+    hi = np.empty((n_chunks, 3))
+    _used_bounds(np.ascontiguousarray(points), np.ascontiguousarray(vert), lo, hi)
+    return np.array([lo.min(axis=0), hi.max(axis=0)])

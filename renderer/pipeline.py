@@ -45,6 +45,7 @@ class RenderOptions:
     background: tuple = (1.0, 1.0, 1.0, 1.0)
     seed: int = 0
     ssaa: int = 1
+    hsr_budget: float = 1.0           # scales the object-space backends' work limits
 
 
 @dataclass
@@ -207,8 +208,8 @@ def project_scene(scene, options: RenderOptions = RenderOptions(),
     # the order survives clipping and culling, which keep the polygons' sequence
     depth_test = options.hsr == "zbuffer"
     if options.hsr == "bsp":
-        world = batch_mod.from_scene(scene).replace(attr=attr, attr_names=attr_names)
-        world, stats["bsp"] = bsp_order(scene, world, vm, options.seed, front_to_back)
+        world, stats["bsp"] = bsp_order(scene, attr, attr_names, vm, options.seed,
+                                        front_to_back, options.hsr_budget)
         if visible_parts is not None:
             world = world.select(visible_parts[world.face])
         timer.lap("hsr")
@@ -242,7 +243,8 @@ def project_scene(scene, options: RenderOptions = RenderOptions(),
     if options.hsr == "depthsort":
         from .hsr import depthsort
 
-        polys, stats["depthsort"] = depthsort.depth_sort(polys)
+        polys, stats["depthsort"] = depthsort.depth_sort(
+            polys, max_work=depthsort.work_limit(polys.n_faces, options.hsr_budget))
         if front_to_back:
             polys = polys.select(np.arange(polys.n_faces - 1, -1, -1))
         timer.lap("hsr")
@@ -276,19 +278,19 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     timer.lap("raster")
 
     background = np.asarray(options.background, np.float32)
+    tri_face = polys.face[tri_poly]
     if shading == "gouraud":
         lit = shade.light_vertices(polys.attr, towards_eye, two_sided)
         rgba = shade.to_rgba8(shade.resolve_gouraud(frame.tri_id, frame.bary, tri, lit,
                                                     background), ssaa)
     else:
-        # light only the polygons that are left, one colour each
-        poly_rgb = shade.face_lighting(scene, towards_eye, two_sided, faces=polys.face)
+        # one colour per scene face, in scene order (the pieces of a split face share it)
+        face_rgb = shade.face_lighting(scene, towards_eye, two_sided)
         if ssaa == 1:
-            rgba = shade.resolve_flat8(frame.tri_id, tri_poly, poly_rgb, background)
+            rgba = shade.resolve_flat8(frame.tri_id, tri_face, face_rgb, background)
         else:
-            rgba = shade.to_rgba8(shade.resolve_flat(frame.tri_id, tri_poly, poly_rgb,
+            rgba = shade.to_rgba8(shade.resolve_flat(frame.tri_id, tri_face, face_rgb,
                                                      background), ssaa)
-    tri_face = polys.face[tri_poly]
     timer.lap("shade")
 
     stats["seconds"]["total"] = sum(v for k, v in stats["seconds"].items())
@@ -299,20 +301,23 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
                   stats=stats)
 
 
-def bsp_tree(scene, polys, seed: int):
-    """The scene's BSP tree for this attribute layout, built on first use and kept."""
+def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0):
+    """The scene's BSP tree for this attribute layout (``attr`` per scene vertex), built on
+    first use (within ``budget`` times the default work limits) and kept."""
     from .hsr.bsp import BSPTree
 
-    key = ("bsp", seed, polys.attr_names)
+    key = ("bsp", seed, tuple(attr_names))
     if key not in scene.cache:
-        scene.cache[key] = BSPTree.build(polys, seed=seed)
+        world = batch_mod.from_scene(scene).replace(attr=attr, attr_names=tuple(attr_names))
+        scene.cache[key] = BSPTree.build(world, seed=seed, budget=budget)
     return scene.cache[key]
 
 
-def bsp_order(scene, polys, vm: ViewModel, seed: int, front_to_back: bool = False):
+def bsp_order(scene, attr, attr_names: tuple, vm: ViewModel, seed: int,
+              front_to_back: bool = False, budget: float = 1.0):
     """World polygons back to front (Script 10.3.8) or front to back (Script 10.3.9) from
     the view model's eye."""
-    tree = bsp_tree(scene, polys, seed)
+    tree = bsp_tree(scene, attr, attr_names, seed, budget)
     ordered = tree.order(vm.eye_world(), front_to_back=front_to_back)
     return ordered, dict(tree.stats)
 

@@ -50,26 +50,41 @@ class Frame:
 
 
 @parallel_kernel
-def _snap(xyzw, sx, sy, ox, oy, fx, fy):
-    """Device coordinates (x_dev = ox + sx x, y_dev = oy - sy y) on the fixed-point grid."""
+def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite):
+    """Device coordinates (x_dev = ox + sx x, y_dev = oy - sy y) on the fixed-point grid;
+    returns the number of vertices with a coordinate that is not finite."""
+    n_bad = 0
     for i in prange(len(xyzw)):
+        ok = (np.isfinite(xyzw[i, 0]) and np.isfinite(xyzw[i, 1])
+              and np.isfinite(xyzw[i, 2]) and np.isfinite(xyzw[i, 3]))
+        finite[i] = ok
+        n_bad += 0 if ok else 1
         x = min(max(ox + sx * xyzw[i, 0], -GUARD), GUARD)
         y = min(max(oy - sy * xyzw[i, 1], -GUARD), GUARD)
-        fx[i] = np.int64(np.round(x * ONE))
-        fy[i] = np.int64(np.round(y * ONE))
+        fx[i] = np.int64(np.round(x * ONE)) if ok else 0
+        fy[i] = np.int64(np.round(y * ONE)) if ok else 0
+    return n_bad
 
 
 @parallel_kernel
-def _rows(fy, tri, height, rows):
-    """Rows of pixel centres each triangle's bounding box spans (min > max: none)."""
+def _rows(fx, fy, tri, width, height, rows):
+    """Rows of pixel centres each triangle's bounding box spans (min > max: none, also when
+    the box holds no column of centres: most slivers are dropped here, once)."""
     for t in prange(len(tri)):
-        y0, y1, y2 = fy[tri[t, 0]], fy[tri[t, 1]], fy[tri[t, 2]]
+        i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+        x0, x1, x2 = fx[i0], fx[i1], fx[i2]
+        xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
+        xmax = min((max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
+        y0, y1, y2 = fy[i0], fy[i1], fy[i2]
         rows[t, 0] = max((min(y0, y1, y2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
         rows[t, 1] = min((max(y0, y1, y2) - HALF) >> SUBPIXEL_BITS, height - 1)
+        if xmin > xmax:
+            rows[t, 0] = 1
+            rows[t, 1] = 0
 
 
 @parallel_kernel
-def _raster(fx, fy, z, w, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
+def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
             ids, want_bary, bary, nparts, block_owner):
     for part in prange(nparts):
         for t in range(len(tri)):
@@ -126,13 +141,14 @@ def _raster(fx, fy, z, w, tri, rows, width, height, depth_test, int_depth, zbuf_
             fx0, fy0 = x0 / ONE, y0 / ONE
             ex1, ey1 = (x1 - x0) / ONE, (y1 - y0) / ONE
             ex2, ey2 = (x2 - x0) / ONE, (y2 - y0) / ONE
-            dz1 = z[i1] - z[i0]
-            dz2 = z[i2] - z[i0]
+            z0 = xyzw[i0, 2]
+            dz1 = xyzw[i1, 2] - z0
+            dz2 = xyzw[i2, 2] - z0
             det = ex1 * ey2 - ex2 * ey1
             dzdx = (dz1 * ey2 - dz2 * ey1) / det
             dzdy = (dz2 * ex1 - dz1 * ex2) / det
             if want_bary:
-                q0, q1, q2 = 1.0 / w[i0], 1.0 / w[i1], 1.0 / w[i2]
+                q0, q1, q2 = 1.0 / xyzw[i0, 3], 1.0 / xyzw[i1, 3], 1.0 / xyzw[i2, 3]
             px0 = (xmin << SUBPIXEL_BITS) + HALF
             s_0, s_1, s_2 = a_0 * ONE, a_1 * ONE, a_2 * ONE
             for iy in range(ymin, ymax + 1):
@@ -178,7 +194,7 @@ def _raster(fx, fy, z, w, tri, rows, width, height, depth_test, int_depth, zbuf_
                         continue
                 if lo > hi:
                     continue
-                zz = z[i0] + dzdx * (xmin + lo + 0.5 - fx0) + dzdy * (iy + 0.5 - fy0)
+                zz = z0 + dzdx * (xmin + lo + 0.5 - fx0) + dzdy * (iy + 0.5 - fy0)
                 for j in range(lo, hi + 1):
                     ix = xmin + j
                     if depth_test:
@@ -229,14 +245,13 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     V = len(xyzw)
     fx = np.empty(V, np.int64)
     fy = np.empty(V, np.int64)
+    finite = np.empty(V, np.bool_)
     xyzw = np.ascontiguousarray(xyzw, dtype=np.float64)
-    if workstation is None:
-        _snap(xyzw, 1.0, -1.0, 0.0, 0.0, fx, fy)
+    ws = workstation
+    if ws is None:
+        n_bad = _snap(xyzw, 1.0, -1.0, 0.0, 0.0, fx, fy, finite)
     else:
-        ws = workstation
-        _snap(xyzw, ws.scale_x, ws.scale_y, ws.offset_x, ws.offset_y, fx, fy)
-    z = np.ascontiguousarray(xyzw[:, 2])
-    w = np.ascontiguousarray(xyzw[:, 3])
+        n_bad = _snap(xyzw, ws.scale_x, ws.scale_y, ws.offset_x, ws.offset_y, fx, fy, finite)
     int_depth = depth_bits == 24
     if int_depth:
         zbuf_i = np.full((height, width), -1, np.int32)
@@ -248,18 +263,17 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     bary = np.zeros((height, width, 2) if want_bary else (1, 1, 2), np.float32)
     nparts = threads or numba.get_num_threads()
     tri = np.ascontiguousarray(tri, dtype=np.int64).reshape(-1, 3)
-    finite = np.isfinite(xyzw).all(axis=1)
-    if not finite.all():
-        # a triangle with a NaN or infinite vertex covers nothing (its NaN would snap to an
-        # arbitrary integer): make it a point, whose zero area the kernel skips; the other
+    if n_bad:
+        # a triangle with a NaN or infinite vertex covers nothing (such a vertex has no
+        # place on the grid): make it a point, whose zero area the kernel skips; the other
         # triangles keep their indices
         tri = tri.copy()
         tri[~finite[tri].all(axis=1)] = 0
     rows = np.empty((len(tri), 2), np.int64)
-    _rows(fy, tri, height, rows)
+    _rows(fx, fy, tri, width, height, rows)
     # the thread that owns each block of rows (a table: no division per row)
     block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)
-    _raster(fx, fy, z, w, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
+    _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
             ids, want_bary, bary, nparts, block_owner)
     return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,
                  bary=bary if want_bary else None)

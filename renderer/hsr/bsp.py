@@ -30,7 +30,9 @@ Traversal (Scripts 10.3.8 and 10.3.9). The eye is a homogeneous point (x, y, z, 
 side of a plane is the sign of ``plane . eye`` both for a centre of projection (w = 1) and for
 the point at infinity of a parallel projection (w = 0, the direction towards the viewer).
 Back-to-front visits the subtree on the far side, the node, then the near side; front-to-back
-is its exact reverse (also inside a node).
+is its exact reverse (also inside a node). The walk needs no stack: with the size of every
+subtree known (counted once per tree), one pass over the nodes from the root down gives each
+node its place in the output, and the polygons are then copied there in parallel.
 """
 from __future__ import annotations
 
@@ -40,7 +42,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..batch import Polys
-from ..jit import kernel
+from ..errors import WorkLimitError
+from ..jit import kernel, parallel_kernel, prange
 from .depthsort import (_XMAX, _XMIN, _YMAX, _YMIN, _ZMAX, _ZMIN, _attr2d, _grow_f2, _grow_i1,
                         _plane_box, _split)
 
@@ -76,7 +79,8 @@ def _put_box(PB, f, LB, i):
 
 
 @kernel
-def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, sample_cap):
+def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, sample_cap,
+           max_work, max_polys):
     """Build the tree; returns the grown polygon arrays, the node arrays and the counters.
 
     The lists of the pending subtrees live in ``ids`` (polygon indices) and, row for row, in
@@ -84,6 +88,9 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     reads memory in order: a box clear of the plane by more than ``eps + slack`` decides
     without the polygon's vertices, and ``slack`` bounds the rounding of both computations,
     so the answer is always the vertex test's.
+
+    ``work`` counts the polygons scored and classified; the build stops (flag 1) when it
+    passes ``max_work``, or (flag 2) when the tree holds more than ``max_polys`` polygons.
     """
     n0 = len(S) - 1
     K = A.shape[1]
@@ -135,8 +142,16 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     nn = 0
     splits = 0
     max_depth = 0
+    work = 0
+    over_budget = 0
 
     while wn > 0:
+        if work > max_work:
+            over_budget = 1
+            break
+        if npoly > max_polys:
+            over_budget = 2
+            break
         wn -= 1
         off, cnt, parent, side, depth = w_off[wn], w_cnt[wn], w_par[wn], w_side[wn], w_dep[wn]
 
@@ -164,6 +179,7 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                 aa, ab, ac = abs(pa), abs(pb), abs(pc)
                 above = below = spans = 0
                 for k in range(n_sample):
+                    work += 1
                     if k & 15 == 15 and best_cost < np.inf:
                         # give up on a candidate that cannot beat the best any more: the
                         # imbalance changes by at most one per polygon left, spans only grow
@@ -216,6 +232,7 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
 
         # classify the list against the root's plane
         code = _grow_i1(code, cnt)
+        work += cnt
         n_on = n_above = n_below = n_span = 0
         span_verts = 0
         pa, pb, pc, pd = PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3]
@@ -327,66 +344,99 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                 c_off, c_cnt, node, child_side, depth + 1)
             wn += 1
 
-    counters = np.array([splits, max_depth], np.int64)
+    counters = np.array([splits, max_depth, work, over_budget], np.int64)
     return (Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly],
             node_plane[:nn].copy(), node_child[:2 * nn].reshape(nn, 2).copy(),
             node_start[:nn + 1].copy(), node_poly[:node_start[nn]].copy(), counters)
 
 
 @kernel
-def _traverse(node_plane, node_child, node_start, start, vert, face, eye, front_to_back,
-              out_start, out_vert, out_face):
-    """In-order traversal with an explicit stack (Scripts 10.3.8, 10.3.9), writing the
-    polygons (``start``, ``vert``, ``face``, stored in node order) in visiting order into
-    ``out_start``, ``out_vert`` and ``out_face``; returns the number of polygons.
+def _subtree_sizes(node_child, node_start, start, sub_p, sub_v):
+    """Polygons and polygon vertices in each node's subtree (children have larger indices
+    than their parent, so one backward pass sums them)."""
+    for v in range(len(node_child) - 1, -1, -1):
+        s, e = node_start[v], node_start[v + 1]
+        n_p = e - s
+        n_v = start[e] - start[s]
+        for c in (node_child[v, 0], node_child[v, 1]):
+            if c >= 0:
+                n_p += sub_p[c]
+                n_v += sub_v[c]
+        sub_p[v] = n_p
+        sub_v[v] = n_v
 
-    The walk goes down the near-or-far child at once and stacks the other child and the
-    node (a stack entry ~v, negative, means "emit node v"), so the stack holds at most two
-    entries per level and a chain of any depth needs no recursion.
+
+@kernel
+def _place(node_plane, node_child, node_start, start, sub_p, sub_v, eye, front_to_back,
+           pos_p, pos_v):
+    """Where the in-order traversal (Scripts 10.3.8, 10.3.9) puts each node's polygons.
+
+    Back-to-front visits the subtree on the far side of a node's plane, the node, then the
+    near side; front-to-back is the reverse. A subtree fills one block of the output, whose
+    first polygon and vertex slot (``pos_p``, ``pos_v``, set by the parent, the root's 0) is
+    known before the subtree is visited, so one forward pass over the nodes (parents come
+    before their children) places every node without a stack or recursion: a chain of any
+    depth costs the same. On return ``pos_p[v]``, ``pos_v[v]`` are node v's own slots.
     """
-    n_nodes = node_plane.shape[0]
-    out_start[0] = 0
-    if n_nodes == 0:
-        return 0
-    stack = np.empty(2 * n_nodes + 4, np.int64)
-    sp = 0
-    n = 0
-    o = 0
-    x = 0
-    while True:
-        while x >= 0:
-            side = (node_plane[x, 0] * eye[0] + node_plane[x, 1] * eye[1]
-                    + node_plane[x, 2] * eye[2] + node_plane[x, 3] * eye[3])
-            eye_above = side >= 0.0
-            below, above = node_child[x, 0], node_child[x, 1]
-            # back-to-front: the half-space without the eye first; front-to-back: with it
-            if eye_above != front_to_back:
-                first, second = below, above
-            else:
-                first, second = above, below
-            if second >= 0:
-                stack[sp] = second
-                sp += 1
-            stack[sp] = ~x
-            sp += 1
-            x = first
-        if sp == 0:
-            break
-        sp -= 1
-        x = stack[sp]
-        if x < 0:
-            v = ~x
-            s, e = node_start[v], node_start[v + 1]
-            for k in range(e - s):
-                p = e - 1 - k if front_to_back else s + k
-                for i in range(start[p], start[p + 1]):
-                    out_vert[o] = vert[i]
-                    o += 1
-                out_face[n] = face[p]
-                n += 1
-                out_start[n] = o
-            x = -1
-    return n
+    if len(node_child):
+        pos_p[0] = pos_v[0] = 0
+    for v in range(len(node_child)):
+        side = (node_plane[v, 0] * eye[0] + node_plane[v, 1] * eye[1]
+                + node_plane[v, 2] * eye[2] + node_plane[v, 3] * eye[3])
+        below, above = node_child[v, 0], node_child[v, 1]
+        # first: the half-space without the eye when back-to-front, with it otherwise
+        if (side >= 0.0) != front_to_back:
+            first, second = below, above
+        else:
+            first, second = above, below
+        b_p, b_v = pos_p[v], pos_v[v]
+        if first >= 0:
+            pos_p[first], pos_v[first] = b_p, b_v
+            b_p += sub_p[first]
+            b_v += sub_v[first]
+        pos_p[v], pos_v[v] = b_p, b_v
+        s, e = node_start[v], node_start[v + 1]
+        if second >= 0:
+            pos_p[second] = b_p + e - s
+            pos_v[second] = b_v + start[e] - start[s]
+
+
+@parallel_kernel
+def _emit(node_start, start, vert, face, pos_p, pos_v, front_to_back, out_start, out_vert,
+          out_face):
+    """Copy each node's polygons to the slots ``_place`` gave it (reversed inside a node
+    front-to-back)."""
+    for v in prange(len(node_start) - 1):
+        s, e = node_start[v], node_start[v + 1]
+        i, o = pos_p[v], pos_v[v]
+        for k in range(e - s):
+            p = e - 1 - k if front_to_back else s + k
+            out_start[i] = o
+            out_face[i] = face[p]
+            for j in range(start[p], start[p + 1]):
+                out_vert[o] = vert[j]
+                o += 1
+            i += 1
+
+
+WORK_BASE = 1_000_000_000
+WORK_PER_POLYGON = 100
+POLYGONS_BASE = 2_000_000
+POLYGONS_PER_POLYGON = 64
+
+
+def limits(n: int, budget: float = 1.0) -> tuple[int, int]:
+    """The work (polygons scored and classified) and the tree size allowed for n polygons.
+
+    Meshes need about 80 steps per n log2 n (the Stanford bunny 48, torus knots of 1k-100k
+    triangles 74-81), random soups 150-320; the base, about 15 s of building, lets through
+    the chain of a convex polyhedron (n^2 / 2 steps: 1.1e8 for 10k faces) up to about 30k
+    faces. The size limit stops scenes whose polygons all cut each other (trees thousands of
+    times the input) at about a gigabyte.
+    """
+    work = budget * (WORK_BASE + WORK_PER_POLYGON * n * np.log2(n + 2))
+    polys = budget * (POLYGONS_BASE + POLYGONS_PER_POLYGON * n)
+    return int(min(work, 2 ** 62)), int(min(polys, 2 ** 62))
 
 
 @dataclass
@@ -405,11 +455,12 @@ class BSPTree:
     node_child: np.ndarray
     node_start: np.ndarray
     stats: dict = field(default_factory=dict)
+    _sub: tuple | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def build(cls, polys: Polys, seed: int = 0, candidates: int = 24, *,
               split_weight: float = 8.0, sample: int = 256,
-              eps: float | None = None) -> "BSPTree":
+              eps: float | None = None, budget: float = 1.0) -> "BSPTree":
         """Build the tree of a world-space batch (§10.3.5, "Tree construction").
 
         Parameters
@@ -422,6 +473,8 @@ class BSPTree:
         sample : int, at most this many polygons of a list score the candidates.
         eps : float >= 0, distance within which a vertex is on a plane; default 1e-9 times
             the diagonal of the batch's bounding box.
+        budget : float > 0, scales the work and the tree size allowed (``limits``); past
+            them the build raises ``WorkLimitError``.
         """
         if polys.space != "world":
             raise ValueError(f"the BSP tree is built in world space, not {polys.space!r}")
@@ -457,7 +510,16 @@ class BSPTree:
             np.ascontiguousarray(polys.start, dtype=np.int64),
             np.ascontiguousarray(polys.vert, dtype=np.int64),
             np.ascontiguousarray(polys.face, dtype=np.int64), keep, float(eps), slack,
-            np.uint64(state), int(candidates), float(split_weight), int(max(sample, 1)))
+            np.uint64(state), int(candidates), float(split_weight), int(max(sample, 1)),
+            *limits(int(keep.sum()), budget))
+        splits, depth, work, over = (int(c) for c in counters)
+        if over:
+            what = (f"after {work:,} steps" if over == 1 else
+                    f"at {len(S) - 1:,} polygons ({splits:,} splits)")
+            raise WorkLimitError(
+                f"BSP tree of {polys.n_faces:,} polygons stopped {what}: the scene is too "
+                "large or its polygons cut each other too much for --hsr bsp; use --hsr "
+                "zbuffer, or --hsr-budget to allow more work")
         X = X.copy()
         X[:, :3] *= scale
         X[:polys.n_vertices] = polys.xyzw  # the input vertices exactly as they came
@@ -465,13 +527,12 @@ class BSPTree:
         plane[:, 3] *= scale  # a x + b y + c z + d s = 0 in the original units
         grown = polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(),
                               face=F.copy())
-        stored = grown.select(npoly)
-        splits, depth = (int(c) for c in counters)
+        stored = _in_node_order(grown.select(npoly))
         n_in = int(keep.sum())
         stats = {"nodes": len(plane), "splits": splits, "depth": depth,
                  "polygons_in": polys.n_faces, "degenerate": int(polys.n_faces - n_in),
                  "polygons_out": stored.n_faces,
-                 "growth": stored.n_faces / n_in if n_in else 1.0,
+                 "growth": stored.n_faces / n_in if n_in else 1.0, "work": work,
                  "build_seconds": time.perf_counter() - t0}
         return cls(stored, plane, child, nstart, stats)
 
@@ -492,12 +553,35 @@ class BSPTree:
         eye = np.asarray(eye, dtype=np.float64).reshape(4)
         t0 = time.perf_counter()
         p = self.polys
+        if self._sub is None:
+            sub_p = np.empty(len(self.node_plane), np.int64)
+            sub_v = np.empty(len(self.node_plane), np.int64)
+            _subtree_sizes(self.node_child, self.node_start, p.start, sub_p, sub_v)
+            self._sub = (sub_p, sub_v)
+        pos_p = np.empty(len(self.node_plane), np.int64)
+        pos_v = np.empty(len(self.node_plane), np.int64)
+        _place(self.node_plane, self.node_child, self.node_start, p.start, *self._sub, eye,
+               bool(front_to_back), pos_p, pos_v)
         out_start = np.empty(p.n_faces + 1, np.int64)
+        out_start[-1] = len(p.vert)
         out_vert = np.empty(len(p.vert), np.int64)
         out_face = np.empty(p.n_faces, np.int64)
-        n = _traverse(self.node_plane, self.node_child, self.node_start, p.start, p.vert,
-                      p.face, eye, bool(front_to_back), out_start, out_vert, out_face)
-        result = p.replace(start=out_start[:n + 1], vert=out_vert[:out_start[n]],
-                           face=out_face[:n])
+        _emit(self.node_start, p.start, p.vert, p.face, pos_p, pos_v, bool(front_to_back),
+              out_start, out_vert, out_face)
+        result = p.replace(start=out_start, vert=out_vert, face=out_face)
         self.stats["order_seconds"] = time.perf_counter() - t0
         return result
+
+
+def _in_node_order(polys: Polys) -> Polys:
+    """The same polygons with their vertices renumbered in order of first use (any unused
+    ones last): a subtree's polygons are contiguous in node order and every traversal
+    visits subtrees whole, so the stages after it read vertices nearly in sequence."""
+    used, first = np.unique(polys.vert, return_index=True)
+    unused = np.ones(polys.n_vertices, bool)
+    unused[used] = False
+    order = np.concatenate([used[np.argsort(first, kind="stable")], np.flatnonzero(unused)])
+    renumber = np.empty(polys.n_vertices, np.int64)
+    renumber[order] = np.arange(polys.n_vertices, dtype=np.int64)
+    return polys.replace(xyzw=polys.xyzw[order], attr=polys.attr[order],
+                         vert=renumber[polys.vert])

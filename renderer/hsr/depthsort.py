@@ -37,6 +37,7 @@ import time
 import numpy as np
 
 from ..batch import Polys
+from ..errors import WorkLimitError
 from ..jit import kernel
 
 # polygon states in the depth-sort list
@@ -322,11 +323,12 @@ def _cell_range(PB, f, gx0, gy0, cell, nx, ny):
 # ---- the depth-sort ------------------------------------------------------------------------
 
 @kernel
-def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, gx0, gy0, cell, nx, ny):
+def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, cell, nx, ny):
     """Scripts 10.3.2-10.3.6 over flat arrays; see the module docstring for the list.
 
     Returns the grown arrays, the counts, the output order and the counters
-    (pair tests, splits, moves, unresolved cycles, degenerate polygons).
+    (pair tests, splits, moves, unresolved cycles, degenerate polygons, work, and 1 when
+    the work passed ``max_work`` and the sort stopped).
     """
     n0 = len(S) - 1
     K = A.shape[1]
@@ -365,6 +367,9 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, gx0, gy0, cell, nx, ny
     splits = 0
     moves = 0
     unresolved = 0
+    # grid entries visited plus pair tests: past max_work the sort gives up (over budget)
+    work = 0
+    over_budget = 0
 
     # pre-sort (Script 10.3.4): degenerate polygons cover nothing and go first
     for f in range(n0):
@@ -394,6 +399,9 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, gx0, gy0, cell, nx, ny
 
     query = 0
     while True:
+        if work > max_work:
+            over_budget = 1
+            break
         # the head of the list: top of the stack of moved polygons, else the heap's minimum
         while sp > 0 and state[stack[sp - 1]] != _STACK:
             sp -= 1
@@ -418,6 +426,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, gx0, gy0, cell, nx, ny
                 while en >= 0:
                     q = e_poly[en]
                     en = e_next[en]
+                    work += 1
                     if q == p or stamp[q] == query:
                         continue
                     stamp[q] = query
@@ -441,6 +450,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, gx0, gy0, cell, nx, ny
         for k in range(nc):
             q = cand[k]
             tests += 1
+            work += 1
             code = _depth_test(Xg, Sg, PVg, PB, p, q, eps, vtol)
             if code == _OK:
                 continue
@@ -572,7 +582,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, gx0, gy0, cell, nx, ny
                     ne += 1
         npoly += 2
 
-    counters = np.array([tests, splits, moves, unresolved, n_degenerate], np.int64)
+    counters = np.array([tests, splits, moves, unresolved, n_degenerate, work, over_budget],
+                        np.int64)
     return Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly], order[:n_out], counters
 
 
@@ -611,7 +622,20 @@ def _power_of_two_extent(xy: np.ndarray) -> float:
     return float(2.0 ** np.ceil(np.log2(m)))
 
 
-def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
+def work_limit(n: int, budget: float = 1.0) -> int:
+    """The default work allowed for sorting n polygons: grid entries visited plus pair
+    tests. Scenes of bounded depth complexity need a few per n log2 n (torus knots of 1k-100k
+    triangles 3.4, the Stanford bunny 11); random soups of overlapping triangles need about
+    25,000, growing like n^2. The base is about 10 s of sorting."""
+    return int(min(budget * (WORK_BASE + WORK_PER_POLYGON * n * np.log2(n + 2)), 2 ** 62))
+
+
+WORK_BASE = 300_000_000
+WORK_PER_POLYGON = 200
+
+
+def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
+               max_work: int | None = None):
     """Back-to-front order of NPC polygons by Newell's depth-sort (Scripts 10.3.2-10.3.6).
 
     Parameters
@@ -624,12 +648,15 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
         power of two into [-1, 1] for the tests, so the order does not depend on the scale).
     max_splits : int, optional; after that many splits a remaining cycle is painted in list
         order instead of split (counted as ``unresolved``). Default 8 n + 64.
+    max_work : int, optional; the sort raises ``WorkLimitError`` once it has visited this
+        many grid entries and tested this many pairs together. Default ``work_limit(n)``.
 
     Returns
     -------
     Polys : same space and attributes, polygons farthest first; split pieces carry the source
         ``face`` and new vertices are appended to ``xyzw`` and ``attr``.
-    stats : dict with n_in, n_out, splits, pair_tests, moves, unresolved, degenerate, seconds.
+    stats : dict with n_in, n_out, splits, pair_tests, moves, unresolved, degenerate, work,
+        seconds.
     """
     if polys.space not in ("npc", "device"):
         raise ValueError(f"depth_sort works in NPC or device space, not {polys.space!r}")
@@ -637,6 +664,8 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
     n = polys.n_faces
     if max_splits is None:
         max_splits = 8 * n + 64
+    if max_work is None:
+        max_work = work_limit(n)
     # the tolerances are distances in units of the picture: scale x and y by a power of two
     # (exactly, so the order cannot change) to bring them within [-1, 1]; z already is
     xyzw = np.array(polys.xyzw, dtype=np.float64)
@@ -650,15 +679,21 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None):
         np.ascontiguousarray(polys.start, dtype=np.int64),
         np.ascontiguousarray(polys.vert, dtype=np.int64),
         np.ascontiguousarray(polys.face, dtype=np.int64),
-        float(eps), 1e-12, int(max_splits), gx0, gy0, cell, nx, ny)
+        float(eps), 1e-12, int(max_splits), int(min(max_work, 2 ** 62)), gx0, gy0, cell,
+        nx, ny)
+    tests, splits, moves, unresolved, degenerate, work, over = (int(c) for c in counters)
+    if over:
+        raise WorkLimitError(
+            f"depth-sort stopped after {work:,} steps on {n:,} polygons ({splits:,} splits): "
+            "the polygons overlap too much for --hsr depthsort; use --hsr zbuffer, or "
+            "--hsr-budget to allow more work")
     X = X.copy()
     X[:, :2] *= scale
     X[:polys.n_vertices] = polys.xyzw  # the input vertices exactly as they came
     grown = polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(),
                           face=F.copy())
     out = grown.select(order)
-    tests, splits, moves, unresolved, degenerate = (int(c) for c in counters)
     stats = {"n_in": n, "n_out": out.n_faces, "splits": splits, "pair_tests": tests,
-             "moves": moves, "unresolved": unresolved, "degenerate": degenerate,
+             "moves": moves, "unresolved": unresolved, "degenerate": degenerate, "work": work,
              "seconds": time.perf_counter() - t0}
     return out, stats

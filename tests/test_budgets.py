@@ -1,0 +1,124 @@
+"""A scene too large for the chosen backend fails with advice, not a hang (SPEC §8).
+
+The object-space backends count their work (depth-sort: grid entries visited and pairs
+tested; BSP: polygons scored and classified, and the polygons in the tree) and stop with a
+one-line WorkLimitError that names --hsr zbuffer and --hsr-budget once it passes a limit
+that ordinary scenes stay far below. The limits are counts, not clocks, so whether a scene
+passes does not depend on the machine or its load.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import naive
+from vrender.renderer.errors import RenderError, WorkLimitError
+from vrender.renderer.hsr import bsp, depthsort
+from vrender.renderer.load import load_scene
+from vrender.renderer.pipeline import RenderOptions, render
+
+RENDER = Path(sys.executable).with_name("render")
+PRECIOUS = b"an earlier render, which a failed one must not touch"
+
+
+def dense_soup_obj(path: Path, n: int, size: float, seed: int = 1) -> Path:
+    """n large random triangles in the unit cube: every pair overlaps on screen and most
+    cut each other, the worst case of both object-space backends."""
+    soup = naive.random_soup(n, size, seed, space="world")
+    with open(path, "w") as fh:
+        np.savetxt(fh, soup.xyzw[:, :3], fmt="v %.9f %.9f %.9f")
+        np.savetxt(fh, soup.vert.reshape(-1, 3) + 1, fmt="f %d %d %d")
+    return path
+
+
+def run(*args, timeout=300):
+    return subprocess.run([str(RENDER), *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def assert_fails_with_advice(proc, out: Path, backend: str):
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert backend in lines[0] and "--hsr zbuffer" in lines[0] and "--hsr-budget" in lines[0]
+    assert out.read_bytes() == PRECIOUS
+    assert sorted(p.name for p in out.parent.iterdir()) == sorted(
+        p.name for p in out.parent.iterdir() if not p.name.startswith("."))
+
+
+def test_the_default_limits_leave_meshes_far_inside():
+    """The Stanford-bunny-sized figures the limits were set from (see their docstrings)."""
+    n = 69_451
+    work, size = bsp.limits(n)
+    assert work > 10 * 5.3e7 and size > 10 * 1.87 * n
+    assert depthsort.work_limit(n) > 10 * 1.2e7
+
+
+def test_depth_sort_stops_past_its_work_limit():
+    soup = naive.random_soup(300, 0.5, 3)
+    with pytest.raises(WorkLimitError, match="--hsr zbuffer"):
+        depthsort.depth_sort(soup, max_work=20_000)
+    out, stats = depthsort.depth_sort(soup, max_work=10 ** 12)
+    assert 20_000 < stats["work"] < 10 ** 12
+
+
+def test_bsp_build_stops_past_its_work_limit(monkeypatch):
+    soup = naive.random_soup(300, 0.5, 3, space="world")
+    tree = bsp.BSPTree.build(soup)
+    monkeypatch.setattr(bsp, "WORK_BASE", tree.stats["work"] // 2)
+    monkeypatch.setattr(bsp, "WORK_PER_POLYGON", 0)
+    with pytest.raises(WorkLimitError, match="steps.*--hsr zbuffer"):
+        bsp.BSPTree.build(soup)
+
+
+def test_bsp_build_stops_when_the_tree_outgrows_its_size_limit(monkeypatch):
+    soup = naive.random_soup(300, 0.5, 3, space="world")
+    grown = bsp.BSPTree.build(soup).stats["polygons_out"]
+    monkeypatch.setattr(bsp, "POLYGONS_BASE", grown // 2)
+    monkeypatch.setattr(bsp, "POLYGONS_PER_POLYGON", 0)
+    with pytest.raises(WorkLimitError, match=r"polygons \([\d,]+ splits\).*--hsr zbuffer"):
+        bsp.BSPTree.build(soup)
+
+
+def test_a_larger_budget_lets_the_same_scene_through():
+    scene = load_scene("house")
+    tight = RenderOptions(size=(64, 48), hsr="depthsort", hsr_budget=1e-9)
+    with pytest.raises(RenderError, match="depth-sort stopped"):
+        render(scene, tight)
+    r = render(scene, RenderOptions(size=(64, 48), hsr="depthsort", hsr_budget=1.0))
+    assert (r.tri_id >= 0).any()
+
+
+def test_the_cli_reports_the_budget_in_one_line(tmp_path):
+    scene = dense_soup_obj(tmp_path / "soup.obj", 200, 0.5)
+    out = tmp_path / "out.png"
+    for backend, name in (("depthsort", "depth-sort"), ("bsp", "BSP tree")):
+        out.write_bytes(PRECIOUS)
+        proc = run(scene, "--hsr", backend, "--hsr-budget", "1e-6", "--size", "64x64",
+                   "-o", out)
+        assert_fails_with_advice(proc, out, name)
+        proc = run(scene, "--hsr", backend, "--size", "64x64", "-o", out)
+        assert proc.returncode == 0, proc.stderr
+        assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend, name", [("bsp", "BSP tree"), ("depthsort", "depth-sort")])
+def test_a_tangled_soup_fails_with_advice_under_the_default_limits(tmp_path, backend, name):
+    """8,000 large triangles cutting each other: unbounded, the BSP tree grew to 2,486 times
+    the input (70 s, 9 GB) and depth-sort ran 415 s. Under the default limits each stops
+    with advice; the z-buffer renders the same scene."""
+    scene = dense_soup_obj(tmp_path / "tangle.obj", 8000, 0.5)
+    out = tmp_path / "out.png"
+    out.write_bytes(PRECIOUS)
+    # the timeout is the "not a hang": it raises if the backend runs on
+    proc = run(scene, "--hsr", backend, "--no-cull", "--size", "256x256", "-o", out,
+               timeout=240)
+    assert_fails_with_advice(proc, out, name)
+    proc = run(scene, "--hsr", "zbuffer", "--size", "256x256", "-o", out)
+    assert proc.returncode == 0, proc.stderr
