@@ -31,6 +31,10 @@ The scenes of the first three kinds are seen along (1,1,1), up +z, in parallel p
 - fragments: ``fragments(scene, RenderOptions(..., hsr="bsp"))`` with the tree cached (the
   exact visible fragments of Script 10.3.7: projection, front-to-back order, Clipper).
 
+The backends run with their work limits scaled far up (--hsr-budget), so that every case is
+measured; the JSON records for each case whether the default limits would have let the
+depth-sort and the BSP build through (``within_default_limit``).
+
 Depth-sort and fragments of a case predicted to take longer than --slow-limit and
 --fragments-limit seconds (extrapolated from the smaller cases of the same kind) are skipped
 and reported as such. Before each case the script waits (up to --quiet-wait seconds) for the
@@ -74,6 +78,8 @@ MAX_PAINT_RATIO = 2.0
 try:
     import numpy as np
     from vrender.renderer import batch as batch_mod
+    from vrender.renderer.hsr import bsp as bsp_mod
+    from vrender.renderer.hsr import depthsort as depthsort_mod
     from vrender.renderer.hsr.bsp import BSPTree
     from vrender.renderer.load import load_file
     from vrender.renderer.pipeline import RenderOptions, fragments, render
@@ -275,7 +281,7 @@ def run_case(name, scenes_mod, args, extra):
     scene, view, size, cull, what = make_case(name, scenes_mod)
     kind = name.split("-")[0]
     reps, budget = args.reps, args.budget
-    opts = dict(view=view, size=size, cull=cull)
+    opts = dict(view=view, size=size, cull=cull, hsr_budget=args.hsr_budget)
     row = {"case": name, "what": what, "faces": scene.n_faces,
            "triangles": scene.n_triangles(), "closed": bool(scene.closed),
            "size": list(size), "view": view.name}
@@ -312,6 +318,8 @@ def run_case(name, scenes_mod, args, extra):
         row["depthsort_frame"] = summary(t)
         row["depthsort_sort"] = summary(sort_s)
         row["depthsort"] = {k: v for k, v in ds.items() if k != "seconds"}
+        row["depthsort"]["within_default_limit"] = bool(
+            ds["work"] <= depthsort_mod.work_limit(ds["n_in"]))
         extra.add(kind, "depthsort", scene.n_faces, row["depthsort_frame"]["median"])
         log(f"   depth-sort {row['depthsort_sort']['median']:.3f} s, {ds['splits']} splits "
             f"(budget {8 * ds['n_in'] + 64}), {ds['unresolved']} unresolved, "
@@ -322,12 +330,15 @@ def run_case(name, scenes_mod, args, extra):
     trees = []
 
     def build():
-        trees[:] = [BSPTree.build(world, seed=0)]
+        trees[:] = [BSPTree.build(world, seed=0, budget=args.hsr_budget)]
 
     t, _ = repeat(build, reps, budget)
     tree = trees[0]
     row["bsp_build"] = summary(t)
     row["bsp"] = {k: v for k, v in tree.stats.items() if k != "build_seconds"}
+    max_work, max_polys = bsp_mod.limits(tree.stats["polygons_in"] - tree.stats["degenerate"])
+    row["bsp"]["within_default_limit"] = bool(tree.stats["work"] <= max_work
+                                              and tree.stats["polygons_out"] <= max_polys)
     log(f"   bsp build {row['bsp_build']['median']:.3f} s, nodes {tree.stats['nodes']}, "
         f"depth {tree.stats['depth']}, splits {tree.stats['splits']}, "
         f"growth {tree.stats['growth']:.2f}")
@@ -537,6 +548,10 @@ def main():
     ap.add_argument("--quiet-wait", type=float, default=20.0,
                     help="before each case, wait up to this long for the other processes to "
                          "leave the machine mostly idle (0: do not wait)")
+    ap.add_argument("--hsr-budget", type=float, default=1e6,
+                    help="scale of the backends' work limits (default: far past them, so "
+                         "that every case is measured; the JSON says whether the default "
+                         "limits would have let it through)")
     ap.add_argument("--out", default=None, help="JSON path (default bench/results/hsr-*.json)")
     args = ap.parse_args()
     if args.quick:
