@@ -43,7 +43,7 @@ took during the case ("others' CPU").
 
 Every time is the median (and the minimum) of several repetitions: the machine is shared, so
 single runs are noisy. Ratios are medians over the z-buffer frame's median (the JSON also
-has them over the fastest z-buffer frame). The bunny row is checked against three
+has the ratios of the fastest repetitions, the least disturbed by other processes). The bunny row is checked against three
 requirements: BSP build and depth-sort within 100x the z-buffer frame, traversal + painting
 within 2x.
 
@@ -405,9 +405,9 @@ def run_case(name, scenes_mod, args, extra):
     for key in ("depthsort_sort", "depthsort_frame", "bsp_build", "bsp_order", "bsp_frame",
                 "fragments"):
         row["ratios"][key] = row[key]["median"] / z if row.get(key) else None
-    # the same with the fastest z-buffer frame, the least disturbed by other processes
-    row["ratios_to_min_zbuffer"] = {k: (row[k]["median"] / row["zbuffer_frame"]["min"]
-                                        if row.get(k) else None) for k in row["ratios"]}
+    # the same with the fastest repetitions of both, the least disturbed by other processes
+    row["ratios_of_minima"] = {k: (row[k]["min"] / row["zbuffer_frame"]["min"]
+                                   if row.get(k) else None) for k in row["ratios"]}
     row["others_cpu"] = meter.others()
     row["loadavg_1min_end"] = round(os.getloadavg()[0], 2)
     del scene, world
@@ -491,7 +491,7 @@ def requirements(rows):
     bunny = next((r for r in rows if r["case"] == "bunny"), None)
     if bunny is None:
         return [], None
-    q, qm = bunny["ratios"], bunny["ratios_to_min_zbuffer"]
+    q, qm = bunny["ratios"], bunny["ratios_of_minima"]
     checks = [
         ("BSP build", "bsp_build", MAX_BUILD_RATIO),
         ("depth-sort", "depthsort_sort", MAX_DEPTHSORT_RATIO),
@@ -503,7 +503,7 @@ def requirements(rows):
         ok = ratio is not None and ratio <= limit
         text = f"bunny: {label} <= {limit:g}x the z-buffer frame"
         lines.append(f"{'PASS' if ok else 'FAIL'}  {text}: {x(ratio)} "
-                     f"(median over median; {x(qm[key])} over the fastest z-buffer frame)")
+                     f"(median over median; {x(qm[key])} fastest over fastest)")
         result[text] = {"ratio": ratio, "ratio_to_min_zbuffer": qm[key], "limit": limit,
                         "pass": ok}
     return lines, result

@@ -187,6 +187,9 @@ def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None
     F = polys.n_faces
     if codes is None:
         codes = outcodes(polys, mask)
+    if not codes.any():
+        # every vertex inside every plane (the usual fitted frame): nothing to classify
+        return polys, {"polygons_in": F, "outside": 0, "clipped": 0, "polygons_out": F}
     status = np.empty(F, np.int8)
     c_or = np.empty(F, np.int32)
     _classify(codes, polys.start, polys.vert, status, c_or)

@@ -46,6 +46,7 @@ def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
     area = signed_areas(polys)
     finite = np.isfinite(area)
     keep = finite & (area > 0 if back_faces else area != 0)
-    stats = {"polygons_in": polys.n_faces, "culled": int(polys.n_faces - keep.sum()),
-             "not_finite": int(polys.n_faces - finite.sum())}
-    return polys.select(keep), stats
+    n_keep = int(np.count_nonzero(keep))
+    stats = {"polygons_in": polys.n_faces, "culled": polys.n_faces - n_keep,
+             "not_finite": int(polys.n_faces - np.count_nonzero(finite))}
+    return (polys if n_keep == polys.n_faces else polys.select(keep)), stats
