@@ -322,7 +322,7 @@ def run_case(name, scenes_mod, args, extra):
             ds["work"] <= depthsort_mod.work_limit(ds["n_in"]))
         extra.add(kind, "depthsort", scene.n_faces, row["depthsort_frame"]["median"])
         log(f"   depth-sort {row['depthsort_sort']['median']:.3f} s, {ds['splits']} splits "
-            f"(budget {8 * ds['n_in'] + 64}), {ds['unresolved']} unresolved, "
+            f"(split limit {8 * ds['n_in'] + 64}), {ds['unresolved']} unresolved, "
             f"frame {row['depthsort_frame']['median']:.3f} s")
 
     # BSP build: a new tree every repetition, on the world batch the pipeline builds it from

@@ -429,7 +429,7 @@ def limits(n: int, budget: float = 1.0) -> tuple[int, int]:
     """The work (polygons scored and classified) and the tree size allowed for n polygons.
 
     Meshes need about 80 steps per n log2 n (the Stanford bunny 48, torus knots of 1k-100k
-    triangles 74-81), random soups 150-320; the base, about 15 s of building, lets through
+    triangles 74-81), random soups 150-320; the base, about 10 s of building, lets through
     the chain of a convex polyhedron (n^2 / 2 steps: 1.1e8 for 10k faces) up to about 30k
     faces. The size limit stops scenes whose polygons all cut each other (trees thousands of
     times the input) at about a gigabyte.
