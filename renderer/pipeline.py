@@ -208,8 +208,10 @@ def project_scene(scene, options: RenderOptions = RenderOptions(),
     # the order survives clipping and culling, which keep the polygons' sequence
     depth_test = options.hsr == "zbuffer"
     if options.hsr == "bsp":
+        # back faces of a closed mesh are left out by the traversal already (the cull
+        # stage below still decides those too close to call)
         world, stats["bsp"] = bsp_order(scene, attr, attr_names, vm, options.seed,
-                                        front_to_back, options.hsr_budget)
+                                        front_to_back, options.hsr_budget, cull_back)
         if visible_parts is not None:
             world = world.select(visible_parts[world.face])
         timer.lap("hsr")
@@ -314,11 +316,11 @@ def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0):
 
 
 def bsp_order(scene, attr, attr_names: tuple, vm: ViewModel, seed: int,
-              front_to_back: bool = False, budget: float = 1.0):
+              front_to_back: bool = False, budget: float = 1.0, cull_back: bool = False):
     """World polygons back to front (Script 10.3.8) or front to back (Script 10.3.9) from
-    the view model's eye."""
+    the view model's eye, without the clear back faces when ``cull_back``."""
     tree = bsp_tree(scene, attr, attr_names, seed, budget)
-    ordered = tree.order(vm.eye_world(), front_to_back=front_to_back)
+    ordered = tree.order(vm.eye_world(), front_to_back=front_to_back, cull_back=cull_back)
     return ordered, dict(tree.stats)
 
 

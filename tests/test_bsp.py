@@ -6,6 +6,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import naive
+from vrender.renderer.geometry import newell_normals
 from vrender.renderer.hsr.bsp import BSPTree
 
 SETTINGS = settings(max_examples=naive.examples(20), deadline=None,
@@ -96,6 +97,34 @@ def test_splits_keep_area_faces_and_attributes():
     assert sorted(set(out.face.tolist())) == list(range(80))
     # the attributes are the positions: interpolation must put them at the cut vertices
     assert np.allclose(out.attr, out.xyzw[:, :3])
+
+
+def facing_eye(polys, eye):
+    """(F,) signed distance-like value, positive where a polygon faces the eye: its unit
+    normal against (eye - point) for a perspective eye, against the direction for w = 0."""
+    n = newell_normals(polys.xyzw, polys.start, polys.vert)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    p = polys.xyzw[polys.vert[polys.start[:-1]], :3]
+    return np.einsum("ij,ij->i", n, eye[:3] - eye[3] * p)
+
+
+@SETTINGS
+@given(st.sampled_from(EYES), st.booleans(), st.integers(0, 2 ** 31),
+       st.integers(5, 24), st.integers(4, 20))
+def test_culling_in_the_traversal_leaves_out_back_faces_only(eye, front_to_back, seed,
+                                                            n_lon, n_lat):
+    """On a closed convex mesh (and its split pieces) the culled order is the full order
+    without the polygons facing away, and keeps every polygon facing the eye."""
+    world = naive.convex_sphere(n_lon, n_lat)
+    tree = BSPTree.build(world, seed=seed)
+    full = tree.order(eye, front_to_back=front_to_back)
+    culled = tree.order(eye, front_to_back=front_to_back, cull_back=True)
+    d_full = facing_eye(full, eye)
+    kept = d_full > -1e-9
+    assert np.array_equal(culled.face, full.face[kept])
+    assert np.array_equal(np.diff(culled.start), np.diff(full.start)[kept])
+    assert np.array_equal(culled.vert, full.vert[np.repeat(kept, np.diff(full.start))])
+    assert tree.stats["culled_in_traversal"] == full.n_faces - culled.n_faces > 0
 
 
 def test_same_seed_same_tree_and_other_seeds_the_same_picture():

@@ -350,14 +350,36 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
             node_start[:nn + 1].copy(), node_poly[:node_start[nn]].copy(), counters)
 
 
+@parallel_kernel
+def _facing_eye(node_plane, node_start, facing, eye, keep):
+    """Back-face culling inside the traversal: keep[p] is False for a polygon that clearly
+    faces away from the eye. A node's polygons lie in its plane, each facing the way of the
+    plane's normal (facing +1) or against it (-1), so one plane test decides them all; near
+    the plane (within rounding) and for degenerate pieces (facing 0) the polygon is kept for
+    the culling stage to decide."""
+    ax, ay, az = abs(eye[0]), abs(eye[1]), abs(eye[2])
+    for v in prange(len(node_start) - 1):
+        side = (node_plane[v, 0] * eye[0] + node_plane[v, 1] * eye[1]
+                + node_plane[v, 2] * eye[2] + node_plane[v, 3] * eye[3])
+        tol = 1e-9 * (ax + ay + az + abs(node_plane[v, 3] * eye[3]))
+        toward = 1 if side > tol else (-1 if side < -tol else 0)
+        for p in range(node_start[v], node_start[v + 1]):
+            keep[p] = toward == 0 or facing[p] == 0 or facing[p] == toward
+
+
 @kernel
-def _subtree_sizes(node_child, node_start, start, sub_p, sub_v):
-    """Polygons and polygon vertices in each node's subtree (children have larger indices
-    than their parent, so one backward pass sums them)."""
+def _subtree_sizes(node_child, node_start, start, keep, own_p, own_v, sub_p, sub_v):
+    """Kept polygons and their vertices at each node and in each node's subtree (children
+    have larger indices than their parent, so one backward pass sums them)."""
     for v in range(len(node_child) - 1, -1, -1):
-        s, e = node_start[v], node_start[v + 1]
-        n_p = e - s
-        n_v = start[e] - start[s]
+        n_p = 0
+        n_v = 0
+        for p in range(node_start[v], node_start[v + 1]):
+            if keep[p]:
+                n_p += 1
+                n_v += start[p + 1] - start[p]
+        own_p[v] = n_p
+        own_v[v] = n_v
         for c in (node_child[v, 0], node_child[v, 1]):
             if c >= 0:
                 n_p += sub_p[c]
@@ -367,8 +389,8 @@ def _subtree_sizes(node_child, node_start, start, sub_p, sub_v):
 
 
 @kernel
-def _place(node_plane, node_child, node_start, start, sub_p, sub_v, eye, front_to_back,
-           pos_p, pos_v):
+def _place(node_plane, node_child, own_p, own_v, sub_p, sub_v, eye, front_to_back, pos_p,
+           pos_v):
     """Where the in-order traversal (Scripts 10.3.8, 10.3.9) puts each node's polygons.
 
     Back-to-front visits the subtree on the far side of a node's plane, the node, then the
@@ -395,22 +417,23 @@ def _place(node_plane, node_child, node_start, start, sub_p, sub_v, eye, front_t
             b_p += sub_p[first]
             b_v += sub_v[first]
         pos_p[v], pos_v[v] = b_p, b_v
-        s, e = node_start[v], node_start[v + 1]
         if second >= 0:
-            pos_p[second] = b_p + e - s
-            pos_v[second] = b_v + start[e] - start[s]
+            pos_p[second] = b_p + own_p[v]
+            pos_v[second] = b_v + own_v[v]
 
 
 @parallel_kernel
-def _emit(node_start, start, vert, face, pos_p, pos_v, front_to_back, out_start, out_vert,
-          out_face):
-    """Copy each node's polygons to the slots ``_place`` gave it (reversed inside a node
-    front-to-back)."""
+def _emit(node_start, start, vert, face, keep, pos_p, pos_v, front_to_back, out_start,
+          out_vert, out_face):
+    """Copy each node's kept polygons to the slots ``_place`` gave it (reversed inside a
+    node front-to-back)."""
     for v in prange(len(node_start) - 1):
         s, e = node_start[v], node_start[v + 1]
         i, o = pos_p[v], pos_v[v]
         for k in range(e - s):
             p = e - 1 - k if front_to_back else s + k
+            if not keep[p]:
+                continue
             out_start[i] = o
             out_face[i] = face[p]
             for j in range(start[p], start[p + 1]):
@@ -447,6 +470,8 @@ class BSPTree:
     node_plane : (n, 4) float64, unit plane of each node, a x + b y + c z + d = 0.
     node_child : (n, 2) int64, the below (negative side) and above child, -1 if none.
     node_start : (n + 1,) int64, node v holds polygons node_start[v]:node_start[v + 1].
+    facing : (F,) int8, +1 / -1 where a stored polygon faces the way of its node's plane
+        normal or against it, 0 when too thin to tell (for culling in the traversal).
     stats : dict, build figures; ``order`` adds its last traversal time.
     """
 
@@ -454,8 +479,9 @@ class BSPTree:
     node_plane: np.ndarray
     node_child: np.ndarray
     node_start: np.ndarray
+    facing: np.ndarray | None = None
     stats: dict = field(default_factory=dict)
-    _sub: tuple | None = field(default=None, repr=False, compare=False)
+    _all: tuple | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def build(cls, polys: Polys, seed: int = 0, candidates: int = 24, *,
@@ -534,9 +560,9 @@ class BSPTree:
                  "polygons_out": stored.n_faces,
                  "growth": stored.n_faces / n_in if n_in else 1.0, "work": work,
                  "build_seconds": time.perf_counter() - t0}
-        return cls(stored, plane, child, nstart, stats)
+        return cls(stored, plane, child, nstart, _facing(stored, plane, nstart), stats)
 
-    def order(self, eye, front_to_back: bool = False) -> Polys:
+    def order(self, eye, front_to_back: bool = False, cull_back: bool = False) -> Polys:
         """The tree's polygons ordered for an eye (Script 10.3.8, or 10.3.9).
 
         Parameters
@@ -545,31 +571,46 @@ class BSPTree:
             point at infinity towards the viewer, for a parallel projection
             (``ViewModel.eye_world()``).
         front_to_back : bool, nearest first instead of farthest first.
+        cull_back : bool, leave out the polygons that clearly face away from the eye (for
+            closed meshes, whose back faces are culled anyway): about half as many polygons
+            for the stages after the traversal.
 
         Returns
         -------
-        Polys, space 'world', every polygon of the tree once.
+        Polys, space 'world', every polygon of the tree once (or its front faces).
         """
         eye = np.asarray(eye, dtype=np.float64).reshape(4)
         t0 = time.perf_counter()
         p = self.polys
-        if self._sub is None:
-            sub_p = np.empty(len(self.node_plane), np.int64)
-            sub_v = np.empty(len(self.node_plane), np.int64)
-            _subtree_sizes(self.node_child, self.node_start, p.start, sub_p, sub_v)
-            self._sub = (sub_p, sub_v)
-        pos_p = np.empty(len(self.node_plane), np.int64)
-        pos_v = np.empty(len(self.node_plane), np.int64)
-        _place(self.node_plane, self.node_child, self.node_start, p.start, *self._sub, eye,
+        n_nodes = len(self.node_plane)
+        if cull_back:
+            keep = np.empty(p.n_faces, np.bool_)
+            _facing_eye(self.node_plane, self.node_start, self.facing, eye, keep)
+            sizes = tuple(np.empty(n_nodes, np.int64) for _ in range(4))
+            _subtree_sizes(self.node_child, self.node_start, p.start, keep, *sizes)
+        else:
+            if self._all is None:
+                keep = np.ones(p.n_faces, np.bool_)
+                sizes = tuple(np.empty(n_nodes, np.int64) for _ in range(4))
+                _subtree_sizes(self.node_child, self.node_start, p.start, keep, *sizes)
+                self._all = (keep, sizes)
+            keep, sizes = self._all
+        own_p, own_v, sub_p, sub_v = sizes
+        n_out = int(sub_p[0]) if n_nodes else 0
+        n_vert = int(sub_v[0]) if n_nodes else 0
+        pos_p = np.empty(n_nodes, np.int64)
+        pos_v = np.empty(n_nodes, np.int64)
+        _place(self.node_plane, self.node_child, own_p, own_v, sub_p, sub_v, eye,
                bool(front_to_back), pos_p, pos_v)
-        out_start = np.empty(p.n_faces + 1, np.int64)
-        out_start[-1] = len(p.vert)
-        out_vert = np.empty(len(p.vert), np.int64)
-        out_face = np.empty(p.n_faces, np.int64)
-        _emit(self.node_start, p.start, p.vert, p.face, pos_p, pos_v, bool(front_to_back),
-              out_start, out_vert, out_face)
+        out_start = np.empty(n_out + 1, np.int64)
+        out_start[-1] = n_vert
+        out_vert = np.empty(n_vert, np.int64)
+        out_face = np.empty(n_out, np.int64)
+        _emit(self.node_start, p.start, p.vert, p.face, keep, pos_p, pos_v,
+              bool(front_to_back), out_start, out_vert, out_face)
         result = p.replace(start=out_start, vert=out_vert, face=out_face)
         self.stats["order_seconds"] = time.perf_counter() - t0
+        self.stats["culled_in_traversal"] = p.n_faces - n_out
         return result
 
 
@@ -585,3 +626,19 @@ def _in_node_order(polys: Polys) -> Polys:
     renumber[order] = np.arange(polys.n_vertices, dtype=np.int64)
     return polys.replace(xyzw=polys.xyzw[order], attr=polys.attr[order],
                          vert=renumber[polys.vert])
+
+
+def _facing(polys: Polys, node_plane: np.ndarray, node_start: np.ndarray) -> np.ndarray:
+    """(F,) int8 per stored polygon: +1 if its normal points the way of its node's plane
+    normal, -1 if against it, 0 for a piece too thin to tell."""
+    from ..geometry import newell_normals, normalised_points
+
+    node = np.repeat(np.arange(len(node_plane)), np.diff(node_start))
+    if polys.n_vertices == 0:
+        return np.zeros(polys.n_faces, np.int8)
+    # normalised: the directions of the normals kept, no underflow for tiny scenes
+    n = newell_normals(normalised_points(polys.xyzw[:, :3]), polys.start, polys.vert)
+    dot = np.einsum("ij,ij->i", n, node_plane[node, :3])
+    length = np.linalg.norm(n, axis=1)
+    clear = np.abs(dot) > 0.5 * length
+    return np.where(clear, np.sign(dot), 0).astype(np.int8)
