@@ -111,7 +111,7 @@ def test_the_cli_reports_the_budget_in_one_line(tmp_path):
 @pytest.mark.parametrize("backend, name", [("bsp", "BSP tree"), ("depthsort", "depth-sort")])
 def test_a_tangled_soup_fails_with_advice_under_the_default_limits(tmp_path, backend, name):
     """8,000 large triangles cutting each other: unbounded, the BSP tree grows to 2,581 times
-    the input (20.6M polygons, 103 s, 11 GB) and depth-sort runs for minutes. Under the
+    the input (20.6M polygons, 103 s, 11 GB) and depth-sort runs 11 minutes. Under the
     default limits each stops with advice within seconds; the z-buffer renders the scene."""
     scene = dense_soup_obj(tmp_path / "tangle.obj", 8000, 0.5)
     out = tmp_path / "out.png"
