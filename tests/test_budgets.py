@@ -61,7 +61,7 @@ def test_the_default_limits_leave_meshes_far_inside():
 
 def test_depth_sort_stops_past_its_work_limit():
     soup = naive.random_soup(300, 0.5, 3)
-    with pytest.raises(WorkLimitError, match="--hsr zbuffer"):
+    with pytest.raises(WorkLimitError, match=r"steps on 300 polygons \(limit 20,000\).*zbuffer"):
         depthsort.depth_sort(soup, max_work=20_000)
     out, stats = depthsort.depth_sort(soup, max_work=10 ** 12)
     assert 20_000 < stats["work"] < 10 ** 12
@@ -72,7 +72,7 @@ def test_bsp_build_stops_past_its_work_limit(monkeypatch):
     tree = bsp.BSPTree.build(soup)
     monkeypatch.setattr(bsp, "WORK_BASE", tree.stats["work"] // 2)
     monkeypatch.setattr(bsp, "WORK_PER_POLYGON", 0)
-    with pytest.raises(WorkLimitError, match="steps.*--hsr zbuffer"):
+    with pytest.raises(WorkLimitError, match=r"steps \(limit [\d,]+\).*--hsr zbuffer"):
         bsp.BSPTree.build(soup)
 
 
@@ -81,7 +81,8 @@ def test_bsp_build_stops_when_the_tree_outgrows_its_size_limit(monkeypatch):
     grown = bsp.BSPTree.build(soup).stats["polygons_out"]
     monkeypatch.setattr(bsp, "POLYGONS_BASE", grown // 2)
     monkeypatch.setattr(bsp, "POLYGONS_PER_POLYGON", 0)
-    with pytest.raises(WorkLimitError, match=r"polygons \([\d,]+ splits\).*--hsr zbuffer"):
+    with pytest.raises(WorkLimitError,
+                       match=r"polygons, [\d,]+ splits \(limit [\d,]+\).*--hsr zbuffer"):
         bsp.BSPTree.build(soup)
 
 

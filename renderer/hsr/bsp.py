@@ -531,17 +531,18 @@ class BSPTree:
         area2 = np.linalg.norm(newell_normals(xyzw, polys.start, polys.vert), axis=1)
         keep = area2 > 1e-14 * max(diag, 1e-300) ** 2
         state = np.random.default_rng(seed).integers(0, 2 ** 63, dtype=np.uint64)
+        max_work, max_polys = limits(int(keep.sum()), budget)
         X, A, S, PV, F, plane, child, nstart, npoly, counters = _build(
             xyzw, _attr2d(polys),
             np.ascontiguousarray(polys.start, dtype=np.int64),
             np.ascontiguousarray(polys.vert, dtype=np.int64),
             np.ascontiguousarray(polys.face, dtype=np.int64), keep, float(eps), slack,
             np.uint64(state), int(candidates), float(split_weight), int(max(sample, 1)),
-            *limits(int(keep.sum()), budget))
+            max_work, max_polys)
         splits, depth, work, over = (int(c) for c in counters)
         if over:
-            what = (f"after {work:,} steps" if over == 1 else
-                    f"at {len(S) - 1:,} polygons ({splits:,} splits)")
+            what = (f"after {work:,} steps (limit {max_work:,})" if over == 1 else
+                    f"at {len(S) - 1:,} polygons, {splits:,} splits (limit {max_polys:,})")
             raise WorkLimitError(
                 f"BSP tree of {polys.n_faces:,} polygons stopped {what}: the scene is too "
                 "large or its polygons cut each other too much for --hsr bsp; use --hsr "

@@ -684,7 +684,8 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
     tests, splits, moves, unresolved, degenerate, work, over = (int(c) for c in counters)
     if over:
         raise WorkLimitError(
-            f"depth-sort stopped after {work:,} steps on {n:,} polygons ({splits:,} splits): "
+            f"depth-sort stopped after {work:,} steps on {n:,} polygons (limit "
+            f"{max_work:,}): "
             "the polygons overlap too much for --hsr depthsort; use --hsr zbuffer, or "
             "--hsr-budget to allow more work")
     X = X.copy()
