@@ -330,11 +330,11 @@ def fragments(scene, options: RenderOptions = RenderOptions()):
     if options.hsr not in ("bsp", "depthsort"):
         raise RenderError("visible fragments need an object-space backend "
                           "(--hsr bsp or --hsr depthsort)")
-    from .hsr.fragments import visible_fragments
+    from .hsr.fragments import pair_limit, visible_fragments
 
     pr = project_scene(scene, options, front_to_back=True)
     device = project.to_device(pr.polys, pr.workstation)
-    frags = visible_fragments(device)
+    frags = visible_fragments(device, max_pairs=pair_limit(device.n_faces, options.hsr_budget))
     pr.timer.lap("fragments")
     frags.stats.update(pr.stats)
     return frags

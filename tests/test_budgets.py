@@ -1,7 +1,8 @@
 """A scene too large for the chosen backend fails with advice, not a hang (SPEC §8).
 
 The object-space backends count their work (depth-sort: grid entries visited and pairs
-tested; BSP: polygons scored and classified, and the polygons in the tree) and stop with a
+tested; BSP: polygons scored and classified, and the polygons in the tree; the visible
+fragments: overlapping pairs, the work of the boolean operations) and stop with a
 one-line WorkLimitError that names --hsr zbuffer and --hsr-budget once it passes a limit
 that ordinary scenes stay far below. The limits are counts, not clocks, so whether a scene
 passes does not depend on the machine or its load.
@@ -17,9 +18,9 @@ import pytest
 
 import naive
 from vrender.renderer.errors import RenderError, WorkLimitError
-from vrender.renderer.hsr import bsp, depthsort
+from vrender.renderer.hsr import bsp, depthsort, fragments
 from vrender.renderer.load import load_scene
-from vrender.renderer.pipeline import RenderOptions, render
+from vrender.renderer.pipeline import RenderOptions, fragments as view_fragments, render
 
 RENDER = Path(sys.executable).with_name("render")
 PRECIOUS = b"an earlier render, which a failed one must not touch"
@@ -84,6 +85,20 @@ def test_bsp_build_stops_when_the_tree_outgrows_its_size_limit(monkeypatch):
     with pytest.raises(WorkLimitError,
                        match=r"polygons, [\d,]+ splits \(limit [\d,]+\).*--hsr zbuffer"):
         bsp.BSPTree.build(soup)
+
+
+def test_visible_fragments_stop_past_their_pair_limit(monkeypatch):
+    soup = naive.random_soup(200, 0.5, 3)
+    with pytest.raises(WorkLimitError, match=r"pairs of 200 polygons \(limit 1,000\).*zbuffer"):
+        fragments.visible_fragments(soup, max_pairs=1000)
+    frags = fragments.visible_fragments(soup)
+    assert frags.stats["pairs"] > 1000
+    scene, options = load_scene("house"), RenderOptions(size=(64, 48), hsr="bsp")
+    assert view_fragments(scene, options).stats["pairs"] > 0
+    monkeypatch.setattr(fragments, "PAIRS_BASE", 0)
+    monkeypatch.setattr(fragments, "PAIRS_PER_POLYGON", 0)
+    with pytest.raises(WorkLimitError, match="visible fragments stopped"):
+        view_fragments(scene, options)
 
 
 def test_a_larger_budget_lets_the_same_scene_through():

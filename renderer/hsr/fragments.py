@@ -40,6 +40,7 @@ import numpy as np
 import pyclipper
 
 from ..batch import Polys
+from ..errors import WorkLimitError
 from ..jit import kernel
 from .depthsort import _attr2d, _grow_i1, _overlap_xy
 
@@ -98,12 +99,13 @@ class Fragments:
 
 
 @kernel
-def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny):
+def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
     """Pairs (i, j), j < i, of convex polygons whose xy projections overlap, grouped by i.
 
     box : (n, 4) xmin, xmax, ymin, ymax of each polygon; P : (N, 2) its points, polygon i
     being P[PV[S[i]:S[i + 1]]]. Boxes are pruned by the grid, then the exact separating-axis
-    test drops pairs that only touch. Returns the CSR offsets per i and the js.
+    test drops pairs that only touch. Returns the CSR offsets per i, the js, and True when
+    the search stopped at more than ``max_pairs`` pairs.
     """
     n = box.shape[0]
     head = -np.ones(nx * ny, np.int64)
@@ -115,6 +117,8 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny):
     js = np.empty(4 * n + 16, np.int64)
     nj = 0
     for i in range(n):
+        if nj > max_pairs:
+            return start, js[:nj], True
         if not alive[i]:
             start[i + 1] = nj
             continue
@@ -149,7 +153,7 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny):
                 e_next[ne] = head[c]
                 head[c] = ne
                 ne += 1
-    return start, js[:nj]
+    return start, js[:nj], False
 
 
 @kernel
@@ -231,7 +235,19 @@ def _oriented_int_paths(polys: Polys):
     return ixy[take], used[take], area2, centre, scale
 
 
-def visible_fragments(polys: Polys) -> Fragments:
+PAIRS_BASE = 3_000_000
+PAIRS_PER_POLYGON = 2
+
+
+def pair_limit(n: int, budget: float = 1.0) -> int:
+    """The overlapping pairs allowed among n polygons, which is the work of the boolean
+    operations: meshes have a fraction of n log2 n (the Stanford bunny's BSP pieces 0.3),
+    random soups 3.5, or 2.0M pairs and 35 s for 1k triangles cut into 37k pieces; the 10k
+    soup's 10.5M pairs (212 s) are past the limit."""
+    return int(min(budget * (PAIRS_BASE + PAIRS_PER_POLYGON * n * np.log2(n + 2)), 2 ** 62))
+
+
+def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     """The visible fragments of polygons ordered front-to-back (Script 10.3.7).
 
     Parameters
@@ -239,6 +255,8 @@ def visible_fragments(polys: Polys) -> Fragments:
     polys : Polys, space 'npc' or 'device', convex polygons ordered NEAREST FIRST (e.g. a
         depth-sorted batch reversed, or ``BSPTree.order(eye, front_to_back=True)`` after
         projection). Only x and y decide visibility; z and w are used to lift the attributes.
+    max_pairs : int, optional; more overlapping pairs than this raise ``WorkLimitError``
+        before any boolean operation. Default ``pair_limit(n)``.
 
     Returns
     -------
@@ -275,8 +293,16 @@ def visible_fragments(polys: Polys) -> Fragments:
     np.maximum.at(hi, face_of, ixy)
     box[:, 0], box[:, 1], box[:, 2], box[:, 3] = lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]
     gx0, gy0, cell, nx, ny = _grid_for(box[alive])
-    start, js = _earlier_overlaps(box, alive, ixy.astype(np.float64), polys.start,
-                                  np.arange(len(ixy), dtype=np.int64), gx0, gy0, cell, nx, ny)
+    if max_pairs is None:
+        max_pairs = pair_limit(n)
+    start, js, over = _earlier_overlaps(box, alive, ixy.astype(np.float64), polys.start,
+                                        np.arange(len(ixy), dtype=np.int64), gx0, gy0, cell,
+                                        nx, ny, int(min(max_pairs, 2 ** 62)))
+    if over:
+        raise WorkLimitError(
+            f"visible fragments stopped at {len(js):,} overlapping pairs of {n:,} polygons "
+            f"(limit {max_pairs:,}): the polygons overlap too much for exact fragments; use a "
+            "raster picture (--hsr zbuffer), or --hsr-budget to allow more work")
 
     paths = ixy.tolist()
     ring_chunks = []   # per fragment: its rings, floats if whole, Clipper's integers if cut
