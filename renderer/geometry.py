@@ -194,12 +194,19 @@ def _used_bounds(points, vert, lo, hi):
         for k in range(c * step, min((c + 1) * step, len(vert))):
             v = vert[k]
             x, y, z = points[v, 0], points[v, 1], points[v, 2]
-            x0 = min(x0, x)
-            x1 = max(x1, x)
-            y0 = min(y0, y)
-            y1 = max(y1, y)
-            z0 = min(z0, z)
-            z1 = max(z1, z)
+            # comparisons, so that a NaN is passed over
+            if x < x0:
+                x0 = x
+            if x > x1:
+                x1 = x
+            if y < y0:
+                y0 = y
+            if y > y1:
+                y1 = y
+            if z < z0:
+                z0 = z
+            if z > z1:
+                z1 = z
         lo[c, 0], lo[c, 1], lo[c, 2] = x0, y0, z0
         hi[c, 0], hi[c, 1], hi[c, 2] = x1, y1, z1
 
