@@ -52,12 +52,20 @@ def assert_fails_with_advice(proc, out: Path, backend: str):
         p.name for p in out.parent.iterdir() if not p.name.startswith("."))
 
 
-def test_the_default_limits_leave_meshes_far_inside():
-    """The Stanford-bunny-sized figures the limits were set from (see their docstrings)."""
-    n = 69_451
-    work, size = bsp.limits(n)
-    assert work > 10 * 5.3e7 and size > 10 * 1.87 * n
-    assert depthsort.work_limit(n) > 10 * 1.2e7
+@pytest.mark.slow
+def test_the_default_limits_leave_a_real_mesh_far_inside(models):
+    """The Stanford bunny uses under a tenth of every limit (69,451 triangles, trimetric)."""
+    scene = load_scene(str(models / "stanford-bunny" / "stanford-bunny.obj"))
+    options = RenderOptions(view="trimetric", size=(200, 150))
+    r = render(scene, RenderOptions(**{**options.__dict__, "hsr": "depthsort"}))
+    ds = r.stats["depthsort"]
+    assert 10 * ds["work"] < depthsort.work_limit(ds["n_in"])
+    r = render(scene, RenderOptions(**{**options.__dict__, "hsr": "bsp"}))
+    tree = r.stats["bsp"]
+    max_work, max_polys = bsp.limits(tree["polygons_in"] - tree["degenerate"])
+    assert 10 * tree["work"] < max_work and 10 * tree["polygons_out"] < max_polys
+    frags = view_fragments(scene, RenderOptions(**{**options.__dict__, "hsr": "bsp"}))
+    assert 10 * frags.stats["pairs"] < fragments.pair_limit(frags.stats["polygons"])
 
 
 def test_depth_sort_stops_past_its_work_limit():
