@@ -1,12 +1,16 @@
 """Writing results without ever leaving a half-written file.
 
-The bytes go to a temporary file in the target's folder, are flushed to disk, and the file
-is renamed over the target in one step. If anything fails or the process is interrupted
-before the rename, the temporary file is removed and an existing target is untouched.
+The bytes go to an unnamed file in the target's folder (Linux ``O_TMPFILE``), are flushed to
+disk, and only then get a name, a hidden temporary one that is renamed over the target at
+once. Until that moment there is nothing to see or clean up: even a SIGKILL while writing
+leaves the folder as it was. Where unnamed files are not supported, a named temporary file
+takes their place and is removed if anything fails or the process is interrupted. An
+existing target is untouched until the rename.
 """
 from __future__ import annotations
 
 import os
+import secrets
 import sys
 import tempfile
 from pathlib import Path
@@ -26,7 +30,11 @@ def write_atomic(path, data: bytes) -> None:
         raise RenderError(f"{target}: folder {folder} does not exist")
     if target.is_dir():
         raise RenderError(f"{target}: is a folder, not a file")
+    umask = os.umask(0)
+    os.umask(umask)
     try:
+        if _write_unnamed(target, folder, data, 0o666 & ~umask):
+            return
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".part")
     except OSError as e:
         raise RenderError(f"{target}: cannot write in {folder} ({e.strerror})") from None
@@ -36,15 +44,52 @@ def write_atomic(path, data: bytes) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         # keep the permissions an ordinary new file would get (mkstemp makes it 0600)
-        umask = os.umask(0)
-        os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
     except BaseException as e:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        _remove(tmp)
         if isinstance(e, OSError):
             raise RenderError(f"{target}: cannot write ({e.strerror})") from None
         raise
+
+
+def _write_unnamed(target: Path, folder: Path, data: bytes, mode: int) -> bool:
+    """Write ``data`` to an unnamed file in ``folder``, name it and rename it over
+    ``target``; False (nothing written) where the system or file system cannot make
+    unnamed files or name them (no ``/proc``)."""
+    try:
+        fd = os.open(folder, os.O_TMPFILE | os.O_WRONLY | os.O_CLOEXEC, mode)
+    except (AttributeError, OSError):
+        return False
+    tmp = None
+    try:
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(fd, view):]
+            os.fsync(fd)
+        except OSError as e:
+            raise RenderError(f"{target}: cannot write ({e.strerror})") from None
+        name = folder / f".{target.name}.{secrets.token_hex(6)}.part"
+        try:
+            os.link(f"/proc/self/fd/{fd}", name, follow_symlinks=True)
+        except OSError:
+            return False
+        tmp = name
+    finally:
+        os.close(fd)
+    try:
+        os.replace(tmp, target)
+    except BaseException as e:
+        _remove(tmp)
+        if isinstance(e, OSError):
+            raise RenderError(f"{target}: cannot write ({e.strerror})") from None
+        raise
+    return True
+
+
+def _remove(path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass

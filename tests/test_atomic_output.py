@@ -5,7 +5,7 @@ output exactly as it was.
 The interrupt tests run the real command line (``vrender.cli.main.main``) in a child process
 in which one function is wrapped so that the run stops at a known point and says so by
 creating a marker file: in the middle of the pipeline (the rasteriser), or while writing,
-after the temporary file is complete but before the rename (``os.fsync``). The signal then
+after the new picture is complete but before it gets a name (``os.fsync``). The signal then
 arrives exactly there, every time.
 """
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from vrender.cli.main import main
+from vrender.renderer.output import write_atomic
 
 RENDER = Path(sys.executable).with_name("render")
 EARLIER = b"an earlier render that must survive"
@@ -91,9 +92,8 @@ def test_an_interrupted_render_leaves_the_earlier_output_whole_and_no_partial_fi
     out.write_bytes(EARLIER)
     p = start_paused(tmp_path, where, out)
     if where == "write":
-        # the moment that matters: the new picture is complete in its temporary file
-        partial = [f for f in files_beside(out) if f.endswith(".part")]
-        assert len(partial) == 1 and partial[0].startswith(".picture.png.")
+        # the moment that matters: the new picture is complete, in a file without a name
+        assert files_beside(out) == ["picture.png"]
     p.send_signal(signum)
     _, err = p.communicate(timeout=120)
     err = err.decode()
@@ -101,6 +101,56 @@ def test_an_interrupted_render_leaves_the_earlier_output_whole_and_no_partial_fi
     assert err.strip() == f"render: {word}"
     assert out.read_bytes() == EARLIER
     assert files_beside(out) == ["picture.png"]
+
+
+@pytest.mark.parametrize("where", ["raster", "write"])
+def test_a_killed_render_leaves_nothing_behind(tmp_path, where):
+    """SIGKILL cannot be caught, so nothing can be cleaned up: the picture is written to a
+    file without a name (O_TMPFILE), which the kernel drops with the process."""
+    folder = tmp_path / "out"
+    folder.mkdir()
+    out = folder / "picture.png"
+    out.write_bytes(EARLIER)
+    p = start_paused(tmp_path, where, out)
+    p.kill()
+    p.communicate(timeout=120)
+    assert p.returncode == -signal.SIGKILL
+    assert out.read_bytes() == EARLIER
+    assert files_beside(out) == ["picture.png"]
+
+
+def test_where_unnamed_files_are_not_supported_a_named_one_is_used(tmp_path, monkeypatch):
+    out = tmp_path / "picture.png"
+    out.write_bytes(EARLIER)
+    real_open = os.open
+
+    def no_tmpfile(path, flags, *args):
+        if flags & os.O_TMPFILE == os.O_TMPFILE:
+            raise OSError(errno.EOPNOTSUPP, os.strerror(errno.EOPNOTSUPP))
+        return real_open(path, flags, *args)
+
+    monkeypatch.setattr(os, "open", no_tmpfile)
+    seen = []
+    real_replace = os.replace
+    monkeypatch.setattr(os, "replace", lambda a, b: (seen.append(Path(a).name),
+                                                     real_replace(a, b)))
+    write_atomic(out, b"new picture")
+    assert out.read_bytes() == b"new picture"
+    assert len(seen) == 1 and seen[0].startswith(".picture.png.") and seen[0].endswith(".part")
+    assert os.listdir(tmp_path) == ["picture.png"]
+    assert (out.stat().st_mode & 0o777) == 0o666 & ~current_umask()
+
+
+def current_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def test_a_new_picture_gets_ordinary_permissions(tmp_path):
+    out = tmp_path / "picture.png"
+    write_atomic(out, b"new picture")
+    assert (out.stat().st_mode & 0o777) == 0o666 & ~current_umask()
 
 
 def test_a_render_stopped_at_a_random_moment_leaves_one_whole_file_or_the_old_one(tmp_path):
