@@ -125,7 +125,7 @@ def test_where_unnamed_files_are_not_supported_a_named_one_is_used(tmp_path, mon
     real_open = os.open
 
     def no_tmpfile(path, flags, *args):
-        if flags & os.O_TMPFILE == os.O_TMPFILE:
+        if (flags & os.O_TMPFILE) == os.O_TMPFILE:
             raise OSError(errno.EOPNOTSUPP, os.strerror(errno.EOPNOTSUPP))
         return real_open(path, flags, *args)
 
