@@ -43,9 +43,9 @@ took during the case ("others' CPU").
 
 Every time is the median (and the minimum) of several repetitions: the machine is shared, so
 single runs are noisy. Ratios are medians over the z-buffer frame's median (the JSON also
-has the ratios of the fastest repetitions, the least disturbed by other processes). The bunny row is checked against three
-requirements: BSP build and depth-sort within 100x the z-buffer frame, traversal + painting
-within 2x.
+has the ratios of the fastest repetitions, the least disturbed by other processes). The
+bunny row is checked against three requirements: BSP build and depth-sort within 100x the
+z-buffer frame, traversal + painting within 2x.
 
 Prints a markdown table and writes bench/results/hsr-<timestamp>.json.
 """
@@ -504,7 +504,7 @@ def requirements(rows):
         text = f"bunny: {label} <= {limit:g}x the z-buffer frame"
         lines.append(f"{'PASS' if ok else 'FAIL'}  {text}: {x(ratio)} "
                      f"(median over median; {x(qm[key])} fastest over fastest)")
-        result[text] = {"ratio": ratio, "ratio_to_min_zbuffer": qm[key], "limit": limit,
+        result[text] = {"ratio": ratio, "ratio_of_minima": qm[key], "limit": limit,
                         "pass": ok}
     return lines, result
 
