@@ -127,6 +127,26 @@ def test_culling_in_the_traversal_leaves_out_back_faces_only(eye, front_to_back,
     assert tree.stats["culled_in_traversal"] == full.n_faces - culled.n_faces > 0
 
 
+@SETTINGS
+@given(world_soups(), st.sampled_from(EYES), st.booleans())
+def test_culling_in_the_traversal_drops_only_back_faces_of_any_soup(world, eye,
+                                                                    front_to_back):
+    """Soups with slivers and coplanar pieces: what the traversal leaves out faces away from
+    the eye, and what it keeps comes in the order of the full traversal."""
+    tree = BSPTree.build(world, seed=1)
+    full = tree.order(eye, front_to_back=front_to_back)
+    culled = tree.order(eye, front_to_back=front_to_back, cull_back=True)
+    pos = {}
+    for i, key in enumerate(zip(full.face.tolist(), np.split(full.vert, full.start[1:-1]))):
+        pos.setdefault((key[0], tuple(key[1])), i)
+    kept = [pos[(f, tuple(v))] for f, v in zip(culled.face.tolist(),
+                                                np.split(culled.vert, culled.start[1:-1]))]
+    assert kept == sorted(kept) and len(set(kept)) == len(kept)
+    dropped = np.setdiff1d(np.arange(full.n_faces), kept)
+    d = facing_eye(full.select(dropped), eye) if len(dropped) else np.zeros(0)
+    assert (d < 0).all()
+
+
 def test_same_seed_same_tree_and_other_seeds_the_same_picture():
     world = naive.random_soup(200, 0.2, seed=9, space="world")
     a, b = BSPTree.build(world, seed=42), BSPTree.build(world, seed=42)
