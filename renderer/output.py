@@ -13,6 +13,7 @@ import os
 import secrets
 import sys
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import RenderError
@@ -38,7 +39,7 @@ def write_atomic(path, data: bytes) -> None:
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".part")
     except OSError as e:
         raise RenderError(f"{target}: cannot write in {folder} ({e.strerror})") from None
-    try:
+    with _removed_on_failure(tmp, target):
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -46,11 +47,6 @@ def write_atomic(path, data: bytes) -> None:
         # keep the permissions an ordinary new file would get (mkstemp makes it 0600)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
-    except BaseException as e:
-        _remove(tmp)
-        if isinstance(e, OSError):
-            raise RenderError(f"{target}: cannot write ({e.strerror})") from None
-        raise
 
 
 def _write_unnamed(target: Path, folder: Path, data: bytes, mode: int) -> bool:
@@ -78,18 +74,22 @@ def _write_unnamed(target: Path, folder: Path, data: bytes, mode: int) -> bool:
         tmp = name
     finally:
         os.close(fd)
-    try:
+    with _removed_on_failure(tmp, target):
         os.replace(tmp, target)
-    except BaseException as e:
-        _remove(tmp)
-        if isinstance(e, OSError):
-            raise RenderError(f"{target}: cannot write ({e.strerror})") from None
-        raise
     return True
 
 
-def _remove(path) -> None:
+@contextmanager
+def _removed_on_failure(tmp, target: Path):
+    """Remove the named temporary file ``tmp`` if the block fails or is interrupted; an
+    OSError becomes a one-line RenderError about ``target``."""
     try:
-        os.unlink(path)
-    except OSError:
-        pass
+        yield
+    except BaseException as e:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(e, OSError):
+            raise RenderError(f"{target}: cannot write ({e.strerror})") from None
+        raise

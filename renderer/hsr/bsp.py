@@ -587,14 +587,12 @@ class BSPTree:
         if cull_back:
             keep = np.empty(p.n_faces, np.bool_)
             _facing_eye(self.node_plane, self.node_start, self.facing, eye, keep)
-            sizes = tuple(np.empty(n_nodes, np.int64) for _ in range(4))
-            _subtree_sizes(self.node_child, self.node_start, p.start, keep, *sizes)
+            sizes = self._sizes(keep)
         else:
+            # every polygon: the same for every eye, counted once
             if self._all is None:
                 keep = np.ones(p.n_faces, np.bool_)
-                sizes = tuple(np.empty(n_nodes, np.int64) for _ in range(4))
-                _subtree_sizes(self.node_child, self.node_start, p.start, keep, *sizes)
-                self._all = (keep, sizes)
+                self._all = (keep, self._sizes(keep))
             keep, sizes = self._all
         own_p, own_v, sub_p, sub_v = sizes
         n_out = int(sub_p[0]) if n_nodes else 0
@@ -613,6 +611,12 @@ class BSPTree:
         self.stats["order_seconds"] = time.perf_counter() - t0
         self.stats["culled_in_traversal"] = p.n_faces - n_out
         return result
+
+    def _sizes(self, keep: np.ndarray) -> tuple:
+        """Kept polygons and vertices per node and per subtree (``_subtree_sizes``)."""
+        sizes = tuple(np.empty(len(self.node_plane), np.int64) for _ in range(4))
+        _subtree_sizes(self.node_child, self.node_start, self.polys.start, keep, *sizes)
+        return sizes
 
 
 def _in_node_order(polys: Polys) -> Polys:
