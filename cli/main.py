@@ -12,11 +12,8 @@ import sys
 import click
 
 from vrender.renderer import __version__
-from vrender.renderer.view import STANDARD_VIEWS
-
-from .options import Colour, Size, Vector
-
-RASTER_FORMATS = ("png", "jpeg", "webp", "tiff", "bmp")
+from vrender.renderer.errors import OptionError
+from vrender.renderer.options import OPTIONS
 
 
 class RenderGroup(click.Group):
@@ -44,84 +41,41 @@ class RenderGroup(click.Group):
 @click.group(cls=RenderGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="render")
 def cli():
-    """Render polyhedral scenes through a PHIGS view model to PNG."""
+    """Render polyhedral scenes through a PHIGS view model to pictures."""
 
 
-VIEW_NAMES = list(STANDARD_VIEWS)
+def declared_options(f):
+    """The click options of a render, one per declaration in ``renderer/options.py``.
+
+    Values reach the command as the user typed them and are parsed by the declarations
+    themselves (``RenderOptions``), so the command line, view files, manifests and the
+    Python API refuse a bad value with the same message."""
+    for o in reversed(OPTIONS):
+        names = [f"{o.flag}/{o.negative}"] if o.negative else [o.flag]
+        if o.short:
+            names.insert(0, o.short)
+        shown = o.default_text()
+        help_text = o.help + (f"  [default: {shown}]" if shown else "")
+        if o.is_flag:
+            f = click.option(*names, o.name, is_flag=True, default=False, help=help_text)(f)
+        elif o.negative:
+            f = click.option(*names, o.name, default=None, help=help_text)(f)
+        else:
+            f = click.option(*names, o.name, metavar=o.metavar,
+                             required=o.name == "output", help=help_text)(f)
+    return f
 
 
 @cli.command("image", hidden=True,
              context_settings={"help_option_names": ["-h", "--help"]})
 @click.argument("scene", metavar="SCENE")
-@click.option("-o", "--output", required=True, metavar="OUT",
-              help="Output file (format from its extension), or '-' for standard output.")
-@click.option("--format", "fmt", type=click.Choice(RASTER_FORMATS, case_sensitive=False),
-              help="Output format, overriding the extension (needed with '-o -').")
-@click.option("--view", "view", type=click.Choice(VIEW_NAMES, case_sensitive=False),
-              default="isometric", show_default=True,
-              help="Standard view model of Script 10.2.1 (see 'render views').")
-@click.option("--view-file", type=click.Path(dir_okay=False),
-              help="TOML or JSON file with a view model (vrp, vpn, vuv, prp, window, "
-                   "front, back, projection) or eye/target/up/fov.")
-@click.option("--vrp", type=Vector(3), help="View reference point (WC3).")
-@click.option("--vpn", type=Vector(3), help="View plane normal (WC3).")
-@click.option("--vuv", type=Vector(3), help="View up vector (WC3).")
-@click.option("--prp", type=Vector(3), help="Projection reference point (VRC).")
-@click.option("--window", type=Vector(4), help="Window umin,vmin,umax,vmax (VRC).")
-@click.option("--front", type=float, help="Front plane n = FRONT (VRC).")
-@click.option("--back", type=float, help="Back plane n = BACK (VRC).")
-@click.option("--projection", type=click.Choice(["parallel", "perspective"]),
-              help="Projection type of a custom view model.")
-@click.option("--eye", type=Vector(3), help="Perspective from this eye point (WC3) ...")
-@click.option("--target", type=Vector(3), default="0,0,0", show_default=True,
-              help="... looking at this point ...")
-@click.option("--up", type=Vector(3), default="0,0,1", show_default=True,
-              help="... with this up vector ...")
-@click.option("--fov", type=click.FloatRange(0, 180, min_open=True, max_open=True),
-              default=40.0, show_default=True, help="... and vertical field of view (deg).")
-@click.option("--hsr", type=click.Choice(["zbuffer", "depthsort", "bsp"]),
-              default="zbuffer", show_default=True, help="Hidden-surface removal backend.")
-@click.option("--size", type=Size(), default="800x600", show_default=True,
-              help="Image size in pixels.")
-@click.option("--background", type=Colour(), default="white", show_default=True,
-              help="Background colour: a name, #rrggbb, r,g,b, cmy(...), hsv(...) "
-                   "or 'transparent'.")
-@click.option("--transparent", is_flag=True, help="Transparent background (PNG alpha).")
-@click.option("--cull/--no-cull", default=None,
-              help="Back-face culling [default: on for closed, consistently oriented meshes].")
-@click.option("--clip", type=click.Choice(["none", "front", "back", "both"]),
-              default="none", show_default=True,
-              help="Clip at the view model's front and/or back planes.")
-@click.option("--frame", type=click.Choice(["fit", "window"]), default="fit",
-              show_default=True,
-              help="fit: the whole scene fills the image; window: map the view model's "
-                   "window to the viewport literally.")
-@click.option("--margin", type=click.FloatRange(0, 0.45), default=0.05, show_default=True,
-              help="Margin around a fitted picture, as a fraction of the image.")
-@click.option("--shading", type=click.Choice(["auto", "flat", "gouraud"]), default="auto",
-              show_default=True, help="auto: flat, or Gouraud where colours come per vertex.")
-@click.option("--depth-bits", type=click.Choice(["24", "32"]), default="32",
-              show_default=True, help="z-buffer: 32 = float32, 24 = 24-bit integers.")
-@click.option("--ssaa", type=click.IntRange(1, 8), default=1, show_default=True,
-              help="Supersampling factor per axis (antialiasing).")
-@click.option("--seed", type=int, default=0, show_default=True,
-              help="Seed of the BSP root choice (reproducible).")
-@click.option("--hsr-budget", type=click.FloatRange(0, None, min_open=True), default=1.0,
-              show_default=True,
-              help="Scale the work the depthsort and bsp backends may do before they give "
-                   "up on a scene (2 allows twice as much).")
-@click.option("--stats", is_flag=True, help="Print timings per stage and counts on stderr.")
-@click.option("-q", "--quiet", is_flag=True, help="No warnings or progress on stderr.")
-@click.option("--debug", is_flag=True, help="Show a traceback on errors.")
-def image(scene, output, fmt, view, view_file, vrp, vpn, vuv, prp, window, front, back,
-          projection, eye, target, up, fov, hsr, size, background, transparent, cull, clip,
-          frame, margin, shading, depth_bits, ssaa, seed, hsr_budget, stats, quiet, debug):
+@declared_options
+def image(scene, **given):
     """Render SCENE (a file: OBJ, glTF, GLB, PLY, STL, OFF; or a built-in scene name such
     as 'house') through a view model and write the picture to OUT."""
-    params = dict(locals())
     from .render import run
 
-    run(**params)
+    run(scene, given)
 
 
 @cli.command()
@@ -170,6 +124,11 @@ def main(argv=None):
         click.echo(f"render: usage error: {message}; see '{_help_command(e.ctx)} --help'",
                    err=True)
         return e.exit_code
+    except OptionError as e:
+        if debug:
+            raise
+        click.echo(f"render: usage error: {e}; see 'render --help'", err=True)
+        return 2
     except click.ClickException as e:
         click.echo(f"render: error: {e.format_message()}", err=True)
         return e.exit_code

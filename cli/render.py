@@ -7,10 +7,8 @@ from __future__ import annotations
 import json
 import time
 import warnings
-from pathlib import Path
 
 import click
-
 
 
 def _warn_to_stderr(quiet: bool):
@@ -21,95 +19,63 @@ def _warn_to_stderr(quiet: bool):
     warnings.simplefilter("always")
 
 
-def output_format(output: str, fmt: str | None) -> str:
+def output_format(output: str, fmt: str | None) -> str | None:
+    """The format named by --format, or else by the output's extension (the exporter
+    registry's); a usage error when neither says."""
     if fmt:
-        return fmt.lower()
+        return fmt
     if output == "-":
         raise click.UsageError("writing to standard output ('-o -') needs --format")
-    from vrender.renderer.export.png import EXTENSIONS
+    from vrender.renderer import export
 
-    ext = Path(output).suffix.lower()
-    if ext not in EXTENSIONS:
-        known = ", ".join(sorted(EXTENSIONS))
+    exporter = export.for_path(output)
+    if exporter is None:
+        known = ", ".join(sorted(export.extensions()))
         raise click.UsageError(f"cannot tell the format of '{output}' from its extension "
                                f"(known: {known}); use --format")
-    return EXTENSIONS[ext]
+    return exporter.name
 
 
-def choose_view(view, view_file, vrp, vpn, vuv, prp, window, front, back, projection,
-                eye, target, up, fov):
-    from vrender.renderer import view as view_mod
+def command_options(given: dict):
+    """The RenderOptions of a command line (values as typed; None where not given)."""
+    from vrender.renderer.options import BY_NAME, RENDER, render_options
 
-    custom = {k: v for k, v in dict(vrp=vrp, vpn=vpn, vuv=vuv, prp=prp, window=window,
-                                    front=front, back=back, projection=projection).items()
-              if v is not None}
-    if eye is not None:
-        if view_file or custom:
-            raise click.UsageError("--eye cannot be combined with --view-file or "
-                                   "--vrp/--vpn/--vuv/--prp/--window/--front/--back")
-        return view_mod.look_at(eye, target, up, fov, name="eye")
-    if view_file:
-        base = view_mod.load_view_file(view_file)
-    else:
-        base = view_mod.standard_view(view)
-    if not custom:
-        return base
-    fields = base.describe()
-    fields.update(custom)
-    fields.pop("kind")
-    fields["name"] = "custom"
-    return view_mod.ViewModel(kind=f"custom {fields['projection']}", **fields)
+    values = {k: v for k, v in given.items() if BY_NAME[k].scope == RENDER and v is not None}
+    values["format"] = output_format(given["output"], given.get("format"))
+    return render_options(**values)
 
 
-def run(scene, output, fmt, view, view_file, vrp, vpn, vuv, prp, window, front, back,
-        projection, eye, target, up, fov, hsr, size, background, transparent, cull, clip,
-        frame, margin, shading, depth_bits, ssaa, seed, hsr_budget, stats, quiet, debug):
+def run(scene: str, given: dict):
     t0 = time.perf_counter()
-    _warn_to_stderr(quiet)
-    fmt = output_format(output, fmt)
-    if transparent:
-        background = background[:3] + (0.0,)
-    transparent = background[3] < 1.0
-    width, height = size
-    from vrender.renderer.pipeline import RenderOptions, check_size
-
-    check_size(width, height, ssaa)
-    vm = choose_view(view, view_file, vrp, vpn, vuv, prp, window, front, back, projection,
-                     eye, target, up, fov)
+    _warn_to_stderr(given["quiet"])
+    options = command_options(given)
     from vrender.renderer.load import load_scene
 
     scene_obj = load_scene(scene)
     t_load = time.perf_counter()
-    from vrender.renderer.export import png
     from vrender.renderer.output import write_atomic
-    from vrender.renderer.pipeline import render
+    from vrender.renderer.pipeline import export
 
-    options = RenderOptions(view=vm, size=(width, height), hsr=hsr, cull=cull, clip=clip,
-                            frame=frame, margin=margin, depth_bits=int(depth_bits),
-                            shading=shading, background=background, seed=seed, ssaa=ssaa,
-                            hsr_budget=hsr_budget)
-    result = render(scene_obj, options)
-    t_render = time.perf_counter()
-    data = png.encode(result.rgba, fmt, transparent=transparent)
-    t_encode = time.perf_counter()
-    write_atomic(output, data)
+    data, stats = export(scene_obj, options)
+    t_encoded = time.perf_counter()
+    write_atomic(given["output"], data)
     t_write = time.perf_counter()
-    if stats:
-        s = result.stats
-        s["seconds"] = {"startup+load": t_load - t0, **s["seconds"],
-                        "encode": t_encode - t_render, "write": t_write - t_encode,
-                        "process": t_write - t0}
-        print_stats(s)
+    if given["stats"]:
+        stats["seconds"] = {"startup+load": t_load - t0, **stats["seconds"],
+                            "write": t_write - t_encoded, "process": t_write - t0}
+        print_stats(stats)
 
 
 def print_stats(s: dict):
     lines = ["render: stats"]
+    if "stages" in s:
+        lines.append("  stages " + " -> ".join(s["stages"]))
     for stage, sec in s["seconds"].items():
         lines.append(f"  {stage:<14s} {sec * 1e3:10.2f} ms")
     clip, cull = s.get("clip", {}), s.get("cull", {})
     lines.append(f"  triangles in {s['triangles_in']}, after clipping "
                  f"{_tri_after(s)}, after culling and hidden-surface removal (rasterised) "
-                 f"{s['triangles_raster']}")
+                 f"{s.get('triangles_raster', '-')}")
     lines.append(f"  polygons in {s['polygons_in']}; parts culled {s.get('parts_culled', 0)}; "
                  f"clipping: {clip.get('outside', 0)} outside, {clip.get('clipped', 0)} cut; "
                  f"back faces culled {cull.get('culled', 0)}"
@@ -117,7 +83,8 @@ def print_stats(s: dict):
     for key in ("depthsort", "bsp"):
         if key in s:
             lines.append(f"  {key}: " + ", ".join(f"{k} {_fmt(v)}" for k, v in s[key].items()))
-    lines.append(f"  view {s['view']}, shading {s['shading']}, {s['pixels']} pixels")
+    pixels = f", {s['pixels']} pixels" if "pixels" in s else ""
+    lines.append(f"  view {s['view']}, shading {s['shading']}{pixels}")
     click.echo("\n".join(lines), err=True)
 
 

@@ -4,14 +4,17 @@ Convex polygons over shared vertices, struct of arrays. Every stage takes one an
 new one (clipping and splitting append vertices; culling and HSR select and reorder faces).
 
 xyzw : (V, 4) float64, positions in ``space`` ('world', 'clip', 'npc' or 'device');
-    w is 1 outside clip space.
+    w is 1 outside clip space. A world batch may hold (V, 3) positions, w = 1 understood.
 attr : (V, K) float64, per-vertex attributes interpolated wherever a vertex is made between
     others (clipping, BSP and depth-sort splits): colours, normals, uv, world position.
-    ``attr_names`` names the columns, e.g. ('r', 'g', 'b', 'a', 'nx', 'ny', 'nz').
+    ``attr_names`` names the columns, e.g. ('r', 'g', 'b', 'ka', 'nx', 'ny', 'nz'); stages
+    read them by name (``columns``).
 start : (F + 1,) int64 CSR offsets into ``vert``.
 vert : (N,) int64 vertex indices, polygons counter-clockwise seen from outside.
 face : (F,) int64, the scene face each polygon comes from (kept through clipping and
     splitting, so the shading stage finds the face's material and the tests the visible face).
+faces : FaceTable of what every piece of one scene face shares (its normal, its material),
+    indexed by ``face``; carried along unchanged.
 """
 from __future__ import annotations
 
@@ -24,6 +27,15 @@ from .jit import kernel, parallel_kernel, prange
 
 
 @dataclass(frozen=True)
+class FaceTable:
+    """Per scene face, whatever its pieces are: normal : (F0, 3) float64 unit external normal
+    in world coordinates (Newell); material : (F0,) int32 index into the lighting's materials."""
+
+    normal: np.ndarray
+    material: np.ndarray
+
+
+@dataclass(frozen=True)
 class Polys:
     xyzw: np.ndarray
     attr: np.ndarray
@@ -32,6 +44,7 @@ class Polys:
     face: np.ndarray
     space: str
     attr_names: tuple = ()
+    faces: FaceTable | None = None
 
     @property
     def n_faces(self) -> int:
@@ -60,38 +73,33 @@ class Polys:
         start, vert = select_csr(self.start, self.vert, idx)
         return self.replace(start=start, vert=vert, face=self.face[idx])
 
+    def columns(self, *names: str) -> np.ndarray:
+        """(V, len(names)) the attribute columns of those names, in that order."""
+        missing = [n for n in names if n not in self.attr_names]
+        if missing:
+            raise KeyError(f"the batch has no attribute {', '.join(missing)} "
+                           f"(it has {', '.join(self.attr_names) or 'none'})")
+        idx = [self.attr_names.index(n) for n in names]
+        if idx == list(range(idx[0], idx[0] + len(idx))):
+            return self.attr[:, idx[0]:idx[0] + len(idx)]
+        return self.attr[:, idx]
+
     def polygon(self, f: int) -> np.ndarray:
         """(n, 4) positions of face f (for tests and debugging)."""
         return self.xyzw[self.vert[self.start[f]:self.start[f + 1]]]
 
 
-def from_scene(scene, attr_names=()) -> Polys:
-    """World-space batch of a Scene, with the named per-vertex attribute columns."""
+def from_scene(scene, attr: np.ndarray | None = None, attr_names: tuple = (),
+               faces: FaceTable | None = None) -> Polys:
+    """World-space batch of a Scene, (V, 4) with w = 1, with the given vertex attributes."""
     V = scene.n_vertices
     xyzw = np.ones((V, 4))
     xyzw[:, :3] = scene.positions
-    cols = []
-    for name in attr_names:
-        cols.append(_scene_column(scene, name))
-    attr = np.column_stack(cols) if cols else np.zeros((V, 0))
+    attr = np.zeros((V, 0)) if attr is None else attr
     return Polys(xyzw=xyzw, attr=np.ascontiguousarray(attr, dtype=np.float64),
                  start=scene.poly_start, vert=scene.poly_vert,
                  face=np.arange(scene.n_faces, dtype=np.int64), space="world",
-                 attr_names=tuple(attr_names))
-
-
-_COLUMNS = {"r": ("vertex_colors", 0), "g": ("vertex_colors", 1), "b": ("vertex_colors", 2),
-            "a": ("vertex_colors", 3), "nx": ("vertex_normals", 0), "ny": ("vertex_normals", 1),
-            "nz": ("vertex_normals", 2), "s": ("uv", 0), "t": ("uv", 1),
-            "wx": ("positions", 0), "wy": ("positions", 1), "wz": ("positions", 2)}
-
-
-def _scene_column(scene, name):
-    field, k = _COLUMNS[name]
-    arr = getattr(scene, field)
-    if arr is None:
-        raise ValueError(f"scene has no {field} for attribute {name}")
-    return np.asarray(arr, dtype=np.float64)[:, k]
+                 attr_names=tuple(attr_names), faces=faces)
 
 
 @parallel_kernel

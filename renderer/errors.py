@@ -5,6 +5,11 @@ class RenderError(Exception):
     """A problem with the input or the request, explained in one line."""
 
 
+class OptionError(RenderError):
+    """A bad option value or options that cannot go together: a usage error (exit status
+    2), found before any work is done."""
+
+
 class SceneError(RenderError):
     """A scene file that cannot be read or makes no sense."""
 

@@ -1,51 +1,47 @@
-"""The viewing pipeline end to end (§10.3.2): a Scene and options in, a picture out.
+"""The viewing pipeline end to end (§10.3.2): a scene and options in, what the output
+format needs out (a picture, exact visible fragments, ordered polygons).
 
-    world --view--> clip space --clip--> --divide--> NPC --cull--> --hsr--> device
-          --raster--> visibility buffer --shade--> RGBA
+A render is a list of named stages, built from the options and the scene by ``stages``,
+leaving out those that would do nothing (as Mesa's draw module builds its pipe):
 
-Every stage is a function from batch to batch; this module only chooses the stages from the
-options, threads the batch through them and times each one (``--stats``).
+    [parts] -> world | bsp -> view -> clip -> project -> cull -> [depthsort] -> device
+            -> raster -> shade                        (a picture: z-buffer or painter's)
+            -> fragments                              (vector outputs, Script 10.3.7)
+
+- parts: hierarchical culling of scene-graph nodes by their boxes (scenes of several parts);
+- world: the scene's polygons as a world batch with the vertex columns shading needs;
+  bsp: the same batch in the order of the scene's BSP tree from the eye (§10.3.5);
+- view: world -> clip space, with the clipping outcodes; clip: homogeneous clipping;
+  project: the divide to NPC; cull: back faces and edge-on polygons;
+- depthsort: Newell's order in NPC (§10.3.4); device: the workstation transformation;
+- raster: the visibility buffer; shade: colours from it; fragments: the exact visible parts.
+
+Each stage is a function of the :class:`Work` of one render that replaces its batch (or adds
+the frame, the picture, the fragments); ``run`` threads the work through the list and times
+every stage (``--stats`` prints the list it ran).
 """
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
-from . import batch as batch_mod
 from . import clip as clip_mod
 from . import cull as cull_mod
 from . import project, raster, shade, transform
+from .batch import FaceTable, Polys, from_scene
 from .errors import RenderError
+from .export import Need
 from .geometry import fan_triangles, used_bounds
-from .view import ViewModel, resolve, standard_view
+from .memory import check_size
+from .options import HSR, ClipPlanes, Frame, RenderOptions, Shading
+from .view import Viewing, resolve
 
-HSR_BACKENDS = ("zbuffer", "depthsort", "bsp")
-SHADINGS = ("auto", "flat", "gouraud")
-CLIP_MODES = ("none", "front", "back", "both")
-FRAMES = ("fit", "window")
-
-#: bytes per pixel the raster stage holds: visibility id, depth, float RGBA, RGBA8, bary
-BYTES_PER_PIXEL = 4 + 4 + 16 + 4 + 8
-MAX_PIXELS = 1 << 28
-
-
-@dataclass(frozen=True)
-class RenderOptions:
-    view: ViewModel | str = "isometric"
-    size: tuple = (800, 600)
-    hsr: str = "zbuffer"
-    cull: bool | None = None          # None: cull closed, consistently oriented meshes only
-    clip: str = "none"                # front/back planes of the view model
-    frame: str = "fit"                # fit the picture to the image, or map the window
-    margin: float = 0.05
-    depth_bits: int = 32
-    shading: str = "auto"
-    background: tuple = (1.0, 1.0, 1.0, 1.0)
-    seed: int = 0
-    ssaa: int = 1
-    hsr_budget: float = 1.0           # scales the object-space backends' work limits
+#: how many times each stage has run in this process (for tests and reports)
+STAGE_RUNS: Counter = Counter()
 
 
 @dataclass
@@ -68,239 +64,308 @@ class Result:
         return np.where(self.tri_id >= 0, self.tri_face[np.maximum(self.tri_id, 0)], -1)
 
 
-class Timer:
-    def __init__(self):
-        self.stats = {"seconds": {}}
-        self._t = time.perf_counter()
-
-    def lap(self, stage: str):
-        now = time.perf_counter()
-        self.stats["seconds"][stage] = self.stats["seconds"].get(stage, 0.0) + now - self._t
-        self._t = now
-
-
-def check_size(width: int, height: int, ssaa: int = 1):
-    """Refuse absurd image sizes before allocating anything: beyond MAX_PIXELS, or needing
-    more memory than the machine has available; the message says how much it would take."""
-    if width <= 0 or height <= 0:
-        raise RenderError(f"image size {width}x{height} must be positive")
-    pixels = width * height * ssaa * ssaa
-    need = pixels * BYTES_PER_PIXEL
-    what = (f"image size {width}x{height}" + (f" with {ssaa}x supersampling" if ssaa > 1 else "")
-            + f" would need about {format_bytes(need)} of frame buffers")
-    if pixels > MAX_PIXELS:
-        raise RenderError(f"{what}; the limit is {MAX_PIXELS // 2 ** 20} Mpixels")
-    available = available_memory()
-    if available is not None and need > available:
-        raise RenderError(f"{what}, more than the {format_bytes(available)} of memory "
-                          "available; use a smaller --size or --ssaa")
-
-
-def format_bytes(n: float) -> str:
-    """1.5 GiB, 12.0 TiB, ...: binary units, one decimal."""
-    for unit in ("KiB", "MiB", "GiB", "TiB", "PiB"):
-        n /= 1024.0
-        if n < 1024.0:
-            break
-    else:
-        return f"{n / 1024.0:.3g} EiB"
-    return f"{n:.1f} {unit}"
-
-
-def available_memory() -> int | None:
-    """Bytes this process may still allocate: the kernel's MemAvailable, capped by a
-    cgroup v2 memory limit when there is one; None where neither can be read."""
-    found = []
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    found.append(int(line.split()[1]) * 1024)
-                    break
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        with open("/sys/fs/cgroup/memory.max") as fh:
-            limit = fh.read().strip()
-        if limit != "max":
-            with open("/sys/fs/cgroup/memory.current") as fh:
-                found.append(int(limit) - int(fh.read().strip()))
-    except (OSError, ValueError):
-        pass
-    return max(min(found), 0) if found else None
-
-
-def view_model(view) -> ViewModel:
-    if isinstance(view, ViewModel):
-        return view
-    try:
-        return standard_view(str(view))
-    except KeyError:
-        raise RenderError(f"unknown view '{view}'") from None
-
-
 @dataclass
-class Projected:
-    """A scene after the geometry stages, ready for a rasteriser or a vector exporter:
-    ``polys`` are visible-side NPC polygons (in drawing order for the object-space
-    backends), ``workstation`` maps them to pixels."""
+class Work:
+    """One render on its way through the stages.
 
-    polys: object
-    workstation: object
+    Set up by ``prepare``: the scene, the options, the view model resolved against the
+    scene (``viewing``), the shading, culling and clipping choices, the image size in
+    samples (``width`` x ``height`` = size x ssaa), the lighting and the per-vertex
+    attribute columns. Filled in by the stages: ``polys`` (the batch, in the space the last
+    stage left it), ``codes`` (outcodes after ``view``), ``visible`` (faces not culled by
+    their part's box), ``workstation``, ``tri``/``tri_poly``/``frame`` (raster), ``rgba``
+    (shade), ``fragments``.
+    """
+
+    scene: object
+    options: RenderOptions
+    viewing: Viewing
+    shading: Shading
+    cull_back: bool
+    mask: int
     width: int
     height: int
     ssaa: int
-    shading: str
-    towards_eye: np.ndarray
-    two_sided: bool
-    depth_test: bool
-    view: ViewModel
-    timer: Timer
+    lighting: shade.Lighting
+    attr: np.ndarray
+    attr_names: tuple
+    front_to_back: bool = False
+    polys: Polys | None = None
+    codes: np.ndarray | None = None
+    visible: np.ndarray | None = None
+    workstation: project.Workstation | None = None
+    tri: np.ndarray | None = None
+    tri_poly: np.ndarray | None = None
+    frame: raster.Frame | None = None
+    rgba: np.ndarray | None = None
+    fragments: object = None
+    stats: dict = field(default_factory=lambda: {"seconds": {}})
 
     @property
-    def stats(self) -> dict:
-        return self.timer.stats
+    def hsr(self) -> HSR:
+        return self.options.backend
 
 
-def project_scene(scene, options: RenderOptions = RenderOptions(),
-                  front_to_back: bool = False) -> Projected:
-    """Everything up to the device: view, clipping, culling and object-space HSR.
+@dataclass(frozen=True)
+class Stage:
+    name: str
+    run: Callable[[Work], None]
 
-    With ``front_to_back`` the object-space backends order the polygons nearest first
-    (for the apparent-boundary fragments of Script 10.3.7) instead of back to front.
-    """
-    width, height = (int(v) for v in options.size)
-    ssaa = int(options.ssaa)
+
+def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool = False) -> Work:
+    """The set-up of one render: sizes checked, the view model resolved against the scene's
+    bounds, the shading, culling and clipping planes chosen, the lighting described."""
+    width, height = options.size
+    ssaa = options.ssaa
     check_size(width, height, ssaa)
-    vm = view_model(options.view)
-    if options.hsr not in HSR_BACKENDS:
-        raise RenderError(f"unknown hidden-surface backend '{options.hsr}'")
-    timer = Timer()
-    stats = timer.stats
-    W, H = width * ssaa, height * ssaa
-
+    vm = options.view_model
     cull_back = scene.closed if options.cull is None else bool(options.cull)
     shading = options.shading
-    if shading == "auto":
+    if shading is Shading.AUTO:
         # VRML (§10.7.3): flat for plain polygons, Gouraud where colours come per vertex
-        shading = "gouraud" if scene.vertex_colors is not None else "flat"
-    towards_eye = -vm.dop_world()
-    two_sided = not cull_back
-
-    # ---- world: per-vertex attributes that must survive clipping and splitting
+        shading = Shading.GOURAUD if scene.vertex_colors is not None else Shading.FLAT
     attr, attr_names = np.zeros((scene.n_vertices, 0)), ()
-    if shading == "gouraud":
+    if shading is Shading.GOURAUD:
         attr, attr_names = shade.vertex_attributes(scene)
-    stats["triangles_in"] = scene.n_triangles()
-    stats["polygons_in"] = scene.n_faces
-    clip_front = options.clip in ("front", "both")
-    clip_back = options.clip in ("back", "both")
+    clip_front = options.clip in (ClipPlanes.FRONT, ClipPlanes.BOTH)
+    clip_back = options.clip in (ClipPlanes.BACK, ClipPlanes.BOTH)
     viewing = resolve(vm, scene.bounds(), clip_front=clip_front, clip_back=clip_back)
     # near/front/back planes always; the side planes when the window is mapped literally
     # (a fitted frame holds the whole picture)
     mask = clip_mod.NEAR | clip_mod.FAR
-    if options.frame == "window":
+    if options.frame is Frame.WINDOW:
         mask |= clip_mod.SIDES
-    visible_parts = _parts_in_view(scene, viewing.clip_from_world, mask, stats)
-    timer.lap("prepare")
+    two_sided = not cull_back
+    work = Work(scene=scene, options=options, viewing=viewing, shading=shading,
+                cull_back=cull_back, mask=mask, width=width * ssaa, height=height * ssaa,
+                ssaa=ssaa, lighting=shade.Lighting.of(scene.materials, -vm.dop_world(),
+                                                      two_sided),
+                attr=attr, attr_names=attr_names, front_to_back=front_to_back)
+    work.stats.update(triangles_in=scene.n_triangles(), polygons_in=scene.n_faces,
+                      view=vm.name, shading=shading.value)
+    return work
 
-    # ---- BSP: the tree is built once per scene in world space and traversed from the eye;
-    # the order survives clipping and culling, which keep the polygons' sequence
-    depth_test = options.hsr == "zbuffer"
-    if options.hsr == "bsp":
-        # back faces of a closed mesh are left out by the traversal already (the cull
-        # stage below still decides those too close to call)
-        world, stats["bsp"] = bsp_order(scene, attr, attr_names, vm, options.seed,
-                                        front_to_back, options.hsr_budget, cull_back)
-        if visible_parts is not None:
-            world = world.select(visible_parts[world.face])
-        timer.lap("hsr")
 
-    # ---- world -> clip, with the outcodes of the vertices for the clipping planes
-    if options.hsr == "bsp":
-        polys, codes = transform.to_clip(world, viewing.clip_from_world, mask)
+def stages(work: Work, need: Need = Need.RASTER) -> list[Stage]:
+    """The stages of one render, in order, without those that would do nothing."""
+    hsr = work.hsr
+    ps = work.scene.part_start
+    out = []
+    if ps is not None and len(ps) > 2:
+        out.append(Stage("parts", _parts))
+    out.append(Stage("bsp", _bsp) if hsr is HSR.BSP else Stage("world", _world))
+    out += [Stage("view", _view), Stage("clip", _clip), Stage("project", _project),
+            Stage("cull", _cull)]
+    if hsr is HSR.DEPTHSORT:
+        out.append(Stage("depthsort", _depthsort))
+    out.append(Stage("device", _device))
+    if need is Need.RASTER:
+        out += [Stage("raster", _raster), Stage("shade", _shade)]
+    elif need is Need.FRAGMENTS:
+        out.append(Stage("fragments", _fragments))
+    elif need is Need.ORDERED:
+        out.append(Stage("ordered", _ordered))
     else:
-        start, vert, face = scene.poly_start, scene.poly_vert, None
-        if visible_parts is not None:
-            face = np.flatnonzero(visible_parts)
-            start, vert = batch_mod.select_csr(start, vert, face)
-        polys, codes = transform.to_clip(
-            scene.positions, viewing.clip_from_world, mask, start=start, vert=vert,
-            face=face if face is not None else np.arange(scene.n_faces, dtype=np.int64),
-            attr=attr, attr_names=attr_names)
-    timer.lap("view")
+        raise RenderError(f"a {need.value} output needs no pictures from the pipeline")
+    return out
 
-    polys, cstats = clip_mod.clip(polys, mask, codes)
-    cstats["triangles_out"] = polys.n_triangles()
-    stats["clip"] = cstats
-    timer.lap("clip")
 
-    polys = project.to_npc(polys)
-    polys, kstats = cull_mod.cull(polys, back_faces=cull_back)
-    kstats["back_face_culling"] = cull_back
-    stats["cull"] = kstats
-    timer.lap("cull")
-
-    # ---- depth-sort in NPC: order (and split) the visible polygons back to front
-    if options.hsr == "depthsort":
-        from .hsr import depthsort
-
-        polys, stats["depthsort"] = depthsort.depth_sort(
-            polys, max_work=depthsort.work_limit(polys.n_faces, options.hsr_budget))
-        if front_to_back:
-            polys = polys.select(np.arange(polys.n_faces - 1, -1, -1))
-        timer.lap("hsr")
-
-    # ---- workstation transformation
-    if options.frame == "window":
-        umin, vmin, umax, vmax = vm.window
-        ws = project.window_workstation(W, H, (umax - umin) / (vmax - vmin))
-    else:
-        ws = project.fit_workstation(used_bounds(polys.xyzw, polys.vert)[:, :2], W, H,
-                                     options.margin)
-    timer.lap("device")
-    return Projected(polys, ws, W, H, ssaa, shading, towards_eye, two_sided, depth_test, vm,
-                     timer)
+def run(work: Work, stage_list: list[Stage]) -> Work:
+    """Thread ``work`` through the stages, timing each one."""
+    seconds = work.stats["seconds"]
+    work.stats["stages"] = [s.name for s in stage_list]
+    t = time.perf_counter()
+    for stage in stage_list:
+        stage.run(work)
+        STAGE_RUNS[stage.name] += 1
+        now = time.perf_counter()
+        seconds[stage.name] = seconds.get(stage.name, 0.0) + now - t
+        t = now
+    seconds["total"] = sum(v for k, v in seconds.items() if k != "total")
+    return work
 
 
 def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     """Render one view of a scene into an RGBA picture."""
-    pr = project_scene(scene, options)
-    polys, ws, W, H, ssaa = pr.polys, pr.workstation, pr.width, pr.height, pr.ssaa
-    shading, towards_eye, two_sided, timer = pr.shading, pr.towards_eye, pr.two_sided, pr.timer
-    stats, vm = pr.stats, pr.view
-    tri, tri_poly = fan_triangles(polys.start, polys.vert)
-    stats["triangles_raster"] = len(tri)
-    timer.lap("device")
+    t = time.perf_counter()
+    work = prepare(scene, options)
+    work.stats["seconds"]["setup"] = time.perf_counter() - t
+    run(work, stages(work, Need.RASTER))
+    work.stats["pixels"] = work.width * work.height
+    tri_face = work.polys.face[work.tri_poly]
+    return Result(rgba=work.rgba, tri_id=work.frame.tri_id, tri_face=tri_face,
+                  depth=work.frame.depth, stats=work.stats)
 
-    # the workstation transformation is applied while snapping vertices to the pixel grid
-    frame = raster.rasterize(polys.xyzw, tri, W, H, depth_test=pr.depth_test,
-                             depth_bits=options.depth_bits, want_bary=shading == "gouraud",
-                             workstation=ws)
-    timer.lap("raster")
 
-    background = np.asarray(options.background, np.float32)
-    tri_face = polys.face[tri_poly]
-    if shading == "gouraud":
-        lit = shade.light_vertices(polys.attr, towards_eye, two_sided)
-        rgba = shade.to_rgba8(shade.resolve_gouraud(frame.tri_id, frame.bary, tri, lit,
-                                                    background), ssaa)
+def fragments(scene, options: RenderOptions = RenderOptions()):
+    """The exact visible fragments of a view in device coordinates (Script 10.3.7): the
+    polygons front to back, each minus the apparent boundary of those before it."""
+    if options.backend is HSR.ZBUFFER:
+        raise RenderError("visible fragments need an object-space backend "
+                          "(--hsr bsp or --hsr depthsort)")
+    t = time.perf_counter()
+    work = prepare(scene, options, front_to_back=True)
+    work.stats["seconds"]["setup"] = time.perf_counter() - t
+    run(work, stages(work, Need.FRAGMENTS))
+    frags = work.fragments
+    frags.stats.update(work.stats)
+    return frags
+
+
+def ordered(scene, options: RenderOptions = RenderOptions()) -> Work:
+    """The visible-side polygons of a view in device coordinates, back to front (what a
+    painter draws), with the work that made them (its lighting and stats)."""
+    if options.backend is HSR.ZBUFFER:
+        raise RenderError("polygons in order need an object-space backend "
+                          "(--hsr bsp or --hsr depthsort)")
+    t = time.perf_counter()
+    work = prepare(scene, options)
+    work.stats["seconds"]["setup"] = time.perf_counter() - t
+    return run(work, stages(work, Need.ORDERED))
+
+
+def produce(scene, options: RenderOptions):
+    """What the options' output format needs from the pipeline: a Result, Fragments, or
+    the ordered Work; the scene itself for a 3D format."""
+    need = options.exporter.needs
+    if need is Need.RASTER:
+        return render(scene, options)
+    if need is Need.FRAGMENTS:
+        return fragments(scene, options)
+    if need is Need.ORDERED:
+        return ordered(scene, options)
+    return scene
+
+
+def export(scene, options: RenderOptions) -> tuple[bytes, dict]:
+    """The bytes of the options' output format for ``scene``, and the stats of the render
+    (the encoding timed as the stage ``encode``)."""
+    product = produce(scene, options)
+    stats = getattr(product, "stats", None)
+    stats = stats if isinstance(stats, dict) else {"seconds": {}}
+    t = time.perf_counter()
+    data = options.exporter.encode([product], options)
+    stats.setdefault("seconds", {})["encode"] = time.perf_counter() - t
+    return data, stats
+
+
+# ---- the stages ----------------------------------------------------------------------------
+
+def _parts(w: Work):
+    w.visible = _parts_in_view(w.scene, w.viewing.clip_from_world, w.mask, w.stats)
+
+
+def _world(w: Work):
+    scene = w.scene
+    polys = Polys(xyzw=scene.positions, attr=w.attr, start=scene.poly_start,
+                  vert=scene.poly_vert, face=np.arange(scene.n_faces, dtype=np.int64),
+                  space="world", attr_names=w.attr_names, faces=face_table(scene))
+    w.polys = polys if w.visible is None else polys.select(w.visible)
+
+
+def _bsp(w: Work):
+    # the tree is built once per scene in world space and traversed from the eye; back
+    # faces of a closed mesh are left out by the traversal already (the cull stage still
+    # decides those too close to call); the order survives clipping and culling, which keep
+    # the polygons' sequence
+    o = w.options
+    tree = bsp_tree(w.scene, w.attr, w.attr_names, o.seed, o.hsr_budget)
+    ordered = tree.order(o.view_model.eye_world(), front_to_back=w.front_to_back,
+                         cull_back=w.cull_back)
+    w.stats["bsp"] = dict(tree.stats)
+    ordered = ordered.replace(faces=face_table(w.scene))
+    w.polys = ordered if w.visible is None else ordered.select(w.visible[ordered.face])
+
+
+def _view(w: Work):
+    w.polys, w.codes = transform.to_clip(w.polys, w.viewing.clip_from_world, w.mask)
+
+
+def _clip(w: Work):
+    w.polys, cstats = clip_mod.clip(w.polys, w.mask, w.codes)
+    cstats["triangles_out"] = w.polys.n_triangles()
+    w.stats["clip"] = cstats
+
+
+def _project(w: Work):
+    w.polys = project.to_npc(w.polys)
+
+
+def _cull(w: Work):
+    w.polys, kstats = cull_mod.cull(w.polys, back_faces=w.cull_back)
+    kstats["back_face_culling"] = w.cull_back
+    w.stats["cull"] = kstats
+
+
+def _depthsort(w: Work):
+    from .hsr import depthsort
+
+    polys, w.stats["depthsort"] = depthsort.depth_sort(
+        w.polys, max_work=depthsort.work_limit(w.polys.n_faces, w.options.hsr_budget))
+    if w.front_to_back:
+        polys = polys.select(np.arange(polys.n_faces - 1, -1, -1))
+    w.polys = polys
+
+
+def _device(w: Work):
+    if w.options.frame is Frame.WINDOW:
+        umin, vmin, umax, vmax = w.options.view_model.window
+        w.workstation = project.window_workstation(w.width, w.height,
+                                                   (umax - umin) / (vmax - vmin))
     else:
-        # one colour per scene face, in scene order (the pieces of a split face share it)
-        face_rgb = shade.face_lighting(scene, towards_eye, two_sided)
-        if ssaa == 1:
-            rgba = shade.resolve_flat8(frame.tri_id, tri_face, face_rgb, background)
-        else:
-            rgba = shade.to_rgba8(shade.resolve_flat(frame.tri_id, tri_face, face_rgb,
-                                                     background), ssaa)
-    timer.lap("shade")
+        box = used_bounds(w.polys.xyzw, w.polys.vert)[:, :2]
+        w.workstation = project.fit_workstation(box, w.width, w.height, w.options.margin)
 
-    stats["seconds"]["total"] = sum(v for k, v in stats["seconds"].items())
-    stats["pixels"] = W * H
-    stats["shading"] = shading
-    stats["view"] = vm.name
-    return Result(rgba=rgba, tri_id=frame.tri_id, tri_face=tri_face, depth=frame.depth,
-                  stats=stats)
+
+def _raster(w: Work):
+    w.tri, w.tri_poly = fan_triangles(w.polys.start, w.polys.vert)
+    w.stats["triangles_raster"] = len(w.tri)
+    # the workstation transformation is applied while snapping vertices to the pixel grid
+    w.frame = raster.rasterize(w.polys.xyzw, w.tri, w.width, w.height,
+                               depth_test=w.hsr is HSR.ZBUFFER,
+                               depth_bits=w.options.depth_bits,
+                               want_bary=w.shading is Shading.GOURAUD,
+                               workstation=w.workstation)
+
+
+def _shade(w: Work):
+    frame, ssaa = w.frame, w.ssaa
+    background = np.asarray(w.options.background, np.float32)
+    if w.shading is Shading.GOURAUD:
+        lit = shade.light_vertices(w.polys, w.lighting)
+        w.rgba = shade.to_rgba8(shade.resolve_gouraud(frame.tri_id, frame.bary, w.tri, lit,
+                                                      background), ssaa)
+        return
+    # one colour per scene face (the pieces of a split face share it)
+    face_rgb = shade.light_faces(w.polys.faces, w.lighting)
+    tri_face = w.polys.face[w.tri_poly]
+    if ssaa == 1:
+        w.rgba = shade.resolve_flat8(frame.tri_id, tri_face, face_rgb, background)
+    else:
+        w.rgba = shade.to_rgba8(shade.resolve_flat(frame.tri_id, tri_face, face_rgb,
+                                                   background), ssaa)
+
+
+def _fragments(w: Work):
+    from .hsr.fragments import pair_limit, visible_fragments
+
+    device = project.to_device(w.polys, w.workstation)
+    w.fragments = visible_fragments(device, max_pairs=pair_limit(device.n_faces,
+                                                                 w.options.hsr_budget))
+
+
+def _ordered(w: Work):
+    w.polys = project.to_device(w.polys, w.workstation)
+
+
+# ---- per-scene data, computed once and kept with the scene ---------------------------------
+
+def face_table(scene) -> FaceTable:
+    """The scene's faces as the batch carries them: unit normals and materials."""
+    if "face_table" not in scene.cache:
+        scene.cache["face_table"] = FaceTable(normal=scene.unit_normals(),
+                                              material=scene.face_material)
+    return scene.cache["face_table"]
 
 
 def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0):
@@ -310,34 +375,9 @@ def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0):
 
     key = ("bsp", seed, tuple(attr_names))
     if key not in scene.cache:
-        world = batch_mod.from_scene(scene).replace(attr=attr, attr_names=tuple(attr_names))
+        world = from_scene(scene, attr, attr_names)
         scene.cache[key] = BSPTree.build(world, seed=seed, budget=budget)
     return scene.cache[key]
-
-
-def bsp_order(scene, attr, attr_names: tuple, vm: ViewModel, seed: int,
-              front_to_back: bool = False, budget: float = 1.0, cull_back: bool = False):
-    """World polygons back to front (Script 10.3.8) or front to back (Script 10.3.9) from
-    the view model's eye, without the clear back faces when ``cull_back``."""
-    tree = bsp_tree(scene, attr, attr_names, seed, budget)
-    ordered = tree.order(vm.eye_world(), front_to_back=front_to_back, cull_back=cull_back)
-    return ordered, dict(tree.stats)
-
-
-def fragments(scene, options: RenderOptions = RenderOptions()):
-    """The exact visible fragments of a view in device coordinates (Script 10.3.7): the
-    polygons front to back, each minus the apparent boundary of those before it."""
-    if options.hsr not in ("bsp", "depthsort"):
-        raise RenderError("visible fragments need an object-space backend "
-                          "(--hsr bsp or --hsr depthsort)")
-    from .hsr.fragments import pair_limit, visible_fragments
-
-    pr = project_scene(scene, options, front_to_back=True)
-    device = project.to_device(pr.polys, pr.workstation)
-    frags = visible_fragments(device, max_pairs=pair_limit(device.n_faces, options.hsr_budget))
-    pr.timer.lap("fragments")
-    frags.stats.update(pr.stats)
-    return frags
 
 
 def _parts_in_view(scene, clip_from_world, mask, stats):

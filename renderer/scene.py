@@ -38,23 +38,6 @@ class Material:
 
 
 @dataclass(frozen=True)
-class Light:
-    """VRML97 light (§10.7.1): kind is 'directional', 'point' or 'spot'."""
-
-    kind: str
-    on: bool = True
-    intensity: float = 1.0
-    ambient_intensity: float = 0.0
-    color: tuple = (1.0, 1.0, 1.0)
-    location: tuple = (0.0, 0.0, 1.0)
-    direction: tuple = (0.0, 0.0, -1.0)
-    radius: float = 100.0
-    attenuation: tuple = (1.0, 0.0, 0.0)
-    beam_width: float = 1.570796
-    cut_off_angle: float = 0.785398
-
-
-@dataclass(frozen=True)
 class Scene:
     """World-space polygons and their attributes.
 
@@ -71,7 +54,9 @@ class Scene:
     part_names : tuple of str, one per part.
     closed : True when every edge is shared by exactly two faces with opposite directions
         (closed and consistently oriented), which makes back-face culling safe.
-    lights : tuple of Light.
+    lights : tuple of the scene's lights (VRML DirectionalLight, PointLight, SpotLight).
+    cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
+        trees); a scene made by ``replace`` starts with an empty one.
     """
 
     name: str
@@ -126,20 +111,11 @@ class Scene:
             self.cache["unit_normals"] = unit_vectors(n)
         return self.cache["unit_normals"]
 
-    def face_colors(self) -> np.ndarray:
-        """(F, 3) float32 diffuse colour of each face's material."""
-        table = np.array([m.diffuse for m in self.materials], dtype=np.float32).reshape(-1, 3)
-        return table[self.face_material]
-
     def replace(self, **changes) -> "Scene":
+        """A new scene with some fields changed and an empty cache: what was computed from
+        the old geometry (bounds, normals, part boxes, BSP trees) is not carried over."""
+        changes.setdefault("cache", {})
         return dataclasses.replace(self, **changes)
-
-
-def face_normals(positions: np.ndarray, poly_start: np.ndarray, poly_vert: np.ndarray):
-    """(F, 3) Newell normals (unnormalised: length is twice the polygon's area)."""
-    from .geometry import newell_normals
-
-    return newell_normals(positions, poly_start, poly_vert)
 
 
 def make_scene(name, positions, poly_start, poly_vert, face_material=None, materials=None,

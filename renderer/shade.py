@@ -8,48 +8,66 @@ shining along the direction of projection, as VRML's headlight does (§10.7.1):
 
 Open surfaces are lit on both sides (|N . L|). The result is a colour per face (flat) or per
 vertex (Gouraud, when the scene gives colours per vertex), resolved per pixel from the
-visibility buffer by ``resolve``.
+visibility buffer by the ``resolve_*`` functions. Shading reads the batch (its face table
+and its named vertex columns) and a :class:`Lighting`, never the scene.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from .batch import FaceTable, Polys
 from .geometry import newell_normals, normalised_points, unit_vectors
 from .jit import parallel_kernel, prange
 
+#: the per-vertex columns Gouraud shading interpolates: base colour, ambient intensity,
+#: normal (lit after clipping and splitting, by ``light_vertices``)
+GOURAUD_COLUMNS = ("r", "g", "b", "ka", "nx", "ny", "nz")
 
-def material_table(scene):
-    """Per material: diffuse (M, 3), ambient intensity (M,), emissive (M, 3), float64."""
-    mats = scene.materials
-    return (np.array([m.diffuse for m in mats], np.float64).reshape(-1, 3),
-            np.array([m.ambient_intensity for m in mats], np.float64),
-            np.array([m.emissive for m in mats], np.float64).reshape(-1, 3))
+
+@dataclass(frozen=True)
+class Lighting:
+    """What shading needs besides the batch: the materials, as arrays, and the light.
+
+    diffuse : (M, 3) float64, ambient : (M,) float64 (ambientIntensity), emissive : (M, 3)
+    float64, one row per material (VRML Material, §10.7.1).
+    towards_eye : (3,) float64 unit vector from the scene towards the eye: the headlight
+    shines the other way, along the direction of projection.
+    two_sided : bool, open surfaces are lit on both sides.
+    """
+
+    diffuse: np.ndarray
+    ambient: np.ndarray
+    emissive: np.ndarray
+    towards_eye: np.ndarray
+    two_sided: bool
+
+    @classmethod
+    def of(cls, materials, towards_eye, two_sided: bool) -> "Lighting":
+        return cls(diffuse=np.array([m.diffuse for m in materials], np.float64).reshape(-1, 3),
+                   ambient=np.array([m.ambient_intensity for m in materials], np.float64),
+                   emissive=np.array([m.emissive for m in materials], np.float64).reshape(-1, 3),
+                   towards_eye=np.asarray(towards_eye, np.float64), two_sided=bool(two_sided))
 
 
 @parallel_kernel
-def _face_lighting_of(faces, normals, face_material, diffuse, ambient, emissive, light,
-                      two_sided, out):
-    for i in prange(len(faces)):
-        f = faces[i]
+def _light_faces(normals, face_material, diffuse, ambient, emissive, light, two_sided, out):
+    for f in prange(len(normals)):
         m = face_material[f]
         cos = normals[f, 0] * light[0] + normals[f, 1] * light[1] + normals[f, 2] * light[2]
         lam = abs(cos) if two_sided else max(cos, 0.0)
         for c in range(3):
             v = emissive[m, c] + diffuse[m, c] * (ambient[m] + lam)
-            out[i, c] = min(max(v, 0.0), 1.0)
+            out[f, c] = min(max(v, 0.0), 1.0)
 
 
-def face_lighting(scene, towards_eye: np.ndarray, two_sided: bool,
-                  faces: np.ndarray | None = None) -> np.ndarray:
-    """(F, 3) float32 flat colour under the headlight of each scene face, or of the faces
-    listed in ``faces`` (one row each, in that order)."""
-    diffuse, ambient, emissive = material_table(scene)
-    light = np.asarray(towards_eye, np.float64)
-    if faces is None:
-        faces = np.arange(scene.n_faces, dtype=np.int64)
-    out = np.empty((len(faces), 3), np.float32)
-    _face_lighting_of(np.ascontiguousarray(faces, np.int64), scene.unit_normals(),
-                      scene.face_material, diffuse, ambient, emissive, light, two_sided, out)
+def light_faces(faces: FaceTable, lighting: Lighting) -> np.ndarray:
+    """(F0, 3) float32 flat colour of every scene face under the headlight, indexed by a
+    batch's ``face`` (the pieces of a split face share it)."""
+    out = np.empty((len(faces.material), 3), np.float32)
+    _light_faces(faces.normal, faces.material, lighting.diffuse, lighting.ambient,
+                 lighting.emissive, lighting.towards_eye, lighting.two_sided, out)
     return out
 
 
@@ -65,31 +83,33 @@ def vertex_attributes(scene):
     first_face = np.zeros(scene.n_vertices, np.int64)
     face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
     first_face[scene.poly_vert[::-1]] = face_of[::-1]
-    diffuse, ambient, _ = material_table(scene)
+    diffuse = np.array([m.diffuse for m in scene.materials], np.float64).reshape(-1, 3)
+    ambient = np.array([m.ambient_intensity for m in scene.materials], np.float64)
     mat = scene.face_material[first_face]
     colour = scene.vertex_colors[:, :3] if scene.vertex_colors is not None else diffuse[mat]
     attr = np.column_stack([colour, ambient[mat], n]).astype(np.float64)
-    return np.ascontiguousarray(attr), ("r", "g", "b", "ka", "nx", "ny", "nz")
+    return np.ascontiguousarray(attr), GOURAUD_COLUMNS
 
 
 @parallel_kernel
-def _light_vertices(attr, light, two_sided, out):
-    for i in prange(len(attr)):
-        nx, ny, nz = attr[i, 4], attr[i, 5], attr[i, 6]
+def _light_vertices(colour, ka, normal, light, two_sided, out):
+    for i in prange(len(colour)):
+        nx, ny, nz = normal[i, 0], normal[i, 1], normal[i, 2]
         length = np.sqrt(nx * nx + ny * ny + nz * nz)
         cos = 0.0
         if length > 0:
             cos = (nx * light[0] + ny * light[1] + nz * light[2]) / length
         lam = abs(cos) if two_sided else max(cos, 0.0)
         for c in range(3):
-            out[i, c] = min(max(attr[i, c] * (attr[i, 3] + lam), 0.0), 1.0)
+            out[i, c] = min(max(colour[i, c] * (ka[i] + lam), 0.0), 1.0)
 
 
-def light_vertices(attr, towards_eye, two_sided) -> np.ndarray:
-    """(V, 3) lit colour per vertex from ``vertex_attributes`` columns (eq. 10.13)."""
-    out = np.empty((len(attr), 3), np.float32)
-    _light_vertices(np.ascontiguousarray(attr), np.asarray(towards_eye, np.float64),
-                    two_sided, out)
+def light_vertices(polys: Polys, lighting: Lighting) -> np.ndarray:
+    """(V, 3) lit colour per vertex of a batch with the ``GOURAUD_COLUMNS`` (eq. 10.13)."""
+    out = np.empty((polys.n_vertices, 3), np.float32)
+    _light_vertices(polys.columns("r", "g", "b"), polys.columns("ka")[:, 0],
+                    polys.columns("nx", "ny", "nz"), lighting.towards_eye, lighting.two_sided,
+                    out)
     return out
 
 

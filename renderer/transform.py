@@ -25,25 +25,12 @@ def _to_clip(positions, m, planes, mask, out, codes):
         codes[i] = code
 
 
-def to_clip(polys_or_positions, clip_from_world: np.ndarray, mask: int, *, start=None,
-            vert=None, face=None, attr=None, attr_names=()) -> tuple[Polys, np.ndarray]:
-    """Transform world positions to clip space; returns the clip-space batch and the (V,)
-    int32 outcodes of its vertices against the planes in ``mask``.
-
-    Accepts a world-space Polys, or (V, 3) positions with the CSR arrays given by keyword.
-    """
-    if isinstance(polys_or_positions, Polys):
-        p = polys_or_positions
-        assert p.space == "world", p.space
-        positions, start, vert, face = p.xyzw, p.start, p.vert, p.face
-        attr, attr_names = p.attr, p.attr_names
-    else:
-        positions = np.asarray(polys_or_positions, np.float64)
-        if attr is None:
-            attr = np.zeros((len(positions), 0))
-    out = np.empty((len(positions), 4))
-    codes = np.empty(len(positions), np.int32)
-    _to_clip(positions, np.ascontiguousarray(clip_from_world, np.float64), PLANES, mask,
-             out, codes)
-    return Polys(xyzw=out, attr=attr, start=start, vert=vert, face=face, space="clip",
-                 attr_names=tuple(attr_names)), codes
+def to_clip(polys: Polys, clip_from_world: np.ndarray, mask: int) -> tuple[Polys, np.ndarray]:
+    """Transform a world batch to clip space; returns the clip-space batch and the (V,)
+    int32 outcodes of its vertices against the planes in ``mask``."""
+    assert polys.space == "world", polys.space
+    out = np.empty((polys.n_vertices, 4))
+    codes = np.empty(polys.n_vertices, np.int32)
+    _to_clip(np.ascontiguousarray(polys.xyzw, np.float64),
+             np.ascontiguousarray(clip_from_world, np.float64), PLANES, mask, out, codes)
+    return polys.replace(xyzw=out, space="clip"), codes

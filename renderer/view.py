@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -239,40 +239,44 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0), fov_degrees: float = 40.0,
                      back=-d * 1e3, projection=PERSPECTIVE, kind="perspective (look-at)")
 
 
+def with_fields(base: ViewModel, name: str = "custom", **fields) -> ViewModel:
+    """``base`` with some fields of the septuple replaced (the one place where options, view
+    files and a view file's ``base`` override a view model field by field)."""
+    merged = base.describe()
+    merged.update(fields)
+    merged.pop("kind")
+    merged["name"] = name
+    return ViewModel(kind=f"custom {merged['projection']}", **merged)
+
+
 def view_from_mapping(data: dict, name: str = "custom") -> ViewModel:
     """A view model from a dict (TOML/JSON view file): either the septuple or eye/target."""
     data = {k.lower(): v for k, v in data.items()}
+    name = data.get("name", name)
     if "eye" in data:
         return look_at(data["eye"], data.get("target", (0, 0, 0)), data.get("up", (0, 0, 1)),
-                       float(data.get("fov", 40.0)), name=data.get("name", name))
-    base = None
+                       float(data.get("fov", 40.0)), name=name)
+    fields = {k: data[k] for k in ("vrp", "vpn", "vuv", "prp", "window", "front", "back",
+                                   "projection") if k in data}
+    for key in ("front", "back"):
+        if key in fields:
+            try:
+                fields[key] = float(fields[key])
+            except (TypeError, ValueError):
+                raise RenderError("front and back must be numbers") from None
     if "base" in data:
         try:
             base = standard_view(str(data["base"]))
         except KeyError:
             raise RenderError(f"unknown base view '{data['base']}'") from None
-    fields = {}
-    for key in ("vrp", "vpn", "vuv", "prp", "window", "front", "back", "projection"):
-        if key in data:
-            fields[key] = data[key]
-        elif base is not None:
-            fields[key] = getattr(base, key)
+        return with_fields(base, name=name, **fields)
     missing = [k for k in ("vpn", "prp") if k not in fields]
     if missing:
         raise RenderError(f"view file lacks {', '.join(missing)}")
-    fields.setdefault("vrp", (0, 0, 0))
-    fields.setdefault("vuv", (0, 0, 1))
-    fields.setdefault("window", (-1, -1, 1, 1))
-    fields.setdefault("front", 1.0)
-    fields.setdefault("back", -1.0)
-    fields.setdefault("projection", PARALLEL)
-    try:
-        fields["front"] = float(fields["front"])
-        fields["back"] = float(fields["back"])
-    except (TypeError, ValueError):
-        raise RenderError("front and back must be numbers") from None
-    return ViewModel(name=data.get("name", name), kind="custom " + str(fields["projection"]),
-                     **fields)
+    defaults = dict(vrp=(0, 0, 0), vuv=(0, 0, 1), window=(-1, -1, 1, 1), front=1.0,
+                    back=-1.0, projection=PARALLEL)
+    fields = {**defaults, **fields}
+    return ViewModel(name=name, kind="custom " + str(fields["projection"]), **fields)
 
 
 def load_view_file(path) -> ViewModel:
@@ -315,7 +319,6 @@ class Viewing:
     n_far: float
     clip_front: bool = False
     clip_back: bool = False
-    extra: dict = field(default_factory=dict)
 
     @property
     def clip_from_world(self) -> np.ndarray:

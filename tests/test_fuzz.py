@@ -694,7 +694,7 @@ def test_the_pipeline_draws_adversarial_scenes_from_adversarial_views(data):
 def test_the_geometry_stages_give_finite_npc_for_views_through_the_polygons(data):
     """World -> clip -> clipped -> NPC for adversarial scenes seen from their own vertices,
     faces and middle: every vertex left is finite, with w > 0, inside the depth range."""
-    from vrender.renderer import project, transform
+    from vrender.renderer import batch, project, transform
     from vrender.renderer.view import resolve
 
     scene = data.draw(adversarial_scenes())
@@ -707,9 +707,8 @@ def test_the_geometry_stages_give_finite_npc_for_views_through_the_polygons(data
         return
     mask = clip_mod.NEAR | clip_mod.FAR | (clip_mod.SIDES if sides else 0)
     with np.errstate(over="raise", invalid="raise", divide="raise"):
-        polys, codes = transform.to_clip(scene.positions, viewing.clip_from_world, mask,
-                                         start=scene.poly_start, vert=scene.poly_vert,
-                                         face=np.arange(scene.n_faces, dtype=np.int64))
+        polys, codes = transform.to_clip(batch.from_scene(scene), viewing.clip_from_world,
+                                         mask)
         # cut vertices are on their planes up to rounding of the coordinates they are cut
         # from
         tol = 1e-12 * np.abs(polys.xyzw[polys.vert]).max()

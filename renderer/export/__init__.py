@@ -1,0 +1,101 @@
+"""The exporter registry: every output format, what it needs from the pipeline, how it writes.
+
+Each format is one :class:`Exporter` in ``EXPORTERS``. What it needs decides where the
+pipeline stops (``pipeline.stages``):
+
+- ``Need.RASTER``: a picture, from the raster and shade stages (PNG and the other Pillow
+  formats);
+- ``Need.FRAGMENTS``: the exact visible fragments in device coordinates, front to back with
+  the apparent boundary (Script 10.3.7), for the smallest vector files;
+- ``Need.ORDERED``: the visible-side polygons in device coordinates, back to front (the
+  painter's order of an object-space backend);
+- ``Need.WORLD``: the world scene itself and the view model (3D formats).
+
+The command line's ``--format`` choices, the lookup of a format by extension and the default
+hidden-surface backend of a format all come from here; a new format is an entry here and a
+module beside this one with ``write(products, options, exporter) -> bytes`` (``products`` is
+a list: one per frame of a movie, one for a plain picture). The writer module is imported only
+when something is written in its format.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+
+
+class Need(str, Enum):
+    RASTER = "raster"
+    FRAGMENTS = "fragments"
+    ORDERED = "ordered"
+    WORLD = "world"
+
+
+@dataclass(frozen=True)
+class Exporter:
+    """One output format.
+
+    name : the ``--format`` value; extensions : file extensions, lower case, with the dot;
+    needs : what the pipeline must deliver; module : the writer module in this package;
+    alpha : whether a transparent background survives; multi_frame : whether several views
+    or an animation make one file; description : one line for the help.
+    """
+
+    name: str
+    extensions: tuple
+    needs: Need
+    module: str
+    alpha: bool = True
+    multi_frame: bool = False
+    description: str = ""
+
+    @property
+    def default_hsr(self) -> str | None:
+        """A picture defaults to the z-buffer; a vector file to an object-space backend,
+        which can give it polygons in order or exact fragments (SPEC §8); a 3D file needs
+        none."""
+        if self.needs is Need.RASTER:
+            return "zbuffer"
+        if self.needs in (Need.FRAGMENTS, Need.ORDERED):
+            return "bsp"
+        return None
+
+    def encode(self, products: list, options) -> bytes:
+        """The file's bytes for the frames ``products`` (what ``needs`` names)."""
+        if len(products) != 1 and not self.multi_frame:
+            from ..errors import RenderError
+
+            raise RenderError(f"{self.name.upper()} holds one picture, not {len(products)}")
+        writer = importlib.import_module(f"{__name__}.{self.module}")
+        return writer.write(products, options, self)
+
+
+EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
+    Exporter("png", (".png",), Need.RASTER, "png", description="PNG picture"),
+    Exporter("jpeg", (".jpg", ".jpeg"), Need.RASTER, "png", alpha=False,
+             description="JPEG picture"),
+    Exporter("webp", (".webp",), Need.RASTER, "png", description="WebP picture (lossless)"),
+    Exporter("tiff", (".tif", ".tiff"), Need.RASTER, "png", description="TIFF picture"),
+    Exporter("bmp", (".bmp",), Need.RASTER, "png", alpha=False, description="BMP picture"),
+)}
+
+
+def names() -> tuple[str, ...]:
+    return tuple(EXPORTERS)
+
+
+def get(name: str) -> Exporter:
+    """The exporter of a format name; KeyError when there is none."""
+    return EXPORTERS[name.lower()]
+
+
+def extensions() -> dict[str, str]:
+    """Extension (lower case, with the dot) -> format name."""
+    return {ext: e.name for e in EXPORTERS.values() for ext in e.extensions}
+
+
+def for_path(path) -> Exporter | None:
+    """The exporter a file name's extension asks for, or None."""
+    name = extensions().get(Path(str(path)).suffix.lower())
+    return EXPORTERS[name] if name else None

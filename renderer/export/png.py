@@ -19,8 +19,13 @@ FORMATS = {
     "tiff": ("TIFF", True),
     "bmp": ("BMP", False),
 }
-EXTENSIONS = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".webp": "webp",
-              ".tif": "tiff", ".tiff": "tiff", ".bmp": "bmp"}
+
+
+def write(products, options, exporter) -> bytes:
+    """The registry's entry point: the one picture of ``products`` (a pipeline Result) in
+    the exporter's format."""
+    (result,) = products
+    return encode(result.rgba, exporter.name, transparent=options.transparent)
 
 
 def encode(rgba: np.ndarray, fmt: str, transparent: bool = False) -> bytes:

@@ -1,0 +1,538 @@
+"""The options of a render, declared once.
+
+Every option a render takes is one :class:`Option` in ``OPTIONS``: its name (the keyword of
+:class:`RenderOptions`, the key in a manifest or a view file), its command-line flag, its
+parser, default and help. The command line (``cli/main.py``), view files, batch manifests and
+the Python API (``vrender.render(scene, **options)``) all build a :class:`RenderOptions` from
+these declarations, so a value is checked the same way and refused with the same one-line
+message wherever it comes from, and a new option is added here and nowhere else.
+
+:class:`RenderOptions` is frozen and typed: enumerations instead of free strings, tuples of
+floats for vectors and colours. It is validated once, when it is made (conflicts included),
+before any scene is read or any kernel runs.
+
+This module imports neither numba nor the pipeline: ``render --help`` reads it.
+"""
+from __future__ import annotations
+
+import colorsys
+import dataclasses
+import math
+import re
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any, Callable
+
+from . import export
+from .errors import OptionError
+from .memory import check_size
+from .view import STANDARD_VIEWS, ViewModel
+
+class Choice(str, Enum):
+    """An enumeration whose members compare equal to their names (``HSR.BSP == 'bsp'``)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        return tuple(m.value for m in cls)
+
+
+class HSR(Choice):
+    """Hidden-surface removal backends (§10.3.3-10.3.6)."""
+
+    ZBUFFER = "zbuffer"
+    DEPTHSORT = "depthsort"
+    BSP = "bsp"
+
+
+class Shading(Choice):
+    AUTO = "auto"
+    FLAT = "flat"
+    GOURAUD = "gouraud"
+
+
+class Frame(Choice):
+    """fit: the projected scene fills the image; window: the view model's window is mapped
+    onto the viewport literally (PHIGS)."""
+
+    FIT = "fit"
+    WINDOW = "window"
+
+
+class ClipPlanes(Choice):
+    """Which of the view model's front and back planes clip."""
+
+    NONE = "none"
+    FRONT = "front"
+    BACK = "back"
+    BOTH = "both"
+
+
+class Projection(Choice):
+    PARALLEL = "parallel"
+    PERSPECTIVE = "perspective"
+
+
+# ---- parsers: text from a command line, or a TOML / JSON / Python value ------------------
+# Each takes the raw value and returns the typed one, or raises ValueError with the problem
+# in the words the user will read.
+
+_NUMBER_SPLIT = re.compile(r"[,\s]+")
+
+
+def _numbers(value) -> list:
+    if isinstance(value, str):
+        parts = [p for p in _NUMBER_SPLIT.split(value.strip()) if p]
+        try:
+            return [float(p) for p in parts]
+        except ValueError:
+            raise ValueError(f"'{value}' is not numbers separated by commas") from None
+    if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
+        seq = value.tolist() if hasattr(value, "tolist") else list(value)
+        out = []
+        for x in seq:
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise ValueError(f"{value!r} is not a list of numbers")
+            out.append(float(x))
+        return out
+    raise ValueError(f"{value!r} is not a list of numbers")
+
+
+def vector(n: int) -> Callable:
+    """n finite numbers: 'x,y,z' or [x, y, z]."""
+    def parse(value) -> tuple:
+        try:
+            numbers = _numbers(value)
+        except ValueError as e:
+            if isinstance(value, str):
+                raise ValueError(f"'{value}' is not {n} numbers separated by commas") from None
+            raise e
+        if len(numbers) != n:
+            shown = value if isinstance(value, str) else ",".join(f"{x:g}" for x in numbers)
+            raise ValueError(f"'{shown}' has {len(numbers)} numbers, expected {n}")
+        if not all(math.isfinite(x) for x in numbers):
+            raise ValueError(f"'{value}': numbers must be finite")
+        return tuple(numbers)
+    parse.metavar = ",".join(["N"] * n)
+    return parse
+
+
+def size(value) -> tuple:
+    """WIDTHxHEIGHT in pixels: '800x600' or [800, 600]."""
+    if isinstance(value, str):
+        m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", value)
+        if not m:
+            raise ValueError(f"'{value}' is not WIDTHxHEIGHT, e.g. 800x600")
+        w, h = int(m.group(1)), int(m.group(2))
+    else:
+        try:
+            w, h = (int(v) for v in value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{value!r} is not WIDTHxHEIGHT, e.g. 800x600") from None
+    if w <= 0 or h <= 0:
+        raise ValueError(f"'{value}': width and height must be positive")
+    return w, h
+
+
+size.metavar = "WxH"
+
+COLOUR_NAMES = {
+    "white": (1.0, 1.0, 1.0), "black": (0.0, 0.0, 0.0), "red": (1.0, 0.0, 0.0),
+    "green": (0.0, 1.0, 0.0), "blue": (0.0, 0.0, 1.0), "cyan": (0.0, 1.0, 1.0),
+    "magenta": (1.0, 0.0, 1.0), "yellow": (1.0, 1.0, 0.0), "gold": (0.73, 0.6, 0.1),
+    "gray": (0.5, 0.5, 0.5), "grey": (0.5, 0.5, 0.5),
+}
+
+
+def colour(value) -> tuple:
+    """(r, g, b, a) in 0..1 from a name, #rrggbb[aa], 'r,g,b[,a]' in 0..1, rgb(...),
+    cmy(c,m,y) or hsv(h,s,v) (§10.5), 'transparent', or a list of 3 or 4 numbers."""
+    if not isinstance(value, str):
+        try:
+            numbers = _numbers(value)
+        except ValueError:
+            numbers = []
+        return _rgba(value, "rgb", numbers)
+    text = value.strip().lower()
+    if text in ("transparent", "none"):
+        return (1.0, 1.0, 1.0, 0.0)
+    if text in COLOUR_NAMES:
+        return COLOUR_NAMES[text] + (1.0,)
+    m = re.fullmatch(r"#([0-9a-f]{6})([0-9a-f]{2})?", text)
+    if m:
+        h = m.group(1) + (m.group(2) or "ff")
+        return tuple(int(h[i:i + 2], 16) / 255.0 for i in range(0, 8, 2))
+    m = re.fullmatch(r"(rgb|cmy|hsv)\((.*)\)", text)
+    model = m.group(1) if m else "rgb"
+    try:
+        numbers = _numbers(m.group(2) if m else text)
+    except ValueError:
+        numbers = []
+    return _rgba(value, model, numbers)
+
+
+colour.metavar = "COLOUR"
+
+
+def _rgba(value, model: str, numbers: list) -> tuple:
+    in_range = all(0.0 <= x <= (360.0 if model == "hsv" and i == 0 else 1.0)
+                   for i, x in enumerate(numbers))
+    if len(numbers) not in (3, 4) or not in_range:
+        raise ValueError(f"'{value}' is not a colour (a name, #rrggbb, r,g,b in 0..1, "
+                         "cmy(c,m,y) or hsv(h,s,v))")
+    alpha = numbers[3] if len(numbers) == 4 else 1.0
+    c = numbers[:3]
+    if model == "cmy":
+        c = [1.0 - x for x in c]
+    elif model == "hsv":
+        c = list(colorsys.hsv_to_rgb((c[0] % 360.0) / 360.0, c[1], c[2]))
+    return (float(c[0]), float(c[1]), float(c[2]), float(alpha))
+
+
+def number(lo=None, hi=None, lo_open=False, hi_open=False, integer=False) -> Callable:
+    """A float (or int) in a range, each end open or closed."""
+    def parse(value):
+        if isinstance(value, bool):
+            raise ValueError(f"{value!r} is not a number")
+        try:
+            x = (int(value) if not isinstance(value, float) or value == int(value) else None) \
+                if integer else float(value)
+        except (TypeError, ValueError, OverflowError):
+            x = None
+        if x is None or (not integer and not math.isfinite(x)):
+            raise ValueError(f"'{value}' is not {'an integer' if integer else 'a number'}")
+        below = lo is not None and (x <= lo if lo_open else x < lo)
+        above = hi is not None and (x >= hi if hi_open else x > hi)
+        if below or above:
+            raise ValueError(f"{x:g} is not in the range {_range_text(lo, hi, lo_open, hi_open)}")
+        return x
+    parse.metavar = "INTEGER" if integer else "FLOAT"
+    parse.range_text = _range_text(lo, hi, lo_open, hi_open) if (lo, hi) != (None, None) \
+        else ""
+    return parse
+
+
+def _range_text(lo, hi, lo_open, hi_open) -> str:
+    if hi is None:
+        return f"x{'>' if lo_open else '>='}{lo:g}"
+    if lo is None:
+        return f"x{'<' if hi_open else '<='}{hi:g}"
+    return f"{lo:g}{'<' if lo_open else '<='}x{'<' if hi_open else '<='}{hi:g}"
+
+
+def choice(names: tuple, enum=None, case_sensitive: bool = True) -> Callable:
+    """One of ``names`` (an enumeration member when ``enum`` is given); the names may be
+    numbers, matched by their text ('24' is 24)."""
+    def parse(value):
+        text = str(value.value if isinstance(value, Enum) else value)
+        for name in names:
+            if text == str(name) or (not case_sensitive and text.lower() == str(name).lower()):
+                return enum(name) if enum else name
+        shown = ", ".join(f"'{n}'" for n in names)
+        raise ValueError(f"'{text}' is not one of {shown}")
+    parse.choices = tuple(str(n) for n in names)
+    parse.metavar = "[" + "|".join(parse.choices) + "]"
+    return parse
+
+
+def enum_choice(enum) -> Callable:
+    return choice(enum.names(), enum)
+
+
+def text(value) -> str:
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{value!r} is not a non-empty text")
+    return value
+
+
+text.metavar = "TEXT"
+
+
+def path(value) -> str:
+    if hasattr(value, "__fspath__"):
+        value = str(value)
+    return text(value)
+
+
+path.metavar = "FILE"
+
+
+def flag(value) -> bool:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.lower() in ("true", "yes", "on", "1"):
+        return True
+    if isinstance(value, str) and value.lower() in ("false", "no", "off", "0"):
+        return False
+    raise ValueError(f"{value!r} is not true or false")
+
+
+flag.metavar = "BOOLEAN"
+
+
+def view_name(value):
+    """A standard view model by name (any case), or a ViewModel object (Python API)."""
+    if isinstance(value, ViewModel):
+        return value
+    return _VIEW_CHOICE(value)
+
+
+_VIEW_CHOICE = choice(tuple(STANDARD_VIEWS), case_sensitive=False)
+view_name.choices = _VIEW_CHOICE.choices
+view_name.metavar = _VIEW_CHOICE.metavar
+
+
+def format_name(value):
+    return _FORMAT_CHOICE(value.lower() if isinstance(value, str) else value)
+
+
+_FORMAT_CHOICE = choice(export.names())
+format_name.choices = _FORMAT_CHOICE.choices
+format_name.metavar = _FORMAT_CHOICE.metavar
+
+
+# ---- the declarations ---------------------------------------------------------------------
+
+RENDER = "render"     # a field of RenderOptions
+COMMAND = "command"   # belongs to one run of the command (where to write, what to print)
+
+
+@dataclass(frozen=True)
+class Option:
+    """One option: ``name`` is the RenderOptions field and the manifest / view-file key,
+    ``flag`` the long command-line flag. ``default`` None means "not given" (the render
+    then decides from the scene or the format). ``negative`` is the flag of an on/off pair
+    (--cull/--no-cull); ``is_flag`` a flag without a value."""
+
+    name: str
+    flag: str
+    parse: Callable
+    default: Any
+    help: str
+    group: str
+    scope: str = RENDER
+    short: str | None = None
+    is_flag: bool = False
+    negative: str | None = None
+    show_default: bool = True
+
+    @property
+    def metavar(self) -> str:
+        return getattr(self.parse, "metavar", "VALUE")
+
+    @property
+    def choices(self) -> tuple | None:
+        return getattr(self.parse, "choices", None)
+
+    def convert(self, value):
+        """The typed value, or OptionError with the message the command line prints."""
+        if value is None:
+            return None
+        try:
+            return self.parse(value)
+        except ValueError as e:
+            raise OptionError(f"Invalid value for '{self.flag}': {e}") from None
+
+    def default_text(self) -> str | None:
+        """The default as the help shows it, or None when there is nothing to show."""
+        if not self.show_default or self.default is None or self.is_flag:
+            return None
+        d = self.default
+        if isinstance(d, tuple) and self.parse is size:
+            return f"{d[0]}x{d[1]}"
+        if isinstance(d, tuple):
+            return ",".join(f"{x:g}" for x in d)
+        return str(d)
+
+
+_SEPTUPLE_HELP = "(overrides that field of --view or --view-file)"
+
+OPTIONS: tuple[Option, ...] = (
+    # where the picture goes
+    Option("output", "--output", path, None, "Output file (the format from its extension), "
+           "or '-' for standard output.", "output", scope=COMMAND, short="-o",
+           show_default=False),
+    Option("format", "--format", format_name, None, "Output format, overriding the "
+           "extension (needed with '-o -').", "output", show_default=False),
+    # the view model (§10.1-10.2)
+    Option("view", "--view", view_name, "isometric", "Standard view model of Script 10.2.1 "
+           "(see 'render views').", "view"),
+    Option("view_file", "--view-file", path, None, "TOML or JSON file with a view model "
+           "(vrp, vpn, vuv, prp, window, front, back, projection) or eye/target/up/fov.",
+           "view"),
+    Option("vrp", "--vrp", vector(3), None, f"View reference point (WC3) {_SEPTUPLE_HELP}.",
+           "view"),
+    Option("vpn", "--vpn", vector(3), None, "View plane normal (WC3).", "view"),
+    Option("vuv", "--vuv", vector(3), None, "View up vector (WC3).", "view"),
+    Option("prp", "--prp", vector(3), None, "Projection reference point (VRC).", "view"),
+    Option("window", "--window", vector(4), None, "Window umin,vmin,umax,vmax (VRC).", "view"),
+    Option("front", "--front", number(), None, "Front plane n = FRONT (VRC).", "view"),
+    Option("back", "--back", number(), None, "Back plane n = BACK (VRC).", "view"),
+    Option("projection", "--projection", enum_choice(Projection), None,
+           "Projection type of a custom view model.", "view"),
+    # the camera form
+    Option("eye", "--eye", vector(3), None, "Perspective from this eye point (WC3) ...",
+           "camera"),
+    Option("target", "--target", vector(3), (0.0, 0.0, 0.0), "... looking at this point ...",
+           "camera"),
+    Option("up", "--up", vector(3), (0.0, 0.0, 1.0), "... with this up vector ...", "camera"),
+    Option("fov", "--fov", number(0, 180, True, True), 40.0,
+           "... and vertical field of view (deg).", "camera"),
+    # hidden surfaces
+    Option("hsr", "--hsr", enum_choice(HSR), None, "Hidden-surface removal backend "
+           "[default: zbuffer for pictures].", "hsr", show_default=False),
+    Option("hsr_budget", "--hsr-budget", number(0, None, lo_open=True), 1.0,
+           "Scale the work the depthsort and bsp backends may do before they give up on a "
+           "scene (2 allows twice as much).", "hsr"),
+    Option("seed", "--seed", number(integer=True), 0,
+           "Seed of the BSP root choice (reproducible).", "hsr"),
+    Option("cull", "--cull", flag, None, "Back-face culling [default: on for closed, "
+           "consistently oriented meshes].", "hsr", negative="--no-cull", show_default=False),
+    Option("clip", "--clip", enum_choice(ClipPlanes), ClipPlanes.NONE,
+           "Clip at the view model's front and/or back planes.", "view"),
+    # the picture
+    Option("size", "--size", size, (800, 600), "Image size in pixels.", "picture"),
+    Option("frame", "--frame", enum_choice(Frame), Frame.FIT,
+           "fit: the whole scene fills the image; window: map the view model's window to "
+           "the viewport literally.", "picture"),
+    Option("margin", "--margin", number(0, 0.45), 0.05,
+           "Margin around a fitted picture, as a fraction of the image.", "picture"),
+    Option("background", "--background", colour, (1.0, 1.0, 1.0, 1.0),
+           "Background colour: a name, #rrggbb, r,g,b, cmy(...), hsv(...) or "
+           "'transparent'.", "picture", show_default=False),
+    Option("transparent", "--transparent", flag, False,
+           "Transparent background (PNG alpha).", "picture", is_flag=True),
+    Option("ssaa", "--ssaa", number(1, 8, integer=True), 1,
+           "Supersampling factor per axis (antialiasing).", "picture"),
+    Option("depth_bits", "--depth-bits", choice((24, 32)), 32,
+           "z-buffer: 32 = float32, 24 = 24-bit integers.", "picture"),
+    # shading
+    Option("shading", "--shading", enum_choice(Shading), Shading.AUTO,
+           "auto: flat, or Gouraud where colours come per vertex.", "shading"),
+    # what the command prints
+    Option("stats", "--stats", flag, False, "Print the stages run, timings per stage and "
+           "counts on stderr.", "run", scope=COMMAND, is_flag=True),
+    Option("quiet", "--quiet", flag, False, "No warnings or progress on stderr.", "run",
+           scope=COMMAND, short="-q", is_flag=True),
+    Option("debug", "--debug", flag, False, "Show a traceback on errors.", "run",
+           scope=COMMAND, is_flag=True),
+)
+
+BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}
+VIEW_KEYS = tuple(o.name for o in OPTIONS if o.group in ("view", "camera")
+                  and o.name not in ("view_file", "clip"))
+SEPTUPLE_KEYS = ("vrp", "vpn", "vuv", "prp", "window", "front", "back", "projection")
+CAMERA_KEYS = ("eye", "target", "up", "fov")
+
+# ---- the options object --------------------------------------------------------------------
+
+class _RenderOptions:
+    """Everything one render is asked to do, typed and checked (see ``OPTIONS``).
+
+    Made from keywords with the options' names; values may be typed already or given as
+    text / TOML / JSON values (``size="320x240"``, ``hsr="bsp"``, ``background="cmy(0,1,1)"``).
+    ``view`` is a standard view name or a ``ViewModel``. An option left out (or None) takes
+    its declared default. Raises OptionError (a usage error) for a bad value or a conflict,
+    RenderError for a view file that cannot be read. ``view_model`` is derived: the view
+    model the view options resolve to.
+    """
+
+    def __post_init__(self):
+        for option in RENDER_OPTIONS:
+            value = getattr(self, option.name)
+            converted = option.convert(option.default if value is None else value)
+            object.__setattr__(self, option.name, converted)
+        if self.transparent and self.background[3] == 1.0:
+            object.__setattr__(self, "background", self.background[:3] + (0.0,))
+        object.__setattr__(self, "transparent", self.background[3] < 1.0)
+        _check_conflicts(self)
+        check_size(*self.size, self.ssaa)
+        if self.view_model is None:
+            object.__setattr__(self, "view_model", _resolve_view(self))
+
+    @property
+    def exporter(self) -> "export.Exporter":
+        """The output format's exporter (PNG when no format was named)."""
+        return export.get(self.format or "png")
+
+    @property
+    def backend(self) -> HSR:
+        """The hidden-surface backend: as asked, or the output format's default (SPEC §8)."""
+        return self.hsr or HSR(self.exporter.default_hsr)
+
+    def replace(self, **changes) -> "RenderOptions":
+        """A copy with some options changed (checked again; the view model is derived again
+        unless ``view_model`` itself is given)."""
+        changes.setdefault("view_model", None)
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """The options as plain values (enumerations as their names, a view model as its
+        fields), for reports and the keys of caches."""
+        out = {}
+        for option in RENDER_OPTIONS:
+            v = getattr(self, option.name)
+            out[option.name] = v.value if isinstance(v, Enum) else (
+                v.describe() if isinstance(v, ViewModel) else v)
+        return out
+
+
+RENDER_OPTIONS = tuple(o for o in OPTIONS if o.scope == RENDER)
+
+RenderOptions = dataclasses.make_dataclass(
+    "RenderOptions",
+    [(o.name, Any, dataclasses.field(default=None)) for o in RENDER_OPTIONS]
+    + [("view_model", Any, dataclasses.field(default=None, compare=False, repr=False))],
+    bases=(_RenderOptions,), frozen=True)
+RenderOptions.__module__ = __name__
+RenderOptions.__doc__ = _RenderOptions.__doc__
+
+
+def render_options(source: str = "", **values) -> RenderOptions:
+    """RenderOptions from keywords, refusing names that are not options; ``source`` (a file,
+    a manifest table) prefixes the message of an error."""
+    unknown = sorted(k for k in values if k not in BY_NAME or BY_NAME[k].scope != RENDER)
+    if unknown:
+        known = ", ".join(sorted(o.name for o in RENDER_OPTIONS))
+        raise OptionError(f"{source + ': ' if source else ''}unknown option"
+                          f"{'s' if len(unknown) > 1 else ''} {', '.join(unknown)} "
+                          f"(options: {known})")
+    try:
+        return RenderOptions(**values)
+    except OptionError as e:
+        if source:
+            raise OptionError(f"{source}: {e}") from None
+        raise
+
+
+def _check_conflicts(o: RenderOptions) -> None:
+    """Options that cannot go together, refused before any work."""
+    custom = [k for k in SEPTUPLE_KEYS if getattr(o, k) is not None]
+    if o.eye is not None and (o.view_file or custom):
+        raise OptionError("--eye cannot be combined with --view-file or "
+                          "--vrp/--vpn/--vuv/--prp/--window/--front/--back")
+    exporter = o.exporter
+    if o.transparent and not exporter.alpha:
+        raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
+                          "use PNG, WebP or TIFF, or drop --transparent")
+
+
+def _resolve_view(o: RenderOptions) -> ViewModel:
+    """The view model the view options describe: the camera form, or a standard view or a
+    view file with the septuple's fields given one by one on top (§10.1)."""
+    from . import view as view_mod
+
+    if o.eye is not None:
+        return view_mod.look_at(o.eye, o.target, o.up, o.fov, name="eye")
+    if o.view_file:
+        base = view_mod.load_view_file(o.view_file)
+    elif isinstance(o.view, ViewModel):
+        base = o.view
+    else:
+        base = view_mod.standard_view(o.view)
+    custom = {k: getattr(o, k) for k in SEPTUPLE_KEYS if getattr(o, k) is not None}
+    if "projection" in custom:
+        custom["projection"] = custom["projection"].value
+    return view_mod.with_fields(base, **custom) if custom else base
