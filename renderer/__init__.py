@@ -1,11 +1,14 @@
 """The viewing pipeline of a polyhedral batch renderer (Paoluzzi, ch. 10).
 
-Stages, in the order data flows through them:
+Stages, in the order data flows through them (``pipeline.stages`` builds the list of one
+render from its options):
 
-    scene  ->  view  ->  clip  ->  project  ->  cull  ->  hsr  ->  raster  ->  shade  ->  export
+    scene -> [parts] -> world | bsp -> view -> clip -> project -> cull -> [depthsort]
+          -> device -> raster -> shade | fragments -> export
 
 Each stage is a function from one struct-of-arrays batch to the next; the hot loops are
-numba kernels over flat arrays (see ``renderer.jit``).
+numba kernels over flat arrays (see ``renderer.jit``). ``options`` declares what a render
+can be asked to do; ``export`` registers the output formats.
 """
 
 __version__ = "0.1.0"

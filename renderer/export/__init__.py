@@ -85,6 +85,10 @@ def names() -> tuple[str, ...]:
     return tuple(EXPORTERS)
 
 
+def raster_names() -> tuple[str, ...]:
+    return tuple(n for n, e in EXPORTERS.items() if e.needs is Need.RASTER)
+
+
 def get(name: str) -> Exporter:
     """The exporter of a format name; KeyError when there is none."""
     return EXPORTERS[name.lower()]

@@ -79,6 +79,21 @@ def load_mesh(path) -> "Scene":
             raise SceneError(path, f"malformed {fmt}: {_describe(exc)}") from None
 
 
+def from_trimesh(obj, name: str = "trimesh") -> "Scene":
+    """A Scene from a ``trimesh.Trimesh`` or ``trimesh.Scene`` in memory, placed node by
+    node exactly as a file of the same geometry is (the Python API's ``vrender.load``)."""
+    import trimesh
+
+    if isinstance(obj, trimesh.Trimesh):
+        obj = trimesh.Scene(obj)
+    if not isinstance(obj, trimesh.Scene):
+        raise SceneError(name, f"a {type(obj).__name__} is not a trimesh.Trimesh or "
+                               "trimesh.Scene")
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _to_scene(Path(name), obj, trimesh)
+
+
 # ------------------------------------------------------------------------- glTF checks
 
 def _glb_json(path: Path):

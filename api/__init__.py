@@ -1,0 +1,117 @@
+"""vrender: render polyhedral scenes through PHIGS view models, from Python.
+
+The same options object, pipeline and exporters as the ``render`` command, so a script and a
+command line with the same options give the same bytes::
+
+    import vrender
+
+    scene = vrender.load("Duck.glb")        # a file, a built-in name, or a trimesh object
+    picture = vrender.render(scene, view="cabinet", size="640x480", hsr="bsp")
+    picture.shape                           # (480, 640, 4) uint8: a numpy array
+    picture.save("duck.png")                # PNG, JPEG, WebP, TIFF, BMP
+    vrender.export(scene, "duck.png", view="cabinet")   # any registered format
+
+Options are keyword arguments with the command line's names (``--hsr-budget`` is
+``hsr_budget``) and the same checks: a bad value raises ``vrender.OptionError`` with the
+message the command line prints. Nothing heavy is imported until a function is called.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from vrender.renderer import __version__
+from vrender.renderer.errors import OptionError, RenderError, SceneError
+
+__all__ = ["load", "render", "export", "options", "Picture", "RenderError", "SceneError",
+           "OptionError", "__version__"]
+
+
+def load(source, name: str | None = None):
+    """A Scene from a file path (OBJ, glTF, GLB, PLY, STL, OFF), a built-in scene name
+    ('house'), a ``trimesh.Trimesh`` or ``trimesh.Scene``, or a Scene (returned as it is)."""
+    from vrender.renderer.scene import Scene
+
+    if isinstance(source, Scene):
+        return source
+    if isinstance(source, (str, bytes)) or hasattr(source, "__fspath__"):
+        from vrender.renderer.load import load_scene
+
+        return load_scene(str(source))
+    from vrender.renderer.load.mesh import from_trimesh
+
+    return from_trimesh(source, name=name or "trimesh")
+
+
+def options(**values):
+    """The checked RenderOptions of these keyword options (see ``render --help``)."""
+    from vrender.renderer.options import render_options
+
+    return render_options(**values)
+
+
+def render(scene, **values) -> "Picture":
+    """Render one view of ``scene`` (anything ``load`` takes) into a Picture: an (H, W, 4)
+    uint8 numpy array with the render's ``stats``, ``face_id`` and ``save``."""
+    from vrender.renderer.pipeline import render as render_scene
+
+    opts = options(**values)
+    return Picture.of(render_scene(load(scene), opts), opts)
+
+
+def export(scene, path=None, **values) -> bytes:
+    """Render ``scene`` in the format of ``path``'s extension (or ``format=``) and write it
+    atomically to ``path`` (not written when None); returns the file's bytes."""
+    from vrender.renderer import export as registry
+    from vrender.renderer.output import write_atomic
+    from vrender.renderer.pipeline import export as export_scene
+
+    if "format" not in values:
+        exporter = registry.for_path(path) if path is not None else None
+        if exporter is None:
+            raise OptionError(f"cannot tell the format of '{path}' from its extension; "
+                              "give format=")
+        values["format"] = exporter.name
+    data, _ = export_scene(load(scene), options(**values))
+    if path is not None:
+        write_atomic(path, data)
+    return data
+
+
+class Picture(np.ndarray):
+    """An (H, W, 4) uint8 RGBA picture with what the render knows about it.
+
+    stats : dict, the stages run, timings per stage and counts (as ``render --stats``).
+    face_id : (H*ssaa, W*ssaa) int64, the scene face seen at each sample, -1 for none.
+    """
+
+    @classmethod
+    def of(cls, result, opts) -> "Picture":
+        picture = np.asarray(result.rgba).view(cls)
+        picture._result, picture._options = result, opts
+        return picture
+
+    def __array_finalize__(self, obj):
+        self._result = getattr(obj, "_result", None)
+        self._options = getattr(obj, "_options", None)
+
+    @property
+    def stats(self) -> dict:
+        return self._result.stats
+
+    @property
+    def face_id(self) -> np.ndarray:
+        return self._result.face_id
+
+    def save(self, path, format: str | None = None) -> None:
+        """Write the picture to ``path`` atomically, in a raster format (from the extension,
+        or ``format``); the same bytes as ``render ... -o path``."""
+        from vrender.renderer import export as registry
+        from vrender.renderer.export import Need
+        from vrender.renderer.output import write_atomic
+
+        exporter = registry.get(format) if format else registry.for_path(path)
+        if exporter is None or exporter.needs is not Need.RASTER:
+            raise OptionError(f"a picture saves as {', '.join(registry.raster_names())}; "
+                              "vrender.export writes the other formats")
+        opts = self._options.replace(format=exporter.name)
+        write_atomic(path, exporter.encode([self._result], opts))
