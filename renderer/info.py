@@ -56,7 +56,7 @@ def scene_info(scene) -> dict:
             "name": m.name,
             "diffuse": [round(float(c), 4) for c in m.diffuse],
             "transparency": round(float(m.transparency), 4),
-            "texture": None if tex is None else [int(tex.shape[1]), int(tex.shape[0])],
+            "texture": None if tex is None else list(tex.size),
             "faces": int(used[k]),
         })
     return {

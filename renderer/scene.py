@@ -24,6 +24,37 @@ MIN_EXTENT = 1e-150
 
 
 @dataclass(frozen=True)
+class TextureTransform:
+    """VRML97 TextureTransform (§10.7.6): the node's fields, which describe the inverse of
+    the map applied to the texture coordinates (the texture itself moves the other way)."""
+
+    center: tuple = (0.0, 0.0)
+    rotation: float = 0.0
+    scale: tuple = (1.0, 1.0)
+    translation: tuple = (0.0, 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Texture:
+    """VRML97 ImageTexture: the image, its wrap modes and an optional TextureTransform.
+
+    image : (h, w, 4) uint8 RGBA, top row first. url : the file it was read from (for
+    exporters), or None for a generated image. repeat_s, repeat_t : wrap (True) or clamp.
+    """
+
+    image: np.ndarray
+    url: str | None = None
+    repeat_s: bool = True
+    repeat_t: bool = True
+    transform: TextureTransform | None = None
+
+    @property
+    def size(self) -> tuple:
+        """(width, height) in pixels."""
+        return int(self.image.shape[1]), int(self.image.shape[0])
+
+
+@dataclass(frozen=True)
 class Material:
     """VRML97 Material node fields (§10.7.1) plus an optional diffuse texture."""
 
@@ -34,7 +65,25 @@ class Material:
     emissive: tuple = (0.0, 0.0, 0.0)
     shininess: float = 0.2
     transparency: float = 0.0
-    texture: object = None  # (h, w, 4) uint8 image, or None
+    texture: Texture | None = None
+
+
+@dataclass(frozen=True)
+class Light:
+    """A VRML97 light (§10.7.1): kind 'directional', 'point' or 'spot', with the node's
+    fields (angles in radians, positions and directions in world coordinates)."""
+
+    kind: str
+    on: bool = True
+    intensity: float = 1.0
+    ambient_intensity: float = 0.0
+    color: tuple = (1.0, 1.0, 1.0)
+    location: tuple = (0.0, 0.0, 0.0)
+    direction: tuple = (0.0, 0.0, -1.0)
+    radius: float = 100.0
+    attenuation: tuple = (1.0, 0.0, 0.0)
+    beam_width: float = 1.570796
+    cut_off_angle: float = 0.785398
 
 
 @dataclass(frozen=True)
@@ -54,7 +103,7 @@ class Scene:
     part_names : tuple of str, one per part.
     closed : True when every edge is shared by exactly two faces with opposite directions
         (closed and consistently oriented), which makes back-face culling safe.
-    lights : tuple of the scene's lights (VRML DirectionalLight, PointLight, SpotLight).
+    lights : tuple of Light, the scene's own lights.
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
         trees); a scene made by ``replace`` starts with an empty one.
     """

@@ -174,7 +174,7 @@ def test_obj_texture_loads_as_rgba_with_windows_path(tmp_path):
     text = ("mtllib t.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
             "usemtl t\nf 1/1 2/2 3/3\n")
     s = load_scene(str(write(tmp_path, "t.obj", text)))
-    tex = s.materials[0].texture
+    tex = s.materials[0].texture.image
     assert tex.shape == (2, 4, 4) and tex.dtype == np.uint8
     assert tuple(tex[0, 0]) == (10, 20, 30, 255)
 
@@ -336,20 +336,20 @@ def test_box_vertex_colors_glb_has_vertex_colours(models):
 
 def test_box_textured_glb_has_base_colour_texture(models):
     s = load_scene(str(models / "khronos-box-textured" / "BoxTextured.glb"))
-    assert s.materials[0].texture.shape == (256, 256, 4)
+    assert s.materials[0].texture.image.shape == (256, 256, 4)
     assert s.uv is not None and s.uv.shape == (s.n_vertices, 2)
 
 
 def test_duck_has_4212_triangles_and_its_texture(models):
     s = load_scene(str(models / "khronos-duck" / "Duck.glb"))
     assert s.n_triangles() == 4212
-    assert s.materials[0].texture.shape == (512, 512, 4)
+    assert s.materials[0].texture.image.shape == (512, 512, 4)
 
 
 def test_suzanne_gltf_reads_external_bin_and_png(models):
     s = load_scene(str(models / "khronos-suzanne" / "Suzanne.gltf"))
     assert s.n_triangles() == 3936
-    assert s.materials[0].texture.shape == (1024, 1024, 4)
+    assert s.materials[0].texture.image.shape == (1024, 1024, 4)
     assert s.uv is not None
 
 

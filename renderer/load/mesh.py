@@ -24,7 +24,7 @@ from pathlib import Path, PureWindowsPath
 import numpy as np
 
 from ..errors import SceneError
-from ..scene import Material, SceneWarning, make_scene
+from ..scene import Material, SceneWarning, Texture, make_scene
 
 FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off": "OFF"}
 
@@ -620,7 +620,7 @@ def _texture(image, textures):
     if key not in textures:
         try:
             arr = np.asarray(image.convert("RGBA"), dtype=np.uint8)
-            textures[key] = np.ascontiguousarray(arr)
+            textures[key] = Texture(image=np.ascontiguousarray(arr))
         except Exception as exc:
             warnings.warn(f"texture unreadable ({_describe(exc)}); rendering without it",
                           SceneWarning, stacklevel=5)

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..scene import MAX_COORDINATE, Material, SceneWarning, make_scene
+from ..scene import MAX_COORDINATE, Material, SceneWarning, Texture, make_scene
 from .polygons import make_cells
 
 _V, _VT, _VN, _F = 1, 2, 3, 4
@@ -655,13 +655,15 @@ def _material(mtl_path: Path, m: dict) -> Material:
     return Material(**fields)
 
 
-def load_texture(image_path: Path, referrer) -> np.ndarray | None:
-    """(h, w, 4) uint8 RGBA image, top row first; None with a warning when it cannot be read."""
+def load_texture(image_path: Path, referrer) -> Texture | None:
+    """The Texture of an image file (RGBA, top row first); None with a warning when it cannot
+    be read."""
     from PIL import Image
 
     try:
         with Image.open(image_path) as im:
-            return np.ascontiguousarray(np.asarray(im.convert("RGBA"), dtype=np.uint8))
+            image = np.ascontiguousarray(np.asarray(im.convert("RGBA"), dtype=np.uint8))
+        return Texture(image=image, url=str(image_path))
     except (OSError, ValueError, Image.DecompressionBombError) as exc:
         reason = "not found" if isinstance(exc, FileNotFoundError) else f"unreadable ({exc})"
         warnings.warn(f"{referrer}: texture '{image_path}' {reason}; rendering without it",
