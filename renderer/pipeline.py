@@ -240,12 +240,24 @@ def produce(scene, options: RenderOptions):
 def export(scene, options: RenderOptions) -> tuple[bytes, dict]:
     """The bytes of the options' output format for ``scene``, and the stats of the render
     (the encoding timed as the stage ``encode``)."""
-    product = produce(scene, options)
-    stats = getattr(product, "stats", None)
+    return export_frames(scene, [options])
+
+
+def export_frames(scene, frames: list) -> tuple[bytes, dict]:
+    """One file of several frames (the views of a movie, the steps of an orbit): each
+    RenderOptions of ``frames`` rendered in turn, all written by the first one's exporter.
+    Returns the bytes and the stats of the first frame (``frames`` the count)."""
+    exporter = frames[0].exporter
+    if any(f.exporter is not exporter for f in frames):
+        raise RenderError("the frames of one file must all be in one format")
+    products = [produce(scene, f) for f in frames]
+    stats = getattr(products[0], "stats", None)
     stats = stats if isinstance(stats, dict) else {"seconds": {}}
     t = time.perf_counter()
-    data = options.exporter.encode([product], options)
+    data = exporter.encode(products, frames[0])
     stats.setdefault("seconds", {})["encode"] = time.perf_counter() - t
+    if len(frames) > 1:
+        stats["frames"] = len(frames)
     return data, stats
 
 
