@@ -170,23 +170,33 @@ def _assemble(start, vert, sizes, clipped_of, clipped_start, base, out_start, ou
     return j
 
 
-def outcodes(polys: Polys, mask: int = ALL) -> np.ndarray:
+def outcodes(polys: Polys, mask: int = ALL, planes: np.ndarray = PLANES) -> np.ndarray:
     """(V,) int32 outcodes of the vertices against the planes in ``mask``."""
     out = np.empty(polys.n_vertices, np.int32)
-    _outcodes(np.ascontiguousarray(polys.xyzw), PLANES, mask, out)
+    _outcodes(np.ascontiguousarray(polys.xyzw), planes, mask, out)
     return out
 
 
-def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None
-         ) -> tuple[Polys, dict]:
+def clip_to_plane(polys: Polys, plane) -> tuple[Polys, dict]:
+    """Keep plane . (x, y, z, w) >= 0 of a batch in any space (a world batch has w = 1: a
+    section), by the same outcodes and Sutherland-Hodgman kernel as the view volume."""
+    planes = np.zeros((6, 4))
+    planes[0] = plane
+    return clip(polys, LEFT, planes=planes)
+
+
+def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None,
+         planes: np.ndarray = PLANES) -> tuple[Polys, dict]:
     """Clip a clip-space batch against the planes in ``mask``; returns the batch and counts.
 
     ``codes`` are the vertices' outcodes for ``mask`` when already known (``transform``).
+    ``planes`` are the view volume's (``PLANES``) unless another set of six rows is given
+    (``clip_to_plane``).
     """
-    assert polys.space == "clip", polys.space
+    assert polys.space == "clip" or planes is not PLANES, polys.space
     F = polys.n_faces
     if codes is None:
-        codes = outcodes(polys, mask)
+        codes = outcodes(polys, mask, planes)
     if not codes.any():
         # every vertex inside every plane (the usual fitted frame): nothing to classify
         return polys, {"polygons_in": F, "outside": 0, "clipped": 0, "polygons_out": F}
@@ -217,7 +227,7 @@ def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None
         while True:
             rows = np.empty((cap, 4 + K))
             used = _clip_polygons(polys.xyzw, np.ascontiguousarray(polys.attr), polys.start,
-                                  polys.vert, idx, c_or[idx].astype(np.int64), PLANES, csize,
+                                  polys.vert, idx, c_or[idx].astype(np.int64), planes, csize,
                                   rows)
             if used >= 0:
                 break

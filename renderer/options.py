@@ -274,7 +274,7 @@ flag.metavar = "BOOLEAN"
 
 def view_name(value):
     """A standard view model by name (any case), or a ViewModel object (Python API)."""
-    if isinstance(value, ViewModel):
+    if isinstance(value, (ViewModel, DefaultName)):
         return value
     return _VIEW_CHOICE(value)
 
@@ -291,6 +291,94 @@ def format_name(value):
 _FORMAT_CHOICE = choice(export.names())
 format_name.choices = _FORMAT_CHOICE.choices
 format_name.metavar = _FORMAT_CHOICE.metavar
+
+
+# ---- parsers of the scene operations (§10.8, renderer/operations.py) ----------------------
+
+UP_AXES = ("auto", "+x", "-x", "+y", "-y", "+z", "-z")
+
+
+def up_axis(value) -> str:
+    """auto, or a signed axis: '+y', '-z' ('y' is '+y'), any case."""
+    text = str(value).strip().lower() if isinstance(value, str) else None
+    if text in ("x", "y", "z"):
+        text = "+" + text
+    if text not in UP_AXES:
+        raise ValueError(f"'{value}' is not one of {', '.join(UP_AXES)}")
+    return text
+
+
+up_axis.choices = UP_AXES
+up_axis.metavar = "[" + "|".join(UP_AXES) + "]"
+
+def explode_factors(value) -> tuple:
+    """Script 10.8.6's scaling coefficients sx,sy,sz, each >= 1 (one number for all three)."""
+    single = isinstance(value, (int, float)) and not isinstance(value, bool)
+    try:
+        numbers = [float(value)] if single else _numbers(value)
+    except ValueError:
+        raise ValueError(f"'{value}' is not sx,sy,sz (numbers separated by commas)") from None
+    if len(numbers) == 1:
+        numbers = numbers * 3
+    if len(numbers) != 3:
+        raise ValueError(f"'{_shown(value)}' has {len(numbers)} numbers, expected sx,sy,sz "
+                         "or one factor for all three")
+    if not all(math.isfinite(x) for x in numbers):
+        raise ValueError(f"'{_shown(value)}': factors must be finite")
+    if min(numbers) < 1.0:
+        raise ValueError(f"'{_shown(value)}': each factor must be at least 1 (1 leaves the "
+                         "parts where they are along that axis)")
+    return tuple(numbers)
+
+
+explode_factors.metavar = "SX,SY,SZ"
+
+
+def _shown(value) -> str:
+    if isinstance(value, str):
+        return value
+    try:
+        return ",".join(f"{x:g}" for x in _numbers(value))
+    except ValueError:
+        return repr(value)
+
+
+_FOUR = vector(4)
+
+
+def plane(value) -> tuple:
+    """The plane a x + b y + c z + d = 0 as 'a,b,c,d', with (a, b, c) not zero."""
+    coefficients = _FOUR(value)
+    if not any(coefficients[:3]):
+        raise ValueError(f"'{_shown(value)}': a, b and c are all zero, which is no plane")
+    return coefficients
+
+
+plane.metavar = "A,B,C,D"
+
+
+def patterns(value) -> tuple:
+    """Glob patterns of part or cell names: 'front,side*' or a list of texts."""
+    if isinstance(value, str):
+        items = [p.strip() for p in value.split(",")]
+    elif isinstance(value, (list, tuple)) and all(isinstance(p, str) for p in value):
+        items = [p.strip() for p in value]
+    else:
+        raise ValueError(f"{value!r} is not names or glob patterns separated by commas")
+    if not items or any(not p for p in items):
+        raise ValueError(f"'{_shown(value) if isinstance(value, str) else value}' has an "
+                         "empty name")
+    return tuple(items)
+
+
+patterns.metavar = "NAME,..."
+
+
+class DefaultName(str):
+    """A declared default that is a name (the standard view): equal to the name, but telling
+    a value left at its default from the same name given (``--onto`` refuses a given view)."""
+
+    __slots__ = ()
 
 
 # ---- the declarations ---------------------------------------------------------------------
@@ -357,7 +445,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("format", "--format", format_name, None, "Output format, overriding the "
            "extension (needed with '-o -').", "output", show_default=False),
     # the view model (§10.1-10.2)
-    Option("view", "--view", view_name, "isometric", "Standard view model of Script 10.2.1 "
+    Option("view", "--view", view_name, DefaultName("isometric"), "Standard view model of Script 10.2.1 "
            "(see 'render views').", "view"),
     Option("view_file", "--view-file", path, None, "TOML or JSON file with a view model "
            "(vrp, vpn, vuv, prp, window, front, back, projection) or eye/target/up/fov.",
@@ -418,11 +506,30 @@ OPTIONS: tuple[Option, ...] = (
            scope=COMMAND, short="-q", is_flag=True),
     Option("debug", "--debug", flag, False, "Show a traceback on errors.", "run",
            scope=COMMAND, is_flag=True),
+    # operations on the scene before the pipeline (§10.8, renderer/operations.py)
+    Option("up_axis", "--up-axis", up_axis, None, "The scene's up direction, turned onto +z "
+           "before viewing (a rotation); auto: +y for glTF, OBJ, PLY, OFF, +z for STL and "
+           "the built-in scenes (see 'render info').  [default: auto]", "scene",
+           show_default=False),
+    Option("explode", "--explode", explode_factors, None, "Exploded view (Script 10.8.6): "
+           "move every part by (s - 1) times its box centre, per axis; each factor >= 1.",
+           "scene"),
+    Option("explode_parts", "--explode-parts", choice(("nodes", "cells", "polygons")), None,
+           "What --explode moves: scene-graph nodes or OBJ groups, convex cells, or single "
+           "polygons (see 'render cells').  [default: nodes]", "scene", show_default=False),
+    Option("only", "--only", patterns, None, "Render only the parts or cells whose names "
+           "match these glob patterns (see 'render cells').", "scene"),
+    Option("exclude", "--exclude", patterns, None, "Leave out the parts or cells whose names "
+           "match these glob patterns.", "scene"),
+    Option("onto", "--onto", plane, None, "Orthogonal projection onto the plane "
+           "ax+by+cz+d=0 (§10.8.1): VPN = DOP = (a,b,c), fitted; instead of --view.", "view"),
+    Option("section", "--section", plane, None, "Section: keep the half-space "
+           "ax+by+cz+d <= 0 (world coordinates, z up), cut faces left open.", "scene"),
 )
 
 BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}
 VIEW_KEYS = tuple(o.name for o in OPTIONS if o.group in ("view", "camera")
-                  and o.name not in ("view_file", "clip"))
+                  and o.name not in ("view_file", "clip", "onto"))
 SEPTUPLE_KEYS = ("vrp", "vpn", "vuv", "prp", "window", "front", "back", "projection")
 CAMERA_KEYS = ("eye", "target", "up", "fov")
 
@@ -448,6 +555,7 @@ class _RenderOptions:
             object.__setattr__(self, "background", self.background[:3] + (0.0,))
         object.__setattr__(self, "transparent", self.background[3] < 1.0)
         _check_conflicts(self)
+        _up_axis_of_view_file(self)
         check_size(*self.size, self.ssaa)
         if self.view_model is None:
             object.__setattr__(self, "view_model", _resolve_view(self))
@@ -513,10 +621,35 @@ def _check_conflicts(o: RenderOptions) -> None:
     if o.eye is not None and (o.view_file or custom):
         raise OptionError("--eye cannot be combined with --view-file or "
                           "--vrp/--vpn/--vuv/--prp/--window/--front/--back")
+    _check_scene_operations(o, custom)
     exporter = o.exporter
     if o.transparent and not exporter.alpha:
         raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
                           "use PNG, WebP or TIFF, or drop --transparent")
+
+
+def _check_scene_operations(o: RenderOptions, custom: list) -> None:
+    """--onto makes its own view model; --explode-parts says what --explode moves."""
+    if o.onto is not None:
+        given = [f for f, on in (("--view", not isinstance(o.view, DefaultName)),
+                                 ("--view-file", bool(o.view_file)),
+                                 ("--eye", o.eye is not None)) if on]
+        given += ["--" + k for k in custom]
+        if given:
+            raise OptionError(f"--onto builds its own view model (§10.8.1); it cannot be "
+                              f"combined with {', '.join(given)}")
+    if o.explode_parts is not None and o.explode is None:
+        raise OptionError("--explode-parts says what --explode moves; give --explode too")
+
+
+def _up_axis_of_view_file(o: RenderOptions) -> None:
+    """A view file may name the scene's up axis (key up_axis); the option given wins."""
+    if o.view_file and o.up_axis is None:
+        from . import view as view_mod
+
+        value = view_mod.view_file_setting(o.view_file, "up_axis")
+        if value is not None:
+            object.__setattr__(o, "up_axis", BY_NAME["up_axis"].convert(value))
 
 
 def _resolve_view(o: RenderOptions) -> ViewModel:
@@ -524,6 +657,8 @@ def _resolve_view(o: RenderOptions) -> ViewModel:
     view file with the septuple's fields given one by one on top (§10.1)."""
     from . import view as view_mod
 
+    if o.onto is not None:
+        return view_mod.onto_plane(o.onto)
     if o.eye is not None:
         return view_mod.look_at(o.eye, o.target, o.up, o.fov, name="eye")
     if o.view_file:

@@ -31,7 +31,7 @@ import numpy as np
 
 from . import clip as clip_mod
 from . import cull as cull_mod
-from . import project, raster, shade, transform
+from . import operations, project, raster, shade, transform
 from .batch import FaceTable, Polys, from_scene
 from .errors import RenderError
 from .export import Need
@@ -114,7 +114,10 @@ class Stage:
 
 def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool = False) -> Work:
     """The set-up of one render: sizes checked, the view model resolved against the scene's
-    bounds, the shading, culling and clipping planes chosen, the lighting described."""
+    bounds, the shading, culling and clipping planes chosen, the lighting described. The
+    scene operations the options ask for (up axis, selection, explosion, section) are
+    applied first, here, so that every entry point and backend sees one derived scene."""
+    scene = operations.apply(scene, options)
     width, height = options.size
     ssaa = options.ssaa
     check_size(width, height, ssaa)
@@ -193,6 +196,9 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     run(work, stages(work, Need.RASTER))
     work.stats["pixels"] = work.width * work.height
     tri_face = work.polys.face[work.tri_poly]
+    if work.scene.source_face is not None:
+        # the faces of the scene the caller gave, not of the one the operations derived
+        tri_face = work.scene.source_face[tri_face]
     return Result(rgba=work.rgba, tri_id=work.frame.tri_id, tri_face=tri_face,
                   depth=work.frame.depth, stats=work.stats)
 
@@ -234,7 +240,7 @@ def produce(scene, options: RenderOptions):
         return fragments(scene, options)
     if need is Need.ORDERED:
         return ordered(scene, options)
-    return scene
+    return operations.apply(scene, options)
 
 
 def export(scene, options: RenderOptions) -> tuple[bytes, dict]:

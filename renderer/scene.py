@@ -104,6 +104,11 @@ class Scene:
     closed : True when every edge is shared by exactly two faces with opposite directions
         (closed and consistently oriented), which makes back-face culling safe.
     lights : tuple of Light, the scene's own lights.
+    up_axis : the direction the scene's coordinates take as up ('+y', '-z', ...), which
+        ``--up-axis auto`` turns onto +z before viewing; ``up_reason`` says why (the file
+        format's convention, or that a scene was already turned).
+    source_face : (F,) int64 face of the scene this one was derived from (by the scene
+        operations of ``renderer/operations.py``), or None for a scene as loaded.
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
         trees); a scene made by ``replace`` starts with an empty one.
     """
@@ -122,6 +127,9 @@ class Scene:
     closed: bool = False
     lights: tuple = ()
     notes: tuple = field(default=(), compare=False)
+    up_axis: str = "+z"
+    up_reason: str = "the scene's own coordinates"
+    source_face: np.ndarray | None = field(default=None, compare=False, repr=False)
     cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property

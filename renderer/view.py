@@ -239,6 +239,36 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0), fov_degrees: float = 40.0,
                      back=-d * 1e3, projection=PERSPECTIVE, kind="perspective (look-at)")
 
 
+#: below this sine of the angle between the plane's normal and +z, +z is taken as parallel
+#: to the normal and cannot be the view up vector (§10.8.1: VUV x VPN != 0); far above
+#: rounding, and the picture of so nearly horizontal a plane turns little either way
+ONTO_UP_PARALLEL = 1e-6
+
+
+def onto_plane(plane) -> ViewModel:
+    """§10.8.1: the orthogonal projection onto the plane a x + b y + c z + d = 0.
+
+    VPN = DOP = (a, b, c); VRP the point of the plane nearest the origin (the seed's VRP = 0
+    when d = 0); VUV +z, the up axis, as in the standard orthographic views, or (0, -1, 0)
+    (as ``orthoz``) when the plane is horizontal and +z would be parallel to VPN. The window
+    is the standard one, (-1, -1, 1, 1) about VRP: a fitted picture fills the image anyway.
+    ``onto_plane((1, 0, 0, 0))`` is ``orthox``'s septuple, ``(0, 0, 1, 0)`` ``orthoz``'s.
+    """
+    a, b, c, d = (float(x) for x in plane)
+    n = np.array([a, b, c])
+    length = float(np.linalg.norm(n))
+    if length == 0.0 or not math.isfinite(length):
+        raise RenderError("the plane's normal (a, b, c) must be a finite non-zero vector")
+    up = np.array([0.0, 0.0, 1.0])
+    if np.linalg.norm(np.cross(up, n / length)) < ONTO_UP_PARALLEL:
+        up = np.array([0.0, -1.0, 0.0])
+    vrp = -d * n / (length * length)
+    return ViewModel(name="onto", vrp=tuple(vrp + 0.0), vpn=(a, b, c), vuv=tuple(up),
+                     prp=(0.0, 0.0, 1.0), window=(-1.0, -1.0, 1.0, 1.0), front=1.0, back=-1.0,
+                     projection=PARALLEL,
+                     kind=f"orthogonal onto {a:g}x{b:+g}y{c:+g}z{d:+g}=0")
+
+
 def with_fields(base: ViewModel, name: str = "custom", **fields) -> ViewModel:
     """``base`` with some fields of the septuple replaced (the one place where options, view
     files and a view file's ``base`` override a view model field by field)."""
@@ -279,11 +309,34 @@ def view_from_mapping(data: dict, name: str = "custom") -> ViewModel:
     return ViewModel(name=name, kind="custom " + str(fields["projection"]), **fields)
 
 
+def view_file_setting(path, key: str):
+    """The value of ``key`` in a TOML or JSON view file (its [view] table or its top level),
+    or None; for the settings a view file may hold besides the view model (up_axis)."""
+    import pathlib
+
+    document = _read_view_document(pathlib.Path(path))
+    for table in (_view_table(document), document):
+        for k, v in table.items():
+            if isinstance(k, str) and k.lower().replace("-", "_") == key:
+                return v
+    return None
+
+
 def load_view_file(path) -> ViewModel:
     """Read a TOML or JSON view file."""
     import pathlib
 
     p = pathlib.Path(path)
+    data = _view_table(_read_view_document(p))
+    try:
+        return view_from_mapping(data, name=p.stem)
+    except (TypeError, ValueError, RenderError) as e:
+        # the message names the file, whatever part of the mapping is wrong
+        raise RenderError(f"{p}: {e}") from None
+
+
+def _read_view_document(p) -> dict:
+    """The whole table of a TOML or JSON view file."""
     try:
         raw = p.read_bytes()
     except OSError as e:
@@ -299,13 +352,14 @@ def load_view_file(path) -> ViewModel:
         raise RenderError(f"{p}: not a valid view file ({str(e).splitlines()[0]})") from None
     if not isinstance(data, dict):
         raise RenderError(f"{p}: a view file holds a table of view parameters")
+    return data
+
+
+def _view_table(data: dict) -> dict:
+    """The view model's table: a [view] table when there is one, else the top level."""
     if "view" in data and isinstance(data["view"], dict):
-        data = data["view"]
-    try:
-        return view_from_mapping(data, name=p.stem)
-    except (TypeError, ValueError, RenderError) as e:
-        # the message names the file, whatever part of the mapping is wrong
-        raise RenderError(f"{p}: {e}") from None
+        return data["view"]
+    return data
 
 
 @dataclass(frozen=True)

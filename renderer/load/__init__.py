@@ -14,6 +14,18 @@ MESH_FORMATS = {".gltf": "glTF 2.0", ".glb": "glTF 2.0 binary", ".ply": "PLY", "
                 ".off": "OFF"}
 KNOWN_FORMATS = {**OBJ_FORMATS, **MESH_FORMATS}
 
+#: the up axis each format's files usually take, and why (``--up-axis auto``, SPEC §2)
+UP_BY_FORMAT = {
+    ".gltf": ("+y", "glTF 2.0 declares +y up (its specification, 'Coordinate System')"),
+    ".glb": ("+y", "glTF 2.0 declares +y up (its specification, 'Coordinate System')"),
+    ".obj": ("+y", "OBJ files are usually written +y up (Blender's and most exporters' "
+                   "default)"),
+    ".ply": ("+y", "PLY files are usually written +y up (the Stanford scans, Blender)"),
+    ".off": ("+y", "OFF files are usually written +y up (as OBJ and PLY)"),
+    ".stl": ("+z", "STL comes from CAD and 3D printing, which take +z up"),
+}
+BUILTIN_UP = ("+z", "built-in scenes are modelled +z up (the seed's convention)")
+
 
 def load_scene(spec: str) -> "Scene":
     """The Scene a command line names: a file path, or else a built-in scene name.
@@ -44,7 +56,8 @@ def load_scene(spec: str) -> "Scene":
     from vrender.scenes import BUILTIN, build
 
     if spec.lower() in BUILTIN:
-        return build(spec)
+        up, reason = BUILTIN_UP
+        return build(spec).replace(up_axis=up, up_reason=reason)
     if path.suffix.lower() in KNOWN_FORMATS or len(path.parts) > 1:
         raise SceneError(spec, "no such file")
     raise SceneError(spec, "no such file or built-in scene (built-ins: "
@@ -62,13 +75,14 @@ def load_file(path) -> "Scene":
     try:
         if path.stat().st_size == 0:
             raise SceneError(path, "the file is empty")
+        up, reason = UP_BY_FORMAT[ext]
         if ext in OBJ_FORMATS:
             from .obj import load_obj
 
-            return load_obj(path)
+            return load_obj(path).replace(up_axis=up, up_reason=reason)
         from .mesh import load_mesh
 
-        return load_mesh(path)
+        return load_mesh(path).replace(up_axis=up, up_reason=reason)
     except SceneError:
         raise
     except MemoryError:

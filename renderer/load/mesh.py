@@ -91,7 +91,11 @@ def from_trimesh(obj, name: str = "trimesh") -> "Scene":
                                "trimesh.Scene")
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        return _to_scene(Path(name), obj, trimesh)
+        scene = _to_scene(Path(name), obj, trimesh)
+    # an object in memory has no file format to tell its convention: its coordinates are
+    # taken as they are (the same as an STL file of it); up_axis= turns them
+    return scene.replace(up_axis="+z", up_reason="a trimesh object has no file format to "
+                                                  "say; its coordinates are taken as they are")
 
 
 # ------------------------------------------------------------------------- glTF checks

@@ -1,0 +1,461 @@
+"""Operations on a scene before the pipeline (§10.8, SPEC §2 and §7).
+
+Each turns a Scene into a new Scene; ``apply`` runs the ones the options ask for, in this
+order, for every backend and output format alike (the pipeline calls it first):
+
+1. the up axis (``--up-axis``): the scene's up direction turned onto +z, the view models'
+   up, by a rotation (never a mirror: handedness and the winding of faces stay);
+2. selection (``--only``, ``--exclude``): parts or cells chosen by glob patterns of their
+   names (Script 10.8.4 extracts cells so that they can be handled one by one);
+3. the exploded view (``--explode``, Script 10.8.6): every part moved by t = S p - p, p the
+   centre of its containment box and S = diag(sx, sy, sz), so a part keeps its shape;
+4. the section (``--section a,b,c,d``): the half-space a x + b y + c z + d <= 0 kept,
+   polygons clipped by the homogeneous Sutherland-Hodgman clipper in world space (w = 1),
+   cut faces left open.
+
+What a *cell* is (Script 10.8.4, ``SplitCells``): the scene keeps the boundary polygons of
+its complexes, so the convex cells are found from them. Within a part, faces joined by
+shared vertices (coincident positions merged) make a connected piece; a piece that is closed,
+consistently oriented and convex along every edge (then, by Tietze's theorem, it bounds a
+convex solid) is one cell, a *body*, as ``extract_bodies`` gives the 3-cells of a solid
+complex (the three solids of ``jewel``, a box); any other piece is a surface, whose convex
+cells are its polygons, as ``extract_polygons`` gives the 2-cells (the wall and ground cells
+of ``house``, each triangle of a scanned mesh such as the bunny). A cell is named
+``<part>/<k>``, k counting the part's cells from 0 in face order.
+
+The derived scene is kept in the source scene's ``cache`` under the operations' parameters,
+so the views of a batch or an orbit with the same operations build it (and its BSP tree)
+once; its ``source_face`` maps its faces back to the source scene's.
+"""
+from __future__ import annotations
+
+import fnmatch
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import clip as clip_mod
+from .batch import from_scene
+from .errors import RenderError
+from .geometry import degenerate_faces, merge_coincident, unit_vectors
+from .jit import kernel
+from .scene import Light, Scene, is_closed_oriented, select_faces
+
+#: how far a vertex may stand in front of a neighbouring face's plane, relative to the size
+#: of its piece, and still count as convex there: coplanar faces (a quad split in two
+#: triangles) come out about 1e-16 off after rounding; real dents are far larger
+CONVEX_TOLERANCE = 1e-9
+
+# ---- the up axis ---------------------------------------------------------------------------
+
+#: for each up axis: the world axis (0, 1, 2) and sign that each new coordinate x', y', z'
+#: takes, a proper rotation carrying that axis onto +z (+y up -> +z up as Blender's glTF
+#: importer does it: (x, y, z) -> (x, -z, y), a quarter turn about x)
+UP_ROTATIONS = {
+    "+z": ((0, 1), (1, 1), (2, 1)),
+    "-z": ((0, 1), (1, -1), (2, -1)),   # half a turn about x
+    "+y": ((0, 1), (2, -1), (1, 1)),    # a quarter turn about x
+    "-y": ((0, 1), (2, 1), (1, -1)),    # a quarter turn the other way
+    "+x": ((2, -1), (1, 1), (0, 1)),    # a quarter turn about y
+    "-x": ((2, 1), (1, 1), (0, -1)),
+}
+
+
+def up_matrix(axis: str) -> np.ndarray:
+    """(3, 3) float64 rotation taking the direction ``axis`` ('+y', '-x', ...) onto +z."""
+    m = np.zeros((3, 3))
+    for row, (col, sign) in enumerate(UP_ROTATIONS[axis]):
+        m[row, col] = sign
+    return m
+
+
+def resolve_up(scene: Scene, asked: str | None) -> tuple[str, str]:
+    """The up axis a render assumes for ``scene`` and why: asked, or (auto) the scene's."""
+    if asked not in (None, "auto"):
+        return asked, "asked with --up-axis"
+    return scene.up_axis, scene.up_reason
+
+
+def _turned(points: np.ndarray, axis: str) -> np.ndarray:
+    """Points or directions (n, 3) turned: a permutation with signs, so exact."""
+    out = np.empty_like(points)
+    for row, (col, sign) in enumerate(UP_ROTATIONS[axis]):
+        out[:, row] = points[:, col] if sign > 0 else -points[:, col]
+    return out + 0.0  # no negative zeros
+
+
+def turn_up(scene: Scene, axis: str) -> Scene:
+    """The scene with its up direction ``axis`` turned onto +z (positions, normals, lights)."""
+    if axis == "+z":
+        return scene
+    normals = scene.vertex_normals
+    lights = tuple(_turned_light(light, axis) for light in scene.lights)
+    return scene.replace(
+        positions=_turned(scene.positions, axis),
+        vertex_normals=None if normals is None else _turned(normals, axis),
+        lights=lights, up_axis="+z",
+        up_reason=f"turned from {axis} up ({scene.up_reason})")
+
+
+def _turned_light(light: Light, axis: str) -> Light:
+    import dataclasses
+
+    location, direction = _turned(np.array([light.location, light.direction], float), axis)
+    return dataclasses.replace(light, location=tuple(location), direction=tuple(direction))
+
+
+# ---- cells (Script 10.8.4) -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Cells:
+    """The convex cells of a scene.
+
+    face_cell : (F,) int64 cell of each face, cells numbered in face order.
+    cell_part : (C,) int64 part of each cell.
+    cell_body : (C,) bool, True for a body (a closed convex piece), False for one polygon.
+    cell_faces : (C,) int64 faces in each cell.
+    names : tuple of C str, ``<part>/<k>``.
+    """
+
+    face_cell: np.ndarray
+    cell_part: np.ndarray
+    cell_body: np.ndarray
+    cell_faces: np.ndarray
+    names: tuple
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.cell_part)
+
+
+@kernel
+def _find(parent, i):
+    root = i
+    while parent[root] != root:
+        root = parent[root]
+    while parent[i] != root:  # path compression
+        nxt = parent[i]
+        parent[i] = root
+        i = nxt
+    return root
+
+
+@kernel
+def _pieces(start, node, n_nodes, out):
+    """Connected pieces of faces: faces sharing a node (a part's merged vertex) are joined.
+    Writes each face's piece, numbered from 0 in order of first face; returns the count."""
+    parent = np.arange(n_nodes)
+    for f in range(len(start) - 1):
+        a = _find(parent, node[start[f]])
+        for k in range(start[f] + 1, start[f + 1]):
+            b = _find(parent, node[k])
+            if a != b:
+                parent[b] = a
+    label = np.full(n_nodes, -1, np.int64)
+    count = 0
+    for f in range(len(start) - 1):
+        r = _find(parent, node[start[f]])
+        if label[r] < 0:
+            label[r] = count
+            count += 1
+        out[f] = label[r]
+    return count
+
+
+@kernel
+def _concave_pieces(start, vert, positions, normal, pairs, piece, tol, out):
+    """out[p] = True where some face g next to a face f (pairs (f, g) sharing an edge) has a
+    vertex more than tol[p] in front of f's plane: piece p is not convex along that edge."""
+    for i in range(len(pairs)):
+        f, g = pairs[i, 0], pairs[i, 1]
+        p = piece[f]
+        if out[p]:
+            continue
+        s = start[f]
+        n = start[f + 1] - s
+        cx = cy = cz = 0.0
+        for k in range(s, s + n):
+            cx += positions[vert[k], 0]
+            cy += positions[vert[k], 1]
+            cz += positions[vert[k], 2]
+        cx /= n
+        cy /= n
+        cz /= n
+        for k in range(start[g], start[g + 1]):
+            v = vert[k]
+            d = (normal[f, 0] * (positions[v, 0] - cx) + normal[f, 1] * (positions[v, 1] - cy)
+                 + normal[f, 2] * (positions[v, 2] - cz))
+            if d > tol[p]:
+                out[p] = True
+                break
+
+
+def cells(scene: Scene) -> Cells:
+    """The scene's convex cells (see the module's docstring), kept with the scene."""
+    if "cells" in scene.cache:
+        return scene.cache["cells"]
+    F = scene.n_faces
+    start, vert = scene.poly_start, scene.poly_vert
+    sizes = np.diff(start)
+    part_of_face = np.repeat(np.arange(len(scene.part_start) - 1), np.diff(scene.part_start))
+    face_of_corner = np.repeat(np.arange(F), sizes)
+    # a node is a merged vertex within one part: parts are never joined into one piece
+    merged = merge_coincident(scene.positions)
+    key = part_of_face[face_of_corner] * (int(merged.max()) + 1) + merged[vert]
+    _, node = np.unique(key, return_inverse=True)
+    node = node.reshape(-1).astype(np.int64)
+    piece = np.empty(F, np.int64)
+    n_pieces = _pieces(start, node, int(node.max()) + 1, piece)
+    body = _closed_convex_pieces(scene, node, piece, n_pieces, face_of_corner)
+    # cells in face order: one per body piece, one per face of any other piece
+    first_face_of_piece = np.full(n_pieces, F, np.int64)
+    np.minimum.at(first_face_of_piece, piece, np.arange(F))
+    opens_cell = ~body[piece] | (first_face_of_piece[piece] == np.arange(F))
+    face_cell = np.cumsum(opens_cell) - 1
+    cell_first = np.flatnonzero(opens_cell)
+    cell_part = part_of_face[cell_first]
+    cell_body = body[piece[cell_first]]
+    cell_faces = np.bincount(face_cell, minlength=len(cell_first)).astype(np.int64)
+    # k counts the cells of each part from 0
+    part_first_cell = np.searchsorted(cell_part, np.arange(len(scene.part_names)))
+    k = np.arange(len(cell_first)) - part_first_cell[cell_part]
+    names = tuple(f"{scene.part_names[p]}/{i}" for p, i in zip(cell_part.tolist(), k.tolist()))
+    result = Cells(face_cell=face_cell.astype(np.int64), cell_part=cell_part,
+                   cell_body=cell_body, cell_faces=cell_faces, names=names)
+    scene.cache["cells"] = result
+    return result
+
+
+def _closed_convex_pieces(scene, node, piece, n_pieces, face_of_corner) -> np.ndarray:
+    """(n_pieces,) bool: closed, every edge used once each way, and convex along every edge."""
+    start, vert = scene.poly_start, scene.poly_vert
+    nxt = np.arange(1, len(vert) + 1)
+    nxt[start[1:] - 1] = start[:-1]
+    a, b = node, node[nxt]
+    n = int(node.max()) + 1
+    forward = a * n + b
+    order = np.argsort(forward, kind="stable")
+    sorted_fw = forward[order]
+    # an edge used twice the same way, or a loop edge, spoils its piece
+    bad_corner = np.zeros(len(vert), bool)
+    dup = np.flatnonzero(sorted_fw[1:] == sorted_fw[:-1])
+    bad_corner[order[dup]] = bad_corner[order[dup + 1]] = True
+    bad_corner |= a == b
+    # the reverse of every edge must be there (then the piece is closed and oriented)
+    where = np.searchsorted(sorted_fw, b * n + a)
+    where = np.minimum(where, len(sorted_fw) - 1)
+    has_reverse = sorted_fw[where] == b * n + a
+    bad_corner |= ~has_reverse
+    spoiled = np.zeros(n_pieces, bool)
+    spoiled[piece[face_of_corner[bad_corner]]] = True
+    # convex along every edge: the face across it lies behind this face's plane
+    pairs = np.column_stack([face_of_corner, face_of_corner[order[where]]])[has_reverse]
+    pairs = pairs[~spoiled[piece[pairs[:, 0]]]].astype(np.int64)
+    lo = np.full((n_pieces, 3), np.inf)
+    hi = np.full((n_pieces, 3), -np.inf)
+    corner_piece = piece[face_of_corner]
+    np.minimum.at(lo, corner_piece, scene.positions[vert])
+    np.maximum.at(hi, corner_piece, scene.positions[vert])
+    tol = CONVEX_TOLERANCE * np.linalg.norm(hi - lo, axis=1)
+    concave = spoiled.copy()
+    _concave_pieces(start, vert, scene.positions, scene.unit_normals(), pairs, piece, tol,
+                    concave)
+    return ~concave
+
+
+def select(scene: Scene, only: tuple | None, exclude: tuple | None) -> Scene:
+    """The faces of the parts or cells whose names match ``only`` (all when None), less
+    those matching ``exclude``; a pattern that matches nothing is an error, not a no-op."""
+    if not only and not exclude:
+        return scene
+    c = cells(scene)
+
+    def chosen(pats, flag):
+        hit = np.zeros(c.n_cells, bool)
+        for pat in pats:
+            # a pattern with a '/' names cells (<part>/<k>), any other one parts
+            names = c.names if "/" in pat else scene.part_names
+            match = re.compile(fnmatch.translate(pat)).match
+            matched = np.array([match(n) is not None for n in names], bool)
+            if "/" not in pat:
+                matched = matched[c.cell_part] if len(matched) else matched
+            if not matched.any():
+                shown = ", ".join(scene.part_names[:8]) + (
+                    ", ..." if len(scene.part_names) > 8 else "")
+                raise RenderError(f"{flag} '{pat}' matches no part or cell of {scene.name} "
+                                  f"(parts: {shown}; see 'render cells')")
+            hit |= matched
+        return hit
+
+    keep_cell = chosen(only, "--only") if only else np.ones(c.n_cells, bool)
+    if exclude:
+        keep_cell &= ~chosen(exclude, "--exclude")
+    keep = keep_cell[c.face_cell]
+    if not keep.any():
+        raise RenderError(f"--only/--exclude leave nothing of {scene.name} to render")
+    if keep.all():
+        return scene
+    return _faces(scene, keep)
+
+
+def _faces(scene: Scene, keep: np.ndarray) -> Scene:
+    """The scene of the faces where ``keep`` is True (vertices shared, parts left empty
+    dropped), with ``source_face`` into ``scene``."""
+    start, vert, idx = select_faces(scene.poly_start, scene.poly_vert, keep)
+    part_of_face = np.repeat(np.arange(len(scene.part_start) - 1), np.diff(scene.part_start))
+    return _with_faces(scene, start, vert, idx, part_of_face[idx], scene.positions,
+                       closed=None)
+
+
+def _with_faces(scene, start, vert, idx, face_part, positions, closed, **fields) -> Scene:
+    counts = np.bincount(face_part, minlength=len(scene.part_names))
+    present = counts > 0
+    part_start = np.concatenate([[0], np.cumsum(counts[present])]).astype(np.int64)
+    names = tuple(n for n, p in zip(scene.part_names, present) if p)
+    source = idx if scene.source_face is None else scene.source_face[idx]
+    if closed is None:
+        closed = bool(scene.closed) and is_closed_oriented(start, vert, positions)
+    return scene.replace(positions=positions, poly_start=start, poly_vert=vert,
+                         face_material=scene.face_material[idx], part_start=part_start,
+                         part_names=names, source_face=np.asarray(source, np.int64),
+                         closed=closed, **fields)
+
+
+# ---- exploded views (Script 10.8.6) --------------------------------------------------------
+
+def groups(scene: Scene, what: str) -> np.ndarray:
+    """(F,) int64 group of each face for ``--explode-parts``: nodes, cells or polygons."""
+    if what == "nodes":
+        return np.repeat(np.arange(len(scene.part_start) - 1), np.diff(scene.part_start))
+    if what == "cells":
+        return cells(scene).face_cell
+    if what == "polygons":
+        return np.arange(scene.n_faces, dtype=np.int64)
+    raise ValueError(what)
+
+
+def box_centres(scene: Scene, group: np.ndarray) -> np.ndarray:
+    """(G, 3) centre of the containment box of each group's vertices (Script 10.8.6's
+    ``MED:<1,2,3>``)."""
+    n_groups = int(group.max()) + 1
+    corner_group = np.repeat(group, scene.face_sizes)
+    pts = scene.positions[scene.poly_vert]
+    lo = np.full((n_groups, 3), np.inf)
+    hi = np.full((n_groups, 3), -np.inf)
+    np.minimum.at(lo, corner_group, pts)
+    np.maximum.at(hi, corner_group, pts)
+    return (lo + hi) / 2.0
+
+
+def explode(scene: Scene, factors: tuple, what: str = "nodes") -> Scene:
+    """Script 10.8.6: each group (part) moved by t = S p - p, p its box centre; a vertex
+    shared by two groups becomes one vertex in each, so every part keeps its shape."""
+    s = np.asarray(factors, float)
+    if np.all(s == 1.0):
+        return scene
+    group = groups(scene, what)
+    t = box_centres(scene, group) * s - box_centres(scene, group)
+    corner_group = np.repeat(group, scene.face_sizes)
+    V = scene.n_vertices
+    pairs, new_vert = np.unique(corner_group * V + scene.poly_vert, return_inverse=True)
+    old_vertex, pair_group = pairs % V, pairs // V
+    positions = scene.positions[old_vertex] + t[pair_group]
+
+    def per_vertex(a):
+        return None if a is None else a[old_vertex]
+
+    start = scene.poly_start
+    vert = new_vert.reshape(-1).astype(np.int64)
+    return scene.replace(positions=positions, poly_vert=vert,
+                         vertex_colors=per_vertex(scene.vertex_colors),
+                         vertex_normals=per_vertex(scene.vertex_normals),
+                         uv=per_vertex(scene.uv),
+                         closed=bool(scene.closed) and is_closed_oriented(start, vert,
+                                                                          positions),
+                         source_face=scene.source_face)
+
+
+# ---- sections ------------------------------------------------------------------------------
+
+def section(scene: Scene, plane) -> Scene:
+    """The part of the scene where a x + b y + c z + d <= 0, by the homogeneous clipper on the
+    world batch (w = 1): every per-vertex attribute interpolated at the cut, cut faces open."""
+    a, b, c, d = (float(x) for x in plane)
+    columns, widths = [], []
+    for arr in (scene.vertex_colors, scene.vertex_normals, scene.uv):
+        if arr is not None:
+            columns.append(np.asarray(arr, np.float64))
+        widths.append(0 if arr is None else arr.shape[1])
+    attr = np.hstack(columns) if columns else np.zeros((scene.n_vertices, 0))
+    world = from_scene(scene, attr)
+    clipped, stats = clip_mod.clip_to_plane(world, (-a, -b, -c, -d))
+    if clipped.n_faces == 0:
+        raise RenderError(f"the section {a:g}x{b:+g}y{c:+g}z{d:+g} <= 0 leaves nothing of "
+                          f"{scene.name} (it lies wholly on the removed side)")
+    if stats["clipped"] == 0 and stats["outside"] == 0:
+        return scene
+    positions = np.ascontiguousarray(clipped.xyzw[:, :3])
+    fields, col = {}, 0
+    for key, width in zip(("vertex_colors", "vertex_normals", "uv"), widths):
+        if width:
+            values = clipped.attr[:, col:col + width]
+            if key == "vertex_normals":
+                values = unit_vectors(values)
+            elif key == "vertex_colors":
+                values = values.astype(np.float32)
+            fields[key] = np.ascontiguousarray(values)
+            col += width
+    start, vert, face = clipped.start, clipped.vert, clipped.face
+    # a polygon that only touches the plane is clipped to a point or a segment: no face
+    flat = degenerate_faces(positions, start, vert)
+    if flat.any():
+        start, vert, kept = select_faces(start, vert, ~flat)
+        face = face[kept]
+    part_of_face = np.repeat(np.arange(len(scene.part_start) - 1), np.diff(scene.part_start))
+    return _with_faces(scene, start, vert, face, part_of_face[face], positions,
+                       closed=False, **fields)
+
+
+# ---- all of them ---------------------------------------------------------------------------
+
+def asked(options) -> tuple:
+    """The operations' options as given (the up axis unresolved): a derived scene's mark."""
+    return (options.up_axis, options.only, options.exclude, options.explode,
+            options.explode_parts or "nodes", options.section)
+
+
+def operations_key(scene: Scene, options) -> tuple | None:
+    """The parameters of the operations the options ask of ``scene`` (its up axis
+    resolved), or None when they ask none."""
+    up, _ = resolve_up(scene, options.up_axis)
+    key = (up,) + asked(options)[1:]
+    if up == "+z" and not any(key[1:4]) and key[5] is None:
+        return None
+    return key
+
+
+def apply(scene: Scene, options) -> Scene:
+    """The scene the options' operations make of ``scene`` (``scene`` itself when they ask
+    none), built once per scene and parameters and kept in ``scene.cache``."""
+    if scene.cache.get("operations") == asked(options):
+        # made by these very operations: applying them again would turn or move it twice
+        return scene
+    key = operations_key(scene, options)
+    if key is None:
+        return scene
+    cached = scene.cache.get(("operations", key))
+    if cached is not None:
+        return cached
+    up, only, exclude, factors, parts, plane = key
+    derived = turn_up(scene, up)
+    derived = select(derived, only, exclude)
+    if factors is not None:
+        derived = explode(derived, factors, parts)
+    if plane is not None:
+        derived = section(derived, plane)
+    if derived is scene:
+        return scene
+    derived.cache["operations"] = asked(options)
+    scene.cache[("operations", key)] = derived
+    return derived
