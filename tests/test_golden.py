@@ -32,6 +32,8 @@ MANIFEST = tomllib.loads((GOLDEN / "manifest.toml").read_text())
 DEFAULTS = MANIFEST.get("defaults", {})
 ENTRIES = [{**DEFAULTS, **e} for e in MANIFEST["golden"]]
 SCENE_CACHE: dict = {}
+#: manifest keys of the scene operations (renderer/operations.py), passed on as options
+SCENE_OPERATIONS = ("up_axis", "explode", "explode_parts", "only", "exclude", "section")
 
 
 def scene_path(spec: str) -> str:
@@ -47,7 +49,8 @@ def render_entry(e) -> np.ndarray:
         SCENE_CACHE[spec] = load_scene(spec)
     w, h = (int(v) for v in e["size"].split("x"))
     opts = RenderOptions(view=e["view"], size=(w, h), hsr=e["hsr"],
-                         cull=e.get("cull"), shading=e.get("shading", "auto"))
+                         cull=e.get("cull"), shading=e.get("shading", "auto"),
+                         **{k: e[k] for k in SCENE_OPERATIONS if k in e})
     return render(SCENE_CACHE[spec], opts).rgba
 
 

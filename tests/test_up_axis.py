@@ -1,0 +1,169 @@
+"""The up axis (SPEC §2): a scene's up direction is turned onto +z, the view models' up, by a
+rotation; auto takes the convention of the file's format; ``render info`` says which."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+import vrender
+from vrender.cli.main import main
+from vrender.renderer import operations
+from vrender.renderer.load import load_scene
+from vrender.renderer.options import RenderOptions
+from vrender.renderer.pipeline import render
+from vrender.renderer.scene import Light
+
+from scenes_for_tests import cube_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+UNIT = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0),
+        "+z": (0, 0, 1), "-z": (0, 0, -1)}
+
+
+def run(capfdbinary, *args):
+    code = main([str(a) for a in args])
+    out, err = capfdbinary.readouterr()
+    return code, out.decode(errors="replace"), err.decode(errors="replace")
+
+
+@pytest.mark.parametrize("axis", AXES)
+def test_each_up_axis_is_turned_onto_plus_z_by_a_rotation_never_a_mirror(axis):
+    m = operations.up_matrix(axis)
+    np.testing.assert_array_equal(m @ m.T, np.eye(3))
+    assert np.linalg.det(m) == pytest.approx(1.0)  # a mirror would have -1
+    np.testing.assert_array_equal(m @ np.array(UNIT[axis], float), [0, 0, 1])
+
+
+@pytest.mark.parametrize("axis", AXES)
+def test_turning_moves_points_normals_and_lights_and_keeps_the_winding(axis):
+    scene = cube_scene((0.5, 1.0, 2.0), (1.5, 3.0, 5.0))
+    lamp = Light(kind="point", location=(1.0, 2.0, 3.0), direction=(0.0, 1.0, 0.0))
+    scene = scene.replace(lights=(lamp,),
+                          vertex_normals=scene.positions / np.linalg.norm(scene.positions,
+                                                                          axis=1)[:, None])
+    turned = operations.turn_up(scene, axis)
+    m = operations.up_matrix(axis)
+    np.testing.assert_array_equal(turned.positions, scene.positions @ m.T)
+    np.testing.assert_array_equal(turned.vertex_normals, scene.vertex_normals @ m.T)
+    np.testing.assert_array_equal(turned.lights[0].location, m @ lamp.location)
+    np.testing.assert_array_equal(turned.lights[0].direction, m @ lamp.direction)
+    # the faces keep their vertex order, and their outward normals turn with them
+    np.testing.assert_array_equal(turned.poly_vert, scene.poly_vert)
+    np.testing.assert_allclose(turned.unit_normals(), scene.unit_normals() @ m.T, atol=1e-12)
+    assert turned.closed == scene.closed
+
+
+def _box_file(tmp_path, ext):
+    path = tmp_path / f"box{ext}"
+    trimesh.creation.box().export(path)
+    return path
+
+
+@pytest.mark.parametrize("ext, up", [(".glb", "+y"), (".gltf", "+y"), (".obj", "+y"),
+                                     (".ply", "+y"), (".off", "+y"), (".stl", "+z")])
+def test_auto_takes_the_up_axis_of_the_files_format(tmp_path, ext, up):
+    scene = load_scene(str(_box_file(tmp_path, ext)))
+    assert scene.up_axis == up and scene.up_reason
+    assert operations.resolve_up(scene, None) == (up, scene.up_reason)
+    assert operations.resolve_up(scene, "auto")[0] == up
+    assert operations.resolve_up(scene, "-x") == ("-x", "asked with --up-axis")
+
+
+def test_built_in_scenes_and_trimesh_objects_are_plus_z_up():
+    assert load_scene("house").up_axis == "+z"
+    assert "built-in" in load_scene("house").up_reason
+    box = vrender.load(trimesh.creation.box())
+    assert box.up_axis == "+z" and "trimesh" in box.up_reason
+
+
+def _height_on_screen_correlation(scene, picture, file_axis):
+    """Correlation between a pixel's height on screen and the file coordinate ``file_axis``
+    of the face it shows (its centroid), over the drawn pixels."""
+    fid = picture.face_id
+    rows, cols = np.nonzero(fid >= 0)
+    face = fid[rows, cols]
+    sizes = np.diff(scene.poly_start)
+    corner_face = np.repeat(np.arange(scene.n_faces), sizes)
+    centroid = np.bincount(corner_face, scene.positions[scene.poly_vert, file_axis]) / sizes
+    return np.corrcoef(-rows, centroid[face])[0, 1]
+
+
+@pytest.mark.parametrize("model, view", [("khronos-duck/Duck.glb", "trimetric"),
+                                         ("khronos-duck/Duck.glb", "orthox"),
+                                         ("stanford-bunny/stanford-bunny.obj", "trimetric"),
+                                         ("stanford-bunny/stanford-bunny.obj", "orthoy")])
+def test_y_up_models_stand_upright_on_screen(models, model, view):
+    """What the file calls up (+y) is up in the picture: the higher a face is in the file,
+    the higher it is drawn; taken as +z up (as before), it is not."""
+    scene = vrender.load(models / model)
+    upright = vrender.render(scene, view=view, size="160x120")
+    assert _height_on_screen_correlation(scene, upright, 1) > 0.8
+    lying = vrender.render(scene, view=view, size="160x120", up_axis="+z")
+    assert _height_on_screen_correlation(scene, lying, 1) < 0.5
+
+
+ZUP_GOLDENS = [("bunny/trimetric-zbuffer-zup.png", "stanford-bunny/stanford-bunny.obj",
+                "trimetric"),
+               ("box-vertex-colors/isometric-zbuffer-zup.png",
+                "khronos-box-vertex-colors/BoxVertexColors.glb", "isometric")]
+
+
+@pytest.mark.parametrize("golden, model, view", ZUP_GOLDENS)
+def test_up_axis_plus_z_restores_the_pictures_of_before_byte_for_byte(
+        capfdbinary, tmp_path, models, golden, model, view):
+    """The goldens kept from before the up axis existed, through the command."""
+    out = tmp_path / "out.png"
+    code, _, err = run(capfdbinary, models / model, "--view", view, "--size", "320x240",
+                       "--up-axis", "+z", "-o", out)
+    assert code == 0, err
+    assert out.read_bytes() == (ROOT / "golden" / golden).read_bytes()
+
+
+def test_plus_z_up_leaves_the_scene_itself():
+    scene = load_scene("house")
+    assert operations.apply(scene, RenderOptions(up_axis="+z")) is scene
+    assert operations.apply(scene, RenderOptions()) is scene
+
+
+def test_render_info_says_which_up_axis_it_assumed_and_why(capfdbinary, models):
+    code, out, _ = run(capfdbinary, "info", models / "khronos-duck/Duck.glb")
+    assert code == 0
+    line = next(ln for ln in out.splitlines() if ln.startswith("up axis"))
+    assert "+y" in line and "glTF" in line and "turned onto +z" in line
+    code, out, _ = run(capfdbinary, "info", "house")
+    assert "+z: built-in scenes" in out and "taken as it is" in out
+    code, out, _ = run(capfdbinary, "info", "house", "--up-axis", "-x", "--json")
+    assert json.loads(out)["up"] == {"axis": "-x", "reason": "asked with --up-axis"}
+
+
+def test_a_view_file_may_set_the_up_axis_and_the_option_wins(tmp_path):
+    view = tmp_path / "side.toml"
+    view.write_text('up_axis = "-y"\n[view]\nbase = "orthox"\n')
+    assert RenderOptions(view_file=str(view)).up_axis == "-y"
+    assert RenderOptions(view_file=str(view), up_axis="+x").up_axis == "+x"
+    (tmp_path / "v.json").write_text('{"vpn": [1, 1, 1], "prp": [0, 0, 1], "up-axis": "y"}')
+    assert RenderOptions(view_file=str(tmp_path / "v.json")).up_axis == "+y"
+
+
+def test_a_turned_scene_is_turned_once(models):
+    """The pipeline applies the operations; a scene they made is not turned again."""
+    scene = vrender.load(models / "khronos-duck/Duck.glb")
+    opts = RenderOptions(size=(80, 60))
+    derived = operations.apply(scene, opts)
+    assert derived is not scene and derived.up_axis == "+z"
+    assert operations.apply(derived, opts) is derived
+    assert operations.apply(scene, opts) is derived  # kept in the source scene's cache
+    a, b = render(scene, opts).rgba, render(derived, opts).rgba
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("bad, message", [
+    ("w", "'w' is not one of auto, +x, -x, +y, -y, +z, -z"),
+    ("+yz", "'+yz' is not one of")])
+def test_a_bad_up_axis_is_a_one_line_usage_error(capfdbinary, tmp_path, bad, message):
+    code, _, err = run(capfdbinary, "house", "--up-axis", bad, "-o", tmp_path / "x.png")
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()
