@@ -91,11 +91,30 @@ def views(as_json):
 @click.argument("scene", metavar="SCENE")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @click.option("--debug", is_flag=True, help="Show a traceback on errors.")
-def info(scene, as_json, debug):
-    """Counts, bounds, materials and watertightness of SCENE."""
+@click.option("--up-axis", "up_axis", metavar="[auto|+x|-x|+y|-y|+z|-z]", default=None,
+              help="The up axis to report, as a render would take it.  [default: auto]")
+def info(scene, as_json, debug, up_axis):
+    """Counts, bounds, materials, watertightness and the up axis of SCENE."""
     from .render import show_info
 
-    show_info(scene, as_json, debug)
+    show_info(scene, as_json, debug, up_axis)
+
+
+@cli.command()
+@click.argument("scene", metavar="SCENE")
+@click.option("--only", default=None, metavar="NAME,...",
+              help="List only the parts or cells matching these glob patterns.")
+@click.option("--exclude", default=None, metavar="NAME,...",
+              help="Leave out the parts or cells matching these glob patterns.")
+@click.option("--all", "every_cell", is_flag=True, help="List every cell, not only the parts.")
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@click.option("--debug", is_flag=True, help="Show a traceback on errors.")
+def cells(scene, only, exclude, every_cell, as_json, debug):
+    """The parts and convex cells of SCENE (Script 10.8.4), the names --only, --exclude and
+    --explode-parts cells use."""
+    from .render import show_cells
+
+    show_cells(scene, only, exclude, every_cell, as_json)
 
 
 def _terminate(signum, frame):

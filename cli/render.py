@@ -115,14 +115,30 @@ def list_views(as_json: bool):
         click.echo("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
 
 
-def show_info(scene: str, as_json: bool, debug: bool):
+def show_info(scene: str, as_json: bool, debug: bool, up_axis: str | None = None):
     _warn_to_stderr(False)
     from vrender.renderer.info import format_info, scene_info
     from vrender.renderer.load import load_scene
+    from vrender.renderer.options import BY_NAME
 
-    info = scene_info(load_scene(scene))
+    asked = BY_NAME["up_axis"].convert(up_axis)
+    info = scene_info(load_scene(scene), up_axis=asked)
     if as_json:
         click.echo(json.dumps(info, indent=2, default=str))
     else:
         click.echo(format_info(info))
 
+
+
+def show_cells(scene: str, only, exclude, every_cell: bool, as_json: bool):
+    _warn_to_stderr(False)
+    from vrender.renderer.info import cells_info, format_cells
+    from vrender.renderer.load import load_scene
+    from vrender.renderer.options import BY_NAME
+
+    info = cells_info(load_scene(scene), BY_NAME["only"].convert(only),
+                      BY_NAME["exclude"].convert(exclude))
+    if as_json:
+        click.echo(json.dumps(info, indent=2))
+    else:
+        click.echo(format_cells(info, every_cell))

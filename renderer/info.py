@@ -31,15 +31,19 @@ def edge_topology(scene) -> dict:
             "non_manifold": int(np.sum(count > 2)), "misoriented": int(np.sum(misoriented))}
 
 
-def scene_info(scene) -> dict:
+def scene_info(scene, up_axis: str | None = None) -> dict:
     """A plain dict (JSON-serialisable) describing a Scene.
 
     Keys: name, vertices, faces, triangles, polygons ({vertex count: faces}), parts
     ([{name, faces}]), bounds ({min, max, size} lists of 3 floats), materials ([{name,
     diffuse, transparency, texture: [w, h] or None}]), vertex_colors, vertex_normals, uv
     (bools), closed (closed and consistently oriented, so back faces may be culled),
-    topology (see :func:`edge_topology`), lights (count) and notes (list of str).
+    topology (see :func:`edge_topology`), lights (count), notes (list of str) and up
+    ({axis, reason}: the up axis a render with ``--up-axis up_axis`` assumes, and why).
     """
+    from .operations import resolve_up
+
+    axis, reason = resolve_up(scene, up_axis)
     sizes = scene.face_sizes
     counts = np.bincount(sizes)
     polygons = {int(k): int(c) for k, c in enumerate(counts) if c}
@@ -76,6 +80,7 @@ def scene_info(scene) -> dict:
         "topology": edge_topology(scene),
         "lights": len(scene.lights),
         "notes": list(scene.notes),
+        "up": {"axis": axis, "reason": reason},
     }
 
 
@@ -103,6 +108,9 @@ def format_info(info: dict) -> str:
            f" ({topo['boundary']:,} boundary, {topo['non_manifold']:,} non-manifold, "
            f"{topo['misoriented']:,} misoriented edges)"),
     ]
+    up = info["up"]
+    turned = "taken as it is" if up["axis"] == "+z" else "turned onto +z for viewing"
+    lines.append(f"up axis    {up['axis']}: {up['reason']}; {turned}")
     if info.get("lights"):
         lines.append(f"lights     {info['lights']}")
     lines.append(f"parts      {len(info['parts'])}")
@@ -128,3 +136,49 @@ def format_info(info: dict) -> str:
 
 def _polygon_word(k: int) -> str:
     return {3: "triangles", 4: "quads"}.get(k, f"{k}-gons")
+
+
+def cells_info(scene, only=None, exclude=None) -> dict:
+    """What ``render cells`` lists: the parts, and the convex cells of each (Script 10.8.4),
+    as a plain dict: name, faces, cells, bodies, polygons (counts), and parts ([{name, faces,
+    cells: [{name, kind 'body' or 'polygon', faces}]}]); of the faces ``--only`` and
+    ``--exclude`` keep when they are given."""
+    from .operations import cells, select
+
+    if only or exclude:
+        scene = select(scene, only, exclude)
+    c = cells(scene)
+    kinds = np.where(c.cell_body, "body", "polygon")
+    parts = []
+    for p, name in enumerate(scene.part_names):
+        lo, hi = np.searchsorted(c.cell_part, [p, p + 1])
+        parts.append({"name": name, "faces": int(scene.part_start[p + 1] - scene.part_start[p]),
+                      "cells": [{"name": c.names[k], "kind": str(kinds[k]),
+                                 "faces": int(c.cell_faces[k])} for k in range(lo, hi)]})
+    bodies = int(c.cell_body.sum())
+    return {"name": scene.name, "faces": int(scene.n_faces), "cells": int(c.n_cells),
+            "bodies": bodies, "polygons": int(c.n_cells) - bodies, "parts": parts}
+
+
+def format_cells(info: dict, every_cell: bool = False) -> str:
+    """Readable text of :func:`cells_info`: a line per part (its cells by kind, their name
+    range), and with ``every_cell`` a line per cell."""
+    lines = [f"scene {info['name']}: {_count(len(info['parts']), 'part')}, "
+             f"{_count(info['cells'], 'convex cell')} ({_count(info['bodies'], 'body')}, "
+             f"{_count(info['polygons'], 'polygon')}), {_count(info['faces'], 'face')}"]
+    for part in info["parts"]:
+        cells = part["cells"]
+        bodies = sum(1 for c in cells if c["kind"] == "body")
+        span = cells[0]["name"] if len(cells) == 1 else f"{cells[0]['name']} .. {cells[-1]['name']}"
+        lines.append(f"  {part['name']}: {_count(part['faces'], 'face')}, "
+                     f"{_count(len(cells), 'cell')} ({_count(bodies, 'body')}, "
+                     f"{_count(len(cells) - bodies, 'polygon')}): {span}")
+        if every_cell:
+            for c in cells:
+                lines.append(f"    {c['name']}  {c['kind']}, {_count(c['faces'], 'face')}")
+    return "\n".join(lines)
+
+
+def _count(n: int, word: str) -> str:
+    plural = word[:-1] + "ies" if word.endswith("y") else word + "s"
+    return f"{n:,} {word if n == 1 else plural}"
