@@ -149,11 +149,12 @@ def cells_info(scene, only=None, exclude=None) -> dict:
         scene = select(scene, only, exclude)
     c = cells(scene)
     kinds = np.where(c.cell_body, "body", "polygon")
+    names = c.names
     parts = []
     for p, name in enumerate(scene.part_names):
         lo, hi = np.searchsorted(c.cell_part, [p, p + 1])
         parts.append({"name": name, "faces": int(scene.part_start[p + 1] - scene.part_start[p]),
-                      "cells": [{"name": c.names[k], "kind": str(kinds[k]),
+                      "cells": [{"name": names[k], "kind": str(kinds[k]),
                                  "faces": int(c.cell_faces[k])} for k in range(lo, hi)]})
     bodies = int(c.cell_body.sum())
     return {"name": scene.name, "faces": int(scene.n_faces), "cells": int(c.n_cells),

@@ -115,18 +115,26 @@ class Cells:
     cell_part : (C,) int64 part of each cell.
     cell_body : (C,) bool, True for a body (a closed convex piece), False for one polygon.
     cell_faces : (C,) int64 faces in each cell.
-    names : tuple of C str, ``<part>/<k>``.
+    cell_index : (C,) int64 number of each cell among its part's, from 0.
+    part_names : the scene's part names; ``names`` are the cells' ``<part>/<k>``.
     """
 
     face_cell: np.ndarray
     cell_part: np.ndarray
     cell_body: np.ndarray
     cell_faces: np.ndarray
-    names: tuple
+    cell_index: np.ndarray
+    part_names: tuple
 
     @property
     def n_cells(self) -> int:
         return len(self.cell_part)
+
+    @property
+    def names(self) -> list:
+        """The C names ``<part>/<k>`` (made when asked: a scan has a cell per triangle)."""
+        return [f"{self.part_names[p]}/{k}"
+                for p, k in zip(self.cell_part.tolist(), self.cell_index.tolist())]
 
 
 @kernel
@@ -191,6 +199,30 @@ def _concave_pieces(start, vert, positions, normal, pairs, piece, tol, out):
                 break
 
 
+@kernel
+def _group_bounds(positions, start, vert, group, lo, hi):
+    """Rows g of lo and hi: the bounds of the vertices of the faces in group g."""
+    for f in range(len(start) - 1):
+        g = group[f]
+        for k in range(start[f], start[f + 1]):
+            v = vert[k]
+            for c in range(3):
+                x = positions[v, c]
+                if x < lo[g, c]:
+                    lo[g, c] = x
+                if x > hi[g, c]:
+                    hi[g, c] = x
+
+
+def group_boxes(scene: Scene, group: np.ndarray, n_groups: int) -> np.ndarray:
+    """(G, 2, 3) min and max corner of each group's vertices (``group`` per face)."""
+    lo = np.full((n_groups, 3), np.inf)
+    hi = np.full((n_groups, 3), -np.inf)
+    _group_bounds(scene.positions, scene.poly_start, scene.poly_vert,
+                  np.ascontiguousarray(group, dtype=np.int64), lo, hi)
+    return np.stack([lo, hi], axis=1)
+
+
 def cells(scene: Scene) -> Cells:
     """The scene's convex cells (see the module's docstring), kept with the scene."""
     if "cells" in scene.cache:
@@ -209,8 +241,9 @@ def cells(scene: Scene) -> Cells:
     n_pieces = _pieces(start, node, int(node.max()) + 1, piece)
     body = _closed_convex_pieces(scene, node, piece, n_pieces, face_of_corner)
     # cells in face order: one per body piece, one per face of any other piece
-    first_face_of_piece = np.full(n_pieces, F, np.int64)
-    np.minimum.at(first_face_of_piece, piece, np.arange(F))
+    # pieces are numbered in order of their first face
+    first_face_of_piece = np.flatnonzero(np.diff(np.maximum.accumulate(piece),
+                                                 prepend=-1))
     opens_cell = ~body[piece] | (first_face_of_piece[piece] == np.arange(F))
     face_cell = np.cumsum(opens_cell) - 1
     cell_first = np.flatnonzero(opens_cell)
@@ -220,9 +253,9 @@ def cells(scene: Scene) -> Cells:
     # k counts the cells of each part from 0
     part_first_cell = np.searchsorted(cell_part, np.arange(len(scene.part_names)))
     k = np.arange(len(cell_first)) - part_first_cell[cell_part]
-    names = tuple(f"{scene.part_names[p]}/{i}" for p, i in zip(cell_part.tolist(), k.tolist()))
     result = Cells(face_cell=face_cell.astype(np.int64), cell_part=cell_part,
-                   cell_body=cell_body, cell_faces=cell_faces, names=names)
+                   cell_body=cell_body, cell_faces=cell_faces, cell_index=k.astype(np.int64),
+                   part_names=tuple(scene.part_names))
     scene.cache["cells"] = result
     return result
 
@@ -252,12 +285,8 @@ def _closed_convex_pieces(scene, node, piece, n_pieces, face_of_corner) -> np.nd
     # convex along every edge: the face across it lies behind this face's plane
     pairs = np.column_stack([face_of_corner, face_of_corner[order[where]]])[has_reverse]
     pairs = pairs[~spoiled[piece[pairs[:, 0]]]].astype(np.int64)
-    lo = np.full((n_pieces, 3), np.inf)
-    hi = np.full((n_pieces, 3), -np.inf)
-    corner_piece = piece[face_of_corner]
-    np.minimum.at(lo, corner_piece, scene.positions[vert])
-    np.maximum.at(hi, corner_piece, scene.positions[vert])
-    tol = CONVEX_TOLERANCE * np.linalg.norm(hi - lo, axis=1)
+    box = group_boxes(scene, piece, n_pieces)
+    tol = CONVEX_TOLERANCE * np.linalg.norm(box[:, 1] - box[:, 0], axis=1)
     concave = spoiled.copy()
     _concave_pieces(start, vert, scene.positions, scene.unit_normals(), pairs, piece, tol,
                     concave)
@@ -338,14 +367,8 @@ def groups(scene: Scene, what: str) -> np.ndarray:
 def box_centres(scene: Scene, group: np.ndarray) -> np.ndarray:
     """(G, 3) centre of the containment box of each group's vertices (Script 10.8.6's
     ``MED:<1,2,3>``)."""
-    n_groups = int(group.max()) + 1
-    corner_group = np.repeat(group, scene.face_sizes)
-    pts = scene.positions[scene.poly_vert]
-    lo = np.full((n_groups, 3), np.inf)
-    hi = np.full((n_groups, 3), -np.inf)
-    np.minimum.at(lo, corner_group, pts)
-    np.maximum.at(hi, corner_group, pts)
-    return (lo + hi) / 2.0
+    box = group_boxes(scene, group, int(group.max()) + 1)
+    return (box[:, 0] + box[:, 1]) / 2.0
 
 
 def explode(scene: Scene, factors: tuple, what: str = "nodes") -> Scene:
@@ -355,7 +378,8 @@ def explode(scene: Scene, factors: tuple, what: str = "nodes") -> Scene:
     if np.all(s == 1.0):
         return scene
     group = groups(scene, what)
-    t = box_centres(scene, group) * s - box_centres(scene, group)
+    centre = box_centres(scene, group)
+    t = centre * s - centre
     corner_group = np.repeat(group, scene.face_sizes)
     V = scene.n_vertices
     pairs, new_vert = np.unique(corner_group * V + scene.poly_vert, return_inverse=True)
@@ -367,12 +391,15 @@ def explode(scene: Scene, factors: tuple, what: str = "nodes") -> Scene:
 
     start = scene.poly_start
     vert = new_vert.reshape(-1).astype(np.int64)
+    # parts moved apart stay closed when each is (the bodies of a solid); polygons moved
+    # apart are loose: drawn two-sided, which is never wrong
+    closed = what != "polygons" and bool(scene.closed) and is_closed_oriented(
+        start, vert, positions)
     return scene.replace(positions=positions, poly_vert=vert,
                          vertex_colors=per_vertex(scene.vertex_colors),
                          vertex_normals=per_vertex(scene.vertex_normals),
                          uv=per_vertex(scene.uv),
-                         closed=bool(scene.closed) and is_closed_oriented(start, vert,
-                                                                          positions),
+                         closed=closed,
                          source_face=scene.source_face)
 
 

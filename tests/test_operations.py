@@ -41,12 +41,12 @@ def corners(scene, f):
 def test_the_cells_of_an_mkpol_surface_are_its_polygons():
     c = operations.cells(HOUSE)
     assert c.n_cells == HOUSE.n_faces == 161 and not c.cell_body.any()
-    assert c.names[:2] == ("front/0", "front/1") and c.names[-1] == "ground/139"
+    assert c.names[:2] == ["front/0", "front/1"] and c.names[-1] == "ground/139"
 
 
 def test_the_cells_of_convex_solids_are_bodies():
     c = operations.cells(JEWEL)
-    assert c.names == ("convex1/0", "convex2/0", "convex3/0") and c.cell_body.all()
+    assert c.names == ["convex1/0", "convex2/0", "convex3/0"] and c.cell_body.all()
     assert c.cell_faces.tolist() == [6, 18, 42]
 
 
