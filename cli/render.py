@@ -85,6 +85,8 @@ def print_stats(s: dict):
             lines.append(f"  {key}: " + ", ".join(f"{k} {_fmt(v)}" for k, v in s[key].items()))
     pixels = f", {s['pixels']} pixels" if "pixels" in s else ""
     lines.append(f"  view {s['view']}, shading {s['shading']}{pixels}")
+    if "operations" in s:
+        lines.append(f"  scene: {s['operations']}")
     click.echo("\n".join(lines), err=True)
 
 

@@ -40,7 +40,7 @@ from .batch import from_scene
 from .errors import RenderError
 from .geometry import degenerate_faces, merge_coincident, unit_vectors
 from .jit import kernel
-from .scene import Light, Scene, is_closed_oriented, select_faces
+from .scene import MAX_COORDINATE, Light, Scene, is_closed_oriented, select_faces
 
 #: how far a vertex may stand in front of a neighbouring face's plane, relative to the size
 #: of its piece, and still count as convex there: coplanar faces (a quad split in two
@@ -295,37 +295,39 @@ def _closed_convex_pieces(scene, node, piece, n_pieces, face_of_corner) -> np.nd
 
 def select(scene: Scene, only: tuple | None, exclude: tuple | None) -> Scene:
     """The faces of the parts or cells whose names match ``only`` (all when None), less
-    those matching ``exclude``; a pattern that matches nothing is an error, not a no-op."""
+    those matching ``exclude``: glob patterns, a pattern with a '/' naming cells
+    (``<part>/<k>``), any other one parts. A pattern that matches nothing is an error."""
     if not only and not exclude:
         return scene
-    c = cells(scene)
-
-    def chosen(pats, flag):
-        hit = np.zeros(c.n_cells, bool)
-        for pat in pats:
-            # a pattern with a '/' names cells (<part>/<k>), any other one parts
-            names = c.names if "/" in pat else scene.part_names
-            match = re.compile(fnmatch.translate(pat)).match
-            matched = np.array([match(n) is not None for n in names], bool)
-            if "/" not in pat:
-                matched = matched[c.cell_part] if len(matched) else matched
-            if not matched.any():
-                shown = ", ".join(scene.part_names[:8]) + (
-                    ", ..." if len(scene.part_names) > 8 else "")
-                raise RenderError(f"{flag} '{pat}' matches no part or cell of {scene.name} "
-                                  f"(parts: {shown}; see 'render cells')")
-            hit |= matched
-        return hit
-
-    keep_cell = chosen(only, "--only") if only else np.ones(c.n_cells, bool)
+    keep = _matching(scene, only, "--only") if only else np.ones(scene.n_faces, bool)
     if exclude:
-        keep_cell &= ~chosen(exclude, "--exclude")
-    keep = keep_cell[c.face_cell]
+        keep &= ~_matching(scene, exclude, "--exclude")
     if not keep.any():
         raise RenderError(f"--only/--exclude leave nothing of {scene.name} to render")
     if keep.all():
         return scene
     return _faces(scene, keep)
+
+
+def _matching(scene: Scene, pats: tuple, flag: str) -> np.ndarray:
+    """(F,) bool: the faces of the parts or cells any of the patterns names."""
+    part_of_face = np.repeat(np.arange(len(scene.part_start) - 1), np.diff(scene.part_start))
+    hit = np.zeros(scene.n_faces, bool)
+    for pat in pats:
+        match = re.compile(fnmatch.translate(pat)).match
+        if "/" in pat:  # cells are found only when a pattern names them
+            c = cells(scene)
+            by_face = np.array([match(n) is not None for n in c.names], bool)[c.face_cell]
+        else:
+            by_face = np.array([match(n) is not None for n in scene.part_names],
+                               bool)[part_of_face]
+        if not by_face.any():
+            shown = ", ".join(scene.part_names[:8]) + (
+                ", ..." if len(scene.part_names) > 8 else "")
+            raise RenderError(f"{flag} '{pat}' matches no part or cell of {scene.name} "
+                              f"(parts: {shown}; see 'render cells')")
+        hit |= by_face
+    return hit
 
 
 def _faces(scene: Scene, keep: np.ndarray) -> Scene:
@@ -385,6 +387,10 @@ def explode(scene: Scene, factors: tuple, what: str = "nodes") -> Scene:
     pairs, new_vert = np.unique(corner_group * V + scene.poly_vert, return_inverse=True)
     old_vertex, pair_group = pairs % V, pairs // V
     positions = scene.positions[old_vertex] + t[pair_group]
+    if not (np.abs(positions) <= MAX_COORDINATE).all():
+        raise RenderError(f"--explode {','.join(f'{x:g}' for x in s)} moves parts of "
+                          f"{scene.name} beyond +-{MAX_COORDINATE:g}, where they cannot be "
+                          "rendered reliably; use smaller factors")
 
     def per_vertex(a):
         return None if a is None else a[old_vertex]
@@ -460,6 +466,23 @@ def operations_key(scene: Scene, options) -> tuple | None:
     if up == "+z" and not any(key[1:4]) and key[5] is None:
         return None
     return key
+
+
+def summary(scene: Scene, options) -> str:
+    """One line saying what the options' operations do to ``scene`` (for ``--stats``)."""
+    up, reason = resolve_up(scene, options.up_axis)
+    out = [f"up axis {up}" + ("" if up == "+z" else " turned onto +z") + f" ({reason})"]
+    if options.only:
+        out.append("only " + ",".join(options.only))
+    if options.exclude:
+        out.append("exclude " + ",".join(options.exclude))
+    if options.explode:
+        out.append(f"exploded by {','.join(f'{x:g}' for x in options.explode)} "
+                   f"({options.explode_parts or 'nodes'})")
+    if options.section:
+        a, b, c, d = options.section
+        out.append(f"section {a:g}x{b:+g}y{c:+g}z{d:+g} <= 0")
+    return "; ".join(out)
 
 
 def apply(scene: Scene, options) -> Scene:

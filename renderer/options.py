@@ -311,6 +311,7 @@ def up_axis(value) -> str:
 up_axis.choices = UP_AXES
 up_axis.metavar = "[" + "|".join(UP_AXES) + "]"
 
+
 def explode_factors(value) -> tuple:
     """Script 10.8.6's scaling coefficients sx,sy,sz, each >= 1 (one number for all three)."""
     single = isinstance(value, (int, float)) and not isinstance(value, bool)

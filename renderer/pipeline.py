@@ -117,7 +117,7 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     bounds, the shading, culling and clipping planes chosen, the lighting described. The
     scene operations the options ask for (up axis, selection, explosion, section) are
     applied first, here, so that every entry point and backend sees one derived scene."""
-    scene = operations.apply(scene, options)
+    source, scene = scene, operations.apply(scene, options)
     width, height = options.size
     ssaa = options.ssaa
     check_size(width, height, ssaa)
@@ -146,6 +146,8 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
                 attr=attr, attr_names=attr_names, front_to_back=front_to_back)
     work.stats.update(triangles_in=scene.n_triangles(), polygons_in=scene.n_faces,
                       view=vm.name, shading=shading.value)
+    if scene is not source:
+        work.stats["operations"] = operations.summary(source, options)
     return work
 
 

@@ -162,6 +162,11 @@ def test_the_derived_scene_and_its_bsp_tree_are_built_once_for_many_views():
     assert len([k for k in derived[0].cache if isinstance(k, tuple) and k[0] == "bsp"]) == 1
 
 
+def test_an_explosion_beyond_the_coordinate_limit_is_an_error(capfdbinary, tmp_path):
+    code, _, err = run(capfdbinary, "house", "--explode", "1e160", "-o", tmp_path / "x.png")
+    assert one_line_error(err, code, 1) and "use smaller factors" in err
+
+
 @pytest.mark.parametrize("args, message", [
     (("--explode", "0.5,1,1"), "each factor must be at least 1"),
     (("--explode", "1,2"), "has 2 numbers"),
@@ -319,3 +324,26 @@ def test_operations_reach_every_output_path():
     assert set(np.unique(frags.face)) <= set(range(140))
     with pytest.raises(OptionError):
         RenderOptions(explode_parts="nodes")
+
+
+@given(st.lists(st.tuples(st.floats(0.1, 2.0), st.floats(0.1, 2.0), st.floats(0.1, 2.0)),
+                min_size=1, max_size=6), st.integers(0, 5))
+def test_separate_boxes_in_one_part_are_one_body_each_until_one_is_dented(sizes, dent):
+    verts, faces = [], []
+    for i, size in enumerate(sizes):
+        v, f = box((3.0 * i, 0, 0), (3.0 * i + size[0], size[1], size[2]))
+        faces += [list(np.add(q, len(verts))) for q in f]
+        verts += list(v)
+    verts = np.array(verts)
+    c = operations.cells(scene_from(verts, faces))
+    assert c.n_cells == len(sizes) and c.cell_body.all()
+    assert c.cell_faces.tolist() == [6] * len(sizes)
+    # push one corner of one box inwards: its faces are no longer planar quads, so as
+    # triangles the box is closed but concave, and its cells are its 12 triangles
+    k = dent % len(sizes)
+    tri = [t for q in faces for t in ([q[0], q[1], q[2]], [q[0], q[2], q[3]])]
+    moved = verts.copy()
+    lo, hi = moved[8 * k], moved[8 * k + 6]
+    moved[8 * k] = lo + 0.4 * (hi - lo)
+    c = operations.cells(scene_from(moved, tri))
+    assert c.n_cells == 12 + (len(sizes) - 1) and c.cell_body.sum() == len(sizes) - 1

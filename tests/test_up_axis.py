@@ -167,3 +167,11 @@ def test_a_bad_up_axis_is_a_one_line_usage_error(capfdbinary, tmp_path, bad, mes
     code, _, err = run(capfdbinary, "house", "--up-axis", bad, "-o", tmp_path / "x.png")
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x.png").exists()
+
+
+def test_stats_say_what_the_scene_operations_did(capfdbinary, tmp_path, models):
+    code, _, err = run(capfdbinary, models / "khronos-duck/Duck.glb", "--explode", "1.2",
+                       "--stats", "--size", "80x60", "-o", tmp_path / "d.png")
+    assert code == 0
+    assert "scene: up axis +y turned onto +z (glTF 2.0" in err
+    assert "exploded by 1.2,1.2,1.2 (nodes)" in err
