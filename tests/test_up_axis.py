@@ -175,3 +175,25 @@ def test_stats_say_what_the_scene_operations_did(capfdbinary, tmp_path, models):
     assert code == 0
     assert "scene: up axis +y turned onto +z (glTF 2.0" in err
     assert "exploded by 1.2,1.2,1.2 (nodes)" in err
+
+
+def _texture_up(scene, f):
+    """The world direction in which texture v (image up) grows across face f."""
+    idx = scene.poly_vert[scene.poly_start[f]:scene.poly_start[f + 1]]
+    p, uv = scene.positions[idx], scene.uv[idx]
+    jacobian = np.linalg.solve(np.array([uv[1] - uv[0], uv[2] - uv[0]]),
+                               np.array([p[1] - p[0], p[2] - p[0]]))
+    return jacobian[1] / np.linalg.norm(jacobian[1])
+
+
+def test_the_textured_box_has_its_labels_the_right_way_up(models):
+    """Textures are not drawn yet; what decides whether they will be upright is already
+    here: on every side face of the turned box the image's up (v) is world +z."""
+    scene = vrender.load(models / "khronos-box-textured/BoxTextured.glb")
+    turned = operations.apply(scene, RenderOptions())
+    sides = [f for f in range(turned.n_faces) if abs(turned.unit_normals()[f][2]) < 1e-9]
+    assert len(sides) == 8  # four sides, two triangles each
+    for f in sides:
+        np.testing.assert_allclose(_texture_up(turned, f), [0, 0, 1], atol=1e-9)
+    as_is = [f for f in range(scene.n_faces) if abs(scene.unit_normals()[f][2]) < 1e-9]
+    assert not all(np.allclose(_texture_up(scene, f), [0, 0, 1]) for f in as_is)
