@@ -234,9 +234,12 @@ def cells(scene: Scene) -> Cells:
     face_of_corner = np.repeat(np.arange(F), sizes)
     # a node is a merged vertex within one part: parts are never joined into one piece
     merged = merge_coincident(scene.positions)
-    key = part_of_face[face_of_corner] * (int(merged.max()) + 1) + merged[vert]
-    _, node = np.unique(key, return_inverse=True)
-    node = node.reshape(-1).astype(np.int64)
+    if len(scene.part_start) == 2:
+        node = merged[vert]  # one part: the merged vertices themselves
+    else:
+        key = part_of_face[face_of_corner] * (int(merged.max()) + 1) + merged[vert]
+        _, node = np.unique(key, return_inverse=True)
+        node = node.reshape(-1).astype(np.int64)
     piece = np.empty(F, np.int64)
     n_pieces = _pieces(start, node, int(node.max()) + 1, piece)
     body = _closed_convex_pieces(scene, node, piece, n_pieces, face_of_corner)
@@ -260,36 +263,64 @@ def cells(scene: Scene) -> Cells:
     return result
 
 
+@kernel
+def _edge_keys(start, node, keys):
+    """Per corner: its edge to the next corner of the face, as the undirected key * 2 + the
+    direction bit; -1 for an edge from a node to itself."""
+    n = np.int64(node.max()) + 1
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for k in range(s, e):
+            a = node[k]
+            b = node[k + 1] if k + 1 < e else node[s]
+            if a == b:
+                keys[k] = -1
+            elif a < b:
+                keys[k] = (a * n + b) * 2
+            else:
+                keys[k] = (b * n + a) * 2 + 1
+
+
+@kernel
+def _edge_pairs(sorted_keys, order, face_of_corner, piece, spoiled, pairs):
+    """Walk the sorted edge keys: an edge used exactly once each way joins its two faces
+    (both (f, g) and (g, f) written to pairs); any other use spoils its piece (not closed
+    and consistently oriented). Returns the rows of pairs written."""
+    m = len(sorted_keys)
+    i = 0
+    n_pairs = 0
+    while i < m:
+        j = i + 1
+        while j < m and (sorted_keys[j] >> 1) == (sorted_keys[i] >> 1):
+            j += 1
+        if (sorted_keys[i] >= 0 and j - i == 2 and (sorted_keys[i] & 1) == 0
+                and (sorted_keys[i + 1] & 1) == 1):
+            f, g = face_of_corner[order[i]], face_of_corner[order[i + 1]]
+            pairs[n_pairs, 0], pairs[n_pairs, 1] = f, g
+            pairs[n_pairs + 1, 0], pairs[n_pairs + 1, 1] = g, f
+            n_pairs += 2
+        else:
+            for k in range(i, j):
+                spoiled[piece[face_of_corner[order[k]]]] = True
+        i = j
+    return n_pairs
+
+
 def _closed_convex_pieces(scene, node, piece, n_pieces, face_of_corner) -> np.ndarray:
     """(n_pieces,) bool: closed, every edge used once each way, and convex along every edge."""
     start, vert = scene.poly_start, scene.poly_vert
-    nxt = np.arange(1, len(vert) + 1)
-    nxt[start[1:] - 1] = start[:-1]
-    a, b = node, node[nxt]
-    n = int(node.max()) + 1
-    forward = a * n + b
-    order = np.argsort(forward, kind="stable")
-    sorted_fw = forward[order]
-    # an edge used twice the same way, or a loop edge, spoils its piece
-    bad_corner = np.zeros(len(vert), bool)
-    dup = np.flatnonzero(sorted_fw[1:] == sorted_fw[:-1])
-    bad_corner[order[dup]] = bad_corner[order[dup + 1]] = True
-    bad_corner |= a == b
-    # the reverse of every edge must be there (then the piece is closed and oriented)
-    where = np.searchsorted(sorted_fw, b * n + a)
-    where = np.minimum(where, len(sorted_fw) - 1)
-    has_reverse = sorted_fw[where] == b * n + a
-    bad_corner |= ~has_reverse
+    keys = np.empty(len(vert), np.int64)
+    _edge_keys(start, node, keys)
+    order = np.argsort(keys)
     spoiled = np.zeros(n_pieces, bool)
-    spoiled[piece[face_of_corner[bad_corner]]] = True
+    pairs = np.empty((len(vert), 2), np.int64)
+    n_pairs = _edge_pairs(keys[order], order, face_of_corner, piece, spoiled, pairs)
     # convex along every edge: the face across it lies behind this face's plane
-    pairs = np.column_stack([face_of_corner, face_of_corner[order[where]]])[has_reverse]
-    pairs = pairs[~spoiled[piece[pairs[:, 0]]]].astype(np.int64)
     box = group_boxes(scene, piece, n_pieces)
     tol = CONVEX_TOLERANCE * np.linalg.norm(box[:, 1] - box[:, 0], axis=1)
     concave = spoiled.copy()
-    _concave_pieces(start, vert, scene.positions, scene.unit_normals(), pairs, piece, tol,
-                    concave)
+    _concave_pieces(start, vert, scene.positions, scene.unit_normals(), pairs[:n_pairs],
+                    piece, tol, concave)
     return ~concave
 
 
@@ -384,8 +415,22 @@ def explode(scene: Scene, factors: tuple, what: str = "nodes") -> Scene:
     t = centre * s - centre
     corner_group = np.repeat(group, scene.face_sizes)
     V = scene.n_vertices
-    pairs, new_vert = np.unique(corner_group * V + scene.poly_vert, return_inverse=True)
-    old_vertex, pair_group = pairs % V, pairs // V
+    if what == "polygons":
+        # every corner its own vertex
+        old_vertex, pair_group = scene.poly_vert, corner_group
+        new_vert = np.arange(len(scene.poly_vert), dtype=np.int64)
+    else:
+        group_of_vertex = np.full(V, -1, np.int64)
+        group_of_vertex[scene.poly_vert] = corner_group
+        if np.array_equal(group_of_vertex[scene.poly_vert], corner_group):
+            # no vertex shared by two groups (the usual parts): the vertices stay
+            old_vertex = np.arange(V, dtype=np.int64)
+            pair_group = np.maximum(group_of_vertex, 0)  # unused vertices: any shift
+            new_vert = scene.poly_vert
+        else:
+            pairs, new_vert = np.unique(corner_group * V + scene.poly_vert,
+                                        return_inverse=True)
+            old_vertex, pair_group = pairs % V, pairs // V
     positions = scene.positions[old_vertex] + t[pair_group]
     if not (np.abs(positions) <= MAX_COORDINATE).all():
         raise RenderError(f"--explode {','.join(f'{x:g}' for x in s)} moves parts of "
