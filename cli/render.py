@@ -50,15 +50,18 @@ def run(scene: str, given: dict):
     _warn_to_stderr(given["quiet"])
     options = command_options(given)
     from vrender.renderer.load import load_scene
+    from vrender.renderer.output import refuse_inputs, write_atomic
 
+    output = given["output"]
+    refuse_inputs(output, [("the scene file", scene), ("the view file", options.view_file)])
     scene_obj = load_scene(scene)
+    refuse_inputs(output, [("a file the scene reads", p) for p in scene_obj.sources])
     t_load = time.perf_counter()
-    from vrender.renderer.output import write_atomic
     from vrender.renderer.pipeline import export
 
     data, stats = export(scene_obj, options)
     t_encoded = time.perf_counter()
-    write_atomic(given["output"], data)
+    write_atomic(output, data)
     t_write = time.perf_counter()
     if given["stats"]:
         stats["seconds"] = {"startup+load": t_load - t0, **stats["seconds"],

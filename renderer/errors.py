@@ -22,3 +22,8 @@ class SceneError(RenderError):
 class WorkLimitError(RenderError):
     """A hidden-surface backend gave up on a scene too large or too tangled for it: the
     message says how far it went and what to use instead."""
+
+
+class RenderWarning(UserWarning):
+    """Something the user asked for was done differently, or looks like a mistake; the
+    render goes on and the warning says what happened."""

@@ -24,9 +24,9 @@ from enum import Enum
 from typing import Any, Callable
 
 from . import export
-from .errors import OptionError
+from .errors import OptionError, RenderError
 from .memory import check_size
-from .view import STANDARD_VIEWS, ViewModel
+from .view import CAMERA_KIND, STANDARD_VIEWS, ViewModel
 
 class Choice(str, Enum):
     """An enumeration whose members compare equal to their names (``HSR.BSP == 'bsp'``)."""
@@ -59,6 +59,13 @@ class Frame(Choice):
 
     FIT = "fit"
     WINDOW = "window"
+
+
+class FovAxis(Choice):
+    """The image axis a camera's field of view spans."""
+
+    VERTICAL = "vertical"
+    HORIZONTAL = "horizontal"
 
 
 class ClipPlanes(Choice):
@@ -317,6 +324,9 @@ class Option:
     is_flag: bool = False
     negative: str | None = None
     show_default: bool = True
+    #: the default the help shows when ``default`` is None because "not given" matters
+    #: (the render then applies this one itself)
+    shown: str | None = None
 
     @property
     def metavar(self) -> str:
@@ -337,6 +347,8 @@ class Option:
 
     def default_text(self) -> str | None:
         """The default as the help shows it, or None when there is nothing to show."""
+        if self.shown is not None:
+            return self.shown
         if not self.show_default or self.default is None or self.is_flag:
             return None
         d = self.default
@@ -357,8 +369,8 @@ OPTIONS: tuple[Option, ...] = (
     Option("format", "--format", format_name, None, "Output format, overriding the "
            "extension (needed with '-o -').", "output", show_default=False),
     # the view model (§10.1-10.2)
-    Option("view", "--view", view_name, "isometric", "Standard view model of Script 10.2.1 "
-           "(see 'render views').", "view"),
+    Option("view", "--view", view_name, None, "Standard view model of Script 10.2.1 "
+           "(see 'render views').", "view", shown="isometric"),
     Option("view_file", "--view-file", path, None, "TOML or JSON file with a view model "
            "(vrp, vpn, vuv, prp, window, front, back, projection) or eye/target/up/fov.",
            "view"),
@@ -373,13 +385,17 @@ OPTIONS: tuple[Option, ...] = (
     Option("projection", "--projection", enum_choice(Projection), None,
            "Projection type of a custom view model.", "view"),
     # the camera form
-    Option("eye", "--eye", vector(3), None, "Perspective from this eye point (WC3) ...",
-           "camera"),
-    Option("target", "--target", vector(3), (0.0, 0.0, 0.0), "... looking at this point ...",
-           "camera"),
-    Option("up", "--up", vector(3), (0.0, 0.0, 1.0), "... with this up vector ...", "camera"),
-    Option("fov", "--fov", number(0, 180, True, True), 40.0,
-           "... and vertical field of view (deg).", "camera"),
+    Option("eye", "--eye", vector(3), None, "Perspective from this eye point (WC3) ... "
+           "(the camera form; not with --view or the septuple)", "camera"),
+    Option("target", "--target", vector(3), None, "... looking at this point ...",
+           "camera", shown="0,0,0"),
+    Option("up", "--up", vector(3), None, "... with this up vector ...", "camera",
+           shown="0,0,1"),
+    Option("fov", "--fov", number(0, 180, True, True), None,
+           "... and this field of view (deg), across the image's height (or width: "
+           "--fov-axis).", "camera", shown="40"),
+    Option("fov_axis", "--fov-axis", enum_choice(FovAxis), None,
+           "The image axis --fov spans.", "camera", shown="vertical"),
     # hidden surfaces
     Option("hsr", "--hsr", enum_choice(HSR), None, "Hidden-surface removal backend "
            "[default: zbuffer for pictures].", "hsr", show_default=False),
@@ -394,9 +410,11 @@ OPTIONS: tuple[Option, ...] = (
            "Clip at the view model's front and/or back planes.", "view"),
     # the picture
     Option("size", "--size", size, (800, 600), "Image size in pixels.", "picture"),
-    Option("frame", "--frame", enum_choice(Frame), Frame.FIT,
-           "fit: the whole scene fills the image; window: map the view model's window to "
-           "the viewport literally.", "picture"),
+    Option("frame", "--frame", enum_choice(Frame), None,
+           "fit: the whole scene fills the image (the default for --view and the septuple); "
+           "window: map the view model's window to the viewport literally. A camera (--eye) "
+           "frames by its field of view over the whole image unless --frame fit is given.",
+           "picture", show_default=False),
     Option("margin", "--margin", number(0, 0.45), 0.05,
            "Margin around a fitted picture, as a fraction of the image.", "picture"),
     Option("background", "--background", colour, (1.0, 1.0, 1.0, 1.0),
@@ -424,7 +442,10 @@ BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}
 VIEW_KEYS = tuple(o.name for o in OPTIONS if o.group in ("view", "camera")
                   and o.name not in ("view_file", "clip"))
 SEPTUPLE_KEYS = ("vrp", "vpn", "vuv", "prp", "window", "front", "back", "projection")
-CAMERA_KEYS = ("eye", "target", "up", "fov")
+CAMERA_KEYS = ("eye", "target", "up", "fov", "fov_axis")
+#: what a view file may hold: the septuple (on a standard ``base`` view, or whole), or the
+#: camera form; and a name
+VIEW_FILE_KEYS = SEPTUPLE_KEYS + CAMERA_KEYS + ("base", "name")
 
 # ---- the options object --------------------------------------------------------------------
 
@@ -456,6 +477,21 @@ class _RenderOptions:
     def exporter(self) -> "export.Exporter":
         """The output format's exporter (PNG when no format was named)."""
         return export.get(self.format or "png")
+
+    @property
+    def is_camera(self) -> bool:
+        """True for the camera form (eye, target, up, field of view), from the command line
+        or a view file."""
+        return self.view_model.kind == CAMERA_KIND
+
+    @property
+    def framing(self) -> Frame:
+        """How the picture is framed: as asked, else by the field of view for a camera
+        (its window, which has the image's aspect, onto the whole image) and by fitting the
+        scene for the standard views and the septuple (SPEC §3)."""
+        if self.frame is not None:
+            return self.frame
+        return Frame.WINDOW if self.is_camera else Frame.FIT
 
     @property
     def backend(self) -> HSR:
@@ -508,31 +544,100 @@ def render_options(source: str = "", **values) -> RenderOptions:
 
 
 def _check_conflicts(o: RenderOptions) -> None:
-    """Options that cannot go together, refused before any work."""
+    """Options that cannot go together, refused before any work (no option is ever silently
+    ignored)."""
     custom = [k for k in SEPTUPLE_KEYS if getattr(o, k) is not None]
     if o.eye is not None and (o.view_file or custom):
         raise OptionError("--eye cannot be combined with --view-file or "
                           "--vrp/--vpn/--vuv/--prp/--window/--front/--back")
+    if o.eye is not None and o.view is not None:
+        raise OptionError("--view cannot be combined with --eye (the camera form); "
+                          "give one of them")
+    if o.view_file and o.view is not None:
+        raise OptionError("--view cannot be combined with --view-file (a view file may "
+                          "start from a standard view with 'base = NAME')")
+    if o.eye is None and not o.view_file:
+        lonely = [BY_NAME[k].flag for k in CAMERA_KEYS[1:] if getattr(o, k) is not None]
+        if lonely:
+            one = len(lonely) == 1
+            raise OptionError(f"{', '.join(lonely)} belong{'s' if one else ''} to the camera "
+                              f"form and need{'s' if one else ''} --eye (--eye E --target T "
+                              "--up U --fov F)")
     exporter = o.exporter
     if o.transparent and not exporter.alpha:
         raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
                           "use PNG, WebP or TIFF, or drop --transparent")
 
 
-def _resolve_view(o: RenderOptions) -> ViewModel:
-    """The view model the view options describe: the camera form, or a standard view or a
-    view file with the septuple's fields given one by one on top (§10.1)."""
+def _view_file(path) -> dict:
+    """The typed values of a view file: its keys checked against ``VIEW_FILE_KEYS`` and its
+    values by the options' own parsers (usage errors naming the file); a file that cannot be
+    read or parsed is a RenderError."""
     from . import view as view_mod
 
-    if o.eye is not None:
-        return view_mod.look_at(o.eye, o.target, o.up, o.fov, name="eye")
-    if o.view_file:
-        base = view_mod.load_view_file(o.view_file)
-    elif isinstance(o.view, ViewModel):
-        base = o.view
-    else:
-        base = view_mod.standard_view(o.view)
+    raw = view_mod.read_view_file(path)
+    data = {str(k).lower().replace("-", "_"): v for k, v in raw.items()}
+    unknown = sorted(k for k in data if k not in VIEW_FILE_KEYS)
+    if unknown:
+        raise OptionError(f"{path}: unknown key{'s' if len(unknown) > 1 else ''} "
+                          f"{', '.join(repr(k) for k in unknown)} in the view file (it may "
+                          f"hold: {', '.join(VIEW_FILE_KEYS)})")
+    septuple = [k for k in SEPTUPLE_KEYS + ("base",) if k in data]
+    if "eye" in data and septuple:
+        raise OptionError(f"{path}: 'eye' (the camera form) cannot be combined with "
+                          f"{', '.join(septuple)} in a view file")
+    if "eye" not in data:
+        lonely = [k for k in CAMERA_KEYS[1:] if k in data]
+        if lonely:
+            raise OptionError(f"{path}: {', '.join(lonely)} belong to the camera form and "
+                              "need 'eye'")
+    out = {}
+    for key, value in data.items():
+        if key in ("base", "name"):
+            out[key] = str(value)
+            continue
+        try:
+            out[key] = BY_NAME[key].convert(value)
+        except OptionError as e:
+            raise OptionError(f"{path}: {str(e).replace(BY_NAME[key].flag, key)}") from None
+    return out
+
+
+def _resolve_view(o: RenderOptions) -> ViewModel:
+    """The view model the view options describe (§10.1): the camera form, or a standard
+    view or a view file with the septuple's fields given one by one on top."""
+    from . import view as view_mod
+
+    data = _view_file(o.view_file) if o.view_file else {}
+    name = data.pop("name", None)
     custom = {k: getattr(o, k) for k in SEPTUPLE_KEYS if getattr(o, k) is not None}
     if "projection" in custom:
         custom["projection"] = custom["projection"].value
+    if o.eye is not None or "eye" in data:
+        if custom:
+            raise OptionError(f"{', '.join(BY_NAME[k].flag for k in custom)} cannot be "
+                              f"combined with the camera form of {o.view_file}")
+        cam = {k: getattr(o, k) if getattr(o, k) is not None else data.get(k)
+               for k in CAMERA_KEYS}
+        width, height = o.size
+        return view_mod.camera(cam["eye"], cam["target"], cam["up"], cam["fov"],
+                               aspect=width / height,
+                               fov_axis=(cam["fov_axis"] or FovAxis.VERTICAL).value,
+                               name=name or "camera")
+    if data:
+        if "projection" in data:
+            data["projection"] = data["projection"].value
+        try:
+            return view_mod.view_from_mapping({**data, **custom},
+                                              name=name or _stem(o.view_file))
+        except RenderError as e:
+            raise RenderError(f"{o.view_file}: {e}") from None
+    base = o.view if isinstance(o.view, ViewModel) else \
+        view_mod.standard_view(o.view or BY_NAME["view"].shown)
     return view_mod.with_fields(base, **custom) if custom else base
+
+
+def _stem(path) -> str:
+    from pathlib import Path
+
+    return Path(str(path)).stem

@@ -16,7 +16,25 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import RenderError
+from .errors import OptionError, RenderError
+
+
+def refuse_inputs(output, inputs) -> None:
+    """OptionError (a usage error) when ``output`` is one of the files ``inputs`` names, by
+    any path or link: a render never replaces what it reads."""
+    if str(output) == "-":
+        return
+    target = Path(output)
+    try:
+        if not target.exists():
+            return
+        for kind, path in inputs:
+            if path is not None and os.path.exists(path) and os.path.samefile(target, path):
+                same = "" if Path(path) == target else f" ({path})"
+                raise OptionError(f"-o {output} is {kind}{same}: refusing to overwrite an "
+                                  "input; choose another output")
+    except OSError:
+        return
 
 
 def write_atomic(path, data: bytes) -> None:

@@ -23,6 +23,7 @@ every stage (``--stats`` prints the list it ran).
 from __future__ import annotations
 
 import time
+import warnings
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable
@@ -33,7 +34,7 @@ from . import clip as clip_mod
 from . import cull as cull_mod
 from . import project, raster, shade, transform
 from .batch import FaceTable, Polys, from_scene
-from .errors import RenderError
+from .errors import RenderError, RenderWarning
 from .export import Need
 from .geometry import fan_triangles, used_bounds
 from .memory import check_size
@@ -133,7 +134,7 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     # near/front/back planes always; the side planes when the window is mapped literally
     # (a fitted frame holds the whole picture)
     mask = clip_mod.NEAR | clip_mod.FAR
-    if options.frame is Frame.WINDOW:
+    if options.framing is Frame.WINDOW:
         mask |= clip_mod.SIDES
     two_sided = not cull_back
     work = Work(scene=scene, options=options, viewing=viewing, shading=shading,
@@ -304,9 +305,14 @@ def _project(w: Work):
 
 
 def _cull(w: Work):
+    n_in = w.polys.n_faces
     w.polys, kstats = cull_mod.cull(w.polys, back_faces=w.cull_back)
     kstats["back_face_culling"] = w.cull_back
     w.stats["cull"] = kstats
+    if w.cull_back and n_in and kstats["culled"] == n_in and w.options.cull is None:
+        warnings.warn("every face in view was culled as a back face, so the picture is "
+                      "empty: is the eye inside the closed mesh? --no-cull draws the inside",
+                      RenderWarning, stacklevel=2)
 
 
 def _depthsort(w: Work):
@@ -320,7 +326,7 @@ def _depthsort(w: Work):
 
 
 def _device(w: Work):
-    if w.options.frame is Frame.WINDOW:
+    if w.options.framing is Frame.WINDOW:
         umin, vmin, umax, vmax = w.options.view_model.window
         w.workstation = project.window_workstation(w.width, w.height,
                                                    (umax - umin) / (vmax - vmin))

@@ -104,6 +104,8 @@ class Scene:
     closed : True when every edge is shared by exactly two faces with opposite directions
         (closed and consistently oriented), which makes back-face culling safe.
     lights : tuple of Light, the scene's own lights.
+    sources : tuple of str, the files the scene was read from (the scene file, its material
+        libraries, buffers and images), so that no output replaces one of them.
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
         trees); a scene made by ``replace`` starts with an empty one.
     """
@@ -121,6 +123,7 @@ class Scene:
     part_names: tuple = ()
     closed: bool = False
     lights: tuple = ()
+    sources: tuple = field(default=(), compare=False)
     notes: tuple = field(default=(), compare=False)
     cache: dict = field(default_factory=dict, compare=False, repr=False)
 

@@ -219,24 +219,63 @@ def standard_view(name: str) -> ViewModel:
     raise KeyError(name)
 
 
-def look_at(eye, target, up=(0.0, 0.0, 1.0), fov_degrees: float = 40.0,
-            name: str = "custom") -> ViewModel:
-    """Perspective from eye E looking at T with up U and a vertical field of view F.
+CAMERA_KIND = "perspective (camera)"
 
-    The view plane passes through the target; the window is square and spans the field of
-    view there, so that ``--frame window`` shows exactly that cone.
+
+def camera(eye, target=None, up=None, fov_degrees=None, aspect: float = 1.0,
+           fov_axis: str = "vertical", name: str = "camera") -> ViewModel:
+    """The camera form (SPEC §3): a perspective from ``eye`` looking at ``target`` (default
+    the origin) with ``up`` (default +z) and a field of view (default 40 degrees) spanning
+    the image's height, or its width with ``fov_axis='horizontal'``.
+
+    The view plane passes through the target; the window has the image's ``aspect`` (width
+    over height) and spans the field of view there, so that mapped onto the whole image it
+    shows exactly the camera's cone (a point at angle a off the axis lands at
+    tan(a) / tan(fov / 2) of the half-image from the centre). Without an ``up``, a view
+    straight along +-z takes +y as up instead, as §10.8.1 allows (any vuv not parallel to
+    vpn), and says so.
     """
     eye = np.asarray(eye, float)
-    target = np.asarray(target, float)
+    target = np.zeros(3) if target is None else np.asarray(target, float)
+    fov = 40.0 if fov_degrees is None else float(fov_degrees)
     d = float(np.linalg.norm(eye - target))
     if d == 0 or not math.isfinite(d):
         raise RenderError("eye and target must be distinct finite points")
-    if not 0 < fov_degrees < 180:
+    if not 0 < fov < 180:
         raise RenderError("field of view must be between 0 and 180 degrees")
-    half = d * math.tan(math.radians(fov_degrees) / 2)
-    return ViewModel(name=name, vrp=tuple(target), vpn=tuple(eye - target), vuv=tuple(up),
-                     prp=(0.0, 0.0, d), window=(-half, -half, half, half), front=d * 0.999,
-                     back=-d * 1e3, projection=PERSPECTIVE, kind="perspective (look-at)")
+    vpn = eye - target
+    if up is None:
+        up = np.array([0.0, 0.0, 1.0])
+        if np.linalg.norm(np.cross(up, vpn)) < 1e-9 * d:
+            up = np.array([0.0, 1.0, 0.0])
+            import warnings
+
+            from .errors import RenderWarning
+
+            warnings.warn("the camera looks straight along the z axis, parallel to the default "
+                          "up (0,0,1): +y is up in the picture instead (§10.8.1: any vuv not "
+                          "parallel to vpn); give --up to choose another", RenderWarning,
+                          stacklevel=2)
+    elif np.linalg.norm(np.cross(np.asarray(up, float), vpn)) <= 1e-12 * d * \
+            np.linalg.norm(up):
+        raise RenderError(f"--up {','.join(f'{x:g}' for x in up)} is parallel to the "
+                          "direction from the target to the eye; vuv must not be parallel "
+                          "to vpn (§10.8.1): give another --up")
+    half = d * math.tan(math.radians(fov) / 2)
+    if fov_axis == "horizontal":
+        hu, hv = half, half / aspect
+    else:
+        hu, hv = half * aspect, half
+    return ViewModel(name=name, vrp=tuple(target), vpn=tuple(vpn), vuv=tuple(up),
+                     prp=(0.0, 0.0, d), window=(-hu, -hv, hu, hv), front=d * 0.999,
+                     back=-d * 1e3, projection=PERSPECTIVE, kind=CAMERA_KIND)
+
+
+def look_at(eye, target, up=(0.0, 0.0, 1.0), fov_degrees: float = 40.0,
+            name: str = "custom") -> ViewModel:
+    """A camera with a square window: perspective from eye E looking at T with up U and a
+    field of view F (``camera`` with aspect 1)."""
+    return camera(eye, target, up, fov_degrees, aspect=1.0, name=name)
 
 
 def with_fields(base: ViewModel, name: str = "custom", **fields) -> ViewModel:
@@ -254,8 +293,8 @@ def view_from_mapping(data: dict, name: str = "custom") -> ViewModel:
     data = {k.lower(): v for k, v in data.items()}
     name = data.get("name", name)
     if "eye" in data:
-        return look_at(data["eye"], data.get("target", (0, 0, 0)), data.get("up", (0, 0, 1)),
-                       float(data.get("fov", 40.0)), name=name)
+        return camera(data["eye"], data.get("target"), data.get("up"), data.get("fov"),
+                      name=name)
     fields = {k: data[k] for k in ("vrp", "vpn", "vuv", "prp", "window", "front", "back",
                                    "projection") if k in data}
     for key in ("front", "back"):
@@ -279,8 +318,9 @@ def view_from_mapping(data: dict, name: str = "custom") -> ViewModel:
     return ViewModel(name=name, kind="custom " + str(fields["projection"]), **fields)
 
 
-def load_view_file(path) -> ViewModel:
-    """Read a TOML or JSON view file."""
+def read_view_file(path) -> dict:
+    """The table of a TOML or JSON view file (a ``[view]`` table or the top level); a
+    RenderError naming the file when it cannot be read or parsed."""
     import pathlib
 
     p = pathlib.Path(path)
@@ -301,11 +341,7 @@ def load_view_file(path) -> ViewModel:
         raise RenderError(f"{p}: a view file holds a table of view parameters")
     if "view" in data and isinstance(data["view"], dict):
         data = data["view"]
-    try:
-        return view_from_mapping(data, name=p.stem)
-    except (TypeError, ValueError, RenderError) as e:
-        # the message names the file, whatever part of the mapping is wrong
-        raise RenderError(f"{p}: {e}") from None
+    return data
 
 
 @dataclass(frozen=True)

@@ -47,11 +47,12 @@ def load_mesh(path) -> "Scene":
     ext = path.suffix.lower()
     fmt = FORMATS[ext]
     source = str(path)
+    sources = [str(path)]
     if ext == ".glb":
         doc, bin_length = _glb_json(path)
-        _check_gltf(path, doc, bin_length)
+        sources += _check_gltf(path, doc, bin_length)
     elif ext == ".gltf":
-        _check_gltf(path, _gltf_json(path), None)
+        sources += _check_gltf(path, _gltf_json(path), None)
     elif ext == ".stl":
         source = _check_stl(path)
     elif ext == ".off":
@@ -72,7 +73,7 @@ def load_mesh(path) -> "Scene":
         except Exception as exc:  # trimesh raises anything from KeyError to struct.error
             raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
         try:
-            return _to_scene(path, loaded, trimesh)
+            return _to_scene(path, loaded, trimesh).replace(sources=tuple(sources))
         except SceneError:
             raise
         except Exception as exc:
@@ -159,9 +160,11 @@ def _parse_json(path, text: bytes) -> dict:
     return doc
 
 
-def _check_gltf(path: Path, doc: dict, bin_length: int | None) -> None:
+def _check_gltf(path: Path, doc: dict, bin_length: int | None) -> list:
     """Refuse URIs that leave the file's folder and extensions whose data trimesh cannot read,
-    and declared sizes that the data does not have (``bin_length``: the glb's BIN chunk)."""
+    and declared sizes that the data does not have (``bin_length``: the glb's BIN chunk).
+    Returns the external files the glTF refers to (buffers and images beside it)."""
+    files = []
     required = doc.get("extensionsRequired") or []
     for ext in _UNSUPPORTED_EXTENSIONS:
         if ext in required:
@@ -196,7 +199,10 @@ def _check_gltf(path: Path, doc: dict, bin_length: int | None) -> None:
                     raise SceneError(path, f"{what}: file {rel!r} not found")
                 warnings.warn(f"{path}: image file {rel!r} not found; rendering without it",
                               SceneWarning, stacklevel=4)
+            else:
+                files.append(str(target))
     _check_sizes(path, doc, bin_length)
+    return files
 
 
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}

@@ -101,7 +101,7 @@ def load_obj(path) -> "Scene":
     vertex_colors = colors[vertex_v] if colors is not None else None
 
     # materials and parts per face, from the state lines before each face line
-    materials, face_material, notes = _face_materials(path, state, face_rows)
+    materials, face_material, notes, libraries = _face_materials(path, state, face_rows)
     part_of_face, part_names = _face_parts(path, state, face_rows)
 
     poly_start, poly_vert, owner, n_split = make_cells(scene_positions, poly_start, poly_vert)
@@ -130,8 +130,10 @@ def load_obj(path) -> "Scene":
     part_names = tuple(n for n, p in zip(part_names, present) if p)
     notes.extend(state["notes"])
 
+    images = [m.texture.url for m in materials if m.texture is not None and m.texture.url]
     return make_scene(path.stem, scene_positions, poly_start, poly_vert, face_material,
-                      materials, source=str(path), vertex_colors=vertex_colors,
+                      materials, source=str(path), sources=(str(path), *libraries, *images),
+                      vertex_colors=vertex_colors,
                       vertex_normals=vertex_normals, uv=uv, part_start=part_start,
                       part_names=part_names, notes=tuple(notes))
 
@@ -483,13 +485,15 @@ def _face_materials(path, state, face_rows):
     notes: list[str] = []
     library: dict[str, Material] = {}
     found = False
+    files = []
     for _, rest in state["mtllib"]:
         for mtl_path in _library_files(path, rest):
             library.update(_read_mtl(mtl_path))
+            files.append(str(mtl_path))
             found = True
     uses = state["usemtl"]
     if not uses:
-        return (Material(),), np.zeros(len(face_rows), np.int32), notes
+        return (Material(),), np.zeros(len(face_rows), np.int32), notes, files
     rows = np.array([i for i, _ in uses])
     which = np.searchsorted(rows, face_rows, side="right") - 1
     names = ["default"] + [name for _, name in uses]
@@ -515,7 +519,7 @@ def _face_materials(path, state, face_rows):
         warnings.warn(msg, SceneWarning, stacklevel=3)
         notes.append(msg)
     lookup = np.array([table.get(n, 0) for n in names], np.int32)
-    return tuple(materials), lookup[chosen], notes
+    return tuple(materials), lookup[chosen], notes, files
 
 
 def _face_parts(path, state, face_rows):
