@@ -109,6 +109,8 @@ class Scene:
         format's convention, or that a scene was already turned).
     source_face : (F,) int64 face of the scene this one was derived from (by the scene
         operations of ``renderer/operations.py``), or None for a scene as loaded.
+    sources : tuple of str, the files the scene was read from (the scene file, its material
+        libraries, buffers and images), so that no output replaces one of them.
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
         trees); a scene made by ``replace`` starts with an empty one.
     """
@@ -126,6 +128,7 @@ class Scene:
     part_names: tuple = ()
     closed: bool = False
     lights: tuple = ()
+    sources: tuple = field(default=(), compare=False)
     notes: tuple = field(default=(), compare=False)
     up_axis: str = "+z"
     up_reason: str = "the scene's own coordinates"

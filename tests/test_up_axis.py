@@ -141,7 +141,7 @@ def test_render_info_says_which_up_axis_it_assumed_and_why(capfdbinary, models):
 
 def test_a_view_file_may_set_the_up_axis_and_the_option_wins(tmp_path):
     view = tmp_path / "side.toml"
-    view.write_text('up_axis = "-y"\n[view]\nbase = "orthox"\n')
+    view.write_text('[view]\nbase = "orthox"\nup_axis = "-y"\n')
     assert RenderOptions(view_file=str(view)).up_axis == "-y"
     assert RenderOptions(view_file=str(view), up_axis="+x").up_axis == "+x"
     (tmp_path / "v.json").write_text('{"vpn": [1, 1, 1], "prp": [0, 0, 1], "up-axis": "y"}')
