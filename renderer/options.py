@@ -75,6 +75,14 @@ class Projection(Choice):
     PERSPECTIVE = "perspective"
 
 
+class Vector(Choice):
+    """What a vector output draws: the exact visible fragments, or every polygon back to
+    front (a painter's picture)."""
+
+    FRAGMENTS = "fragments"
+    PAINTER = "painter"
+
+
 # ---- parsers: text from a command line, or a TOML / JSON / Python value ------------------
 # Each takes the raw value and returns the typed one, or raises ValueError with the problem
 # in the words the user will read.
@@ -273,9 +281,20 @@ flag.metavar = "BOOLEAN"
 
 
 def view_name(value):
-    """A standard view model by name (any case), or a ViewModel object (Python API)."""
+    """A standard view model by name (any case), or a ViewModel object (Python API); several
+    names separated by commas ('isometric,cabinet', or a list) are the views of the frames of
+    one movie, as a tuple (``RenderOptions.frames``)."""
     if isinstance(value, ViewModel):
         return value
+    if isinstance(value, str) and "," in value:
+        value = [v.strip() for v in value.split(",")]
+    if isinstance(value, (list, tuple)):
+        views = tuple(view_name(v) for v in value)
+        if len(views) == 1:
+            return views[0]
+        if not views or any(isinstance(v, tuple) for v in views):
+            raise ValueError(f"{value!r} is not a list of view names")
+        return views
     return _VIEW_CHOICE(value)
 
 
@@ -418,6 +437,24 @@ OPTIONS: tuple[Option, ...] = (
            scope=COMMAND, short="-q", is_flag=True),
     Option("debug", "--debug", flag, False, "Show a traceback on errors.", "run",
            scope=COMMAND, is_flag=True),
+    # vector and 3D outputs (renderer/vector.py, renderer/export/)
+    Option("vector", "--vector", enum_choice(Vector), None, "SVG, PDF, SWF: 'fragments' "
+           "draws only the exact visible fragments (front to back with the apparent "
+           "boundary, the smallest file); 'painter' every surviving polygon back to front, "
+           "which translucent fills need [default: fragments, painter when a fill is "
+           "translucent].", "vector", show_default=False),
+    Option("fill", "--fill", colour, None, "One fill colour (with alpha) for every polygon of "
+           "a vector output instead of the shaded colours (FILLCOLOR of Script 10.8.7).",
+           "vector", show_default=False),
+    Option("line_color", "--line-color", colour, (0.0, 0.0, 0.0, 1.0), "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),
+    Option("line_width", "--line-width", number(0, None, lo_open=True), 1.0, "Width of outlines in pixels.", "shading"),
+    Option("frame_rate", "--frame-rate", number(1 / 256, 255, hi_open=False), None,
+           "Frames per second of a movie (SWF; several --view names make its frames) "
+           "[default: 12].", "vector", show_default=False),
+    Option("vrml_ortho", "--vrml-ortho", flag, False, "Add the exact X3D OrthoViewpoint of "
+           "a parallel view to a .wrl file: Castle-based browsers honour it, strict VRML97 "
+           "readers (Coin3D) reject the file; without it the parallel view is approximated "
+           "by a distant Viewpoint with a narrow field of view.", "vector", is_flag=True),
 )
 
 BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}
@@ -440,6 +477,10 @@ class _RenderOptions:
     """
 
     def __post_init__(self):
+        if self.explicit is None:
+            # the options given, before defaults fill the others in (``given``)
+            object.__setattr__(self, "explicit", frozenset(
+                o.name for o in RENDER_OPTIONS if getattr(self, o.name) is not None))
         for option in RENDER_OPTIONS:
             value = getattr(self, option.name)
             converted = option.convert(option.default if value is None else value)
@@ -466,7 +507,20 @@ class _RenderOptions:
         """A copy with some options changed (checked again; the view model is derived again
         unless ``view_model`` itself is given)."""
         changes.setdefault("view_model", None)
+        changes.setdefault("explicit", self.explicit | {
+            k for k, v in changes.items() if v is not None and k in BY_NAME})
         return dataclasses.replace(self, **changes)
+
+    def frames(self) -> list:
+        """One RenderOptions per frame of the output: one per view of a list of views
+        (``--view a,b,c``, the frames of a movie), else just these options."""
+        if not isinstance(self.view, tuple):
+            return [self]
+        return [self.replace(view=v) for v in self.view]
+
+    def given(self, name: str) -> bool:
+        """Whether option ``name`` was given (not left to its default)."""
+        return name in self.explicit
 
     def as_dict(self) -> dict:
         """The options as plain values (enumerations as their names, a view model as its
@@ -484,7 +538,8 @@ RENDER_OPTIONS = tuple(o for o in OPTIONS if o.scope == RENDER)
 RenderOptions = dataclasses.make_dataclass(
     "RenderOptions",
     [(o.name, Any, dataclasses.field(default=None)) for o in RENDER_OPTIONS]
-    + [("view_model", Any, dataclasses.field(default=None, compare=False, repr=False))],
+    + [("view_model", Any, dataclasses.field(default=None, compare=False, repr=False))]
+    + [("explicit", Any, dataclasses.field(default=None, compare=False, repr=False))],
     bases=(_RenderOptions,), frozen=True)
 RenderOptions.__module__ = __name__
 RenderOptions.__doc__ = _RenderOptions.__doc__
@@ -517,6 +572,9 @@ def _check_conflicts(o: RenderOptions) -> None:
     if o.transparent and not exporter.alpha:
         raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
                           "use PNG, WebP or TIFF, or drop --transparent")
+    from .vector import check_options
+
+    check_options(o)
 
 
 def _resolve_view(o: RenderOptions) -> ViewModel:
@@ -526,12 +584,14 @@ def _resolve_view(o: RenderOptions) -> ViewModel:
 
     if o.eye is not None:
         return view_mod.look_at(o.eye, o.target, o.up, o.fov, name="eye")
+    # several views: the first frame's (each frame has its own options, ``frames``)
+    view = o.view[0] if isinstance(o.view, tuple) else o.view
     if o.view_file:
         base = view_mod.load_view_file(o.view_file)
-    elif isinstance(o.view, ViewModel):
-        base = o.view
+    elif isinstance(view, ViewModel):
+        base = view
     else:
-        base = view_mod.standard_view(o.view)
+        base = view_mod.standard_view(view)
     custom = {k: getattr(o, k) for k in SEPTUPLE_KEYS if getattr(o, k) is not None}
     if "projection" in custom:
         custom["projection"] = custom["projection"].value

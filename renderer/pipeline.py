@@ -99,6 +99,7 @@ class Work:
     frame: raster.Frame | None = None
     rgba: np.ndarray | None = None
     fragments: object = None
+    picture: object = None
     stats: dict = field(default_factory=lambda: {"seconds": {}})
 
     @property
@@ -148,7 +149,8 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
 
 def stages(work: Work, need: Need = Need.RASTER) -> list[Stage]:
     """The stages of one render, in order, without those that would do nothing."""
-    hsr = work.hsr
+    # a 3D output keeps the scene itself: its stages only frame the view (no backend)
+    hsr = None if need is Need.WORLD else work.hsr
     ps = work.scene.part_start
     out = []
     if ps is not None and len(ps) > 2:
@@ -165,8 +167,8 @@ def stages(work: Work, need: Need = Need.RASTER) -> list[Stage]:
         out.append(Stage("fragments", _fragments))
     elif need is Need.ORDERED:
         out.append(Stage("ordered", _ordered))
-    else:
-        raise RenderError(f"a {need.value} output needs no pictures from the pipeline")
+    if need in (Need.FRAGMENTS, Need.ORDERED) and _draws_vectors(work.options):
+        out.append(Stage("colour", _colour))
     return out
 
 
@@ -224,23 +226,51 @@ def ordered(scene, options: RenderOptions = RenderOptions()) -> Work:
     return run(work, stages(work, Need.ORDERED))
 
 
+def vector_picture(scene, options: RenderOptions):
+    """The vector picture of a view (``vector.VectorPicture``): the exact visible fragments,
+    or every polygon back to front when ``--vector painter`` or a translucent fill asks
+    for it, coloured by the shading stage."""
+    from .vector import painter_needed
+
+    if options.backend is HSR.ZBUFFER:
+        raise RenderError("a vector picture needs an object-space backend "
+                          "(--hsr bsp or --hsr depthsort)")
+    painter = painter_needed(scene, options)
+    t = time.perf_counter()
+    work = prepare(scene, options, front_to_back=not painter)
+    work.stats["seconds"]["setup"] = time.perf_counter() - t
+    run(work, stages(work, Need.ORDERED if painter else Need.FRAGMENTS))
+    return work.picture
+
+
+def world_view(scene, options: RenderOptions):
+    """The scene with the view framed as the picture of these options would frame it
+    (``camera.SceneView``), for 3D outputs."""
+    from .camera import SceneView
+
+    t = time.perf_counter()
+    work = prepare(scene, options)
+    work.stats["seconds"]["setup"] = time.perf_counter() - t
+    run(work, stages(work, Need.WORLD))
+    return SceneView.of(work)
+
+
 def produce(scene, options: RenderOptions):
-    """What the options' output format needs from the pipeline: a Result, Fragments, or
-    the ordered Work; the scene itself for a 3D format."""
+    """What the options' output format needs from the pipeline: a Result, a vector picture
+    (visible fragments or polygons in order, coloured), or the scene and its framed view
+    for a 3D format."""
     need = options.exporter.needs
     if need is Need.RASTER:
         return render(scene, options)
-    if need is Need.FRAGMENTS:
-        return fragments(scene, options)
-    if need is Need.ORDERED:
-        return ordered(scene, options)
-    return scene
+    if need in (Need.FRAGMENTS, Need.ORDERED):
+        return vector_picture(scene, options)
+    return world_view(scene, options)
 
 
 def export(scene, options: RenderOptions) -> tuple[bytes, dict]:
     """The bytes of the options' output format for ``scene``, and the stats of the render
     (the encoding timed as the stage ``encode``)."""
-    return export_frames(scene, [options])
+    return export_frames(scene, options.frames())
 
 
 def export_frames(scene, frames: list) -> tuple[bytes, dict]:
@@ -368,6 +398,17 @@ def _fragments(w: Work):
 
 def _ordered(w: Work):
     w.polys = project.to_device(w.polys, w.workstation)
+
+
+def _colour(w: Work):
+    from .vector import colour
+
+    w.picture = colour(w)
+
+
+def _draws_vectors(options) -> bool:
+    """Whether the options' output format draws a vector picture (the colour stage)."""
+    return options.exporter.needs in (Need.FRAGMENTS, Need.ORDERED)
 
 
 # ---- per-scene data, computed once and kept with the scene ---------------------------------

@@ -33,7 +33,8 @@ def test_every_command_line_option_is_declared_once_and_maps_onto_the_options_ob
         o = BY_NAME[p.name]
         assert o.flag in p.opts
         assert (o.negative in p.secondary_opts) if o.negative else not p.secondary_opts
-    fields = [f for f in RenderOptions.__dataclass_fields__ if f != "view_model"]
+    fields = [f for f in RenderOptions.__dataclass_fields__
+              if f not in ("view_model", "explicit")]
     assert sorted(fields) == sorted(o.name for o in OPTIONS if o.scope == RENDER)
 
 

@@ -78,6 +78,8 @@ EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
     Exporter("webp", (".webp",), Need.RASTER, "png", description="WebP picture (lossless)"),
     Exporter("tiff", (".tif", ".tiff"), Need.RASTER, "png", description="TIFF picture"),
     Exporter("bmp", (".bmp",), Need.RASTER, "png", alpha=False, description="BMP picture"),
+    # vector pictures (--vector fragments|painter decides between FRAGMENTS and ORDERED)
+    Exporter("svg", (".svg",), Need.FRAGMENTS, "svg", description="SVG vector picture"),
 )}
 
 

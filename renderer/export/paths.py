@@ -1,0 +1,26 @@
+"""What the vector writers (SVG, PDF, SWF) share: fixed-point coordinates and colours.
+
+Coordinates are written as integers on a fixed grid (a tenth of a pixel in SVG and PDF, a
+twip in SWF): the numbers are short, exact and the same on every run, and rounding moves a
+vertex by at most half a grid step, far below what a rasteriser shows.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def fixed(xy: np.ndarray, per_pixel: float) -> np.ndarray:
+    """(N, 2) int64 coordinates on a grid of ``per_pixel`` steps per pixel."""
+    return np.rint(np.asarray(xy, np.float64) * per_pixel).astype(np.int64)
+
+
+def hex_colour(rgb8) -> str:
+    """'#rrggbb' of three 8-bit levels."""
+    r, g, b = (int(c) for c in rgb8[:3])
+    return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def opacity(level: int) -> str:
+    """An 8-bit alpha as a short decimal in 0..1 ('.5', '1')."""
+    text = f"{level / 255.0:.3f}".rstrip("0").rstrip(".")
+    return text[1:] if text.startswith("0.") else text
