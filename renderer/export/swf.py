@@ -1,0 +1,260 @@
+"""SWF: the vector picture as a Flash movie, one frame per view (Script 10.8.7, Figure 10.55).
+
+Written from the SWF file format specification (version 10), without a library:
+
+    header     'CWS' (zlib, the default) or 'FWS', version 10, file length, frame RECT in
+               twips (1/20 pixel; 0..width x 0..height), frame rate (8.8 fixed), frame count
+    tags       FileAttributes (required from version 8: no scripts, no network),
+               SetBackgroundColor, then per frame: DefineShape3 (RGBA fill and line styles:
+               FILLCOLOR, LINECOLOR, LINESIZE), RemoveObject2 of the last frame's shapes,
+               PlaceObject2, ShowFrame; End.
+
+Fill and line styles hold 8-bit RGBA (DefineShape3); an outline is one LINESTYLE of width
+``--line-width`` pixels in twips. Every ring of the picture has a positive signed area in
+device coordinates (y down, as in SWF), which puts its inside on the right of its edges, so
+each ring fills with FillStyle1 and leaves FillStyle0 empty, holes included. Edges are
+StraightEdgeRecords with the fewest bits for their deltas (general, horizontal or vertical),
+encoded by a numba kernel into one bit stream.
+
+Visible fragments are disjoint: a frame is one shape of all of them (several when there are
+more than 65,535 colours, the size of a FILLSTYLEARRAY). A painter's polygons overlap and
+Flash does not draw one shape's fills in order, so each polygon is a shape of its own, placed
+at its depth back to front (at most 65,535 per frame, the depths SWF has).
+"""
+from __future__ import annotations
+
+import struct
+import zlib
+
+import numpy as np
+
+from ..errors import RenderError
+from ..jit import kernel
+from .paths import fixed
+
+VERSION = 10
+TWIPS = 20
+#: frames per second when --frame-rate is not given
+DEFAULT_FRAME_RATE = 12.0
+#: character ids and depths are 16-bit; a FILLSTYLEARRAY counts its styles in 16 bits
+MAX_ID = 65535
+MAX_STYLES = 65535
+#: a StraightEdgeRecord's NumBits field (4 bits, + 2) allows deltas of 17-bit signed numbers
+MAX_DELTA = 65535
+
+END, SHOW_FRAME, SET_BACKGROUND_COLOR, PLACE_OBJECT2, REMOVE_OBJECT2 = 0, 1, 9, 26, 28
+DEFINE_SHAPE3, FILE_ATTRIBUTES = 32, 69
+
+
+def write(products, options, exporter) -> bytes:
+    """The registry's entry point: the pictures of ``products`` as the frames of a movie."""
+    rate = options.frame_rate if options.frame_rate is not None else DEFAULT_FRAME_RATE
+    return encode(products, rate)
+
+
+def encode(pictures: list, frame_rate: float = DEFAULT_FRAME_RATE, compress: bool = True
+               ) -> bytes:
+    """A SWF movie with one frame per vector.VectorPicture (all of one size)."""
+    first = pictures[0]
+    w, h = first.width, first.height
+    if any((p.width, p.height) != (w, h) for p in pictures):
+        raise RenderError("the frames of one SWF movie must all have one size")
+    body = [rect(0, w * TWIPS, 0, h * TWIPS),
+            struct.pack("<HH", int(round(frame_rate * 256)), len(pictures))]
+    body.append(tag(FILE_ATTRIBUTES, struct.pack("<I", 0)))
+    bg = np.clip(np.rint(np.asarray(first.background[:3]) * 255), 0, 255).astype(np.uint8)
+    body.append(tag(SET_BACKGROUND_COLOR, bg.tobytes()))
+    next_id, placed = 1, 0
+    for picture in pictures:
+        shapes = list(_shapes(picture))
+        if len(shapes) > MAX_ID:
+            raise RenderError(f"a SWF frame holds at most {MAX_ID:,} shapes, this picture "
+                              f"has {len(shapes):,} polygons; use --vector fragments")
+        if next_id + len(shapes) > MAX_ID + 1:
+            raise RenderError(f"a SWF movie holds at most {MAX_ID:,} shapes; use fewer "
+                              "views or --vector fragments")
+        body += [tag(REMOVE_OBJECT2, struct.pack("<H", d)) for d in range(1, placed + 1)]
+        for depth, shape in enumerate(shapes, start=1):
+            body.append(tag(DEFINE_SHAPE3, struct.pack("<H", next_id) + shape))
+            # HasMatrix | HasCharacter; the identity MATRIX is one zero byte
+            body.append(tag(PLACE_OBJECT2, struct.pack("<BHH", 0x06, depth, next_id) + b"\0"))
+            next_id += 1
+        placed = len(shapes)
+        body.append(tag(SHOW_FRAME, b""))
+    body.append(tag(END, b""))
+    data = b"".join(body)
+    length = 8 + len(data)
+    if length >= 2 ** 32:
+        raise RenderError("the SWF movie would exceed 4 GB")
+    if compress:
+        return b"CWS" + struct.pack("<BI", VERSION, length) + zlib.compress(data, 9)
+    return b"FWS" + struct.pack("<BI", VERSION, length) + data
+
+
+def tag(code: int, payload: bytes) -> bytes:
+    """A tag with its RECORDHEADER (the long form from 63 bytes on)."""
+    if len(payload) < 63:
+        return struct.pack("<H", (code << 6) | len(payload)) + payload
+    return struct.pack("<HI", (code << 6) | 0x3F, len(payload)) + payload
+
+
+def signed_bits(*values: int) -> int:
+    """The fewest bits of a two's complement field holding every value."""
+    return max([1] + [(v if v >= 0 else ~v).bit_length() + 1 for v in values])
+
+
+def rect(xmin: int, xmax: int, ymin: int, ymax: int) -> bytes:
+    """A RECT: 5 bits of field size, four signed fields, padded to a byte."""
+    n = signed_bits(xmin, xmax, ymin, ymax)
+    bits = (n << (4 * n)) | ((xmin & ((1 << n) - 1)) << (3 * n)) \
+        | ((xmax & ((1 << n) - 1)) << (2 * n)) | ((ymin & ((1 << n) - 1)) << n) \
+        | (ymax & ((1 << n) - 1))
+    total = 5 + 4 * n
+    nbytes = (total + 7) // 8
+    return (bits << (8 * nbytes - total)).to_bytes(nbytes, "big")
+
+
+def _style_array(count: int) -> bytes:
+    return struct.pack("<B", count) if count < 255 else struct.pack("<BH", 255, count)
+
+
+def _shapes(picture):
+    """The SHAPEWITHSTYLE bodies (after the shape id) of one picture's shapes."""
+    pts = fixed(picture.xy, TWIPS)
+    rgba8 = picture.rgba8()
+    ps, rs = picture.path_start, picture.ring_start
+    stroke = None
+    if picture.stroke is not None:
+        level = np.clip(np.rint(np.asarray(picture.stroke) * 255), 0, 255).astype(np.uint8)
+        width = max(1, min(65535, int(round(picture.stroke_width * TWIPS))))
+        stroke = struct.pack("<H", width) + level.tobytes()
+    if picture.painter:
+        groups = [np.array([p]) for p in range(picture.n_paths)]
+    else:
+        groups = [np.arange(a, min(a + MAX_STYLES, picture.n_paths))
+                  for a in range(0, picture.n_paths, MAX_STYLES)]
+    for paths in groups:
+        # one fill style per colour of the group, numbered from 1 in order of appearance
+        key = rgba8[paths].astype(np.int64) @ np.array([1 << 24, 1 << 16, 1 << 8, 1])
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        rank = np.argsort(np.argsort(first))
+        style_of_path = rank[inverse] + 1
+        colours = rgba8[paths][np.sort(first)]
+        fills = _style_array(len(colours)) + b"".join(b"\0" + c.tobytes() for c in colours)
+        lines = _style_array(1) + stroke if stroke is not None else _style_array(0)
+        ring_lo, ring_hi = int(ps[paths[0]]), int(ps[paths[-1] + 1])
+        ring_start = rs[ring_lo:ring_hi + 1]
+        ring_fill = np.repeat(style_of_path, np.diff(ps[paths[0]:paths[-1] + 2])).astype(
+            np.int64)
+        fill_bits = max(1, int(len(colours)).bit_length())
+        line_bits = 1 if stroke is not None else 0
+        used = pts[ring_start[0]:ring_start[-1]]
+        if len(used) == 0:
+            continue
+        half = (int(round(picture.stroke_width * TWIPS)) + 1) // 2 if stroke else 0
+        lo, hi = used.min(axis=0) - half, used.max(axis=0) + half
+        bounds = rect(int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
+        records = _records(pts, ring_start, ring_fill, fill_bits, line_bits)
+        yield bounds + fills + lines + bytes([(fill_bits << 4) | line_bits]) + records
+
+
+def _records(pts, ring_start, ring_fill, fill_bits, line_bits) -> bytes:
+    n_rings = len(ring_start) - 1
+    n_points = int(ring_start[-1] - ring_start[0])
+    span = int(np.abs(pts).max()) if len(pts) else 0
+    # a style change is at most 6 + 5 + 2 * 32 + 2 * 16 + 1 bits, an edge 7 + 2 * 17 bits,
+    # and an edge longer than MAX_DELTA is split into that many pieces
+    pieces = 2 + 2 * span // MAX_DELTA
+    out = np.zeros((n_rings * 110 + n_points * pieces * 41 + 64) // 8 + 8, np.uint8)
+    nbytes = _encode_records(np.ascontiguousarray(pts), np.ascontiguousarray(ring_start),
+                             ring_fill, fill_bits, line_bits, out)
+    return out[:nbytes].tobytes()
+
+
+@kernel
+def _put(out, pos, value, nbits):
+    """Write the low ``nbits`` of ``value`` at bit ``pos``, most significant first."""
+    for k in range(nbits - 1, -1, -1):
+        if (value >> k) & 1:
+            out[pos >> 3] |= np.uint8(128 >> (pos & 7))
+        pos += 1
+    return pos
+
+
+@kernel
+def _sbits(v):
+    """Bits of the two's complement field holding v."""
+    u = v if v >= 0 else -v - 1
+    n = 1
+    while u > 0:
+        u >>= 1
+        n += 1
+    return n
+
+
+@kernel
+def _edge(out, pos, dx, dy):
+    """One StraightEdgeRecord (general, or vertical / horizontal when a delta is 0)."""
+    if dx == 0 and dy == 0:
+        return pos
+    nb = max(2, max(_sbits(dx), _sbits(dy)))
+    pos = _put(out, pos, 3, 2)            # TypeFlag 1 (edge), StraightFlag 1
+    pos = _put(out, pos, nb - 2, 4)       # NumBits
+    if dx != 0 and dy != 0:
+        pos = _put(out, pos, 1, 1)        # GeneralLineFlag
+        pos = _put(out, pos, dx, nb)
+        pos = _put(out, pos, dy, nb)
+    elif dx == 0:
+        pos = _put(out, pos, 1, 2)        # GeneralLineFlag 0, VertLineFlag 1
+        pos = _put(out, pos, dy, nb)
+    else:
+        pos = _put(out, pos, 0, 2)        # GeneralLineFlag 0, VertLineFlag 0
+        pos = _put(out, pos, dx, nb)
+    return pos
+
+
+@kernel
+def _encode_records(pts, ring_start, ring_fill, fill_bits, line_bits, out):
+    """SHAPERECORDs of the rings: per ring a StyleChangeRecord (move to its first point,
+    FillStyle1 when it changes; FillStyle0 and the line style once), its edges, closing the
+    ring; then the EndShapeRecord. Returns the byte count (the last byte padded)."""
+    pos = 0
+    prev_fill = -1
+    for r in range(len(ring_start) - 1):
+        a, b = ring_start[r], ring_start[r + 1]
+        x0, y0 = pts[a, 0], pts[a, 1]
+        first = r == 0
+        fill = ring_fill[r]
+        new_fill = fill != prev_fill
+        pos = _put(out, pos, 0, 2)                           # TypeFlag, StateNewStyles
+        pos = _put(out, pos, 1 if first and line_bits > 0 else 0, 1)   # StateLineStyle
+        pos = _put(out, pos, 1 if new_fill else 0, 1)        # StateFillStyle1
+        pos = _put(out, pos, 1 if first else 0, 1)           # StateFillStyle0
+        pos = _put(out, pos, 1, 1)                           # StateMoveTo
+        mb = max(_sbits(x0), _sbits(y0))
+        pos = _put(out, pos, mb, 5)
+        pos = _put(out, pos, x0, mb)
+        pos = _put(out, pos, y0, mb)
+        if first:
+            pos = _put(out, pos, 0, fill_bits)               # FillStyle0: none
+        if new_fill:
+            pos = _put(out, pos, fill, fill_bits)
+        if first and line_bits > 0:
+            pos = _put(out, pos, 1, line_bits)
+        prev_fill = fill
+        for k in range(a, b):
+            nxt = k + 1 if k + 1 < b else a
+            dx = pts[nxt, 0] - pts[k, 0]
+            dy = pts[nxt, 1] - pts[k, 1]
+            longest = max(abs(dx), abs(dy))
+            n = (longest + 65534) // 65535 if longest > 65535 else 1
+            sx = 0
+            sy = 0
+            for i in range(1, n + 1):
+                tx = (dx * i) // n
+                ty = (dy * i) // n
+                pos = _edge(out, pos, tx - sx, ty - sy)
+                sx = tx
+                sy = ty
+    pos = _put(out, pos, 0, 6)                               # EndShapeRecord
+    return (pos + 7) >> 3
