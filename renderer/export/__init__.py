@@ -80,6 +80,7 @@ EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
     Exporter("bmp", (".bmp",), Need.RASTER, "png", alpha=False, description="BMP picture"),
     # vector pictures (--vector fragments|painter decides between FRAGMENTS and ORDERED)
     Exporter("svg", (".svg",), Need.FRAGMENTS, "svg", description="SVG vector picture"),
+    Exporter("pdf", (".pdf",), Need.FRAGMENTS, "pdf", description="one-page PDF vector picture"),
     Exporter("swf", (".swf",), Need.FRAGMENTS, "swf", alpha=False, multi_frame=True,
              description="SWF (Flash) movie, one frame per view"),
 )}

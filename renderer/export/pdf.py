@@ -1,0 +1,94 @@
+"""PDF: the vector picture as a one-page document, for figures in documents (LaTeX).
+
+A small writer of PDF 1.4 (ISO 32000-1 subset): catalog, one page whose MediaBox is the
+picture's size with one point per pixel, one content stream (Flate-compressed), and an
+ExtGState per fill or stroke opacity that is not 1. The content maps device pixels to the
+page once (``0.1 0 0 -0.1 0 H cm``: tenths of a pixel, y down) so that every coordinate is
+an integer, then fills each path with the non-zero rule (``f``) or fills and strokes it
+(``B``, round joins). No dates, and the file ID is a digest of the content: the same picture
+gives the same bytes.
+"""
+from __future__ import annotations
+
+import hashlib
+import zlib
+
+import numpy as np
+
+from .paths import fixed
+
+#: content-stream units per pixel
+PER_PIXEL = 10
+
+
+def write(products, options, exporter) -> bytes:
+    """The registry's entry point: the one picture of ``products`` as a one-page PDF."""
+    (picture,) = products
+    return encode(picture)
+
+
+def _rgb(levels) -> str:
+    return " ".join(f"{c / 255:.4f}".rstrip("0").rstrip(".") or "0" for c in levels[:3])
+
+
+def encode(picture) -> bytes:
+    w, h = picture.width, picture.height
+    states: dict = {}   # (fill alpha, stroke alpha) -> name
+
+    def state(fill_a: int, stroke_a: int) -> str:
+        key = (fill_a, stroke_a)
+        if key not in states:
+            states[key] = f"G{len(states)}"
+        return states[key]
+
+    ops = [f"{1 / PER_PIXEL:g} 0 0 {-1 / PER_PIXEL:g} 0 {h} cm"]
+    bg = picture.background
+    if bg[3] > 0:
+        level = np.clip(np.rint(np.asarray(bg) * 255), 0, 255).astype(int)
+        if level[3] < 255:
+            ops.append(f"/{state(int(level[3]), 255)} gs")
+        ops.append(f"{_rgb(level)} rg 0 0 {w * PER_PIXEL} {h * PER_PIXEL} re f")
+    stroke_a = 255
+    paint = "f"
+    if picture.stroke is not None:
+        level = np.clip(np.rint(np.asarray(picture.stroke) * 255), 0, 255).astype(int)
+        stroke_a = int(level[3])
+        ops.append(f"{_rgb(level)} RG {picture.stroke_width * PER_PIXEL:g} w 1 j 1 J")
+        paint = "B"
+    ints = fixed(picture.xy, PER_PIXEL)
+    points = [f"{x} {y}" for x, y in zip(ints[:, 0].tolist(), ints[:, 1].tolist())]
+    rs, ps = picture.ring_start.tolist(), picture.path_start.tolist()
+    rings = [f"{points[a]} m {' l '.join(points[a + 1:b])} l h"
+             for a, b in zip(rs[:-1], rs[1:])]
+    current = None
+    for p, rgba8 in enumerate(picture.rgba8()):
+        gs = state(int(rgba8[3]), stroke_a)
+        if gs != current:
+            ops.append(f"/{gs} gs")
+            current = gs
+        ops.append(f"{_rgb(rgba8)} rg " + " ".join(rings[ps[p]:ps[p + 1]]) + f" {paint}")
+    content = zlib.compress("\n".join(ops).encode("ascii"), 9)
+    gstates = " ".join(f"/{name} << /ca {fa / 255:.4f} /CA {sa / 255:.4f} >>"
+                       for (fa, sa), name in states.items())
+    objects = [
+        b"<< /Type /Catalog /Pages 2 0 R >>",
+        b"<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
+        (f"<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {w} {h}] /Contents 4 0 R "
+         f"/Resources << /ExtGState << {gstates} >> >> >>").encode("ascii"),
+        f"<< /Length {len(content)} /Filter /FlateDecode >>\nstream\n".encode("ascii")
+        + content + b"\nendstream",
+    ]
+    out = [b"%PDF-1.4\n%\xe2\xe3\xcf\xd3\n"]
+    offsets = []
+    size = len(out[0])
+    for i, body in enumerate(objects, start=1):
+        chunk = f"{i} 0 obj\n".encode("ascii") + body + b"\nendobj\n"
+        offsets.append(size)
+        out.append(chunk)
+        size += len(chunk)
+    digest = hashlib.md5(b"".join(out)).hexdigest()
+    xref = [f"xref\n0 {len(objects) + 1}\n0000000000 65535 f \n"]
+    xref += [f"{o:010d} 00000 n \n" for o in offsets]
+    trailer = (f"trailer\n<< /Size {len(objects) + 1} /Root 1 0 R /ID [<{digest}> <{digest}>] "
+               f">>\nstartxref\n{size}\n%%EOF\n")
+    return b"".join(out) + "".join(xref).encode("ascii") + trailer.encode("ascii")
