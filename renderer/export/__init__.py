@@ -83,6 +83,10 @@ EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
     Exporter("pdf", (".pdf",), Need.FRAGMENTS, "pdf", description="one-page PDF vector picture"),
     Exporter("swf", (".swf",), Need.FRAGMENTS, "swf", alpha=False, multi_frame=True,
              description="SWF (Flash) movie, one frame per view"),
+    # the scene itself
+    Exporter("vrml", (".wrl",), Need.WORLD, "vrml", description="VRML97 scene"),
+    Exporter("x3d", (".x3d",), Need.WORLD, "x3d", description="X3D scene (XML encoding)"),
+    Exporter("x3dv", (".x3dv",), Need.WORLD, "x3d", description="X3D scene (classic encoding)"),
 )}
 
 

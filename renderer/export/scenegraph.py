@@ -1,0 +1,292 @@
+"""The scene as a VRML97 / X3D scene graph (§10.7), shared by the .wrl, .x3dv and .x3d writers.
+
+``build`` turns a camera.SceneView into a tree of :class:`Node` (type, DEF name, fields in
+order), which ``classic`` writes in the VRML97 / X3D classic encoding and x3d.py in XML:
+
+    WorldInfo, NavigationInfo (headlight as asked), Background (the background colour),
+    [OrthoViewpoint], Viewpoint (camera.camera: the view model's camera),
+    Transform (the view's baked map, camera.py; left out when it is the identity) {
+      the scene's lights (DirectionalLight, PointLight, SpotLight, VRML fields),
+      one Transform per part (scene-graph node), holding one Shape per material:
+        Appearance { Material, ImageTexture | PixelTexture, TextureTransform }
+        IndexedFaceSet { coord (one Coordinate for the scene, DEF / USE), coordIndex,
+          color + colorPerVertex TRUE (colours per vertex), normal + normalPerVertex TRUE
+          (normals per vertex), texCoord, creaseAngle (flat: 0; Gouraud without normals:
+          smooth everywhere, as the renderer averages them), solid (culled back faces) } }
+
+Colours, normals and texture coordinates are per vertex of the one Coordinate, so the
+faces' coordIndex indexes them too (no colorIndex / normalIndex needed: VRML97 uses coordIndex
+when they are empty). A texture read from a file is an ImageTexture with the file's absolute
+path; a generated one is a PixelTexture holding the image. The TextureTransform's fields are
+the scene's, which already hold the inverse map (§10.7.6). Numbers are written with 7
+significant digits (single precision, what browsers keep), the same on every run.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: creaseAngle of a mesh whose vertex normals are averaged over all its faces (Gouraud
+#: without normals in the scene): larger than any angle between two faces
+SMOOTH_CREASE = 3.1416
+
+X3D_ONLY = frozenset({"OrthoViewpoint"})
+
+
+@dataclass
+class Node:
+    """A node: ``kind`` (the node type), ``fields`` [(name, value)] where a value is a
+    formatted text, a Node, or a list of Nodes; ``name`` its DEF name, ``use`` a DEF name
+    to refer to instead."""
+
+    kind: str
+    fields: list = field(default_factory=list)
+    name: str | None = None
+    use: str | None = None
+
+
+def num(x: float) -> str:
+    """One number with 7 significant digits, no exponent for ordinary sizes."""
+    x = float(x)
+    return "0" if x == 0.0 else f"{x:.7g}"
+
+
+def nums(values) -> str:
+    return " ".join(num(v) for v in np.asarray(values, float).ravel())
+
+
+def vec_list(rows: np.ndarray) -> str:
+    """An MF field of vectors: '[ x y z, x y z, ... ]'."""
+    rows = np.asarray(rows, float)
+    text = np.char.mod("%.7g", rows)
+    lines = [" ".join(r) for r in text.tolist()]
+    return "[ " + ",\n".join(lines) + " ]"
+
+
+def int_list(values: np.ndarray, per_line: int = 64) -> str:
+    values = np.asarray(values).tolist()
+    chunks = [" ".join(map(str, values[i:i + per_line]))
+              for i in range(0, len(values), per_line)]
+    return "[ " + "\n".join(chunks) + " ]"
+
+
+def boolean(b: bool) -> str:
+    return "TRUE" if b else "FALSE"
+
+
+def string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def identifier(text: str, used: set) -> str:
+    """A DEF name: letters, digits and '_', not starting with a digit, unique in ``used``."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", text) or "_"
+    if name[0].isdigit():
+        name = "_" + name
+    base, n = name, 1
+    while name in used:
+        n += 1
+        name = f"{base}_{n}"
+    used.add(name)
+    return name
+
+
+# ---- the tree -----------------------------------------------------------------------------
+
+def build(view, strict_vrml97: bool) -> list:
+    """The top-level nodes of the file for ``view`` (a camera.SceneView); with
+    ``strict_vrml97`` no X3D-only node is used unless ``view.vrml_ortho`` asks for it."""
+    from ..camera import camera
+
+    scene = view.scene
+    cam = camera(view)
+    used: set = set()
+    out = [Node("WorldInfo", [("title", string(scene.name))]),
+           Node("NavigationInfo", [("headlight", boolean(view.headlight)),
+                                   ("type", '[ "EXAMINE" "ANY" ]')])]
+    if view.background[3] > 0:
+        out.append(Node("Background", [("skyColor", f"[ {nums(view.background[:3])} ]")]))
+    description = string(f"{cam.name} view")
+    if cam.ortho is not None and (not strict_vrml97 or view.vrml_ortho):
+        out.append(Node("OrthoViewpoint", [("position", nums(cam.ortho_position)),
+                                           ("orientation", nums(cam.orientation)),
+                                           ("fieldOfView", f"[ {nums(cam.ortho)} ]"),
+                                           ("description", description)]))
+    if cam.ortho is None or strict_vrml97:
+        label = description if cam.ortho is None else string(
+            f"{cam.name} view (a distant camera for the parallel projection)")
+        out.append(Node("Viewpoint", [("position", nums(cam.position)),
+                                      ("orientation", nums(cam.orientation)),
+                                      ("fieldOfView", num(cam.field_of_view)),
+                                      ("description", label)]))
+    children = [_light(light) for light in scene.lights] + _parts(view, used)
+    if cam.transform is None:
+        out += children
+    else:
+        t = cam.transform
+        out.append(Node("Transform", [("center", nums(t.center)),
+                                      ("rotation", nums(t.rotation)),
+                                      ("scale", nums(t.scale)),
+                                      ("scaleOrientation", nums(t.scale_orientation)),
+                                      ("children", children)], name="View"))
+    return out
+
+
+def _light(light) -> Node:
+    fields = [("on", boolean(light.on)), ("intensity", num(light.intensity)),
+              ("ambientIntensity", num(light.ambient_intensity)),
+              ("color", nums(light.color))]
+    if light.kind == "directional":
+        return Node("DirectionalLight", fields + [("direction", nums(light.direction))])
+    fields += [("location", nums(light.location)), ("radius", num(light.radius)),
+               ("attenuation", nums(light.attenuation))]
+    if light.kind == "point":
+        return Node("PointLight", fields)
+    return Node("SpotLight", fields + [("direction", nums(light.direction)),
+                                       ("beamWidth", num(light.beam_width)),
+                                       ("cutOffAngle", num(light.cut_off_angle))])
+
+
+def _parts(view, used: set) -> list:
+    from ..options import Shading
+
+    scene = view.scene
+    shared = {}   # the per-vertex nodes, DEF'd at their first use
+    vertex_nodes = [("coord", "Coordinate", "point", scene.positions)]
+    if scene.vertex_colors is not None:
+        vertex_nodes.append(("color", "Color", "color", scene.vertex_colors[:, :3]))
+    if scene.vertex_normals is not None:
+        vertex_nodes.append(("normal", "Normal", "vector", scene.vertex_normals))
+    if scene.uv is not None:
+        vertex_nodes.append(("texCoord", "TextureCoordinate", "point", scene.uv))
+    materials: dict = {}
+    ps = scene.part_start
+    parts = []
+    gouraud = view.shading is Shading.GOURAUD
+    for p in range(len(ps) - 1):
+        faces = np.arange(ps[p], ps[p + 1])
+        shapes = []
+        for m in np.unique(scene.face_material[faces]):
+            mine = faces[scene.face_material[faces] == m]
+            geometry = []
+            for fname, kind, inner, data in vertex_nodes:
+                if fname in shared:
+                    geometry.append((fname, Node(kind, use=shared[fname])))
+                else:
+                    shared[fname] = identifier(kind, used)
+                    geometry.append((fname, Node(kind, [(inner, vec_list(data))],
+                                                 name=shared[fname])))
+            geometry.append(("coordIndex", int_list(_coord_index(scene, mine))))
+            if scene.vertex_colors is not None:
+                geometry.append(("colorPerVertex", "TRUE"))
+            if scene.vertex_normals is not None:
+                geometry.append(("normalPerVertex", "TRUE"))
+            elif gouraud:
+                geometry.append(("creaseAngle", num(SMOOTH_CREASE)))
+            geometry.append(("solid", boolean(view.cull_back)))
+            shapes.append(Node("Shape", [("appearance", _appearance(scene, int(m), materials,
+                                                                    used)),
+                                         ("geometry", Node("IndexedFaceSet", geometry))]))
+        name = scene.part_names[p] if p < len(scene.part_names) else f"part{p}"
+        parts.append(Node("Transform", [("children", shapes)], name=identifier(name, used)))
+    return parts
+
+
+def _coord_index(scene, faces: np.ndarray) -> np.ndarray:
+    """The faces' vertex indices, each face closed by -1."""
+    starts, ends = scene.poly_start[faces], scene.poly_start[faces + 1]
+    sizes = ends - starts
+    take = np.repeat(starts, sizes) + np.arange(int(sizes.sum())) - np.repeat(
+        np.cumsum(sizes) - sizes, sizes)
+    out = np.full(int(sizes.sum()) + len(faces), -1, np.int64)
+    slots = np.arange(len(take)) + np.repeat(np.arange(len(faces)), sizes)
+    out[slots] = scene.poly_vert[take]
+    return out
+
+
+def _appearance(scene, m: int, materials: dict, used: set) -> Node:
+    if m in materials:
+        return Node("Appearance", use=materials[m])
+    mat = scene.materials[m]
+    fields = [("material", Node("Material", [
+        ("diffuseColor", nums(mat.diffuse)), ("ambientIntensity", num(mat.ambient_intensity)),
+        ("specularColor", nums(mat.specular)), ("emissiveColor", nums(mat.emissive)),
+        ("shininess", num(mat.shininess)), ("transparency", num(mat.transparency))]))]
+    tex = mat.texture
+    if tex is not None:
+        wrap = [("repeatS", boolean(tex.repeat_s)), ("repeatT", boolean(tex.repeat_t))]
+        if tex.url:
+            fields.append(("texture", Node("ImageTexture", [
+                ("url", f"[ {string(str(Path(tex.url).resolve()))} ]")] + wrap)))
+        else:
+            fields.append(("texture", Node("PixelTexture", [("image", _sfimage(tex.image))]
+                                           + wrap)))
+        if tex.transform is not None:
+            tt = tex.transform
+            fields.append(("textureTransform", Node("TextureTransform", [
+                ("center", nums(tt.center)), ("rotation", num(tt.rotation)),
+                ("scale", nums(tt.scale)), ("translation", nums(tt.translation))])))
+    materials[m] = identifier(mat.name, used)
+    return Node("Appearance", fields, name=materials[m])
+
+
+def _sfimage(image: np.ndarray) -> str:
+    """An SFImage: width, height, 4 components, then the pixels from the bottom row up."""
+    h, w = image.shape[:2]
+    rgba = np.ascontiguousarray(image[::-1], np.uint8).reshape(-1, 4).astype(np.uint32)
+    packed = (rgba[:, 0] << 24) | (rgba[:, 1] << 16) | (rgba[:, 2] << 8) | rgba[:, 3]
+    hexes = [f"0x{v:08X}" for v in packed.tolist()]
+    rows = [" ".join(hexes[i:i + w]) for i in range(0, len(hexes), w)]
+    return f"{w} {h} 4\n" + "\n".join(rows)
+
+
+# ---- the classic encoding -----------------------------------------------------------------
+
+def classic(nodes: list) -> str:
+    """The nodes in the VRML97 / X3D classic encoding."""
+    out: list = []
+    for n in nodes:
+        _classic_node(n, out, 0)
+        out.append("\n")
+    return "".join(out)
+
+
+def _classic_node(n: Node, out: list, depth: int):
+    if n.use:
+        out.append(f"USE {n.use}")
+        return
+    pad = "  " * (depth + 1)
+    out.append(f"DEF {n.name} {n.kind} {{\n" if n.name else f"{n.kind} {{\n")
+    for fname, value in n.fields:
+        out.append(f"{pad}{fname} ")
+        if isinstance(value, Node):
+            _classic_node(value, out, depth + 1)
+        elif isinstance(value, list):
+            out.append("[\n")
+            for child in value:
+                out.append(pad + "  ")
+                _classic_node(child, out, depth + 2)
+                out.append("\n")
+            out.append(f"{pad}]")
+        else:
+            out.append(value)
+        out.append("\n")
+    out.append("  " * depth + "}")
+
+
+def uses_x3d_only(nodes: list) -> bool:
+    """Whether any node of the tree is X3D-only (not VRML97)."""
+    stack = list(nodes)
+    while stack:
+        n = stack.pop()
+        if n.kind in X3D_ONLY:
+            return True
+        for _, v in n.fields:
+            if isinstance(v, Node):
+                stack.append(v)
+            elif isinstance(v, list):
+                stack += v
+    return False
