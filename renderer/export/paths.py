@@ -8,6 +8,20 @@ from __future__ import annotations
 
 import numpy as np
 
+#: width in pixels of the stroke in its own colour that closes the seams between adjacent
+#: visible fragments: antialiasing renderers blend each path's partial cover of a pixel on a
+#: shared edge over what is there, so the background shows through (a light line between two
+#: faces of one colour: 6 % of it still with a half-pixel stroke in resvg); a one-pixel stroke
+#: leaves under 1 %, and grows the silhouette by half a pixel
+SEAM_WIDTH = 1.0
+
+
+def seam_width(picture) -> float | None:
+    """The seam-closing stroke's width for ``picture``, or None: visible fragments drawn
+    without outlines have seams (outlines cover the edges; a painter's translucent fills
+    would show a stroke twice)."""
+    return None if picture.painter or picture.stroke is not None else SEAM_WIDTH
+
 
 def fixed(xy: np.ndarray, per_pixel: float) -> np.ndarray:
     """(N, 2) int64 coordinates on a grid of ``per_pixel`` steps per pixel."""

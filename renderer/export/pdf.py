@@ -5,7 +5,8 @@ picture's size with one point per pixel, one content stream (Flate-compressed), 
 ExtGState per fill or stroke opacity that is not 1. The content maps device pixels to the
 page once (``0.1 0 0 -0.1 0 H cm``: tenths of a pixel, y down) so that every coordinate is
 an integer, then fills each path with the non-zero rule (``f``) or fills and strokes it
-(``B``, round joins). No dates, and the file ID is a digest of the content: the same picture
+(``B``, round joins); opaque visible fragments without outlines get a thin stroke in their
+own colour (``paths.SEAM_WIDTH``), so that no background shows between adjacent ones. No dates, and the file ID is a digest of the content: the same picture
 gives the same bytes.
 """
 from __future__ import annotations
@@ -15,7 +16,7 @@ import zlib
 
 import numpy as np
 
-from .paths import fixed
+from .paths import fixed, seam_width
 
 #: content-stream units per pixel
 PER_PIXEL = 10
@@ -55,6 +56,9 @@ def encode(picture) -> bytes:
         stroke_a = int(level[3])
         ops.append(f"{_rgb(level)} RG {picture.stroke_width * PER_PIXEL:g} w 1 j 1 J")
         paint = "B"
+    seams = seam_width(picture)
+    if seams:
+        ops.append(f"{seams * PER_PIXEL:g} w 1 j")
     ints = fixed(picture.xy, PER_PIXEL)
     points = [f"{x} {y}" for x, y in zip(ints[:, 0].tolist(), ints[:, 1].tolist())]
     rs, ps = picture.ring_start.tolist(), picture.path_start.tolist()
@@ -66,7 +70,13 @@ def encode(picture) -> bytes:
         if gs != current:
             ops.append(f"/{gs} gs")
             current = gs
-        ops.append(f"{_rgb(rgba8)} rg " + " ".join(rings[ps[p]:ps[p + 1]]) + f" {paint}")
+        fill = f"{_rgb(rgba8)} rg "
+        op = paint
+        if seams and rgba8[3] == 255:
+            # the seam-closing stroke in the fill's own colour
+            fill += f"{_rgb(rgba8)} RG "
+            op = "B"
+        ops.append(fill + " ".join(rings[ps[p]:ps[p + 1]]) + f" {op}")
     content = zlib.compress("\n".join(ops).encode("ascii"), 9)
     gstates = " ".join(f"/{name} << /ca {fa / 255:.4f} /CA {sa / 255:.4f} >>"
                        for (fa, sa), name in states.items())

@@ -5,7 +5,9 @@ of a pixel, so that every coordinate is a short integer (``paths.fixed``). Each 
 ``M x y l dx dy ... z`` (relative steps are shorter) and each path of the picture is one
 ``<path>`` filled with the non-zero rule: the merged visible fragments of one face, or a
 painter's polygon (back to front). Outlines are the stroke
-of a group around all paths (round joins, as Flash draws them). The background, unless
+of a group around all paths (round joins, as Flash draws them); without outlines, opaque
+visible fragments are stroked thinly in their own colour (``paths.SEAM_WIDTH``) so that no
+background shows between adjacent ones. The background, unless
 transparent, is a rectangle under everything. Nothing depends on the time or the machine:
 the same picture gives the same bytes.
 """
@@ -13,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .paths import fixed, hex_colour, opacity
+from .paths import fixed, hex_colour, opacity, seam_width
 
 #: viewBox units per pixel
 PER_PIXEL = 10
@@ -42,14 +44,20 @@ def encode(picture) -> bytes:
         width = f"{picture.stroke_width * PER_PIXEL:.2f}".rstrip("0").rstrip(".")
         out.append(f'<g stroke="{hex_colour(level)}"{alpha} stroke-width="{width}" '
                    'stroke-linejoin="round" stroke-linecap="round">\n')
+    elif seam_width(picture):
+        width = f"{seam_width(picture) * PER_PIXEL:.2f}".rstrip("0").rstrip(".")
+        out.append(f'<g stroke-width="{width}" stroke-linejoin="round">\n')
     else:
         out.append("<g>\n")
+    seams = seam_width(picture) is not None
     ring_text = _ring_texts(picture)
     ps = picture.path_start
     for p, rgba8 in enumerate(picture.rgba8()):
         d = "".join(ring_text[ps[p]:ps[p + 1]])
-        alpha = f' fill-opacity="{opacity(rgba8[3])}"' if rgba8[3] < 255 else ""
-        out.append(f'<path fill="{hex_colour(rgba8)}"{alpha} d="{d}"/>\n')
+        colour = hex_colour(rgba8)
+        alpha = f' fill-opacity="{opacity(rgba8[3])}"' if rgba8[3] < 255 else (
+            f' stroke="{colour}"' if seams else "")
+        out.append(f'<path fill="{colour}"{alpha} d="{d}"/>\n')
     out.append("</g>\n</svg>\n")
     return "".join(out).encode("ascii")
 
