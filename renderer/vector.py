@@ -116,6 +116,11 @@ def is_vector(exporter) -> bool:
     return exporter.needs in (Need.FRAGMENTS, Need.ORDERED)
 
 
+def _a(name: str) -> str:
+    """'a' or 'an' before a format's name as it is spoken letter by letter (an SVG, a PDF)."""
+    return f"{'an' if name[0] in 'AEFHILMNORSX' else 'a'} {name}"
+
+
 def check_options(o) -> None:
     """Options that a vector or 3D output cannot honour, or that only they take, refused
     with the line the command prints (called when a RenderOptions is made)."""
@@ -143,17 +148,17 @@ def check_options(o) -> None:
         if not hasattr(o, "edges"):
             wrong += outlines
         if wrong:
-            raise OptionError(f"{' and '.join(wrong)} cannot apply to a {name} picture "
+            raise OptionError(f"{' and '.join(wrong)} cannot apply to {_a(name)} picture "
                               "(they shape vector or 3D outputs: SVG, PDF, SWF, VRML, X3D)")
         return
     if o.ssaa > 1:
-        raise OptionError(f"--ssaa cannot apply to a {name} file: it has no samples to "
+        raise OptionError(f"--ssaa cannot apply to {_a(name)} file: it has no samples to "
                           "average")
     if o.frame_rate is not None and not exporter.multi_frame:
-        raise OptionError(f"--frame-rate cannot apply to a {name} file, which has no frames "
+        raise OptionError(f"--frame-rate cannot apply to {_a(name)} file, which has no frames "
                           "(SWF has)")
     if o.vrml_ortho and exporter.name != "vrml":
-        raise OptionError(f"--vrml-ortho applies to .wrl files only (a {name} file "
+        raise OptionError(f"--vrml-ortho applies to .wrl files only ({_a(name)} file "
                           + ("always holds the exact OrthoViewpoint)" if exporter.name in
                              ("x3d", "x3dv") else "has no viewpoint)"))
     if exporter.needs is Need.WORLD:
@@ -161,17 +166,17 @@ def check_options(o) -> None:
             f"--{n.replace('_', '-')}" for n in ("hsr", "hsr_budget", "seed", "depth_bits")
             if (getattr(o, n) is not None if n == "hsr" else o.given(n))]
         if wrong:
-            raise OptionError(f"{' and '.join(wrong)} cannot apply to a {name} file, which "
+            raise OptionError(f"{' and '.join(wrong)} cannot apply to {_a(name)} file, which "
                               "holds the scene itself, not a picture")
         if o.clip.value != "none":
-            raise OptionError(f"--clip cannot be expressed in a {name} file (its viewpoints "
+            raise OptionError(f"--clip cannot be expressed in {_a(name)} file (its viewpoints "
                               "have no front and back planes)")
         return
     if o.hsr is HSR.ZBUFFER:
-        raise OptionError(f"--hsr zbuffer draws pixels; a {name} file is drawn from an "
+        raise OptionError(f"--hsr zbuffer draws pixels; {_a(name)} file is drawn from an "
                           "object-space backend: --hsr bsp or --hsr depthsort")
     if o.given("depth_bits"):
-        raise OptionError(f"--depth-bits cannot apply to a {name} file (there is no "
+        raise OptionError(f"--depth-bits cannot apply to {_a(name)} file (there is no "
                           "z-buffer)")
     if o.vector is Vector.FRAGMENTS and o.fill is not None and o.fill[3] < 1.0:
         raise OptionError("a translucent --fill needs --vector painter: the visible "
