@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 
 import client_tools as ct
+import vrender
+from scene_features import feature_scene
 from vrender.cli.main import main
 from vrender.scenes import build, builtin_names
 
@@ -65,6 +67,9 @@ def out(tmp_path_factory) -> Path:
                "-o", d / f"house{n}.svg")
     render("house", "--view", "isometric,cabinet,threepoints", "--frame-rate", "2",
            "--size", size, "-o", d / "three-views.swf")
+    features = feature_scene(d / "checker.png")
+    for ext in ("wrl", "x3d", "x3dv"):
+        vrender.export(features, d / f"features.{ext}", view="dimetric", size=SIZE)
     return d
 
 
@@ -175,3 +180,15 @@ def test_x3d_holds_the_orthoviewpoint_of_a_parallel_view(out):
 def test_vrml_ortho_is_refused_by_a_strict_vrml97_reader_as_its_help_says(out):
     problems, _ = ct.coin(out / "house-isometric-ortho.wrl")
     assert any("OrthoViewpoint" in p for p in problems)
+
+
+@pytest.mark.parametrize("ext", ["wrl", "x3d", "x3dv"])
+def test_everything_the_scene_model_holds_loads_without_a_warning(out, browsed, ext):
+    """Parts, every Material field, an ImageTexture and a PixelTexture with their
+    TextureTransform, colours, normals and uv per vertex, the three kinds of light."""
+    path = out / f"features.{ext}"
+    assert ct.tovrmlx3d(path) == []
+    assert browsed[path.name] == []
+    if ext == "wrl":
+        problems, triangles = ct.coin(path)
+        assert problems == [] and triangles == 24

@@ -17,9 +17,10 @@ order), which ``classic`` writes in the VRML97 / X3D classic encoding and x3d.py
 Colours, normals and texture coordinates are per vertex of the one Coordinate, so the
 faces' coordIndex indexes them too (no colorIndex / normalIndex needed: VRML97 uses coordIndex
 when they are empty). A texture read from a file is an ImageTexture with the file's absolute
-path; a generated one is a PixelTexture holding the image. The TextureTransform's fields are
-the scene's, which already hold the inverse map (§10.7.6). Numbers are written with 7
-significant digits (single precision, what browsers keep), the same on every run.
+path as a file: URL (browsers warn about bare absolute paths); a generated one is a
+PixelTexture holding the image. The TextureTransform's fields are the scene's, which already
+hold the inverse map (§10.7.6). Numbers are written with 7 significant digits (single
+precision, what browsers keep), the same on every run.
 """
 from __future__ import annotations
 
@@ -220,7 +221,7 @@ def _appearance(scene, m: int, materials: dict, used: set) -> Node:
         wrap = [("repeatS", boolean(tex.repeat_s)), ("repeatT", boolean(tex.repeat_t))]
         if tex.url:
             fields.append(("texture", Node("ImageTexture", [
-                ("url", f"[ {string(str(Path(tex.url).resolve()))} ]")] + wrap)))
+                ("url", f"[ {string(Path(tex.url).resolve().as_uri())} ]")] + wrap)))
         else:
             fields.append(("texture", Node("PixelTexture", [("image", _sfimage(tex.image))]
                                            + wrap)))
