@@ -6,7 +6,8 @@ leaving out those that would do nothing (as Mesa's draw module builds its pipe):
 
     [parts] -> world | bsp -> view -> clip -> project -> cull -> [depthsort] -> device
             -> raster -> shade                        (a picture: z-buffer or painter's)
-            -> fragments                              (vector outputs, Script 10.3.7)
+            -> fragments | ordered -> colour          (vector outputs, Script 10.3.7)
+                                                      (3D outputs: device frames the view)
 
 - parts: hierarchical culling of scene-graph nodes by their boxes (scenes of several parts);
 - world: the scene's polygons as a world batch with the vertex columns shading needs;
@@ -14,7 +15,9 @@ leaving out those that would do nothing (as Mesa's draw module builds its pipe):
 - view: world -> clip space, with the clipping outcodes; clip: homogeneous clipping;
   project: the divide to NPC; cull: back faces and edge-on polygons;
 - depthsort: Newell's order in NPC (§10.3.4); device: the workstation transformation;
-- raster: the visibility buffer; shade: colours from it; fragments: the exact visible parts.
+- raster: the visibility buffer; shade: colours from it; fragments: the exact visible parts;
+  ordered: the polygons back to front in device coordinates; colour: the vector picture of
+  either, coloured by the shading stage (renderer/vector.py).
 
 Each stage is a function of the :class:`Work` of one render that replaces its batch (or adds
 the frame, the picture, the fragments); ``run`` threads the work through the list and times

@@ -9,8 +9,8 @@ Two kinds of picture (``--vector``):
 - ``fragments``: the exact visible fragments, front to back with the apparent boundary
   (Script 10.3.7). Fragments are disjoint, so the order they are drawn in does not matter;
   the fragments of one scene face with one colour (the pieces a BSP split or an occluder cut
-  it into) are merged into one path, so that an outline follows the face's visible boundary
-  and not the cuts. The file holds only what is seen: far smaller than all the polygons.
+  it into) are merged into one path, their union when outlines are drawn, so that an
+  outline follows the face's visible boundary and not the cuts. The file holds only what is seen: far smaller than all the polygons.
 - ``painter``: every polygon that survives clipping and culling, back to front, drawn over
   each other: what a translucent fill needs (Figure 10.55), and a hidden-line picture when
   outlines are drawn over opaque fills.
@@ -278,7 +278,8 @@ def from_polygons(polys, rgba: np.ndarray, width: int, height: int, options,
 def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
                    stats: dict) -> VectorPicture:
     """A picture of the visible fragments: the fragments of one face and one 8-bit colour
-    merged into one path (a union, so that shared cut edges disappear)."""
+    merged into one path; with outlines, their union, so that no outline follows the cuts
+    (without, the rings of the pieces filled together look the same)."""
     import pyclipper
 
     n = frags.n_fragments
@@ -290,7 +291,10 @@ def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
         new_group[1:] = np.any(key[order][1:] != key[order][:-1], axis=1)
     else:
         order, new_group = np.zeros(0, np.int64), np.zeros(0, bool)
+    outlined = outline(options) is not None
     group_start = np.flatnonzero(new_group)
+    if not outlined:
+        return _grouped(frags, order, group_start, rgba, width, height, options, stats)
     bounds = np.append(group_start, n)
     rings, path_rings, path_rgba, path_face = [], [], [], []
     merged = 0
@@ -327,6 +331,22 @@ def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
     xy = np.concatenate(rings) if rings else np.zeros((0, 2))
     return _picture(xy, ring_start, path_start, np.asarray(path_rgba).reshape(-1, 4),
                     np.asarray(path_face, np.int64), width, height, options, False, stats)
+
+
+def _grouped(frags, order, group_start, rgba, width, height, options, stats):
+    """The fragments of each group as the rings of one path, without a union: filled
+    together, the cuts between them are not seen."""
+    from .batch import select_csr
+
+    stats["merged"] = len(order) - len(group_start)
+    # rings of the fragments in group order, then their points
+    ring_of_frag_start, ring_idx = select_csr(frags.frag_start,
+                                              np.arange(frags.frag_start[-1]), order)
+    ring_start, point_idx = select_csr(frags.ring_start, np.arange(len(frags.xy)), ring_idx)
+    path_start = ring_of_frag_start[np.append(group_start, len(order))]
+    firsts = order[group_start]
+    return _picture(frags.xy[point_idx], ring_start, path_start, rgba[firsts],
+                    frags.face[firsts], width, height, options, False, stats)
 
 
 def _thin(ring) -> bool:

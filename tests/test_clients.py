@@ -50,9 +50,12 @@ def out(tmp_path_factory) -> Path:
     size = f"{SIZE[0]}x{SIZE[1]}"
     for scene, view in CASES:
         stem = d / f"{scene}-{view}"
+        # each format with its default backend: z-buffer for the picture, depth-sort for
+        # the vector files
         for ext in ("png", "svg", "pdf", "swf"):
-            render(scene, "--view", view, "--hsr", "bsp", "--size", size,
-                   "-o", f"{stem}.{ext}")
+            render(scene, "--view", view, "--size", size, "-o", f"{stem}.{ext}")
+        render(scene, "--view", view, "--hsr", "bsp", "--size", size, "-o",
+               f"{stem}-bsp.svg")
         for ext in ("wrl", "x3d", "x3dv"):
             render(scene, "--view", view, "--size", size, "--background", "magenta",
                    "-o", f"{stem}.{ext}")
@@ -100,6 +103,14 @@ def test_svg_drawn_by_an_independent_renderer_matches_the_png(out, case, client)
     picture = ct.load_rgb(drawn)
     assert picture.shape[:2] == (SIZE[1], SIZE[0])
     assert ct.mismatch(picture, ct.load_rgb(stem.with_suffix(".png"))) < ct.INTERIOR_TOLERANCE
+
+
+@pytest.mark.parametrize("case", CASES, ids=ids)
+def test_svg_of_the_bsp_backend_matches_the_png(out, case):
+    drawn = out / f"{ids(case)}-bsp.svg.png"
+    ct.resvg(out / f"{ids(case)}-bsp.svg", drawn)
+    assert ct.mismatch(ct.load_rgb(drawn), ct.load_rgb(out / f"{ids(case)}.png")) < \
+        ct.INTERIOR_TOLERANCE
 
 
 @pytest.mark.parametrize("case", CASES, ids=ids)

@@ -43,14 +43,18 @@ def test_fragment_paths_are_the_visible_fragments_one_path_per_face_and_colour(h
 
 
 def test_adjacent_fragments_of_one_face_and_colour_merge_without_their_cut():
-    """Two squares side by side from one face: one path, one ring, the four outer corners."""
+    """Two squares side by side from one face: one path; outlined, one ring, the four outer
+    corners (no outline along the cut); filled only, the two rings filled together."""
     sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float) * 50 + 10
     xy = np.concatenate([sq, sq + [50, 0], sq + [0, 120]])
     frags = Fragments(xy=xy, z=np.zeros(12), attr=np.zeros((12, 0)),
                       ring_start=np.array([0, 4, 8, 12]), frag_start=np.array([0, 1, 2, 3]),
                       face=np.array([7, 7, 7]), source=np.arange(3), space="device")
     red, blue = [1.0, 0, 0, 1], [0, 0, 1.0, 1]
-    options = render_options(format="svg")
+    filled = from_fragments(frags, np.array([red, red, blue]), 200, 200,
+                            render_options(format="svg"), {})
+    assert filled.n_paths == 2 and len(filled.rings(int(np.argmax(filled.rgba[:, 0])))) == 2
+    options = render_options(format="svg", line_width=2)
     pic = from_fragments(frags, np.array([red, red, blue]), 200, 200, options, {})
     assert pic.n_paths == 2
     merged = pic.rings(int(np.argmax(pic.rgba[:, 0])))

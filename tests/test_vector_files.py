@@ -177,8 +177,8 @@ def test_a_vector_output_defaults_to_an_object_space_backend(capfdbinary):
     from vrender.renderer.options import HSR, render_options
 
     for fmt in ("svg", "pdf", "swf"):
-        assert render_options(format=fmt).backend is HSR.BSP
-    assert render_options(format="svg", hsr="depthsort").backend is HSR.DEPTHSORT
+        assert render_options(format=fmt).backend is HSR.DEPTHSORT
+    assert render_options(format="svg", hsr="bsp").backend is HSR.BSP
 
 
 def test_depthsort_and_bsp_give_the_same_visible_picture(tmp_path, capfdbinary):
@@ -206,3 +206,69 @@ def test_a_translucent_material_with_fragments_fails_without_a_file(tmp_path, ca
     assert not (tmp_path / "g.svg").exists()
     ok(capfdbinary, obj, "-o", tmp_path / "g.svg")
     assert 'fill-opacity=".502"' in (tmp_path / "g.svg").read_text()
+
+
+# ---- the SWF shape records, read back by yaswfp ----------------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import naive  # noqa: E402
+
+coordinate = st.integers(-200_000, 200_000)
+# consecutive vertices distinct (a zero-length edge is left out of the records)
+rings = st.lists(st.lists(st.tuples(coordinate, coordinate), min_size=3, max_size=7).filter(
+    lambda r: all(r[i] != r[(i + 1) % len(r)] for i in range(len(r)))), min_size=1, max_size=4)
+
+
+@settings(max_examples=naive.examples(40), deadline=None)
+@given(rings=rings, styles=st.integers(1, 300), outline=st.booleans())
+def test_swf_edges_walk_through_every_ring_vertex_in_order(tmp_path_factory, rings, styles,
+                                                           outline):
+    """The bit-packed StyleChange and StraightEdge records of any rings (negative and
+    farther apart than one record's 17-bit deltas reach) decode to the rings' vertices."""
+    import struct
+
+    import numpy as np
+
+    from vrender.renderer.export import swf
+
+    pts = np.array([p for r in rings for p in r], np.int64)
+    ring_start = np.cumsum([0] + [len(r) for r in rings]).astype(np.int64)
+    fill = (np.arange(len(rings)) % styles + 1).astype(np.int64)
+    fill_bits = int(styles).bit_length()
+    line_bits = 1 if outline else 0
+    records = swf._records(pts, ring_start, fill, fill_bits, line_bits)
+    fills = swf._style_array(styles) + b"".join(b"\0\x10\x20\x30\xff" for _ in range(styles))
+    lines = swf._style_array(1) + struct.pack("<H", 20) + b"\0\0\0\xff" if outline \
+        else swf._style_array(0)
+    shape = struct.pack("<H", 1) + swf.rect(-1, 1, -1, 1) + fills + lines \
+        + bytes([(fill_bits << 4) | line_bits]) + records
+    body = swf.rect(0, 20, 0, 20) + struct.pack("<HH", 256, 1) \
+        + swf.tag(swf.DEFINE_SHAPE3, shape) + swf.tag(swf.SHOW_FRAME, b"") + swf.tag(swf.END, b"")
+    path = tmp_path_factory.mktemp("swf") / "shape.swf"
+    path.write_bytes(b"FWS" + struct.pack("<BI", 10, 8 + len(body)) + body)
+    (tag,) = [t for t in parsefile(str(path)).tags if t.name == "DefineShape3"]
+    walked, current, x, y = [], None, 0, 0
+    for r in tag.Shapes.ShapeRecords:
+        if r.TypeFlag == 0 and getattr(r, "StateMoveTo", 0):
+            x, y = r.MoveDeltaX, r.MoveDeltaY
+            current = [(x, y)]
+            walked.append((current, getattr(r, "FillStyle1", None)))
+        elif r.TypeFlag == 1:
+            if r.GeneralLineFlag:
+                x, y = x + r.DeltaX, y + r.DeltaY
+            elif r.VertLineFlag:
+                y += r.DeltaY
+            else:
+                x += r.DeltaX
+            current.append((x, y))
+    assert len(walked) == len(rings)
+    for (visited, style), ring, f in zip(walked, rings, fill):
+        ring = [tuple(p) for p in ring]
+        assert visited[-1] == visited[0]                   # each ring is closed
+        # every vertex in order (long edges are split into several records in between)
+        it = iter(visited)
+        assert all(any(v == p for v in it) for p in ring)
+    # the fill style is set on the first ring and wherever it changes
+    assert [s for _, s in walked if s is not None][0] == 1

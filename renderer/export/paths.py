@@ -34,6 +34,16 @@ def hex_colour(rgb8) -> str:
     return f"#{r:02x}{g:02x}{b:02x}"
 
 
+#: '00' .. 'ff'
+_HEX = [f"{i:02x}" for i in range(256)]
+
+
+def hex_colours(rgba8: np.ndarray) -> list:
+    """'#rrggbb' of each row of (P, 3 or 4) 8-bit levels."""
+    h = _HEX
+    return ["#" + h[r] + h[g] + h[b] for r, g, b in rgba8[:, :3].tolist()]
+
+
 def opacity(level: int) -> str:
     """An 8-bit alpha as a short decimal in 0..1 ('.5', '1')."""
     text = f"{level / 255.0:.3f}".rstrip("0").rstrip(".")

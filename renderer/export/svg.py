@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .paths import fixed, hex_colour, opacity, seam_width
+from .paths import fixed, hex_colour, hex_colours, opacity, seam_width
 
 #: viewBox units per pixel
 PER_PIXEL = 10
@@ -52,10 +52,10 @@ def encode(picture) -> bytes:
     seams = seam_width(picture) is not None
     ring_text = _ring_texts(picture)
     ps = picture.path_start
-    for p, rgba8 in enumerate(picture.rgba8()):
+    rgba8 = picture.rgba8()
+    for p, (colour, a) in enumerate(zip(hex_colours(rgba8), rgba8[:, 3].tolist())):
         d = "".join(ring_text[ps[p]:ps[p + 1]])
-        colour = hex_colour(rgba8)
-        alpha = f' fill-opacity="{opacity(rgba8[3])}"' if rgba8[3] < 255 else (
+        alpha = f' fill-opacity="{opacity(a)}"' if a < 255 else (
             f' stroke="{colour}"' if seams else "")
         out.append(f'<path fill="{colour}"{alpha} d="{d}"/>\n')
     out.append("</g>\n</svg>\n")
