@@ -14,7 +14,9 @@ BSP tree kept), kernels compiled (one warm-up export first): ``pipeline.export``
 median of ``--rounds``, with the stage split of the median round (fragments or ordered
 polygons, colour, encode). matplotlib: mplot3d's Poly3DCollection of the same triangles with
 flat Lambert colours, as ../shared/bench/peers.py's MplPeer draws them (painter's order by
-centroid depth, no culling), timed around ``savefig(format="svg")``; it runs in the peers'
+centroid depth, no culling), timed around ``savefig(format="svg")`` (the anchor's measure)
+and around the figure's making and its ``savefig`` (from the triangles to bytes, as ours
+is from the scene); it runs in the peers'
 venv (``bash bench/setup-peers.sh``), in a subprocess per mesh, one round for meshes over
 50k triangles (tens of seconds each).
 
@@ -57,26 +59,38 @@ d = np.load(sys.argv[1]); W, H = int(sys.argv[2]), int(sys.argv[3]); rounds = in
 tri = d["tri"]; colours = d["colours"]
 lo, hi = tri.reshape(-1, 3).min(0), tri.reshape(-1, 3).max(0)
 centre, half = (lo + hi) / 2, (hi - lo).max() / 2
-fig = plt.figure(figsize=(W / 100, H / 100), dpi=100)
-ax = fig.add_axes([0, 0, 1, 1], projection="3d")
-ax.set_axis_off()
-for setlim, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
-    setlim(c - half, c + half)
-ax.set_box_aspect((1, 1, 1), zoom=1.45)
-pc = Poly3DCollection(tri, edgecolors="none", linewidths=0, antialiased=False)
-pc.set_facecolor(np.c_[colours, np.ones(len(colours))])
-ax.add_collection3d(pc)
-ax.view_init(elev=math.degrees(math.asin(1 / math.sqrt(3))), azim=45.0)
-ax.set_proj_type("ortho")
-times, size = [], 0
+
+
+def figure():
+    fig = plt.figure(figsize=(W / 100, H / 100), dpi=100)
+    ax = fig.add_axes([0, 0, 1, 1], projection="3d")
+    ax.set_axis_off()
+    for setlim, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
+        setlim(c - half, c + half)
+    ax.set_box_aspect((1, 1, 1), zoom=1.45)
+    pc = Poly3DCollection(tri, edgecolors="none", linewidths=0, antialiased=False)
+    pc.set_facecolor(np.c_[colours, np.ones(len(colours))])
+    ax.add_collection3d(pc)
+    ax.view_init(elev=math.degrees(math.asin(1 / math.sqrt(3))), azim=45.0)
+    ax.set_proj_type("ortho")
+    return fig
+
+
+savefig, whole, size = [], [], 0
 for _ in range(rounds):
+    t0 = time.perf_counter()
+    fig = figure()
     buf = io.BytesIO()
-    t = time.perf_counter()
+    t1 = time.perf_counter()
     fig.savefig(buf, format="svg")
-    times.append(time.perf_counter() - t)
+    t2 = time.perf_counter()
+    plt.close(fig)
+    savefig.append(t2 - t1)
+    whole.append(t2 - t0)
     size = len(buf.getvalue())
 import matplotlib as m
-print(json.dumps({"seconds": times, "bytes": size, "matplotlib": m.__version__}))
+print(json.dumps({"seconds": savefig, "whole": whole, "bytes": size,
+                  "matplotlib": m.__version__}))
 """
 
 
@@ -136,6 +150,7 @@ def mpl(scene, size, rounds: int) -> dict | None:
     r = json.loads(p.stdout.strip().splitlines()[-1])
     r["all_seconds"] = r["seconds"]
     r["seconds"] = statistics.median(r["seconds"])
+    r["whole_seconds"] = statistics.median(r["whole"])
     return r
 
 
@@ -171,9 +186,10 @@ def report(rows, size) -> str:
     head = (f"SVG at {size[0]}x{size[1]}, isometric, flat; seconds to write (median), bytes, "
             "bytes per input triangle\n\n"
             "| scene | triangles | fragments s | fragments bytes (B/tri) | painter s | "
-            "painter bytes (B/tri) | matplotlib s | matplotlib bytes (B/tri) | "
-            "matplotlib / fragments time | matplotlib / fragments size |\n"
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+            "painter bytes (B/tri) | matplotlib savefig s | matplotlib bytes (B/tri) | "
+            "matplotlib / fragments time | matplotlib / fragments size | matplotlib figure + "
+            "savefig s | fragments: hsr + fragments s, colour + encode s |\n"
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     lines = [head]
     for r in rows:
         n = r["triangles"]
@@ -184,7 +200,12 @@ def report(rows, size) -> str:
         mcell = cell(m) if m else "- | -"
         ratio = (f"{m['seconds'] / f['seconds']:.1f}x | {m['bytes'] / f['bytes']:.1f}x"
                  if m else "- | -")
-        lines.append(f"| {r['case']} | {n:,} | {cell(f)} | {cell(p)} | {mcell} | {ratio} |")
+        st = f["stages"]
+        hsr = sum(v for k, v in st.items() if k not in ("colour", "encode"))
+        split = f"{hsr:.3f}, {st.get('colour', 0) + st.get('encode', 0):.3f}"
+        whole = f"{m['whole_seconds']:.3f}" if m else "-"
+        lines.append(f"| {r['case']} | {n:,} | {cell(f)} | {cell(p)} | {mcell} | {ratio} | "
+                     f"{whole} | {split} |")
     return "\n".join(lines)
 
 

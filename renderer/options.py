@@ -377,7 +377,8 @@ OPTIONS: tuple[Option, ...] = (
            "extension (needed with '-o -').", "output", show_default=False),
     # the view model (§10.1-10.2)
     Option("view", "--view", view_name, "isometric", "Standard view model of Script 10.2.1 "
-           "(see 'render views').", "view"),
+           "(see 'render views'); several, separated by commas, are the frames of a movie.",
+           "view"),
     Option("view_file", "--view-file", path, None, "TOML or JSON file with a view model "
            "(vrp, vpn, vuv, prp, window, front, back, projection) or eye/target/up/fov.",
            "view"),
@@ -451,6 +452,9 @@ OPTIONS: tuple[Option, ...] = (
     Option("frame_rate", "--frame-rate", number(1 / 256, 255, hi_open=False), None,
            "Frames per second of a movie (SWF; several --view names make its frames) "
            "[default: 12].", "vector", show_default=False),
+    Option("swf_compress", "--swf-compress", flag, True, "zlib-compress a SWF movie (CWS); "
+           "--no-swf-compress writes it plain (FWS).", "vector", negative="--no-swf-compress",
+           show_default=False),
     Option("vrml_ortho", "--vrml-ortho", flag, False, "Add the exact X3D OrthoViewpoint of "
            "a parallel view to a .wrl file: Castle-based browsers honour it, strict VRML97 "
            "readers (Coin3D) reject the file; without it the parallel view is approximated "

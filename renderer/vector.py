@@ -143,7 +143,8 @@ def check_options(o) -> None:
                                          ("--fill", o.fill is not None)) if on]
     if exporter.needs is Need.RASTER:
         wrong = only_vector + (["--frame-rate"] if o.frame_rate is not None else []) \
-            + (["--vrml-ortho"] if o.vrml_ortho else [])
+            + (["--vrml-ortho"] if o.vrml_ortho else []) \
+            + (["--swf-compress"] if o.given("swf_compress") else [])
         # raster outlines are drawn where the options have --edges
         if not hasattr(o, "edges"):
             wrong += outlines
@@ -154,6 +155,9 @@ def check_options(o) -> None:
     if o.ssaa > 1:
         raise OptionError(f"--ssaa cannot apply to {_a(name)} file: it has no samples to "
                           "average")
+    if o.given("swf_compress") and exporter.name != "swf":
+        raise OptionError(f"--swf-compress / --no-swf-compress apply to SWF files only, not "
+                          f"to {_a(name)} file")
     if o.frame_rate is not None and not exporter.multi_frame:
         raise OptionError(f"--frame-rate cannot apply to {_a(name)} file, which has no frames "
                           "(SWF has)")

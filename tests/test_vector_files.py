@@ -103,6 +103,14 @@ def test_swf_header_frame_in_twips_and_tags_in_order(tmp_path, capfdbinary):
                                         "DefineShape3", "PlaceObject2", "ShowFrame"]
 
 
+def test_no_swf_compress_writes_the_plain_movie_of_the_same_tags(tmp_path, capfdbinary):
+    ok(capfdbinary, "house", "--no-swf-compress", "-o", tmp_path / "plain.swf")
+    ok(capfdbinary, "house", "-o", tmp_path / "packed.swf")
+    plain, packed = (tmp_path / "plain.swf").read_bytes(), (tmp_path / "packed.swf").read_bytes()
+    assert plain[:3] == b"FWS" and int.from_bytes(plain[4:8], "little") == len(plain)
+    assert plain[8:] == zlib.decompress(packed[8:])
+
+
 def test_figure_10_55_fill_and_line_styles_are_fillcolor_linecolor_linesize(tmp_path,
                                                                             capfdbinary):
     """Script 10.8.7: FILLCOLOR <0,1,1,0.5>, LINECOLOR <0,0,0,1>, LINESIZE 5."""
@@ -163,6 +171,7 @@ def test_api_frames_are_one_options_object_per_view():
     (["--vrml-ortho", "-o", "x.x3d"], "--vrml-ortho applies to .wrl files only"),
     (["--vrml-ortho", "-o", "x.svg"], "--vrml-ortho applies to .wrl files only"),
     (["--transparent", "-o", "x.swf"], "SWF cannot hold a transparent background"),
+    (["--no-swf-compress", "-o", "x.svg"], "--swf-compress / --no-swf-compress apply to SWF"),
 ])
 def test_options_a_format_cannot_honour_are_one_line_usage_errors(tmp_path, capfdbinary,
                                                                   monkeypatch, args, message):

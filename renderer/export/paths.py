@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 #: width in pixels of the stroke in its own colour that closes the seams between adjacent
-#: visible fragments: antialiasing renderers blend each path's partial cover of a pixel on a
+#: opaque paths (visible fragments, or a painter's polygons of one surface): antialiasing renderers blend each path's partial cover of a pixel on a
 #: shared edge over what is there, so the background shows through (a light line between two
 #: faces of one colour: 6 % of it still with a half-pixel stroke in resvg); a one-pixel stroke
 #: leaves under 1 %, and grows the silhouette by half a pixel
@@ -17,10 +17,9 @@ SEAM_WIDTH = 1.0
 
 
 def seam_width(picture) -> float | None:
-    """The seam-closing stroke's width for ``picture``, or None: visible fragments drawn
-    without outlines have seams (outlines cover the edges; a painter's translucent fills
-    would show a stroke twice)."""
-    return None if picture.painter or picture.stroke is not None else SEAM_WIDTH
+    """The width of the seam-closing stroke of ``picture``'s opaque paths, or None when
+    outlines cover the edges (translucent paths get none: they would show it twice)."""
+    return None if picture.stroke is not None else SEAM_WIDTH
 
 
 def fixed(xy: np.ndarray, per_pixel: float) -> np.ndarray:

@@ -5,7 +5,7 @@ picture's size with one point per pixel, one content stream (Flate-compressed), 
 ExtGState per fill or stroke opacity that is not 1. The content maps device pixels to the
 page once (``0.1 0 0 -0.1 0 H cm``: tenths of a pixel, y down) so that every coordinate is
 an integer, then fills each path with the non-zero rule (``f``) or fills and strokes it
-(``B``, round joins); opaque visible fragments without outlines get a thin stroke in their
+(``B``, round joins); opaque paths without outlines get a thin stroke in their
 own colour (``paths.SEAM_WIDTH``), so that no background shows between adjacent ones. No dates, and the file ID is a digest of the content: the same picture
 gives the same bytes.
 """

@@ -6,7 +6,7 @@ of a pixel, so that every coordinate is a short integer (``paths.fixed``). Each 
 ``<path>`` filled with the non-zero rule: the merged visible fragments of one face, or a
 painter's polygon (back to front). Outlines are the stroke
 of a group around all paths (round joins, as Flash draws them); without outlines, opaque
-visible fragments are stroked thinly in their own colour (``paths.SEAM_WIDTH``) so that no
+paths are stroked thinly in their own colour (``paths.SEAM_WIDTH``) so that no
 background shows between adjacent ones. The background, unless
 transparent, is a rectangle under everything. Nothing depends on the time or the machine:
 the same picture gives the same bytes.

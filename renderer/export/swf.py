@@ -49,7 +49,7 @@ DEFINE_SHAPE3, FILE_ATTRIBUTES = 32, 69
 def write(products, options, exporter) -> bytes:
     """The registry's entry point: the pictures of ``products`` as the frames of a movie."""
     rate = options.frame_rate if options.frame_rate is not None else DEFAULT_FRAME_RATE
-    return encode(products, rate)
+    return encode(products, rate, compress=options.swf_compress)
 
 
 def encode(pictures: list, frame_rate: float = DEFAULT_FRAME_RATE, compress: bool = True
