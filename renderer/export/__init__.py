@@ -53,12 +53,14 @@ class Exporter:
     @property
     def default_hsr(self) -> str | None:
         """A picture defaults to the z-buffer; a vector file to an object-space backend,
-        which can give it polygons in order or exact fragments (SPEC §8); a 3D file needs
-        none."""
+        which can give it polygons in order or exact fragments (SPEC §8): depth-sort, which
+        splits polygons only in cycles (a BSP tree cuts a mesh along its planes: on a 10k
+        mesh, twice the boolean work and a third more bytes, bench/vector.py); a 3D file
+        needs none."""
         if self.needs is Need.RASTER:
             return "zbuffer"
         if self.needs in (Need.FRAGMENTS, Need.ORDERED):
-            return "bsp"
+            return "depthsort"
         return None
 
     def encode(self, products: list, options) -> bytes:
@@ -78,6 +80,15 @@ EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
     Exporter("webp", (".webp",), Need.RASTER, "png", description="WebP picture (lossless)"),
     Exporter("tiff", (".tif", ".tiff"), Need.RASTER, "png", description="TIFF picture"),
     Exporter("bmp", (".bmp",), Need.RASTER, "png", alpha=False, description="BMP picture"),
+    # vector pictures (--vector fragments|painter decides between FRAGMENTS and ORDERED)
+    Exporter("svg", (".svg",), Need.FRAGMENTS, "svg", description="SVG vector picture"),
+    Exporter("pdf", (".pdf",), Need.FRAGMENTS, "pdf", description="one-page PDF vector picture"),
+    Exporter("swf", (".swf",), Need.FRAGMENTS, "swf", alpha=False, multi_frame=True,
+             description="SWF (Flash) movie, one frame per view"),
+    # the scene itself
+    Exporter("vrml", (".wrl",), Need.WORLD, "vrml", description="VRML97 scene"),
+    Exporter("x3d", (".x3d",), Need.WORLD, "x3d", description="X3D scene (XML encoding)"),
+    Exporter("x3dv", (".x3dv",), Need.WORLD, "x3d", description="X3D scene (classic encoding)"),
 )}
 
 
