@@ -98,6 +98,90 @@ def info(scene, as_json, debug):
     show_info(scene, as_json, debug)
 
 
+def tolerance_options(f):
+    """The tolerances of a picture comparison (``renderer/compare.py``)."""
+    from vrender.renderer import compare
+
+    f = click.option("--max-rms", type=click.FloatRange(0), default=compare.MAX_RMS,
+                     show_default=True, help="Largest RMS difference, in levels.")(f)
+    f = click.option("--max-bad-fraction", type=click.FloatRange(0, 1),
+                     default=compare.MAX_BAD_FRACTION, show_default=True,
+                     help="Largest share of pixels that may differ by more than "
+                          "--channel-tol.")(f)
+    f = click.option("--channel-tol", type=click.IntRange(0, 255),
+                     default=compare.CHANNEL_TOL, show_default=True,
+                     help="Levels (0-255) a channel may differ by in a good pixel.")(f)
+    return f
+
+
+def _tolerance(given: dict) -> dict:
+    return {k: given.pop(k) for k in ("channel_tol", "max_bad_fraction", "max_rms")}
+
+
+@cli.command()
+@click.argument("manifest", metavar="MANIFEST")
+@click.option("-j", "--jobs", "workers", type=int, default=None,
+              help="Worker processes  [default: the number of cores]")
+@click.option("--force", is_flag=True, help="Redo every job, even those up to date.")
+@click.option("--report", "report_path", metavar="FILE",
+              help="Write a JSON report: per job its status, reason, timings and stats.")
+@click.option("--check", metavar="GOLDEN_DIR",
+              help="Compare every output with its golden counterpart in GOLDEN_DIR and "
+                   "write an HTML report; exit 1 when one differs or is missing.")
+@click.option("--update", is_flag=True, help="With --check: rewrite the goldens that "
+                                             "differ or are missing.")
+@click.option("--check-report", metavar="FILE", help="Where --check writes its HTML report "
+              "[default: MANIFEST's name with -check.html, beside it].")
+@click.option("--scheduler", metavar="tcp://HOST:8786", help="Run the jobs on this Dask "
+              "distributed cluster (pip install 'vrender[cluster]').")
+@tolerance_options
+@click.option("-q", "--quiet", is_flag=True, help="No warnings or progress on stderr.")
+@click.option("--debug", is_flag=True, help="Show a traceback on errors.")
+def batch(manifest, **given):
+    """Render the jobs of a TOML MANIFEST: scenes x views x options, in parallel, skipping
+    the outputs that are up to date."""
+    from .jobs import batch as run_batch
+
+    tolerance = _tolerance(given)
+    given.pop("debug")
+    return run_batch(manifest, tolerance=tolerance, **given)
+
+
+@cli.command(context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("scene", metavar="SCENE")
+@click.option("--frames", type=click.IntRange(1), default=None,
+              help="Frames of the orbit  [default: 36]")
+@click.option("--turns", type=float, default=None, help="Turns of the eye about the up "
+              "axis over the frames  [default: 1]")
+@click.option("--elevation", type=float, default=None, help="Degrees of the eye above the "
+              "plane normal to the up axis  [default: the view's]")
+@click.option("--views", metavar="A,B,C", help="One frame per named view instead of an "
+              "orbit.")
+@declared_options
+def orbit(scene, frames, turns, elevation, views, **given):
+    """Turn the eye about SCENE and write the frames to OUT: an animation (.apng, .gif) or
+    numbered pictures (frames/{frame:04d}.png)."""
+    from .jobs import orbit as run_orbit
+
+    run_orbit(scene, given, frames, turns, elevation, views)
+
+
+@cli.command()
+@click.argument("expected", metavar="EXPECTED")
+@click.argument("actual", metavar="ACTUAL")
+@tolerance_options
+@click.option("--diff-image", metavar="FILE", help="Write the difference as a PNG: "
+              "|delta| x 10 over a dimmed EXPECTED, bad pixels in magenta.")
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing; the exit status says.")
+def diff(expected, actual, diff_image, as_json, quiet, **given):
+    """Compare two pictures: exit 0 when equal within tolerance, 1 when not, 2 on a usage
+    error."""
+    from .jobs import diff as run_diff
+
+    return run_diff(expected, actual, _tolerance(given), diff_image, as_json, quiet)
+
+
 def _terminate(signum, frame):
     # turn SIGTERM into an exception so that temporary files are cleaned up on the way out
     raise SystemExit(128 + signum)

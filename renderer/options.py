@@ -411,6 +411,10 @@ OPTIONS: tuple[Option, ...] = (
     # shading
     Option("shading", "--shading", enum_choice(Shading), Shading.AUTO,
            "auto: flat, or Gouraud where colours come per vertex.", "shading"),
+    # animations
+    Option("frame_rate", "--frame-rate", number(0, 120, lo_open=True), None,
+           "Frames per second of an animation (GIF, APNG) [default: 12].", "output",
+           show_default=False),
     # what the command prints
     Option("stats", "--stats", flag, False, "Print the stages run, timings per stage and "
            "counts on stderr.", "run", scope=COMMAND, is_flag=True),
@@ -517,6 +521,10 @@ def _check_conflicts(o: RenderOptions) -> None:
     if o.transparent and not exporter.alpha:
         raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
                           "use PNG, WebP or TIFF, or drop --transparent")
+    if o.frame_rate is not None and not exporter.multi_frame:
+        raise OptionError(f"--frame-rate needs an animation format, not "
+                          f"{exporter.name.upper()} (one of: "
+                          f"{', '.join(n for n, e in export.EXPORTERS.items() if e.multi_frame)})")
 
 
 def _resolve_view(o: RenderOptions) -> ViewModel:

@@ -42,6 +42,8 @@ from .view import Viewing, resolve
 
 #: how many times each stage has run in this process (for tests and reports)
 STAGE_RUNS: Counter = Counter()
+#: called as hook(work, stage) after each stage has run (progress bars)
+STAGE_HOOKS: list = []
 
 
 @dataclass
@@ -178,6 +180,8 @@ def run(work: Work, stage_list: list[Stage]) -> Work:
     for stage in stage_list:
         stage.run(work)
         STAGE_RUNS[stage.name] += 1
+        for hook in STAGE_HOOKS:
+            hook(work, stage)
         now = time.perf_counter()
         seconds[stage.name] = seconds.get(stage.name, 0.0) + now - t
         t = now
@@ -389,6 +393,7 @@ def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0):
     if key not in scene.cache:
         world = from_scene(scene, attr, attr_names)
         scene.cache[key] = BSPTree.build(world, seed=seed, budget=budget)
+        STAGE_RUNS["bsp build"] += 1
     return scene.cache[key]
 
 

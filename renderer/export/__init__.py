@@ -78,6 +78,10 @@ EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
     Exporter("webp", (".webp",), Need.RASTER, "png", description="WebP picture (lossless)"),
     Exporter("tiff", (".tif", ".tiff"), Need.RASTER, "png", description="TIFF picture"),
     Exporter("bmp", (".bmp",), Need.RASTER, "png", alpha=False, description="BMP picture"),
+    Exporter("apng", (".apng",), Need.RASTER, "animated", multi_frame=True,
+             description="animated PNG, one frame per view or orbit step"),
+    Exporter("gif", (".gif",), Need.RASTER, "animated", alpha=False, multi_frame=True,
+             description="animated GIF (256 colours a frame)"),
 )}
 
 

@@ -1,0 +1,208 @@
+"""The bodies of `render batch`, `render orbit` and `render diff`: check what was typed, then
+one call into the library each (``renderer.jobs``/``jobrun``, ``animation``, ``compare``).
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import click
+
+from .progress import progress, stage_progress, wanted
+
+
+def default_workers() -> int:
+    """-j's default: the cores this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+# ---- render batch ------------------------------------------------------------------------
+
+def batch(manifest: str, workers: int | None, force: bool, report_path: str | None,
+          check: str | None, update: bool, check_report: str | None, scheduler: str | None,
+          tolerance: dict, quiet: bool) -> int:
+    from .render import _warn_to_stderr
+
+    _warn_to_stderr(quiet)
+    if update and not check:
+        raise click.UsageError("--update rewrites the goldens of --check GOLDEN_DIR; give "
+                               "--check")
+    if scheduler and workers is not None:
+        raise click.UsageError("-j sets local workers; with --scheduler the cluster's "
+                               "workers run the jobs")
+    if workers is not None and workers < 1:
+        raise click.UsageError("-j must be at least 1")
+    from vrender.renderer.compare import Tolerance
+    from vrender.renderer.jobrun import DONE, FAILED, NOT_RUN, SKIPPED, report, run_batch
+    from vrender.renderer.jobs import read_manifest
+
+    tol = Tolerance(**tolerance)
+    jobs = read_manifest(manifest)
+    with progress(len(jobs), "render batch", wanted(quiet)) as bar:
+        result = run_batch(jobs, workers=workers or default_workers(), scheduler=scheduler,
+                           force=force,
+                           progress=lambda r: bar.advance(1, os.path.basename(r.job.output)))
+    code = 0
+    lines = [f"render batch: {result.count(DONE)} done, {result.count(SKIPPED)} skipped, "
+             f"{result.count(FAILED)} failed"
+             + (f", {result.count(NOT_RUN)} not run (interrupted)" if result.interrupted
+                else "") + f" in {result.seconds:.1f} s"]
+    for r in result.failed:
+        lines.append(f"  failed: {_shown(r.job.output)} ({r.job.scene}): {r.error}")
+    if result.failed:
+        code = 1
+    if report_path:
+        from vrender.renderer.output import write_atomic
+
+        write_atomic(report_path, (json.dumps(report(result, str(manifest)), indent=1,
+                                              default=_plain) + "\n").encode())
+    if check and not result.interrupted:
+        lines += _check(result, check, check_report, manifest, tol, update)
+        if any(line.startswith("  differs") or line.startswith("  missing")
+               for line in lines) and not update:
+            code = 1
+    click.echo("\n".join(lines), err=True)
+    if result.interrupted:
+        return 130
+    return code
+
+
+def _check(result, golden_dir, check_report, manifest, tol, update) -> list[str]:
+    from vrender.renderer.compare import check_outputs, html_report
+    from vrender.renderer.output import write_atomic
+
+    items = [(r.job.relative, r.job.output, r.error if r.status == "failed" else None)
+             for r in result.records]
+    checks = check_outputs(items, golden_dir, tol, update=update)
+    page = Path(check_report) if check_report else \
+        Path(manifest).parent / f"{Path(manifest).stem}-check.html"
+    write_atomic(page, html_report(checks, f"render batch {manifest} --check "
+                                           f"{golden_dir}").encode())
+    bad = [c for c in checks if not c.passed]
+    lines = [f"render batch: --check {golden_dir}: {len(checks) - len(bad)} of {len(checks)} "
+             f"equal to their goldens; report {page}"]
+    for c in bad:
+        if c.comparison is None and c.note.startswith("job failed"):
+            continue  # already listed among the failed jobs
+        what = "missing" if c.comparison is None else "differs"
+        detail = c.note if c.comparison is None else c.comparison.summary()
+        lines.append(f"  {what}: {c.name}: {detail}"
+                     + ("; golden updated" if update and "updated" not in detail else ""))
+    return lines
+
+
+def _shown(p) -> str:
+    try:
+        return os.path.relpath(p)
+    except ValueError:
+        return str(p)
+
+
+def _plain(v):
+    if hasattr(v, "item"):
+        return v.item()
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    return str(v)
+
+
+# ---- render orbit ------------------------------------------------------------------------
+
+def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
+          elevation: float | None, views: str | None) -> None:
+    from .render import _warn_to_stderr, command_options, print_stats
+
+    t0 = time.perf_counter()
+    _warn_to_stderr(given["quiet"])
+    output = given["output"]
+    numbered = "{frame" in output
+    if views and (frames is not None or turns is not None or elevation is not None):
+        raise click.UsageError("--views makes one frame per view: drop --frames, --turns "
+                               "and --elevation, or drop --views")
+    if numbered:
+        from vrender.renderer import export
+
+        try:
+            sample = output.format(frame=0)
+        except (KeyError, IndexError, ValueError):
+            raise click.UsageError(f"'{output}': the only field of a frame template is "
+                                   "{frame}, e.g. frames/{frame:04d}.png") from None
+        exporter = export.for_path(sample) if not given.get("format") else \
+            export.get(given["format"])
+        given = dict(given, output=sample)
+    options = command_options(given)
+    if not numbered and not options.exporter.multi_frame:
+        raise click.UsageError(f"{options.exporter.name.upper()} holds one picture: write "
+                               "an animation (.apng, .gif) or numbered pictures "
+                               "(-o frames/{frame:04d}.png)")
+    from vrender.renderer import animation, pipeline
+    from vrender.renderer.load import load_scene
+    from vrender.renderer.output import write_atomic
+
+    scene_obj = load_scene(scene)
+    if views:
+        frame_options = animation.view_frames(options, views)
+    else:
+        frame_options = animation.orbit_frames(
+            scene_obj, options, 36 if frames is None else frames,
+            1.0 if turns is None else turns, elevation,
+            steady=given.get("frame") is None)
+    before = dict(pipeline.STAGE_RUNS)
+    t_load = time.perf_counter()
+    enabled = wanted(given["quiet"])
+    if numbered:
+        folder = Path(output.format(frame=0)).parent
+        if str(folder) and not folder.is_dir():
+            folder.mkdir(parents=True, exist_ok=True)
+        stats = None
+        with stage_progress(enabled, len(frame_options), "render orbit", delay=0.0):
+            for k, f in enumerate(frame_options):
+                data, s = pipeline.export(scene_obj, f)
+                write_atomic(output.format(frame=k), data)
+                stats = stats or s
+    else:
+        with stage_progress(enabled, len(frame_options), "render orbit", delay=0.0):
+            data, stats = pipeline.export_frames(scene_obj, frame_options)
+        write_atomic(output, data)
+    t_end = time.perf_counter()
+    if given["stats"]:
+        runs = {k: v - before.get(k, 0) for k, v in pipeline.STAGE_RUNS.items()
+                if v - before.get(k, 0)}
+        stats["seconds"] = {"startup+load": t_load - t0, **stats["seconds"],
+                            "all frames": t_end - t_load, "process": t_end - t0}
+        print_stats(stats)
+        click.echo(f"  frames {len(frame_options)}; stage runs "
+                   + ", ".join(f"{k} {v}" for k, v in runs.items()), err=True)
+
+
+# ---- render diff -------------------------------------------------------------------------
+
+def diff(expected: str, actual: str, tolerance: dict, diff_image: str | None,
+         as_json: bool, quiet: bool) -> int:
+    from vrender.renderer.compare import Tolerance, compare_bytes, png_bytes
+    from vrender.renderer.output import write_atomic
+
+    data = []
+    for p in (expected, actual):
+        try:
+            data.append(Path(p).read_bytes())
+        except OSError as e:
+            raise click.UsageError(f"{p}: cannot read ({e.strerror})") from None
+    c = compare_bytes(data[0], data[1], Tolerance(**tolerance), want_diff=bool(diff_image))
+    if diff_image and c.diff is not None:
+        write_atomic(diff_image, png_bytes(c.diff))
+    if as_json:
+        click.echo(json.dumps({"equal": c.equal, "bad_pixels": c.bad, "pixels": c.pixels,
+                               "bad_fraction": c.fraction, "rms": c.rms, "largest": c.worst,
+                               "at": list(c.where), "frame": c.frame, "problem": c.problem}))
+    elif not quiet:
+        verdict = "equal within tolerance" if c.equal else "differ"
+        detail = "identical" if c.equal and c.pixels == 0 and not c.problem else c.summary()
+        click.echo(f"{expected} {actual}: {verdict}: {detail}")
+    if diff_image and c.diff is None and not quiet:
+        click.echo(f"render diff: no diff image written: {c.problem}", err=True)
+    return 0 if c.equal else 1

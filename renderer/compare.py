@@ -1,0 +1,271 @@
+"""Golden-image comparisons for users: ``render diff`` and ``render batch --check``.
+
+Pictures are compared decoded, never as file bytes: with delta the largest difference over
+R, G, B and A of a pixel (0..255), a pixel is bad when delta > ``channel_tol``, and two
+pictures are equal within tolerance when at most ``max_bad_fraction`` of the pixels are bad
+and the RMS of delta is at most ``max_rms`` (the policy of the project's own goldens, which
+``tests/test_golden.py`` applies). Animations are compared frame by frame, the worst frame
+counting. Files Pillow cannot decode (vector and 3D formats) must be equal byte for byte.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import RenderError
+
+#: a channel may move this many levels: rounding in encoders and decoders, not a change
+CHANNEL_TOL = 2
+#: a picture may have this share of bad pixels: a few edge pixels of one tie, not a face
+MAX_BAD_FRACTION = 0.001
+#: RMS of delta over the picture, in levels: many slightly wrong pixels add up
+MAX_RMS = 1.0
+#: how much a difference is magnified in a diff image
+DIFF_GAIN = 10
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    channel_tol: int = CHANNEL_TOL
+    max_bad_fraction: float = MAX_BAD_FRACTION
+    max_rms: float = MAX_RMS
+
+
+@dataclass
+class Comparison:
+    """How ACTUAL differs from EXPECTED. equal : within tolerance. bad / pixels : bad and all
+    pixels of the worst frame; rms, worst (largest delta) and where (x, y) it is; frame : the
+    worst frame's index; problem : why no pixels could be compared (sizes, frame counts,
+    bytes), else None. diff : (H, W, 3) uint8 diff image of the worst frame, or None."""
+
+    equal: bool
+    bad: int = 0
+    pixels: int = 0
+    rms: float = 0.0
+    worst: int = 0
+    where: tuple = (0, 0)
+    frame: int = 0
+    problem: str | None = None
+    diff: np.ndarray | None = None
+    tolerance: Tolerance = Tolerance()
+
+    @property
+    def fraction(self) -> float:
+        return self.bad / self.pixels if self.pixels else (0.0 if self.equal else 1.0)
+
+    @property
+    def badness(self) -> tuple:
+        """Sorts comparisons worst first: no comparison possible, then by bad share, RMS."""
+        return (self.problem is not None and not self.equal, self.fraction, self.rms)
+
+    def summary(self) -> str:
+        if self.problem:
+            return self.problem
+        t = self.tolerance
+        frame = f"frame {self.frame}: " if self.frame else ""
+        return (f"{frame}{self.bad}/{self.pixels} pixels differ by more than {t.channel_tol} "
+                f"({self.fraction:.3%}, max {t.max_bad_fraction:.3%}), rms {self.rms:.3f} "
+                f"(max {t.max_rms:g}), largest difference {self.worst} at "
+                f"(x={self.where[0]}, y={self.where[1]})")
+
+
+def decode(data: bytes) -> list[np.ndarray] | None:
+    """The frames of a picture file as (H, W, 4) uint8 RGBA arrays, or None when Pillow
+    cannot decode it."""
+    import numpy as np
+
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        image = Image.open(io.BytesIO(data))
+        frames = []
+        for i in range(getattr(image, "n_frames", 1)):
+            image.seek(i)
+            frames.append(np.asarray(image.convert("RGBA")))
+        return frames
+    except (UnidentifiedImageError, OSError, ValueError, EOFError):
+        return None
+
+
+def compare_bytes(expected: bytes, actual: bytes, tol: Tolerance = Tolerance(),
+                  want_diff: bool = False) -> Comparison:
+    """Compare two files' contents as pictures (bytes when they are not pictures)."""
+    if expected == actual and not want_diff:
+        return Comparison(True, tolerance=tol)
+    a, b = decode(expected), decode(actual)
+    if (a is None or b is None) and expected == actual:
+        return Comparison(True, tolerance=tol)
+    if a is None or b is None:
+        if a is None and b is None:
+            return Comparison(False, problem="the files differ (not pictures: compared as "
+                                             "bytes)", tolerance=tol)
+        return Comparison(False, problem="one file is a picture, the other not", tolerance=tol)
+    if len(a) != len(b):
+        return Comparison(False, problem=f"{len(b)} frames, expected {len(a)}", tolerance=tol)
+    worst = None
+    for i, (e, x) in enumerate(zip(a, b)):
+        c = compare_pictures(e, x, tol, want_diff)
+        c.frame = i
+        if worst is None or c.badness > worst.badness:
+            worst = c
+    equal = all(compare_pictures(e, x, tol).equal for e, x in zip(a, b)) if len(a) > 1 \
+        else worst.equal
+    worst.equal = equal
+    return worst
+
+
+def compare_pictures(expected: np.ndarray, actual: np.ndarray, tol: Tolerance = Tolerance(),
+                     want_diff: bool = False) -> Comparison:
+    """Compare two (H, W, 4) uint8 pictures under ``tol``."""
+    import numpy as np
+
+    if expected.shape != actual.shape:
+        return Comparison(False, problem=f"size {actual.shape[1]}x{actual.shape[0]}, "
+                                         f"expected {expected.shape[1]}x{expected.shape[0]}",
+                          tolerance=tol)
+    delta = np.abs(actual.astype(np.int16) - expected.astype(np.int16)).max(axis=2)
+    bad = delta > tol.channel_tol
+    n_bad = int(bad.sum())
+    rms = float(np.sqrt(np.mean(delta.astype(np.float64) ** 2)))
+    y, x = np.unravel_index(int(np.argmax(delta)), delta.shape)
+    equal = n_bad <= tol.max_bad_fraction * delta.size and rms <= tol.max_rms
+    return Comparison(equal, n_bad, int(delta.size), rms, int(delta.max()), (int(x), int(y)),
+                      diff=diff_picture(expected, delta, tol.channel_tol) if want_diff
+                      else None, tolerance=tol)
+
+
+def diff_picture(expected: np.ndarray, delta: np.ndarray, channel_tol: int) -> np.ndarray:
+    """(H, W, 3) uint8: |delta| x DIFF_GAIN over a dimmed copy of the expected picture,
+    bad pixels in magenta."""
+    import numpy as np
+
+    base = expected[..., :3].astype(np.float64) * 0.3 + 255 * 0.7 * 0.3
+    out = np.clip(base + np.minimum(delta * DIFF_GAIN, 255)[..., None], 0, 255)
+    out = out.astype(np.uint8)
+    out[delta > channel_tol] = (255, 0, 255)
+    return out
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    import numpy as np
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb)).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def read(path) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except OSError as e:
+        raise RenderError(f"{path}: cannot read ({e.strerror})") from None
+
+
+# ---- a batch against its goldens -----------------------------------------------------------
+
+@dataclass
+class Check:
+    """One output against its golden: name (the output relative to its template's fixed
+    folder), the files, the comparison (None when the golden is missing or the job failed),
+    a note (missing, failed, updated)."""
+
+    name: str
+    actual: Path
+    golden: Path
+    comparison: Comparison | None
+    note: str = ""
+
+    @property
+    def passed(self) -> bool:
+        return self.comparison is not None and self.comparison.equal
+
+    @property
+    def badness(self) -> tuple:
+        if self.comparison is None:
+            return (2, 1.0, 0.0)
+        return (int(self.comparison.badness[0]),) + self.comparison.badness[1:]
+
+
+def check_outputs(items: list[tuple[str, Path, str | None]], golden_dir, tol: Tolerance,
+                  update: bool = False) -> list[Check]:
+    """Compare each (name, output, failure) with ``golden_dir / name``; with ``update``
+    rewrite the goldens that differ or are missing. Worst first."""
+    from .output import write_atomic
+
+    golden_dir = Path(golden_dir)
+    checks = []
+    for name, actual, failure in items:
+        golden = golden_dir / name
+        if failure is not None:
+            checks.append(Check(name, actual, golden, None, f"job failed: {failure}"))
+            continue
+        data = read(actual)
+        if not golden.is_file():
+            c = Check(name, actual, golden, None, "no golden")
+        else:
+            c = Check(name, actual, golden, compare_bytes(read(golden), data, tol,
+                                                          want_diff=True))
+        if update and not c.passed:
+            golden.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(golden, data)
+            c.note = (c.note + "; " if c.note else "") + "golden updated"
+        checks.append(c)
+    checks.sort(key=lambda c: c.badness, reverse=True)
+    return checks
+
+
+def html_report(checks: list[Check], title: str) -> str:
+    """A page that opens in any browser: for each output, worst first, the golden, the
+    output and their difference side by side (the pictures inside the page, so that it can
+    be kept as a CI artifact on its own)."""
+    failed = sum(not c.passed for c in checks)
+    rows = []
+    for c in checks:
+        status = "pass" if c.passed else "FAIL"
+        text = c.note or (c.comparison.summary() if c.comparison else "")
+        if c.passed and not c.note:
+            text = "equal" if c.comparison.pixels == 0 else text
+        cells = [_picture(c.golden, "expected"), _picture(c.actual, "actual")]
+        diff = c.comparison.diff if c.comparison is not None else None
+        cells.append(_img(png_bytes(diff), "diff") if diff is not None and not c.passed
+                     else "<td></td>")
+        rows.append(f'<tr class="{status.lower()}"><td><b>{html.escape(c.name)}</b><br>'
+                    f'{status}<br><small>{html.escape(text)}</small></td>{"".join(cells)}</tr>')
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
+<style>
+body {{ font-family: sans-serif; margin: 1em; }}
+table {{ border-collapse: collapse; }}
+td, th {{ border: 1px solid #ccc; padding: 4px; vertical-align: top; max-width: 28em; }}
+tr.fail td:first-child {{ background: #fdd; }}
+tr.pass td:first-child {{ background: #dfd; }}
+img {{ image-rendering: pixelated; max-width: 400px; }}
+</style></head><body>
+<h1>{html.escape(title)}</h1>
+<p>{failed} of {len(checks)} outputs differ from their goldens (worst first).</p>
+<table><tr><th>output</th><th>expected</th><th>actual</th><th>difference</th></tr>
+{chr(10).join(rows)}
+</table></body></html>
+"""
+
+
+def _picture(path: Path, alt: str) -> str:
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return f"<td>{alt}: none</td>"
+    frames = decode(data)
+    if frames is None:
+        return f"<td>{alt}: {html.escape(os.path.basename(path))} ({len(data)} bytes)</td>"
+    return _img(png_bytes(frames[0]), alt)
+
+
+def _img(png: bytes, alt: str) -> str:
+    return (f'<td><img alt="{alt}" src="data:image/png;base64,'
+            f'{base64.b64encode(png).decode()}"></td>')
