@@ -28,6 +28,9 @@ from .view import ViewModel, vrc_from_world
 #: how many points of the bounding sphere are projected to size the steady window; the
 #: window is then widened by the largest gap between neighbouring samples
 SPHERE_SAMPLES = 4096
+#: the least cosine between the view plane normal and the horizontal after a tilt: closer to
+#: the up axis the picture's up direction is lost in rounding
+UPRIGHT = 1e-6
 #: an eye closer to the scene's centre than this many bounding radii sees no whole sphere:
 #: the steady window cannot be sized, and each frame is fitted instead
 MIN_EYE_DISTANCE = 1.05
@@ -113,20 +116,30 @@ def _moved(vm: ViewModel, centre, turn: np.ndarray, name: str, **changes) -> Vie
 def _tilted(vm: ViewModel, centre, up, elevation: float) -> ViewModel:
     """The camera turned rigidly about its horizontal axis u (through ``centre``) until the
     eye is ``elevation`` radians above the plane normal to ``up``. An oblique projection's
-    eye is off the plane of that turn, and cannot rise above the angle it makes with u."""
+    eye is off the view plane normal, so it reaches only the elevations for which the view
+    plane normal stays below the up axis (the picture upright)."""
     u = vm.uvn()[0]
     h = np.cross(up, u)  # horizontal, in the plane of the turn; a turn about u takes h to up
+    n = vm.uvn()[2]
     towards_eye = -vm.dop_world()
     in_plane = math.hypot(float(towards_eye @ h), float(towards_eye @ up))
-    if abs(math.sin(elevation)) > in_plane:
-        limit = math.degrees(math.asin(min(1.0, in_plane)))
-        raise OptionError(f"--elevation {math.degrees(elevation):g}: the eye of view "
-                          f"{vm.name} cannot rise more than {limit:.4g} degrees")
     now = math.atan2(float(towards_eye @ up), float(towards_eye @ h))
-    wanted = math.asin(math.sin(elevation) / in_plane)
-    if float(towards_eye @ h) < 0:  # the eye on the far side of u: rise the other way round
-        wanted = math.pi - wanted
-    return _moved(vm, centre, rotation(u, wanted - now), vm.name)
+    normal = math.atan2(float(n @ up), float(n @ h))
+    turns = []
+    if abs(math.sin(elevation)) < in_plane:
+        rise = math.asin(math.sin(elevation) / in_plane)
+        for wanted in (rise, math.pi - rise):
+            delta = math.remainder(wanted - now, 2 * math.pi)
+            # the picture stays upright (v = n x u has v . up = -cos of the normal's angle)
+            # and the normal short of the up axis, where vuv parallel to vpn has no picture
+            if -math.cos(normal + delta) > UPRIGHT:
+                turns.append(delta)
+    if not turns:
+        raise OptionError(f"--elevation {math.degrees(elevation):g}: the eye of view "
+                          f"{vm.name} cannot rise so far (its direction of projection is "
+                          f"{math.degrees(math.acos(min(1.0, abs(float(towards_eye @ n))))):.4g}"
+                          " degrees off the view plane normal)")
+    return _moved(vm, centre, rotation(u, min(turns, key=abs)), vm.name)
 
 
 def _steady_window(vm: ViewModel, centre, radius: float, options) -> ViewModel:

@@ -39,8 +39,9 @@ class Tolerance:
 class Comparison:
     """How ACTUAL differs from EXPECTED. equal : within tolerance. bad / pixels : bad and all
     pixels of the worst frame; rms, worst (largest delta) and where (x, y) it is; frame : the
-    worst frame's index; problem : why no pixels could be compared (sizes, frame counts,
-    bytes), else None. diff : (H, W, 3) uint8 diff image of the worst frame, or None."""
+    worst frame's index, frames : how many; problem : why no pixels could be compared
+    (sizes, frame counts, bytes), else None. diff : (H, W, 3) uint8 diff image of the worst
+    frame, or None."""
 
     equal: bool
     bad: int = 0
@@ -49,6 +50,7 @@ class Comparison:
     worst: int = 0
     where: tuple = (0, 0)
     frame: int = 0
+    frames: int = 1
     problem: str | None = None
     diff: np.ndarray | None = None
     tolerance: Tolerance = Tolerance()
@@ -66,7 +68,7 @@ class Comparison:
         if self.problem:
             return self.problem
         t = self.tolerance
-        frame = f"frame {self.frame}: " if self.frame else ""
+        frame = f"frame {self.frame} of {self.frames}: " if self.frames > 1 else ""
         return (f"{frame}{self.bad}/{self.pixels} pixels differ by more than {t.channel_tol} "
                 f"({self.fraction:.3%}, max {t.max_bad_fraction:.3%}), rms {self.rms:.3f} "
                 f"(max {t.max_rms:g}), largest difference {self.worst} at "
@@ -114,7 +116,7 @@ def compare_bytes(expected: bytes, actual: bytes, tol: Tolerance = Tolerance(),
             worst = c
     equal = all(compare_pictures(e, x, tol).equal for e, x in zip(a, b)) if len(a) > 1 \
         else worst.equal
-    worst.equal = equal
+    worst.equal, worst.frames = equal, len(a)
     return worst
 
 
