@@ -56,7 +56,11 @@ def run(scene: str, given: dict):
     from vrender.renderer.output import write_atomic
     from vrender.renderer.pipeline import export
 
-    data, stats = export(scene_obj, options)
+    from .progress import stage_progress, wanted
+
+    # a large scene's render shows its stages (after a moment, on a terminal only)
+    with stage_progress(wanted(given["quiet"])):
+        data, stats = export(scene_obj, options)
     t_encoded = time.perf_counter()
     write_atomic(given["output"], data)
     t_write = time.perf_counter()

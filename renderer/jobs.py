@@ -64,8 +64,9 @@ class Job:
     index : position in the manifest's order. scene : the scene as the manifest names it.
     source : what to load, a built-in name or an absolute path. label : ``{scene}`` (a
     built-in's name or the file's stem). output : absolute path. relative : the output
-    relative to its template's fixed folder (the path of its golden counterpart). fields :
-    the template's values, for reports.
+    relative to the deepest folder that the fixed parts of all the manifest's templates
+    share (the path of its golden counterpart). fields : the template's values, for
+    reports.
     """
 
     index: int
@@ -126,6 +127,11 @@ def jobs_of(table: dict, base: Path, name: str = "manifest") -> list[Job]:
     for where, t in sets:
         jobs += _expand(t, base, where, len(jobs))
     _check_outputs(jobs)
+    # golden counterparts are named relative to the deepest folder that every template's
+    # fixed part names: unique like the outputs, and the same whatever the scenes are
+    root = os.path.commonpath([j.relative for j in jobs])
+    for j in jobs:
+        j.relative = os.path.relpath(j.output, root)
     return jobs
 
 
@@ -234,8 +240,8 @@ def _job(index, scene, source, label, given, template, fields, base, where) -> J
     output = (base / _fill(template, values)).resolve()
     fixed = template.split("{", 1)[0]
     fixed_dir = base / fixed if fixed.endswith("/") or not fixed else (base / fixed).parent
-    relative = os.path.relpath(output, fixed_dir.resolve())
-    return Job(index, scene, source, label, options, output, relative,
+    # the template's fixed folder for now: jobs_of makes the golden names from them
+    return Job(index, scene, source, label, options, output, str(fixed_dir.resolve()),
                {k: values[k] for k in fields} | {"scene": label})
 
 
@@ -272,8 +278,8 @@ def _check_outputs(jobs: list[Job]) -> None:
             raise ManifestError(f"{j.output}: an output of the batch is one of its scenes")
         if j.output in seen:
             other = seen[j.output]
-            differ = [k for k in set(j.fields) | set(other.fields)
-                      if j.fields.get(k) != other.fields.get(k)]
+            mine, theirs = j.options.as_dict(), other.options.as_dict()
+            differ = [k for k in mine if mine[k] != theirs[k]]
             a, b = describe(other), describe(j)
             raise ManifestError(f"{j.output}: the output of two jobs ({a} and {b}); put "
                                 f"{{...}} fields in output that tell them apart"

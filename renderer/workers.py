@@ -246,20 +246,24 @@ def run_pool(tasks: list[Task], workers: int) -> Iterator[Outcome]:
 
 # ---- a Dask distributed cluster ------------------------------------------------------------
 
-def render_remote(scene_bytes: bytes, options) -> Outcome:
-    """A job on a Dask worker: the scene comes as bytes (pickled once by the client, sent
-    once per worker by Dask), the encoded output goes back."""
-    keeper = _worker_scenes()
-    digest = _digest(scene_bytes)
+def scene_from_bytes(payload: bytes):
+    """A Dask task: the scene the client pickled. Being a task and not scattered data,
+    Dask can run it again on another worker when the one holding the scene is lost."""
+    return pickle.loads(payload)
 
-    def unpickle(_source):
-        return pickle.loads(scene_bytes), {}
 
-    return run_task(Task(-1, digest, options), _KeeperFor(keeper, unpickle))
+def render_remote(scene, options, scene_key: str) -> Outcome:
+    """A job on a Dask worker: the scene (the result of ``scene_from_bytes``, computed
+    once per worker or copied from another), the encoded output back to the client."""
+    def held(_source):
+        # a tree built under one budget is not reused by a job with a smaller one
+        return (scene if options.hsr_budget == 1.0 else scene.replace()), {}
+
+    return run_task(Task(-1, scene_key, options), _KeeperFor(_worker_scenes(), held))
 
 
 class _KeeperFor:
-    """A SceneKeeper that loads with a given function (the scene's bytes)."""
+    """A SceneKeeper that loads with a given function."""
 
     def __init__(self, keeper: SceneKeeper, loader):
         self.keeper, self.loader = keeper, loader
@@ -286,7 +290,8 @@ def _digest(data: bytes) -> str:
 def run_dask(tasks: list[Task], scheduler: str, connect_timeout: float = 20.0
              ) -> Iterator[Outcome]:
     """The jobs on the Dask cluster at ``scheduler`` (``tcp://host:8786``). Each scene is
-    loaded here once, pickled and scattered; each job is one Dask task that Dask retries
+    loaded here once and pickled into a task of its own, which Dask runs (or copies) once
+    per worker that needs it; each job is a task depending on it, which Dask runs again
     elsewhere when its worker is lost. Closing the iterator cancels what has not run."""
     try:
         from distributed import Client, as_completed
@@ -312,10 +317,15 @@ def run_dask(tasks: list[Task], scheduler: str, connect_timeout: float = 20.0
                     yield Outcome(task.index, error=reason(e), worker="client")
                 continue
             payload = pickle.dumps(scene.replace(), protocol=pickle.HIGHEST_PROTOCOL)
-            [shared] = client.scatter([payload], hash=True)
+            scene_key = f"vrender-scene-{_digest(payload)}"
+            with warnings.catch_warnings():
+                # the scene rides in its task on purpose (see above): not a mistake to warn of
+                warnings.filterwarnings("ignore", message=".*[Ll]arge object")
+                shared = client.submit(scene_from_bytes, payload, key=scene_key)
             for task in group:
-                f = client.submit(render_remote, shared, task.options, pure=False,
-                                  retries=2, key=f"vrender-job-{task.index}-{os.getpid()}")
+                f = client.submit(render_remote, shared, task.options, scene_key,
+                                  pure=False, retries=2,
+                                  key=f"vrender-job-{task.index}-{os.getpid()}")
                 futures[f] = (task, inputs)
         for f in as_completed(list(futures), loop=client.loop):
             task, inputs = futures.pop(f)

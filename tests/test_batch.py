@@ -175,7 +175,7 @@ def test_the_product_follows_the_options_declarations():
     jobs = jobs_of({"scenes": ["house", "jewel"], "views": ["isometric", "cabinet"],
                     "hsr": ["zbuffer", "bsp"], "size": [64, 48], "ssaa": [1, 2],
                     "background": [1, 0, 0], "output": "o/{scene}/{view}-{hsr}-{ssaa}.png",
-                    "jobs": [{"scenes": "convex1", "shading": "gouraud",
+                    "jobs": [{"scenes": "convex1", "shading": "gouraud", "ssaa": 1, "hsr": "bsp",
                               "output": "o/extra/{scene}.{ext}", "format": "webp"}]},
                    Path("/tmp"))
     assert len(jobs) == 2 * 2 * 2 * 2 + 1
@@ -184,7 +184,8 @@ def test_the_product_follows_the_options_declarations():
     extra = jobs[-1]
     assert extra.options.exporter.name == "webp" and extra.output.name == "convex1.webp"
     assert extra.options.shading == "gouraud"
-    assert extra.options.ssaa in (1, 2) and extra.relative == "extra/convex1.webp"
+    assert extra.options.ssaa == 1 and extra.relative == "extra/convex1.webp"  # from o/
+    assert extra.options.size == (64, 48)  # the top level's options, inherited
     assert jobs[0].relative == "house/isometric-zbuffer-1.png"
 
 
@@ -237,10 +238,20 @@ def test_an_interrupt_leaves_whole_files_and_a_resumable_state(tmp_path):
     assert leftovers == []
     json.loads((out / STATE_NAME).read_text())
     # the workers are gone with the batch
-    time.sleep(0.5)
-    ps = subprocess.run(["ps", "-o", "pid=", "-g", str(proc.pid)], capture_output=True,
-                        text=True)
-    assert ps.stdout.split() == []
+    for _ in range(100):
+        ps = subprocess.run(["ps", "-o", "pid=,args=", "-g", str(proc.pid)],
+                            capture_output=True, text=True)
+        if not ps.stdout.strip():
+            break
+        time.sleep(0.1)
+    assert ps.stdout.strip() == ""
     resumed = render("batch", "manifest.toml", "-j", "2", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     assert f"{60 - len(written)} done, {len(written)} skipped" in resumed.stderr
+
+
+@pytest.mark.parametrize("sub", ["batch", "orbit", "diff"])
+def test_every_new_command_has_help(capfdbinary, sub):
+    assert main([sub, "--help"]) == 0
+    out = capfdbinary.readouterr().out.decode()
+    assert f"Usage: render {sub}" in out
