@@ -31,6 +31,9 @@ def batch(manifest: str, workers: int | None, force: bool, report_path: str | No
     if update and not check:
         raise click.UsageError("--update rewrites the goldens of --check GOLDEN_DIR; give "
                                "--check")
+    if not check and (check_report or tolerance):
+        raise click.UsageError("--check-report and the tolerances belong to --check "
+                               "GOLDEN_DIR; give --check")
     if scheduler and workers is not None:
         raise click.UsageError("-j sets local workers; with --scheduler the cluster's "
                                "workers run the jobs")

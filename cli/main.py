@@ -99,23 +99,26 @@ def info(scene, as_json, debug):
 
 
 def tolerance_options(f):
-    """The tolerances of a picture comparison (``renderer/compare.py``)."""
+    """The tolerances of a picture comparison (``renderer/compare.py``); None when not
+    given, so that a command can tell."""
     from vrender.renderer import compare
 
-    f = click.option("--max-rms", type=click.FloatRange(0), default=compare.MAX_RMS,
-                     show_default=True, help="Largest RMS difference, in levels.")(f)
-    f = click.option("--max-bad-fraction", type=click.FloatRange(0, 1),
-                     default=compare.MAX_BAD_FRACTION, show_default=True,
+    f = click.option("--max-rms", type=click.FloatRange(0), default=None,
+                     help=f"Largest RMS difference, in levels.  [default: {compare.MAX_RMS:g}]"
+                     )(f)
+    f = click.option("--max-bad-fraction", type=click.FloatRange(0, 1), default=None,
                      help="Largest share of pixels that may differ by more than "
-                          "--channel-tol.")(f)
-    f = click.option("--channel-tol", type=click.IntRange(0, 255),
-                     default=compare.CHANNEL_TOL, show_default=True,
-                     help="Levels (0-255) a channel may differ by in a good pixel.")(f)
+                          f"--channel-tol.  [default: {compare.MAX_BAD_FRACTION:g}]")(f)
+    f = click.option("--channel-tol", type=click.IntRange(0, 255), default=None,
+                     help="Levels (0-255) a channel may differ by in a good pixel.  "
+                          f"[default: {compare.CHANNEL_TOL}]")(f)
     return f
 
 
 def _tolerance(given: dict) -> dict:
-    return {k: given.pop(k) for k in ("channel_tol", "max_bad_fraction", "max_rms")}
+    """The tolerances given (the others take their defaults in ``compare.Tolerance``)."""
+    values = {k: given.pop(k) for k in ("channel_tol", "max_bad_fraction", "max_rms")}
+    return {k: v for k, v in values.items() if v is not None}
 
 
 @cli.command()

@@ -92,14 +92,23 @@ def run_batch(jobs: list[Job], workers: int = 1, scheduler: str | None = None,
                 if progress:
                     progress(record)
                 if time.perf_counter() - saved > STATE_SAVE_SECONDS:
-                    state.save()
+                    _keep(state)
                     saved = time.perf_counter()
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        state.save()
+        _keep(state)
     return BatchResult([records[j.index] for j in jobs], time.perf_counter() - t0,
                        interrupted)
+
+
+def _keep(state: BatchState) -> None:
+    """Write the state; a folder that cannot hold it costs the next run its skips, not this
+    run its outputs."""
+    try:
+        state.save()
+    except RenderError as e:
+        warnings.warn(f"cannot keep the batch's state ({e}): the next run redoes every job")
 
 
 def _nothing():

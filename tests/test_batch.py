@@ -255,3 +255,16 @@ def test_every_new_command_has_help(capfdbinary, sub):
     assert main([sub, "--help"]) == 0
     out = capfdbinary.readouterr().out.decode()
     assert f"Usage: render {sub}" in out
+
+
+def test_the_readme_manifest_reads_as_it_says(tmp_path):
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    example = text.split("# renders.toml\n", 1)[1].split("```", 1)[0]
+    jobs = jobs_of(__import__("tomllib").loads(example), tmp_path, "renders.toml")
+    assert len(jobs) == 2 * 3 * 2 + 2
+    assert jobs[0].output == tmp_path / "out" / "house" / "isometric-zbuffer.png"
+    extra = jobs[-2:]
+    assert [j.output.name for j in extra] == ["Duck-zbuffer.webp", "Duck-bsp.webp"]
+    # the jobs table starts from the top level's options: its size and hsr axis
+    assert all(j.options.size == (320, 240) and j.options.shading == "gouraud"
+               for j in extra)

@@ -184,3 +184,10 @@ def test_update_needs_check(tmp_path, capfdbinary):
     m.write_text('scenes = ["house"]\noutput = "a.png"\n')
     code, _, err = run(capfdbinary, "batch", m, "--update")
     assert code == 2 and "--update rewrites the goldens of --check" in err
+
+
+def test_tolerances_without_check_are_refused(tmp_path, capfdbinary):
+    m = tmp_path / "m.toml"
+    m.write_text('scenes = ["house"]\noutput = "a.png"\n')
+    code, _, err = run(capfdbinary, "batch", m, "--max-rms", "3")
+    assert code == 2 and "belong to --check" in err
