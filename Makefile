@@ -32,3 +32,7 @@ clean:
 .PHONY: bench-hsr
 bench-hsr:
 	$(PY) bench/hsr.py
+
+.PHONY: bench-batch
+bench-batch:
+	$(PY) bench/batch.py

@@ -127,15 +127,11 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
         raise click.UsageError("--views makes one frame per view: drop --frames, --turns "
                                "and --elevation, or drop --views")
     if numbered:
-        from vrender.renderer import export
-
         try:
             sample = output.format(frame=0)
         except (KeyError, IndexError, ValueError):
             raise click.UsageError(f"'{output}': the only field of a frame template is "
                                    "{frame}, e.g. frames/{frame:04d}.png") from None
-        exporter = export.for_path(sample) if not given.get("format") else \
-            export.get(given["format"])
         given = dict(given, output=sample)
     options = command_options(given)
     if not numbered and not options.exporter.multi_frame:

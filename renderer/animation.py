@@ -21,7 +21,7 @@ import warnings
 
 import numpy as np
 
-from .errors import OptionError, RenderError
+from .errors import OptionError
 from .options import Frame, RenderOptions
 from .view import ViewModel, vrc_from_world
 

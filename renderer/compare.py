@@ -15,8 +15,12 @@ import io
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import RenderError
+
+if TYPE_CHECKING:  # numpy is imported where pictures are compared: `render --help` needs none
+    import numpy as np
 
 #: a channel may move this many levels: rounding in encoders and decoders, not a change
 CHANNEL_TOL = 2

@@ -27,7 +27,8 @@ DONE, SKIPPED, FAILED, NOT_RUN = "done", "skipped", "failed", "not run"
 @dataclass
 class JobRecord:
     """How one job went: status (done, skipped, failed, not run), the reason of a failure,
-    the seconds it took in its worker, the render's stats, the worker."""
+    the seconds it took in its worker, the render's stats, the worker, whether the worker
+    loaded the scene for this job and how many BSP trees it built for it."""
 
     job: Job
     status: str = NOT_RUN
@@ -35,6 +36,8 @@ class JobRecord:
     seconds: float = 0.0
     stats: dict = field(default_factory=dict)
     worker: str = ""
+    loaded: bool = False
+    trees_built: int = 0
 
 
 @dataclass
@@ -120,6 +123,7 @@ def _settle(record: JobRecord, outcome: Outcome, state: BatchState) -> None:
 
     record.seconds, record.stats, record.worker = outcome.seconds, outcome.stats, \
         outcome.worker
+    record.loaded, record.trees_built = outcome.loaded, outcome.trees_built
     if not outcome.ok:
         record.status, record.error = FAILED, outcome.error
         return
@@ -144,7 +148,8 @@ def report(result: BatchResult, manifest: str) -> dict:
         jobs.append({"index": j.index, "output": str(j.output), "scene": j.scene,
                      "fields": j.fields, "options": j.options.as_dict(),
                      "status": r.status, "error": r.error, "seconds": r.seconds,
-                     "worker": r.worker, "stats": r.stats})
+                     "worker": r.worker, "scene_loaded": r.loaded,
+                     "trees_built": r.trees_built, "stats": r.stats})
     return {"manifest": manifest, "seconds": result.seconds, "interrupted": result.interrupted,
             "summary": {s: result.count(s) for s in (DONE, SKIPPED, FAILED, NOT_RUN)},
             "jobs": jobs}

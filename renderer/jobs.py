@@ -267,7 +267,9 @@ def field_text(options: RenderOptions, name: str) -> str:
         return f"{v:g}"
     if v is None:
         return "default"
-    return str(v) if not isinstance(v, str) else Path(v).stem if os.sep in v else v
+    if BY_NAME[name].parse is path:
+        return Path(v).stem  # a view file by its name, not its folders
+    return str(v)
 
 
 def _check_outputs(jobs: list[Job]) -> None:

@@ -43,7 +43,8 @@ class Task:
 class Outcome:
     """What comes back from one job: the bytes, or the one-line reason it failed; the
     stats of the render, the seconds it took in the worker, the digests of the files the
-    scene was read from, and which worker ran it."""
+    scene was read from, which worker ran it, the warnings it gave, whether the worker
+    loaded the scene for it and how many BSP trees it built."""
 
     index: int
     data: bytes | None = None
@@ -53,6 +54,8 @@ class Outcome:
     inputs: dict = field(default_factory=dict)
     worker: str = ""
     warnings: list = field(default_factory=list)
+    loaded: bool = False
+    trees_built: int = 0
 
     @property
     def ok(self) -> bool:
@@ -76,16 +79,16 @@ class SceneKeeper:
     def __init__(self, kept: int = SCENES_KEPT):
         self.kept = kept
         self.scenes: OrderedDict = OrderedDict()
-        self.loads = 0
+        self.loaded = False  # whether the last get loaded its scene
 
     def get(self, source: str, options, loader: Callable | None = None):
         from .jobs import load_recorded
 
         key = (source, options.hsr_budget)
-        if key in self.scenes:
+        self.loaded = key not in self.scenes
+        if not self.loaded:
             self.scenes.move_to_end(key)
         else:
-            self.loads += 1
             try:
                 value = (loader or load_recorded)(source)
             except Exception as e:  # noqa: BLE001 - a broken scene fails its jobs, alone
@@ -101,10 +104,11 @@ class SceneKeeper:
 
 def run_task(task: Task, keeper: SceneKeeper) -> Outcome:
     """One job in this process: the scene from the keeper, then ``pipeline.export``."""
-    from .pipeline import export
+    from .pipeline import STAGE_RUNS, export
 
     t = time.perf_counter()
     out = Outcome(task.index, worker=f"pid {os.getpid()}")
+    trees = STAGE_RUNS["bsp build"]
     # warnings travel with the outcome: the batch's process shows them (or not, --quiet)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -116,6 +120,7 @@ def run_task(task: Task, keeper: SceneKeeper) -> Outcome:
             if os.environ.get("VRENDER_DEBUG"):
                 out.error += "\n" + traceback.format_exc()
     out.warnings = [str(w.message) for w in caught]
+    out.loaded, out.trees_built = keeper.loaded, STAGE_RUNS["bsp build"] - trees
     out.seconds = time.perf_counter() - t
     return out
 
@@ -222,9 +227,7 @@ def run_pool(tasks: list[Task], workers: int) -> Iterator[Outcome]:
                     code = w.process.exitcode
                     outcome = Outcome(w.task.index, error=f"the worker process died "
                                       f"(exit status {code}) in this job")
-                    pool[pool.index(w)] = replacement = _Worker(context, threads)
-                    replacement.scene = None
-                    w = replacement
+                    pool[pool.index(w)] = w = _Worker(context, threads)
                 left -= 1
                 yield outcome
                 feed(w)
@@ -270,6 +273,10 @@ class _KeeperFor:
 
     def get(self, source, options):
         return self.keeper.get(source, options, self.loader)
+
+    @property
+    def loaded(self) -> bool:
+        return self.keeper.loaded
 
 
 _REMOTE: list = []

@@ -76,15 +76,20 @@ def test_outputs_are_byte_identical_to_single_renders(workspace, capfdbinary):
     assert compared == 45 == len(outputs(workspace))
 
 
-def test_the_jobs_of_a_scene_share_one_load_per_worker(workspace):
+def test_each_worker_loads_a_scene_once_and_builds_its_tree_once(workspace):
     report = json.loads((workspace / "first.json").read_text())
     assert report["summary"] == {"done": 45, "skipped": 0, "failed": 0, "not run": 0}
-    workers_of = {}
+    loads, trees, held = {}, {}, {}
     for job in report["jobs"]:
-        workers_of.setdefault(job["scene"], set()).add(job["worker"])
+        key = (job["scene"], job["worker"])
+        loads[key] = loads.get(key, 0) + job["scene_loaded"]
+        trees[key] = trees.get(key, 0) + job["trees_built"]
+        held.setdefault(job["scene"], set()).add(job["worker"])
         assert job["seconds"] > 0 and job["stats"]["stages"]
-    # two workers: each scene is held by one or two of them, never more
-    assert all(1 <= len(w) <= 2 for w in workers_of.values())
+    assert set(loads.values()) == {1}  # one load per scene and worker
+    # the BSP jobs of a scene on a worker share one tree (a worker may hold no BSP job)
+    assert set(trees.values()) <= {0, 1} and 1 in set(trees.values())
+    assert all(1 <= len(w) <= 2 for w in held.values())  # two workers
 
 
 def test_a_second_run_skips_everything(workspace):
