@@ -235,8 +235,8 @@ def html_report(checks: list[Check], title: str) -> str:
     for c in checks:
         status = "pass" if c.passed else "FAIL"
         text = c.note or (c.comparison.summary() if c.comparison else "")
-        if c.passed and not c.note:
-            text = "equal" if c.comparison.pixels == 0 else text
+        if c.passed and not c.note and c.comparison.worst == 0:
+            text = "identical pixels"
         cells = [_picture(c.golden, "expected"), _picture(c.actual, "actual")]
         diff = c.comparison.diff if c.comparison is not None else None
         cells.append(_img(png_bytes(diff), "diff") if diff is not None and not c.passed
