@@ -1,7 +1,8 @@
 """Batches and orbits against one `render` process per picture, wall times in one run.
 
-Part 1, 120 jobs: the house, the Stanford bunny and the Utah teapot (../shared/models) in the
-fifteen standard views with the z-buffer and the BSP tree at 320x240, made three ways:
+Part 1, 3 x 15 x 2 = 90 jobs: the house, the Stanford bunny and the Utah teapot
+(../shared/models) in the fifteen standard views with the z-buffer and the BSP tree at
+320x240, made three ways:
 
   * make -j2: a Makefile of 120 single `render` calls (what a project does today);
   * render batch -j2: the same jobs from one TOML manifest on two local worker processes;
