@@ -64,7 +64,7 @@ def test_an_orbit_shows_its_frames_on_a_terminal(tmp_path):
 
 def test_a_large_render_shows_its_stages_and_a_quick_one_shows_none(tmp_path, models):
     bunny = models / "stanford-bunny" / "stanford-bunny.obj"
-    code, shown = on_a_terminal([bunny, "--hsr", "bsp", "--size", "1600x1200", "--ssaa", "2",
+    code, shown = on_a_terminal([bunny, "--hsr", "bsp", "--size", "1600x1200",
                                  "-o", "b.png"], tmp_path)
     assert code == 0 and "rendering" in shown and FULL_BAR.search(shown)
     code, shown = on_a_terminal(["house", "--size", "48x36", "-o", "h.png"], tmp_path)
