@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Callable
 
 from .errors import RenderError
-from .jobs import BatchState, Job
+from .jobs import Job
+from .jobstate import BatchState
 from .workers import Outcome, Task, run_dask, run_here, run_pool
 
 #: the least time between two writes of the state file while a batch runs

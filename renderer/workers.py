@@ -82,7 +82,7 @@ class SceneKeeper:
         self.loaded = False  # whether the last get loaded its scene
 
     def get(self, source: str, options, loader: Callable | None = None):
-        from .jobs import load_recorded
+        from .jobstate import load_recorded
 
         key = (source, options.hsr_budget)
         self.loaded = key not in self.scenes
@@ -305,7 +305,7 @@ def run_dask(tasks: list[Task], scheduler: str, connect_timeout: float = 20.0
     except ImportError:
         raise RenderError("--scheduler needs the dask and distributed packages: "
                           "pip install 'vrender[cluster]'") from None
-    from .jobs import load_recorded
+    from .jobstate import load_recorded
 
     try:
         client = Client(scheduler, timeout=connect_timeout, set_as_default=False)

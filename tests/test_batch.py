@@ -15,7 +15,8 @@ import pytest
 from PIL import Image
 
 from vrender.cli.main import main
-from vrender.renderer.jobs import STATE_NAME, ManifestError, jobs_of
+from vrender.renderer.jobs import ManifestError, jobs_of
+from vrender.renderer.jobstate import STATE_NAME
 
 VIEWS = ["isometric", "cabinet", "twopoints", "orthox", "trimetric"]
 BACKENDS = ["zbuffer", "depthsort", "bsp"]
