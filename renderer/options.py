@@ -411,10 +411,6 @@ OPTIONS: tuple[Option, ...] = (
     # shading
     Option("shading", "--shading", enum_choice(Shading), Shading.AUTO,
            "auto: flat, or Gouraud where colours come per vertex.", "shading"),
-    # animations
-    Option("frame_rate", "--frame-rate", number(0, 120, lo_open=True), None,
-           "Frames per second of an animation (GIF, APNG) [default: 12].", "output",
-           show_default=False),
     # what the command prints
     Option("stats", "--stats", flag, False, "Print the stages run, timings per stage and "
            "counts on stderr.", "run", scope=COMMAND, is_flag=True),
@@ -422,6 +418,10 @@ OPTIONS: tuple[Option, ...] = (
            scope=COMMAND, short="-q", is_flag=True),
     Option("debug", "--debug", flag, False, "Show a traceback on errors.", "run",
            scope=COMMAND, is_flag=True),
+    # animations
+    Option("frame_rate", "--frame-rate", number(0, 120, lo_open=True), None,
+           "Frames per second of an animation (GIF, APNG) [default: 12].", "output",
+           show_default=False),
 )
 
 BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}
