@@ -568,9 +568,10 @@ OPTIONS: tuple[Option, ...] = (
            "vector", show_default=False),
     Option("line_color", "--line-color", colour, (0.0, 0.0, 0.0, 1.0), "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),
     Option("line_width", "--line-width", number(0, None, lo_open=True), 1.0, "Width of outlines in pixels.", "shading"),
-    Option("frame_rate", "--frame-rate", number(1 / 256, 255, hi_open=False), None,
-           "Frames per second of a movie (SWF; several --view names make its frames) "
-           "[default: 12].", "vector", show_default=False),
+    Option("frame_rate", "--frame-rate", number(1 / 256, 120), None,
+           "Frames per second of a movie or an animation (SWF, GIF, APNG; several --view "
+           "names or an orbit make its frames) [default: 12].", "output",
+           show_default=False),
     Option("swf_compress", "--swf-compress", flag, True, "zlib-compress a SWF movie (CWS); "
            "--no-swf-compress writes it plain (FWS).", "vector", negative="--no-swf-compress",
            show_default=False),
@@ -731,6 +732,10 @@ def _check_conflicts(o: RenderOptions) -> None:
     if o.transparent and not exporter.alpha:
         raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
                           "use PNG, WebP or TIFF, or drop --transparent")
+    if o.frame_rate is not None and not exporter.multi_frame:
+        raise OptionError(f"--frame-rate needs an animation format, not "
+                          f"{exporter.name.upper()} (one of: "
+                          f"{', '.join(n for n, e in export.EXPORTERS.items() if e.multi_frame)})")
     from .vector import check_options
 
     check_options(o)

@@ -124,16 +124,17 @@ def _a(name: str) -> str:
 def check_options(o) -> None:
     """Options that a vector or 3D output cannot honour, or that only they take, refused
     with the line the command prints (called when a RenderOptions is made)."""
-    from .export import Need
+    from .export import EXPORTERS, Need
     from .options import HSR, Vector
 
     exporter = o.exporter
     name = exporter.name.upper()
     if isinstance(o.view, tuple):
         if not exporter.multi_frame:
+            movies = ", ".join(n.upper() for n, e in EXPORTERS.items() if e.multi_frame)
             raise OptionError(f"{name} holds one picture; several views "
                               f"(--view {','.join(map(str, o.view))}) are the frames of a "
-                              "movie: write SWF")
+                              f"movie: write {movies}")
         if o.eye is not None or o.view_file:
             raise OptionError("several --view names cannot be combined with --eye or "
                               "--view-file")
@@ -142,8 +143,7 @@ def check_options(o) -> None:
     only_vector = [flag for flag, on in (("--vector", o.vector is not None),
                                          ("--fill", o.fill is not None)) if on]
     if exporter.needs is Need.RASTER:
-        wrong = only_vector + (["--frame-rate"] if o.frame_rate is not None else []) \
-            + (["--vrml-ortho"] if o.vrml_ortho else []) \
+        wrong = only_vector + (["--vrml-ortho"] if o.vrml_ortho else []) \
             + (["--swf-compress"] if o.given("swf_compress") else [])
         # raster outlines are drawn where the options have --edges
         if not hasattr(o, "edges"):
@@ -158,9 +158,6 @@ def check_options(o) -> None:
     if o.given("swf_compress") and exporter.name != "swf":
         raise OptionError(f"--swf-compress / --no-swf-compress apply to SWF files only, not "
                           f"to {_a(name)} file")
-    if o.frame_rate is not None and not exporter.multi_frame:
-        raise OptionError(f"--frame-rate cannot apply to {_a(name)} file, which has no frames "
-                          "(SWF has)")
     if o.vrml_ortho and exporter.name != "vrml":
         raise OptionError(f"--vrml-ortho applies to .wrl files only ({_a(name)} file "
                           + ("always holds the exact OrthoViewpoint)" if exporter.name in

@@ -89,6 +89,10 @@ EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
     Exporter("vrml", (".wrl",), Need.WORLD, "vrml", description="VRML97 scene"),
     Exporter("x3d", (".x3d",), Need.WORLD, "x3d", description="X3D scene (XML encoding)"),
     Exporter("x3dv", (".x3dv",), Need.WORLD, "x3d", description="X3D scene (classic encoding)"),
+    Exporter("apng", (".apng",), Need.RASTER, "animated", multi_frame=True,
+             description="animated PNG, one frame per view or orbit step"),
+    Exporter("gif", (".gif",), Need.RASTER, "animated", alpha=False, multi_frame=True,
+             description="animated GIF (256 colours a frame)"),
 )}
 
 

@@ -1,0 +1,286 @@
+"""Batch manifests: the jobs a TOML file asks for.
+
+A manifest's keys are the render options' names (the declarations of ``options.OPTIONS``),
+plus four batch keys::
+
+    scenes = ["house", "models/bunny.obj"]       # built-in names or files
+    views = ["isometric", "cabinet"]              # the same as view = [...]
+    hsr = ["zbuffer", "bsp"]                      # any option: a list is a product axis
+    size = "320x240"
+    output = "out/{scene}/{view}-{hsr}.png"       # fields: scene, ext, and option names
+
+    [[jobs]]                                      # explicit job lists: each table a set
+    scenes = ["jewel"]                            # of its own, starting from the options
+    shading = "gouraud"                           # of the top level
+    output = "out/extra/{scene}-{hsr}.png"       # the hsr axis is inherited too
+
+A list is a product axis unless it is itself one value of its option (``size = [320, 240]``,
+``eye = [3, 2, 2]``, ``background = [1, 0, 0]``). The top level is a set of jobs when it names
+``scenes``; each ``[[jobs]]`` table starts from the top level's options (not from its scenes,
+views or output). Files (scenes, and options that take a path) are relative to the manifest.
+
+What an output is made from, and which jobs are up to date: ``jobstate``.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import string
+import tomllib
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+
+from . import export
+from .errors import OptionError
+from .jobstate import job_key
+from .options import BY_NAME, RENDER, RENDER_OPTIONS, RenderOptions, path, render_options
+from .view import ViewModel
+
+#: keys of a manifest that are not render options
+BATCH_KEYS = ("scenes", "views", "output", "jobs")
+
+
+class ManifestError(OptionError):
+    """A manifest that cannot be read or asks for something impossible (a usage error)."""
+
+
+@dataclass
+class Job:
+    """One render of a batch: a scene, checked options, and where the file goes.
+
+    index : position in the manifest's order. scene : the scene as the manifest names it.
+    source : what to load, a built-in name or an absolute path. label : ``{scene}`` (a
+    built-in's name or the file's stem). output : absolute path. relative : the output
+    relative to the deepest folder that the fixed parts of all the manifest's templates
+    share (the path of its golden counterpart). fields : the template's values, for
+    reports.
+    """
+
+    index: int
+    scene: str
+    source: str
+    label: str
+    options: RenderOptions
+    output: Path
+    relative: str
+    fields: dict = field(default_factory=dict)
+
+    @property
+    def key(self) -> str:
+        """Digest of everything but the scene's files that shapes the output's bytes."""
+        return job_key(self.source if self.is_builtin else "file", self.options)
+
+    @property
+    def is_builtin(self) -> bool:
+        return not os.path.isabs(self.source)
+
+
+# ---- reading a manifest ----------------------------------------------------------------
+
+def read_manifest(manifest) -> list[Job]:
+    """The jobs of a manifest file, checked: every key known, every value valid, no two jobs
+    writing one file, no output over an input. Raises ManifestError with one line."""
+    manifest = Path(manifest)
+    try:
+        raw = manifest.read_bytes()
+    except OSError as e:
+        raise ManifestError(f"{manifest}: cannot read ({e.strerror})") from None
+    try:
+        table = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ManifestError(f"{manifest}: not valid TOML ({str(e).splitlines()[0]})") from None
+    return jobs_of(table, manifest.resolve().parent, str(manifest))
+
+
+def jobs_of(table: dict, base: Path, name: str = "manifest") -> list[Job]:
+    """The jobs of a manifest's table; ``base`` is the folder relative paths start from."""
+    _check_keys(table, name)
+    sets = []
+    if "scenes" in table:
+        sets.append((name, table))
+    defaults = {k: v for k, v in table.items() if k not in BATCH_KEYS}
+    extra = table.get("jobs", [])
+    if not isinstance(extra, list) or not all(isinstance(t, dict) for t in extra):
+        raise ManifestError(f"{name}: jobs must be an array of tables ([[jobs]])")
+    for i, t in enumerate(extra):
+        where = f"{name}: jobs[{i}]"
+        _check_keys(t, where, nested=True)
+        if "scenes" not in t:
+            raise ManifestError(f"{where}: names no scenes")
+        sets.append((where, {**defaults, **t}))
+    if not sets:
+        raise ManifestError(f"{name}: names no scenes (scenes = [...] or [[jobs]] tables)")
+    jobs = []
+    for where, t in sets:
+        jobs += _expand(t, base, where, len(jobs))
+    _check_outputs(jobs)
+    # golden counterparts are named relative to the deepest folder that every template's
+    # fixed part names: unique like the outputs, and the same whatever the scenes are
+    root = os.path.commonpath([j.relative for j in jobs])
+    for j in jobs:
+        j.relative = os.path.relpath(j.output, root)
+    return jobs
+
+
+def _check_keys(table: dict, where: str, nested: bool = False) -> None:
+    allowed = set(BATCH_KEYS) - ({"jobs"} if nested else set())
+    for key in table:
+        if key in allowed:
+            continue
+        o = BY_NAME.get(key)
+        if o is None or o.scope != RENDER:
+            raise ManifestError(
+                f"{where}: unknown key '{key}' (batch keys: "
+                f"{', '.join(sorted(allowed))}; options: "
+                f"{', '.join(sorted(o.name for o in RENDER_OPTIONS))})")
+    if "view" in table and "views" in table:
+        raise ManifestError(f"{where}: give view or views, not both")
+
+
+def _expand(t: dict, base: Path, where: str, first: int) -> list[Job]:
+    """The product of a set's axes: scenes x every option given as a list of values."""
+    scenes = t["scenes"]
+    scenes = [scenes] if isinstance(scenes, str) else scenes
+    if not isinstance(scenes, list) or not scenes or \
+            not all(isinstance(s, str) and s for s in scenes):
+        raise ManifestError(f"{where}: scenes must be a scene name or file, or a list of them")
+    template = t.get("output")
+    if not isinstance(template, str) or not template:
+        raise ManifestError(f"{where}: needs output, a path template such as "
+                            "\"out/{scene}/{view}-{hsr}.png\"")
+    values = {("view" if k == "views" else k): v for k, v in t.items()
+              if k not in ("scenes", "output", "jobs")}
+    axes = {k: _axis(k, v, where) for k, v in values.items()}
+    fields = _template_fields(template, where)
+    names, choices = list(axes), list(axes.values())
+    jobs = []
+    for scene in scenes:
+        source, label = _scene_source(scene, base)
+        for combo in itertools.product(*choices):
+            given = dict(zip(names, combo))
+            for k, v in given.items():
+                if BY_NAME[k].parse is path:
+                    given[k] = str(base / v) if isinstance(v, str) else v
+            jobs.append(_job(first + len(jobs), scene, source, label, given, template,
+                             fields, base, where))
+    return jobs
+
+
+def _axis(key: str, value, where: str) -> list:
+    """The values of one option in a set: a list of values is an axis, one value (which may
+    be a list, such as a vector) is an axis of one."""
+    if key == "view" and isinstance(value, list):
+        return value
+    if not isinstance(value, list):
+        return [value]
+    option = BY_NAME[key]
+    try:
+        option.parse(value)
+        return [value]
+    except (ValueError, TypeError):
+        pass
+    if not value:
+        raise ManifestError(f"{where}: {key} is an empty list")
+    return value
+
+
+def _template_fields(template: str, where: str) -> list[str]:
+    known = {"scene", "ext"} | {o.name for o in RENDER_OPTIONS}
+    try:
+        names = [f for _, f, _, _ in string.Formatter().parse(template) if f is not None]
+    except ValueError as e:
+        raise ManifestError(f"{where}: output template '{template}': {e}") from None
+    for f in names:
+        if f not in known:
+            raise ManifestError(f"{where}: output template field {{{f}}} is unknown (fields: "
+                                f"{', '.join(sorted(known))})")
+    return names
+
+
+def _scene_source(scene: str, base: Path) -> tuple[str, str]:
+    """What to load for a manifest's scene, and its ``{scene}``: a file beside the manifest,
+    else a built-in scene, else the file (which will fail to load, alone)."""
+    from vrender.scenes import BUILTIN
+
+    candidate = base / scene
+    if not candidate.exists() and scene.lower() in BUILTIN:
+        return scene.lower(), scene.lower()
+    return str(candidate.resolve()), Path(scene).stem
+
+
+def _job(index, scene, source, label, given, template, fields, base, where) -> Job:
+    fmt = given.get("format")
+    if fmt is None:
+        # the format from the template's extension, whatever its fields become
+        exporter = export.for_path(_fill(template, {f: "_" for f in fields}))
+        if exporter is None:
+            known = ", ".join(sorted(export.extensions()))
+            raise ManifestError(f"{where}: cannot tell the format of '{template}' from its "
+                                f"extension (known: {known}); give format")
+        fmt = exporter.name
+    try:
+        options = render_options(source=where, **dict(given, format=fmt))
+    except OptionError as e:
+        raise ManifestError(str(e)) from None
+    values = {k: field_text(options, k) for k in fields if k not in ("scene", "ext")}
+    values.update(scene=label, ext=options.exporter.extensions[0].lstrip("."))
+    output = (base / _fill(template, values)).resolve()
+    fixed = template.split("{", 1)[0]
+    fixed_dir = base / fixed if fixed.endswith("/") or not fixed else (base / fixed).parent
+    # the template's fixed folder for now: jobs_of makes the golden names from them
+    return Job(index, scene, source, label, options, output, str(fixed_dir.resolve()),
+               {k: values[k] for k in fields} | {"scene": label})
+
+
+def _fill(template: str, values: dict) -> str:
+    return template.format(**values)
+
+
+def field_text(options: RenderOptions, name: str) -> str:
+    """An option's value as a template field shows it: names, WxH, numbers joined by
+    commas; the backend actually used for ``hsr``."""
+    if name == "hsr":
+        return options.backend.value
+    v = getattr(options, name)
+    if isinstance(v, ViewModel):
+        return v.name
+    if isinstance(v, Enum):
+        return str(v.value)
+    if name == "size":
+        return f"{v[0]}x{v[1]}"
+    if isinstance(v, tuple):
+        return ",".join(f"{x:g}" for x in v)
+    if isinstance(v, float):
+        return f"{v:g}"
+    if v is None:
+        return "default"
+    if BY_NAME[name].parse is path:
+        return Path(v).stem  # a view file by its name, not its folders
+    return str(v)
+
+
+def _check_outputs(jobs: list[Job]) -> None:
+    seen: dict[Path, Job] = {}
+    inputs = {Path(j.source) for j in jobs if not j.is_builtin}
+    for j in jobs:
+        if j.output in inputs:
+            raise ManifestError(f"{j.output}: an output of the batch is one of its scenes")
+        if j.output in seen:
+            other = seen[j.output]
+            mine, theirs = j.options.as_dict(), other.options.as_dict()
+            differ = [k for k in mine if mine[k] != theirs[k]]
+            a, b = describe(other), describe(j)
+            raise ManifestError(f"{j.output}: the output of two jobs ({a} and {b}); put "
+                                f"{{...}} fields in output that tell them apart"
+                                + (f" (they differ in {', '.join(sorted(differ))})"
+                                   if differ else ""))
+        seen[j.output] = j
+
+
+def describe(job: Job) -> str:
+    """A job in a few words: its scene and the options that are not defaults."""
+    d = job.options.as_dict()
+    given = [f"{k}={field_text(job.options, k)}" for k in ("view", "hsr", "shading", "size")
+             if d.get(k) is not None]
+    return f"{job.scene} " + " ".join(given)
