@@ -164,7 +164,7 @@ def test_api_frames_are_one_options_object_per_view():
      "a translucent --fill needs --vector painter"),
     (["--vector", "painter", "-o", "x.png"], "--vector cannot apply to a PNG picture"),
     (["--fill", "red", "-o", "x.png"], "--fill cannot apply to a PNG picture"),
-    (["--frame-rate", "5", "-o", "x.svg"], "--frame-rate cannot apply to an SVG file"),
+    (["--frame-rate", "5", "-o", "x.svg"], "--frame-rate needs an animation format, not SVG"),
     (["--hsr", "bsp", "-o", "x.wrl"], "--hsr cannot apply to a VRML file"),
     (["--line-width", "3", "-o", "x.x3d"], "--line-width cannot apply to an X3D file"),
     (["--clip", "both", "-o", "x.wrl"], "--clip cannot be expressed in a VRML file"),
