@@ -60,6 +60,9 @@ def declared_options(f):
             f = click.option(*names, o.name, is_flag=True, default=False, help=help_text)(f)
         elif o.negative:
             f = click.option(*names, o.name, default=None, help=help_text)(f)
+        elif o.multiple:
+            f = click.option(*names, o.name, metavar=o.metavar, multiple=True,
+                             help=help_text)(f)
         else:
             f = click.option(*names, o.name, metavar=o.metavar,
                              required=o.name == "output", help=help_text)(f)

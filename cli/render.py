@@ -40,7 +40,8 @@ def command_options(given: dict):
     """The RenderOptions of a command line (values as typed; None where not given)."""
     from vrender.renderer.options import BY_NAME, RENDER, render_options
 
-    values = {k: v for k, v in given.items() if BY_NAME[k].scope == RENDER and v is not None}
+    values = {k: v for k, v in given.items() if BY_NAME[k].scope == RENDER and v is not None
+              and not (BY_NAME[k].multiple and v == ())}
     values["format"] = output_format(given["output"], given.get("format"))
     return render_options(**values)
 

@@ -51,6 +51,14 @@ class Shading(Choice):
     AUTO = "auto"
     FLAT = "flat"
     GOURAUD = "gouraud"
+    PHONG = "phong"
+
+
+class Specular(Choice):
+    """The specular term: VRML's half vector, or the reflection vector of eq. 10.10."""
+
+    HALFWAY = "halfway"
+    REFLECTION = "reflection"
 
 
 class Frame(Choice):
@@ -272,6 +280,26 @@ def flag(value) -> bool:
 flag.metavar = "BOOLEAN"
 
 
+def light_spec(value):
+    """One light: 'KIND field=value ...' (VRML field names) or a scene.Light."""
+    from .light import parse_light
+
+    return parse_light(value)
+
+
+light_spec.metavar = "LIGHT"
+
+
+def light_file(value):
+    """A TOML or JSON light file, read and checked now (a LightFile)."""
+    from .light import read_light_file
+
+    return read_light_file(path(value))
+
+
+light_file.metavar = "FILE"
+
+
 def view_name(value):
     """A standard view model by name (any case), or a ViewModel object (Python API)."""
     if isinstance(value, ViewModel):
@@ -317,6 +345,7 @@ class Option:
     is_flag: bool = False
     negative: str | None = None
     show_default: bool = True
+    multiple: bool = False
 
     @property
     def metavar(self) -> str:
@@ -331,13 +360,17 @@ class Option:
         if value is None:
             return None
         try:
+            if self.multiple:
+                values = [value] if isinstance(value, str) or not isinstance(
+                    value, (list, tuple)) else list(value)
+                return tuple(self.parse(v) for v in values)
             return self.parse(value)
         except ValueError as e:
             raise OptionError(f"Invalid value for '{self.flag}': {e}") from None
 
     def default_text(self) -> str | None:
         """The default as the help shows it, or None when there is nothing to show."""
-        if not self.show_default or self.default is None or self.is_flag:
+        if not self.show_default or self.default is None or self.is_flag or self.multiple:
             return None
         d = self.default
         if isinstance(d, tuple) and self.parse is size:
@@ -410,7 +443,29 @@ OPTIONS: tuple[Option, ...] = (
            "z-buffer: 32 = float32, 24 = 24-bit integers.", "picture"),
     # shading
     Option("shading", "--shading", enum_choice(Shading), Shading.AUTO,
-           "auto: flat, or Gouraud where colours come per vertex.", "shading"),
+           "auto: flat, or Gouraud where the scene gives normals or colours per vertex "
+           "(or --crease is given); phong lights every pixel.", "shading"),
+    Option("headlight", "--headlight", flag, None, "A directional light from the viewer "
+           "[default: on when the scene and the options bring no lights].", "shading",
+           negative="--no-headlight", show_default=False),
+    Option("lights", "--light", light_spec, (), "A light, e.g. 'point location=10,15,20 "
+           "color=red' or 'spot location=0,0,9 direction=0,0,-1 cutOffAngle=30deg' "
+           "(VRML fields; repeatable; added to the scene's own).", "shading",
+           multiple=True),
+    Option("light_file", "--light-file", light_file, None, "TOML or JSON file of lights "
+           "([[light]] tables with the --light fields).", "shading"),
+    Option("crease", "--crease", number(0, 180), None, "Crease angle in degrees: normals "
+           "are averaged over faces meeting at less, split across sharper edges (VRML "
+           "creaseAngle); also the angle beyond which --edges draws an edge [default: the "
+           "file's normals; 30 for normals made here].", "shading", show_default=False),
+    Option("specular", "--specular", enum_choice(Specular), Specular.HALFWAY,
+           "Specular highlight: halfway (VRML's (N.H)^n) or reflection (eq. 10.10's "
+           "(R.V)^n).", "shading"),
+    Option("edges", "--edges", flag, None, "Outline visible edges: creases, silhouettes and "
+           "boundaries [default: on with flat shading].", "shading", negative="--no-edges",
+           show_default=False),
+    Option("line_color", "--line-color", colour, (0.0, 0.0, 0.0, 1.0), "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),
+    Option("line_width", "--line-width", number(0, None, lo_open=True), 1.0, "Width of outlines in pixels.", "shading"),
     # what the command prints
     Option("stats", "--stats", flag, False, "Print the stages run, timings per stage and "
            "counts on stderr.", "run", scope=COMMAND, is_flag=True),
