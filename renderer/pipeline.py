@@ -29,9 +29,11 @@ from typing import Callable
 
 import numpy as np
 
+from . import attributes
 from . import clip as clip_mod
 from . import cull as cull_mod
-from . import project, raster, shade, transform
+from . import light as light_mod
+from . import picture, project, raster, shade, transform
 from .batch import FaceTable, Polys, from_scene
 from .errors import RenderError
 from .export import Need
@@ -90,6 +92,9 @@ class Work:
     attr: np.ndarray
     attr_names: tuple
     front_to_back: bool = False
+    mesh: object = None
+    edges: bool = False
+    see_through: np.ndarray | None = None
     polys: Polys | None = None
     codes: np.ndarray | None = None
     visible: np.ndarray | None = None
@@ -120,13 +125,13 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     check_size(width, height, ssaa)
     vm = options.view_model
     cull_back = scene.closed if options.cull is None else bool(options.cull)
-    shading = options.shading
-    if shading is Shading.AUTO:
-        # VRML (§10.7.3): flat for plain polygons, Gouraud where colours come per vertex
-        shading = Shading.GOURAUD if scene.vertex_colors is not None else Shading.FLAT
-    attr, attr_names = np.zeros((scene.n_vertices, 0)), ()
-    if shading is Shading.GOURAUD:
-        attr, attr_names = shade.vertex_attributes(scene)
+    shading = choose_shading(scene, options)
+    lights = light_mod.light_table(light_mod.render_lights(scene.lights, options))
+    atlas, texture_index = attributes.scene_textures(scene)
+    textured = atlas is not None and bool(attributes.textured_faces(scene).any())
+    mesh, attr, attr_names = attributes.layout(
+        scene, smooth=shading is not Shading.FLAT, lit_per_vertex=shading is Shading.GOURAUD,
+        crease=options.crease, textured=textured)
     clip_front = options.clip in (ClipPlanes.FRONT, ClipPlanes.BOTH)
     clip_back = options.clip in (ClipPlanes.BACK, ClipPlanes.BOTH)
     viewing = resolve(vm, scene.bounds(), clip_front=clip_front, clip_back=clip_back)
@@ -136,14 +141,28 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     if options.frame is Frame.WINDOW:
         mask |= clip_mod.SIDES
     two_sided = not cull_back
+    spec = shade.REFLECTION if options.specular == "reflection" else shade.HALFWAY
+    lighting = shade.Lighting.of(scene, lights, vm.eye_world(), two_sided, spec,
+                                 atlas if textured else None, texture_index)
+    edges = options.edges if options.edges is not None else shading is Shading.FLAT
     work = Work(scene=scene, options=options, viewing=viewing, shading=shading,
                 cull_back=cull_back, mask=mask, width=width * ssaa, height=height * ssaa,
-                ssaa=ssaa, lighting=shade.Lighting.of(scene.materials, -vm.dop_world(),
-                                                      two_sided),
-                attr=attr, attr_names=attr_names, front_to_back=front_to_back)
+                ssaa=ssaa, lighting=lighting, attr=attr, attr_names=attr_names,
+                front_to_back=front_to_back, mesh=mesh, edges=bool(edges))
     work.stats.update(triangles_in=scene.n_triangles(), polygons_in=scene.n_faces,
                       view=vm.name, shading=shading.value)
     return work
+
+
+def choose_shading(scene, options: RenderOptions) -> Shading:
+    """The shading asked for, or for ``auto`` the one VRML implies (§10.7.3, SPEC §8): flat
+    for plain polygons, Gouraud where the scene gives normals or colours per vertex or a
+    crease angle is given."""
+    if options.shading is not Shading.AUTO:
+        return options.shading
+    smooth = (scene.vertex_colors is not None or scene.vertex_normals is not None
+              or options.crease is not None)
+    return Shading.GOURAUD if smooth else Shading.FLAT
 
 
 def stages(work: Work, need: Need = Need.RASTER) -> list[Stage]:
@@ -268,9 +287,9 @@ def _parts(w: Work):
 
 
 def _world(w: Work):
-    scene = w.scene
-    polys = Polys(xyzw=scene.positions, attr=w.attr, start=scene.poly_start,
-                  vert=scene.poly_vert, face=np.arange(scene.n_faces, dtype=np.int64),
+    scene, mesh = w.scene, w.mesh
+    polys = Polys(xyzw=mesh.positions, attr=w.attr, start=scene.poly_start,
+                  vert=mesh.poly_vert, face=np.arange(scene.n_faces, dtype=np.int64),
                   space="world", attr_names=w.attr_names, faces=face_table(scene))
     w.polys = polys if w.visible is None else polys.select(w.visible)
 
@@ -281,7 +300,7 @@ def _bsp(w: Work):
     # decides those too close to call); the order survives clipping and culling, which keep
     # the polygons' sequence
     o = w.options
-    tree = bsp_tree(w.scene, w.attr, w.attr_names, o.seed, o.hsr_budget)
+    tree = bsp_tree(w.scene, w.attr, w.attr_names, o.seed, o.hsr_budget, mesh=w.mesh)
     ordered = tree.order(o.view_model.eye_world(), front_to_back=w.front_to_back,
                          cull_back=w.cull_back)
     w.stats["bsp"] = dict(tree.stats)
@@ -332,30 +351,13 @@ def _device(w: Work):
 def _raster(w: Work):
     w.tri, w.tri_poly = fan_triangles(w.polys.start, w.polys.vert)
     w.stats["triangles_raster"] = len(w.tri)
-    # the workstation transformation is applied while snapping vertices to the pixel grid
-    w.frame = raster.rasterize(w.polys.xyzw, w.tri, w.width, w.height,
-                               depth_test=w.hsr is HSR.ZBUFFER,
-                               depth_bits=w.options.depth_bits,
-                               want_bary=w.shading is Shading.GOURAUD,
-                               workstation=w.workstation)
+    # the workstation transformation is applied while snapping vertices to the pixel grid;
+    # transparent triangles are kept for the shade stage, which peels them
+    w.frame = picture.rasterize(w)
 
 
 def _shade(w: Work):
-    frame, ssaa = w.frame, w.ssaa
-    background = np.asarray(w.options.background, np.float32)
-    if w.shading is Shading.GOURAUD:
-        lit = shade.light_vertices(w.polys, w.lighting)
-        w.rgba = shade.to_rgba8(shade.resolve_gouraud(frame.tri_id, frame.bary, w.tri, lit,
-                                                      background), ssaa)
-        return
-    # one colour per scene face (the pieces of a split face share it)
-    face_rgb = shade.light_faces(w.polys.faces, w.lighting)
-    tri_face = w.polys.face[w.tri_poly]
-    if ssaa == 1:
-        w.rgba = shade.resolve_flat8(frame.tri_id, tri_face, face_rgb, background)
-    else:
-        w.rgba = shade.to_rgba8(shade.resolve_flat(frame.tri_id, tri_face, face_rgb,
-                                                   background), ssaa)
+    w.rgba = picture.shade_frame(w)
 
 
 def _fragments(w: Work):
@@ -380,14 +382,20 @@ def face_table(scene) -> FaceTable:
     return scene.cache["face_table"]
 
 
-def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0):
-    """The scene's BSP tree for this attribute layout (``attr`` per scene vertex), built on
-    first use (within ``budget`` times the default work limits) and kept."""
+def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0, mesh=None):
+    """The scene's BSP tree for this attribute layout (``attr`` per vertex of ``mesh``, a
+    ``normals.ShadingMesh``, or of the scene), built on first use (within ``budget`` times the
+    default work limits) and kept."""
     from .hsr.bsp import BSPTree
 
-    key = ("bsp", seed, tuple(attr_names))
+    split = mesh is not None and mesh.source is not None
+    key = ("bsp", seed, tuple(attr_names)) + ((id(mesh),) if split else ())
     if key not in scene.cache:
         world = from_scene(scene, attr, attr_names)
+        if split:
+            xyzw = np.ones((len(mesh.positions), 4))
+            xyzw[:, :3] = mesh.positions
+            world = world.replace(xyzw=xyzw, vert=mesh.poly_vert)
         scene.cache[key] = BSPTree.build(world, seed=seed, budget=budget)
     return scene.cache[key]
 

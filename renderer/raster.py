@@ -85,7 +85,7 @@ def _rows(fx, fy, tri, width, height, rows):
 
 @parallel_kernel
 def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
-            ids, want_bary, bary, nparts, block_owner):
+            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling):
     for part in prange(nparts):
         for t in range(len(tri)):
             # rows first, from the compact per-triangle array: most triangles are skipped by
@@ -207,7 +207,8 @@ def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_
                             zbuf_i[iy, ix] = zi
                         else:
                             zf = np.float32(zz)
-                            if zf <= zbuf_f[iy, ix]:
+                            if zf <= zbuf_f[iy, ix] or (use_ceiling and
+                                                         zf >= ceiling[iy, ix]):
                                 zz += dzdx
                                 continue
                             zbuf_f[iy, ix] = zf
@@ -232,13 +233,17 @@ def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_
 
 def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
               depth_test: bool = True, depth_bits: int = 32, want_bary: bool = False,
-              threads: int | None = None, workstation=None) -> Frame:
+              threads: int | None = None, workstation=None, depth_init=None,
+              depth_ceiling=None) -> Frame:
     """Scan-convert triangles into a visibility buffer.
 
     xyzw : (V, 4) float64 device coordinates: pixel x, pixel y (rows down), NPC depth, clip
         w; or NPC coordinates when ``workstation`` (a ``project.Workstation``) is given, which
         then maps x and y to pixels on the way.
     tri : (T, 3) int64 vertex indices, in drawing order (matters without the depth test).
+    depth_init : (H, W) float32 depths the buffer starts from (only nearer samples are
+        drawn), and depth_ceiling : (H, W) float32 depths samples must stay behind: together
+        they peel one layer of transparent surfaces at a time (float32 depth only).
     """
     if depth_bits not in (24, 32):
         raise ValueError("depth_bits must be 24 or 32")
@@ -256,9 +261,17 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     if int_depth:
         zbuf_i = np.full((height, width), -1, np.int32)
         zbuf_f = np.zeros((1, 1), np.float32)
+    elif depth_init is not None:
+        zbuf_f = np.array(depth_init, np.float32, copy=True).reshape(height, width)
+        zbuf_i = np.zeros((1, 1), np.int32)
     else:
         zbuf_f = np.full((height, width), -np.inf, np.float32)
         zbuf_i = np.zeros((1, 1), np.int32)
+    use_ceiling = depth_ceiling is not None
+    ceiling = (np.ascontiguousarray(depth_ceiling, np.float32) if use_ceiling
+               else np.zeros((1, 1), np.float32))
+    if (use_ceiling or depth_init is not None) and (int_depth or not depth_test):
+        raise ValueError("peeling needs the float32 depth test")
     ids = np.full((height, width), -1, np.int32)
     bary = np.zeros((height, width, 2) if want_bary else (1, 1, 2), np.float32)
     nparts = threads or numba.get_num_threads()
@@ -274,6 +287,6 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     # the thread that owns each block of rows (a table: no division per row)
     block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)
     _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
-            ids, want_bary, bary, nparts, block_owner)
+            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling)
     return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,
                  bary=bary if want_bary else None)

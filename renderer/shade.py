@@ -1,127 +1,216 @@
-"""Shading: from the visibility buffer to colours (§10.4).
+"""Shading: from the visibility buffer to colours (§10.4, §10.6).
 
-Lighting is computed in world space, never in NPC (the perspective transformation does not
-preserve angles). For now: ambient plus Lambert diffuse from a headlight, a directional light
-shining along the direction of projection, as VRML's headlight does (§10.7.1):
+The raster stage leaves, per sample, the triangle seen there and the perspective-correct
+barycentrics of the sample in it; this stage turns them into colours:
 
-    I = emissive + diffuse * (ambient_intensity + max(0, N . L))
+- flat: one colour per scene face, lit once (eq. 10.11 with the face's normal, at its
+  centroid); a face coloured per vertex takes the mean of its vertices' colours;
+- Gouraud (eqs. 10.13-10.15): every vertex of the batch is lit (after clipping and splitting,
+  so new vertices are lit too) and the colours are interpolated;
+- Phong (eqs. 10.16-10.18): normals, positions and colours are interpolated and every sample
+  is lit;
+- unlit: a render with no light at all shows the colours as they are given (§10.7.3: "without
+  any light specification, the color of faces is exactly the one specified").
 
-Open surfaces are lit on both sides (|N . L|). The result is a colour per face (flat) or per
-vertex (Gouraud, when the scene gives colours per vertex), resolved per pixel from the
-visibility buffer by the ``resolve_*`` functions. Shading reads the batch (its face table
-and its named vertex columns) and a :class:`Lighting`, never the scene.
+A texture replaces the diffuse colour per sample (VRML97: an RGB texture replaces the Color
+and the diffuse colour; its alpha multiplies the opacity) and is modulated by the lighting:
+the lighting is kept as the two factors of ``illumination.illuminate`` and combined with the
+texel. Lighting happens in world coordinates: the positions of the batch's vertices are
+recovered from NPC through the inverse of the viewing matrix. Shading reads the batch (its
+face table and its named vertex columns) and a :class:`Lighting`, never the scene.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .batch import FaceTable, Polys
-from .geometry import newell_normals, normalised_points, unit_vectors
+from .illumination import (HALFWAY, REFLECTION, illuminate, light_points, material_table,
+                           shade_colour, view_vector)
 from .jit import parallel_kernel, prange
+from .texture import sample
 
-#: the per-vertex columns Gouraud shading interpolates: base colour, ambient intensity,
-#: normal (lit after clipping and splitting, by ``light_vertices``)
-GOURAUD_COLUMNS = ("r", "g", "b", "ka", "nx", "ny", "nz")
+FLAT, GOURAUD, PHONG, UNLIT = 0, 1, 2, 3
+#: an opacity below this is drawn as transparent (one level of 8 bits)
+OPAQUE_ALPHA = 1.0 - 0.5 / 255.0
 
 
 @dataclass(frozen=True)
 class Lighting:
-    """What shading needs besides the batch: the materials, as arrays, and the light.
+    """What shading needs besides the batch.
 
-    diffuse : (M, 3) float64, ambient : (M,) float64 (ambientIntensity), emissive : (M, 3)
-    float64, one row per material (VRML Material, §10.7.1).
-    towards_eye : (3,) float64 unit vector from the scene towards the eye: the headlight
-    shines the other way, along the direction of projection.
-    two_sided : bool, open surfaces are lit on both sides.
+    mats : (M, 13) float64 material table (``illumination.MATERIAL_COLUMNS``); lights :
+    (L, 19) float64 lights that are on (``light.COLUMNS``), world coordinates; eye : (4,)
+    homogeneous eye point (w = 0: the direction towards a viewer at infinity); two_sided :
+    surfaces are lit on the side the viewer sees; spec_mode : HALFWAY or REFLECTION;
+    unlit : no light at all (colours as given); atlas : the scene's textures
+    (``texture.Atlas``) or None; face_base : (F0, 4) float64 RGBA base colour of each scene
+    face (the mean of its vertices' colours, or its material's diffuse colour and opacity);
+    face_centre : (F0, 3) float64 centroid of each scene face.
     """
 
-    diffuse: np.ndarray
-    ambient: np.ndarray
-    emissive: np.ndarray
-    towards_eye: np.ndarray
+    mats: np.ndarray
+    lights: np.ndarray
+    eye: np.ndarray
     two_sided: bool
+    spec_mode: int
+    unlit: bool
+    atlas: object
+    face_base: np.ndarray
+    face_centre: np.ndarray
 
     @classmethod
-    def of(cls, materials, towards_eye, two_sided: bool) -> "Lighting":
-        return cls(diffuse=np.array([m.diffuse for m in materials], np.float64).reshape(-1, 3),
-                   ambient=np.array([m.ambient_intensity for m in materials], np.float64),
-                   emissive=np.array([m.emissive for m in materials], np.float64).reshape(-1, 3),
-                   towards_eye=np.asarray(towards_eye, np.float64), two_sided=bool(two_sided))
+    def of(cls, scene, lights: np.ndarray, eye, two_sided: bool, spec_mode: int = HALFWAY,
+           atlas=None, texture_index=None) -> "Lighting":
+        """The lighting of a scene under a light table (``light.light_table``), with its
+        packed textures and the texture of each material (``attributes.scene_textures``)."""
+        tex_index = texture_index if texture_index is not None else [-1] * len(scene.materials)
+        return cls(mats=material_table(scene.materials, tex_index),
+                   lights=np.ascontiguousarray(lights, np.float64).reshape(-1, 19),
+                   eye=np.asarray(eye, np.float64), two_sided=bool(two_sided),
+                   spec_mode=int(spec_mode), unlit=len(lights) == 0, atlas=atlas,
+                   face_base=face_base_colours(scene), face_centre=face_centres(scene))
+
+    @property
+    def textured(self) -> bool:
+        return self.atlas is not None and len(self.atlas) > 0
+
+    def material_alpha(self) -> np.ndarray:
+        """(M,) opacity of each material (1 - transparency)."""
+        return 1.0 - self.mats[:, 11]
 
 
-@parallel_kernel
-def _light_faces(normals, face_material, diffuse, ambient, emissive, light, two_sided, out):
-    for f in prange(len(normals)):
-        m = face_material[f]
-        cos = normals[f, 0] * light[0] + normals[f, 1] * light[1] + normals[f, 2] * light[2]
-        lam = abs(cos) if two_sided else max(cos, 0.0)
-        for c in range(3):
-            v = emissive[m, c] + diffuse[m, c] * (ambient[m] + lam)
-            out[f, c] = min(max(v, 0.0), 1.0)
+def face_base_colours(scene) -> np.ndarray:
+    """(F, 4) RGBA base colour of every face: its material's diffuse colour and opacity, or
+    the mean of its vertices' colours (Script 10.6.1: a flat face coloured per vertex)."""
+    if "face_base" not in scene.cache:
+        mats = np.array([[*m.diffuse, 1.0 - m.transparency] for m in scene.materials])
+        base = mats[scene.face_material]
+        if scene.vertex_colors is not None:
+            vc = np.asarray(scene.vertex_colors, np.float64)
+            if vc.shape[1] == 3:
+                vc = np.column_stack([vc, np.ones(len(vc))])
+            sums = np.add.reduceat(vc[scene.poly_vert], scene.poly_start[:-1], axis=0)
+            mean = sums / np.diff(scene.poly_start)[:, None]
+            base = np.column_stack([mean[:, :3], mean[:, 3] * base[:, 3]])
+        scene.cache["face_base"] = np.ascontiguousarray(base)
+    return scene.cache["face_base"]
 
 
-def light_faces(faces: FaceTable, lighting: Lighting) -> np.ndarray:
-    """(F0, 3) float32 flat colour of every scene face under the headlight, indexed by a
-    batch's ``face`` (the pieces of a split face share it)."""
-    out = np.empty((len(faces.material), 3), np.float32)
-    _light_faces(faces.normal, faces.material, lighting.diffuse, lighting.ambient,
-                 lighting.emissive, lighting.towards_eye, lighting.two_sided, out)
-    return out
+def face_centres(scene) -> np.ndarray:
+    """(F, 3) mean of each face's vertices (where a flat face is lit)."""
+    if "face_centre" not in scene.cache:
+        sums = np.add.reduceat(scene.positions[scene.poly_vert], scene.poly_start[:-1], axis=0)
+        scene.cache["face_centre"] = sums / np.diff(scene.poly_start)[:, None]
+    return scene.cache["face_centre"]
 
 
-def vertex_attributes(scene):
-    """(V, 7) float64 view-independent attributes for Gouraud shading and their names:
-    base colour, ambient intensity and unit normal per vertex. They are interpolated through
-    clipping and splitting; lighting happens afterwards (``light_vertices``)."""
-    if scene.vertex_normals is not None:
-        n = scene.vertex_normals
+# ---- lighting per face and per vertex ------------------------------------------------------
+
+def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False):
+    """(F0, 3) float32 flat colour of every scene face (eq. 10.11 at its centroid with its
+    normal, on the side the viewer sees when two-sided), indexed by a batch's ``face``; with
+    ``factors`` also the (F0, 6) factors D and S (for textured faces)."""
+    base = lighting.face_base[:, :3]
+    if lighting.unlit:
+        lit = base
+        fac = np.zeros((len(base), 6))
     else:
-        n = _vertex_normals_from_faces(scene)
-    # the material of the first face using each vertex gives colour and ambient terms
-    first_face = np.zeros(scene.n_vertices, np.int64)
-    face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
-    first_face[scene.poly_vert[::-1]] = face_of[::-1]
-    diffuse = np.array([m.diffuse for m in scene.materials], np.float64).reshape(-1, 3)
-    ambient = np.array([m.ambient_intensity for m in scene.materials], np.float64)
-    mat = scene.face_material[first_face]
-    colour = scene.vertex_colors[:, :3] if scene.vertex_colors is not None else diffuse[mat]
-    attr = np.column_stack([colour, ambient[mat], n]).astype(np.float64)
-    return np.ascontiguousarray(attr), GOURAUD_COLUMNS
+        lit, fac, _ = light_points(faces.normal, lighting.face_centre, base, faces.material,
+                                   lighting.mats, lighting.lights, lighting.eye,
+                                   two_sided=lighting.two_sided, side=0,
+                                   spec_mode=lighting.spec_mode, want_factors=factors)
+    lit = np.clip(lit, 0.0, 1.0).astype(np.float32)
+    return (lit, fac) if factors else lit
 
 
 @parallel_kernel
-def _light_vertices(colour, ka, normal, light, two_sided, out):
-    for i in prange(len(colour)):
-        nx, ny, nz = normal[i, 0], normal[i, 1], normal[i, 2]
-        length = np.sqrt(nx * nx + ny * ny + nz * nz)
-        cos = 0.0
-        if length > 0:
-            cos = (nx * light[0] + ny * light[1] + nz * light[2]) / length
-        lam = abs(cos) if two_sided else max(cos, 0.0)
-        for c in range(3):
-            out[i, c] = min(max(colour[i, c] * (ka[i] + lam), 0.0), 1.0)
+def _vertex_material(start, vert, face, face_material, out):
+    for f in prange(len(start) - 1):
+        m = face_material[face[f]]
+        for k in range(start[f], start[f + 1]):
+            out[vert[k]] = m
 
 
-def light_vertices(polys: Polys, lighting: Lighting) -> np.ndarray:
-    """(V, 3) lit colour per vertex of a batch with the ``GOURAUD_COLUMNS`` (eq. 10.13)."""
-    out = np.empty((polys.n_vertices, 3), np.float32)
-    _light_vertices(polys.columns("r", "g", "b"), polys.columns("ka")[:, 0],
-                    polys.columns("nx", "ny", "nz"), lighting.towards_eye, lighting.two_sided,
-                    out)
+def vertex_materials(polys: Polys) -> np.ndarray:
+    """(V,) material of each batch vertex (one per vertex: ``normals.shading_mesh`` split
+    the vertices shared by faces of different materials)."""
+    out = np.zeros(polys.n_vertices, np.int64)
+    _vertex_material(polys.start, polys.vert, polys.face, polys.faces.material, out)
     return out
 
 
-def _vertex_normals_from_faces(scene) -> np.ndarray:
-    """Area-weighted average of the Newell normals of the faces around each vertex."""
-    # normalised points: the same weights up to one factor, without overflow or underflow
-    fn = newell_normals(normalised_points(scene.positions), scene.poly_start, scene.poly_vert)
-    face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
-    vn = np.zeros((scene.n_vertices, 3))
-    np.add.at(vn, scene.poly_vert, fn[face_of])
-    return unit_vectors(vn)
+def world_positions(polys: Polys, clip_from_world: np.ndarray) -> np.ndarray:
+    """(V, 3) world coordinates of an NPC batch's vertices (NPC keeps clip w)."""
+    x = polys.xyzw
+    clip = np.column_stack([x[:, 0] * x[:, 3], x[:, 1] * x[:, 3], x[:, 2] * x[:, 3], x[:, 3]])
+    h = clip @ np.linalg.inv(clip_from_world).T
+    return h[:, :3] / h[:, 3:4]
 
+
+def base_colours(polys: Polys, lighting: Lighting, material: np.ndarray) -> np.ndarray:
+    """(V, 4) RGBA base colour of each batch vertex: its colour columns, or its material's."""
+    if "r" in polys.attr_names:
+        rgb = polys.columns("r", "g", "b")
+        a = polys.columns("a")[:, 0] if "a" in polys.attr_names else np.ones(len(rgb))
+        return np.column_stack([rgb, a])
+    m = lighting.mats[material]
+    return np.column_stack([m[:, 0:3], 1.0 - m[:, 11]])
+
+
+@dataclass
+class VertexLight:
+    """Gouraud's lit vertices: lit (V, 3) front colours; back (V, 3) the colours of the other
+    side (two-sided surfaces) or empty; factors, factors_back (V, 6) D and S (textures) or
+    empty."""
+
+    lit: np.ndarray
+    back: np.ndarray
+    factors: np.ndarray
+    factors_back: np.ndarray
+
+
+def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
+                   material: np.ndarray) -> VertexLight:
+    """Eq. 10.13's vertex intensities: every vertex of the batch lit (both sides of a
+    two-sided surface; the raster triangle's facing picks one per pixel)."""
+    normals = polys.columns("nx", "ny", "nz")
+    base = base_colours(polys, lighting, material)[:, :3]
+    want = lighting.textured
+    empty3, empty6 = np.zeros((0, 3)), np.zeros((0, 6))
+    if lighting.unlit:
+        return VertexLight(base, empty3, empty6, empty6)
+    lit, fac, _ = light_points(normals, world, base, material, lighting.mats, lighting.lights,
+                               lighting.eye, two_sided=False, side=1,
+                               spec_mode=lighting.spec_mode, want_factors=want)
+    back, fac_b = empty3, empty6
+    if lighting.two_sided:
+        back, fac_b, _ = light_points(normals, world, base, material, lighting.mats,
+                                      lighting.lights, lighting.eye, two_sided=False,
+                                      side=-1, spec_mode=lighting.spec_mode,
+                                      want_factors=want)
+    return VertexLight(lit, back, fac if want else empty6, fac_b if want else empty6)
+
+
+@parallel_kernel
+def _front(xyzw, tri, out):
+    for t in prange(len(tri)):
+        a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
+        area = ((xyzw[b, 0] - xyzw[a, 0]) * (xyzw[c, 1] - xyzw[a, 1])
+                - (xyzw[c, 0] - xyzw[a, 0]) * (xyzw[b, 1] - xyzw[a, 1]))
+        out[t] = area > 0.0
+
+
+def front_facing(polys: Polys, tri: np.ndarray) -> np.ndarray:
+    """(T,) bool: the raster triangle turns its front (counter-clockwise) to the viewer."""
+    out = np.empty(len(tri), np.bool_)
+    _front(np.ascontiguousarray(polys.xyzw), tri, out)
+    return out
+
+
+# ---- resolving the visibility buffer -------------------------------------------------------
 
 @parallel_kernel
 def _resolve_flat(ids, tri_face, face_rgb, background, out):
@@ -136,27 +225,6 @@ def _resolve_flat(ids, tri_face, face_rgb, background, out):
                 f = tri_face[t]
                 for c in range(3):
                     out[y, x, c] = face_rgb[f, c]
-                out[y, x, 3] = 1.0
-
-
-@parallel_kernel
-def _resolve_gouraud(ids, bary, tri_vert, vertex_rgb, background, out):
-    """Eqs. 10.13-10.15 with perspective-correct weights: interpolate vertex colours."""
-    H, W = ids.shape
-    for y in prange(H):
-        for x in range(W):
-            t = ids[y, x]
-            if t < 0:
-                for c in range(4):
-                    out[y, x, c] = background[c]
-            else:
-                b1 = bary[y, x, 0]
-                b2 = bary[y, x, 1]
-                b0 = 1.0 - b1 - b2
-                i0, i1, i2 = tri_vert[t, 0], tri_vert[t, 1], tri_vert[t, 2]
-                for c in range(3):
-                    out[y, x, c] = (b0 * vertex_rgb[i0, c] + b1 * vertex_rgb[i1, c]
-                                    + b2 * vertex_rgb[i2, c])
                 out[y, x, 3] = 1.0
 
 
@@ -191,13 +259,203 @@ def resolve_flat(ids, tri_face, face_rgb, background) -> np.ndarray:
     return out
 
 
-def resolve_gouraud(ids, bary, tri_vert, vertex_rgb, background) -> np.ndarray:
-    """(H, W, 4) float32 picture from colours per vertex of the raster triangles."""
+@parallel_kernel
+def _resolve_gouraud(ids, bary, tri, lit, back, front, background, out):
+    """Eqs. 10.13-10.15 with perspective-correct weights: interpolate vertex colours."""
+    H, W = ids.shape
+    two = back.shape[0] > 0
+    for y in prange(H):
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                for c in range(4):
+                    out[y, x, c] = background[c]
+                continue
+            b1 = bary[y, x, 0]
+            b2 = bary[y, x, 1]
+            b0 = 1.0 - b1 - b2
+            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            if two and not front[t]:
+                for c in range(3):
+                    v = b0 * back[i0, c] + b1 * back[i1, c] + b2 * back[i2, c]
+                    out[y, x, c] = min(max(v, 0.0), 1.0)
+            else:
+                for c in range(3):
+                    v = b0 * lit[i0, c] + b1 * lit[i1, c] + b2 * lit[i2, c]
+                    out[y, x, c] = min(max(v, 0.0), 1.0)
+            out[y, x, 3] = 1.0
+
+
+def resolve_gouraud(ids, bary, tri, vlight: VertexLight, front, background) -> np.ndarray:
+    """(H, W, 4) float32 picture from lit colours per vertex of the raster triangles."""
     out = np.empty(ids.shape + (4,), np.float32)
-    _resolve_gouraud(ids, bary, np.ascontiguousarray(tri_vert, dtype=np.int64),
-                     np.ascontiguousarray(vertex_rgb, dtype=np.float32),
+    _resolve_gouraud(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
+                     np.ascontiguousarray(vlight.lit, np.float32),
+                     np.ascontiguousarray(vlight.back, np.float32), front,
                      np.asarray(background, np.float32), out)
     return out
+
+
+@parallel_kernel
+def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face_fac,
+             vlit, vback, vfac, vfac_back, front, normals, world, colour, uv, dev,
+             texels, levels, textable, lights, eye, two_sided, spec_mode, background,
+             alpha_out, out):
+    """The general resolve: textures, Phong, colours per vertex, transparency.
+
+    Per sample: the base colour OD (texel, interpolated vertex colour or material diffuse),
+    its opacity, then the colour by ``mode`` (FLAT: the face's factors; GOURAUD: the
+    vertices' colours or factors, interpolated; PHONG: eq. 10.11 with the interpolated
+    normal; UNLIT: OD itself). ``alpha_out`` receives the opacity.
+    """
+    H, W = ids.shape
+    have_colour = colour.shape[0] > 0
+    have_uv = uv.shape[0] > 0
+    two = vback.shape[0] > 0
+    for y in prange(H):
+        f6 = np.empty(6)
+        acc = np.empty(5)
+        px = np.empty(3)
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                for c in range(4):
+                    out[y, x, c] = background[c]
+                alpha_out[y, x] = 0.0
+                continue
+            b1 = float(bary[y, x, 0])
+            b2 = float(bary[y, x, 1])
+            b0 = 1.0 - b1 - b2
+            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            f = tri_face[t]
+            m = face_material[f]
+            alpha = 1.0 - mats[m, 11]
+            tex = int(mats[m, 12])
+            textured = tex >= 0 and have_uv
+            if textured:
+                s = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
+                tt = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
+                # the derivatives of (s, t) one sample to the right and one down, from the
+                # triangle's perspective-correct barycentrics there
+                dsdx = dtdx = dsdy = dtdy = 0.0
+                for k in range(2):
+                    qx = x + 0.5 + (1.0 if k == 0 else 0.0)
+                    qy = y + 0.5 + (0.0 if k == 0 else 1.0)
+                    ax, ay = dev[i0, 0], dev[i0, 1]
+                    e1x, e1y = dev[i1, 0] - ax, dev[i1, 1] - ay
+                    e2x, e2y = dev[i2, 0] - ax, dev[i2, 1] - ay
+                    det = e1x * e2y - e2x * e1y
+                    if det == 0.0:
+                        continue
+                    l1 = ((qx - ax) * e2y - e2x * (qy - ay)) / det
+                    l2 = (e1x * (qy - ay) - (qx - ax) * e1y) / det
+                    l0 = 1.0 - l1 - l2
+                    p0, p1, p2 = l0 * dev[i0, 2], l1 * dev[i1, 2], l2 * dev[i2, 2]
+                    tot = p0 + p1 + p2
+                    if tot == 0.0:
+                        continue
+                    qs = (p0 * uv[i0, 0] + p1 * uv[i1, 0] + p2 * uv[i2, 0]) / tot
+                    qt = (p0 * uv[i0, 1] + p1 * uv[i1, 1] + p2 * uv[i2, 1]) / tot
+                    if k == 0:
+                        dsdx, dtdx = qs - s, qt - tt
+                    else:
+                        dsdy, dtdy = qs - s, qt - tt
+                sample(texels, levels, textable, tex, s, tt, dsdx, dtdx, dsdy, dtdy, acc)
+                od_r, od_g, od_b = acc[0], acc[1], acc[2]
+                alpha *= acc[3]
+            elif have_colour:
+                od_r = b0 * colour[i0, 0] + b1 * colour[i1, 0] + b2 * colour[i2, 0]
+                od_g = b0 * colour[i0, 1] + b1 * colour[i1, 1] + b2 * colour[i2, 1]
+                od_b = b0 * colour[i0, 2] + b1 * colour[i1, 2] + b2 * colour[i2, 2]
+                alpha *= b0 * colour[i0, 3] + b1 * colour[i1, 3] + b2 * colour[i2, 3]
+            else:
+                od_r, od_g, od_b = mats[m, 0], mats[m, 1], mats[m, 2]
+            if mode == 3:
+                px[0], px[1], px[2] = od_r, od_g, od_b
+            elif mode == 0:
+                if textured:
+                    for c in range(6):
+                        f6[c] = face_fac[f, c]
+                    shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
+                else:
+                    for c in range(3):
+                        px[c] = face_lit[f, c]
+            elif mode == 1:
+                back = two and not front[t]
+                if textured:
+                    for c in range(6):
+                        if back:
+                            f6[c] = (b0 * vfac_back[i0, c] + b1 * vfac_back[i1, c]
+                                     + b2 * vfac_back[i2, c])
+                        else:
+                            f6[c] = b0 * vfac[i0, c] + b1 * vfac[i1, c] + b2 * vfac[i2, c]
+                    shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
+                else:
+                    for c in range(3):
+                        if back:
+                            px[c] = b0 * vback[i0, c] + b1 * vback[i1, c] + b2 * vback[i2, c]
+                        else:
+                            px[c] = b0 * vlit[i0, c] + b1 * vlit[i1, c] + b2 * vlit[i2, c]
+            else:
+                nx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
+                ny = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
+                nz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
+                ln = math.sqrt(nx * nx + ny * ny + nz * nz)
+                if ln > 0.0:
+                    nx, ny, nz = nx / ln, ny / ln, nz / ln
+                if two_sided and not front[t]:
+                    nx, ny, nz = -nx, -ny, -nz
+                wx = b0 * world[i0, 0] + b1 * world[i1, 0] + b2 * world[i2, 0]
+                wy = b0 * world[i0, 1] + b1 * world[i1, 1] + b2 * world[i2, 1]
+                wz = b0 * world[i0, 2] + b1 * world[i1, 2] + b2 * world[i2, 2]
+                vx, vy, vz = view_vector(eye, wx, wy, wz)
+                illuminate(nx, ny, nz, wx, wy, wz, vx, vy, vz, mats[m, 3], mats[m, 10],
+                           lights, spec_mode, f6)
+                shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
+            for c in range(3):
+                out[y, x, c] = min(max(px[c], 0.0), 1.0)
+            out[y, x, 3] = 1.0
+            alpha_out[y, x] = alpha
+
+
+@dataclass
+class Surface:
+    """Everything ``resolve`` reads besides the visibility buffer, for one batch: the mode,
+    the per-face and per-vertex lighting that mode needs, and the interpolated columns."""
+
+    mode: int
+    face_lit: np.ndarray
+    face_fac: np.ndarray
+    vlight: VertexLight
+    normals: np.ndarray
+    world: np.ndarray
+    colour: np.ndarray
+    uv: np.ndarray
+    dev: np.ndarray
+
+
+def resolve(ids, bary, tri, tri_face, front, polys: Polys, lighting: Lighting,
+            surface: Surface, background):
+    """(H, W, 4) float32 picture and (H, W) float32 opacity of every sample."""
+    atlas = lighting.atlas
+    if atlas is None or len(atlas) == 0:
+        texels, levels, table = (np.zeros((1, 4), np.float32), np.zeros((1, 3), np.int64),
+                                 np.zeros((1, 10)))
+    else:
+        texels, levels, table = atlas.texels, atlas.levels, atlas.table
+    out = np.empty(ids.shape + (4,), np.float32)
+    alpha = np.empty(ids.shape, np.float32)
+    if bary is None:
+        bary = np.zeros(ids.shape + (2,), np.float32)
+    v = surface.vlight
+    _resolve(ids, bary, np.ascontiguousarray(tri, np.int64),
+             np.ascontiguousarray(tri_face, np.int64), polys.faces.material.astype(np.int64),
+             lighting.mats, surface.mode, surface.face_lit, surface.face_fac,
+             v.lit, v.back, v.factors, v.factors_back, front, surface.normals, surface.world,
+             surface.colour, surface.uv, surface.dev, texels, levels, table, lighting.lights,
+             lighting.eye, lighting.two_sided, lighting.spec_mode,
+             np.asarray(background, np.float64), alpha, out)
+    return out, alpha
 
 
 @parallel_kernel
@@ -222,3 +480,7 @@ def to_rgba8(picture: np.ndarray, ssaa: int = 1) -> np.ndarray:
     out = np.empty((H, W, 4), np.uint8)
     _quantise(picture, ssaa, out)
     return out
+
+
+__all__ = ["Lighting", "light_faces", "light_vertices", "resolve", "to_rgba8", "HALFWAY",
+           "REFLECTION"]

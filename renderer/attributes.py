@@ -1,0 +1,97 @@
+"""The per-vertex columns a render's shading needs, and the vertices that carry them.
+
+Flat shading needs none (a texture needs its coordinates); Gouraud and Phong need the
+normals, the colours where the scene gives them per vertex, and the texture coordinates.
+They travel as named columns of the batch (``batch.Polys.attr_names``), so clipping and the
+BSP and depth-sort splits interpolate them; the world position is not carried, since the
+shading stage recovers it from NPC. Everything here is computed once per scene and layout and
+kept in the scene's cache.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .normals import ShadingMesh, shading_mesh
+from .texture import Atlas, default_mapping
+
+NORMAL_COLUMNS = ("nx", "ny", "nz")
+COLOUR_COLUMNS = ("r", "g", "b", "a")
+UV_COLUMNS = ("u", "v")
+
+
+def scene_textures(scene):
+    """The scene's textures packed (``texture.Atlas``, None without any) and the packed
+    index of each material's texture (-1 for none), kept in the scene's cache."""
+    if "atlas" not in scene.cache:
+        textures, index = [], []
+        seen: dict = {}
+        for m in scene.materials:
+            t = m.texture
+            if t is None:
+                index.append(-1)
+                continue
+            if id(t) not in seen:
+                seen[id(t)] = len(textures)
+                textures.append(t)
+            index.append(seen[id(t)])
+        scene.cache["atlas"] = Atlas(textures) if textures else None
+        scene.cache["texture_index"] = index
+    return scene.cache["atlas"], scene.cache["texture_index"]
+
+
+def textured_faces(scene) -> np.ndarray:
+    """(F,) bool: the face's material has a texture."""
+    _, index = scene_textures(scene)
+    return np.asarray(index, np.int64)[scene.face_material] >= 0
+
+
+def texture_coordinates(scene) -> np.ndarray:
+    """(V, 2) texture coordinates: the scene's, or where it has none, VRML's default mapping
+    (``texture.default_mapping``) over the bounding box of each part with textured faces."""
+    if "uv" not in scene.cache:
+        if scene.uv is not None:
+            uv = np.asarray(scene.uv, np.float64)
+        else:
+            uv = np.zeros((scene.n_vertices, 2))
+            textured = textured_faces(scene)
+            ps = scene.part_start
+            for p in range(len(ps) - 1):  # one step per scene-graph node
+                lo, hi = ps[p], ps[p + 1]
+                if not textured[lo:hi].any():
+                    continue
+                v = np.unique(scene.poly_vert[scene.poly_start[lo]:scene.poly_start[hi]])
+                uv[v] = default_mapping(scene.positions[v])
+        scene.cache["uv"] = uv
+    return scene.cache["uv"]
+
+
+def layout(scene, smooth: bool, lit_per_vertex: bool, crease: float | None,
+           textured: bool) -> tuple[ShadingMesh, np.ndarray, tuple]:
+    """The vertices and columns of a render.
+
+    smooth : normals per vertex are needed (Gouraud, Phong); lit_per_vertex : vertices are lit
+    before their face is known (Gouraud), so each has one material; crease : the --crease
+    angle or None; textured : texture coordinates are needed. Returns the ShadingMesh, the
+    (V', K) float64 columns and their names.
+    """
+    key = ("layout", smooth, lit_per_vertex, crease, textured)
+    if key in scene.cache:
+        return scene.cache[key]
+    mesh = shading_mesh(scene, normals=smooth, crease=crease, by_material=lit_per_vertex)
+    columns, names = [], []
+    if smooth:
+        columns.append(mesh.normals)
+        names += NORMAL_COLUMNS
+        if scene.vertex_colors is not None:
+            vc = np.asarray(mesh.per_vertex(scene.vertex_colors), np.float64)
+            if vc.shape[1] == 3:
+                vc = np.column_stack([vc, np.ones(len(vc))])
+            columns.append(vc)
+            names += COLOUR_COLUMNS
+    if textured:
+        columns.append(mesh.per_vertex(texture_coordinates(scene)))
+        names += UV_COLUMNS
+    n = len(mesh.positions)
+    attr = np.ascontiguousarray(np.column_stack(columns)) if columns else np.zeros((n, 0))
+    scene.cache[key] = (mesh, attr, tuple(names))
+    return scene.cache[key]

@@ -1,0 +1,165 @@
+"""The illumination model (§10.4, eq. 10.11) with VRML97's light semantics (§10.7.1).
+
+At a point p with unit normal N, unit vector V towards the eye, and a material with diffuse
+colour OD, ambientIntensity Oa, specular colour OS, emissive colour OE and exponent
+n = 128 x shininess, the colour is
+
+    I = OE + sum_i on_i att_i spot_i [ IAi OD Oa + ILi OD max(N.L_i, 0) + ILi OS spec_i ]
+
+with, for light i: ILi its colour times its intensity, IAi its colour times its
+ambientIntensity, L_i the unit vector towards it (minus its direction for a directional
+light), att_i = 1 / max(a0 + a1 d + a2 d^2, 1) at distance d (1 for directional lights; 0
+beyond the radius), spot_i = 1 inside beamWidth, 0 outside cutOffAngle, the linear ramp
+(angle - cutOffAngle) / (beamWidth - cutOffAngle) between (1 for the other kinds), and
+
+    spec_i = (N.H)^n, H the unit half vector of L_i and V     (VRML97's form), or
+    spec_i = (R.V)^n, R = 2 (N.L_i) N - L_i                   (the reflection vector, eq. 10.10),
+
+zero where N.L_i <= 0. The kernels return the two factors ``D`` (what multiplies OD) and ``S``
+(what multiplies OS), so that a texture can replace OD per pixel after the lighting was
+interpolated (Gouraud) or computed once per face (flat). Two-sided surfaces turn N towards the
+viewer first. Everything is in world coordinates: lighting never sees NPC, where the
+perspective transformation has bent the angles.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .jit import kernel, parallel_kernel, prange
+
+#: columns of the material table (``material_table``)
+MATERIAL_COLUMNS = ("dr", "dg", "db", "ka", "sr", "sg", "sb", "er", "eg", "eb", "exponent",
+                    "transparency", "texture")
+#: VRML97 maps shininess in 0..1 to the exponent 128 x shininess
+SHININESS_SCALE = 128.0
+HALFWAY, REFLECTION = 0, 1
+
+
+def material_table(materials, texture_index) -> np.ndarray:
+    """(M, 13) float64 of the scene's materials, columns ``MATERIAL_COLUMNS``;
+    ``texture_index[m]`` is the packed texture of material m, or -1. The exponent is -1 for
+    a material without a specular colour (the kernels then skip the term)."""
+    rows = [[*m.diffuse, m.ambient_intensity, *m.specular, *m.emissive,
+             SHININESS_SCALE * m.shininess if any(m.specular) else -1.0, m.transparency,
+             texture_index[k]]
+            for k, m in enumerate(materials)]
+    return np.asarray(rows, np.float64).reshape(-1, len(MATERIAL_COLUMNS))
+
+
+@kernel
+def illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, ka, exponent, lights, spec_mode, out):
+    """The factors of eq. 10.11 at one point: out[0:3] = D (multiplies OD), out[3:6] = S
+    (multiplies OS). N and V are unit vectors; p is the point (world)."""
+    for c in range(6):
+        out[c] = 0.0
+    for i in range(lights.shape[0]):
+        kind = int(lights[i, 0])
+        if kind == 0:
+            lx, ly, lz = -lights[i, 10], -lights[i, 11], -lights[i, 12]
+            att = 1.0
+        else:
+            lx = lights[i, 7] - px
+            ly = lights[i, 8] - py
+            lz = lights[i, 9] - pz
+            d = math.sqrt(lx * lx + ly * ly + lz * lz)
+            if d > lights[i, 13]:
+                continue  # beyond the light's radius: not lit by it at all
+            if d > 0.0:
+                lx /= d
+                ly /= d
+                lz /= d
+            att = 1.0 / max(lights[i, 14] + lights[i, 15] * d + lights[i, 16] * d * d, 1.0)
+            if kind == 2:
+                cos_s = -(lx * lights[i, 10] + ly * lights[i, 11] + lz * lights[i, 12])
+                angle = math.acos(min(max(cos_s, -1.0), 1.0))
+                beam, cutoff = lights[i, 17], lights[i, 18]
+                if angle >= cutoff:
+                    continue
+                if angle > beam:
+                    att *= (angle - cutoff) / (beam - cutoff)
+        ndl = nx * lx + ny * ly + nz * lz
+        lam = ndl if ndl > 0.0 else 0.0
+        for c in range(3):
+            out[c] += att * (lights[i, 4 + c] * ka + lights[i, 1 + c] * lam)
+        if ndl > 0.0 and exponent >= 0.0:
+            if spec_mode == 0:
+                hx, hy, hz = lx + vx, ly + vy, lz + vz
+                hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+                cs = (nx * hx + ny * hy + nz * hz) / hl if hl > 0.0 else 0.0
+            else:
+                rx = 2.0 * ndl * nx - lx
+                ry = 2.0 * ndl * ny - ly
+                rz = 2.0 * ndl * nz - lz
+                cs = rx * vx + ry * vy + rz * vz
+            if cs > 0.0:
+                s = cs ** exponent
+                for c in range(3):
+                    out[3 + c] += att * lights[i, 1 + c] * s
+
+
+@kernel
+def view_vector(eye, px, py, pz):
+    """Unit vector from p towards the eye (a homogeneous point: w = 0 is a direction)."""
+    if eye[3] == 0.0:
+        vx, vy, vz = eye[0], eye[1], eye[2]
+    else:
+        vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
+    n = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if n > 0.0:
+        return vx / n, vy / n, vz / n
+    return 0.0, 0.0, 1.0
+
+
+@kernel
+def shade_colour(od_r, od_g, od_b, mat, m, f, out, c0):
+    """out[c0:c0+3] = OE + OD D + OS S from the factors f[0:6] of ``illuminate``."""
+    out[c0] = mat[m, 7] + od_r * f[0] + mat[m, 4] * f[3]
+    out[c0 + 1] = mat[m, 8] + od_g * f[1] + mat[m, 5] * f[4]
+    out[c0 + 2] = mat[m, 9] + od_b * f[2] + mat[m, 6] * f[5]
+
+
+@parallel_kernel
+def _light_points(normals, points, base, material, mats, lights, eye, two_sided, facing,
+                  spec_mode, side, lit, factors):
+    """Light every point: ``lit`` (n, 3) the colour, ``factors`` (n, 6) D and S (when it
+    has rows). side: +1 the front, -1 the back; 0 towards the viewer when two-sided."""
+    for i in prange(normals.shape[0]):
+        f = np.empty(6)
+        m = material[i]
+        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+        ln = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if ln > 0.0:
+            nx, ny, nz = nx / ln, ny / ln, nz / ln
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        vx, vy, vz = view_vector(eye, px, py, pz)
+        flip = side < 0
+        if side == 0 and two_sided:
+            flip = (nx * vx + ny * vy + nz * vz) < 0.0
+            facing[i] = not flip
+        if flip:
+            nx, ny, nz = -nx, -ny, -nz
+        illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3], mats[m, 10], lights,
+                   spec_mode, f)
+        shade_colour(base[i, 0], base[i, 1], base[i, 2], mats, m, f, lit[i], 0)
+        if factors.shape[0] > 0:
+            for c in range(6):
+                factors[i, c] = f[c]
+
+
+def light_points(normals, points, base, material, mats, lights, eye, *, two_sided, side,
+                 spec_mode, want_factors=False):
+    """Eq. 10.11 at n points: returns (lit (n, 3) float64, factors (n, 6) or empty, facing
+    (n,) bool: the front was lit, for ``side`` 0)."""
+    n = len(normals)
+    lit = np.empty((n, 3))
+    factors = np.empty((n if want_factors else 0, 6))
+    facing = np.ones(n, np.bool_)
+    _light_points(np.ascontiguousarray(normals, np.float64),
+                  np.ascontiguousarray(points, np.float64),
+                  np.ascontiguousarray(base, np.float64),
+                  np.ascontiguousarray(material, np.int64), mats, lights,
+                  np.asarray(eye, np.float64), bool(two_sided), facing, int(side),
+                  int(spec_mode), lit, factors)
+    return lit, factors, facing

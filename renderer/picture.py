@@ -1,0 +1,221 @@
+"""The shade stage of a render: from the visibility buffer to the RGBA8 picture.
+
+In order: the opaque surfaces are shaded (``shade``); transparent surfaces, which the raster
+stage left out of the visibility buffer, are peeled one layer at a time from the front and
+composited over them; outlines are laid on top (``outline``); the supersamples are averaged.
+
+Transparency (VRML's Material.transparency, a texture's alpha, a vertex colour's alpha) is
+blended in the order the backend gives:
+
+- object-space backends (depth-sort, BSP) paint back to front, so a transparent polygon is
+  blended over whatever was painted before it: at each pixel the transparent polygons drawn
+  after the last opaque one, in drawing order;
+- the z-buffer has no order, so its rule is depth peeling: at each pixel the transparent
+  surfaces in front of the nearest opaque one, sorted by their depth at that pixel (exact for
+  any arrangement, interpenetrating surfaces included).
+
+Both composite the same way (front to back: C += (1 - A) a c, A += (1 - A) a), and stop with
+an error past ``MAX_LAYERS`` overlapping transparent surfaces at one pixel.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import outline, raster, shade
+from .errors import RenderError
+from .jit import parallel_kernel, prange
+from .options import HSR, Shading
+
+#: transparent surfaces that may overlap at one pixel
+MAX_LAYERS = 64
+
+
+def wants_barycentrics(w) -> bool:
+    """Whether shading interpolates anything inside the triangles."""
+    return w.shading is not Shading.FLAT or w.lighting.textured
+
+
+def transparent_faces(w) -> np.ndarray | None:
+    """(F0,) bool of the scene faces that may be seen through, or None when none may."""
+    scene, lighting = w.scene, w.lighting
+    key = ("transparent_faces", lighting.atlas is not None)
+    if key not in scene.cache:
+        alpha = lighting.face_base[:, 3]
+        maybe = alpha < shade.OPAQUE_ALPHA
+        if scene.vertex_colors is not None and np.asarray(scene.vertex_colors).shape[1] == 4:
+            low = np.asarray(scene.vertex_colors)[:, 3] < shade.OPAQUE_ALPHA
+            if low.any():
+                maybe |= np.maximum.reduceat(low[scene.poly_vert], scene.poly_start[:-1]) > 0
+        if lighting.atlas is not None:
+            tex = lighting.mats[:, 12].astype(np.int64)
+            clear = np.array([t >= 0 and lighting.atlas.has_alpha[t] for t in tex], bool)
+            maybe |= clear[scene.face_material]
+        scene.cache[key] = maybe if maybe.any() else None
+    return scene.cache[key]
+
+
+def rasterize(w) -> raster.Frame:
+    """The raster stage: the opaque triangles into the visibility buffer (all of them when
+    nothing is transparent); ``w.see_through`` keeps the indices of the others."""
+    maybe = transparent_faces(w)
+    tri_face = w.polys.face[w.tri_poly]
+    see = None if maybe is None else maybe[tri_face]
+    w.see_through = None
+    if see is not None and see.any():
+        opaque = np.flatnonzero(~see)
+        w.see_through = np.flatnonzero(see)
+        frame = _raster(w, w.polys.xyzw, w.tri[opaque], depth_test=w.hsr is HSR.ZBUFFER)
+        ids = frame.tri_id
+        frame.tri_id = np.where(ids >= 0, opaque[np.maximum(ids, 0)], -1).astype(np.int32)
+        return frame
+    return _raster(w, w.polys.xyzw, w.tri, depth_test=w.hsr is HSR.ZBUFFER)
+
+
+def _raster(w, xyzw, tri, depth_test, **kw):
+    return raster.rasterize(xyzw, tri, w.width, w.height, depth_test=depth_test,
+                            depth_bits=w.options.depth_bits if depth_test and not kw else 32,
+                            want_bary=wants_barycentrics(w) or bool(kw),
+                            workstation=w.workstation, **kw)
+
+
+def surface(w, front) -> shade.Surface:
+    """What ``shade.resolve`` needs for this render's batch."""
+    polys, lighting = w.polys, w.lighting
+    empty3, empty6 = np.zeros((0, 3)), np.zeros((0, 6))
+    none = shade.VertexLight(empty3, empty3, empty6, empty6)
+    colour = (np.column_stack([polys.columns("r", "g", "b"), polys.columns("a")])
+              if "r" in polys.attr_names else np.zeros((0, 4)))
+    uv = polys.columns("u", "v") if "u" in polys.attr_names else np.zeros((0, 2))
+    dev = np.zeros((0, 3))
+    if len(uv):
+        ws, x = w.workstation, polys.xyzw
+        dev = np.column_stack([ws.offset_x + ws.scale_x * x[:, 0],
+                               ws.offset_y - ws.scale_y * x[:, 1], 1.0 / x[:, 3]])
+    face_lit, face_fac = np.zeros((0, 3), np.float32), empty6
+    normals = world = empty3
+    vlight = none
+    if w.shading is Shading.FLAT:
+        mode = shade.FLAT
+        face_lit, face_fac = shade.light_faces(polys.faces, lighting, factors=True)
+    else:
+        world = shade.world_positions(polys, w.viewing.clip_from_world)
+        if w.shading is Shading.GOURAUD:
+            mode = shade.GOURAUD
+            vlight = shade.light_vertices(polys, lighting, world,
+                                          shade.vertex_materials(polys))
+        else:
+            mode = shade.UNLIT if lighting.unlit else shade.PHONG
+            normals = polys.columns("nx", "ny", "nz")
+    return shade.Surface(mode, face_lit, face_fac, vlight, normals, world, colour, uv, dev)
+
+
+def shade_frame(w) -> np.ndarray:
+    """(H, W, 4) uint8 picture of the render ``w`` after its raster stage."""
+    frame, polys, lighting = w.frame, w.polys, w.lighting
+    background = np.asarray(w.options.background, np.float32)
+    tri_face = polys.face[w.tri_poly]
+    see_through = getattr(w, "see_through", None)
+    simple_flat = (w.shading is Shading.FLAT and not lighting.textured
+                   and see_through is None)
+    front = (shade.front_facing(polys, w.tri) if lighting.two_sided
+             else np.ones(len(w.tri), np.bool_))
+    joints = (outline.smooth_joints(w.scene, w.options.crease)
+              if w.edges and w.options.line_color[3] > 0 else None)
+    width = w.options.line_width * w.ssaa
+    if simple_flat and w.ssaa == 1:
+        # the common case straight to 8 bits
+        face_rgb = shade.light_faces(polys.faces, lighting)
+        rgba = shade.resolve_flat8(frame.tri_id, tri_face, face_rgb, background)
+        if joints is not None:
+            cov = outline.coverage(frame.tri_id, frame.depth, tri_face, front, joints, width)
+            outline.draw8(rgba, cov, w.options.line_color)
+        return rgba
+    if simple_flat:
+        face_rgb = shade.light_faces(polys.faces, lighting)
+        pic = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
+    elif (w.shading is Shading.GOURAUD and not lighting.textured and see_through is None
+          and "a" not in polys.attr_names):
+        world = shade.world_positions(polys, w.viewing.clip_from_world)
+        vlight = shade.light_vertices(polys, lighting, world, shade.vertex_materials(polys))
+        pic = shade.resolve_gouraud(frame.tri_id, frame.bary, w.tri, vlight, front,
+                                    background)
+    else:
+        surf = surface(w, front)
+        pic, _ = shade.resolve(frame.tri_id, frame.bary, w.tri, tri_face, front, polys,
+                               lighting, surf, background)
+        if see_through is not None:
+            pic = _blend_layers(w, pic, surf, front, tri_face, background)
+    if joints is not None:
+        cov = outline.coverage(frame.tri_id, frame.depth, tri_face, front, joints, width)
+        outline.draw(pic, cov, w.options.line_color)
+    return shade.to_rgba8(pic, w.ssaa)
+
+
+def _blend_layers(w, opaque: np.ndarray, surf, front, tri_face, background) -> np.ndarray:
+    """The transparent triangles ``w.see_through`` peeled front to back over ``opaque``."""
+    frame, polys = w.frame, w.polys
+    idx = w.see_through
+    tri = w.tri[idx]
+    if w.hsr is HSR.ZBUFFER:
+        xyzw, tri_r = polys.xyzw, tri
+        if frame.depth.dtype == np.float32:
+            init = frame.depth
+        else:
+            init = np.where(frame.depth >= 0, frame.depth / raster.DEPTH24, -np.inf)
+    else:
+        # the painter's order as the depth: each triangle its own vertices, all at the depth
+        # of its rank in the drawing order (later is nearer)
+        n_all = len(w.tri)
+        key = ((np.arange(n_all) + 1.0) / (n_all + 1.0)).astype(np.float64)
+        xyzw = polys.xyzw[tri.reshape(-1)].copy()
+        xyzw[:, 2] = np.repeat(key[idx], 3)
+        tri_r = np.arange(3 * len(idx), dtype=np.int64).reshape(-1, 3)
+        ids = frame.tri_id
+        init = np.where(ids >= 0, key[np.maximum(ids, 0)], -np.inf)
+    init = np.ascontiguousarray(init, np.float32)
+    ceiling = np.full(init.shape, np.inf, np.float32)
+    acc = np.zeros(opaque.shape, np.float32)
+    for layer in range(MAX_LAYERS + 1):
+        fr = _raster(w, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
+        hit = fr.tri_id >= 0
+        if not hit.any():
+            break
+        if layer == MAX_LAYERS:
+            raise RenderError(f"more than {MAX_LAYERS} transparent surfaces overlap at one "
+                              "pixel; make some of them opaque")
+        ids = np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
+        pic, alpha = shade.resolve(ids, fr.bary, w.tri, tri_face, front, polys, w.lighting,
+                                   surf, background)
+        _under(acc, pic, alpha, hit)
+        ceiling = np.where(hit, fr.depth, ceiling).astype(np.float32)
+    out = np.empty_like(opaque)
+    _over(acc, opaque, out)
+    return out
+
+
+@parallel_kernel
+def _under(acc, pic, alpha, hit):
+    """Composite a layer behind what is accumulated (front to back, premultiplied)."""
+    H, W = hit.shape
+    for y in prange(H):
+        for x in range(W):
+            if hit[y, x]:
+                k = (1.0 - acc[y, x, 3]) * alpha[y, x]
+                for c in range(3):
+                    acc[y, x, c] += k * pic[y, x, c]
+                acc[y, x, 3] += k
+
+
+@parallel_kernel
+def _over(acc, opaque, out):
+    """The accumulated transparent layers over the opaque picture (straight alpha out)."""
+    H, W = acc.shape[0], acc.shape[1]
+    for y in prange(H):
+        for x in range(W):
+            a = acc[y, x, 3]
+            oa = opaque[y, x, 3]
+            total = a + (1.0 - a) * oa
+            for c in range(3):
+                premult = acc[y, x, c] + (1.0 - a) * opaque[y, x, c] * oa
+                out[y, x, c] = premult / total if total > 0.0 else opaque[y, x, c]
+            out[y, x, 3] = total
