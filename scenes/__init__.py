@@ -26,12 +26,29 @@ def _jewel():
     return jewel_scene()
 
 
+def _scene(module, function, *args):
+    import importlib
+
+    return getattr(importlib.import_module(f"{__name__}.{module}"), function)(*args)
+
+
 BUILTIN: dict = {
     "house": _house,
     "jewel": _jewel,
     "convex1": partial(_convex, 1),
     "convex2": partial(_convex, 2),
     "convex3": partial(_convex, 3),
+    "rgbcube": partial(_scene, "colours", "rgb_cube"),
+    "cmycube": partial(_scene, "colours", "cmy_cube"),
+    "hsvprism": partial(_scene, "colours", "hsv_prism"),
+    "spheres": partial(_scene, "smooth", "spheres"),
+    "torus": partial(_scene, "smooth", "torus"),
+    "lights": partial(_scene, "lighting", "lit_cube", "point"),
+    "lights-directional": partial(_scene, "lighting", "lit_cube", "directional"),
+    "lights-spot": partial(_scene, "lighting", "lit_cube", "spot"),
+    "spots": partial(_scene, "lighting", "spots"),
+    "textured": partial(_scene, "textured", "textured"),
+    "texturedhouse": partial(_scene, "textured", "textured_house"),
 }
 
 
