@@ -26,12 +26,17 @@ MIN_EXTENT = 1e-150
 @dataclass(frozen=True)
 class TextureTransform:
     """VRML97 TextureTransform (§10.7.6): the node's fields, which describe the inverse of
-    the map applied to the texture coordinates (the texture itself moves the other way)."""
+    the map applied to the texture coordinates (the texture itself moves the other way).
+
+    matrix : the six coefficients (row by row) of an affine map of texture coordinates that
+    the four fields cannot express (glTF's KHR_texture_transform with a rotation and unequal
+    scales), which then replaces them; None for a plain VRML node."""
 
     center: tuple = (0.0, 0.0)
     rotation: float = 0.0
     scale: tuple = (1.0, 1.0)
     translation: tuple = (0.0, 0.0)
+    matrix: tuple | None = None
 
 
 @dataclass(frozen=True, eq=False)

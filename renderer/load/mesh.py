@@ -47,11 +47,13 @@ def load_mesh(path) -> "Scene":
     ext = path.suffix.lower()
     fmt = FORMATS[ext]
     source = str(path)
+    doc = None
     if ext == ".glb":
         doc, bin_length = _glb_json(path)
         _check_gltf(path, doc, bin_length)
     elif ext == ".gltf":
-        _check_gltf(path, _gltf_json(path), None)
+        doc = _gltf_json(path)
+        _check_gltf(path, doc, None)
     elif ext == ".stl":
         source = _check_stl(path)
     elif ext == ".off":
@@ -72,7 +74,7 @@ def load_mesh(path) -> "Scene":
         except Exception as exc:  # trimesh raises anything from KeyError to struct.error
             raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
         try:
-            return _to_scene(path, loaded, trimesh)
+            return _to_scene(path, loaded, trimesh, doc)
         except SceneError:
             raise
         except Exception as exc:
@@ -412,7 +414,10 @@ def _check_off(path: Path):
 
 # ------------------------------------------------------------------------- conversion
 
-def _to_scene(path: Path, loaded, trimesh):
+def _to_scene(path: Path, loaded, trimesh, doc=None):
+    from .gltf_material import texture_infos
+
+    infos = texture_infos(doc)
     graph = loaded.graph
     positions, normals, colors, uvs = [], [], [], []
     verts, face_mat, part_sizes, part_names = [], [], [], []
@@ -453,7 +458,7 @@ def _to_scene(path: Path, loaded, trimesh):
                     vn = None
             else:
                 vn = None
-        fm, vc, uv = _visual(geo, materials, material_index, textures)
+        fm, vc, uv = _visual(geo, materials, material_index, textures, infos, path)
         any_normals |= vn is not None
         any_colors |= vc is not None
         any_uv |= uv is not None
@@ -538,7 +543,7 @@ def _check_ply_faces(path: Path, geo) -> None:
                                "needs at least 3")
 
 
-def _visual(geo, materials, material_index, textures):
+def _visual(geo, materials, material_index, textures, infos=(), where=""):
     """(F,) int32 material of each face, (V, 4) colours or None, (V, 2) uv or None.
 
     New materials are appended to ``materials``; ``material_index`` and ``textures`` share
@@ -550,7 +555,8 @@ def _visual(geo, materials, material_index, textures):
     vc = uv = None
     if kind == "texture":
         mat = getattr(visual, "material", None)
-        index, factor, textured = _material(mat, materials, material_index, textures)
+        index, factor, textured = _material(mat, materials, material_index, textures, infos,
+                                            where)
         fm = np.full(n_faces, index, np.int32)
         raw_uv = getattr(visual, "uv", None)
         if textured and raw_uv is not None and len(raw_uv) == n_verts:
@@ -583,9 +589,11 @@ def _plain_material(materials, material_index, diffuse, transparency, name):
     return material_index[key]
 
 
-def _material(mat, materials, material_index, textures):
+def _material(mat, materials, material_index, textures, infos=(), where=""):
     """Index of the VRML material for a trimesh material, its RGBA factor and whether it is
-    textured."""
+    textured (glTF's model mapped as ``gltf_material`` says)."""
+    from . import gltf_material
+
     if mat is None:
         return _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default"), \
             np.ones(4, np.float32), False
@@ -597,7 +605,9 @@ def _material(mat, materials, material_index, textures):
     image = getattr(mat, "baseColorTexture", None)
     if image is None and not hasattr(mat, "baseColorTexture"):
         image = getattr(mat, "image", None)
-    texture = _texture(image, textures)
+    pbr = hasattr(mat, "baseColorTexture")
+    info = gltf_material.match(mat, infos) if pbr else None
+    texture = _texture(image, textures, rgba if pbr else None, info, where)
     if key not in material_index:
         alpha_mode = getattr(mat, "alphaMode", None)
         transparency = float(1.0 - rgba[3]) if alpha_mode == "BLEND" else 0.0
@@ -605,22 +615,35 @@ def _material(mat, materials, material_index, textures):
         emissive = (0.0, 0.0, 0.0) if emissive is None else \
             tuple(float(np.clip(c, 0, 1)) for c in np.asarray(emissive, np.float64)[:3])
         name = getattr(mat, "name", None) or f"material{len(materials)}"
+        fields = {"diffuse": tuple(round(float(c), 6) for c in rgba[:3])}
+        if pbr:
+            fields = gltf_material.vrml_fields(mat, rgba)
         material_index[key] = len(materials)
-        materials.append(Material(name=str(name),
-                                  diffuse=tuple(round(float(c), 6) for c in rgba[:3]),
-                                  emissive=emissive, transparency=round(transparency, 6),
-                                  texture=texture))
+        materials.append(Material(name=str(name), emissive=emissive,
+                                  transparency=round(transparency, 6), texture=texture,
+                                  **fields))
     return material_index[key], rgba, texture is not None
 
 
-def _texture(image, textures):
+def _texture(image, textures, factor=None, info=None, where=""):
+    """The Texture of an image (shared by the materials that use it with the same factor
+    and sampler): glTF's base colour factor multiplies the image (VRML's texture replaces
+    the diffuse colour, so the product is baked in)."""
+    from . import gltf_material
+
     if image is None:
         return None
-    key = id(image)
+    f = None if factor is None or np.allclose(factor, 1.0) else tuple(np.round(factor, 6))
+    repeat = gltf_material.wrap_modes(info, where)
+    transform = gltf_material.texture_transform(info)
+    key = (id(image), f, repeat, repr(transform))
     if key not in textures:
         try:
             arr = np.asarray(image.convert("RGBA"), dtype=np.uint8)
-            textures[key] = Texture(image=np.ascontiguousarray(arr))
+            if f is not None:
+                arr = np.round(arr * np.asarray(f, np.float64)).astype(np.uint8)
+            textures[key] = Texture(image=np.ascontiguousarray(arr), repeat_s=repeat[0],
+                                    repeat_t=repeat[1], transform=transform)
         except Exception as exc:
             warnings.warn(f"texture unreadable ({_describe(exc)}); rendering without it",
                           SceneWarning, stacklevel=5)
