@@ -89,12 +89,17 @@ def surface(w, front) -> shade.Surface:
     dev = np.zeros((0, 3))
     if len(uv):
         ws, x = w.workstation, polys.xyzw
-        dev = np.column_stack([ws.offset_x + ws.scale_x * x[:, 0],
-                               ws.offset_y - ws.scale_y * x[:, 1], 1.0 / x[:, 3]])
+        with np.errstate(all="ignore"):  # vertices of no raster triangle may not be finite
+            dev = np.column_stack([ws.offset_x + ws.scale_x * x[:, 0],
+                                   ws.offset_y - ws.scale_y * x[:, 1], 1.0 / x[:, 3]])
     face_lit, face_fac = np.zeros((0, 3), np.float32), empty6
     normals = world = empty3
     vlight = none
-    if w.shading is Shading.FLAT:
+    if lighting.unlit:
+        # colours as given: texels, interpolated vertex colours, or the face's own
+        mode = shade.UNLIT
+        face_lit = shade.light_faces(polys.faces, lighting)
+    elif w.shading is Shading.FLAT:
         mode = shade.FLAT
         face_lit, face_fac = shade.light_faces(polys.faces, lighting, factors=True)
     else:

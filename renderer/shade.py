@@ -145,9 +145,13 @@ def vertex_materials(polys: Polys) -> np.ndarray:
 def world_positions(polys: Polys, clip_from_world: np.ndarray) -> np.ndarray:
     """(V, 3) world coordinates of an NPC batch's vertices (NPC keeps clip w)."""
     x = polys.xyzw
-    clip = np.column_stack([x[:, 0] * x[:, 3], x[:, 1] * x[:, 3], x[:, 2] * x[:, 3], x[:, 3]])
-    h = clip @ np.linalg.inv(clip_from_world).T
-    return h[:, :3] / h[:, 3:4]
+    # vertices no raster triangle uses may not be finite (cut from huge polygons): their
+    # positions are never read
+    with np.errstate(all="ignore"):
+        clip = np.column_stack([x[:, 0] * x[:, 3], x[:, 1] * x[:, 3], x[:, 2] * x[:, 3],
+                                x[:, 3]])
+        h = clip @ np.linalg.inv(clip_from_world).T
+        return h[:, :3] / h[:, 3:4]
 
 
 def base_colours(polys: Polys, lighting: Lighting, material: np.ndarray) -> np.ndarray:
@@ -191,6 +195,9 @@ def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
                                       lighting.lights, lighting.eye, two_sided=False,
                                       side=-1, spec_mode=lighting.spec_mode,
                                       want_factors=want)
+    # each vertex's colour is clamped before it is interpolated, as OpenGL does
+    lit = np.clip(lit, 0.0, 1.0)
+    back = np.clip(back, 0.0, 1.0)
     return VertexLight(lit, back, fac if want else empty6, fac_b if want else empty6)
 
 
@@ -371,7 +378,11 @@ def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face
             else:
                 od_r, od_g, od_b = mats[m, 0], mats[m, 1], mats[m, 2]
             if mode == 3:
-                px[0], px[1], px[2] = od_r, od_g, od_b
+                if textured or have_colour:
+                    px[0], px[1], px[2] = od_r, od_g, od_b
+                else:
+                    for c in range(3):
+                        px[c] = face_lit[f, c]
             elif mode == 0:
                 if textured:
                     for c in range(6):
