@@ -160,6 +160,6 @@ def light_points(normals, points, base, material, mats, lights, eye, *, two_side
                   np.ascontiguousarray(points, np.float64),
                   np.ascontiguousarray(base, np.float64),
                   np.ascontiguousarray(material, np.int64), mats, lights,
-                  np.asarray(eye, np.float64), bool(two_sided), facing, int(side),
-                  int(spec_mode), lit, factors)
+                  np.asarray(eye, np.float64), bool(two_sided), facing, int(spec_mode),
+                  int(side), lit, factors)
     return lit, factors, facing
