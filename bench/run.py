@@ -110,14 +110,15 @@ def ortho_view(width, height, frame):
                      projection="parallel", window=window)
 
 
-def time_ours(scene, width, height, repeats, frame, min_time=1.0, max_repeats=50):
+def time_ours(scene, width, height, repeats, frame, min_time=1.0, max_repeats=50,
+              shading="auto"):
     """Warm median of at least `repeats` re-renders, after one warm-up render (JIT cache load).
 
     Fast renders are repeated until `min_time` seconds have been spent (at most
     `max_repeats`), so that one noisy moment on a shared machine does not move the median.
     """
     opts = RenderOptions(view=ortho_view(width, height, frame), size=(width, height),
-                         hsr="zbuffer", frame=frame)
+                         hsr="zbuffer", frame=frame, shading=shading)
     t = time.perf_counter()
     result = render(scene, opts)
     first = time.perf_counter() - t
@@ -155,10 +156,11 @@ def peers_env():
     return env
 
 
-def run_peer(peer, n_target, width, height, budget, save_png=None, timeout=600):
+def run_peer(peer, n_target, width, height, budget, save_png=None, timeout=600,
+             shading="flat"):
     cmd = [PEERS_PY, os.path.join(SHARED_BENCH, "peers.py"), "--peer", peer, "--scene", "mesh",
            "--n", str(n_target), "--res", f"{width}x{height}", "--camera", "ortho",
-           "--shading", "flat", "--budget", str(budget)]
+           "--shading", shading, "--budget", str(budget)]
     if save_png:
         cmd += ["--save-png", save_png]
     t = time.perf_counter()
@@ -526,6 +528,132 @@ def report(res):
     return "\n".join(out) + "\n"
 
 
+# ------------------------------------------------------------------ shading (issue 9)
+TARGET_GOURAUD_RATIO = 4.0   # pyrender smooth frame / our Gouraud frame, 1M 1920x1080: at least
+TARGET_PHONG_RATIO = 2.0     # pyrender smooth frame / our Phong frame: at least
+
+BEFORE_SCRIPT = r"""
+import json, os, statistics, sys, time
+sys.path.insert(0, os.path.dirname(sys.argv[1]))
+import importlib.util
+spec = importlib.util.spec_from_file_location("run", sys.argv[1])
+import numpy as np
+from vrender.renderer.pipeline import RenderOptions, render
+from vrender.renderer.scene import make_scene
+from vrender.renderer.view import ViewModel
+d = np.load(sys.argv[2])
+faces = d["faces"]
+scene = make_scene("mesh", d["verts"], np.arange(0, 3 * len(faces) + 1, 3), faces.reshape(-1),
+                   closed=True)
+w, h, half = int(sys.argv[3]), int(sys.argv[4]), float(sys.argv[5])
+a = w / h
+vm = ViewModel(name="ortho", vrp=(0, 0, 0), vpn=(1, 1, 1), vuv=(0, 0, 1), prp=(0, 0, 1),
+               projection="parallel", window=(-half * a, -half, half * a, half))
+opts = RenderOptions(view=vm, size=(w, h), hsr="zbuffer", frame="window")
+render(scene, opts)
+times = []
+t0 = time.perf_counter()
+while len(times) < 7 or (time.perf_counter() - t0 < 1.0 and len(times) < 50):
+    t = time.perf_counter(); render(scene, opts); times.append(time.perf_counter() - t)
+print(json.dumps({"render_s": statistics.median(times), "render_min_s": min(times),
+                  "repeats": len(times)}))
+"""
+
+
+def time_before(python, mesh, n_target, width, height):
+    """The flat frame of another checkout of the renderer (its own interpreter), same mesh
+    and camera: the 'before' of a change, measured in the same run."""
+    path = os.path.join(CACHE, f"mesh-{n_target}-{scenes.SEED}.npz")
+    if not os.path.exists(path):
+        np.savez(path, verts=mesh["verts"], faces=mesh["faces"])
+    p = subprocess.run([python, "-c", BEFORE_SCRIPT, os.path.abspath(__file__), path,
+                        str(width), str(height), str(scenes.ORTHO_HALF)],
+                       capture_output=True, text=True, timeout=900, cwd="/")
+    if p.returncode != 0:
+        return {"status": f"exit {p.returncode}: {(p.stderr.strip().splitlines() or ['?'])[-1]}"}
+    row = json.loads(p.stdout.strip().splitlines()[-1])
+    row["status"] = "ok"
+    return row
+
+
+def shading_cases(meshes, ours_scenes, sizes, repeats, a, have_peers):
+    """Our flat, Gouraud and Phong frames next to pyrender's flat and smooth frames (and the
+    flat frame before this work, with --before), every case in the same run."""
+    out = []
+    for rnd in range(a.rounds):
+        for n_target, mesh in meshes.items():
+            scene = ours_scenes[n_target]
+            for (w, h) in sizes:
+                if a.quiet_wait > 0:
+                    wait_for_quiet(a.quiet_wait)
+                case = {"n": len(mesh["faces"]), "res": f"{w}x{h}", "round": rnd}
+                for sh in ("flat", "gouraud", "phong"):
+                    meter = Contention()
+                    row, _ = time_ours(scene, w, h, repeats, a.frame, a.min_time, shading=sh)
+                    row["others_cpu"] = meter.others()
+                    case[sh] = row
+                if have_peers:
+                    for sh in ("flat", "smooth"):
+                        meter = Contention()
+                        case[f"pyrender_{sh}"] = run_peer("pyrender", n_target, w, h, a.budget,
+                                                          shading=sh)
+                        case[f"pyrender_{sh}"]["others_cpu"] = meter.others()
+                if a.before:
+                    meter = Contention()
+                    case["before_flat"] = time_before(a.before, mesh, n_target, w, h)
+                    case["before_flat"]["others_cpu"] = meter.others()
+                log(f"shading round {rnd + 1}: {case['n']:>9,} {w}x{h}: " + ", ".join(
+                    f"{k} {case[k]['render_s']:.4f}" for k in case
+                    if isinstance(case[k], dict) and case[k].get("render_s")))
+                out.append(case)
+    best = {}
+    for c in out:
+        key = (c["n"], c["res"])
+        b = best.setdefault(key, {"n": c["n"], "res": c["res"]})
+        for k, v in c.items():
+            if isinstance(v, dict) and v.get("render_s") and v.get("status", "ok") == "ok":
+                if k not in b or v["render_s"] < b[k]["render_s"]:
+                    b[k] = v
+    return list(best.values())
+
+
+def shading_report(cases):
+    rows = []
+    for c in cases:
+        def t(k):
+            return c.get(k, {}).get("render_s")
+        ps = t("pyrender_smooth")
+        rows.append([f"{c['n']:,}", c["res"], fs(t("flat")), fs(t("before_flat")),
+                     fx(t("before_flat") / t("flat")) if t("before_flat") else "-",
+                     fs(t("gouraud")), fs(t("phong")), fs(t("pyrender_flat")), fs(ps),
+                     fx(ps / t("gouraud")) if ps else "-", fx(ps / t("phong")) if ps else "-",
+                     fpct(max_others(*[v for v in c.values() if isinstance(v, dict)]))])
+    return table(["triangles", "size", "flat s", "flat before s", "before/flat", "Gouraud s",
+                  "Phong s", "pyrender flat s", "pyrender smooth s", "pyr smooth/Gouraud",
+                  "pyr smooth/Phong", "others' CPU"], rows)
+
+
+def shading_targets(cases):
+    lines = []
+    for c in cases:
+        if c["n"] < 900000 or c["res"] != "1920x1080":
+            continue
+        ps = c.get("pyrender_smooth", {}).get("render_s")
+        if ps:
+            g, p = ps / c["gouraud"]["render_s"], ps / c["phong"]["render_s"]
+            lines.append(f"pyrender smooth / our Gouraud, {c['n']:,} triangles 1920x1080: "
+                         f"{g:.2f}x (target >= {TARGET_GOURAUD_RATIO:g}x): "
+                         f"{'met' if g >= TARGET_GOURAUD_RATIO else 'NOT met'}")
+            lines.append(f"pyrender smooth / our Phong: {p:.2f}x (target >= "
+                         f"{TARGET_PHONG_RATIO:g}x): {'met' if p >= TARGET_PHONG_RATIO else 'NOT met'}")
+        b = c.get("before_flat", {}).get("render_s")
+        if b:
+            r = b / c["flat"]["render_s"]
+            lines.append(f"flat frame before / now: {r:.2f}x (target >= 1x, within noise): "
+                         f"{'met' if r >= 0.95 else 'NOT met'}")
+    return lines
+
+
 def targets(res):
     lines = []
     key = [c for c in res["cases"] if c["ours"]["n"] > 900000 and c["ours"]["res"] == "1920x1080"]
@@ -588,6 +716,15 @@ def main():
                     help="before each case, wait up to this many seconds for a moment when other "
                          "processes use < 10%% of the machine (0: do not wait)")
     ap.add_argument("--skip-peers", action="store_true")
+    ap.add_argument("--skip-shading", action="store_true",
+                    help="leave out the flat / Gouraud / Phong comparison")
+    ap.add_argument("--shading-only", action="store_true",
+                    help="only the flat / Gouraud / Phong comparison")
+    ap.add_argument("--shading-sizes", default="1920x1080",
+                    help="comma list of WxH for the shading comparison")
+    ap.add_argument("--before", default=None,
+                    help="interpreter of another checkout (e.g. ../main/.venv/bin/python) whose "
+                         "flat frame is measured in the same run")
     ap.add_argument("--skip-cold", action="store_true")
     ap.add_argument("--skip-warm", action="store_true", help="only the whole-process runs")
     ap.add_argument("--out", default=None, help="JSON output path (default bench/results/<timestamp>.json)")
@@ -626,7 +763,7 @@ def main():
     rounds = {}      # (n_target, (w, h)) -> list of one case dict per round
     with tempfile.TemporaryDirectory(prefix="vrender-bench-") as work:
         for rnd in range(0 if a.skip_warm else a.rounds):
-            for n_target in ns:
+            for n_target in ([] if a.shading_only else ns):
                 mesh, scene = meshes[n_target], ours_scenes[n_target]
                 for (w, h) in sizes:
                     tag = f"round {rnd + 1}/{a.rounds}: {len(mesh['faces']):>9,} triangles {w}x{h}"
@@ -660,6 +797,10 @@ def main():
                     rounds.setdefault((n_target, (w, h)), []).append(case)
                     del result
         res["cases"] = [best_of_rounds(cases) for cases in rounds.values()]
+        if not a.skip_shading and ours_scenes:
+            sizes_sh = [scenes.parse_res(x) for x in a.shading_sizes.split(",")]
+            res["shading"] = shading_cases(meshes, ours_scenes, sizes_sh, repeats, a,
+                                           have_peers)
         del ours_scenes
 
         if not a.skip_cold:
@@ -686,8 +827,11 @@ def main():
 
     res["machine"]["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     res["machine"]["bench_peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    res["targets"] = targets(res)
+    res["targets"] = targets(res) + shading_targets(res.get("shading", []))
     text = report(res)
+    if res.get("shading"):
+        text += ("\n## Shading: flat, Gouraud, Phong (same mesh and camera; pyrender smooth "
+                 "is its smooth-shaded frame)\n\n" + shading_report(res["shading"]) + "\n")
     out = a.out or os.path.join(RESULTS, f"{stamp}.json")
     with open(out, "w") as fh:
         json.dump(res, fh, indent=1, default=float)

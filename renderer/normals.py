@@ -22,9 +22,14 @@ import numpy as np
 from .geometry import merge_coincident, newell_normals, normalised_points
 from .jit import kernel, parallel_kernel, prange
 
-#: the crease angle of normals made here when none is given (VTK's default feature angle):
-#: smooth across the small angles of a tessellated curved surface, sharp at a box's corners
-DEFAULT_CREASE_DEGREES = 30.0
+#: the crease angle of normals made here (and of outlines) when none is given: smooth
+#: across the steps of a tessellated curved surface (a circle in 12 steps turns by 30
+#: degrees at each), sharp at a box's corners (VRML scenes often say pi/2; VTK's feature
+#: angle is 30, too close to those steps)
+DEFAULT_CREASE_DEGREES = 45.0
+#: faces meeting at the crease angle itself count as within it (the rule says "at most"):
+#: the steps of a tessellated circle meet at exactly that angle, give or take rounding
+ANGLE_TOLERANCE = 1e-6
 
 
 @parallel_kernel
@@ -69,9 +74,7 @@ def crease_normals(positions, poly_start, poly_vert, crease_degrees: float) -> n
     vid = merge_coincident(positions)[poly_vert].astype(np.int64)
     order, start = _groups(vid)
     out = np.empty((len(poly_vert), 3))
-    # a hair over the angle, so that faces meeting at exactly the crease angle (a tessellated
-    # circle's steps) are smoothed as the rule says ("at most")
-    cos_crease = math.cos(math.radians(min(float(crease_degrees), 180.0))) - 1e-12
+    cos_crease = math.cos(min(math.radians(float(crease_degrees)) + ANGLE_TOLERANCE, math.pi))
     _crease(fn, unit, face_of, vid, order, start, cos_crease, out)
     return out
 

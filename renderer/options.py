@@ -457,7 +457,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("crease", "--crease", number(0, 180), None, "Crease angle in degrees: normals "
            "are averaged over faces meeting at less, split across sharper edges (VRML "
            "creaseAngle); also the angle beyond which --edges draws an edge [default: the "
-           "file's normals; 30 for normals made here].", "shading", show_default=False),
+           "file's normals; 45 for normals made here].", "shading", show_default=False),
     Option("specular", "--specular", enum_choice(Specular), Specular.HALFWAY,
            "Specular highlight: halfway (VRML's (N.H)^n) or reflection (eq. 10.10's "
            "(R.V)^n).", "shading"),

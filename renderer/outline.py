@@ -23,13 +23,13 @@ import numpy as np
 
 from .geometry import merge_coincident
 from .jit import kernel, parallel_kernel, prange
-from .normals import DEFAULT_CREASE_DEGREES
+from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 
 
 @kernel
 def _pairs(order, group_start, face_of, unit, cos_crease, out):
-    """The pairs of faces at one vertex that meet within the crease angle (out None: only
-    count them)."""
+    """The pairs of faces at one vertex whose normals are within the angle of ``cos_crease``
+    (an empty ``out``: only count them); column 2 of ``out`` gets the cosine."""
     n = 0
     for g in range(len(group_start) - 1):
         lo, hi = group_start[g], group_start[g + 1]
@@ -44,6 +44,7 @@ def _pairs(order, group_start, face_of, unit, cos_crease, out):
                     if out.shape[0] > 0:
                         out[n, 0] = f
                         out[n, 1] = h
+                        out[n, 2] = d
                     n += 1
     return n
 
@@ -63,11 +64,22 @@ def smooth_joints(scene, crease_degrees: float | None):
     group_start = np.concatenate([[0], np.flatnonzero(np.diff(sv)) + 1,
                                   [len(sv)]]).astype(np.int64)
     unit = np.ascontiguousarray(scene.unit_normals())
-    cos_crease = math.cos(math.radians(crease)) - 1e-12
-    n = _pairs(order, group_start, face_of, unit, cos_crease, np.zeros((0, 2), np.int64))
-    pairs = np.empty((n, 2), np.int64)
-    _pairs(order, group_start, face_of, unit, cos_crease, pairs)
-    pairs = np.unique(pairs, axis=0) if n else pairs
+    # faces that share an edge continue each other within the crease angle; faces that share
+    # only a vertex (diagonal neighbours in a grid, whose normals differ by up to the two
+    # angles of the edges between them) within twice the crease angle
+    angle = math.radians(crease) + ANGLE_TOLERANCE
+    cos_edge, cos_vertex = math.cos(angle), math.cos(min(2 * angle, math.pi))
+    n = _pairs(order, group_start, face_of, unit, cos_vertex, np.zeros((0, 3)))
+    found = np.empty((n, 3))
+    _pairs(order, group_start, face_of, unit, cos_vertex, found)
+    if n:
+        keys, first, counts = np.unique(found[:, :2].astype(np.int64), axis=0,
+                                        return_index=True, return_counts=True)
+        # a pair met at two or more vertices shares an edge
+        keep = (counts == 1) | (found[first, 2] >= cos_edge)
+        pairs = keys[keep]
+    else:
+        pairs = np.zeros((0, 2), np.int64)
     start = np.zeros(scene.n_faces + 1, np.int64)
     np.add.at(start, pairs[:, 0] + 1, 1)
     np.cumsum(start, out=start)

@@ -47,7 +47,8 @@ def render_entry(e) -> np.ndarray:
         SCENE_CACHE[spec] = load_scene(spec)
     w, h = (int(v) for v in e["size"].split("x"))
     opts = RenderOptions(view=e["view"], size=(w, h), hsr=e["hsr"],
-                         cull=e.get("cull"), shading=e.get("shading", "auto"))
+                         cull=e.get("cull"), shading=e.get("shading", "auto"),
+                         edges=e.get("edges"))
     return render(SCENE_CACHE[spec], opts).rgba
 
 

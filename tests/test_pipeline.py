@@ -141,11 +141,16 @@ def test_transparent_background_has_zero_alpha():
 
 
 def test_headlight_shading_is_ambient_plus_lambert():
-    # a unit square facing the orthoz viewer: I = Kd * (0.2 + 1)
+    # a unit square facing the orthoz viewer, lit by the headlight from 20 degrees above and
+    # 15 to the left of the line of sight: I = Kd * (0.2 + 0.8 cos 20 cos 15)
+    from vrender.renderer.light import (HEADLIGHT_AZIMUTH, HEADLIGHT_ELEVATION,
+                                        HEADLIGHT_INTENSITY)
+
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
     scene = scene_from(v, [(0, 1, 2, 3)], [(0.5, 0.25, 0.125)])
     r = render(scene, RenderOptions(view="orthoz", size=(20, 20)))
-    assert r.rgba[10, 10, :3].tolist() == [int(255 * k + 0.5) for k in (0.6, 0.3, 0.15)]
+    lam = 0.2 + HEADLIGHT_INTENSITY * math.cos(HEADLIGHT_ELEVATION) * math.cos(HEADLIGHT_AZIMUTH)
+    assert r.rgba[10, 10, :3].tolist() == [int(255 * k * lam + 0.5) for k in (0.5, 0.25, 0.125)]
 
 
 def test_open_surfaces_are_lit_on_both_sides():
