@@ -111,14 +111,14 @@ def ortho_view(width, height, frame):
 
 
 def time_ours(scene, width, height, repeats, frame, min_time=1.0, max_repeats=50,
-              shading="auto"):
+              shading="auto", **more):
     """Warm median of at least `repeats` re-renders, after one warm-up render (JIT cache load).
 
     Fast renders are repeated until `min_time` seconds have been spent (at most
     `max_repeats`), so that one noisy moment on a shared machine does not move the median.
     """
     opts = RenderOptions(view=ortho_view(width, height, frame), size=(width, height),
-                         hsr="zbuffer", frame=frame, shading=shading)
+                         hsr="zbuffer", frame=frame, shading=shading, **more)
     t = time.perf_counter()
     result = render(scene, opts)
     first = time.perf_counter() - t
@@ -587,9 +587,13 @@ def shading_cases(meshes, ours_scenes, sizes, repeats, a, have_peers):
                 if a.quiet_wait > 0:
                     wait_for_quiet(a.quiet_wait)
                 case = {"n": len(mesh["faces"]), "res": f"{w}x{h}", "round": rnd}
-                for sh in ("flat", "gouraud", "phong"):
+                # flat without outlines is the frame of before this work; with them, the
+                # default of flat shading now
+                for sh, more in (("flat", {"edges": False}), ("flat_edges", {}),
+                                 ("gouraud", {}), ("phong", {})):
                     meter = Contention()
-                    row, _ = time_ours(scene, w, h, repeats, a.frame, a.min_time, shading=sh)
+                    row, _ = time_ours(scene, w, h, repeats, a.frame, a.min_time,
+                                       shading=sh.split("_")[0], **more)
                     row["others_cpu"] = meter.others()
                     case[sh] = row
                 if have_peers:
@@ -625,10 +629,12 @@ def shading_report(cases):
         ps = t("pyrender_smooth")
         rows.append([f"{c['n']:,}", c["res"], fs(t("flat")), fs(t("before_flat")),
                      fx(t("before_flat") / t("flat")) if t("before_flat") else "-",
+                     fs(t("flat_edges")),
                      fs(t("gouraud")), fs(t("phong")), fs(t("pyrender_flat")), fs(ps),
                      fx(ps / t("gouraud")) if ps else "-", fx(ps / t("phong")) if ps else "-",
                      fpct(max_others(*[v for v in c.values() if isinstance(v, dict)]))])
-    return table(["triangles", "size", "flat s", "flat before s", "before/flat", "Gouraud s",
+    return table(["triangles", "size", "flat s", "flat before s", "before/flat",
+                  "flat + outlines s", "Gouraud s",
                   "Phong s", "pyrender flat s", "pyrender smooth s", "pyr smooth/Gouraud",
                   "pyr smooth/Phong", "others' CPU"], rows)
 

@@ -50,8 +50,9 @@ def _pairs(order, group_start, face_of, unit, cos_crease, out):
 
 
 def smooth_joints(scene, crease_degrees: float | None):
-    """CSR (start (F+1,), neighbours) of the faces each face continues smoothly: touching it
-    (at a vertex; vertices matched by position) and meeting it at most at the crease angle.
+    """CSR (start (F+1,), neighbours) of the faces each face continues smoothly: sharing an
+    edge with it and meeting it at most at the crease angle, or sharing only a vertex and
+    meeting it within sqrt(2) times that angle (vertices matched by position).
     Kept in the scene's cache."""
     crease = DEFAULT_CREASE_DEGREES if crease_degrees is None else float(crease_degrees)
     key = ("smooth_joints", crease)
@@ -65,10 +66,10 @@ def smooth_joints(scene, crease_degrees: float | None):
                                   [len(sv)]]).astype(np.int64)
     unit = np.ascontiguousarray(scene.unit_normals())
     # faces that share an edge continue each other within the crease angle; faces that share
-    # only a vertex (diagonal neighbours in a grid, whose normals differ by up to the two
-    # angles of the edges between them) within twice the crease angle
+    # only a vertex (diagonal neighbours in a grid, whose normals differ by the two angles of
+    # the edges between them, about sqrt(2) times one) within sqrt(2) times the crease angle
     angle = math.radians(crease) + ANGLE_TOLERANCE
-    cos_edge, cos_vertex = math.cos(angle), math.cos(min(2 * angle, math.pi))
+    cos_edge, cos_vertex = math.cos(angle), math.cos(min(math.sqrt(2.0) * angle, math.pi))
     n = _pairs(order, group_start, face_of, unit, cos_vertex, np.zeros((0, 3)))
     found = np.empty((n, 3))
     _pairs(order, group_start, face_of, unit, cos_vertex, found)
