@@ -122,17 +122,25 @@ def shade_colour(od_r, od_g, od_b, mat, m, f, out, c0):
 
 @parallel_kernel
 def _light_points(normals, points, base, material, mats, lights, eye, two_sided, facing,
-                  spec_mode, side, lit, factors):
-    """Light every point: ``lit`` (n, 3) the colour, ``factors`` (n, 6) D and S (when it
-    has rows). side: +1 the front, -1 the back; 0 towards the viewer when two-sided."""
+                  spec_mode, side, clamp, lit, factors):
+    """Light every point: ``lit`` (n, 3) the colour (clamped to 0..1 with ``clamp``),
+    ``factors`` (n, 6) D and S (when it has rows); ``clamp``: lit is clamped. side: +1 the front, -1 the back; 0
+    towards the viewer when two-sided. Without ``points`` rows the lighting does not depend
+    on the position (directional lights, a viewer at infinity); without ``base`` rows the
+    base colour is the material's diffuse colour."""
+    have_points = points.shape[0] > 0
+    have_base = base.shape[0] > 0
     for i in prange(normals.shape[0]):
         f = np.empty(6)
-        m = material[i]
+        c3 = np.empty(3)
+        m = material[i] if material.shape[0] > 1 else material[0]
         nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
         ln = math.sqrt(nx * nx + ny * ny + nz * nz)
         if ln > 0.0:
             nx, ny, nz = nx / ln, ny / ln, nz / ln
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        px = py = pz = 0.0
+        if have_points:
+            px, py, pz = points[i, 0], points[i, 1], points[i, 2]
         vx, vy, vz = view_vector(eye, px, py, pz)
         flip = side < 0
         if side == 0 and two_sided:
@@ -142,24 +150,37 @@ def _light_points(normals, points, base, material, mats, lights, eye, two_sided,
             nx, ny, nz = -nx, -ny, -nz
         illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3], mats[m, 10], lights,
                    spec_mode, f)
-        shade_colour(base[i, 0], base[i, 1], base[i, 2], mats, m, f, lit[i], 0)
+        if have_base:
+            shade_colour(base[i, 0], base[i, 1], base[i, 2], mats, m, f, c3, 0)
+        else:
+            shade_colour(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, f, c3, 0)
+        for c in range(3):
+            lit[i, c] = min(max(c3[c], 0.0), 1.0) if clamp else c3[c]
         if factors.shape[0] > 0:
             for c in range(6):
                 factors[i, c] = f[c]
 
 
+def needs_positions(lights: np.ndarray, mats: np.ndarray, eye, two_sided=False) -> bool:
+    """Whether lighting depends on where a point is: point and spot lights, or a specular
+    term or the side a two-sided surface turns to the viewer, seen from a viewer at a finite
+    distance."""
+    near_viewer = eye[3] != 0 and (two_sided or (mats[:, 10] >= 0).any())
+    return bool((lights[:, 0] != 0).any() or near_viewer)
+
+
 def light_points(normals, points, base, material, mats, lights, eye, *, two_sided, side,
-                 spec_mode, want_factors=False):
-    """Eq. 10.11 at n points: returns (lit (n, 3) float64, factors (n, 6) or empty, facing
-    (n,) bool: the front was lit, for ``side`` 0)."""
+                 spec_mode, want_factors=False, clamp32=False):
+    """Eq. 10.11 at n points: returns (lit (n, 3), factors (n, 6) or empty, facing (n,) bool:
+    the front was lit, for ``side`` 0). ``points`` and ``base`` may have no rows (see
+    ``_light_points``), ``material`` one row (every point's); ``clamp32``: lit is float32 in
+    0..1."""
     n = len(normals)
-    lit = np.empty((n, 3))
+    lit = np.empty((n, 3), np.float32 if clamp32 else np.float64)
     factors = np.empty((n if want_factors else 0, 6))
     facing = np.ones(n, np.bool_)
-    _light_points(np.ascontiguousarray(normals, np.float64),
-                  np.ascontiguousarray(points, np.float64),
-                  np.ascontiguousarray(base, np.float64),
-                  np.ascontiguousarray(material, np.int64), mats, lights,
+    _light_points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
+                  np.asarray(base, np.float64), np.asarray(material, np.int64), mats, lights,
                   np.asarray(eye, np.float64), bool(two_sided), facing, int(spec_mode),
-                  int(side), lit, factors)
+                  int(side), bool(clamp32), lit, factors)
     return lit, factors, facing

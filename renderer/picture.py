@@ -140,7 +140,9 @@ def shade_frame(w) -> np.ndarray:
         pic = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
     elif (w.shading is Shading.GOURAUD and not lighting.textured and see_through is None
           and "a" not in polys.attr_names):
-        world = shade.world_positions(polys, w.viewing.clip_from_world)
+        world = (shade.world_positions(polys, w.viewing.clip_from_world)
+                 if shade.needs_positions(lighting.lights, lighting.mats, lighting.eye)
+                 else None)
         vlight = shade.light_vertices(polys, lighting, world, shade.vertex_materials(polys))
         pic = shade.resolve_gouraud(frame.tri_id, frame.bary, w.tri, vlight, front,
                                     background)

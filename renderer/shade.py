@@ -29,6 +29,7 @@ import numpy as np
 from .batch import FaceTable, Polys
 from .illumination import (HALFWAY, REFLECTION, illuminate, light_points, material_table,
                            shade_colour, view_vector)
+from .illumination import needs_positions
 from .jit import parallel_kernel, prange
 from .texture import sample
 
@@ -60,6 +61,8 @@ class Lighting:
     atlas: object
     face_base: np.ndarray
     face_centre: np.ndarray
+    face_rgb: np.ndarray = None
+    coloured: bool = False
 
     @classmethod
     def of(cls, scene, lights: np.ndarray, eye, two_sided: bool, spec_mode: int = HALFWAY,
@@ -71,7 +74,8 @@ class Lighting:
                    lights=np.ascontiguousarray(lights, np.float64).reshape(-1, 19),
                    eye=np.asarray(eye, np.float64), two_sided=bool(two_sided),
                    spec_mode=int(spec_mode), unlit=len(lights) == 0, atlas=atlas,
-                   face_base=face_base_colours(scene), face_centre=face_centres(scene))
+                   face_base=face_base_colours(scene), face_centre=face_centres(scene),
+                   face_rgb=face_rgb(scene), coloured=scene.vertex_colors is not None)
 
     @property
     def textured(self) -> bool:
@@ -99,6 +103,13 @@ def face_base_colours(scene) -> np.ndarray:
     return scene.cache["face_base"]
 
 
+def face_rgb(scene) -> np.ndarray:
+    """(F, 3) contiguous RGB of ``face_base_colours``."""
+    if "face_rgb" not in scene.cache:
+        scene.cache["face_rgb"] = np.ascontiguousarray(face_base_colours(scene)[:, :3])
+    return scene.cache["face_rgb"]
+
+
 def face_centres(scene) -> np.ndarray:
     """(F, 3) mean of each face's vertices (where a flat face is lit)."""
     if "face_centre" not in scene.cache:
@@ -113,16 +124,19 @@ def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False):
     """(F0, 3) float32 flat colour of every scene face (eq. 10.11 at its centroid with its
     normal, on the side the viewer sees when two-sided), indexed by a batch's ``face``; with
     ``factors`` also the (F0, 6) factors D and S (for textured faces)."""
-    base = lighting.face_base[:, :3]
     if lighting.unlit:
-        lit = base
-        fac = np.zeros((len(base), 6))
+        lit = np.clip(lighting.face_base[:, :3], 0.0, 1.0).astype(np.float32)
+        fac = np.zeros((len(lit), 6))
     else:
-        lit, fac, _ = light_points(faces.normal, lighting.face_centre, base, faces.material,
-                                   lighting.mats, lighting.lights, lighting.eye,
+        base = lighting.face_rgb if lighting.coloured else np.zeros((0, 3))
+        points = (lighting.face_centre if needs_positions(lighting.lights, lighting.mats,
+                                                          lighting.eye, lighting.two_sided)
+                  else np.zeros((0, 3)))
+        lit, fac, _ = light_points(faces.normal, points, base, faces.material, lighting.mats,
+                                   lighting.lights, lighting.eye,
                                    two_sided=lighting.two_sided, side=0,
-                                   spec_mode=lighting.spec_mode, want_factors=factors)
-    lit = np.clip(lit, 0.0, 1.0).astype(np.float32)
+                                   spec_mode=lighting.spec_mode, want_factors=factors,
+                                   clamp32=True)
     return (lit, fac) if factors else lit
 
 
@@ -136,22 +150,32 @@ def _vertex_material(start, vert, face, face_material, out):
 
 def vertex_materials(polys: Polys) -> np.ndarray:
     """(V,) material of each batch vertex (one per vertex: ``normals.shading_mesh`` split
-    the vertices shared by faces of different materials)."""
+    the vertices shared by faces of different materials), or (1,) when all faces have one."""
+    mats = polys.faces.material
+    if len(mats) and (mats == mats[0]).all():
+        return np.array([mats[0]], np.int64)
     out = np.zeros(polys.n_vertices, np.int64)
     _vertex_material(polys.start, polys.vert, polys.face, polys.faces.material, out)
     return out
 
 
+@parallel_kernel
+def _unproject(xyzw, m, out):
+    for i in prange(xyzw.shape[0]):
+        w = xyzw[i, 3]
+        x, y, z = xyzw[i, 0] * w, xyzw[i, 1] * w, xyzw[i, 2] * w
+        h = m[3, 0] * x + m[3, 1] * y + m[3, 2] * z + m[3, 3] * w
+        for r in range(3):
+            out[i, r] = (m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3] * w) / h
+
+
 def world_positions(polys: Polys, clip_from_world: np.ndarray) -> np.ndarray:
-    """(V, 3) world coordinates of an NPC batch's vertices (NPC keeps clip w)."""
-    x = polys.xyzw
-    # vertices no raster triangle uses may not be finite (cut from huge polygons): their
-    # positions are never read
-    with np.errstate(all="ignore"):
-        clip = np.column_stack([x[:, 0] * x[:, 3], x[:, 1] * x[:, 3], x[:, 2] * x[:, 3],
-                                x[:, 3]])
-        h = clip @ np.linalg.inv(clip_from_world).T
-        return h[:, :3] / h[:, 3:4]
+    """(V, 3) world coordinates of an NPC batch's vertices (NPC keeps clip w). Vertices no
+    raster triangle uses may not be finite (cut from huge polygons); they are never read."""
+    out = np.empty((polys.n_vertices, 3))
+    _unproject(np.ascontiguousarray(polys.xyzw, np.float64),
+               np.ascontiguousarray(np.linalg.inv(clip_from_world)), out)
+    return out
 
 
 def base_colours(polys: Polys, lighting: Lighting, material: np.ndarray) -> np.ndarray:
@@ -181,23 +205,26 @@ def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
     """Eq. 10.13's vertex intensities: every vertex of the batch lit (both sides of a
     two-sided surface; the raster triangle's facing picks one per pixel)."""
     normals = polys.columns("nx", "ny", "nz")
-    base = base_colours(polys, lighting, material)[:, :3]
     want = lighting.textured
     empty3, empty6 = np.zeros((0, 3)), np.zeros((0, 6))
     if lighting.unlit:
-        return VertexLight(base, empty3, empty6, empty6)
+        if len(material) == 1 and "r" not in polys.attr_names:
+            material = np.full(polys.n_vertices, material[0], np.int64)
+        return VertexLight(base_colours(polys, lighting, material)[:, :3], empty3, empty6,
+                           empty6)
+    base = polys.columns("r", "g", "b") if "r" in polys.attr_names else empty3
+    if world is None or not needs_positions(lighting.lights, lighting.mats, lighting.eye):
+        world = empty3
+    # each vertex's colour is clamped before it is interpolated, as OpenGL does
     lit, fac, _ = light_points(normals, world, base, material, lighting.mats, lighting.lights,
                                lighting.eye, two_sided=False, side=1,
-                               spec_mode=lighting.spec_mode, want_factors=want)
-    back, fac_b = empty3, empty6
+                               spec_mode=lighting.spec_mode, want_factors=want, clamp32=True)
+    back, fac_b = np.zeros((0, 3), np.float32), empty6
     if lighting.two_sided:
         back, fac_b, _ = light_points(normals, world, base, material, lighting.mats,
                                       lighting.lights, lighting.eye, two_sided=False,
                                       side=-1, spec_mode=lighting.spec_mode,
-                                      want_factors=want)
-    # each vertex's colour is clamped before it is interpolated, as OpenGL does
-    lit = np.clip(lit, 0.0, 1.0)
-    back = np.clip(back, 0.0, 1.0)
+                                      want_factors=want, clamp32=True)
     return VertexLight(lit, back, fac if want else empty6, fac_b if want else empty6)
 
 
