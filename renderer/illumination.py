@@ -49,11 +49,10 @@ def material_table(materials, texture_index) -> np.ndarray:
 
 
 @kernel
-def illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, ka, exponent, lights, spec_mode, out):
-    """The factors of eq. 10.11 at one point: out[0:3] = D (multiplies OD), out[3:6] = S
-    (multiplies OS). N and V are unit vectors; p is the point (world)."""
-    for c in range(6):
-        out[c] = 0.0
+def illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, ka, exponent, lights, spec_mode):
+    """The factors of eq. 10.11 at one point: (D_r, D_g, D_b, S_r, S_g, S_b), D multiplying
+    OD and S multiplying OS. N and V are unit vectors; p is the point (world)."""
+    d0 = d1 = d2 = s0 = s1 = s2 = 0.0
     for i in range(lights.shape[0]):
         kind = int(lights[i, 0])
         if kind == 0:
@@ -81,8 +80,9 @@ def illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, ka, exponent, lights, spec_mo
                     att *= (angle - cutoff) / (beam - cutoff)
         ndl = nx * lx + ny * ly + nz * lz
         lam = ndl if ndl > 0.0 else 0.0
-        for c in range(3):
-            out[c] += att * (lights[i, 4 + c] * ka + lights[i, 1 + c] * lam)
+        d0 += att * (lights[i, 4] * ka + lights[i, 1] * lam)
+        d1 += att * (lights[i, 5] * ka + lights[i, 2] * lam)
+        d2 += att * (lights[i, 6] * ka + lights[i, 3] * lam)
         if ndl > 0.0 and exponent >= 0.0:
             if spec_mode == 0:
                 hx, hy, hz = lx + vx, ly + vy, lz + vz
@@ -94,9 +94,11 @@ def illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, ka, exponent, lights, spec_mo
                 rz = 2.0 * ndl * nz - lz
                 cs = rx * vx + ry * vy + rz * vz
             if cs > 0.0:
-                s = cs ** exponent
-                for c in range(3):
-                    out[3 + c] += att * lights[i, 1 + c] * s
+                sp = att * cs ** exponent
+                s0 += sp * lights[i, 1]
+                s1 += sp * lights[i, 2]
+                s2 += sp * lights[i, 3]
+    return d0, d1, d2, s0, s1, s2
 
 
 @kernel
@@ -120,6 +122,13 @@ def shade_colour(od_r, od_g, od_b, mat, m, f, out, c0):
     out[c0 + 2] = mat[m, 9] + od_b * f[2] + mat[m, 6] * f[5]
 
 
+@kernel
+def colour_of(od_r, od_g, od_b, mat, m, d0, d1, d2, s0, s1, s2):
+    """OE + OD D + OS S from the factors of ``illuminate``, as three numbers."""
+    return (mat[m, 7] + od_r * d0 + mat[m, 4] * s0, mat[m, 8] + od_g * d1 + mat[m, 5] * s1,
+            mat[m, 9] + od_b * d2 + mat[m, 6] * s2)
+
+
 @parallel_kernel
 def _light_points(normals, points, base, material, mats, lights, eye, two_sided, facing,
                   spec_mode, side, clamp, lit, factors):
@@ -130,9 +139,8 @@ def _light_points(normals, points, base, material, mats, lights, eye, two_sided,
     base colour is the material's diffuse colour."""
     have_points = points.shape[0] > 0
     have_base = base.shape[0] > 0
+    want = factors.shape[0] > 0
     for i in prange(normals.shape[0]):
-        f = np.empty(6)
-        c3 = np.empty(3)
         m = material[i] if material.shape[0] > 1 else material[0]
         nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
         ln = math.sqrt(nx * nx + ny * ny + nz * nz)
@@ -148,17 +156,20 @@ def _light_points(normals, points, base, material, mats, lights, eye, two_sided,
             facing[i] = not flip
         if flip:
             nx, ny, nz = -nx, -ny, -nz
-        illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3], mats[m, 10], lights,
-                   spec_mode, f)
+        d0, d1, d2, s0, s1, s2 = illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3],
+                                            mats[m, 10], lights, spec_mode)
         if have_base:
-            shade_colour(base[i, 0], base[i, 1], base[i, 2], mats, m, f, c3, 0)
+            r, g, b = colour_of(base[i, 0], base[i, 1], base[i, 2], mats, m, d0, d1, d2,
+                                s0, s1, s2)
         else:
-            shade_colour(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, f, c3, 0)
-        for c in range(3):
-            lit[i, c] = min(max(c3[c], 0.0), 1.0) if clamp else c3[c]
-        if factors.shape[0] > 0:
-            for c in range(6):
-                factors[i, c] = f[c]
+            r, g, b = colour_of(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, d0, d1, d2,
+                                s0, s1, s2)
+        if clamp:
+            r, g, b = min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
+        lit[i, 0], lit[i, 1], lit[i, 2] = r, g, b
+        if want:
+            factors[i, 0], factors[i, 1], factors[i, 2] = d0, d1, d2
+            factors[i, 3], factors[i, 4], factors[i, 5] = s0, s1, s2
 
 
 def needs_positions(lights: np.ndarray, mats: np.ndarray, eye, two_sided=False) -> bool:

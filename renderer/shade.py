@@ -447,8 +447,9 @@ def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face
                 wy = b0 * world[i0, 1] + b1 * world[i1, 1] + b2 * world[i2, 1]
                 wz = b0 * world[i0, 2] + b1 * world[i1, 2] + b2 * world[i2, 2]
                 vx, vy, vz = view_vector(eye, wx, wy, wz)
-                illuminate(nx, ny, nz, wx, wy, wz, vx, vy, vz, mats[m, 3], mats[m, 10],
-                           lights, spec_mode, f6)
+                f6[0], f6[1], f6[2], f6[3], f6[4], f6[5] = illuminate(
+                    nx, ny, nz, wx, wy, wz, vx, vy, vz, mats[m, 3], mats[m, 10], lights,
+                    spec_mode)
                 shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
             for c in range(3):
                 out[y, x, c] = min(max(px[c], 0.0), 1.0)
