@@ -51,6 +51,14 @@ class Shading(Choice):
     AUTO = "auto"
     FLAT = "flat"
     GOURAUD = "gouraud"
+    PHONG = "phong"
+
+
+class Specular(Choice):
+    """The specular term: VRML's half vector, or the reflection vector of eq. 10.10."""
+
+    HALFWAY = "halfway"
+    REFLECTION = "reflection"
 
 
 class Frame(Choice):
@@ -287,6 +295,26 @@ def flag(value) -> bool:
 flag.metavar = "BOOLEAN"
 
 
+def light_spec(value):
+    """One light: 'KIND field=value ...' (VRML field names) or a scene.Light."""
+    from .light import parse_light
+
+    return parse_light(value)
+
+
+light_spec.metavar = "LIGHT"
+
+
+def light_file(value):
+    """A TOML or JSON light file, read and checked now (a LightFile)."""
+    from .light import read_light_file
+
+    return read_light_file(path(value))
+
+
+light_file.metavar = "FILE"
+
+
 def view_name(value):
     """A standard view model by name (any case), or a ViewModel object (Python API); several
     names separated by commas ('isometric,cabinet', or a list) are the views of the frames of
@@ -428,6 +456,7 @@ class Option:
     #: the default the help shows when ``default`` is None because "not given" matters
     #: (the render then applies this one itself)
     shown: str | None = None
+    multiple: bool = False
 
     @property
     def metavar(self) -> str:
@@ -442,6 +471,10 @@ class Option:
         if value is None:
             return None
         try:
+            if self.multiple:
+                values = [value] if isinstance(value, str) or not isinstance(
+                    value, (list, tuple)) else list(value)
+                return tuple(self.parse(v) for v in values)
             return self.parse(value)
         except ValueError as e:
             raise OptionError(f"Invalid value for '{self.flag}': {e}") from None
@@ -450,7 +483,7 @@ class Option:
         """The default as the help shows it, or None when there is nothing to show."""
         if self.shown is not None:
             return self.shown
-        if not self.show_default or self.default is None or self.is_flag:
+        if not self.show_default or self.default is None or self.is_flag or self.multiple:
             return None
         d = self.default
         if isinstance(d, tuple) and self.parse is size:
@@ -530,7 +563,31 @@ OPTIONS: tuple[Option, ...] = (
            "z-buffer: 32 = float32, 24 = 24-bit integers.", "picture"),
     # shading
     Option("shading", "--shading", enum_choice(Shading), Shading.AUTO,
-           "auto: flat, or Gouraud where colours come per vertex.", "shading"),
+           "auto: flat, or Gouraud where the scene gives normals or colours per vertex "
+           "(or --crease is given); phong lights every pixel.", "shading"),
+    Option("headlight", "--headlight", flag, None, "A directional light from the viewer "
+           "[default: on when the scene and the options bring no lights].", "shading",
+           negative="--no-headlight", show_default=False),
+    Option("lights", "--light", light_spec, (), "A light, e.g. 'point location=10,15,20 "
+           "color=red' or 'spot location=0,0,9 direction=0,0,-1 cutOffAngle=30deg' "
+           "(VRML fields; repeatable; added to the scene's own).", "shading",
+           multiple=True),
+    Option("light_file", "--light-file", light_file, None, "TOML or JSON file of lights "
+           "([[light]] tables with the --light fields).", "shading"),
+    Option("crease", "--crease", number(0, 180), None, "Crease angle in degrees: normals "
+           "are averaged over faces meeting at less, split across sharper edges (VRML "
+           "creaseAngle); also the angle beyond which --edges draws an edge [default: the "
+           "file's normals; 45 for normals made here].", "shading", show_default=False),
+    Option("specular", "--specular", enum_choice(Specular), Specular.HALFWAY,
+           "Specular highlight: halfway (VRML's (N.H)^n) or reflection (eq. 10.10's "
+           "(R.V)^n).", "shading"),
+    Option("edges", "--edges", flag, None, "Outline visible edges: creases, silhouettes and "
+           "boundaries [default: on with flat shading].", "shading", negative="--no-edges",
+           show_default=False),
+    Option("line_color", "--line-color", colour, (0.0, 0.0, 0.0, 1.0),
+           "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),
+    Option("line_width", "--line-width", number(0, None, lo_open=True), 1.0,
+           "Width of outlines in pixels.", "shading"),
     # what the command prints
     Option("stats", "--stats", flag, False, "Print the stages run, timings per stage and "
            "counts on stderr.", "run", scope=COMMAND, is_flag=True),
@@ -566,8 +623,6 @@ OPTIONS: tuple[Option, ...] = (
     Option("fill", "--fill", colour, None, "One fill colour (with alpha) for every polygon of "
            "a vector output instead of the shaded colours (FILLCOLOR of Script 10.8.7).",
            "vector", show_default=False),
-    Option("line_color", "--line-color", colour, (0.0, 0.0, 0.0, 1.0), "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),
-    Option("line_width", "--line-width", number(0, None, lo_open=True), 1.0, "Width of outlines in pixels.", "shading"),
     Option("frame_rate", "--frame-rate", number(1 / 256, 120), None,
            "Frames per second of a movie or an animation (SWF, GIF, APNG; several --view "
            "names or an orbit make its frames) [default: 12].", "output",

@@ -18,8 +18,9 @@ Two kinds of picture (``--vector``):
 Colours: flat shading gives each scene face one colour (``shade.light_faces``), alpha
 ``1 - transparency`` of its material; ``--fill`` (FILLCOLOR of Script 10.8.7) replaces them
 all. A vector fill is one colour, so two things are approximated, and each says so with a
-warning when it happens: Gouraud shading (colours per vertex) fills each path with the mean
-of its vertices' lit colours, and a textured material fills with its diffuse colour. Outlines
+warning when it happens: Gouraud and Phong shading fill each path with its face's flat colour
+(for colours per vertex the lit mean of its vertices' colours, as flat shading gives it),
+and a textured material fills with its diffuse colour. Outlines
 (``--line-color``, ``--line-width``, LINECOLOR and LINESIZE of Script 10.8.7) are drawn when
 a line option is given (or ``--edges`` is on, where the options have it); a translucent fill
 of exact fragments would show the background where the hidden polygons are, so fragments
@@ -219,35 +220,34 @@ def face_alpha(scene) -> np.ndarray:
     return 1.0 - transparency[scene.face_material]
 
 
+def _smooth_name(options) -> str:
+    """The smooth shading's name for a warning ('Gouraud' or 'Phong')."""
+    return "Phong" if str(options.shading) == "phong" else "Gouraud"
+
+
 def _warn_approximations(scene, faces: np.ndarray, gouraud: bool, options, exporter_name):
     if options.fill is not None:
         return
     name = exporter_name.upper()
     if gouraud:
-        warnings.warn(f"{name}: Gouraud shading (colours per vertex) is drawn with one colour "
-                      "per path, the mean of its vertices' colours", ApproximationWarning,
-                      stacklevel=3)
+        warnings.warn(f"{name}: {_smooth_name(options)} shading is drawn with one "
+                      "colour per path, its face's flat colour (for colours per vertex the "
+                      "lit mean of its vertices' colours)", ApproximationWarning, stacklevel=3)
     textured = [i for i, m in enumerate(scene.materials) if m.texture is not None]
     if textured and np.isin(scene.face_material[faces], textured).any():
         warnings.warn(f"{name}: textures are drawn as their material's diffuse colour",
                       ApproximationWarning, stacklevel=3)
 
 
-def path_colours(face: np.ndarray, face_rgb: np.ndarray, alpha: np.ndarray,
-                 vertex_rgb: np.ndarray | None, vertex_start: np.ndarray | None,
-                 fill) -> np.ndarray:
-    """(P, 4) float64 fill of each path: the flat colour of its face (``face_rgb``, lit),
-    or the mean of its vertices' lit colours (``vertex_rgb`` in the CSR groups
-    ``vertex_start``), with the face's opacity; ``fill`` replaces them all."""
+def path_colours(face: np.ndarray, face_rgb: np.ndarray, alpha: np.ndarray, fill) -> np.ndarray:
+    """(P, 4) float64 fill of each path: the flat colour of its face (``face_rgb``, lit: for
+    colours per vertex the lit mean of its vertices' colours, as flat shading gives it), with
+    the face's opacity; ``fill`` replaces them all."""
     n = len(face)
     if fill is not None:
         return np.tile(np.asarray(fill, np.float64), (n, 1))
     out = np.empty((n, 4))
-    if vertex_rgb is not None and n:
-        sums = np.add.reduceat(vertex_rgb.astype(np.float64), vertex_start[:-1], axis=0)
-        out[:, :3] = sums / np.diff(vertex_start)[:, None]
-    else:
-        out[:, :3] = face_rgb[face]
+    out[:, :3] = face_rgb[face]
     out[:, 3] = alpha[face]
     return out
 
@@ -375,32 +375,20 @@ def colour(work) -> VectorPicture:
     """The ``colour`` stage: the vector picture of a render whose last stage left the
     visible fragments (``work.fragments``) or the ordered device polygons (``work.polys``)."""
     from . import shade
-    from .batch import Polys
     from .options import Shading
 
     scene, options = work.scene, work.options
-    gouraud = work.shading is Shading.GOURAUD
+    # any smooth shading is one colour per path in a vector file
+    gouraud = work.shading in (Shading.GOURAUD, Shading.PHONG)
     face_rgb = shade.light_faces(work.polys.faces, work.lighting)
     alpha = face_alpha(scene)
     width, height = options.size
     frags = work.fragments
     if frags is not None:
-        vertex_rgb = vertex_start = None
-        if gouraud and options.fill is None and frags.n_fragments:
-            lifted = Polys(xyzw=np.zeros((len(frags.xy), 4)), attr=frags.attr,
-                           start=frags.ring_start, vert=np.arange(len(frags.xy)),
-                           face=frags.face, space="device", attr_names=frags.attr_names)
-            vertex_rgb = shade.light_vertices(lifted, work.lighting)
-            vertex_start = frags.ring_start[frags.frag_start]
-        rgba = path_colours(frags.face, face_rgb, alpha, vertex_rgb, vertex_start,
-                            options.fill)
+        rgba = path_colours(frags.face, face_rgb, alpha, options.fill)
         _warn_approximations(scene, frags.face, gouraud, options, options.exporter.name)
         return from_fragments(frags, rgba, width, height, options, work.stats)
     polys = work.polys
-    vertex_rgb = vertex_start = None
-    if gouraud and options.fill is None and polys.n_faces:
-        vertex_rgb = shade.light_vertices(polys, work.lighting)[polys.vert]
-        vertex_start = polys.start
-    rgba = path_colours(polys.face, face_rgb, alpha, vertex_rgb, vertex_start, options.fill)
+    rgba = path_colours(polys.face, face_rgb, alpha, options.fill)
     _warn_approximations(scene, polys.face, gouraud, options, options.exporter.name)
     return from_polygons(polys, rgba, width, height, options, work.stats)

@@ -5,7 +5,13 @@ real clients (tests/client_tools.py): its picture must match our PNG of the same
 but edge pixels (SVG drawn by resvg and by librsvg, PDF by poppler, SWF by Ruffle), or have
 the same silhouette (VRML and X3D from their viewpoint in view3dscene: intersection over
 union at least 0.9, also for the parallel and oblique views), and no client may report an
-error or a warning. The renders and the client runs are made once per module and shared by
+error or a warning.
+
+A vector fill is one colour: smooth shading is drawn with each face's flat colour and a
+texture with its material's diffuse colour, the documented approximations of
+renderer/vector.py (each warns). So a vector picture is compared with the PNG in flat
+shading, and the vector pictures of textured scenes by their silhouettes (intersection over
+union at least 0.95 against the PNG's: the quads are small, so their one-pixel rims weigh). The renders and the client runs are made once per module and shared by
 the tests, one Chromium session for all the movies.
 """
 from __future__ import annotations
@@ -29,6 +35,9 @@ MAGENTA = (1.0, 0.0, 1.0)
 #: every built-in scene in the default view, and the house in a perspective and an oblique one
 CASES = [(name, "isometric") for name in builtin_names()] + [
     ("house", "threepoints"), ("house", "cabinet"), ("house", "centralCavalier")]
+#: scenes whose vector pictures approximate textures by a colour: compared by silhouette
+TEXTURED = {name for name in builtin_names()
+            if any(m.texture is not None for m in build(name).materials)}
 #: Figure 10.55 (Script 10.8.7): the house in three views as translucent cyan with 5 px lines
 FIGURE_10_55 = ["--vector", "painter", "--fill", "0,1,1,0.5", "--line-color", "black",
                 "--line-width", "5"]
@@ -54,6 +63,9 @@ def out(tmp_path_factory) -> Path:
         # the vector files
         for ext in ("png", "svg", "pdf", "swf"):
             render(scene, "--view", view, "--size", size, "-o", f"{stem}.{ext}")
+        # what a vector picture draws: flat colours
+        render(scene, "--view", view, "--size", size, "--shading", "flat", "-o",
+               f"{stem}-flat.png")
         render(scene, "--view", view, "--hsr", "bsp", "--size", size, "-o",
                f"{stem}-bsp.svg")
         for ext in ("wrl", "x3d", "x3dv"):
@@ -92,6 +104,16 @@ def browsed(out) -> dict:
     return {name: future.result() for name, future in shots.items()}
 
 
+def matches_the_png(drawn, out, case) -> bool:
+    """The vector picture ``drawn`` agrees with our flat PNG of the case on all but edge
+    pixels, or for a textured scene has its silhouette."""
+    ref = ct.load_rgb(out / f"{ids(case)}-flat.png")
+    if case[0] in TEXTURED:
+        return ct.iou(ct.silhouette(drawn, (1.0, 1.0, 1.0)),
+                      ct.silhouette(ref, (1.0, 1.0, 1.0))) >= 0.95
+    return ct.mismatch(drawn, ref) < ct.INTERIOR_TOLERANCE
+
+
 # ---- SVG and PDF ----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("case", CASES, ids=ids)
@@ -102,15 +124,14 @@ def test_svg_drawn_by_an_independent_renderer_matches_the_png(out, case, client)
     getattr(ct, client)(stem.with_suffix(".svg"), drawn)
     picture = ct.load_rgb(drawn)
     assert picture.shape[:2] == (SIZE[1], SIZE[0])
-    assert ct.mismatch(picture, ct.load_rgb(stem.with_suffix(".png"))) < ct.INTERIOR_TOLERANCE
+    assert matches_the_png(picture, out, case)
 
 
 @pytest.mark.parametrize("case", CASES, ids=ids)
 def test_svg_of_the_bsp_backend_matches_the_png(out, case):
     drawn = out / f"{ids(case)}-bsp.svg.png"
     ct.resvg(out / f"{ids(case)}-bsp.svg", drawn)
-    assert ct.mismatch(ct.load_rgb(drawn), ct.load_rgb(out / f"{ids(case)}.png")) < \
-        ct.INTERIOR_TOLERANCE
+    assert matches_the_png(ct.load_rgb(drawn), out, case)
 
 
 @pytest.mark.parametrize("case", CASES, ids=ids)
@@ -120,7 +141,7 @@ def test_pdf_drawn_by_poppler_matches_the_png(out, case):
     ct.pdftoppm(stem.with_suffix(".pdf"), drawn)
     picture = ct.load_rgb(drawn)
     assert picture.shape[:2] == (SIZE[1], SIZE[0])
-    assert ct.mismatch(picture, ct.load_rgb(stem.with_suffix(".png"))) < ct.INTERIOR_TOLERANCE
+    assert matches_the_png(picture, out, case)
 
 
 # ---- SWF ------------------------------------------------------------------------------------
@@ -135,7 +156,7 @@ def test_every_movie_plays_in_ruffle_without_a_warning(ruffle):
 @pytest.mark.parametrize("case", CASES, ids=ids)
 def test_swf_played_by_ruffle_matches_the_png(out, ruffle, case):
     shot = ct.load_rgb(ruffle[f"{ids(case)}.swf"]["png"])
-    assert ct.mismatch(shot, ct.load_rgb(out / f"{ids(case)}.png")) < ct.INTERIOR_TOLERANCE
+    assert matches_the_png(shot, out, case)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])

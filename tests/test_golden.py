@@ -50,6 +50,7 @@ def render_entry(e) -> np.ndarray:
     w, h = (int(v) for v in e["size"].split("x"))
     opts = RenderOptions(view=e["view"], size=(w, h), hsr=e["hsr"],
                          cull=e.get("cull"), shading=e.get("shading", "auto"),
+                         edges=e.get("edges"),
                          **{k: e[k] for k in SCENE_OPERATIONS if k in e})
     return render(SCENE_CACHE[spec], opts).rgba
 

@@ -247,7 +247,8 @@ def test_swf_edges_walk_through_every_ring_vertex_in_order(tmp_path_factory, rin
     fill = (np.arange(len(rings)) % styles + 1).astype(np.int64)
     fill_bits = int(styles).bit_length()
     line_bits = 1 if outline else 0
-    records = swf._records(pts, ring_start, fill, fill_bits, line_bits)
+    line = np.full(len(rings), line_bits, np.int64)
+    records = swf._records(pts, ring_start, fill, line, fill_bits, line_bits)
     fills = swf._style_array(styles) + b"".join(b"\0\x10\x20\x30\xff" for _ in range(styles))
     lines = swf._style_array(1) + struct.pack("<H", 20) + b"\0\0\0\xff" if outline \
         else swf._style_array(0)

@@ -30,15 +30,16 @@ import numpy as np
 
 from ..errors import RenderError
 from ..jit import kernel
-from .paths import fixed
+from .paths import fixed, seam_width
 
 VERSION = 10
 TWIPS = 20
 #: frames per second when --frame-rate is not given
 DEFAULT_FRAME_RATE = 12.0
-#: character ids and depths are 16-bit; a FILLSTYLEARRAY counts its styles in 16 bits
+#: character ids and depths are 16-bit; a shape's style indices are at most 15 bits wide
+#: (NumFillBits and NumLineBits are 4-bit fields)
 MAX_ID = 65535
-MAX_STYLES = 65535
+MAX_STYLES = 32767
 #: a StraightEdgeRecord's NumBits field (4 bits, + 2) allows deltas of 17-bit signed numbers
 MAX_DELTA = 65535
 
@@ -141,24 +142,38 @@ def _shapes(picture):
         style_of_path = rank[inverse] + 1
         colours = rgba8[paths][np.sort(first)]
         fills = _style_array(len(colours)) + b"".join(b"\0" + c.tobytes() for c in colours)
-        lines = _style_array(1) + stroke if stroke is not None else _style_array(0)
         ring_lo, ring_hi = int(ps[paths[0]]), int(ps[paths[-1] + 1])
         ring_start = rs[ring_lo:ring_hi + 1]
         ring_fill = np.repeat(style_of_path, np.diff(ps[paths[0]:paths[-1] + 2])).astype(
             np.int64)
         fill_bits = max(1, int(len(colours)).bit_length())
-        line_bits = 1 if stroke is not None else 0
+        if stroke is not None:
+            lines = _style_array(1) + stroke
+            ring_line = np.ones(len(ring_fill), np.int64)
+            line_bits, width_px = 1, picture.stroke_width
+        else:
+            # the seams between adjacent opaque fills closed by a line of their own colour
+            # (paths.seam_width); translucent fills get none, they would show it twice
+            seam = max(1, int(round(seam_width(picture) * TWIPS)))
+            opaque = colours[:, 3] == 255
+            lines = _style_array(int(opaque.sum())) + b"".join(
+                struct.pack("<H", seam) + c.tobytes() for c in colours[opaque])
+            line_of_style = np.zeros(len(colours) + 1, np.int64)
+            line_of_style[1:][opaque] = np.arange(1, int(opaque.sum()) + 1)
+            ring_line = line_of_style[ring_fill]
+            line_bits = int(opaque.sum()).bit_length()
+            width_px = seam_width(picture) if opaque.any() else 0.0
         used = pts[ring_start[0]:ring_start[-1]]
         if len(used) == 0:
             continue
-        half = (int(round(picture.stroke_width * TWIPS)) + 1) // 2 if stroke else 0
+        half = (int(round(width_px * TWIPS)) + 1) // 2
         lo, hi = used.min(axis=0) - half, used.max(axis=0) + half
         bounds = rect(int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
-        records = _records(pts, ring_start, ring_fill, fill_bits, line_bits)
+        records = _records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits)
         yield bounds + fills + lines + bytes([(fill_bits << 4) | line_bits]) + records
 
 
-def _records(pts, ring_start, ring_fill, fill_bits, line_bits) -> bytes:
+def _records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits) -> bytes:
     n_rings = len(ring_start) - 1
     n_points = int(ring_start[-1] - ring_start[0])
     span = int(np.abs(pts).max()) if len(pts) else 0
@@ -167,7 +182,7 @@ def _records(pts, ring_start, ring_fill, fill_bits, line_bits) -> bytes:
     pieces = 2 + 2 * span // MAX_DELTA
     out = np.zeros((n_rings * 110 + n_points * pieces * 41 + 64) // 8 + 8, np.uint8)
     nbytes = _encode_records(np.ascontiguousarray(pts), np.ascontiguousarray(ring_start),
-                             ring_fill, fill_bits, line_bits, out)
+                             ring_fill, ring_line, fill_bits, line_bits, out)
     return out[:nbytes].tobytes()
 
 
@@ -214,20 +229,23 @@ def _edge(out, pos, dx, dy):
 
 
 @kernel
-def _encode_records(pts, ring_start, ring_fill, fill_bits, line_bits, out):
+def _encode_records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits, out):
     """SHAPERECORDs of the rings: per ring a StyleChangeRecord (move to its first point,
-    FillStyle1 when it changes; FillStyle0 and the line style once), its edges, closing the
+    FillStyle1 and the line style when they change, FillStyle0 once), its edges, closing the
     ring; then the EndShapeRecord. Returns the byte count (the last byte padded)."""
     pos = 0
     prev_fill = -1
+    prev_line = -1
     for r in range(len(ring_start) - 1):
         a, b = ring_start[r], ring_start[r + 1]
         x0, y0 = pts[a, 0], pts[a, 1]
         first = r == 0
         fill = ring_fill[r]
         new_fill = fill != prev_fill
+        line = ring_line[r]
+        new_line = line_bits > 0 and line != prev_line
         pos = _put(out, pos, 0, 2)                           # TypeFlag, StateNewStyles
-        pos = _put(out, pos, 1 if first and line_bits > 0 else 0, 1)   # StateLineStyle
+        pos = _put(out, pos, 1 if new_line else 0, 1)        # StateLineStyle
         pos = _put(out, pos, 1 if new_fill else 0, 1)        # StateFillStyle1
         pos = _put(out, pos, 1 if first else 0, 1)           # StateFillStyle0
         pos = _put(out, pos, 1, 1)                           # StateMoveTo
@@ -239,9 +257,10 @@ def _encode_records(pts, ring_start, ring_fill, fill_bits, line_bits, out):
             pos = _put(out, pos, 0, fill_bits)               # FillStyle0: none
         if new_fill:
             pos = _put(out, pos, fill, fill_bits)
-        if first and line_bits > 0:
-            pos = _put(out, pos, 1, line_bits)
+        if new_line:
+            pos = _put(out, pos, line, line_bits)
         prev_fill = fill
+        prev_line = line
         for k in range(a, b):
             nxt = k + 1 if k + 1 < b else a
             dx = pts[nxt, 0] - pts[k, 0]
