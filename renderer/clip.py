@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .arrays import grow_floats, grow_rows
 from .batch import Polys
 from .jit import kernel, parallel_kernel, prange
 
@@ -60,17 +61,6 @@ def _classify(codes, start, vert, status, out_or):
 
 
 @kernel
-def _grown(buf, need):
-    """A copy of the (rows, C) buffer with room for at least ``need`` rows."""
-    cap = max(buf.shape[0], 1)
-    while cap < need:
-        cap *= 2
-    out = np.empty((cap, buf.shape[1]))
-    out[:buf.shape[0]] = buf
-    return out
-
-
-@kernel
 def _clip_polygons(xyzw, attr, start, vert, polys, crossing, planes, out_size, out_rows):
     """Sutherland-Hodgman on each polygon in ``polys`` against the planes in its ``crossing``.
 
@@ -112,9 +102,9 @@ def _clip_polygons(xyzw, attr, start, vert, polys, crossing, planes, out_size, o
                 continue
             # each vertex yields at most itself and one crossing
             if dst.shape[0] < 2 * n:
-                dst = _grown(dst, 2 * n)
+                dst = grow_rows(dst, 2 * n)
             if dist.shape[0] < n:
-                dist = np.empty(2 * n)
+                dist = grow_floats(dist, n)
             for k in range(n):
                 dist[k] = (planes[p, 0] * src[k, 0] + planes[p, 1] * src[k, 1]
                            + planes[p, 2] * src[k, 2] + planes[p, 3] * src[k, 3])

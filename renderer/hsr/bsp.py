@@ -41,11 +41,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..arrays import batch_with_room, grow_ints, grow_rows, room_for_pieces
 from ..batch import Polys
 from ..errors import WorkLimitError
 from ..jit import kernel, parallel_kernel, prange
-from .depthsort import (_XMAX, _XMIN, _YMAX, _YMIN, _ZMAX, _ZMIN, _attr2d, _grow_f2, _grow_i1,
-                        _plane_box, _split)
+from .depthsort import _XMAX, _XMIN, _YMAX, _YMIN, _ZMAX, _ZMIN, _attr2d, _plane_box, _split
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -93,21 +93,10 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     passes ``max_work``, or (flag 2) when the tree holds more than ``max_polys`` polygons.
     """
     n0 = len(S) - 1
-    K = A.shape[1]
     nv = X.shape[0]
     npoly = n0
-    cap = 2 * n0 + 16
-    Xg = np.empty((nv + 2 * n0 + 16, 4))
-    Xg[:nv] = X
-    Ag = np.empty((nv + 2 * n0 + 16, K))
-    Ag[:nv] = A
-    Sg = np.empty(cap + 1, np.int64)
-    Sg[:n0 + 1] = S
-    PVg = np.empty(len(PV) + 4 * n0 + 16, np.int64)
-    PVg[:len(PV)] = PV
-    Fg = np.empty(cap, np.int64)
-    Fg[:n0] = FACE
-    PB = np.empty((cap, 10))
+    Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
+    PB = np.empty((Fg.shape[0], 10))
     for f in range(n0):
         _plane_box(Xg, Sg, PVg, f, PB[f])
 
@@ -219,9 +208,9 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
         node = nn
         nn += 1
         if nn > node_plane.shape[0]:
-            node_plane = _grow_f2(node_plane, nn)
-            node_child = _grow_i1(node_child, 2 * node_plane.shape[0])
-            node_start = _grow_i1(node_start, node_plane.shape[0] + 1)
+            node_plane = grow_rows(node_plane, nn)
+            node_child = grow_ints(node_child, 2 * node_plane.shape[0])
+            node_start = grow_ints(node_start, node_plane.shape[0] + 1)
         for k in range(4):
             node_plane[node, k] = PB[root, k]
         node_child[2 * node] = -1
@@ -231,7 +220,7 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
         max_depth = max(max_depth, depth)
 
         # classify the list against the root's plane
-        code = _grow_i1(code, cnt)
+        code = grow_ints(code, cnt)
         work += cnt
         n_on = n_above = n_below = n_span = 0
         span_verts = 0
@@ -271,16 +260,13 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                 span_verts += Sg[q + 1] - Sg[q]
 
         # room for the pieces of the spanning polygons
-        Xg = _grow_f2(Xg, nv + span_verts + 2 * n_span)
-        Ag = _grow_f2(Ag, nv + span_verts + 2 * n_span)
-        Sg = _grow_i1(Sg, npoly + 2 * n_span + 1)
-        PVg = _grow_i1(PVg, Sg[npoly] + 2 * span_verts + 4 * n_span)
-        Fg = _grow_i1(Fg, npoly + 2 * n_span)
-        PB = _grow_f2(PB, npoly + 2 * n_span)
-        node_poly = _grow_i1(node_poly, node_start[node] + n_on)
+        Xg, Ag, Sg, PVg, Fg = room_for_pieces(Xg, Ag, Sg, PVg, Fg, nv, npoly, n_span,
+                                              span_verts)
+        PB = grow_rows(PB, npoly + 2 * n_span)
+        node_poly = grow_ints(node_poly, node_start[node] + n_on)
         top = off + cnt
-        ids = _grow_i1(ids, top + cnt + n_span)
-        LB = _grow_f2(LB, top + cnt + n_span)
+        ids = grow_ints(ids, top + cnt + n_span)
+        LB = grow_rows(LB, top + cnt + n_span)
 
         # children lists go past the end of the buffer, then down over this list
         n_a = n_above + n_span
@@ -330,11 +316,11 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
 
         # the below list is last in the buffer, so it is popped (and overwritten) first
         if wn + 2 > w_off.shape[0]:
-            w_off = _grow_i1(w_off, wn + 2)
-            w_cnt = _grow_i1(w_cnt, wn + 2)
-            w_par = _grow_i1(w_par, wn + 2)
-            w_side = _grow_i1(w_side, wn + 2)
-            w_dep = _grow_i1(w_dep, wn + 2)
+            w_off = grow_ints(w_off, wn + 2)
+            w_cnt = grow_ints(w_cnt, wn + 2)
+            w_par = grow_ints(w_par, wn + 2)
+            w_side = grow_ints(w_side, wn + 2)
+            w_dep = grow_ints(w_dep, wn + 2)
         for child_side in (1, 0):
             c_off = off if child_side == 1 else off + n_a
             c_cnt = n_a if child_side == 1 else n_b

@@ -36,6 +36,7 @@ import time
 
 import numpy as np
 
+from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
 from ..batch import Polys
 from ..errors import WorkLimitError
 from ..jit import kernel
@@ -49,35 +50,6 @@ _A, _B, _C, _D, _XMIN, _XMAX, _YMIN, _YMAX, _ZMIN, _ZMAX = range(10)
 _NCOL = 10
 # the longest cycle searched for a pair of polygons that cut each other
 _CYCLE_SEARCH = 48
-
-
-# ---- growable storage (a kernel may rebind its own locals to a larger copy) ---------------
-
-@kernel
-def _grow_f2(a, need):
-    if need <= a.shape[0]:
-        return a
-    b = np.empty((max(need, 2 * a.shape[0] + 16), a.shape[1]), np.float64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@kernel
-def _grow_i1(a, need):
-    if need <= a.shape[0]:
-        return a
-    b = np.empty(max(need, 2 * a.shape[0] + 16), np.int64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@kernel
-def _grow_f1(a, need):
-    if need <= a.shape[0]:
-        return a
-    b = np.empty(max(need, 2 * a.shape[0] + 16), np.float64)
-    b[:a.shape[0]] = a
-    return b
 
 
 # ---- planes, boxes and the split shared with the BSP builder ------------------------------
@@ -331,20 +303,10 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     the work passed ``max_work`` and the sort stopped).
     """
     n0 = len(S) - 1
-    K = A.shape[1]
     nv = X.shape[0]
     npoly = n0
-    cap = 2 * n0 + 16
-    Xg = np.empty((nv + 2 * n0 + 16, 4))
-    Xg[:nv] = X
-    Ag = np.empty((nv + 2 * n0 + 16, K))
-    Ag[:nv] = A
-    Sg = np.empty(cap + 1, np.int64)
-    Sg[:n0 + 1] = S
-    PVg = np.empty(len(PV) + 4 * n0 + 16, np.int64)
-    PVg[:len(PV)] = PV
-    Fg = np.empty(cap, np.int64)
-    Fg[:n0] = FACE
+    Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
+    cap = Fg.shape[0]
     PB = np.empty((cap, _NCOL))
     state = np.empty(cap, np.int64)
     stamp = np.zeros(cap, np.int64)
@@ -387,8 +349,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
         hn = _heap_push(hk, hi, hn, PB[f, _ZMIN], f)
         i0, i1, j0, j1 = _cell_range(PB, f, gx0, gy0, cell, nx, ny)
         need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-        e_next = _grow_i1(e_next, need)
-        e_poly = _grow_i1(e_poly, need)
+        e_next = grow_ints(e_next, need)
+        e_poly = grow_ints(e_poly, need)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
                 c = j * nx + i
@@ -439,7 +401,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                         continue
                     if PB[p, _YMAX] <= PB[q, _YMIN] + eps or PB[q, _YMAX] <= PB[p, _YMIN] + eps:
                         continue
-                    cand = _grow_i1(cand, nc + 1)
+                    cand = grow_ints(cand, nc + 1)
                     cand[nc] = q
                     nc += 1
 
@@ -530,20 +492,16 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             continue
 
         m = Sg[victim + 1] - Sg[victim]
-        Xg = _grow_f2(Xg, nv + m + 2)
-        Ag = _grow_f2(Ag, nv + m + 2)
-        Sg = _grow_i1(Sg, npoly + 3)
-        PVg = _grow_i1(PVg, Sg[npoly] + 2 * m + 4)
-        Fg = _grow_i1(Fg, npoly + 2)
-        PB = _grow_f2(PB, npoly + 2)
-        state = _grow_i1(state, npoly + 2)
-        stamp = _grow_i1(stamp, npoly + 2)
-        hk = _grow_f1(hk, hn + 2)
-        hi = _grow_i1(hi, hn + 2)
-        stack = _grow_i1(stack, npoly + 2)
-        order = _grow_i1(order, npoly + 2)
-        dist = _grow_f1(dist, m)
-        cut = _grow_i1(cut, m)
+        Xg, Ag, Sg, PVg, Fg = room_for_pieces(Xg, Ag, Sg, PVg, Fg, nv, npoly, 1, m)
+        PB = grow_rows(PB, npoly + 2)
+        state = grow_ints(state, npoly + 2)
+        stamp = grow_ints(stamp, npoly + 2)
+        hk = grow_floats(hk, hn + 2)
+        hi = grow_ints(hi, hn + 2)
+        stack = grow_ints(stack, npoly + 2)
+        order = grow_ints(order, npoly + 2)
+        dist = grow_floats(dist, m)
+        cut = grow_ints(cut, m)
         nv = _split(Xg, Ag, Sg, PVg, Fg, victim, PB[knife, _A], PB[knife, _B], PB[knife, _C],
                     PB[knife, _D], eps, nv, npoly, dist, cut)
         if state[victim] == _STACK and victim != p:
@@ -551,8 +509,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             k = sp - 1
             while stack[k] != victim:
                 k -= 1
-            hk = _grow_f1(hk, hn + sp - k + 2)
-            hi = _grow_i1(hi, hn + sp - k + 2)
+            hk = grow_floats(hk, hn + sp - k + 2)
+            hi = grow_ints(hi, hn + sp - k + 2)
             for kk in range(k + 1, sp):
                 r = stack[kk]
                 if state[r] == _STACK:
@@ -571,8 +529,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             hn = _heap_push(hk, hi, hn, PB[piece, _ZMIN], piece)
             i0, i1, j0, j1 = _cell_range(PB, piece, gx0, gy0, cell, nx, ny)
             need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-            e_next = _grow_i1(e_next, need)
-            e_poly = _grow_i1(e_poly, need)
+            e_next = grow_ints(e_next, need)
+            e_poly = grow_ints(e_poly, need)
             for j in range(j0, j1 + 1):
                 for i in range(i0, i1 + 1):
                     c = j * nx + i

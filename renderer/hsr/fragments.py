@@ -39,10 +39,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyclipper
 
+from ..arrays import grow_ints
 from ..batch import Polys
 from ..errors import WorkLimitError
 from ..jit import kernel
-from .depthsort import _attr2d, _grow_i1, _overlap_xy
+from .depthsort import _attr2d, _overlap_xy
 
 _QUANTA = float(2 ** 29)
 # rings thinner than this many integer units are rounding artefacts (Clipper's default)
@@ -139,13 +140,13 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
                     if (box[j, 0] < box[i, 1] and box[i, 0] < box[j, 1]
                             and box[j, 2] < box[i, 3] and box[i, 2] < box[j, 3]
                             and _overlap_xy(P, S, PV, i, j, 0.0)):
-                        js = _grow_i1(js, nj + 1)
+                        js = grow_ints(js, nj + 1)
                         js[nj] = j
                         nj += 1
         start[i + 1] = nj
         need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-        e_next = _grow_i1(e_next, need)
-        e_poly = _grow_i1(e_poly, need)
+        e_next = grow_ints(e_next, need)
+        e_poly = grow_ints(e_poly, need)
         for cy in range(j0, j1 + 1):
             for cx in range(i0, i1 + 1):
                 c = cy * nx + cx
