@@ -39,6 +39,7 @@ import numpy as np
 from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
 from ..batch import Polys
 from ..errors import WorkLimitError
+from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
 
 # polygon states in the depth-sort list
@@ -281,17 +282,6 @@ def _heap_pop(hk, hi, n):
     return n
 
 
-# ---- the uniform grid over xy boxes --------------------------------------------------------
-
-@kernel
-def _cell_range(PB, f, gx0, gy0, cell, nx, ny):
-    i0 = min(max(int((PB[f, _XMIN] - gx0) / cell), 0), nx - 1)
-    i1 = min(max(int((PB[f, _XMAX] - gx0) / cell), 0), nx - 1)
-    j0 = min(max(int((PB[f, _YMIN] - gy0) / cell), 0), ny - 1)
-    j1 = min(max(int((PB[f, _YMAX] - gy0) / cell), 0), ny - 1)
-    return i0, i1, j0, j1
-
-
 # ---- the depth-sort ------------------------------------------------------------------------
 
 @kernel
@@ -347,17 +337,9 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             continue
         state[f] = _HEAP
         hn = _heap_push(hk, hi, hn, PB[f, _ZMIN], f)
-        i0, i1, j0, j1 = _cell_range(PB, f, gx0, gy0, cell, nx, ny)
-        need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-        e_next = grow_ints(e_next, need)
-        e_poly = grow_ints(e_poly, need)
-        for j in range(j0, j1 + 1):
-            for i in range(i0, i1 + 1):
-                c = j * nx + i
-                e_poly[ne] = f
-                e_next[ne] = cell_head[c]
-                cell_head[c] = ne
-                ne += 1
+        i0, i1, j0, j1 = cell_range(PB[f, _XMIN], PB[f, _XMAX], PB[f, _YMIN], PB[f, _YMAX],
+                                    gx0, gy0, cell, nx, ny)
+        e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
 
     query = 0
     while True:
@@ -381,7 +363,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
         # candidates: alive polygons whose xy boxes meet p's and not wholly nearer than p
         query += 1
         nc = 0
-        i0, i1, j0, j1 = _cell_range(PB, p, gx0, gy0, cell, nx, ny)
+        i0, i1, j0, j1 = cell_range(PB[p, _XMIN], PB[p, _XMAX], PB[p, _YMIN], PB[p, _YMAX],
+                                    gx0, gy0, cell, nx, ny)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
                 en = cell_head[j * nx + i]
@@ -527,17 +510,10 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             stamp[piece] = 0
             state[piece] = _HEAP
             hn = _heap_push(hk, hi, hn, PB[piece, _ZMIN], piece)
-            i0, i1, j0, j1 = _cell_range(PB, piece, gx0, gy0, cell, nx, ny)
-            need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-            e_next = grow_ints(e_next, need)
-            e_poly = grow_ints(e_poly, need)
-            for j in range(j0, j1 + 1):
-                for i in range(i0, i1 + 1):
-                    c = j * nx + i
-                    e_poly[ne] = piece
-                    e_next[ne] = cell_head[c]
-                    cell_head[c] = ne
-                    ne += 1
+            i0, i1, j0, j1 = cell_range(PB[piece, _XMIN], PB[piece, _XMAX], PB[piece, _YMIN],
+                                        PB[piece, _YMAX], gx0, gy0, cell, nx, ny)
+            e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, piece, i0, i1, j0, j1,
+                                             nx)
         npoly += 2
 
     counters = np.array([tests, splits, moves, unresolved, n_degenerate, work, over_budget],
@@ -552,24 +528,13 @@ def _attr2d(polys: Polys) -> np.ndarray:
     return np.ascontiguousarray(attr.reshape(polys.n_vertices, k))
 
 
-def _grid(polys: Polys):
-    """Origin, cell size and shape of a grid whose cells are about a typical polygon's box."""
-    xy = polys.xyzw[polys.vert, :2]
+def _grid(xy: np.ndarray, start: np.ndarray):
+    """Origin, cell size and shape of a grid whose cells are about a typical polygon's box,
+    from the polygons' (N, 2) points in CSR order."""
     if len(xy) == 0:
         return 0.0, 0.0, 1.0, 1, 1
-    face_of = np.repeat(np.arange(polys.n_faces), np.diff(polys.start))
-    lo = np.full((polys.n_faces, 2), np.inf)
-    hi = np.full((polys.n_faces, 2), -np.inf)
-    np.minimum.at(lo, face_of, xy)
-    np.maximum.at(hi, face_of, xy)
-    glo, ghi = lo.min(axis=0), hi.max(axis=0)
-    span = max(float(np.max(ghi - glo)), 1e-12)
-    typical = float(np.median(np.max(hi - lo, axis=1)))
-    # cells about twice a typical box, and never more cells than about 4 per polygon
-    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * polys.n_faces)), span / 2048.0)
-    nx = int(np.floor((ghi[0] - glo[0]) / cell)) + 1
-    ny = int(np.floor((ghi[1] - glo[1]) / cell)) + 1
-    return float(glo[0]), float(glo[1]), float(cell), nx, ny
+    # a picture all at one point still gets cells of a positive size
+    return grid_over(xy_boxes(xy, start), 1e-12)
 
 
 def _power_of_two_extent(xy: np.ndarray) -> float:
@@ -629,8 +594,7 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
     xyzw = np.array(polys.xyzw, dtype=np.float64)
     scale = _power_of_two_extent(xyzw[polys.vert, :2] if len(polys.vert) else xyzw[:0, :2])
     xyzw[:, :2] /= scale
-    work = polys.replace(xyzw=xyzw)
-    gx0, gy0, cell, nx, ny = _grid(work)
+    gx0, gy0, cell, nx, ny = _grid(xyzw[polys.vert, :2], polys.start)
     X, A, S, PV, F, order, counters = _depth_sort(
         xyzw,
         _attr2d(polys),

@@ -42,6 +42,7 @@ import pyclipper
 from ..arrays import grow_ints
 from ..batch import Polys
 from ..errors import WorkLimitError
+from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
 from .depthsort import _attr2d, _overlap_xy
 
@@ -123,10 +124,8 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
         if not alive[i]:
             start[i + 1] = nj
             continue
-        i0 = min(max(int((box[i, 0] - gx0) / cell), 0), nx - 1)
-        i1 = min(max(int((box[i, 1] - gx0) / cell), 0), nx - 1)
-        j0 = min(max(int((box[i, 2] - gy0) / cell), 0), ny - 1)
-        j1 = min(max(int((box[i, 3] - gy0) / cell), 0), ny - 1)
+        i0, i1, j0, j1 = cell_range(box[i, 0], box[i, 1], box[i, 2], box[i, 3], gx0, gy0, cell,
+                                    nx, ny)
         # the earlier polygons are all in the grid already: query, then insert i
         for cy in range(j0, j1 + 1):
             for cx in range(i0, i1 + 1):
@@ -144,16 +143,7 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
                         js[nj] = j
                         nj += 1
         start[i + 1] = nj
-        need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-        e_next = grow_ints(e_next, need)
-        e_poly = grow_ints(e_poly, need)
-        for cy in range(j0, j1 + 1):
-            for cx in range(i0, i1 + 1):
-                c = cy * nx + cx
-                e_poly[ne] = i
-                e_next[ne] = head[c]
-                head[c] = ne
-                ne += 1
+        e_next, e_poly, ne = grid_insert(head, e_next, e_poly, ne, i, i0, i1, j0, j1, nx)
     return start, js[:nj], False
 
 
@@ -285,15 +275,9 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     np.add.at(perimeter, np.repeat(np.arange(n), np.diff(polys.start)),
               np.hypot(edge[:, 0], edge[:, 1]))
     alive = np.abs(area2) > 2.0 * perimeter
-    sizes = np.diff(polys.start)
-    face_of = np.repeat(np.arange(n), sizes)
-    box = np.empty((n, 4))
-    lo = np.full((n, 2), np.inf)
-    hi = np.full((n, 2), -np.inf)
-    np.minimum.at(lo, face_of, ixy)
-    np.maximum.at(hi, face_of, ixy)
-    box[:, 0], box[:, 1], box[:, 2], box[:, 3] = lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]
-    gx0, gy0, cell, nx, ny = _grid_for(box[alive])
+    box = xy_boxes(ixy, polys.start)
+    # boxes all at one point still get a cell one quantum wide
+    gx0, gy0, cell, nx, ny = grid_over(box[alive], 1.0)
     if max_pairs is None:
         max_pairs = pair_limit(n)
     start, js, over = _earlier_overlaps(box, alive, ixy.astype(np.float64), polys.start,
@@ -405,16 +389,3 @@ def _to_floats(rings, ixy, fxy, centre, scale):
         out[k] = back[bounds[n]:bounds[n + 1]]
     return out
 
-
-def _grid_for(box: np.ndarray):
-    """Origin, cell size and shape of a grid of cells about twice a typical box."""
-    if len(box) == 0:
-        return 0.0, 0.0, 1.0, 1, 1
-    glo = np.array([box[:, 0].min(), box[:, 2].min()])
-    ghi = np.array([box[:, 1].max(), box[:, 3].max()])
-    span = max(float(np.max(ghi - glo)), 1.0)
-    typical = float(np.median(np.maximum(box[:, 1] - box[:, 0], box[:, 3] - box[:, 2])))
-    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * len(box))), span / 2048.0)
-    nx = int(np.floor((ghi[0] - glo[0]) / cell)) + 1
-    ny = int(np.floor((ghi[1] - glo[1]) / cell)) + 1
-    return float(glo[0]), float(glo[1]), float(cell), nx, ny
