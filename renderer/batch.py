@@ -146,3 +146,31 @@ def compact_csr(start: np.ndarray, vert: np.ndarray, keep: np.ndarray):
     out_vert = np.empty(int(out_start[-1]), np.int64)
     _compact(start, vert, keep, new_index, out_start, out_vert)
     return out_start, out_vert
+
+
+
+def contiguous_attr(polys: Polys) -> np.ndarray:
+    """(V, K) float64 C-contiguous attributes of a batch, K = 0 when it has none (for the
+    kernels, which take one array layout)."""
+    attr = np.asarray(polys.attr, dtype=np.float64)
+    k = attr.shape[1] if attr.ndim == 2 else 0
+    return np.ascontiguousarray(attr.reshape(polys.n_vertices, k))
+
+
+def flat_arrays(polys: Polys) -> tuple:
+    """The batch's attributes, CSR offsets, vertex indices and face ids as the splitting
+    kernels take them: (V, K) float64, (F + 1,), (N,) and (F,) int64, C-contiguous."""
+    return (contiguous_attr(polys), np.ascontiguousarray(polys.start, dtype=np.int64),
+            np.ascontiguousarray(polys.vert, dtype=np.int64),
+            np.ascontiguousarray(polys.face, dtype=np.int64))
+
+
+def grown_batch(polys: Polys, X, A, S, PV, F, scale: float, n_scaled: int) -> Polys:
+    """The batch a splitting kernel returned (its arrays copied, so that the kernel's larger
+    buffers are freed): positions worked on divided by ``scale`` in their first ``n_scaled``
+    columns are multiplied back, and the input's own vertices, rows 0 to V - 1, are put back
+    exactly as they came."""
+    X = X.copy()
+    X[:, :n_scaled] *= scale
+    X[:polys.n_vertices] = polys.xyzw
+    return polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(), face=F.copy())

@@ -1,28 +1,59 @@
-"""Polygon geometry shared by several stages: Newell normals, planes, degeneracy."""
+"""Polygon geometry shared by several stages, as kernels over flat CSR arrays.
+
+Polygons are CSR-style: polygon f has the vertices ``vert[start[f]:start[f + 1]]`` of a
+(V, >= 3) float64 array of points, in order. Here: Newell normals (of one polygon and of
+all), the unit plane and box of a polygon, its split by a plane, the
+overlap of two convex xy projections, degeneracy, triangle fans, edge pairing, coincident
+vertices and bounds.
+"""
 from __future__ import annotations
 
 import numpy as np
 
-from .jit import kernel, parallel_kernel, prange
+from .jit import inline_kernel, kernel, parallel_kernel, prange
+
+# ---- Newell normals -------------------------------------------------------------------------
+
+@inline_kernel
+def newell_normal(points, vert, s, e):
+    """Newell's normal (nx, ny, nz) of the polygon ``vert[s:e]``: robust for any planar or
+    nearly planar polygon, length twice its area, counter-clockwise turning about it."""
+    nx = ny = nz = 0.0
+    for k in range(s, e):
+        a = vert[k]
+        b = vert[k + 1] if k + 1 < e else vert[s]
+        nx += (points[a, 1] - points[b, 1]) * (points[a, 2] + points[b, 2])
+        ny += (points[a, 2] - points[b, 2]) * (points[a, 0] + points[b, 0])
+        nz += (points[a, 0] - points[b, 0]) * (points[a, 1] + points[b, 1])
+    return nx, ny, nz
+
+
+@inline_kernel
+def vertex_sum_and_box(points, vert, s, e):
+    """Sum (cx, cy, cz) and bounding box (x0, x1, y0, y1, z0, z1) of the vertices
+    ``vert[s:e]``: the centroid is the sum over e - s."""
+    cx = cy = cz = 0.0
+    x0 = y0 = z0 = np.inf
+    x1 = y1 = z1 = -np.inf
+    for k in range(s, e):
+        v = vert[k]
+        x, y, z = points[v, 0], points[v, 1], points[v, 2]
+        cx += x
+        cy += y
+        cz += z
+        x0 = min(x0, x)
+        x1 = max(x1, x)
+        y0 = min(y0, y)
+        y1 = max(y1, y)
+        z0 = min(z0, z)
+        z1 = max(z1, z)
+    return cx, cy, cz, x0, x1, y0, y1, z0, z1
 
 
 @kernel
 def _newell(points, start, vert, out):
-    """Newell's method: robust normal of a planar polygon, length = 2 * area."""
     for f in range(len(start) - 1):
-        s, e = start[f], start[f + 1]
-        nx = ny = nz = 0.0
-        for k in range(s, e):
-            a = vert[k]
-            b = vert[k + 1] if k + 1 < e else vert[s]
-            ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
-            bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
-            nx += (ay - by) * (az + bz)
-            ny += (az - bz) * (ax + bx)
-            nz += (ax - bx) * (ay + by)
-        out[f, 0] = nx
-        out[f, 1] = ny
-        out[f, 2] = nz
+        out[f, 0], out[f, 1], out[f, 2] = newell_normal(points, vert, start[f], start[f + 1])
 
 
 def newell_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
@@ -31,6 +62,8 @@ def newell_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> n
     _newell(np.ascontiguousarray(points[:, :3], dtype=np.float64), start, vert, out)
     return out
 
+
+# ---- points and vectors ---------------------------------------------------------------------
 
 def normalised_points(points: np.ndarray) -> np.ndarray:
     """(V, 3) points moved and scaled uniformly into [-1, 1]^3 (centre of the bounding box
@@ -56,6 +89,18 @@ def unit_vectors(v: np.ndarray) -> np.ndarray:
     length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
     return v / np.where(length > 0, length, 1.0)
 
+
+def power_of_two_extent(values: np.ndarray) -> float:
+    """The power of two at or above the largest |value| (1 for an empty or all-zero set, or
+    one with a value that is not finite). Dividing by it is exact, so a kernel can work at
+    unit scale and its results be scaled back bit for bit."""
+    m = float(np.abs(values).max()) if values.size else 0.0
+    if not (m > 0.0 and np.isfinite(m)):
+        return 1.0
+    return float(2.0 ** np.ceil(np.log2(m)))
+
+
+# ---- faces ----------------------------------------------------------------------------------
 
 def degenerate_faces(points, start, vert) -> np.ndarray:
     """(F,) bool: faces with zero area (relative to the size of the whole point set) or a
@@ -175,7 +220,8 @@ def _runs(order, q, out):
 
 
 def merge_coincident(positions: np.ndarray, decimals: int = 9) -> np.ndarray:
-    """(V,) int64 id per vertex, equal for vertices at the same (rounded) position."""
+    """(V,) int64 id per vertex, equal for vertices at the same position rounded to
+    ``decimals`` decimals."""
     q = np.round(np.asarray(positions, np.float64), decimals) + 0.0  # -0.0 == 0.0
     order = np.lexsort((q[:, 2], q[:, 1], q[:, 0]))
     out = np.empty(len(q), np.int64)
@@ -220,3 +266,124 @@ def used_bounds(points: np.ndarray, vert: np.ndarray) -> np.ndarray:
     hi = np.empty((n_chunks, 3))
     _used_bounds(np.ascontiguousarray(points), np.ascontiguousarray(vert), lo, hi)
     return np.array([lo.min(axis=0), hi.max(axis=0)])
+
+
+# ---- planes, boxes and splits in a flat batch (the hidden-surface kernels) ------------------
+#
+# The hidden-surface kernels keep a batch as X (V, 4) positions (x, y, z, w), A (V, K)
+# attributes, S (P + 1,) CSR offsets, PV (N,) vertex indices and F (P,) face ids, and one
+# row of a (P, PLANE_BOX_WIDTH) float64 table per polygon: its unit plane, then its box.
+
+PLANE_A, PLANE_B, PLANE_C, PLANE_D, XMIN, XMAX, YMIN, YMAX, ZMIN, ZMAX = range(10)
+PLANE_BOX_WIDTH = 10
+
+
+@kernel
+def plane_box(X, S, PV, f, out):
+    """Unit Newell plane a x + b y + c z + d = 0 through the centroid of polygon f's vertices,
+    and its bounding box, into ``out[:PLANE_BOX_WIDTH]``; returns twice the polygon's area
+    (0: no plane, the normal is left zero)."""
+    s, e = S[f], S[f + 1]
+    nx, ny, nz = newell_normal(X, PV, s, e)
+    cx, cy, cz, x0, x1, y0, y1, z0, z1 = vertex_sum_and_box(X, PV, s, e)
+    out[XMIN], out[XMAX], out[YMIN], out[YMAX], out[ZMIN], out[ZMAX] = x0, x1, y0, y1, z0, z1
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if length > 0.0:
+        nx, ny, nz = nx / length, ny / length, nz / length
+    out[PLANE_A], out[PLANE_B], out[PLANE_C] = nx, ny, nz
+    out[PLANE_D] = -(nx * cx + ny * cy + nz * cz) / max(e - s, 1)
+    return length
+
+
+@kernel
+def split_by_plane(X, A, S, PV, F, f, a, b, c, d, eps, nv, npoly, dist, cut):
+    """Cut convex polygon f by the plane (a, b, c, d) (Fig. 10.25).
+
+    Appends the piece above the plane as polygon ``npoly`` and the piece below it as
+    ``npoly + 1``, each keeping f's orientation and face id; vertices within eps of the plane
+    belong to both pieces, and a crossing edge (ends farther than eps on opposite sides) gets
+    one new vertex, row ``nv`` on, shared by both. Capacity for 2 more vertices, 2 polygons
+    and 2 m + 4 indices must be there (``arrays.room_for_pieces``), and (m,) scratch arrays
+    ``dist`` (float64) and ``cut`` (int64). Returns the new vertex count. Positions are
+    interpolated linearly in the batch's space, attributes with the projective weight of the
+    last column (clip w), which is 1 in world space.
+    """
+    s, e = S[f], S[f + 1]
+    m = e - s
+    K = A.shape[1]
+    for i in range(m):
+        v = PV[s + i]
+        dist[i] = a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        di, dj = dist[i], dist[j]
+        cut[i] = -1
+        if (di > eps and dj < -eps) or (di < -eps and dj > eps):
+            va, vb = PV[s + i], PV[s + j]
+            t = di / (di - dj)
+            for k in range(3):
+                X[nv, k] = X[va, k] + t * (X[vb, k] - X[va, k])
+            wa, wb = X[va, 3], X[vb, 3]
+            if wa > 0.0 and wb > 0.0:
+                inv_w = (1.0 - t) / wa + t / wb
+                u = (t / wb) / inv_w
+                X[nv, 3] = 1.0 / inv_w
+            else:
+                u = t
+                X[nv, 3] = wa + t * (wb - wa)
+            for k in range(K):
+                A[nv, k] = A[va, k] + u * (A[vb, k] - A[va, k])
+            cut[i] = nv
+            nv += 1
+    out = S[npoly]
+    for piece in range(2):
+        # above: the vertices at >= -eps; below (side -1): those at <= eps
+        side = 1.0 if piece == 0 else -1.0
+        for i in range(m):
+            if side * dist[i] >= -eps:
+                PV[out] = PV[s + i]
+                out += 1
+            if cut[i] >= 0:
+                PV[out] = cut[i]
+                out += 1
+        S[npoly + piece + 1] = out
+    F[npoly] = F[f]
+    F[npoly + 1] = F[f]
+    return nv
+
+
+@kernel
+def overlap_xy(X, S, PV, p, q, eps):
+    """Whether the xy projections of convex polygons p and q overlap (separating axes).
+
+    Projections that only touch, or whose common part is no wider than eps, do not overlap;
+    a polygon seen edge-on projects to a segment and overlaps nothing.
+    """
+    for r in range(2):
+        f = p if r == 0 else q
+        s, e = S[f], S[f + 1]
+        for k in range(s, e):
+            v0 = PV[k]
+            v1 = PV[k + 1] if k + 1 < e else PV[s]
+            ex = X[v1, 0] - X[v0, 0]
+            ey = X[v1, 1] - X[v0, 1]
+            length = np.sqrt(ex * ex + ey * ey)
+            # a zero (or subnormal) edge has no direction to test along: 0 / 0
+            if length <= 1e-300:
+                continue
+            ax, ay = -ey / length, ex / length
+            lo1 = lo2 = np.inf
+            hi1 = hi2 = -np.inf
+            for kk in range(S[p], S[p + 1]):
+                v = PV[kk]
+                t = ax * X[v, 0] + ay * X[v, 1]
+                lo1 = min(lo1, t)
+                hi1 = max(hi1, t)
+            for kk in range(S[q], S[q + 1]):
+                v = PV[kk]
+                t = ax * X[v, 0] + ay * X[v, 1]
+                lo2 = min(lo2, t)
+                hi2 = max(hi2, t)
+            if hi1 <= lo2 + eps or hi2 <= lo1 + eps:
+                return False
+    return True

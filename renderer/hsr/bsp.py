@@ -42,10 +42,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..arrays import batch_with_room, grow_ints, grow_rows, room_for_pieces
-from ..batch import Polys
+from ..batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
+from ..geometry import (PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN, newell_normals,
+                        normalised_points, plane_box, power_of_two_extent, split_by_plane)
 from ..jit import kernel, parallel_kernel, prange
-from .depthsort import _XMAX, _XMIN, _YMAX, _YMIN, _ZMAX, _ZMIN, _attr2d, _plane_box, _split
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -70,12 +71,12 @@ def _rand_below(rng, n):
 @kernel
 def _put_box(PB, f, LB, i):
     """Row i of the list boxes: centre and half extents of polygon f's box."""
-    LB[i, 0] = 0.5 * (PB[f, _XMIN] + PB[f, _XMAX])
-    LB[i, 1] = 0.5 * (PB[f, _YMIN] + PB[f, _YMAX])
-    LB[i, 2] = 0.5 * (PB[f, _ZMIN] + PB[f, _ZMAX])
-    LB[i, 3] = 0.5 * (PB[f, _XMAX] - PB[f, _XMIN])
-    LB[i, 4] = 0.5 * (PB[f, _YMAX] - PB[f, _YMIN])
-    LB[i, 5] = 0.5 * (PB[f, _ZMAX] - PB[f, _ZMIN])
+    LB[i, 0] = 0.5 * (PB[f, XMIN] + PB[f, XMAX])
+    LB[i, 1] = 0.5 * (PB[f, YMIN] + PB[f, YMAX])
+    LB[i, 2] = 0.5 * (PB[f, ZMIN] + PB[f, ZMAX])
+    LB[i, 3] = 0.5 * (PB[f, XMAX] - PB[f, XMIN])
+    LB[i, 4] = 0.5 * (PB[f, YMAX] - PB[f, YMIN])
+    LB[i, 5] = 0.5 * (PB[f, ZMAX] - PB[f, ZMIN])
 
 
 @kernel
@@ -96,9 +97,9 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     nv = X.shape[0]
     npoly = n0
     Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
-    PB = np.empty((Fg.shape[0], 10))
+    PB = np.empty((Fg.shape[0], PLANE_BOX_WIDTH))
     for f in range(n0):
-        _plane_box(Xg, Sg, PVg, f, PB[f])
+        plane_box(Xg, Sg, PVg, f, PB[f])
 
     rng = np.empty(1, np.uint64)
     rng[0] = np.uint64(seed)
@@ -294,9 +295,9 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                 if dist.shape[0] < msz:
                     dist = np.empty(msz)
                     cut = np.empty(msz, np.int64)
-                nv = _split(Xg, Ag, Sg, PVg, Fg, q, pa, pb, pc, pd, eps, nv, npoly, dist, cut)
+                nv = split_by_plane(Xg, Ag, Sg, PVg, Fg, q, pa, pb, pc, pd, eps, nv, npoly, dist, cut)
                 for piece in range(npoly, npoly + 2):
-                    _plane_box(Xg, Sg, PVg, piece, PB[piece])
+                    plane_box(Xg, Sg, PVg, piece, PB[piece])
                     for kk in range(4):
                         PB[piece, kk] = PB[q, kk]
                 ids[ia] = npoly
@@ -498,12 +499,8 @@ class BSPTree:
         # work at unit scale: positions divided by a power of two (exactly, so the tree
         # cannot change) near their largest magnitude, then the result scaled back
         xyzw = np.array(polys.xyzw, dtype=np.float64)
-        scale = 1.0
-        if polys.n_vertices:
-            m = float(np.abs(xyzw[:, :3]).max())
-            if m > 0 and np.isfinite(m):
-                scale = float(2.0 ** np.ceil(np.log2(m)))
-            xyzw[:, :3] /= scale
+        scale = power_of_two_extent(xyzw[:, :3])
+        xyzw[:, :3] /= scale
         if polys.n_vertices:
             diag = float(np.linalg.norm(np.ptp(xyzw[:, :3], axis=0)))
         else:
@@ -512,19 +509,13 @@ class BSPTree:
             eps = 1e-9 * (diag if diag > 0 else 1.0)
         # a bound on the rounding of a plane's value at a vertex or at a box, far above it
         slack = 1e-12 * float(np.max(np.abs(xyzw[:, :3]))) if polys.n_vertices else 0.0
-        from ..geometry import newell_normals
-
         area2 = np.linalg.norm(newell_normals(xyzw, polys.start, polys.vert), axis=1)
         keep = area2 > 1e-14 * max(diag, 1e-300) ** 2
         state = np.random.default_rng(seed).integers(0, 2 ** 63, dtype=np.uint64)
         max_work, max_polys = limits(int(keep.sum()), budget)
         X, A, S, PV, F, plane, child, nstart, npoly, counters = _build(
-            xyzw, _attr2d(polys),
-            np.ascontiguousarray(polys.start, dtype=np.int64),
-            np.ascontiguousarray(polys.vert, dtype=np.int64),
-            np.ascontiguousarray(polys.face, dtype=np.int64), keep, float(eps), slack,
-            np.uint64(state), int(candidates), float(split_weight), int(max(sample, 1)),
-            max_work, max_polys)
+            xyzw, *flat_arrays(polys), keep, float(eps), slack, np.uint64(state),
+            int(candidates), float(split_weight), int(max(sample, 1)), max_work, max_polys)
         splits, depth, work, over = (int(c) for c in counters)
         if over:
             what = (f"after {work:,} steps (limit {max_work:,})" if over == 1 else
@@ -533,14 +524,9 @@ class BSPTree:
                 f"BSP tree of {polys.n_faces:,} polygons stopped {what}: the scene is too "
                 "large or its polygons cut each other too much for --hsr bsp; use --hsr "
                 "zbuffer, or --hsr-budget to allow more work")
-        X = X.copy()
-        X[:, :3] *= scale
-        X[:polys.n_vertices] = polys.xyzw  # the input vertices exactly as they came
         plane = plane.copy()
         plane[:, 3] *= scale  # a x + b y + c z + d s = 0 in the original units
-        grown = polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(),
-                              face=F.copy())
-        stored = _in_node_order(grown.select(npoly))
+        stored = _in_node_order(grown_batch(polys, X, A, S, PV, F, scale, 3).select(npoly))
         n_in = int(keep.sum())
         stats = {"nodes": len(plane), "splits": splits, "depth": depth,
                  "polygons_in": polys.n_faces, "degenerate": int(polys.n_faces - n_in),
@@ -622,8 +608,6 @@ def _in_node_order(polys: Polys) -> Polys:
 def _facing(polys: Polys, node_plane: np.ndarray, node_start: np.ndarray) -> np.ndarray:
     """(F,) int8 per stored polygon: +1 if its normal points the way of its node's plane
     normal, -1 if against it, 0 for a piece too thin to tell."""
-    from ..geometry import newell_normals, normalised_points
-
     node = np.repeat(np.arange(len(node_plane)), np.diff(node_start))
     if polys.n_vertices == 0:
         return np.zeros(polys.n_faces, np.int8)

@@ -37,8 +37,11 @@ import time
 import numpy as np
 
 from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
-from ..batch import Polys
+from ..batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
+from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMAX, XMIN, YMAX,
+                        YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
+                        split_by_plane)
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
 
@@ -46,48 +49,11 @@ from ..jit import kernel
 _HEAP, _STACK, _OUT, _DEAD = 0, 1, 2, 3
 # outcomes of the pair test
 _OK, _MOVE, _SPLIT = 0, 1, 2
-# columns of the per-polygon float table: plane (a, b, c, d), then the box
-_A, _B, _C, _D, _XMIN, _XMAX, _YMIN, _YMAX, _ZMIN, _ZMAX = range(10)
-_NCOL = 10
 # the longest cycle searched for a pair of polygons that cut each other
 _CYCLE_SEARCH = 48
 
 
-# ---- planes, boxes and the split shared with the BSP builder ------------------------------
-
-@kernel
-def _plane_box(X, S, PV, f, out):
-    """Unit Newell plane and box of polygon f into out[:10]; returns twice the area."""
-    s, e = S[f], S[f + 1]
-    nx = ny = nz = 0.0
-    cx = cy = cz = 0.0
-    out[_XMIN] = out[_YMIN] = out[_ZMIN] = np.inf
-    out[_XMAX] = out[_YMAX] = out[_ZMAX] = -np.inf
-    for k in range(s, e):
-        a = PV[k]
-        b = PV[k + 1] if k + 1 < e else PV[s]
-        ax, ay, az = X[a, 0], X[a, 1], X[a, 2]
-        bx, by, bz = X[b, 0], X[b, 1], X[b, 2]
-        nx += (ay - by) * (az + bz)
-        ny += (az - bz) * (ax + bx)
-        nz += (ax - bx) * (ay + by)
-        cx += ax
-        cy += ay
-        cz += az
-        out[_XMIN] = min(out[_XMIN], ax)
-        out[_XMAX] = max(out[_XMAX], ax)
-        out[_YMIN] = min(out[_YMIN], ay)
-        out[_YMAX] = max(out[_YMAX], ay)
-        out[_ZMIN] = min(out[_ZMIN], az)
-        out[_ZMAX] = max(out[_ZMAX], az)
-    m = e - s
-    length = np.sqrt(nx * nx + ny * ny + nz * nz)
-    if length > 0.0:
-        nx, ny, nz = nx / length, ny / length, nz / length
-    out[_A], out[_B], out[_C] = nx, ny, nz
-    out[_D] = -(nx * cx + ny * cy + nz * cz) / max(m, 1)
-    return length
-
+# ---- the pair test of Script 10.3.2 --------------------------------------------------------
 
 @kernel
 def _sides(X, S, PV, f, a, b, c, d, eps):
@@ -105,104 +71,6 @@ def _sides(X, S, PV, f, a, b, c, d, eps):
 
 
 @kernel
-def _split(X, A, S, PV, FACE, f, a, b, c, d, eps, nv, npoly, dist, cut):
-    """Cut convex polygon f by the plane (a, b, c, d) (Fig. 10.25).
-
-    Appends the piece above the plane as polygon ``npoly`` and the piece below it as
-    ``npoly + 1``, each keeping f's orientation and face id; vertices within eps of the plane
-    belong to both pieces, and a crossing edge gets one new vertex shared by both. Capacity
-    for m + 2 vertices, 2 polygons and 2m + 4 indices must be there. Returns the new vertex
-    count. Positions are interpolated linearly in the batch's space, attributes with the
-    projective weight of the last column (clip w), which is 1 in world space.
-    """
-    s, e = S[f], S[f + 1]
-    m = e - s
-    K = A.shape[1]
-    for i in range(m):
-        v = PV[s + i]
-        dist[i] = a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d
-    for i in range(m):
-        j = i + 1 if i + 1 < m else 0
-        di, dj = dist[i], dist[j]
-        cut[i] = -1
-        if (di > eps and dj < -eps) or (di < -eps and dj > eps):
-            va, vb = PV[s + i], PV[s + j]
-            t = di / (di - dj)
-            for k in range(3):
-                X[nv, k] = X[va, k] + t * (X[vb, k] - X[va, k])
-            wa, wb = X[va, 3], X[vb, 3]
-            if wa > 0.0 and wb > 0.0:
-                inv_w = (1.0 - t) / wa + t / wb
-                u = (t / wb) / inv_w
-                X[nv, 3] = 1.0 / inv_w
-            else:
-                u = t
-                X[nv, 3] = wa + t * (wb - wa)
-            for k in range(K):
-                A[nv, k] = A[va, k] + u * (A[vb, k] - A[va, k])
-            cut[i] = nv
-            nv += 1
-    out = S[npoly]
-    for i in range(m):
-        if dist[i] >= -eps:
-            PV[out] = PV[s + i]
-            out += 1
-        if cut[i] >= 0:
-            PV[out] = cut[i]
-            out += 1
-    S[npoly + 1] = out
-    for i in range(m):
-        if dist[i] <= eps:
-            PV[out] = PV[s + i]
-            out += 1
-        if cut[i] >= 0:
-            PV[out] = cut[i]
-            out += 1
-    S[npoly + 2] = out
-    FACE[npoly] = FACE[f]
-    FACE[npoly + 1] = FACE[f]
-    return nv
-
-
-# ---- the pair test of Script 10.3.2 --------------------------------------------------------
-
-@kernel
-def _overlap_xy(X, S, PV, p, q, eps):
-    """Exact overlap of the xy projections of two convex polygons (separating axes).
-
-    Projections that only touch, or whose common part is thinner than eps, do not overlap;
-    a polygon seen edge-on projects to a segment and overlaps nothing.
-    """
-    for r in range(2):
-        f = p if r == 0 else q
-        s, e = S[f], S[f + 1]
-        for k in range(s, e):
-            v0 = PV[k]
-            v1 = PV[k + 1] if k + 1 < e else PV[s]
-            ex = X[v1, 0] - X[v0, 0]
-            ey = X[v1, 1] - X[v0, 1]
-            length = np.sqrt(ex * ex + ey * ey)
-            if length <= 1e-300:
-                continue
-            ax, ay = -ey / length, ex / length
-            lo1 = lo2 = np.inf
-            hi1 = hi2 = -np.inf
-            for kk in range(S[p], S[p + 1]):
-                v = PV[kk]
-                t = ax * X[v, 0] + ay * X[v, 1]
-                lo1 = min(lo1, t)
-                hi1 = max(hi1, t)
-            for kk in range(S[q], S[q + 1]):
-                v = PV[kk]
-                t = ax * X[v, 0] + ay * X[v, 1]
-                lo2 = min(lo2, t)
-                hi2 = max(hi2, t)
-            if hi1 <= lo2 + eps or hi2 <= lo1 + eps:
-                return False
-    return True
-
-
-@kernel
 def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     """Script 10.3.2 for head p against q: _OK (p cannot cover q), _MOVE (q must be painted
     before p: the converse tests hold), or _SPLIT (the planes cut each other).
@@ -211,26 +79,26 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     a plane with |c| <= vtol contains the eye, and then either side separates (§10.3.3 case 1).
     """
     # z, x, y extents (eq. 10.3): p wholly farther than q, or beside it
-    if PB[p, _ZMAX] <= PB[q, _ZMIN] + eps:
+    if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
         return _OK
-    if PB[p, _XMAX] <= PB[q, _XMIN] + eps or PB[q, _XMAX] <= PB[p, _XMIN] + eps:
+    if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
         return _OK
-    if PB[p, _YMAX] <= PB[q, _YMIN] + eps or PB[q, _YMAX] <= PB[p, _YMIN] + eps:
+    if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
         return _OK
     # the eye and p on opposite sides of h_q
-    p_pos, p_neg = _sides(X, S, PV, p, PB[q, _A], PB[q, _B], PB[q, _C], PB[q, _D], eps)
-    q_vertical = PB[q, _C] <= vtol
+    p_pos, p_neg = _sides(X, S, PV, p, PB[q, PLANE_A], PB[q, PLANE_B], PB[q, PLANE_C], PB[q, PLANE_D], eps)
+    q_vertical = PB[q, PLANE_C] <= vtol
     if not p_pos or (q_vertical and not p_neg):
         return _OK
     # the eye and q on the same side of h_p
-    q_pos, q_neg = _sides(X, S, PV, q, PB[p, _A], PB[p, _B], PB[p, _C], PB[p, _D], eps)
-    p_vertical = PB[p, _C] <= vtol
+    q_pos, q_neg = _sides(X, S, PV, q, PB[p, PLANE_A], PB[p, PLANE_B], PB[p, PLANE_C], PB[p, PLANE_D], eps)
+    p_vertical = PB[p, PLANE_C] <= vtol
     if not q_neg or (p_vertical and not q_pos):
         return _OK
-    if not _overlap_xy(X, S, PV, p, q, eps):
+    if not overlap_xy(X, S, PV, p, q, eps):
         return _OK
     # Swap(p, q): the same tests for the converse pair
-    if PB[q, _ZMAX] <= PB[p, _ZMIN] + eps:
+    if PB[q, ZMAX] <= PB[p, ZMIN] + eps:
         return _MOVE
     if not q_pos or not p_neg:
         return _MOVE
@@ -297,7 +165,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     npoly = n0
     Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
     cap = Fg.shape[0]
-    PB = np.empty((cap, _NCOL))
+    PB = np.empty((cap, PLANE_BOX_WIDTH))
     state = np.empty(cap, np.int64)
     stamp = np.zeros(cap, np.int64)
     hk = np.empty(cap)
@@ -325,8 +193,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
 
     # pre-sort (Script 10.3.4): degenerate polygons cover nothing and go first
     for f in range(n0):
-        area2 = _plane_box(Xg, Sg, PVg, f, PB[f])
-        if PB[f, _C] < 0.0:
+        area2 = plane_box(Xg, Sg, PVg, f, PB[f])
+        if PB[f, PLANE_C] < 0.0:
             for k in range(4):
                 PB[f, k] = -PB[f, k]
         if not area2 > 0.0:
@@ -336,8 +204,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             n_degenerate += 1
             continue
         state[f] = _HEAP
-        hn = _heap_push(hk, hi, hn, PB[f, _ZMIN], f)
-        i0, i1, j0, j1 = cell_range(PB[f, _XMIN], PB[f, _XMAX], PB[f, _YMIN], PB[f, _YMAX],
+        hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
+        i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX],
                                     gx0, gy0, cell, nx, ny)
         e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
 
@@ -363,7 +231,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
         # candidates: alive polygons whose xy boxes meet p's and not wholly nearer than p
         query += 1
         nc = 0
-        i0, i1, j0, j1 = cell_range(PB[p, _XMIN], PB[p, _XMAX], PB[p, _YMIN], PB[p, _YMAX],
+        i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX],
                                     gx0, gy0, cell, nx, ny)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
@@ -378,11 +246,11 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                     st = state[q]
                     if st != _HEAP and st != _STACK:
                         continue
-                    if PB[p, _ZMAX] <= PB[q, _ZMIN] + eps:
+                    if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
                         continue
-                    if PB[p, _XMAX] <= PB[q, _XMIN] + eps or PB[q, _XMAX] <= PB[p, _XMIN] + eps:
+                    if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
                         continue
-                    if PB[p, _YMAX] <= PB[q, _YMIN] + eps or PB[q, _YMAX] <= PB[p, _YMIN] + eps:
+                    if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
                         continue
                     cand = grow_ints(cand, nc + 1)
                     cand[nc] = q
@@ -406,7 +274,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             elif stacked and not best_stacked:
                 better = True
             elif stacked == best_stacked:
-                if PB[q, _ZMIN] < PB[best, _ZMIN] or (PB[q, _ZMIN] == PB[best, _ZMIN] and q < best):
+                if PB[q, ZMIN] < PB[best, ZMIN] or (PB[q, ZMIN] == PB[best, ZMIN] and q < best):
                     better = True
             if better:
                 best = q
@@ -437,12 +305,12 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
         victim = -1
         knife = -1
         if splits < max_splits:
-            p_pos, p_neg = _sides(Xg, Sg, PVg, p, PB[q, _A], PB[q, _B], PB[q, _C], PB[q, _D], eps)
+            p_pos, p_neg = _sides(Xg, Sg, PVg, p, PB[q, PLANE_A], PB[q, PLANE_B], PB[q, PLANE_C], PB[q, PLANE_D], eps)
             if p_pos and p_neg:
                 victim, knife = p, q
             else:
-                q_pos, q_neg = _sides(Xg, Sg, PVg, q, PB[p, _A], PB[p, _B], PB[p, _C],
-                                      PB[p, _D], eps)
+                q_pos, q_neg = _sides(Xg, Sg, PVg, q, PB[p, PLANE_A], PB[p, PLANE_B], PB[p, PLANE_C],
+                                      PB[p, PLANE_D], eps)
                 if q_pos and q_neg:
                     victim, knife = q, p
             if victim < 0 and best_stacked:
@@ -459,8 +327,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                             b = stack[ib]
                             if b == a or state[b] != _STACK:
                                 continue
-                            a_pos, a_neg = _sides(Xg, Sg, PVg, a, PB[b, _A], PB[b, _B],
-                                                  PB[b, _C], PB[b, _D], eps)
+                            a_pos, a_neg = _sides(Xg, Sg, PVg, a, PB[b, PLANE_A], PB[b, PLANE_B],
+                                                  PB[b, PLANE_C], PB[b, PLANE_D], eps)
                             if a_pos and a_neg:
                                 victim, knife = a, b
                                 break
@@ -485,8 +353,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
         order = grow_ints(order, npoly + 2)
         dist = grow_floats(dist, m)
         cut = grow_ints(cut, m)
-        nv = _split(Xg, Ag, Sg, PVg, Fg, victim, PB[knife, _A], PB[knife, _B], PB[knife, _C],
-                    PB[knife, _D], eps, nv, npoly, dist, cut)
+        nv = split_by_plane(Xg, Ag, Sg, PVg, Fg, victim, PB[knife, PLANE_A], PB[knife, PLANE_B], PB[knife, PLANE_C],
+                    PB[knife, PLANE_D], eps, nv, npoly, dist, cut)
         if state[victim] == _STACK and victim != p:
             # the chain above a dead link no longer holds: put those polygons back in the heap
             k = sp - 1
@@ -498,20 +366,20 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                 r = stack[kk]
                 if state[r] == _STACK:
                     state[r] = _HEAP
-                    hn = _heap_push(hk, hi, hn, PB[r, _ZMIN], r)
+                    hn = _heap_push(hk, hi, hn, PB[r, ZMIN], r)
             sp = k
         state[victim] = _DEAD
         splits += 1
         for piece in range(npoly, npoly + 2):
             # a piece lies in its parent's plane: inherit it rather than refit a sliver
-            _plane_box(Xg, Sg, PVg, piece, PB[piece])
+            plane_box(Xg, Sg, PVg, piece, PB[piece])
             for k in range(4):
                 PB[piece, k] = PB[victim, k]
             stamp[piece] = 0
             state[piece] = _HEAP
-            hn = _heap_push(hk, hi, hn, PB[piece, _ZMIN], piece)
-            i0, i1, j0, j1 = cell_range(PB[piece, _XMIN], PB[piece, _XMAX], PB[piece, _YMIN],
-                                        PB[piece, _YMAX], gx0, gy0, cell, nx, ny)
+            hn = _heap_push(hk, hi, hn, PB[piece, ZMIN], piece)
+            i0, i1, j0, j1 = cell_range(PB[piece, XMIN], PB[piece, XMAX], PB[piece, YMIN],
+                                        PB[piece, YMAX], gx0, gy0, cell, nx, ny)
             e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, piece, i0, i1, j0, j1,
                                              nx)
         npoly += 2
@@ -521,13 +389,6 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     return Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly], order[:n_out], counters
 
 
-def _attr2d(polys: Polys) -> np.ndarray:
-    """(V, K) float64 contiguous attributes, K = 0 when the batch has none."""
-    attr = np.asarray(polys.attr, dtype=np.float64)
-    k = attr.shape[1] if attr.ndim == 2 else 0
-    return np.ascontiguousarray(attr.reshape(polys.n_vertices, k))
-
-
 def _grid(xy: np.ndarray, start: np.ndarray):
     """Origin, cell size and shape of a grid whose cells are about a typical polygon's box,
     from the polygons' (N, 2) points in CSR order."""
@@ -535,14 +396,6 @@ def _grid(xy: np.ndarray, start: np.ndarray):
         return 0.0, 0.0, 1.0, 1, 1
     # a picture all at one point still gets cells of a positive size
     return grid_over(xy_boxes(xy, start), 1e-12)
-
-
-def _power_of_two_extent(xy: np.ndarray) -> float:
-    """The power of two at or above the largest |x| or |y| (1 for an empty or zero set)."""
-    m = float(np.abs(xy).max()) if xy.size else 0.0
-    if not (m > 0.0 and np.isfinite(m)):
-        return 1.0
-    return float(2.0 ** np.ceil(np.log2(m)))
 
 
 def work_limit(n: int, budget: float = 1.0) -> int:
@@ -592,17 +445,12 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
     # the tolerances are distances in units of the picture: scale x and y by a power of two
     # (exactly, so the order cannot change) to bring them within [-1, 1]; z already is
     xyzw = np.array(polys.xyzw, dtype=np.float64)
-    scale = _power_of_two_extent(xyzw[polys.vert, :2] if len(polys.vert) else xyzw[:0, :2])
+    scale = power_of_two_extent(xyzw[polys.vert, :2] if len(polys.vert) else xyzw[:0, :2])
     xyzw[:, :2] /= scale
     gx0, gy0, cell, nx, ny = _grid(xyzw[polys.vert, :2], polys.start)
     X, A, S, PV, F, order, counters = _depth_sort(
-        xyzw,
-        _attr2d(polys),
-        np.ascontiguousarray(polys.start, dtype=np.int64),
-        np.ascontiguousarray(polys.vert, dtype=np.int64),
-        np.ascontiguousarray(polys.face, dtype=np.int64),
-        float(eps), 1e-12, int(max_splits), int(min(max_work, 2 ** 62)), gx0, gy0, cell,
-        nx, ny)
+        xyzw, *flat_arrays(polys), float(eps), 1e-12, int(max_splits),
+        int(min(max_work, 2 ** 62)), gx0, gy0, cell, nx, ny)
     tests, splits, moves, unresolved, degenerate, work, over = (int(c) for c in counters)
     if over:
         raise WorkLimitError(
@@ -610,12 +458,7 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
             f"{max_work:,}): "
             "the polygons overlap too much for --hsr depthsort; use --hsr zbuffer, or "
             "--hsr-budget to allow more work")
-    X = X.copy()
-    X[:, :2] *= scale
-    X[:polys.n_vertices] = polys.xyzw  # the input vertices exactly as they came
-    grown = polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(),
-                          face=F.copy())
-    out = grown.select(order)
+    out = grown_batch(polys, X, A, S, PV, F, scale, 2).select(order)
     stats = {"n_in": n, "n_out": out.n_faces, "splits": splits, "pair_tests": tests,
              "moves": moves, "unresolved": unresolved, "degenerate": degenerate, "work": work,
              "seconds": time.perf_counter() - t0}

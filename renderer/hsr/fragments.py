@@ -40,11 +40,11 @@ import numpy as np
 import pyclipper
 
 from ..arrays import grow_ints
-from ..batch import Polys
+from ..batch import Polys, contiguous_attr
 from ..errors import WorkLimitError
+from ..geometry import overlap_xy
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
-from .depthsort import _attr2d, _overlap_xy
 
 _QUANTA = float(2 ** 29)
 # rings thinner than this many integer units are rounding artefacts (Clipper's default)
@@ -138,7 +138,7 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
                     stamp[j] = i
                     if (box[j, 0] < box[i, 1] and box[i, 0] < box[j, 1]
                             and box[j, 2] < box[i, 3] and box[i, 2] < box[j, 3]
-                            and _overlap_xy(P, S, PV, i, j, 0.0)):
+                            and overlap_xy(P, S, PV, i, j, 0.0)):
                         js = grow_ints(js, nj + 1)
                         js[nj] = j
                         nj += 1
@@ -331,7 +331,7 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     z = np.empty(len(xy))
     attr = np.empty((len(xy), K))
     _lift(np.ascontiguousarray(xy), src_of_vertex, np.ascontiguousarray(polys.xyzw, dtype=float),
-          _attr2d(polys),
+          contiguous_attr(polys),
           polys.start, polys.vert, z, attr)
     stats = {"polygons": n, "fragments": len(source), "rings": len(rings),
              "pairs": int(len(js)), "clipped": clipped, "seconds": time.perf_counter() - t0}

@@ -11,19 +11,8 @@ import math
 
 import numpy as np
 
+from ..geometry import newell_normal, vertex_sum_and_box
 from ..jit import kernel
-
-
-@kernel
-def _newell_one(points, vert, s, e):
-    nx = ny = nz = 0.0
-    for k in range(s, e):
-        a = vert[k]
-        b = vert[k + 1] if k + 1 < e else vert[s]
-        nx += (points[a, 1] - points[b, 1]) * (points[a, 2] + points[b, 2])
-        ny += (points[a, 2] - points[b, 2]) * (points[a, 0] + points[b, 0])
-        nz += (points[a, 0] - points[b, 0]) * (points[a, 1] + points[b, 1])
-    return nx, ny, nz
 
 
 @kernel
@@ -57,7 +46,7 @@ def _convex_planar(points, start, vert, rel_tol, out):
         if n <= 3:
             out[f] = True
             continue
-        nx, ny, nz = _newell_one(points, vert, s, e)
+        nx, ny, nz = newell_normal(points, vert, s, e)
         nl = math.sqrt(nx * nx + ny * ny + nz * nz)
         if nl == 0.0:
             # zero area: left alone, the scene builder drops it as degenerate
@@ -66,25 +55,11 @@ def _convex_planar(points, start, vert, rel_tol, out):
         nx /= nl
         ny /= nl
         nz /= nl
-        cx = cy = cz = 0.0
-        lo0 = lo1 = lo2 = np.inf
-        hi0 = hi1 = hi2 = -np.inf
-        for k in range(s, e):
-            p = vert[k]
-            x, y, z = points[p, 0], points[p, 1], points[p, 2]
-            cx += x
-            cy += y
-            cz += z
-            lo0 = min(lo0, x)
-            lo1 = min(lo1, y)
-            lo2 = min(lo2, z)
-            hi0 = max(hi0, x)
-            hi1 = max(hi1, y)
-            hi2 = max(hi2, z)
+        cx, cy, cz, x0, x1, y0, y1, z0, z1 = vertex_sum_and_box(points, vert, s, e)
         cx /= n
         cy /= n
         cz /= n
-        size = max(hi0 - lo0, max(hi1 - lo1, hi2 - lo2))
+        size = max(x1 - x0, max(y1 - y0, z1 - z0))
         planar = True
         for k in range(s, e):
             p = vert[k]
@@ -137,7 +112,7 @@ def _ear_clip(points, start, vert, faces, tri_start, tri_out):
         f = faces[i]
         s, e = start[f], start[f + 1]
         n = e - s
-        nx, ny, nz = _newell_one(points, vert, s, e)
+        nx, ny, nz = newell_normal(points, vert, s, e)
         nl = math.sqrt(nx * nx + ny * ny + nz * nz)
         if nl == 0.0:
             nx, ny, nz = 0.0, 0.0, 1.0
