@@ -1,8 +1,8 @@
 """Polygon geometry shared by several stages, as kernels over flat CSR arrays.
 
 Polygons are CSR-style: polygon f has the vertices ``vert[start[f]:start[f + 1]]`` of a
-(V, >= 3) float64 array of points, in order. Here: Newell normals (of one polygon and of
-all), the unit plane and box of a polygon, its split by a plane, the
+(V, >= 3) float64 array of points, in order. Here: Newell normals (of one polygon, of all,
+and summed at the vertices), the unit plane and box of a polygon, its split by a plane, the
 overlap of two convex xy projections, degeneracy, triangle fans, edge pairing, coincident
 vertices and bounds.
 """
@@ -61,6 +61,39 @@ def newell_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> n
     out = np.empty((len(start) - 1, 3))
     _newell(np.ascontiguousarray(points[:, :3], dtype=np.float64), start, vert, out)
     return out
+
+
+@kernel
+def _vertex_normal_sums(points, start, vert, out):
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        nx, ny, nz = newell_normal(points, vert, s, e)
+        for k in range(s, e):
+            v = vert[k]
+            out[v, 0] += nx
+            out[v, 1] += ny
+            out[v, 2] += nz
+
+
+def vertex_normal_sums(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(V, 3) float64: at each vertex the sum of the Newell normals of the faces around it,
+    each twice its face's area (an area-weighted sum); zero for a vertex no face uses.
+
+    points : (V, >= 3) float64, taken as they are (``normalised_points`` first keeps huge or
+    tiny scenes from overflowing or underflowing); start : (F + 1,) int64; vert : (N,) int64.
+    """
+    pts = np.ascontiguousarray(np.asarray(points)[:, :3], dtype=np.float64)
+    out = np.zeros((len(pts), 3))
+    _vertex_normal_sums(pts, np.ascontiguousarray(start, dtype=np.int64),
+                        np.ascontiguousarray(vert, dtype=np.int64), out)
+    return out
+
+
+def vertex_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(V, 3) float64 unit vertex normals for smooth shading: the area-weighted average of the
+    Newell normals of the faces around each vertex, computed on ``normalised_points`` (the
+    same directions, whatever the scene's scale); zero where there is none."""
+    return unit_vectors(vertex_normal_sums(normalised_points(points), start, vert))
 
 
 # ---- points and vectors ---------------------------------------------------------------------

@@ -251,13 +251,9 @@ def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):
         if key != "vertex_normals":
             what = "colour" if key == "vertex_colors" else "texture coordinate"
             raise SceneError(where, f"vertex {k} (counting from 0) has a non-finite {what}")
-        from .geometry import newell_normals, normalised_points, unit_vectors
+        from .geometry import vertex_normals
 
-        fn = newell_normals(normalised_points(positions), poly_start, poly_vert)
-        face_of = np.repeat(np.arange(len(poly_start) - 1), np.diff(poly_start))
-        acc = np.zeros((V, 3))
-        np.add.at(acc, poly_vert, fn[face_of])
-        fixed = np.where(finite[:, None], arr, unit_vectors(acc))
+        fixed = np.where(finite[:, None], arr, vertex_normals(positions, poly_start, poly_vert))
         extra[key] = fixed
         msg = (f"{where}: replaced {int((~finite).sum())} non-finite vertex normal(s) by the "
                "normals of their faces")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import newell_normals, normalised_points, unit_vectors
+from .geometry import vertex_normals
 from .jit import parallel_kernel, prange
 
 
@@ -60,7 +60,7 @@ def vertex_attributes(scene):
     if scene.vertex_normals is not None:
         n = scene.vertex_normals
     else:
-        n = _vertex_normals_from_faces(scene)
+        n = vertex_normals(scene.positions, scene.poly_start, scene.poly_vert)
     # the material of the first face using each vertex gives colour and ambient terms
     first_face = np.zeros(scene.n_vertices, np.int64)
     face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
@@ -91,16 +91,6 @@ def light_vertices(attr, towards_eye, two_sided) -> np.ndarray:
     _light_vertices(np.ascontiguousarray(attr), np.asarray(towards_eye, np.float64),
                     two_sided, out)
     return out
-
-
-def _vertex_normals_from_faces(scene) -> np.ndarray:
-    """Area-weighted average of the Newell normals of the faces around each vertex."""
-    # normalised points: the same weights up to one factor, without overflow or underflow
-    fn = newell_normals(normalised_points(scene.positions), scene.poly_start, scene.poly_vert)
-    face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
-    vn = np.zeros((scene.n_vertices, 3))
-    np.add.at(vn, scene.poly_vert, fn[face_of])
-    return unit_vectors(vn)
 
 
 @parallel_kernel

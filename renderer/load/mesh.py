@@ -23,6 +23,7 @@ from pathlib import Path, PureWindowsPath
 
 import numpy as np
 
+from .. import geometry
 from ..errors import SceneError
 from ..scene import Material, SceneWarning, make_scene
 
@@ -39,7 +40,9 @@ def load_mesh(path) -> "Scene":
     for alphaMode BLEND), emissive factor -> emissive, base colour texture -> texture with the
     primitive's uv (origin at the image's lower left, as trimesh flips glTF's v). COLOR_0
     becomes per-vertex RGBA (times the base colour factor, since a VRML Color replaces the
-    diffuse colour). Normals are kept only where the file gives them.
+    diffuse colour). Normals are kept only where the file gives them; when some parts have
+    them, the others get the area-weighted normals of their faces
+    (``geometry.vertex_normals``).
 
     Raises SceneError for unsafe URIs, truncated or malformed files and empty scenes.
     """
@@ -454,7 +457,8 @@ def _to_scene(path: Path, loaded, trimesh):
         face_mat.append(fm)
         part_sizes.append(len(f))
         if any_normals:
-            normals.append(vn if vn is not None else _smooth_normals(v, f))
+            normals.append(vn if vn is not None else geometry.vertex_normals(
+                v, np.arange(0, 3 * len(f) + 1, 3), f.reshape(-1)))
         if any_colors:
             if vc is None:
                 # a VRML Color replaces the diffuse colour, so uncoloured parts keep theirs
@@ -627,14 +631,6 @@ def _unit_colors(colors) -> np.ndarray:
     if out.shape[1] == 3:
         out = np.concatenate([out, np.ones((len(out), 1), np.float32)], axis=1)
     return np.clip(out[:, :4], 0.0, 1.0)
-
-
-def _smooth_normals(v, f):
-    n = np.zeros_like(v)
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    for k in range(3):
-        np.add.at(n, f[:, k], fn)
-    return n
 
 
 def _unique_names(names):

@@ -424,17 +424,14 @@ def _split_vertices(v, vt, vn, n_v, n_vt, n_vn):
 def _complete_normals(points, start, vert, normals):
     """Give vertices without a usable file normal (none, zero or not finite) the sum of
     their faces' normals; unit length."""
-    from ..geometry import newell_normals, normalised_points, unit_vectors
+    from ..geometry import normalised_points, unit_vectors, vertex_normal_sums
 
     normals = np.where(np.isfinite(normals).all(axis=1, keepdims=True), normals, 0.0)
     missing = ~normals.any(axis=1)
     if missing.any():
         # normalised points: the face normals' directions and relative weights, without
         # overflow or underflow for huge or tiny models
-        fn = newell_normals(normalised_points(points), start, vert)
-        face = np.repeat(np.arange(len(start) - 1), np.diff(start))
-        acc = np.zeros_like(normals)
-        np.add.at(acc, vert, fn[face])
+        acc = vertex_normal_sums(normalised_points(points), start, vert)
         normals = normals.copy()
         normals[missing] = acc[missing]
     out = unit_vectors(normals)
