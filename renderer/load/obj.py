@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..batch import select_csr
 from ..errors import SceneError
 from ..scene import MAX_COORDINATE, Material, SceneWarning, make_scene
 from .polygons import make_cells
@@ -116,12 +117,7 @@ def load_obj(path) -> "Scene":
     # parts must be contiguous face ranges: group faces by part, keeping file order inside
     order = np.argsort(part_of_face, kind="stable")
     if np.any(order != np.arange(len(order))):
-        sizes = np.diff(poly_start)[order]
-        take = np.repeat(poly_start[:-1][order], sizes) + (
-            np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes))
-        poly_vert = poly_vert[take]
-        poly_start = np.zeros(len(order) + 1, np.int64)
-        np.cumsum(sizes, out=poly_start[1:])
+        poly_start, poly_vert = select_csr(poly_start, poly_vert, order)
         face_material = face_material[order]
         part_of_face = part_of_face[order]
     counts = np.bincount(part_of_face, minlength=len(part_names))
