@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .jit import inline_kernel, kernel, parallel_kernel, prange
+from .tolerance import TOL
 
 # ---- Newell normals -------------------------------------------------------------------------
 
@@ -142,7 +143,7 @@ def degenerate_faces(points, start, vert) -> np.ndarray:
     # twice the area over half the extent squared: a dimensionless number of order 1 for a
     # face as big as the scene
     area2 = np.sqrt(np.einsum("ij,ij->i", normals, normals))
-    tiny = area2 <= 4e-14
+    tiny = area2 <= TOL.degenerate_area
     nxt = np.arange(1, len(vert) + 1)
     nxt[start[1:] - 1] = start[:-1]
     same = vert == vert[nxt]
@@ -252,7 +253,8 @@ def _runs(order, q, out):
         out[j] = cur
 
 
-def merge_coincident(positions: np.ndarray, decimals: int = 9) -> np.ndarray:
+def merge_coincident(positions: np.ndarray,
+                     decimals: int = TOL.coincident_decimals) -> np.ndarray:
     """(V,) int64 id per vertex, equal for vertices at the same position rounded to
     ``decimals`` decimals."""
     q = np.round(np.asarray(positions, np.float64), decimals) + 0.0  # -0.0 == 0.0

@@ -47,6 +47,7 @@ from ..errors import WorkLimitError
 from ..geometry import (PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN, newell_normals,
                         normalised_points, plane_box, power_of_two_extent, split_by_plane)
 from ..jit import kernel, parallel_kernel, prange
+from ..tolerance import TOL
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -338,17 +339,17 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
 
 
 @parallel_kernel
-def _facing_eye(node_plane, node_start, facing, eye, keep):
+def _facing_eye(node_plane, node_start, facing, eye, eye_side, keep):
     """Back-face culling inside the traversal: keep[p] is False for a polygon that clearly
     faces away from the eye. A node's polygons lie in its plane, each facing the way of the
     plane's normal (facing +1) or against it (-1), so one plane test decides them all; near
-    the plane (within rounding) and for degenerate pieces (facing 0) the polygon is kept for
-    the culling stage to decide."""
+    the plane (within ``eye_side`` of the size of the test's terms: rounding) and for
+    degenerate pieces (facing 0) the polygon is kept for the culling stage to decide."""
     ax, ay, az = abs(eye[0]), abs(eye[1]), abs(eye[2])
     for v in prange(len(node_start) - 1):
         side = (node_plane[v, 0] * eye[0] + node_plane[v, 1] * eye[1]
                 + node_plane[v, 2] * eye[2] + node_plane[v, 3] * eye[3])
-        tol = 1e-9 * (ax + ay + az + abs(node_plane[v, 3] * eye[3]))
+        tol = eye_side * (ax + ay + az + abs(node_plane[v, 3] * eye[3]))
         toward = 1 if side > tol else (-1 if side < -tol else 0)
         for p in range(node_start[v], node_start[v + 1]):
             keep[p] = toward == 0 or facing[p] == 0 or facing[p] == toward
@@ -484,8 +485,8 @@ class BSPTree:
             uses 4-8; see the module docstring for the default).
         split_weight : float, cost of one split against one polygon of imbalance.
         sample : int, at most this many polygons of a list score the candidates.
-        eps : float >= 0, distance within which a vertex is on a plane; default 1e-9 times
-            the diagonal of the batch's bounding box.
+        eps : float >= 0, distance within which a vertex is on a plane; default
+            ``TOL.world_on_plane`` (1e-9) times the diagonal of the batch's bounding box.
         budget : float > 0, scales the work and the tree size allowed (``limits``); past
             them the build raises ``WorkLimitError``.
         """
@@ -506,11 +507,12 @@ class BSPTree:
         else:
             diag = 1.0
         if eps is None:
-            eps = 1e-9 * (diag if diag > 0 else 1.0)
+            eps = TOL.world_on_plane * (diag if diag > 0 else 1.0)
         # a bound on the rounding of a plane's value at a vertex or at a box, far above it
-        slack = 1e-12 * float(np.max(np.abs(xyzw[:, :3]))) if polys.n_vertices else 0.0
+        slack = (TOL.plane_rounding * float(np.max(np.abs(xyzw[:, :3]))) if polys.n_vertices
+                 else 0.0)
         area2 = np.linalg.norm(newell_normals(xyzw, polys.start, polys.vert), axis=1)
-        keep = area2 > 1e-14 * max(diag, 1e-300) ** 2
+        keep = area2 > TOL.world_degenerate_area * diag ** 2
         state = np.random.default_rng(seed).integers(0, 2 ** 63, dtype=np.uint64)
         max_work, max_polys = limits(int(keep.sum()), budget)
         X, A, S, PV, F, plane, child, nstart, npoly, counters = _build(
@@ -558,7 +560,7 @@ class BSPTree:
         n_nodes = len(self.node_plane)
         if cull_back:
             keep = np.empty(p.n_faces, np.bool_)
-            _facing_eye(self.node_plane, self.node_start, self.facing, eye, keep)
+            _facing_eye(self.node_plane, self.node_start, self.facing, eye, TOL.eye_side, keep)
             sizes = self._sizes(keep)
         else:
             # every polygon: the same for every eye, counted once

@@ -44,6 +44,7 @@ from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMA
                         split_by_plane)
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
+from ..tolerance import TOL
 
 # polygon states in the depth-sort list
 _HEAP, _STACK, _OUT, _DEAD = 0, 1, 2, 3
@@ -410,7 +411,7 @@ WORK_BASE = 300_000_000
 WORK_PER_POLYGON = 200
 
 
-def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
+def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | None = None,
                max_work: int | None = None):
     """Back-to-front order of NPC polygons by Newell's depth-sort (Scripts 10.3.2-10.3.6).
 
@@ -449,7 +450,7 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
     xyzw[:, :2] /= scale
     gx0, gy0, cell, nx, ny = _grid(xyzw[polys.vert, :2], polys.start)
     X, A, S, PV, F, order, counters = _depth_sort(
-        xyzw, *flat_arrays(polys), float(eps), 1e-12, int(max_splits),
+        xyzw, *flat_arrays(polys), float(eps), TOL.edge_on, int(max_splits),
         int(min(max_work, 2 ** 62)), gx0, gy0, cell, nx, ny)
     tests, splits, moves, unresolved, degenerate, work, over = (int(c) for c in counters)
     if over:

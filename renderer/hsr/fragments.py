@@ -45,10 +45,12 @@ from ..errors import WorkLimitError
 from ..geometry import overlap_xy
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
+from ..tolerance import TOL
 
 _QUANTA = float(2 ** 29)
-# rings thinner than this many integer units are rounding artefacts (Clipper's default)
-_SLIVER = 1.415
+# rings of at least this area are not thin (``_is_sliver``): none is longer than the
+# picture's perimeter, 8 (2^29 + 1) quanta, and the bound has a margin of 2.83
+_THICK_AREA = 8.0 * (_QUANTA + 1.0) * 1.415 * 2.0
 
 
 @dataclass(frozen=True)
@@ -274,7 +276,7 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     perimeter = np.zeros(n)
     np.add.at(perimeter, np.repeat(np.arange(n), np.diff(polys.start)),
               np.hypot(edge[:, 0], edge[:, 1]))
-    alive = np.abs(area2) > 2.0 * perimeter
+    alive = np.abs(area2) > TOL.sliver_width * perimeter
     box = xy_boxes(ixy, polys.start)
     # boxes all at one point still get a cell one quantum wide
     gx0, gy0, cell, nx, ny = grid_over(box[alive], 1.0)
@@ -313,7 +315,8 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
                           pyclipper.PFT_NONZERO)
         # intersections rounded to the integer grid can leave rings about one quantum wide
         # along collinear edges: drop vertices within ~1.4 quanta of their neighbours' line
-        rest = [r for r in pyclipper.CleanPolygons(rest, _SLIVER) if not _is_sliver(r)]
+        rest = [r for r in pyclipper.CleanPolygons(rest, TOL.clean_distance)
+                if not _is_sliver(r)]
         if rest:
             ring_chunks.append([np.asarray(r, dtype=np.int64) for r in rest])
             frag_src.append(i)
@@ -347,16 +350,16 @@ def _next_in_ring(start: np.ndarray) -> np.ndarray:
 
 
 def _is_sliver(ring) -> bool:
-    """A ring with under 3 vertices or thinner (2 area / perimeter) than 2 integer units."""
+    """A ring with under 3 vertices or thinner (2 area / perimeter) than
+    ``TOL.sliver_width`` integer units."""
     if len(ring) < 3:
         return True
     area = abs(pyclipper.Area(ring))
-    # no ring longer than the whole picture's perimeter: only small areas can be thin
-    if area >= 8.0 * (_QUANTA + 1.0) * _SLIVER * 2.0:
+    if area >= _THICK_AREA:
         return False
     r = np.asarray(ring, dtype=np.float64)
     perimeter = np.sum(np.hypot(*(np.roll(r, -1, axis=0) - r).T))
-    return 2.0 * area < 2.0 * perimeter
+    return 2.0 * area < TOL.sliver_width * perimeter
 
 
 def _key(ixy: np.ndarray) -> np.ndarray:
@@ -388,4 +391,3 @@ def _to_floats(rings, ixy, fxy, centre, scale):
     for n, k in enumerate(ints):
         out[k] = back[bounds[n]:bounds[n + 1]]
     return out
-

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..geometry import newell_normal, vertex_sum_and_box
 from ..jit import kernel
+from ..tolerance import TOL
 
 
 @kernel
@@ -38,8 +39,9 @@ def _plane_basis(nx, ny, nz):
 
 
 @kernel
-def _convex_planar(points, start, vert, rel_tol, out):
-    """out[f] = True when face f is planar within rel_tol of its size and convex, winding once."""
+def _convex_planar(points, start, vert, rel_tol, turn_tol, winding_tol, out):
+    """out[f] = True when face f is planar within rel_tol of its size and convex (no corner's
+    turning sine below -turn_tol), winding once (total turning 2 pi within winding_tol)."""
     for f in range(len(start) - 1):
         s, e = start[f], start[f + 1]
         n = e - s
@@ -87,12 +89,12 @@ def _convex_planar(points, start, vert, rel_tol, out):
             dot = e1x * e2x + e1y * e2y + e1z * e2z
             l1 = math.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
             l2 = math.sqrt(e2x * e2x + e2y * e2y + e2z * e2z)
-            if cr < -1e-9 * l1 * l2:
+            if cr < -turn_tol * l1 * l2:
                 convex = False
                 break
             turning += math.atan2(cr, dot)
         # all left turns but more than one winding: a star polygon, not convex
-        out[f] = convex and abs(turning - 2.0 * math.pi) < 1e-6
+        out[f] = convex and abs(turning - 2.0 * math.pi) < winding_tol
 
 
 @kernel
@@ -101,12 +103,13 @@ def _cross2(x, y, a, b, c):
 
 
 @kernel
-def _ear_clip(points, start, vert, faces, tri_start, tri_out):
+def _ear_clip(points, start, vert, faces, area_tol, tri_start, tri_out):
     """Ear-clip the listed faces: rows tri_start[i]:tri_start[i+1] of tri_out get the
     triangles of face faces[i].
 
     Each face has room for n - 2 triangles; rows not needed (collinear vertices removed
-    without a triangle) stay -1.
+    without a triangle) stay -1. A corner whose twice-area is within ``area_tol`` times the
+    face's squared span in its plane is collinear.
     """
     for i in range(len(faces)):
         f = faces[i]
@@ -128,7 +131,7 @@ def _ear_clip(points, start, vert, faces, tri_start, tri_out):
             x[k] = points[p, 0] * ux + points[p, 1] * uy + points[p, 2] * uz
             y[k] = points[p, 0] * vx + points[p, 1] * vy + points[p, 2] * vz
         span = max(x.max() - x.min(), y.max() - y.min())
-        eps = 1e-12 * span * span
+        eps = area_tol * span * span
         prv = np.empty(n, np.int64)
         nxt = np.empty(n, np.int64)
         for k in range(n):
@@ -211,14 +214,15 @@ def _ear_clip(points, start, vert, faces, tri_start, tri_out):
 
 
 def convex_planar_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
-                        rel_tol: float = 1e-5) -> np.ndarray:
+                        rel_tol: float = TOL.planarity) -> np.ndarray:
     """(F,) bool: faces that are planar (within ``rel_tol`` of their size) and convex.
 
     points : (V, 3) float64; start : (F + 1,) int64 CSR offsets; vert : (N,) int64.
     """
     out = np.empty(len(start) - 1, np.bool_)
     _convex_planar(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(start, np.int64),
-                   np.ascontiguousarray(vert, np.int64), float(rel_tol), out)
+                   np.ascontiguousarray(vert, np.int64), float(rel_tol), TOL.convex_turn,
+                   TOL.winding, out)
     return out
 
 
@@ -234,13 +238,14 @@ def ear_clip(points: np.ndarray, start: np.ndarray, vert: np.ndarray, faces: np.
     np.cumsum(sizes, out=tri_start[1:])
     tri = np.full((int(tri_start[-1]), 3), -1, np.int64)
     _ear_clip(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(start, np.int64),
-              np.ascontiguousarray(vert, np.int64), faces, tri_start, tri)
+              np.ascontiguousarray(vert, np.int64), faces, TOL.ear_area, tri_start, tri)
     owner = np.repeat(faces, sizes)
     used = tri[:, 0] >= 0
     return tri[used], owner[used]
 
 
-def make_cells(points: np.ndarray, start: np.ndarray, vert: np.ndarray, rel_tol: float = 1e-5):
+def make_cells(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
+               rel_tol: float = TOL.planarity):
     """Keep convex planar faces, ear-clip the others, in file order.
 
     Returns new (start, vert) CSR arrays, (F',) int64 index of the original face of each new

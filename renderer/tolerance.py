@@ -1,0 +1,105 @@
+"""The tolerances of the geometric tests: one value per question, each with its reason.
+
+Numba kernels cannot read a dataclass, so a kernel takes the values it needs as scalar
+arguments and its Python wrapper passes ``TOL.<field>``; nothing else in the package writes
+a tolerance as a literal. The units:
+
+- NPC: the depth-sort's coordinates, x and y divided by a power of two into [-1, 1] and
+  NPC z in [0, 1], so a distance is a fraction of the picture's extent.
+- unit-scaled world: the BSP builder's coordinates, world positions divided by the power of
+  two at or above their largest magnitude (the largest |coordinate| is in (1/2, 1]).
+- normalised points: the scene moved and scaled uniformly into [-1, 1]^3
+  (``geometry.normalised_points``).
+- quanta: the integer units of the visible-fragment booleans, 2^-29 of half the picture.
+- relative: a ratio to a size named with the field, dimensionless.
+
+The values are those the pictures and the goldens were made with; changing one changes
+pictures.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    # ---- depth-sort (hsr/depthsort.py), NPC -------------------------------------------------
+
+    #: Distance within which a vertex is on a plane and overlap of two xy projections is only
+    #: touching (NPC). Polygons that share an edge or a vertex, or lie in one plane, are then
+    #: ordered by the plane tests instead of split, which the book's 1.001 explosion only
+    #: approximates. Far above the rounding of a plane's value at unit scale (~1e-16), far
+    #: below a pixel (2e-3 in these units for a picture 1000 pixels across).
+    npc_on_plane: float = 1e-9
+
+    #: A unit plane normal whose z component is at most this is seen edge-on: the plane
+    #: contains the direction of the eye (+z), and either of its sides separates (§10.3.3,
+    #: case 1). A cosine, dimensionless: the rounding of a unit normal is ~1e-16.
+    edge_on: float = 1e-12
+
+    # ---- BSP tree (hsr/bsp.py), unit-scaled world -------------------------------------------
+
+    #: Distance within which a vertex is on a node's plane, relative to the diagonal of the
+    #: batch's bounding box: coplanar and edge-sharing polygons are stored at the node or
+    #: sent to one side, not split into slivers.
+    world_on_plane: float = 1e-9
+
+    #: A bound on the rounding of a plane's value at a vertex, and at a box's centre plus its
+    #: half extents, relative to the largest |coordinate| (unit-scaled world): far above the
+    #: few 1e-16 of either, so that a box clear of the plane by more than the on-plane
+    #: distance plus this gives the vertex test's answer.
+    plane_rounding: float = 1e-12
+
+    #: A polygon whose twice-area is at most this times the squared diagonal of the batch's
+    #: box has no plane of its own (relative): it is left out of the tree.
+    world_degenerate_area: float = 1e-14
+
+    #: Side of a node's plane for the eye, relative to the size of the terms of plane . eye:
+    #: within it rounding could put the eye on either side, so the traversal keeps the node's
+    #: polygons for the culling stage to decide.
+    eye_side: float = 1e-9
+
+    # ---- scene faces (geometry.degenerate_faces, geometry.merge_coincident) -----------------
+
+    #: A face whose twice-area is at most this on normalised points (relative to half the
+    #: scene's extent squared) has zero area and is dropped when the scene is made: its
+    #: Newell normal is rounding, and it would be drawn in no direction at all.
+    degenerate_area: float = 4e-14
+
+    #: Vertices whose world coordinates agree when rounded to this many decimals are one
+    #: vertex for the closed-mesh test: glTF exporters split vertices per face and write the
+    #: copies with the same digits, which rounding cannot tell apart.
+    coincident_decimals: int = 9
+
+    # ---- file polygons (load/polygons.py) ---------------------------------------------------
+
+    #: A file polygon is planar when every vertex is within this of its Newell plane,
+    #: relative to the polygon's largest box extent: the twist of quads written with a few
+    #: significant digits is kept, a real fold is ear-clipped.
+    planarity: float = 1e-5
+
+    #: A corner turns right (the polygon is not convex) when the sine of its turning angle
+    #: is below minus this, relative (cross product over the two edge lengths): collinear
+    #: corners, whose sine is rounding, stay convex.
+    convex_turn: float = 1e-9
+
+    #: Radians by which the total turning of a convex polygon may miss 2 pi: rounding of the
+    #: atan2 sum, far below the 2 pi more of a star polygon's second winding.
+    winding: float = 1e-6
+
+    #: Ear clipping: a corner with a twice-area at most this times the polygon's squared span
+    #: in its plane is collinear (relative), neither an ear nor a reflex corner.
+    ear_area: float = 1e-12
+
+    # ---- visible fragments (hsr/fragments.py), quanta ---------------------------------------
+
+    #: Rings and polygons thinner than this (twice the area over the perimeter), in quanta,
+    #: are rounding artefacts of the integer booleans along collinear edges: dropped.
+    sliver_width: float = 2.0
+
+    #: ``CleanPolygons`` distance, in quanta: a vertex within it of its neighbours' line is
+    #: removed (Clipper's default, about sqrt 2: one quantum of rounding in each axis).
+    clean_distance: float = 1.415
+
+
+TOL = Tolerances()
