@@ -43,7 +43,7 @@ from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMA
                         YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
                         split_by_plane)
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
-from ..jit import kernel
+from ..jit import inline_kernel, kernel
 from ..tolerance import TOL
 
 # polygon states in the depth-sort list
@@ -54,11 +54,12 @@ _OK, _MOVE, _SPLIT = 0, 1, 2
 _CYCLE_SEARCH = 48
 
 
-# ---- the pair test of Script 10.3.2 --------------------------------------------------------
+# ---- the pair test of Script 10.3.2 ---------------------------------------------------------
 
 @kernel
-def _sides(X, S, PV, f, a, b, c, d, eps):
-    """Whether polygon f has a vertex strictly above (> eps) / below (< -eps) a plane."""
+def _sides(X, S, PV, f, PB, g, eps):
+    """Whether polygon f has a vertex strictly above (> eps) / below (< -eps) g's plane."""
+    a, b, c, d = PB[g, PLANE_A], PB[g, PLANE_B], PB[g, PLANE_C], PB[g, PLANE_D]
     pos = False
     neg = False
     for k in range(S[f], S[f + 1]):
@@ -87,12 +88,12 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
         return _OK
     # the eye and p on opposite sides of h_q
-    p_pos, p_neg = _sides(X, S, PV, p, PB[q, PLANE_A], PB[q, PLANE_B], PB[q, PLANE_C], PB[q, PLANE_D], eps)
+    p_pos, p_neg = _sides(X, S, PV, p, PB, q, eps)
     q_vertical = PB[q, PLANE_C] <= vtol
     if not p_pos or (q_vertical and not p_neg):
         return _OK
     # the eye and q on the same side of h_p
-    q_pos, q_neg = _sides(X, S, PV, q, PB[p, PLANE_A], PB[p, PLANE_B], PB[p, PLANE_C], PB[p, PLANE_D], eps)
+    q_pos, q_neg = _sides(X, S, PV, q, PB, p, eps)
     p_vertical = PB[p, PLANE_C] <= vtol
     if not q_neg or (p_vertical and not q_pos):
         return _OK
@@ -106,7 +107,7 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     return _SPLIT
 
 
-# ---- the heap of unmoved polygons, ordered on (min z, index) -------------------------------
+# ---- the heap of unmoved polygons, ordered on (min z, index) --------------------------------
 
 @kernel
 def _before(hk, hi, i, j):
@@ -151,7 +152,144 @@ def _heap_pop(hk, hi, n):
     return n
 
 
-# ---- the depth-sort ------------------------------------------------------------------------
+# ---- the steps of the sort ------------------------------------------------------------------
+
+@inline_kernel
+def _enlist(PB, f, state, hk, hi, hn, cell_head, e_next, e_poly, ne, gx0, gy0, cell, nx, ny):
+    """Polygon f joins the list: into the heap on its min z, and into the grid's cells.
+    Returns the heap size and the grown grid entries."""
+    state[f] = _HEAP
+    hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
+    i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX], gx0, gy0,
+                                cell, nx, ny)
+    e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
+    return hn, e_next, e_poly, ne
+
+
+@inline_kernel
+def _presort(X, S, PV, n, PB, state, hk, hi, order, cell_head, e_next, e_poly, gx0, gy0, cell,
+             nx, ny):
+    """Script 10.3.4, the pre-sort: the plane (turned to c >= 0) and box of each of the n
+    input polygons, then the heap on min z and the grid. Degenerate polygons cover nothing
+    and are output first. Returns the heap size, the number output, and the grid entries."""
+    hn = 0
+    n_out = 0
+    ne = 0
+    for f in range(n):
+        area2 = plane_box(X, S, PV, f, PB[f])
+        if PB[f, PLANE_C] < 0.0:
+            for k in range(4):
+                PB[f, k] = -PB[f, k]
+        if not area2 > 0.0:
+            state[f] = _OUT
+            order[n_out] = f
+            n_out += 1
+            continue
+        # into the heap and the grid (``_enlist``, written out: a step per polygon counts its
+        # arrays)
+        state[f] = _HEAP
+        hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
+        i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX], gx0,
+                                    gy0, cell, nx, ny)
+        e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
+    return hn, n_out, e_next, e_poly, ne
+
+
+@inline_kernel
+def _cut_in_cycle(X, S, PV, PB, q, state, stack, sp, eps):
+    """A cycle closed by the stacked q whose closing pair does not cut: the first pair (a, b)
+    of the cycle's stacked polygons where b's plane cuts a, searched in cycles of at most
+    _CYCLE_SEARCH polygons. Returns (a, b), or (-1, -1)."""
+    k = sp - 1
+    while stack[k] != q:
+        k -= 1
+    if sp - k > _CYCLE_SEARCH:
+        return -1, -1
+    for ia in range(k, sp):
+        a = stack[ia]
+        if state[a] != _STACK:
+            continue
+        for ib in range(k, sp):
+            b = stack[ib]
+            if b == a or state[b] != _STACK:
+                continue
+            a_pos, a_neg = _sides(X, S, PV, a, PB, b, eps)
+            if a_pos and a_neg:
+                return a, b
+    return -1, -1
+
+
+@inline_kernel
+def _cut_pair(X, S, PV, PB, p, q, q_stacked, state, stack, sp, eps):
+    """Fig. 10.25: which polygon to split (the victim) and by whose plane (the knife) when p
+    and q conflict both ways: p by q's plane if it cuts p, else q by p's, else, in a cycle,
+    another pair of it. Returns (victim, knife), or (-1, -1) when no plane cuts."""
+    p_pos, p_neg = _sides(X, S, PV, p, PB, q, eps)
+    if p_pos and p_neg:
+        return p, q
+    q_pos, q_neg = _sides(X, S, PV, q, PB, p, eps)
+    if q_pos and q_neg:
+        return q, p
+    if q_stacked:
+        return _cut_in_cycle(X, S, PV, PB, q, state, stack, sp, eps)
+    return -1, -1
+
+
+@inline_kernel
+def _unstack_above(victim, state, stack, sp, PB, hk, hi, hn):
+    """A stacked victim is split: the chain above it no longer holds, so the polygons
+    stacked above it go back to the heap. Returns the (grown) heap, its size and the stack's
+    new size (the victim's place)."""
+    k = sp - 1
+    while stack[k] != victim:
+        k -= 1
+    hk = grow_floats(hk, hn + sp - k + 2)
+    hi = grow_ints(hi, hn + sp - k + 2)
+    for kk in range(k + 1, sp):
+        r = stack[kk]
+        if state[r] == _STACK:
+            state[r] = _HEAP
+            hn = _heap_push(hk, hi, hn, PB[r, ZMIN], r)
+    return hk, hi, hn, k
+
+
+@kernel
+def _split_victim(X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, cut, cell_head,
+                  e_next, e_poly, victim, knife, p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell,
+                  nx, ny):
+    """Fig. 10.25: polygon ``victim`` cut by the plane of ``knife`` (head p's pair) into
+    polygons npoly (above) and npoly + 1 (below), which take its place in the heap and the
+    grid; a stacked victim first unstacks the polygons above it. Returns every array (grown)
+    and the vertex, heap, stack and grid entry counts."""
+    m = S[victim + 1] - S[victim]
+    X, A, S, PV, F = room_for_pieces(X, A, S, PV, F, nv, npoly, 1, m)
+    PB = grow_rows(PB, npoly + 2)
+    state = grow_ints(state, npoly + 2)
+    stamp = grow_ints(stamp, npoly + 2)
+    stack = grow_ints(stack, npoly + 2)
+    order = grow_ints(order, npoly + 2)
+    hk = grow_floats(hk, hn + 2)
+    hi = grow_ints(hi, hn + 2)
+    dist = grow_floats(dist, m)
+    cut = grow_ints(cut, m)
+    nv = split_by_plane(X, A, S, PV, F, victim, PB[knife, PLANE_A], PB[knife, PLANE_B],
+                        PB[knife, PLANE_C], PB[knife, PLANE_D], eps, nv, npoly, dist, cut)
+    if state[victim] == _STACK and victim != p:
+        hk, hi, hn, sp = _unstack_above(victim, state, stack, sp, PB, hk, hi, hn)
+    state[victim] = _DEAD
+    for piece in range(npoly, npoly + 2):
+        # a piece lies in its parent's plane: inherit it rather than refit a sliver
+        plane_box(X, S, PV, piece, PB[piece])
+        for k in range(4):
+            PB[piece, k] = PB[victim, k]
+        stamp[piece] = 0
+        hn, e_next, e_poly, ne = _enlist(PB, piece, state, hk, hi, hn, cell_head, e_next, e_poly,
+                                         ne, gx0, gy0, cell, nx, ny)
+    return (X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, cut, e_next, e_poly,
+            nv, hn, sp, ne)
+
+
+# ---- the depth-sort -------------------------------------------------------------------------
 
 @kernel
 def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, cell, nx, ny):
@@ -179,11 +317,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     cell_head = -np.ones(nx * ny, np.int64)
     e_next = np.empty(4 * n0 + 16, np.int64)
     e_poly = np.empty(4 * n0 + 16, np.int64)
-    ne = 0
-    hn = 0
     sp = 0
-    n_out = 0
-    n_degenerate = 0
     tests = 0
     splits = 0
     moves = 0
@@ -192,30 +326,18 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     work = 0
     over_budget = 0
 
-    # pre-sort (Script 10.3.4): degenerate polygons cover nothing and go first
-    for f in range(n0):
-        area2 = plane_box(Xg, Sg, PVg, f, PB[f])
-        if PB[f, PLANE_C] < 0.0:
-            for k in range(4):
-                PB[f, k] = -PB[f, k]
-        if not area2 > 0.0:
-            state[f] = _OUT
-            order[n_out] = f
-            n_out += 1
-            n_degenerate += 1
-            continue
-        state[f] = _HEAP
-        hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
-        i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX],
-                                    gx0, gy0, cell, nx, ny)
-        e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
-
+    hn, n_out, e_next, e_poly, ne = _presort(Xg, Sg, PVg, n0, PB, state, hk, hi, order,
+                                             cell_head, e_next, e_poly, gx0, gy0, cell, nx, ny)
+    n_degenerate = n_out
     query = 0
+    # the steps taken for every head are written out in the loop: as sub-kernels, counting
+    # references to the arrays they take cost a few percent of the sort, and so did walking
+    # the grid's cells apart from the tests that filter the candidates
     while True:
         if work > max_work:
             over_budget = 1
             break
-        # the head of the list: top of the stack of moved polygons, else the heap's minimum
+        # the head of the list: the top of the stack of moved polygons, else the heap's minimum
         while sp > 0 and state[stack[sp - 1]] != _STACK:
             sp -= 1
         if sp > 0:
@@ -228,12 +350,12 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                 break
             p = hi[0]
             on_stack = False
-
-        # candidates: alive polygons whose xy boxes meet p's and not wholly nearer than p
+        # candidates: polygons in the list sharing a grid cell with p, their boxes overlapping
+        # p's and not wholly nearer (eq. 10.3); ``stamp`` marks those seen for this head
         query += 1
         nc = 0
-        i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX],
-                                    gx0, gy0, cell, nx, ny)
+        i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0,
+                                    gy0, cell, nx, ny)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
                 en = cell_head[j * nx + i]
@@ -244,8 +366,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                     if q == p or stamp[q] == query:
                         continue
                     stamp[q] = query
-                    st = state[q]
-                    if st != _HEAP and st != _STACK:
+                    if state[q] != _HEAP and state[q] != _STACK:
                         continue
                     if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
                         continue
@@ -256,42 +377,24 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                     cand = grow_ints(cand, nc + 1)
                     cand[nc] = q
                     nc += 1
-
-        # the first conflicting q in list order: stacked ones (a cycle) before the heap
-        best = -1
-        best_code = _OK
-        best_stacked = False
+        # the first q in list order that p conflicts with (Script 10.3.2): stacked ones, which
+        # close a cycle, before the heap's
+        q = -1
+        code = _OK
+        q_stacked = False
         for k in range(nc):
-            q = cand[k]
-            tests += 1
-            work += 1
-            code = _depth_test(Xg, Sg, PVg, PB, p, q, eps, vtol)
-            if code == _OK:
+            r = cand[k]
+            r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol)
+            if r_code == _OK:
                 continue
-            stacked = state[q] == _STACK
-            better = False
-            if best < 0:
-                better = True
-            elif stacked and not best_stacked:
-                better = True
-            elif stacked == best_stacked:
-                if PB[q, ZMIN] < PB[best, ZMIN] or (PB[q, ZMIN] == PB[best, ZMIN] and q < best):
-                    better = True
-            if better:
-                best = q
-                best_code = code
-                best_stacked = stacked
-
-        if best < 0:
-            state[p] = _OUT
-            order[n_out] = p
-            n_out += 1
-            if on_stack:
-                sp -= 1
-            continue
-
-        q = best
-        if best_code == _MOVE and not best_stacked:
+            stacked = state[r] == _STACK
+            if q < 0 or (stacked and not q_stacked) or (stacked == q_stacked and (
+                    PB[r, ZMIN] < PB[q, ZMIN] or (PB[r, ZMIN] == PB[q, ZMIN] and r < q))):
+                q, code, q_stacked = r, r_code, stacked
+        tests += nc
+        work += nc
+        if q >= 0 and code == _MOVE and not q_stacked:
+            # Script 10.3.5: q must be painted before p, so it goes on the stack above p
             if not on_stack:
                 state[p] = _STACK
                 stack[sp] = p
@@ -301,88 +404,28 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             sp += 1
             moves += 1
             continue
-
-        # a cycle (q already moved) or two planes cutting each other: split (Fig. 10.25)
+        # q cannot simply move: a cycle (q already moved) or two planes cutting each other,
+        # so split one of a pair (Fig. 10.25)
         victim = -1
         knife = -1
-        if splits < max_splits:
-            p_pos, p_neg = _sides(Xg, Sg, PVg, p, PB[q, PLANE_A], PB[q, PLANE_B], PB[q, PLANE_C], PB[q, PLANE_D], eps)
-            if p_pos and p_neg:
-                victim, knife = p, q
-            else:
-                q_pos, q_neg = _sides(Xg, Sg, PVg, q, PB[p, PLANE_A], PB[p, PLANE_B], PB[p, PLANE_C],
-                                      PB[p, PLANE_D], eps)
-                if q_pos and q_neg:
-                    victim, knife = q, p
-            if victim < 0 and best_stacked:
-                # a cycle whose closing pair does not cut: some other pair of it must
-                k = sp - 1
-                while stack[k] != q:
-                    k -= 1
-                if sp - k <= _CYCLE_SEARCH:
-                    for ia in range(k, sp):
-                        a = stack[ia]
-                        if state[a] != _STACK or victim >= 0:
-                            continue
-                        for ib in range(k, sp):
-                            b = stack[ib]
-                            if b == a or state[b] != _STACK:
-                                continue
-                            a_pos, a_neg = _sides(Xg, Sg, PVg, a, PB[b, PLANE_A], PB[b, PLANE_B],
-                                                  PB[b, PLANE_C], PB[b, PLANE_D], eps)
-                            if a_pos and a_neg:
-                                victim, knife = a, b
-                                break
+        if q >= 0 and splits < max_splits:
+            victim, knife = _cut_pair(Xg, Sg, PVg, PB, p, q, q_stacked, state, stack, sp, eps)
         if victim < 0:
-            # a cycle that no plane of the pair opens, or the split budget spent: paint p
-            unresolved += 1
+            # nothing to paint first, or a cycle that no plane of the pair opens, or the split
+            # budget spent: paint p
+            if q >= 0:
+                unresolved += 1
             state[p] = _OUT
             order[n_out] = p
             n_out += 1
             if on_stack:
                 sp -= 1
             continue
-
-        m = Sg[victim + 1] - Sg[victim]
-        Xg, Ag, Sg, PVg, Fg = room_for_pieces(Xg, Ag, Sg, PVg, Fg, nv, npoly, 1, m)
-        PB = grow_rows(PB, npoly + 2)
-        state = grow_ints(state, npoly + 2)
-        stamp = grow_ints(stamp, npoly + 2)
-        hk = grow_floats(hk, hn + 2)
-        hi = grow_ints(hi, hn + 2)
-        stack = grow_ints(stack, npoly + 2)
-        order = grow_ints(order, npoly + 2)
-        dist = grow_floats(dist, m)
-        cut = grow_ints(cut, m)
-        nv = split_by_plane(Xg, Ag, Sg, PVg, Fg, victim, PB[knife, PLANE_A], PB[knife, PLANE_B], PB[knife, PLANE_C],
-                    PB[knife, PLANE_D], eps, nv, npoly, dist, cut)
-        if state[victim] == _STACK and victim != p:
-            # the chain above a dead link no longer holds: put those polygons back in the heap
-            k = sp - 1
-            while stack[k] != victim:
-                k -= 1
-            hk = grow_floats(hk, hn + sp - k + 2)
-            hi = grow_ints(hi, hn + sp - k + 2)
-            for kk in range(k + 1, sp):
-                r = stack[kk]
-                if state[r] == _STACK:
-                    state[r] = _HEAP
-                    hn = _heap_push(hk, hi, hn, PB[r, ZMIN], r)
-            sp = k
-        state[victim] = _DEAD
+        (Xg, Ag, Sg, PVg, Fg, PB, state, stamp, stack, order, hk, hi, dist, cut, e_next, e_poly,
+         nv, hn, sp, ne) = _split_victim(Xg, Ag, Sg, PVg, Fg, PB, state, stamp, stack, order, hk,
+                                         hi, dist, cut, cell_head, e_next, e_poly, victim, knife,
+                                         p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell, nx, ny)
         splits += 1
-        for piece in range(npoly, npoly + 2):
-            # a piece lies in its parent's plane: inherit it rather than refit a sliver
-            plane_box(Xg, Sg, PVg, piece, PB[piece])
-            for k in range(4):
-                PB[piece, k] = PB[victim, k]
-            stamp[piece] = 0
-            state[piece] = _HEAP
-            hn = _heap_push(hk, hi, hn, PB[piece, ZMIN], piece)
-            i0, i1, j0, j1 = cell_range(PB[piece, XMIN], PB[piece, XMAX], PB[piece, YMIN],
-                                        PB[piece, YMAX], gx0, gy0, cell, nx, ny)
-            e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, piece, i0, i1, j0, j1,
-                                             nx)
         npoly += 2
 
     counters = np.array([tests, splits, moves, unresolved, n_degenerate, work, over_budget],
