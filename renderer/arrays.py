@@ -29,6 +29,16 @@ def grow_rows(a, need):
 
 
 @kernel
+def grow_int_rows(a, need):
+    """(n, C) int64 ``a``, or a copy with at least ``need`` rows, the first n copied."""
+    if need <= a.shape[0]:
+        return a
+    b = np.empty((max(need, 2 * a.shape[0] + 16), a.shape[1]), np.int64)
+    b[:a.shape[0]] = a
+    return b
+
+
+@kernel
 def grow_ints(a, need):
     """(n,) int64 ``a``, or a copy with at least ``need`` items, the first n copied."""
     if need <= a.shape[0]:

@@ -41,12 +41,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..arrays import batch_with_room, grow_ints, grow_rows, room_for_pieces
+from ..arrays import batch_with_room, grow_int_rows, grow_ints, grow_rows, room_for_pieces
 from ..batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
 from ..geometry import (PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN, newell_normals,
                         normalised_points, plane_box, power_of_two_extent, split_by_plane)
-from ..jit import kernel, parallel_kernel, prange
+from ..jit import inline_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -54,8 +54,10 @@ _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31 = np.uint64(30), np.uint64(27), np.uint64(31)
 
-# classification of a polygon against a node's plane
+# classification of a polygon against a node's plane: bit 0 above, bit 1 below
 _ON, _ABOVE, _BELOW, _SPAN = 0, 1, 2, 3
+# columns of a pending subtree: its list's offset and length in ids, parent node, side, depth
+_OFF, _CNT, _PARENT, _SIDE, _DEPTH = range(5)
 
 
 @kernel
@@ -80,6 +82,190 @@ def _put_box(PB, f, LB, i):
     LB[i, 5] = 0.5 * (PB[f, ZMAX] - PB[f, ZMIN])
 
 
+# ---- the steps of the construction ----------------------------------------------------------
+
+@inline_kernel
+def _first_list(PB, keep):
+    """The root's list: the kept polygons in order, with their boxes (room for 2 n + 16
+    entries). Returns ids, the boxes LB and the list's length."""
+    n0 = len(keep)
+    ids = np.empty(2 * n0 + 16, np.int64)
+    LB = np.empty((2 * n0 + 16, 6))
+    m = 0
+    for f in range(n0):
+        if keep[f]:
+            ids[m] = f
+            _put_box(PB, f, LB, m)
+            m += 1
+    return ids, LB, m
+
+
+@inline_kernel
+def _draw_candidates(ids, LB, off, cnt, n_cand, rng):
+    """Move n_cand distinct random entries of the list to its front (a partial
+    Fisher-Yates shuffle); returns how many there are (at most the list's length)."""
+    nc = min(n_cand, cnt)
+    for c in range(nc):
+        j = c + _rand_below(rng, cnt - c)
+        ids[off + c], ids[off + j] = ids[off + j], ids[off + c]
+        for kk in range(6):
+            LB[off + c, kk], LB[off + j, kk] = LB[off + j, kk], LB[off + c, kk]
+    return nc
+
+
+@inline_kernel
+def _draw_sample(sample, off, cnt, rng):
+    """The list positions that score the candidates: all of them, or a random sample when
+    the list is longer than ``sample`` (the same for every candidate). Returns its size."""
+    n_sample = min(cnt, sample.shape[0])
+    if n_sample < cnt:
+        for k in range(n_sample):
+            sample[k] = off + _rand_below(rng, cnt)
+    else:
+        for k in range(n_sample):
+            sample[k] = off + k
+    return n_sample
+
+
+@inline_kernel
+def _choose_root(PB, X, S, PV, ids, LB, off, cnt, rng, sample, n_cand, split_weight, eps,
+                 slack):
+    """§10.3.5, "Tree construction": the position in the list of the root polygon, the best
+    of n_cand random candidates, and the polygons scored.
+
+    A candidate's cost is split_weight * splits + |above - below| of its plane over the
+    sample. Scoring stops early when the cost cannot beat the best any more (the imbalance
+    changes by at most one per polygon left, splits only grow).
+    """
+    nc = _draw_candidates(ids, LB, off, cnt, n_cand, rng)
+    n_sample = _draw_sample(sample, off, cnt, rng)
+    best = 0
+    best_cost = np.inf
+    scored = 0
+    for c in range(nc if nc > 1 else 0):
+        r = ids[off + c]
+        pa, pb, pc, pd = PB[r, 0], PB[r, 1], PB[r, 2], PB[r, 3]
+        aa, ab, ac = abs(pa), abs(pb), abs(pc)
+        above = below = spans = 0
+        for k in range(n_sample):
+            scored += 1
+            if k & 15 == 15 and best_cost < np.inf:
+                left = abs(above - below) - (n_sample - k)
+                if split_weight * spans + max(left, 0) >= best_cost:
+                    break
+            i = sample[k]
+            q = ids[i]
+            if q == r:
+                continue
+            # the box, then the vertices: the same test as ``_classify``'s, written out (a
+            # call per polygon would count references to its arrays)
+            dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
+            rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
+            if dc - rad > eps or dc + rad < -eps:
+                up = np.int64(dc > 0.0)
+                above += up
+                below += 1 - up
+                continue
+            hi = -np.inf
+            lo = np.inf
+            for kv in range(S[q], S[q + 1]):
+                v = PV[kv]
+                sd = pa * X[v, 0] + pb * X[v, 1] + pc * X[v, 2] + pd
+                hi = max(hi, sd)
+                lo = min(lo, sd)
+            pos = np.int64(hi > eps)
+            neg = np.int64(lo < -eps)
+            above += pos
+            below += neg
+            spans += pos & neg
+        cost = split_weight * spans + abs(above - below)
+        if cost < best_cost:
+            best_cost = cost
+            best = c
+    return best, scored
+
+
+@inline_kernel
+def _add_node(node_plane, node_child, node_start, node, PB, root, parent, side):
+    """Node ``node``: the root polygon's plane, no children yet, the child of ``parent`` on
+    ``side`` (0 below, 1 above). Returns the (grown) node arrays."""
+    if node + 1 > node_plane.shape[0]:
+        node_plane = grow_rows(node_plane, node + 1)
+        node_child = grow_ints(node_child, 2 * node_plane.shape[0])
+        node_start = grow_ints(node_start, node_plane.shape[0] + 1)
+    for k in range(4):
+        node_plane[node, k] = PB[root, k]
+    node_child[2 * node] = -1
+    node_child[2 * node + 1] = -1
+    if parent >= 0:
+        node_child[2 * parent + side] = node
+    return node_plane, node_child, node_start
+
+
+@inline_kernel
+def _classify(PB, root, X, S, PV, ids, LB, off, cnt, eps, slack, code):
+    """Every polygon of the list against the root's plane into ``code``. Returns how many
+    lie on it, above it and across it, and the vertices of those across."""
+    pa, pb, pc, pd = PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3]
+    aa, ab, ac = abs(pa), abs(pb), abs(pc)
+    n_on = n_above = n_span = 0
+    span_verts = 0
+    for k in range(cnt):
+        i = off + k
+        q = ids[i]
+        if q == root:
+            cls = _ON
+        else:
+            # its box when clear of the plane by more than eps + slack, else its vertices
+            dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
+            rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
+            if dc - rad > eps:
+                cls = _ABOVE
+            elif dc + rad < -eps:
+                cls = _BELOW
+            else:
+                hi = -np.inf
+                lo = np.inf
+                for kv in range(S[q], S[q + 1]):
+                    v = PV[kv]
+                    sd = pa * X[v, 0] + pb * X[v, 1] + pc * X[v, 2] + pd
+                    hi = max(hi, sd)
+                    lo = min(lo, sd)
+                cls = np.int64(hi > eps) + 2 * np.int64(lo < -eps)
+        code[k] = cls
+        if cls == _ON:
+            n_on += 1
+        elif cls == _ABOVE:
+            n_above += 1
+        elif cls == _SPAN:
+            n_span += 1
+            span_verts += S[q + 1] - S[q]
+    return n_on, n_above, n_span, span_verts
+
+
+@inline_kernel
+def _push_children(pending, wn, off, n_a, n_b, node, depth):
+    """The node's non-empty child lists become pending subtrees (their lists at ``off``, the
+    above one first); the below one is pushed last, so it is popped (and its list, the last
+    in the buffer, overwritten) first. Returns the (grown) pending table and its size."""
+    if wn + 2 > pending.shape[0]:
+        pending = grow_int_rows(pending, wn + 2)
+    for child_side in (1, 0):
+        c_off = off if child_side == 1 else off + n_a
+        c_cnt = n_a if child_side == 1 else n_b
+        if c_cnt == 0:
+            continue
+        pending[wn, _OFF] = c_off
+        pending[wn, _CNT] = c_cnt
+        pending[wn, _PARENT] = node
+        pending[wn, _SIDE] = child_side
+        pending[wn, _DEPTH] = depth + 1
+        wn += 1
+    return pending, wn
+
+
+# ---- the construction -----------------------------------------------------------------------
+
 @kernel
 def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, sample_cap,
            max_work, max_polys):
@@ -94,37 +280,24 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     ``work`` counts the polygons scored and classified; the build stops (flag 1) when it
     passes ``max_work``, or (flag 2) when the tree holds more than ``max_polys`` polygons.
     """
-    n0 = len(S) - 1
     nv = X.shape[0]
-    npoly = n0
+    npoly = len(S) - 1
     Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
     PB = np.empty((Fg.shape[0], PLANE_BOX_WIDTH))
-    for f in range(n0):
+    for f in range(npoly):
         plane_box(Xg, Sg, PVg, f, PB[f])
-
     rng = np.empty(1, np.uint64)
     rng[0] = np.uint64(seed)
-    ids = np.empty(2 * n0 + 16, np.int64)
-    LB = np.empty((2 * n0 + 16, 6))
-    m = 0
-    for f in range(n0):
-        if keep[f]:
-            ids[m] = f
-            _put_box(PB, f, LB, m)
-            m += 1
+    ids, LB, m = _first_list(PB, keep)
     code = np.empty(m + 16, np.int64)
     sample = np.empty(sample_cap, np.int64)
     dist = np.empty(8)
     cut = np.empty(8, np.int64)
-    # pending subtrees: offset and length of their list in ids, parent node, side, depth
-    w_off = np.empty(64, np.int64)
-    w_cnt = np.empty(64, np.int64)
-    w_par = np.empty(64, np.int64)
-    w_side = np.empty(64, np.int64)
-    w_dep = np.empty(64, np.int64)
+    pending = np.empty((64, 5), np.int64)
     wn = 0
     if m > 0:
-        w_off[0], w_cnt[0], w_par[0], w_side[0], w_dep[0] = 0, m, -1, 0, 1
+        pending[0, _OFF], pending[0, _CNT], pending[0, _PARENT] = 0, m, -1
+        pending[0, _SIDE], pending[0, _DEPTH] = 0, 1
         wn = 1
     node_plane = np.empty((64, 4))
     node_child = np.empty(128, np.int64)
@@ -144,139 +317,48 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
             over_budget = 2
             break
         wn -= 1
-        off, cnt, parent, side, depth = w_off[wn], w_cnt[wn], w_par[wn], w_side[wn], w_dep[wn]
-
-        # the root: the best of n_cand distinct random polygons of the list
+        off, cnt = pending[wn, _OFF], pending[wn, _CNT]
+        depth = pending[wn, _DEPTH]
         best = 0
         if cnt > 1:
-            nc = min(n_cand, cnt)
-            for c in range(nc):
-                j = c + _rand_below(rng, cnt - c)
-                ids[off + c], ids[off + j] = ids[off + j], ids[off + c]
-                for kk in range(6):
-                    LB[off + c, kk], LB[off + j, kk] = LB[off + j, kk], LB[off + c, kk]
-            n_sample = min(cnt, sample_cap)
-            if n_sample < cnt:
-                # positions in the list of a random sample (the same for every candidate)
-                for k in range(n_sample):
-                    sample[k] = off + _rand_below(rng, cnt)
-            else:
-                for k in range(n_sample):
-                    sample[k] = off + k
-            best_cost = np.inf
-            for c in range(nc if nc > 1 else 0):
-                r = ids[off + c]
-                pa, pb, pc, pd = PB[r, 0], PB[r, 1], PB[r, 2], PB[r, 3]
-                aa, ab, ac = abs(pa), abs(pb), abs(pc)
-                above = below = spans = 0
-                for k in range(n_sample):
-                    work += 1
-                    if k & 15 == 15 and best_cost < np.inf:
-                        # give up on a candidate that cannot beat the best any more: the
-                        # imbalance changes by at most one per polygon left, spans only grow
-                        left = abs(above - below) - (n_sample - k)
-                        if split_weight * spans + max(left, 0) >= best_cost:
-                            break
-                    i = sample[k]
-                    q = ids[i]
-                    if q == r:
-                        continue
-                    dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
-                    rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
-                    if dc - rad > eps or dc + rad < -eps:
-                        up = np.int64(dc > 0.0)
-                        above += up
-                        below += 1 - up
-                        continue
-                    # the vertices (written out here: a call would count references)
-                    hi = -np.inf
-                    lo = np.inf
-                    for kv in range(Sg[q], Sg[q + 1]):
-                        v = PVg[kv]
-                        sd = pa * Xg[v, 0] + pb * Xg[v, 1] + pc * Xg[v, 2] + pd
-                        hi = max(hi, sd)
-                        lo = min(lo, sd)
-                    pos = np.int64(hi > eps)
-                    neg = np.int64(lo < -eps)
-                    above += pos
-                    below += neg
-                    spans += pos & neg
-                cost = split_weight * spans + abs(above - below)
-                if cost < best_cost:
-                    best_cost = cost
-                    best = c
+            best, scored = _choose_root(PB, Xg, Sg, PVg, ids, LB, off, cnt, rng, sample,
+                                        n_cand, split_weight, eps, slack)
+            work += scored
         root = ids[off + best]
-
         node = nn
         nn += 1
-        if nn > node_plane.shape[0]:
-            node_plane = grow_rows(node_plane, nn)
-            node_child = grow_ints(node_child, 2 * node_plane.shape[0])
-            node_start = grow_ints(node_start, node_plane.shape[0] + 1)
-        for k in range(4):
-            node_plane[node, k] = PB[root, k]
-        node_child[2 * node] = -1
-        node_child[2 * node + 1] = -1
-        if parent >= 0:
-            node_child[2 * parent + side] = node
+        node_plane, node_child, node_start = _add_node(node_plane, node_child, node_start, node,
+                                                       PB, root, pending[wn, _PARENT],
+                                                       pending[wn, _SIDE])
         max_depth = max(max_depth, depth)
 
-        # classify the list against the root's plane
-        code = grow_ints(code, cnt)
+        if cnt > code.shape[0]:
+            code = grow_ints(code, cnt)
         work += cnt
-        n_on = n_above = n_below = n_span = 0
-        span_verts = 0
+        n_on, n_above, n_span, span_verts = _classify(PB, root, Xg, Sg, PVg, ids, LB, off, cnt,
+                                                      eps, slack, code)
+        # room for the pieces of the spanning polygons, and for the children's lists past
+        # the end of the buffer (the checks save calls; ids and LB always grow together)
+        if n_span > 0:
+            Xg, Ag, Sg, PVg, Fg = room_for_pieces(Xg, Ag, Sg, PVg, Fg, nv, npoly, n_span,
+                                                  span_verts)
+            PB = grow_rows(PB, npoly + 2 * n_span)
+        if node_start[node] + n_on > node_poly.shape[0]:
+            node_poly = grow_ints(node_poly, node_start[node] + n_on)
+        top = off + cnt
+        if top + cnt + n_span > ids.shape[0]:
+            ids = grow_ints(ids, top + cnt + n_span)
+            LB = grow_rows(LB, top + cnt + n_span)
+        # the list to the node, the above list then the below list past its end (written out:
+        # as a step run once per node, counting its dozen arrays cost 5 % of the build)
         pa, pb, pc, pd = PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3]
-        aa, ab, ac = abs(pa), abs(pb), abs(pc)
+        n_a = n_above + n_span
+        io = node_start[node]
+        ia = top
+        ib = top + n_a
         for k in range(cnt):
             i = off + k
             q = ids[i]
-            if q == root:
-                cls = _ON
-            else:
-                dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
-                rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
-                if dc - rad > eps:
-                    cls = _ABOVE
-                elif dc + rad < -eps:
-                    cls = _BELOW
-                else:
-                    hi = -np.inf
-                    lo = np.inf
-                    for kv in range(Sg[q], Sg[q + 1]):
-                        v = PVg[kv]
-                        sd = pa * Xg[v, 0] + pb * Xg[v, 1] + pc * Xg[v, 2] + pd
-                        hi = max(hi, sd)
-                        lo = min(lo, sd)
-                    # _ON, _ABOVE, _BELOW, _SPAN = 0, 1, 2, 3
-                    cls = np.int64(hi > eps) + 2 * np.int64(lo < -eps)
-            code[k] = cls
-            if cls == _ON:
-                n_on += 1
-            elif cls == _ABOVE:
-                n_above += 1
-            elif cls == _BELOW:
-                n_below += 1
-            else:
-                n_span += 1
-                span_verts += Sg[q + 1] - Sg[q]
-
-        # room for the pieces of the spanning polygons
-        Xg, Ag, Sg, PVg, Fg = room_for_pieces(Xg, Ag, Sg, PVg, Fg, nv, npoly, n_span,
-                                              span_verts)
-        PB = grow_rows(PB, npoly + 2 * n_span)
-        node_poly = grow_ints(node_poly, node_start[node] + n_on)
-        top = off + cnt
-        ids = grow_ints(ids, top + cnt + n_span)
-        LB = grow_rows(LB, top + cnt + n_span)
-
-        # children lists go past the end of the buffer, then down over this list
-        n_a = n_above + n_span
-        ia = top
-        ib = top + n_a
-        io = node_start[node]
-        for k in range(cnt):
-            q = ids[off + k]
             cls = code[k]
             if cls == _ON:
                 node_poly[io] = q
@@ -284,20 +366,23 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
             elif cls == _ABOVE:
                 ids[ia] = q
                 for kk in range(6):
-                    LB[ia, kk] = LB[off + k, kk]
+                    LB[ia, kk] = LB[i, kk]
                 ia += 1
             elif cls == _BELOW:
                 ids[ib] = q
                 for kk in range(6):
-                    LB[ib, kk] = LB[off + k, kk]
+                    LB[ib, kk] = LB[i, kk]
                 ib += 1
             else:
+                # across the plane: split (Fig. 10.25), the piece above to the above list
                 msz = Sg[q + 1] - Sg[q]
                 if dist.shape[0] < msz:
                     dist = np.empty(msz)
                     cut = np.empty(msz, np.int64)
-                nv = split_by_plane(Xg, Ag, Sg, PVg, Fg, q, pa, pb, pc, pd, eps, nv, npoly, dist, cut)
+                nv = split_by_plane(Xg, Ag, Sg, PVg, Fg, q, pa, pb, pc, pd, eps, nv, npoly, dist,
+                                    cut)
                 for piece in range(npoly, npoly + 2):
+                    # a piece lies in its parent's plane: inherit it rather than refit a sliver
                     plane_box(Xg, Sg, PVg, piece, PB[piece])
                     for kk in range(4):
                         PB[piece, kk] = PB[q, kk]
@@ -308,29 +393,15 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                 _put_box(PB, npoly + 1, LB, ib)
                 ib += 1
                 npoly += 2
-                splits += 1
         node_start[node + 1] = io
         n_b = ib - (top + n_a)
+        splits += n_span
+        # the children's lists down over this one
         for k in range(n_a + n_b):
             ids[off + k] = ids[top + k]
             for kk in range(6):
                 LB[off + k, kk] = LB[top + k, kk]
-
-        # the below list is last in the buffer, so it is popped (and overwritten) first
-        if wn + 2 > w_off.shape[0]:
-            w_off = grow_ints(w_off, wn + 2)
-            w_cnt = grow_ints(w_cnt, wn + 2)
-            w_par = grow_ints(w_par, wn + 2)
-            w_side = grow_ints(w_side, wn + 2)
-            w_dep = grow_ints(w_dep, wn + 2)
-        for child_side in (1, 0):
-            c_off = off if child_side == 1 else off + n_a
-            c_cnt = n_a if child_side == 1 else n_b
-            if c_cnt == 0:
-                continue
-            w_off[wn], w_cnt[wn], w_par[wn], w_side[wn], w_dep[wn] = (
-                c_off, c_cnt, node, child_side, depth + 1)
-            wn += 1
+        pending, wn = _push_children(pending, wn, off, n_a, n_b, node, depth)
 
     counters = np.array([splits, max_depth, work, over_budget], np.int64)
     return (Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly],
