@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ..geometry import newell_normal, vertex_sum_and_box
-from ..jit import kernel
+from ..jit import inline_kernel, kernel
 from ..tolerance import TOL
 
 
@@ -102,6 +102,19 @@ def _cross2(x, y, a, b, c):
     return (x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a])
 
 
+@inline_kernel
+def _cut_ear(vert, s, prv, nxt, b, tri_out, row):
+    """Triangle (prv[b], b, nxt[b]) of the face's corners into row ``row`` of tri_out, and
+    corner b out of the ring; returns the corner before it."""
+    a, c = prv[b], nxt[b]
+    tri_out[row, 0] = vert[s + a]
+    tri_out[row, 1] = vert[s + b]
+    tri_out[row, 2] = vert[s + c]
+    nxt[a] = c
+    prv[c] = a
+    return a
+
+
 @kernel
 def _ear_clip(points, start, vert, faces, area_tol, tri_start, tri_out):
     """Ear-clip the listed faces: rows tri_start[i]:tri_start[i+1] of tri_out get the
@@ -159,14 +172,9 @@ def _ear_clip(points, start, vert, faces, area_tol, tri_start, tri_out):
                         break
                     j = nxt[j]
             if ear:
-                tri_out[row, 0] = vert[s + a]
-                tri_out[row, 1] = vert[s + b]
-                tri_out[row, 2] = vert[s + c]
+                cur = _cut_ear(vert, s, prv, nxt, b, tri_out, row)
                 row += 1
-                nxt[a] = c
-                prv[c] = a
                 remaining -= 1
-                cur = a
                 stall = 0
                 continue
             cur = c
@@ -194,16 +202,9 @@ def _ear_clip(points, start, vert, faces, area_tol, tri_start, tri_out):
                         best = j
                         break
                     j = nxt[j]
-                a = prv[best]
-                c = nxt[best]
-                tri_out[row, 0] = vert[s + a]
-                tri_out[row, 1] = vert[s + best]
-                tri_out[row, 2] = vert[s + c]
+                cur = _cut_ear(vert, s, prv, nxt, best, tri_out, row)
                 row += 1
-                nxt[a] = c
-                prv[c] = a
                 remaining -= 1
-                cur = a
             stall = 0
         a = prv[cur]
         c = nxt[cur]
