@@ -35,7 +35,14 @@ def to_npc(polys: Polys) -> Polys:
 
 @dataclass(frozen=True)
 class Workstation:
-    """NPC (x, y) -> pixels: x_dev = cx + scale * x, y_dev = cy - scale_y * y (rows go down)."""
+    """NPC (x, y) -> pixels: x_dev = offset_x + scale_x * x, y_dev = offset_y - scale_y * y
+    (rows go down).
+
+    width, height : int, the image in pixels.
+    scale_x, scale_y : float, pixels per NPC unit in x and in y (equal for a fitted picture;
+        for the view model's window, in NPC the square [-1, 1]^2, they follow its aspect).
+    offset_x, offset_y : float, the pixel position of the NPC origin.
+    """
 
     width: int
     height: int
