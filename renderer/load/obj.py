@@ -632,6 +632,8 @@ def _material(mtl_path: Path, m: dict) -> Material:
     fields = {"name": m["name"], "diffuse": kd}
     if "ka" in m:
         ka = float(np.mean(m["ka"]))
+        # VRML's ambientIntensity scales the diffuse colour: Ka over Kd (the floor only keeps a
+        # black Kd from dividing by zero; the result is clipped to 1 anyway)
         fields["ambient_intensity"] = float(np.clip(ka / max(float(np.mean(kd)), 1e-6), 0, 1))
     if "ks" in m:
         fields["specular"] = tuple(float(np.clip(c, 0, 1)) for c in m["ks"])
