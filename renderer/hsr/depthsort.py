@@ -36,89 +36,30 @@ import time
 
 import numpy as np
 
-from ..batch import Polys
+from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
+from ..batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
-from ..jit import kernel
+from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMAX, XMIN, YMAX,
+                        YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
+                        split_by_plane)
+from ..grid import cell_range, grid_insert, grid_over, xy_boxes
+from ..jit import inline_kernel, kernel
+from ..tolerance import TOL
 
 # polygon states in the depth-sort list
 _HEAP, _STACK, _OUT, _DEAD = 0, 1, 2, 3
 # outcomes of the pair test
 _OK, _MOVE, _SPLIT = 0, 1, 2
-# columns of the per-polygon float table: plane (a, b, c, d), then the box
-_A, _B, _C, _D, _XMIN, _XMAX, _YMIN, _YMAX, _ZMIN, _ZMAX = range(10)
-_NCOL = 10
 # the longest cycle searched for a pair of polygons that cut each other
 _CYCLE_SEARCH = 48
 
 
-# ---- growable storage (a kernel may rebind its own locals to a larger copy) ---------------
+# ---- the pair test of Script 10.3.2 ---------------------------------------------------------
 
 @kernel
-def _grow_f2(a, need):
-    if need <= a.shape[0]:
-        return a
-    b = np.empty((max(need, 2 * a.shape[0] + 16), a.shape[1]), np.float64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@kernel
-def _grow_i1(a, need):
-    if need <= a.shape[0]:
-        return a
-    b = np.empty(max(need, 2 * a.shape[0] + 16), np.int64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@kernel
-def _grow_f1(a, need):
-    if need <= a.shape[0]:
-        return a
-    b = np.empty(max(need, 2 * a.shape[0] + 16), np.float64)
-    b[:a.shape[0]] = a
-    return b
-
-
-# ---- planes, boxes and the split shared with the BSP builder ------------------------------
-
-@kernel
-def _plane_box(X, S, PV, f, out):
-    """Unit Newell plane and box of polygon f into out[:10]; returns twice the area."""
-    s, e = S[f], S[f + 1]
-    nx = ny = nz = 0.0
-    cx = cy = cz = 0.0
-    out[_XMIN] = out[_YMIN] = out[_ZMIN] = np.inf
-    out[_XMAX] = out[_YMAX] = out[_ZMAX] = -np.inf
-    for k in range(s, e):
-        a = PV[k]
-        b = PV[k + 1] if k + 1 < e else PV[s]
-        ax, ay, az = X[a, 0], X[a, 1], X[a, 2]
-        bx, by, bz = X[b, 0], X[b, 1], X[b, 2]
-        nx += (ay - by) * (az + bz)
-        ny += (az - bz) * (ax + bx)
-        nz += (ax - bx) * (ay + by)
-        cx += ax
-        cy += ay
-        cz += az
-        out[_XMIN] = min(out[_XMIN], ax)
-        out[_XMAX] = max(out[_XMAX], ax)
-        out[_YMIN] = min(out[_YMIN], ay)
-        out[_YMAX] = max(out[_YMAX], ay)
-        out[_ZMIN] = min(out[_ZMIN], az)
-        out[_ZMAX] = max(out[_ZMAX], az)
-    m = e - s
-    length = np.sqrt(nx * nx + ny * ny + nz * nz)
-    if length > 0.0:
-        nx, ny, nz = nx / length, ny / length, nz / length
-    out[_A], out[_B], out[_C] = nx, ny, nz
-    out[_D] = -(nx * cx + ny * cy + nz * cz) / max(m, 1)
-    return length
-
-
-@kernel
-def _sides(X, S, PV, f, a, b, c, d, eps):
-    """Whether polygon f has a vertex strictly above (> eps) / below (< -eps) a plane."""
+def _sides(X, S, PV, f, PB, g, eps):
+    """Whether polygon f has a vertex strictly above (> eps) / below (< -eps) g's plane."""
+    a, b, c, d = PB[g, PLANE_A], PB[g, PLANE_B], PB[g, PLANE_C], PB[g, PLANE_D]
     pos = False
     neg = False
     for k in range(S[f], S[f + 1]):
@@ -132,104 +73,6 @@ def _sides(X, S, PV, f, a, b, c, d, eps):
 
 
 @kernel
-def _split(X, A, S, PV, FACE, f, a, b, c, d, eps, nv, npoly, dist, cut):
-    """Cut convex polygon f by the plane (a, b, c, d) (Fig. 10.25).
-
-    Appends the piece above the plane as polygon ``npoly`` and the piece below it as
-    ``npoly + 1``, each keeping f's orientation and face id; vertices within eps of the plane
-    belong to both pieces, and a crossing edge gets one new vertex shared by both. Capacity
-    for m + 2 vertices, 2 polygons and 2m + 4 indices must be there. Returns the new vertex
-    count. Positions are interpolated linearly in the batch's space, attributes with the
-    projective weight of the last column (clip w), which is 1 in world space.
-    """
-    s, e = S[f], S[f + 1]
-    m = e - s
-    K = A.shape[1]
-    for i in range(m):
-        v = PV[s + i]
-        dist[i] = a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d
-    for i in range(m):
-        j = i + 1 if i + 1 < m else 0
-        di, dj = dist[i], dist[j]
-        cut[i] = -1
-        if (di > eps and dj < -eps) or (di < -eps and dj > eps):
-            va, vb = PV[s + i], PV[s + j]
-            t = di / (di - dj)
-            for k in range(3):
-                X[nv, k] = X[va, k] + t * (X[vb, k] - X[va, k])
-            wa, wb = X[va, 3], X[vb, 3]
-            if wa > 0.0 and wb > 0.0:
-                inv_w = (1.0 - t) / wa + t / wb
-                u = (t / wb) / inv_w
-                X[nv, 3] = 1.0 / inv_w
-            else:
-                u = t
-                X[nv, 3] = wa + t * (wb - wa)
-            for k in range(K):
-                A[nv, k] = A[va, k] + u * (A[vb, k] - A[va, k])
-            cut[i] = nv
-            nv += 1
-    out = S[npoly]
-    for i in range(m):
-        if dist[i] >= -eps:
-            PV[out] = PV[s + i]
-            out += 1
-        if cut[i] >= 0:
-            PV[out] = cut[i]
-            out += 1
-    S[npoly + 1] = out
-    for i in range(m):
-        if dist[i] <= eps:
-            PV[out] = PV[s + i]
-            out += 1
-        if cut[i] >= 0:
-            PV[out] = cut[i]
-            out += 1
-    S[npoly + 2] = out
-    FACE[npoly] = FACE[f]
-    FACE[npoly + 1] = FACE[f]
-    return nv
-
-
-# ---- the pair test of Script 10.3.2 --------------------------------------------------------
-
-@kernel
-def _overlap_xy(X, S, PV, p, q, eps):
-    """Exact overlap of the xy projections of two convex polygons (separating axes).
-
-    Projections that only touch, or whose common part is thinner than eps, do not overlap;
-    a polygon seen edge-on projects to a segment and overlaps nothing.
-    """
-    for r in range(2):
-        f = p if r == 0 else q
-        s, e = S[f], S[f + 1]
-        for k in range(s, e):
-            v0 = PV[k]
-            v1 = PV[k + 1] if k + 1 < e else PV[s]
-            ex = X[v1, 0] - X[v0, 0]
-            ey = X[v1, 1] - X[v0, 1]
-            length = np.sqrt(ex * ex + ey * ey)
-            if length <= 1e-300:
-                continue
-            ax, ay = -ey / length, ex / length
-            lo1 = lo2 = np.inf
-            hi1 = hi2 = -np.inf
-            for kk in range(S[p], S[p + 1]):
-                v = PV[kk]
-                t = ax * X[v, 0] + ay * X[v, 1]
-                lo1 = min(lo1, t)
-                hi1 = max(hi1, t)
-            for kk in range(S[q], S[q + 1]):
-                v = PV[kk]
-                t = ax * X[v, 0] + ay * X[v, 1]
-                lo2 = min(lo2, t)
-                hi2 = max(hi2, t)
-            if hi1 <= lo2 + eps or hi2 <= lo1 + eps:
-                return False
-    return True
-
-
-@kernel
 def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     """Script 10.3.2 for head p against q: _OK (p cannot cover q), _MOVE (q must be painted
     before p: the converse tests hold), or _SPLIT (the planes cut each other).
@@ -238,33 +81,33 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     a plane with |c| <= vtol contains the eye, and then either side separates (§10.3.3 case 1).
     """
     # z, x, y extents (eq. 10.3): p wholly farther than q, or beside it
-    if PB[p, _ZMAX] <= PB[q, _ZMIN] + eps:
+    if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
         return _OK
-    if PB[p, _XMAX] <= PB[q, _XMIN] + eps or PB[q, _XMAX] <= PB[p, _XMIN] + eps:
+    if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
         return _OK
-    if PB[p, _YMAX] <= PB[q, _YMIN] + eps or PB[q, _YMAX] <= PB[p, _YMIN] + eps:
+    if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
         return _OK
     # the eye and p on opposite sides of h_q
-    p_pos, p_neg = _sides(X, S, PV, p, PB[q, _A], PB[q, _B], PB[q, _C], PB[q, _D], eps)
-    q_vertical = PB[q, _C] <= vtol
+    p_pos, p_neg = _sides(X, S, PV, p, PB, q, eps)
+    q_vertical = PB[q, PLANE_C] <= vtol
     if not p_pos or (q_vertical and not p_neg):
         return _OK
     # the eye and q on the same side of h_p
-    q_pos, q_neg = _sides(X, S, PV, q, PB[p, _A], PB[p, _B], PB[p, _C], PB[p, _D], eps)
-    p_vertical = PB[p, _C] <= vtol
+    q_pos, q_neg = _sides(X, S, PV, q, PB, p, eps)
+    p_vertical = PB[p, PLANE_C] <= vtol
     if not q_neg or (p_vertical and not q_pos):
         return _OK
-    if not _overlap_xy(X, S, PV, p, q, eps):
+    if not overlap_xy(X, S, PV, p, q, eps):
         return _OK
     # Swap(p, q): the same tests for the converse pair
-    if PB[q, _ZMAX] <= PB[p, _ZMIN] + eps:
+    if PB[q, ZMAX] <= PB[p, ZMIN] + eps:
         return _MOVE
     if not q_pos or not p_neg:
         return _MOVE
     return _SPLIT
 
 
-# ---- the heap of unmoved polygons, ordered on (min z, index) -------------------------------
+# ---- the heap of unmoved polygons, ordered on (min z, index) --------------------------------
 
 @kernel
 def _before(hk, hi, i, j):
@@ -309,18 +152,144 @@ def _heap_pop(hk, hi, n):
     return n
 
 
-# ---- the uniform grid over xy boxes --------------------------------------------------------
+# ---- the steps of the sort ------------------------------------------------------------------
+
+@inline_kernel
+def _enlist(PB, f, state, hk, hi, hn, cell_head, e_next, e_poly, ne, gx0, gy0, cell, nx, ny):
+    """Polygon f joins the list: into the heap on its min z, and into the grid's cells.
+    Returns the heap size and the grown grid entries."""
+    state[f] = _HEAP
+    hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
+    i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX], gx0, gy0,
+                                cell, nx, ny)
+    e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
+    return hn, e_next, e_poly, ne
+
+
+@inline_kernel
+def _presort(X, S, PV, n, PB, state, hk, hi, order, cell_head, e_next, e_poly, gx0, gy0, cell,
+             nx, ny):
+    """Script 10.3.4, the pre-sort: the plane (turned to c >= 0) and box of each of the n
+    input polygons, then the heap on min z and the grid. Degenerate polygons cover nothing
+    and are output first. Returns the heap size, the number output, and the grid entries."""
+    hn = 0
+    n_out = 0
+    ne = 0
+    for f in range(n):
+        area2 = plane_box(X, S, PV, f, PB[f])
+        if PB[f, PLANE_C] < 0.0:
+            for k in range(4):
+                PB[f, k] = -PB[f, k]
+        if not area2 > 0.0:
+            state[f] = _OUT
+            order[n_out] = f
+            n_out += 1
+            continue
+        # into the heap and the grid (``_enlist``, written out: a step per polygon counts its
+        # arrays)
+        state[f] = _HEAP
+        hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
+        i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX], gx0,
+                                    gy0, cell, nx, ny)
+        e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
+    return hn, n_out, e_next, e_poly, ne
+
+
+@inline_kernel
+def _cut_in_cycle(X, S, PV, PB, q, state, stack, sp, eps):
+    """A cycle closed by the stacked q whose closing pair does not cut: the first pair (a, b)
+    of the cycle's stacked polygons where b's plane cuts a, searched in cycles of at most
+    _CYCLE_SEARCH polygons. Returns (a, b), or (-1, -1)."""
+    k = sp - 1
+    while stack[k] != q:
+        k -= 1
+    if sp - k > _CYCLE_SEARCH:
+        return -1, -1
+    for ia in range(k, sp):
+        a = stack[ia]
+        if state[a] != _STACK:
+            continue
+        for ib in range(k, sp):
+            b = stack[ib]
+            if b == a or state[b] != _STACK:
+                continue
+            a_pos, a_neg = _sides(X, S, PV, a, PB, b, eps)
+            if a_pos and a_neg:
+                return a, b
+    return -1, -1
+
+
+@inline_kernel
+def _cut_pair(X, S, PV, PB, p, q, q_stacked, state, stack, sp, eps):
+    """Fig. 10.25: which polygon to split (the victim) and by whose plane (the knife) when p
+    and q conflict both ways: p by q's plane if it cuts p, else q by p's, else, in a cycle,
+    another pair of it. Returns (victim, knife), or (-1, -1) when no plane cuts."""
+    p_pos, p_neg = _sides(X, S, PV, p, PB, q, eps)
+    if p_pos and p_neg:
+        return p, q
+    q_pos, q_neg = _sides(X, S, PV, q, PB, p, eps)
+    if q_pos and q_neg:
+        return q, p
+    if q_stacked:
+        return _cut_in_cycle(X, S, PV, PB, q, state, stack, sp, eps)
+    return -1, -1
+
+
+@inline_kernel
+def _unstack_above(victim, state, stack, sp, PB, hk, hi, hn):
+    """A stacked victim is split: the chain above it no longer holds, so the polygons
+    stacked above it go back to the heap. Returns the (grown) heap, its size and the stack's
+    new size (the victim's place)."""
+    k = sp - 1
+    while stack[k] != victim:
+        k -= 1
+    hk = grow_floats(hk, hn + sp - k + 2)
+    hi = grow_ints(hi, hn + sp - k + 2)
+    for kk in range(k + 1, sp):
+        r = stack[kk]
+        if state[r] == _STACK:
+            state[r] = _HEAP
+            hn = _heap_push(hk, hi, hn, PB[r, ZMIN], r)
+    return hk, hi, hn, k
+
 
 @kernel
-def _cell_range(PB, f, gx0, gy0, cell, nx, ny):
-    i0 = min(max(int((PB[f, _XMIN] - gx0) / cell), 0), nx - 1)
-    i1 = min(max(int((PB[f, _XMAX] - gx0) / cell), 0), nx - 1)
-    j0 = min(max(int((PB[f, _YMIN] - gy0) / cell), 0), ny - 1)
-    j1 = min(max(int((PB[f, _YMAX] - gy0) / cell), 0), ny - 1)
-    return i0, i1, j0, j1
+def _split_victim(X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, cut, cell_head,
+                  e_next, e_poly, victim, knife, p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell,
+                  nx, ny):
+    """Fig. 10.25: polygon ``victim`` cut by the plane of ``knife`` (head p's pair) into
+    polygons npoly (above) and npoly + 1 (below), which take its place in the heap and the
+    grid; a stacked victim first unstacks the polygons above it. Returns every array (grown)
+    and the vertex, heap, stack and grid entry counts."""
+    m = S[victim + 1] - S[victim]
+    X, A, S, PV, F = room_for_pieces(X, A, S, PV, F, nv, npoly, 1, m)
+    PB = grow_rows(PB, npoly + 2)
+    state = grow_ints(state, npoly + 2)
+    stamp = grow_ints(stamp, npoly + 2)
+    stack = grow_ints(stack, npoly + 2)
+    order = grow_ints(order, npoly + 2)
+    hk = grow_floats(hk, hn + 2)
+    hi = grow_ints(hi, hn + 2)
+    dist = grow_floats(dist, m)
+    cut = grow_ints(cut, m)
+    nv = split_by_plane(X, A, S, PV, F, victim, PB[knife, PLANE_A], PB[knife, PLANE_B],
+                        PB[knife, PLANE_C], PB[knife, PLANE_D], eps, nv, npoly, dist, cut)
+    if state[victim] == _STACK and victim != p:
+        hk, hi, hn, sp = _unstack_above(victim, state, stack, sp, PB, hk, hi, hn)
+    state[victim] = _DEAD
+    for piece in range(npoly, npoly + 2):
+        # a piece lies in its parent's plane: inherit it rather than refit a sliver
+        plane_box(X, S, PV, piece, PB[piece])
+        for k in range(4):
+            PB[piece, k] = PB[victim, k]
+        stamp[piece] = 0
+        hn, e_next, e_poly, ne = _enlist(PB, piece, state, hk, hi, hn, cell_head, e_next, e_poly,
+                                         ne, gx0, gy0, cell, nx, ny)
+    return (X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, cut, e_next, e_poly,
+            nv, hn, sp, ne)
 
 
-# ---- the depth-sort ------------------------------------------------------------------------
+# ---- the depth-sort -------------------------------------------------------------------------
 
 @kernel
 def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, cell, nx, ny):
@@ -331,21 +300,11 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     the work passed ``max_work`` and the sort stopped).
     """
     n0 = len(S) - 1
-    K = A.shape[1]
     nv = X.shape[0]
     npoly = n0
-    cap = 2 * n0 + 16
-    Xg = np.empty((nv + 2 * n0 + 16, 4))
-    Xg[:nv] = X
-    Ag = np.empty((nv + 2 * n0 + 16, K))
-    Ag[:nv] = A
-    Sg = np.empty(cap + 1, np.int64)
-    Sg[:n0 + 1] = S
-    PVg = np.empty(len(PV) + 4 * n0 + 16, np.int64)
-    PVg[:len(PV)] = PV
-    Fg = np.empty(cap, np.int64)
-    Fg[:n0] = FACE
-    PB = np.empty((cap, _NCOL))
+    Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
+    cap = Fg.shape[0]
+    PB = np.empty((cap, PLANE_BOX_WIDTH))
     state = np.empty(cap, np.int64)
     stamp = np.zeros(cap, np.int64)
     hk = np.empty(cap)
@@ -358,11 +317,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     cell_head = -np.ones(nx * ny, np.int64)
     e_next = np.empty(4 * n0 + 16, np.int64)
     e_poly = np.empty(4 * n0 + 16, np.int64)
-    ne = 0
-    hn = 0
     sp = 0
-    n_out = 0
-    n_degenerate = 0
     tests = 0
     splits = 0
     moves = 0
@@ -371,38 +326,18 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     work = 0
     over_budget = 0
 
-    # pre-sort (Script 10.3.4): degenerate polygons cover nothing and go first
-    for f in range(n0):
-        area2 = _plane_box(Xg, Sg, PVg, f, PB[f])
-        if PB[f, _C] < 0.0:
-            for k in range(4):
-                PB[f, k] = -PB[f, k]
-        if not area2 > 0.0:
-            state[f] = _OUT
-            order[n_out] = f
-            n_out += 1
-            n_degenerate += 1
-            continue
-        state[f] = _HEAP
-        hn = _heap_push(hk, hi, hn, PB[f, _ZMIN], f)
-        i0, i1, j0, j1 = _cell_range(PB, f, gx0, gy0, cell, nx, ny)
-        need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-        e_next = _grow_i1(e_next, need)
-        e_poly = _grow_i1(e_poly, need)
-        for j in range(j0, j1 + 1):
-            for i in range(i0, i1 + 1):
-                c = j * nx + i
-                e_poly[ne] = f
-                e_next[ne] = cell_head[c]
-                cell_head[c] = ne
-                ne += 1
-
+    hn, n_out, e_next, e_poly, ne = _presort(Xg, Sg, PVg, n0, PB, state, hk, hi, order,
+                                             cell_head, e_next, e_poly, gx0, gy0, cell, nx, ny)
+    n_degenerate = n_out
     query = 0
+    # the steps taken for every head are written out in the loop: as sub-kernels, counting
+    # references to the arrays they take cost a few percent of the sort, and so did walking
+    # the grid's cells apart from the tests that filter the candidates
     while True:
         if work > max_work:
             over_budget = 1
             break
-        # the head of the list: top of the stack of moved polygons, else the heap's minimum
+        # the head of the list: the top of the stack of moved polygons, else the heap's minimum
         while sp > 0 and state[stack[sp - 1]] != _STACK:
             sp -= 1
         if sp > 0:
@@ -415,11 +350,12 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                 break
             p = hi[0]
             on_stack = False
-
-        # candidates: alive polygons whose xy boxes meet p's and not wholly nearer than p
+        # candidates: polygons in the list sharing a grid cell with p, their boxes overlapping
+        # p's and not wholly nearer (eq. 10.3); ``stamp`` marks those seen for this head
         query += 1
         nc = 0
-        i0, i1, j0, j1 = _cell_range(PB, p, gx0, gy0, cell, nx, ny)
+        i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0,
+                                    gy0, cell, nx, ny)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
                 en = cell_head[j * nx + i]
@@ -430,54 +366,35 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                     if q == p or stamp[q] == query:
                         continue
                     stamp[q] = query
-                    st = state[q]
-                    if st != _HEAP and st != _STACK:
+                    if state[q] != _HEAP and state[q] != _STACK:
                         continue
-                    if PB[p, _ZMAX] <= PB[q, _ZMIN] + eps:
+                    if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
                         continue
-                    if PB[p, _XMAX] <= PB[q, _XMIN] + eps or PB[q, _XMAX] <= PB[p, _XMIN] + eps:
+                    if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
                         continue
-                    if PB[p, _YMAX] <= PB[q, _YMIN] + eps or PB[q, _YMAX] <= PB[p, _YMIN] + eps:
+                    if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
                         continue
-                    cand = _grow_i1(cand, nc + 1)
+                    cand = grow_ints(cand, nc + 1)
                     cand[nc] = q
                     nc += 1
-
-        # the first conflicting q in list order: stacked ones (a cycle) before the heap
-        best = -1
-        best_code = _OK
-        best_stacked = False
+        # the first q in list order that p conflicts with (Script 10.3.2): stacked ones, which
+        # close a cycle, before the heap's
+        q = -1
+        code = _OK
+        q_stacked = False
         for k in range(nc):
-            q = cand[k]
-            tests += 1
-            work += 1
-            code = _depth_test(Xg, Sg, PVg, PB, p, q, eps, vtol)
-            if code == _OK:
+            r = cand[k]
+            r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol)
+            if r_code == _OK:
                 continue
-            stacked = state[q] == _STACK
-            better = False
-            if best < 0:
-                better = True
-            elif stacked and not best_stacked:
-                better = True
-            elif stacked == best_stacked:
-                if PB[q, _ZMIN] < PB[best, _ZMIN] or (PB[q, _ZMIN] == PB[best, _ZMIN] and q < best):
-                    better = True
-            if better:
-                best = q
-                best_code = code
-                best_stacked = stacked
-
-        if best < 0:
-            state[p] = _OUT
-            order[n_out] = p
-            n_out += 1
-            if on_stack:
-                sp -= 1
-            continue
-
-        q = best
-        if best_code == _MOVE and not best_stacked:
+            stacked = state[r] == _STACK
+            if q < 0 or (stacked and not q_stacked) or (stacked == q_stacked and (
+                    PB[r, ZMIN] < PB[q, ZMIN] or (PB[r, ZMIN] == PB[q, ZMIN] and r < q))):
+                q, code, q_stacked = r, r_code, stacked
+        tests += nc
+        work += nc
+        if q >= 0 and code == _MOVE and not q_stacked:
+            # Script 10.3.5: q must be painted before p, so it goes on the stack above p
             if not on_stack:
                 state[p] = _STACK
                 stack[sp] = p
@@ -487,99 +404,28 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             sp += 1
             moves += 1
             continue
-
-        # a cycle (q already moved) or two planes cutting each other: split (Fig. 10.25)
+        # q cannot simply move: a cycle (q already moved) or two planes cutting each other,
+        # so split one of a pair (Fig. 10.25)
         victim = -1
         knife = -1
-        if splits < max_splits:
-            p_pos, p_neg = _sides(Xg, Sg, PVg, p, PB[q, _A], PB[q, _B], PB[q, _C], PB[q, _D], eps)
-            if p_pos and p_neg:
-                victim, knife = p, q
-            else:
-                q_pos, q_neg = _sides(Xg, Sg, PVg, q, PB[p, _A], PB[p, _B], PB[p, _C],
-                                      PB[p, _D], eps)
-                if q_pos and q_neg:
-                    victim, knife = q, p
-            if victim < 0 and best_stacked:
-                # a cycle whose closing pair does not cut: some other pair of it must
-                k = sp - 1
-                while stack[k] != q:
-                    k -= 1
-                if sp - k <= _CYCLE_SEARCH:
-                    for ia in range(k, sp):
-                        a = stack[ia]
-                        if state[a] != _STACK or victim >= 0:
-                            continue
-                        for ib in range(k, sp):
-                            b = stack[ib]
-                            if b == a or state[b] != _STACK:
-                                continue
-                            a_pos, a_neg = _sides(Xg, Sg, PVg, a, PB[b, _A], PB[b, _B],
-                                                  PB[b, _C], PB[b, _D], eps)
-                            if a_pos and a_neg:
-                                victim, knife = a, b
-                                break
+        if q >= 0 and splits < max_splits:
+            victim, knife = _cut_pair(Xg, Sg, PVg, PB, p, q, q_stacked, state, stack, sp, eps)
         if victim < 0:
-            # a cycle that no plane of the pair opens, or the split budget spent: paint p
-            unresolved += 1
+            # nothing to paint first, or a cycle that no plane of the pair opens, or the split
+            # budget spent: paint p
+            if q >= 0:
+                unresolved += 1
             state[p] = _OUT
             order[n_out] = p
             n_out += 1
             if on_stack:
                 sp -= 1
             continue
-
-        m = Sg[victim + 1] - Sg[victim]
-        Xg = _grow_f2(Xg, nv + m + 2)
-        Ag = _grow_f2(Ag, nv + m + 2)
-        Sg = _grow_i1(Sg, npoly + 3)
-        PVg = _grow_i1(PVg, Sg[npoly] + 2 * m + 4)
-        Fg = _grow_i1(Fg, npoly + 2)
-        PB = _grow_f2(PB, npoly + 2)
-        state = _grow_i1(state, npoly + 2)
-        stamp = _grow_i1(stamp, npoly + 2)
-        hk = _grow_f1(hk, hn + 2)
-        hi = _grow_i1(hi, hn + 2)
-        stack = _grow_i1(stack, npoly + 2)
-        order = _grow_i1(order, npoly + 2)
-        dist = _grow_f1(dist, m)
-        cut = _grow_i1(cut, m)
-        nv = _split(Xg, Ag, Sg, PVg, Fg, victim, PB[knife, _A], PB[knife, _B], PB[knife, _C],
-                    PB[knife, _D], eps, nv, npoly, dist, cut)
-        if state[victim] == _STACK and victim != p:
-            # the chain above a dead link no longer holds: put those polygons back in the heap
-            k = sp - 1
-            while stack[k] != victim:
-                k -= 1
-            hk = _grow_f1(hk, hn + sp - k + 2)
-            hi = _grow_i1(hi, hn + sp - k + 2)
-            for kk in range(k + 1, sp):
-                r = stack[kk]
-                if state[r] == _STACK:
-                    state[r] = _HEAP
-                    hn = _heap_push(hk, hi, hn, PB[r, _ZMIN], r)
-            sp = k
-        state[victim] = _DEAD
+        (Xg, Ag, Sg, PVg, Fg, PB, state, stamp, stack, order, hk, hi, dist, cut, e_next, e_poly,
+         nv, hn, sp, ne) = _split_victim(Xg, Ag, Sg, PVg, Fg, PB, state, stamp, stack, order, hk,
+                                         hi, dist, cut, cell_head, e_next, e_poly, victim, knife,
+                                         p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell, nx, ny)
         splits += 1
-        for piece in range(npoly, npoly + 2):
-            # a piece lies in its parent's plane: inherit it rather than refit a sliver
-            _plane_box(Xg, Sg, PVg, piece, PB[piece])
-            for k in range(4):
-                PB[piece, k] = PB[victim, k]
-            stamp[piece] = 0
-            state[piece] = _HEAP
-            hn = _heap_push(hk, hi, hn, PB[piece, _ZMIN], piece)
-            i0, i1, j0, j1 = _cell_range(PB, piece, gx0, gy0, cell, nx, ny)
-            need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-            e_next = _grow_i1(e_next, need)
-            e_poly = _grow_i1(e_poly, need)
-            for j in range(j0, j1 + 1):
-                for i in range(i0, i1 + 1):
-                    c = j * nx + i
-                    e_poly[ne] = piece
-                    e_next[ne] = cell_head[c]
-                    cell_head[c] = ne
-                    ne += 1
         npoly += 2
 
     counters = np.array([tests, splits, moves, unresolved, n_degenerate, work, over_budget],
@@ -587,39 +433,13 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     return Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly], order[:n_out], counters
 
 
-def _attr2d(polys: Polys) -> np.ndarray:
-    """(V, K) float64 contiguous attributes, K = 0 when the batch has none."""
-    attr = np.asarray(polys.attr, dtype=np.float64)
-    k = attr.shape[1] if attr.ndim == 2 else 0
-    return np.ascontiguousarray(attr.reshape(polys.n_vertices, k))
-
-
-def _grid(polys: Polys):
-    """Origin, cell size and shape of a grid whose cells are about a typical polygon's box."""
-    xy = polys.xyzw[polys.vert, :2]
+def _grid(xy: np.ndarray, start: np.ndarray):
+    """Origin, cell size and shape of a grid whose cells are about a typical polygon's box,
+    from the polygons' (N, 2) points in CSR order."""
     if len(xy) == 0:
         return 0.0, 0.0, 1.0, 1, 1
-    face_of = np.repeat(np.arange(polys.n_faces), np.diff(polys.start))
-    lo = np.full((polys.n_faces, 2), np.inf)
-    hi = np.full((polys.n_faces, 2), -np.inf)
-    np.minimum.at(lo, face_of, xy)
-    np.maximum.at(hi, face_of, xy)
-    glo, ghi = lo.min(axis=0), hi.max(axis=0)
-    span = max(float(np.max(ghi - glo)), 1e-12)
-    typical = float(np.median(np.max(hi - lo, axis=1)))
-    # cells about twice a typical box, and never more cells than about 4 per polygon
-    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * polys.n_faces)), span / 2048.0)
-    nx = int(np.floor((ghi[0] - glo[0]) / cell)) + 1
-    ny = int(np.floor((ghi[1] - glo[1]) / cell)) + 1
-    return float(glo[0]), float(glo[1]), float(cell), nx, ny
-
-
-def _power_of_two_extent(xy: np.ndarray) -> float:
-    """The power of two at or above the largest |x| or |y| (1 for an empty or zero set)."""
-    m = float(np.abs(xy).max()) if xy.size else 0.0
-    if not (m > 0.0 and np.isfinite(m)):
-        return 1.0
-    return float(2.0 ** np.ceil(np.log2(m)))
+    # a picture all at one point still gets cells of a positive size
+    return grid_over(xy_boxes(xy, start), 1e-12)
 
 
 def work_limit(n: int, budget: float = 1.0) -> int:
@@ -634,7 +454,7 @@ WORK_BASE = 300_000_000
 WORK_PER_POLYGON = 200
 
 
-def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
+def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | None = None,
                max_work: int | None = None):
     """Back-to-front order of NPC polygons by Newell's depth-sort (Scripts 10.3.2-10.3.6).
 
@@ -669,18 +489,12 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
     # the tolerances are distances in units of the picture: scale x and y by a power of two
     # (exactly, so the order cannot change) to bring them within [-1, 1]; z already is
     xyzw = np.array(polys.xyzw, dtype=np.float64)
-    scale = _power_of_two_extent(xyzw[polys.vert, :2] if len(polys.vert) else xyzw[:0, :2])
+    scale = power_of_two_extent(xyzw[polys.vert, :2] if len(polys.vert) else xyzw[:0, :2])
     xyzw[:, :2] /= scale
-    work = polys.replace(xyzw=xyzw)
-    gx0, gy0, cell, nx, ny = _grid(work)
+    gx0, gy0, cell, nx, ny = _grid(xyzw[polys.vert, :2], polys.start)
     X, A, S, PV, F, order, counters = _depth_sort(
-        xyzw,
-        _attr2d(polys),
-        np.ascontiguousarray(polys.start, dtype=np.int64),
-        np.ascontiguousarray(polys.vert, dtype=np.int64),
-        np.ascontiguousarray(polys.face, dtype=np.int64),
-        float(eps), 1e-12, int(max_splits), int(min(max_work, 2 ** 62)), gx0, gy0, cell,
-        nx, ny)
+        xyzw, *flat_arrays(polys), float(eps), TOL.edge_on, int(max_splits),
+        int(min(max_work, 2 ** 62)), gx0, gy0, cell, nx, ny)
     tests, splits, moves, unresolved, degenerate, work, over = (int(c) for c in counters)
     if over:
         raise WorkLimitError(
@@ -688,12 +502,7 @@ def depth_sort(polys: Polys, eps: float = 1e-9, max_splits: int | None = None,
             f"{max_work:,}): "
             "the polygons overlap too much for --hsr depthsort; use --hsr zbuffer, or "
             "--hsr-budget to allow more work")
-    X = X.copy()
-    X[:, :2] *= scale
-    X[:polys.n_vertices] = polys.xyzw  # the input vertices exactly as they came
-    grown = polys.replace(xyzw=X, attr=A.copy(), start=S.copy(), vert=PV.copy(),
-                          face=F.copy())
-    out = grown.select(order)
+    out = grown_batch(polys, X, A, S, PV, F, scale, 2).select(order)
     stats = {"n_in": n, "n_out": out.n_faces, "splits": splits, "pair_tests": tests,
              "moves": moves, "unresolved": unresolved, "degenerate": degenerate, "work": work,
              "seconds": time.perf_counter() - t0}

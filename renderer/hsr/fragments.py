@@ -39,14 +39,18 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyclipper
 
-from ..batch import Polys
+from ..arrays import grow_ints
+from ..batch import Polys, contiguous_attr
 from ..errors import WorkLimitError
+from ..geometry import overlap_xy
+from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
-from .depthsort import _attr2d, _grow_i1, _overlap_xy
+from ..tolerance import TOL
 
 _QUANTA = float(2 ** 29)
-# rings thinner than this many integer units are rounding artefacts (Clipper's default)
-_SLIVER = 1.415
+# rings of at least this area are not thin (``_is_sliver``): none is longer than the
+# picture's perimeter, 8 (2^29 + 1) quanta, and the bound has a margin of 2.83
+_THICK_AREA = 8.0 * (_QUANTA + 1.0) * 1.415 * 2.0
 
 
 @dataclass(frozen=True)
@@ -122,10 +126,8 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
         if not alive[i]:
             start[i + 1] = nj
             continue
-        i0 = min(max(int((box[i, 0] - gx0) / cell), 0), nx - 1)
-        i1 = min(max(int((box[i, 1] - gx0) / cell), 0), nx - 1)
-        j0 = min(max(int((box[i, 2] - gy0) / cell), 0), ny - 1)
-        j1 = min(max(int((box[i, 3] - gy0) / cell), 0), ny - 1)
+        i0, i1, j0, j1 = cell_range(box[i, 0], box[i, 1], box[i, 2], box[i, 3], gx0, gy0, cell,
+                                    nx, ny)
         # the earlier polygons are all in the grid already: query, then insert i
         for cy in range(j0, j1 + 1):
             for cx in range(i0, i1 + 1):
@@ -138,21 +140,12 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
                     stamp[j] = i
                     if (box[j, 0] < box[i, 1] and box[i, 0] < box[j, 1]
                             and box[j, 2] < box[i, 3] and box[i, 2] < box[j, 3]
-                            and _overlap_xy(P, S, PV, i, j, 0.0)):
-                        js = _grow_i1(js, nj + 1)
+                            and overlap_xy(P, S, PV, i, j, 0.0)):
+                        js = grow_ints(js, nj + 1)
                         js[nj] = j
                         nj += 1
         start[i + 1] = nj
-        need = ne + (i1 - i0 + 1) * (j1 - j0 + 1)
-        e_next = _grow_i1(e_next, need)
-        e_poly = _grow_i1(e_poly, need)
-        for cy in range(j0, j1 + 1):
-            for cx in range(i0, i1 + 1):
-                c = cy * nx + cx
-                e_poly[ne] = i
-                e_next[ne] = head[c]
-                head[c] = ne
-                ne += 1
+        e_next, e_poly, ne = grid_insert(head, e_next, e_poly, ne, i, i0, i1, j0, j1, nx)
     return start, js[:nj], False
 
 
@@ -283,16 +276,10 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     perimeter = np.zeros(n)
     np.add.at(perimeter, np.repeat(np.arange(n), np.diff(polys.start)),
               np.hypot(edge[:, 0], edge[:, 1]))
-    alive = np.abs(area2) > 2.0 * perimeter
-    sizes = np.diff(polys.start)
-    face_of = np.repeat(np.arange(n), sizes)
-    box = np.empty((n, 4))
-    lo = np.full((n, 2), np.inf)
-    hi = np.full((n, 2), -np.inf)
-    np.minimum.at(lo, face_of, ixy)
-    np.maximum.at(hi, face_of, ixy)
-    box[:, 0], box[:, 1], box[:, 2], box[:, 3] = lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]
-    gx0, gy0, cell, nx, ny = _grid_for(box[alive])
+    alive = np.abs(area2) > TOL.sliver_width * perimeter
+    box = xy_boxes(ixy, polys.start)
+    # boxes all at one point still get a cell one quantum wide
+    gx0, gy0, cell, nx, ny = grid_over(box[alive], 1.0)
     if max_pairs is None:
         max_pairs = pair_limit(n)
     start, js, over = _earlier_overlaps(box, alive, ixy.astype(np.float64), polys.start,
@@ -328,7 +315,8 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
                           pyclipper.PFT_NONZERO)
         # intersections rounded to the integer grid can leave rings about one quantum wide
         # along collinear edges: drop vertices within ~1.4 quanta of their neighbours' line
-        rest = [r for r in pyclipper.CleanPolygons(rest, _SLIVER) if not _is_sliver(r)]
+        rest = [r for r in pyclipper.CleanPolygons(rest, TOL.clean_distance)
+                if not _is_sliver(r)]
         if rest:
             ring_chunks.append([np.asarray(r, dtype=np.int64) for r in rest])
             frag_src.append(i)
@@ -346,7 +334,7 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     z = np.empty(len(xy))
     attr = np.empty((len(xy), K))
     _lift(np.ascontiguousarray(xy), src_of_vertex, np.ascontiguousarray(polys.xyzw, dtype=float),
-          _attr2d(polys),
+          contiguous_attr(polys),
           polys.start, polys.vert, z, attr)
     stats = {"polygons": n, "fragments": len(source), "rings": len(rings),
              "pairs": int(len(js)), "clipped": clipped, "seconds": time.perf_counter() - t0}
@@ -362,16 +350,16 @@ def _next_in_ring(start: np.ndarray) -> np.ndarray:
 
 
 def _is_sliver(ring) -> bool:
-    """A ring with under 3 vertices or thinner (2 area / perimeter) than 2 integer units."""
+    """A ring with under 3 vertices or thinner (2 area / perimeter) than
+    ``TOL.sliver_width`` integer units."""
     if len(ring) < 3:
         return True
     area = abs(pyclipper.Area(ring))
-    # no ring longer than the whole picture's perimeter: only small areas can be thin
-    if area >= 8.0 * (_QUANTA + 1.0) * _SLIVER * 2.0:
+    if area >= _THICK_AREA:
         return False
     r = np.asarray(ring, dtype=np.float64)
     perimeter = np.sum(np.hypot(*(np.roll(r, -1, axis=0) - r).T))
-    return 2.0 * area < 2.0 * perimeter
+    return 2.0 * area < TOL.sliver_width * perimeter
 
 
 def _key(ixy: np.ndarray) -> np.ndarray:
@@ -403,17 +391,3 @@ def _to_floats(rings, ixy, fxy, centre, scale):
     for n, k in enumerate(ints):
         out[k] = back[bounds[n]:bounds[n + 1]]
     return out
-
-
-def _grid_for(box: np.ndarray):
-    """Origin, cell size and shape of a grid of cells about twice a typical box."""
-    if len(box) == 0:
-        return 0.0, 0.0, 1.0, 1, 1
-    glo = np.array([box[:, 0].min(), box[:, 2].min()])
-    ghi = np.array([box[:, 1].max(), box[:, 3].max()])
-    span = max(float(np.max(ghi - glo)), 1.0)
-    typical = float(np.median(np.maximum(box[:, 1] - box[:, 0], box[:, 3] - box[:, 2])))
-    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * len(box))), span / 2048.0)
-    nx = int(np.floor((ghi[0] - glo[0]) / cell)) + 1
-    ny = int(np.floor((ghi[1] - glo[1]) / cell)) + 1
-    return float(glo[0]), float(glo[1]), float(cell), nx, ny

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..batch import select_csr
 from ..errors import SceneError
 from ..scene import MAX_COORDINATE, Material, SceneWarning, Texture, make_scene
 from .polygons import make_cells
@@ -116,12 +117,7 @@ def load_obj(path) -> "Scene":
     # parts must be contiguous face ranges: group faces by part, keeping file order inside
     order = np.argsort(part_of_face, kind="stable")
     if np.any(order != np.arange(len(order))):
-        sizes = np.diff(poly_start)[order]
-        take = np.repeat(poly_start[:-1][order], sizes) + (
-            np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes))
-        poly_vert = poly_vert[take]
-        poly_start = np.zeros(len(order) + 1, np.int64)
-        np.cumsum(sizes, out=poly_start[1:])
+        poly_start, poly_vert = select_csr(poly_start, poly_vert, order)
         face_material = face_material[order]
         part_of_face = part_of_face[order]
     counts = np.bincount(part_of_face, minlength=len(part_names))
@@ -426,17 +422,14 @@ def _split_vertices(v, vt, vn, n_v, n_vt, n_vn):
 def _complete_normals(points, start, vert, normals):
     """Give vertices without a usable file normal (none, zero or not finite) the sum of
     their faces' normals; unit length."""
-    from ..geometry import newell_normals, normalised_points, unit_vectors
+    from ..geometry import normalised_points, unit_vectors, vertex_normal_sums
 
     normals = np.where(np.isfinite(normals).all(axis=1, keepdims=True), normals, 0.0)
     missing = ~normals.any(axis=1)
     if missing.any():
         # normalised points: the face normals' directions and relative weights, without
         # overflow or underflow for huge or tiny models
-        fn = newell_normals(normalised_points(points), start, vert)
-        face = np.repeat(np.arange(len(start) - 1), np.diff(start))
-        acc = np.zeros_like(normals)
-        np.add.at(acc, vert, fn[face])
+        acc = vertex_normal_sums(normalised_points(points), start, vert)
         normals = normals.copy()
         normals[missing] = acc[missing]
     out = unit_vectors(normals)
@@ -643,6 +636,8 @@ def _material(mtl_path: Path, m: dict) -> Material:
     fields = {"name": m["name"], "diffuse": kd}
     if "ka" in m:
         ka = float(np.mean(m["ka"]))
+        # VRML's ambientIntensity scales the diffuse colour: Ka over Kd (the floor only keeps a
+        # black Kd from dividing by zero; the result is clipped to 1 anyway)
         fields["ambient_intensity"] = float(np.clip(ka / max(float(np.mean(kd)), 1e-6), 0, 1))
     if "ks" in m:
         fields["specular"] = tuple(float(np.clip(c, 0, 1)) for c in m["ks"])

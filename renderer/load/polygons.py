@@ -11,19 +11,9 @@ import math
 
 import numpy as np
 
-from ..jit import kernel
-
-
-@kernel
-def _newell_one(points, vert, s, e):
-    nx = ny = nz = 0.0
-    for k in range(s, e):
-        a = vert[k]
-        b = vert[k + 1] if k + 1 < e else vert[s]
-        nx += (points[a, 1] - points[b, 1]) * (points[a, 2] + points[b, 2])
-        ny += (points[a, 2] - points[b, 2]) * (points[a, 0] + points[b, 0])
-        nz += (points[a, 0] - points[b, 0]) * (points[a, 1] + points[b, 1])
-    return nx, ny, nz
+from ..geometry import newell_normal, vertex_sum_and_box
+from ..jit import inline_kernel, kernel
+from ..tolerance import TOL
 
 
 @kernel
@@ -49,15 +39,16 @@ def _plane_basis(nx, ny, nz):
 
 
 @kernel
-def _convex_planar(points, start, vert, rel_tol, out):
-    """out[f] = True when face f is planar within rel_tol of its size and convex, winding once."""
+def _convex_planar(points, start, vert, rel_tol, turn_tol, winding_tol, out):
+    """out[f] = True when face f is planar within rel_tol of its size and convex (no corner's
+    turning sine below -turn_tol), winding once (total turning 2 pi within winding_tol)."""
     for f in range(len(start) - 1):
         s, e = start[f], start[f + 1]
         n = e - s
         if n <= 3:
             out[f] = True
             continue
-        nx, ny, nz = _newell_one(points, vert, s, e)
+        nx, ny, nz = newell_normal(points, vert, s, e)
         nl = math.sqrt(nx * nx + ny * ny + nz * nz)
         if nl == 0.0:
             # zero area: left alone, the scene builder drops it as degenerate
@@ -66,25 +57,11 @@ def _convex_planar(points, start, vert, rel_tol, out):
         nx /= nl
         ny /= nl
         nz /= nl
-        cx = cy = cz = 0.0
-        lo0 = lo1 = lo2 = np.inf
-        hi0 = hi1 = hi2 = -np.inf
-        for k in range(s, e):
-            p = vert[k]
-            x, y, z = points[p, 0], points[p, 1], points[p, 2]
-            cx += x
-            cy += y
-            cz += z
-            lo0 = min(lo0, x)
-            lo1 = min(lo1, y)
-            lo2 = min(lo2, z)
-            hi0 = max(hi0, x)
-            hi1 = max(hi1, y)
-            hi2 = max(hi2, z)
+        cx, cy, cz, x0, x1, y0, y1, z0, z1 = vertex_sum_and_box(points, vert, s, e)
         cx /= n
         cy /= n
         cz /= n
-        size = max(hi0 - lo0, max(hi1 - lo1, hi2 - lo2))
+        size = max(x1 - x0, max(y1 - y0, z1 - z0))
         planar = True
         for k in range(s, e):
             p = vert[k]
@@ -112,12 +89,12 @@ def _convex_planar(points, start, vert, rel_tol, out):
             dot = e1x * e2x + e1y * e2y + e1z * e2z
             l1 = math.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
             l2 = math.sqrt(e2x * e2x + e2y * e2y + e2z * e2z)
-            if cr < -1e-9 * l1 * l2:
+            if cr < -turn_tol * l1 * l2:
                 convex = False
                 break
             turning += math.atan2(cr, dot)
         # all left turns but more than one winding: a star polygon, not convex
-        out[f] = convex and abs(turning - 2.0 * math.pi) < 1e-6
+        out[f] = convex and abs(turning - 2.0 * math.pi) < winding_tol
 
 
 @kernel
@@ -125,19 +102,33 @@ def _cross2(x, y, a, b, c):
     return (x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a])
 
 
+@inline_kernel
+def _cut_ear(vert, s, prv, nxt, b, tri_out, row):
+    """Triangle (prv[b], b, nxt[b]) of the face's corners into row ``row`` of tri_out, and
+    corner b out of the ring; returns the corner before it."""
+    a, c = prv[b], nxt[b]
+    tri_out[row, 0] = vert[s + a]
+    tri_out[row, 1] = vert[s + b]
+    tri_out[row, 2] = vert[s + c]
+    nxt[a] = c
+    prv[c] = a
+    return a
+
+
 @kernel
-def _ear_clip(points, start, vert, faces, tri_start, tri_out):
+def _ear_clip(points, start, vert, faces, area_tol, tri_start, tri_out):
     """Ear-clip the listed faces: rows tri_start[i]:tri_start[i+1] of tri_out get the
     triangles of face faces[i].
 
     Each face has room for n - 2 triangles; rows not needed (collinear vertices removed
-    without a triangle) stay -1.
+    without a triangle) stay -1. A corner whose twice-area is within ``area_tol`` times the
+    face's squared span in its plane is collinear.
     """
     for i in range(len(faces)):
         f = faces[i]
         s, e = start[f], start[f + 1]
         n = e - s
-        nx, ny, nz = _newell_one(points, vert, s, e)
+        nx, ny, nz = newell_normal(points, vert, s, e)
         nl = math.sqrt(nx * nx + ny * ny + nz * nz)
         if nl == 0.0:
             nx, ny, nz = 0.0, 0.0, 1.0
@@ -153,7 +144,7 @@ def _ear_clip(points, start, vert, faces, tri_start, tri_out):
             x[k] = points[p, 0] * ux + points[p, 1] * uy + points[p, 2] * uz
             y[k] = points[p, 0] * vx + points[p, 1] * vy + points[p, 2] * vz
         span = max(x.max() - x.min(), y.max() - y.min())
-        eps = 1e-12 * span * span
+        eps = area_tol * span * span
         prv = np.empty(n, np.int64)
         nxt = np.empty(n, np.int64)
         for k in range(n):
@@ -181,14 +172,9 @@ def _ear_clip(points, start, vert, faces, tri_start, tri_out):
                         break
                     j = nxt[j]
             if ear:
-                tri_out[row, 0] = vert[s + a]
-                tri_out[row, 1] = vert[s + b]
-                tri_out[row, 2] = vert[s + c]
+                cur = _cut_ear(vert, s, prv, nxt, b, tri_out, row)
                 row += 1
-                nxt[a] = c
-                prv[c] = a
                 remaining -= 1
-                cur = a
                 stall = 0
                 continue
             cur = c
@@ -216,16 +202,9 @@ def _ear_clip(points, start, vert, faces, tri_start, tri_out):
                         best = j
                         break
                     j = nxt[j]
-                a = prv[best]
-                c = nxt[best]
-                tri_out[row, 0] = vert[s + a]
-                tri_out[row, 1] = vert[s + best]
-                tri_out[row, 2] = vert[s + c]
+                cur = _cut_ear(vert, s, prv, nxt, best, tri_out, row)
                 row += 1
-                nxt[a] = c
-                prv[c] = a
                 remaining -= 1
-                cur = a
             stall = 0
         a = prv[cur]
         c = nxt[cur]
@@ -236,14 +215,15 @@ def _ear_clip(points, start, vert, faces, tri_start, tri_out):
 
 
 def convex_planar_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
-                        rel_tol: float = 1e-5) -> np.ndarray:
+                        rel_tol: float = TOL.planarity) -> np.ndarray:
     """(F,) bool: faces that are planar (within ``rel_tol`` of their size) and convex.
 
     points : (V, 3) float64; start : (F + 1,) int64 CSR offsets; vert : (N,) int64.
     """
     out = np.empty(len(start) - 1, np.bool_)
     _convex_planar(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(start, np.int64),
-                   np.ascontiguousarray(vert, np.int64), float(rel_tol), out)
+                   np.ascontiguousarray(vert, np.int64), float(rel_tol), TOL.convex_turn,
+                   TOL.winding, out)
     return out
 
 
@@ -259,13 +239,14 @@ def ear_clip(points: np.ndarray, start: np.ndarray, vert: np.ndarray, faces: np.
     np.cumsum(sizes, out=tri_start[1:])
     tri = np.full((int(tri_start[-1]), 3), -1, np.int64)
     _ear_clip(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(start, np.int64),
-              np.ascontiguousarray(vert, np.int64), faces, tri_start, tri)
+              np.ascontiguousarray(vert, np.int64), faces, TOL.ear_area, tri_start, tri)
     owner = np.repeat(faces, sizes)
     used = tri[:, 0] >= 0
     return tri[used], owner[used]
 
 
-def make_cells(points: np.ndarray, start: np.ndarray, vert: np.ndarray, rel_tol: float = 1e-5):
+def make_cells(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
+               rel_tol: float = TOL.planarity):
     """Keep convex planar faces, ear-clip the others, in file order.
 
     Returns new (start, vert) CSR arrays, (F',) int64 index of the original face of each new
