@@ -3,32 +3,85 @@
 With the eye at the point at infinity of +z, a polygon is a back face when the z component of
 its external normal is not positive; for a polygon ordered counter-clockwise seen from
 outside, that component is twice its signed area in the xy projection (Newell).
+
+The test and the compaction of the kept polygons are two passes over the batch in chunks of
+polygons: the first decides every polygon and counts what each chunk keeps, the second
+writes the kept polygons at their chunk's offset. The chunks are fixed by the batch's size,
+not by the number of threads, and keep the polygons' order, so the result is the same on any
+number of threads.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .batch import Polys
-from .jit import parallel_kernel, prange
+from .jit import inline_kernel, parallel_kernel, prange
+
+#: polygons per chunk of the two passes (large enough that a chunk's set-up is nothing,
+#: small enough that two threads get many chunks each)
+CHUNK = 1 << 14
+
+
+@inline_kernel
+def _area2(xyzw, vert, s, e):
+    """Twice the signed xy area of the polygon vert[s:e] (shoelace, fanned from its first
+    vertex); NaN when a vertex is not finite in x, y or z."""
+    acc = 0.0
+    x0, y0 = xyzw[vert[s], 0], xyzw[vert[s], 1]
+    for k in range(s + 1, e - 1):
+        a, b = vert[k], vert[k + 1]
+        acc += (xyzw[a, 0] - x0) * (xyzw[b, 1] - y0) - (xyzw[b, 0] - x0) * (xyzw[a, 1] - y0)
+    for k in range(s, e):
+        v = vert[k]
+        if not (np.isfinite(xyzw[v, 0]) and np.isfinite(xyzw[v, 1])
+                and np.isfinite(xyzw[v, 2])):
+            acc = np.nan
+    return acc
 
 
 @parallel_kernel
 def _signed_area2(xyzw, start, vert, out):
-    """Twice the signed area of each polygon's xy projection (shoelace); NaN for a polygon
-    with a vertex that is not finite in x, y or z."""
     for f in prange(len(start) - 1):
-        s, e = start[f], start[f + 1]
-        acc = 0.0
-        x0, y0 = xyzw[vert[s], 0], xyzw[vert[s], 1]
-        for k in range(s + 1, e - 1):
-            a, b = vert[k], vert[k + 1]
-            acc += (xyzw[a, 0] - x0) * (xyzw[b, 1] - y0) - (xyzw[b, 0] - x0) * (xyzw[a, 1] - y0)
-        for k in range(s, e):
-            v = vert[k]
-            if not (np.isfinite(xyzw[v, 0]) and np.isfinite(xyzw[v, 1])
-                    and np.isfinite(xyzw[v, 2])):
-                acc = np.nan
-        out[f] = acc
+        out[f] = _area2(xyzw, vert, start[f], start[f + 1])
+
+
+@parallel_kernel
+def _decide(xyzw, start, vert, back_faces, keep, counts):
+    """keep[f]: polygon f is kept; counts[c] = (polygons kept, their vertices, polygons not
+    finite) of chunk c."""
+    F = len(start) - 1
+    for c in prange(counts.shape[0]):
+        n_keep = n_vert = n_bad = 0
+        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
+            s, e = start[f], start[f + 1]
+            area = _area2(xyzw, vert, s, e)
+            finite = np.isfinite(area)
+            kept = finite and (area > 0.0 if back_faces else area != 0.0)
+            keep[f] = kept
+            if kept:
+                n_keep += 1
+                n_vert += e - s
+            if not finite:
+                n_bad += 1
+        counts[c, 0] = n_keep
+        counts[c, 1] = n_vert
+        counts[c, 2] = n_bad
+
+
+@parallel_kernel
+def _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face):
+    """The kept polygons of each chunk from its offsets (polygons, vertices) on."""
+    F = len(start) - 1
+    for c in prange(offsets.shape[0]):
+        j, o = offsets[c, 0], offsets[c, 1]
+        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
+            if keep[f]:
+                for k in range(start[f], start[f + 1]):
+                    out_vert[o] = vert[k]
+                    o += 1
+                out_face[j] = face[f]
+                j += 1
+                out_start[j] = o
 
 
 def signed_areas(polys: Polys) -> np.ndarray:
@@ -43,10 +96,22 @@ def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
     and polygons that cannot be projected: a vertex cut from a huge polygon can land on the
     eye plane (w = 0) by rounding, and its NPC coordinates are then not finite."""
     assert polys.space == "npc", polys.space
-    area = signed_areas(polys)
-    finite = np.isfinite(area)
-    keep = finite & (area > 0 if back_faces else area != 0)
-    n_keep = int(np.count_nonzero(keep))
-    stats = {"polygons_in": polys.n_faces, "culled": polys.n_faces - n_keep,
-             "not_finite": int(polys.n_faces - np.count_nonzero(finite))}
-    return (polys if n_keep == polys.n_faces else polys.select(keep)), stats
+    F = polys.n_faces
+    start = np.ascontiguousarray(polys.start, np.int64)
+    vert = np.ascontiguousarray(polys.vert, np.int64)
+    keep = np.empty(F, np.bool_)
+    counts = np.empty(((F + CHUNK - 1) // CHUNK, 3), np.int64)
+    _decide(np.ascontiguousarray(polys.xyzw), start, vert, bool(back_faces), keep, counts)
+    n_keep = int(counts[:, 0].sum())
+    stats = {"polygons_in": F, "culled": F - n_keep, "not_finite": int(counts[:, 2].sum())}
+    if n_keep == F:
+        return polys, stats
+    offsets = np.zeros_like(counts[:, :2])
+    np.cumsum(counts[:-1, :2], axis=0, out=offsets[1:])
+    out_start = np.empty(n_keep + 1, np.int64)
+    out_start[0] = 0
+    out_vert = np.empty(int(counts[:, 1].sum()), np.int64)
+    out_face = np.empty(n_keep, np.int64)
+    _write_kept(start, vert, np.ascontiguousarray(polys.face, np.int64), keep, offsets,
+                out_start, out_vert, out_face)
+    return polys.replace(start=out_start, vert=out_vert, face=out_face), stats

@@ -129,8 +129,7 @@ def shade_frame(w) -> np.ndarray:
     width = w.options.line_width * w.ssaa
     if simple_flat and w.ssaa == 1:
         # the common case straight to 8 bits
-        face_rgb = shade.light_faces(polys.faces, lighting)
-        rgba = shade.resolve_flat8(frame.tri_id, tri_face, face_rgb, background)
+        rgba = shade.flat_picture8(frame.tri_id, tri_face, polys.faces, lighting, background)
         if joints is not None:
             cov = outline.coverage(frame.tri_id, frame.depth, tri_face, front, joints, width)
             outline.draw8(rgba, cov, w.options.line_color)

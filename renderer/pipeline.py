@@ -365,7 +365,8 @@ def _clip(w: Work):
 
 
 def _project(w: Work):
-    w.polys = project.to_npc(w.polys)
+    # the clip-space positions are the view stage's (or the clipper's) own new array
+    w.polys = project.to_npc(w.polys, in_place=True)
 
 
 def _cull(w: Work):

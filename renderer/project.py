@@ -25,11 +25,16 @@ def _divide(xyzw, out):
         out[i, 3] = w
 
 
-def to_npc(polys: Polys) -> Polys:
-    """Divide by w; the batch's last column keeps w (positive inside the view volume)."""
+def to_npc(polys: Polys, in_place: bool = False) -> Polys:
+    """Divide by w; the batch's last column keeps w (positive inside the view volume).
+
+    ``in_place``: overwrite the clip-space positions, for a caller that holds the only
+    reference to them (the pipeline's own clip-space batch): no new (V, 4) array to fault in.
+    """
     assert polys.space == "clip", polys.space
-    out = np.empty_like(polys.xyzw)
-    _divide(np.ascontiguousarray(polys.xyzw), out)
+    xyzw = np.ascontiguousarray(polys.xyzw)
+    out = xyzw if in_place and xyzw.flags.writeable else np.empty_like(xyzw)
+    _divide(xyzw, out)
     return polys.replace(xyzw=out, space="npc")
 
 

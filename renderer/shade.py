@@ -120,19 +120,25 @@ def face_centres(scene) -> np.ndarray:
 
 # ---- lighting per face and per vertex ------------------------------------------------------
 
-def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False):
+def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False,
+                only: np.ndarray | None = None):
     """(F0, 3) float32 flat colour of every scene face (eq. 10.11 at its centroid with its
     normal, on the side the viewer sees when two-sided), indexed by a batch's ``face``; with
-    ``factors`` also the (F0, 6) factors D and S (for textured faces)."""
+    ``factors`` also the (F0, 6) factors D and S (for textured faces). ``only``: (S,) int64
+    scene faces to light, the rows returned (the faces a picture shows)."""
+    def rows(a):
+        return a if only is None or len(a) == 0 else a[only]
+
     if lighting.unlit:
-        lit = np.clip(lighting.face_base[:, :3], 0.0, 1.0).astype(np.float32)
+        lit = np.clip(rows(lighting.face_base)[:, :3], 0.0, 1.0).astype(np.float32)
         fac = np.zeros((len(lit), 6))
     else:
         base = lighting.face_rgb if lighting.coloured else np.zeros((0, 3))
         points = (lighting.face_centre if needs_positions(lighting.lights, lighting.mats,
                                                           lighting.eye, lighting.two_sided)
                   else np.zeros((0, 3)))
-        lit, fac, _ = light_points(faces.normal, points, base, faces.material, lighting.mats,
+        lit, fac, _ = light_points(rows(faces.normal), rows(points), rows(base),
+                                   rows(faces.material), lighting.mats,
                                    lighting.lights, lighting.eye,
                                    two_sided=lighting.two_sided, side=0,
                                    spec_mode=lighting.spec_mode, want_factors=factors,
@@ -263,25 +269,72 @@ def _resolve_flat(ids, tri_face, face_rgb, background, out):
 
 
 @parallel_kernel
-def _resolve_flat8(ids, tri_face, face_rgb, background, out):
-    """The flat picture straight to 8 bits (no supersampling to average)."""
+def _mark_seen(ids, tri_face, seen):
     H, W = ids.shape
     for y in prange(H):
         for x in range(W):
             t = ids[y, x]
-            for c in range(4):
-                v = background[c] if t < 0 else (face_rgb[tri_face[t], c] if c < 3 else 1.0)
-                v = v * 255.0 + 0.5
-                out[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+            if t >= 0:
+                seen[tri_face[t]] = True  # every writer writes True: any order gives one result
+
+
+def seen_faces(ids, tri_face, n_faces: int) -> np.ndarray:
+    """(S,) int64 scene faces seen at some pixel of the (H, W) int32 visibility buffer
+    ``ids``, in increasing order; ``tri_face`` (T,) int64 is each raster triangle's face."""
+    seen = np.zeros(n_faces, np.bool_)
+    _mark_seen(ids, tri_face, seen)
+    return np.flatnonzero(seen)
+
+
+@parallel_kernel
+def _paint_flat8(ids, tri_face, faces, face_rgb, background, face8, out):
+    """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), then each pixel its
+    face's four bytes or the background's."""
+    for i in prange(len(faces)):
+        for c in range(4):
+            v = (face_rgb[i, c] if c < 3 else 1.0) * 255.0 + 0.5
+            face8[faces[i], c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+    H, W = ids.shape
+    for y in prange(H):
+        bg = np.empty(4, np.uint8)
+        for c in range(4):
+            v = background[c] * 255.0 + 0.5
+            bg[c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                for c in range(4):
+                    out[y, x, c] = bg[c]
+            else:
+                f = tri_face[t]
+                for c in range(4):
+                    out[y, x, c] = face8[f, c]
+
+
+def _flat8(ids, tri_face, faces, face_rgb, n_faces, background) -> np.ndarray:
+    out = np.empty(ids.shape + (4,), np.uint8)
+    face8 = np.zeros((n_faces, 4), np.uint8)  # only the rows of seen faces are touched
+    _paint_flat8(ids, tri_face, faces, np.ascontiguousarray(face_rgb, dtype=np.float32),
+                 np.asarray(background, np.float32), face8, out)
+    return out
 
 
 def resolve_flat8(ids, tri_face, face_rgb, background) -> np.ndarray:
-    """(H, W, 4) uint8 picture: each pixel takes its face's colour."""
-    out = np.empty(ids.shape + (4,), np.uint8)
-    _resolve_flat8(ids, np.ascontiguousarray(tri_face, dtype=np.int64),
-                   np.ascontiguousarray(face_rgb, dtype=np.float32),
-                   np.asarray(background, np.float32), out)
-    return out
+    """(H, W, 4) uint8 picture: each pixel takes its face's colour (a row of the (F0, 3)
+    ``face_rgb``)."""
+    tri_face = np.ascontiguousarray(tri_face, dtype=np.int64)
+    seen = seen_faces(ids, tri_face, len(face_rgb))
+    return _flat8(ids, tri_face, seen, np.asarray(face_rgb)[seen], len(face_rgb), background)
+
+
+def flat_picture8(ids, tri_face, faces: FaceTable, lighting: Lighting,
+                  background) -> np.ndarray:
+    """(H, W, 4) uint8 flat picture with only the faces it shows lit: of a million faces a
+    picture shows a few hundred thousand at most (culled, hidden or smaller than a pixel)."""
+    tri_face = np.ascontiguousarray(tri_face, dtype=np.int64)
+    n = len(faces.material)
+    seen = seen_faces(ids, tri_face, n)
+    return _flat8(ids, tri_face, seen, light_faces(faces, lighting, only=seen), n, background)
 
 
 def resolve_flat(ids, tri_face, face_rgb, background) -> np.ndarray:
