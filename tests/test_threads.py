@@ -1,0 +1,64 @@
+"""The picture does not depend on the number of threads: the same renders in two fresh
+processes, one with NUMBA_NUM_THREADS=1 and one with 2, give the same bytes.
+
+Every parallel kernel of a z-buffer frame is on the way (view, cull's chunked compaction,
+the raster's row blocks, the flat picture's seen faces, Gouraud and Phong resolves), on a
+closed mesh with culling and on a deep soup of overlapping, interpenetrating and exactly
+coincident triangles (where the drawing order decides depth ties).
+"""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+SCRIPT = r"""
+import hashlib, json, sys
+import numpy as np
+import vrender
+from vrender.renderer.scene import make_scene
+
+out = {}
+house = vrender.load("house")
+for shading in ("flat", "gouraud", "phong"):
+    pic = vrender.render(house, shading=shading, size=(320, 240))
+    out["house-" + shading] = hashlib.sha256(np.ascontiguousarray(pic).tobytes()).hexdigest()
+
+rng = np.random.default_rng(13)
+n = 3000
+centres = rng.uniform(-1, 1, (n, 1, 3))
+corners = (centres + 0.4 * rng.normal(size=(n, 3, 3))).reshape(-1, 3)
+# the last 500 triangles repeat earlier ones exactly: depth ties at every pixel they cover
+corners = np.concatenate([corners, corners[:1500]])
+colours = rng.uniform(0.2, 1.0, (len(corners), 3))
+m = len(corners) // 3
+soup = make_scene("soup", corners, np.arange(0, 3 * m + 1, 3), np.arange(3 * m),
+                  vertex_colors=colours)
+for shading in ("flat", "gouraud"):
+    pic = vrender.render(soup, shading=shading, size=(400, 300), cull=False, edges=False)
+    out["soup-" + shading] = hashlib.sha256(np.ascontiguousarray(pic).tobytes()).hexdigest()
+print(json.dumps(out))
+"""
+
+
+def _digests(threads: int) -> dict:
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+    p = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
+                       env=env, timeout=600)
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def digests():
+    return {k: _digests(k) for k in (1, 2)}
+
+
+def test_one_and_two_threads_give_the_same_pictures(digests):
+    assert digests[1] == digests[2]
+
+
+def test_every_render_of_the_comparison_ran(digests):
+    assert sorted(digests[1]) == ["house-flat", "house-gouraud", "house-phong", "soup-flat",
+                                  "soup-gouraud"]
