@@ -157,8 +157,8 @@ def peers_env():
 
 
 def run_peer(peer, n_target, width, height, budget, save_png=None, timeout=600,
-             shading="flat"):
-    cmd = [PEERS_PY, os.path.join(SHARED_BENCH, "peers.py"), "--peer", peer, "--scene", "mesh",
+             shading="flat", scene="mesh"):
+    cmd = [PEERS_PY, os.path.join(SHARED_BENCH, "peers.py"), "--peer", peer, "--scene", scene,
            "--n", str(n_target), "--res", f"{width}x{height}", "--camera", "ortho",
            "--shading", shading, "--budget", str(budget)]
     if save_png:
