@@ -26,6 +26,16 @@ CHUNK = 1 << 14
 def _area2(xyzw, vert, s, e):
     """Twice the signed xy area of the polygon vert[s:e] (shoelace, fanned from its first
     vertex); NaN when a vertex is not finite in x, y or z."""
+    if e - s == 3:
+        # the common case written out without loops (twice as fast as the loops below);
+        # x * 0 is 0 for a finite x and NaN otherwise, so one sum tests the nine coordinates
+        a, b, c = vert[s], vert[s + 1], vert[s + 2]
+        ax, ay, az = xyzw[a, 0], xyzw[a, 1], xyzw[a, 2]
+        bx, by, bz = xyzw[b, 0], xyzw[b, 1], xyzw[b, 2]
+        cx, cy, cz = xyzw[c, 0], xyzw[c, 1], xyzw[c, 2]
+        not_finite = (ax * 0.0 + ay * 0.0 + az * 0.0 + bx * 0.0 + by * 0.0 + bz * 0.0
+                      + cx * 0.0 + cy * 0.0 + cz * 0.0)
+        return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay) + not_finite
     acc = 0.0
     x0, y0 = xyzw[vert[s], 0], xyzw[vert[s], 1]
     for k in range(s + 1, e - 1):
@@ -47,21 +57,22 @@ def _signed_area2(xyzw, start, vert, out):
 
 @parallel_kernel
 def _decide(xyzw, start, vert, back_faces, keep, counts):
-    """keep[f]: polygon f is kept; counts[c] = (polygons kept, their vertices, polygons not
-    finite) of chunk c."""
+    """keep[f]: polygon f is kept (1), dropped (0) or not finite (2); counts[c] = (polygons
+    kept, their vertices, polygons not finite) of chunk c."""
     F = len(start) - 1
+    for f in prange(F):
+        area = _area2(xyzw, vert, start[f], start[f + 1])
+        finite = area * 0.0 == 0.0  # np.isfinite, without the call
+        kept = finite and (area > 0.0 if back_faces else area != 0.0)
+        keep[f] = 1 if kept else (0 if finite else 2)
     for c in prange(counts.shape[0]):
         n_keep = n_vert = n_bad = 0
         for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
-            s, e = start[f], start[f + 1]
-            area = _area2(xyzw, vert, s, e)
-            finite = np.isfinite(area)
-            kept = finite and (area > 0.0 if back_faces else area != 0.0)
-            keep[f] = kept
-            if kept:
+            k = keep[f]
+            if k == 1:
                 n_keep += 1
-                n_vert += e - s
-            if not finite:
+                n_vert += start[f + 1] - start[f]
+            elif k == 2:
                 n_bad += 1
         counts[c, 0] = n_keep
         counts[c, 1] = n_vert
@@ -75,10 +86,17 @@ def _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face)
     for c in prange(offsets.shape[0]):
         j, o = offsets[c, 0], offsets[c, 1]
         for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
-            if keep[f]:
-                for k in range(start[f], start[f + 1]):
-                    out_vert[o] = vert[k]
-                    o += 1
+            if keep[f] == 1:
+                s, e = start[f], start[f + 1]
+                if e - s == 3:
+                    out_vert[o] = vert[s]
+                    out_vert[o + 1] = vert[s + 1]
+                    out_vert[o + 2] = vert[s + 2]
+                    o += 3
+                else:
+                    for k in range(s, e):
+                        out_vert[o] = vert[k]
+                        o += 1
                 out_face[j] = face[f]
                 j += 1
                 out_start[j] = o
@@ -99,7 +117,7 @@ def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
     F = polys.n_faces
     start = np.ascontiguousarray(polys.start, np.int64)
     vert = np.ascontiguousarray(polys.vert, np.int64)
-    keep = np.empty(F, np.bool_)
+    keep = np.empty(F, np.uint8)
     counts = np.empty(((F + CHUNK - 1) // CHUNK, 3), np.int64)
     _decide(np.ascontiguousarray(polys.xyzw), start, vert, bool(back_faces), keep, counts)
     n_keep = int(counts[:, 0].sum())

@@ -1,6 +1,8 @@
 """Back-face culling in NPC (§10.3.2): n_z <= 0 after the perspective transformation."""
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vrender.renderer import batch, cull, project
 from vrender.renderer import clip as clip_mod
@@ -77,3 +79,33 @@ def test_without_culling_only_edge_on_polygons_go():
     assert sorted(kept.face.tolist()) == [0, 1]
     kept, _ = cull.cull(polys, back_faces=True)
     assert kept.face.tolist() == [0]
+
+
+coordinate = st.one_of(st.floats(-1e6, 1e6), st.sampled_from([np.inf, -np.inf, np.nan]))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.lists(coordinate, min_size=9, max_size=9), min_size=1, max_size=20))
+def test_triangles_get_the_area_of_the_general_polygon_loop(rows):
+    """Triangles take a written-out path: it gives what the loop over any polygon gives for
+    the same triangle with its last vertex repeated (a zero term), NaN where a coordinate is
+    not finite, and cull drops and counts exactly those."""
+    xyz = np.asarray(rows, float).reshape(-1, 3)
+    xyzw = np.c_[xyz, np.ones(len(xyz))]
+    n = len(rows)
+    tris = batch.Polys(xyzw=xyzw, attr=np.zeros((len(xyzw), 0)),
+                       start=np.arange(0, 3 * n + 1, 3), vert=np.arange(3 * n),
+                       face=np.arange(n), space="npc")
+    quad_vert = np.arange(3 * n).reshape(n, 3)[:, [0, 1, 2, 2]].reshape(-1)
+    quads = tris.replace(start=np.arange(0, 4 * n + 1, 4), vert=quad_vert)
+    a_tri, a_quad = cull.signed_areas(tris), cull.signed_areas(quads)
+    assert np.array_equal(a_tri, a_quad, equal_nan=True)
+    bad = ~np.isfinite(xyz.reshape(n, 9)).all(axis=1)
+    assert np.array_equal(np.isnan(a_tri), bad)  # finite coordinates of 1e6 cannot overflow
+    for back in (True, False):
+        kept, stats = cull.cull(tris, back_faces=back)
+        finite = np.isfinite(a_tri)
+        expected = np.flatnonzero(finite & ((a_tri > 0) if back else (a_tri != 0)))
+        assert np.array_equal(kept.face, expected)
+        assert kept.vert.tolist() == np.arange(3 * n).reshape(n, 3)[expected].reshape(-1).tolist()
+        assert stats["not_finite"] == int(np.count_nonzero(~finite))
