@@ -366,7 +366,8 @@ def _clip(w: Work):
 
 def _project(w: Work):
     # the clip-space positions are the view stage's (or the clipper's) own new array
-    w.polys = project.to_npc(w.polys, in_place=True)
+    affine = bool(np.array_equal(w.viewing.clip_from_world[3], [0.0, 0.0, 0.0, 1.0]))
+    w.polys = project.to_npc(w.polys, in_place=True, unit_w=affine)
 
 
 def _cull(w: Work):

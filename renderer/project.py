@@ -25,13 +25,18 @@ def _divide(xyzw, out):
         out[i, 3] = w
 
 
-def to_npc(polys: Polys, in_place: bool = False) -> Polys:
+def to_npc(polys: Polys, in_place: bool = False, unit_w: bool = False) -> Polys:
     """Divide by w; the batch's last column keeps w (positive inside the view volume).
 
     ``in_place``: overwrite the clip-space positions, for a caller that holds the only
     reference to them (the pipeline's own clip-space batch): no new (V, 4) array to fault in.
+    ``unit_w``: the caller knows every w is exactly 1 (a parallel projection, whose matrix
+    has the last row (0, 0, 0, 1), and clipping, which interpolates w between ones): the
+    divide would change nothing, so with ``in_place`` it is left out.
     """
     assert polys.space == "clip", polys.space
+    if in_place and unit_w:
+        return polys.replace(space="npc")
     xyzw = np.ascontiguousarray(polys.xyzw)
     out = xyzw if in_place and xyzw.flags.writeable else np.empty_like(xyzw)
     _divide(xyzw, out)
