@@ -55,7 +55,8 @@ class Polys:
         return len(self.xyzw)
 
     def n_triangles(self) -> int:
-        return int(np.sum(np.diff(self.start) - 2)) if self.n_faces else 0
+        # sum(start[f + 1] - start[f] - 2) telescopes: no pass over the offsets
+        return int(self.start[-1] - self.start[0]) - 2 * self.n_faces if self.n_faces else 0
 
     def replace(self, **changes) -> "Polys":
         return dataclasses.replace(self, **changes)

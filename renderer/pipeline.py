@@ -335,7 +335,7 @@ def _parts(w: Work):
 def _world(w: Work):
     scene, mesh = w.scene, w.mesh
     polys = Polys(xyzw=mesh.positions, attr=w.attr, start=scene.poly_start,
-                  vert=mesh.poly_vert, face=np.arange(scene.n_faces, dtype=np.int64),
+                  vert=mesh.poly_vert, face=face_ids(scene),
                   space="world", attr_names=w.attr_names, faces=face_table(scene))
     w.polys = polys if w.visible is None else polys.select(w.visible)
 
@@ -444,6 +444,16 @@ def face_table(scene) -> FaceTable:
         scene.cache["face_table"] = FaceTable(normal=scene.unit_normals(),
                                               material=scene.face_material)
     return scene.cache["face_table"]
+
+
+def face_ids(scene) -> np.ndarray:
+    """(F,) int64 0, 1, ..., F - 1, read-only, kept with the scene (the world batch's
+    ``face``: a new 8 MB array per frame of a million faces otherwise)."""
+    if "face_ids" not in scene.cache:
+        ids = np.arange(scene.n_faces, dtype=np.int64)
+        ids.setflags(write=False)
+        scene.cache["face_ids"] = ids
+    return scene.cache["face_ids"]
 
 
 def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0, mesh=None):
