@@ -8,6 +8,10 @@ with the split by stage; the speed-up from one to two threads; peak memory.
 
 Tables (each a markdown table on stdout; every figure also in bench/results/scaling-*.json):
 
+- ``peers``: target 3: our flat frame of the mesh at 10k to 5M triangles, 1920x1080, with and
+  without outlines, next to pyrender/llvmpipe and the naive one-thread numba z-buffer
+  (bench/run.py's peers, same mesh and camera) and to another checkout's frame (``--before``),
+  in interleaved rounds; and the 5M / 1M cost per triangle;
 - ``triangles``: the torus-knot mesh of ../shared/bench/scenes.py at 1k, 10k, 100k, 1M and 5M
   triangles, 1920x1080, z-buffer, flat / Gouraud / Phong, the peers' orthographic camera and
   window (as bench/run.py), no outlines (the peers draw none);
@@ -308,7 +312,88 @@ def memory_table(a, res):
             "ru_maxrss; default outlines)\n\n" + "\n".join(lines) + "\n")
 
 
-TABLES = {"triangles": triangles_table, "pixels": pixels_table,
+BEFORE_SCRIPT = r"""
+import json, statistics, sys, time
+sys.path.insert(0, sys.argv[1])
+import run as bench_run
+from vrender.renderer.pipeline import RenderOptions, render
+scene = bench_run.our_scene(bench_run.scenes.load("mesh", int(sys.argv[2])))
+more = {} if sys.argv[4] == "outlines" else {"edges": False}
+opts = RenderOptions(view=bench_run.ortho_view(1920, 1080, "window"), size=(1920, 1080),
+                     hsr="zbuffer", frame="window", shading="flat", **more)
+render(scene, opts)
+times = []
+for _ in range(int(sys.argv[3])):
+    t = time.perf_counter(); render(scene, opts); times.append(time.perf_counter() - t)
+print(json.dumps({"render_s": statistics.median(times), "times_s": times}))
+"""
+
+
+def _before(a, n_target, outlines):
+    """The same frame from another checkout's interpreter (``--before``), this run."""
+    p = subprocess.run([a.before, "-c", BEFORE_SCRIPT, HERE, str(n_target), str(a.repeats),
+                        "outlines" if outlines else "none"], capture_output=True, text=True,
+                       cwd="/")
+    if p.returncode != 0:
+        return None
+    return json.loads(p.stdout.strip().splitlines()[-1])["render_s"]
+
+
+def peers_table(a, res):
+    """Target 3: our flat frame at 1920x1080 against pyrender/llvmpipe and the naive
+    one-thread numba z-buffer, and against the frame before this work (``--before``)."""
+    have_peers = os.path.exists(bench_run.PEERS_PY)
+    rows = []
+    for n_target in a.n:
+        scene = mesh_scene(n_target)
+        row = {"n": scene.n_triangles()}
+        for rnd in range(a.peer_rounds):  # interleaved: ours, before, peers, ours, ...
+            for outlines in (False, True):
+                key = "outlines" if outlines else "ours"
+                more = {} if outlines else {"edges": False}
+                r, _ = bench_run.time_ours(scene, 1920, 1080, a.repeats, "window", 0.5,
+                                           shading="flat", **more)
+                row[key] = min(row.get(key, 1e9), r["render_s"])
+                if a.before:
+                    b = _before(a, n_target, outlines)
+                    if b:
+                        row["before_" + key] = min(row.get("before_" + key, 1e9), b)
+            if have_peers:
+                for peer in ("pyrender", "numba"):
+                    p = bench_run.run_peer(peer, n_target, 1920, 1080, 20.0)
+                    if p.get("status") == "ok":
+                        row[peer] = min(row.get(peer, 1e9), p["render_s"])
+        log("peers: " + ", ".join(f"{k} {v:.4f}" if isinstance(v, float) else f"{k} {v}"
+                                  for k, v in row.items()))
+        rows.append(row)
+        del scene
+    res["peers"] = rows
+
+    def x(num, den):
+        return f"{num / den:.2f}x" if num and den else "-"
+
+    head = ["triangles", "ours ms", "before ms", "before/ours", "pyrender ms", "pyrender/ours",
+            "naive ms", "naive/ours", "ours + outlines ms", "before + outlines ms",
+            "pyrender/(ours + outlines)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        g = r.get
+        lines.append("| " + " | ".join([
+            f"{r['n']:,}", ms(g("ours")), ms(g("before_ours")), x(g("before_ours"), g("ours")),
+            ms(g("pyrender")), x(g("pyrender"), g("ours")), ms(g("numba")),
+            x(g("numba"), g("ours")), ms(g("outlines")), ms(g("before_outlines")),
+            x(g("pyrender"), g("outlines"))]) + " |")
+    by = {r["n"] // 100000: r for r in rows}
+    text = ("### Against the peers (torus knot, 1920x1080, flat; fastest of "
+            f"{a.peer_rounds} interleaved rounds, each a median of warm frames)\n\n"
+            + "\n".join(lines) + "\n")
+    if 50 in by and 9 in by:
+        per = (by[50]["ours"] / by[50]["n"]) / (by[9]["ours"] / by[9]["n"])
+        text += f"\n5M / 1M cost per triangle: {per:.2f}x (target at most 2x)\n"
+    return text
+
+
+TABLES = {"peers": peers_table, "triangles": triangles_table, "pixels": pixels_table,
           "objectspace": objectspace_table, "soup": soup_table, "threads": threads_table,
           "memory": memory_table}
 
@@ -323,6 +408,10 @@ def main():
                     help="largest mesh for depth-sort and BSP (BSP's build grows faster than "
                          "n: about 2 s at 100k triangles)")
     ap.add_argument("--thread-rounds", type=int, default=3)
+    ap.add_argument("--peer-rounds", type=int, default=2)
+    ap.add_argument("--before", default=None,
+                    help="interpreter of another checkout (e.g. ../main/.venv/bin/python) whose "
+                         "flat frame the peers table measures in the same run")
     ap.add_argument("--n", dest="n_list", default=None, help="comma list of mesh sizes (triangle targets)")
     a = ap.parse_args()
     a.n = [1000, 10000, 100000, 1000000, 5000000]
