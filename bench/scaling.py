@@ -287,8 +287,9 @@ from vrender.renderer.pipeline import RenderOptions, render
 scene = bench_run.our_scene(bench_run.scenes.load("mesh", int(sys.argv[2])))
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 w = h = int(sys.argv[3])
+more = {"edges": False} if sys.argv[5] == "none" else {}
 opts = RenderOptions(view=bench_run.ortho_view(w, h, "window"), size=(w, h), hsr="zbuffer",
-                     frame="window", shading=sys.argv[4])
+                     frame="window", shading=sys.argv[4], **more)
 render(scene, opts)
 print(json.dumps({"before_mib": before / 1024, "peak_mib":
                   resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
@@ -297,12 +298,13 @@ print(json.dumps({"before_mib": before / 1024, "peak_mib":
 
 def memory_table(a, res):
     rows = []
-    for shading in SHADINGS:
+    # flat shading draws outlines by default; its row without them isolates their cost
+    for shading, lines in [(s, "default") for s in SHADINGS] + [("flat", "none")]:
         p = subprocess.run([sys.executable, "-c", MEMORY_SCRIPT, HERE, str(a.pixels_n),
-                            str(a.memory_size), shading], capture_output=True, text=True,
-                           check=True)
+                            str(a.memory_size), shading, lines], capture_output=True,
+                           text=True, check=True)
         r = json.loads(p.stdout.strip().splitlines()[-1])
-        r["shading"] = shading
+        r["shading"] = shading + (", no outlines" if lines == "none" else "")
         rows.append(r)
         log(f"memory {shading}: {r['peak_mib']:.0f} MiB")
     res["memory"] = rows
