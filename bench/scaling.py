@@ -103,7 +103,8 @@ def frame(scene, width, height, repeats, hsr="zbuffer", shading="flat", **more):
 
 
 def ms(x):
-    return "-" if x is None else (f"{x * 1e3:.1f}" if x < 10 else f"{x:.1f} s")
+    """Seconds as milliseconds, for the tables' "ms" columns."""
+    return "-" if x is None else f"{x * 1e3:.1f}"
 
 
 def split_table(rows, first_cols):
