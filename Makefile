@@ -36,3 +36,8 @@ bench-hsr:
 .PHONY: bench-batch
 bench-batch:
 	$(PY) bench/batch.py
+
+.PHONY: bench-scaling
+bench-scaling:
+	bash bench/setup-peers.sh
+	$(PY) bench/scaling.py --before ../main/.venv/bin/python
