@@ -334,6 +334,8 @@ print(json.dumps({"render_s": statistics.median(times), "times_s": times}))
 
 def _before(a, n_target, outlines):
     """The same frame from another checkout's interpreter (``--before``), this run."""
+    if not os.path.exists(a.before):
+        return None
     p = subprocess.run([a.before, "-c", BEFORE_SCRIPT, HERE, str(n_target), str(a.repeats),
                         "outlines" if outlines else "none"], capture_output=True, text=True,
                        cwd="/")
