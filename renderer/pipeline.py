@@ -383,7 +383,8 @@ def _depthsort(w: Work):
     from .hsr import depthsort
 
     polys, w.stats["depthsort"] = depthsort.depth_sort(
-        w.polys, max_work=depthsort.work_limit(w.polys.n_faces, w.options.hsr_budget))
+        w.polys, max_work=depthsort.work_limit(w.polys.n_faces, w.options.hsr_budget),
+        max_splits=depthsort.split_limit(w.polys.n_faces, w.options.hsr_budget))
     if w.front_to_back:
         polys = polys.select(np.arange(polys.n_faces - 1, -1, -1))
     w.polys = polys

@@ -72,8 +72,23 @@ def test_depth_sort_stops_past_its_work_limit():
     soup = naive.random_soup(300, 0.5, 3)
     with pytest.raises(WorkLimitError, match=r"steps on 300 polygons \(limit 20,000\).*zbuffer"):
         depthsort.depth_sort(soup, max_work=20_000)
-    out, stats = depthsort.depth_sort(soup, max_work=10 ** 12)
+    out, stats = depthsort.depth_sort(soup, max_work=10 ** 12, max_splits=10 ** 9)
     assert 20_000 < stats["work"] < 10 ** 12
+
+
+def test_depth_sort_stops_at_its_split_limit_and_the_budget_scales_it():
+    """Splits are work too: past the limit the sort stops rather than paint a cycle in
+    list order (a picture that is written has every cycle split)."""
+    soup = naive.random_soup(300, 0.5, 3)
+    _, stats = depthsort.depth_sort(soup, max_work=10 ** 12, max_splits=10 ** 9)
+    needed = stats["splits"]
+    assert needed > depthsort.split_limit(300) and stats["unresolved"] == 0
+    with pytest.raises(WorkLimitError, match=r"limit of 2,464 splits on 300 polygons.*zbuffer"):
+        depthsort.depth_sort(soup, max_work=10 ** 12)
+    budget = 1.01 * needed / depthsort.split_limit(300)
+    _, again = depthsort.depth_sort(soup, max_work=10 ** 12,
+                                    max_splits=depthsort.split_limit(300, budget))
+    assert again["splits"] == needed
 
 
 def test_bsp_build_stops_past_its_work_limit(monkeypatch):
@@ -126,7 +141,9 @@ def test_the_cli_reports_the_budget_in_one_line(tmp_path):
         proc = run(scene, "--hsr", backend, "--hsr-budget", "1e-6", "--size", "64x64",
                    "-o", out)
         assert_fails_with_advice(proc, out, name)
-        proc = run(scene, "--hsr", backend, "--size", "64x64", "-o", out)
+        # the soup's polygons cut each other: depth-sort needs more splits than 8 n + 64
+        proc = run(scene, "--hsr", backend, "--size", "64x64", "--hsr-budget", "16",
+                   "-o", out)
         assert proc.returncode == 0, proc.stderr
         assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

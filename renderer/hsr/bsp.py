@@ -15,7 +15,9 @@ classified from their bounding boxes when a box clears the plane, which the list
 along row for row so that a list is read in order. Polygons spanning the plane are
 split (attributes interpolated along the cut edges, face ids kept); polygons lying in it
 (within ``eps``) are stored at the node. Randomness comes from a splitmix64 stream seeded by a
-``numpy.random.Generator``, so the same seed gives the same tree.
+``numpy.random.Generator``, so the same seed gives the same tree. After the build, a cut
+vertex that lies inside a neighbour's edge is inserted into it (``seams``), so that split
+pieces and their unsplit neighbours still meet edge to edge in the picture.
 
 Everything is iterative over flat arrays: the lists of the pending subtrees live in one
 buffer used as a stack (the list being split is always the last one in it, so its children
@@ -48,6 +50,7 @@ from ..geometry import (PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN, new
                         normalised_points, plane_box, power_of_two_extent, split_by_plane)
 from ..jit import inline_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
+from .seams import close_t_junctions
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -597,6 +600,9 @@ class BSPTree:
                 f"BSP tree of {polys.n_faces:,} polygons stopped {what}: the scene is too "
                 "large or its polygons cut each other too much for --hsr bsp; use --hsr "
                 "zbuffer, or --hsr-budget to allow more work")
+        # the cut vertices the splits left inside neighbours' edges join those edges, so that
+        # no seam of the surface opens between pixels
+        X, A, S, PV, t_junctions = close_t_junctions(X, A, S, PV, len(xyzw), eps)
         plane = plane.copy()
         plane[:, 3] *= scale  # a x + b y + c z + d s = 0 in the original units
         stored = _in_node_order(grown_batch(polys, X, A, S, PV, F, scale, 3).select(npoly))
@@ -605,6 +611,7 @@ class BSPTree:
                  "polygons_in": polys.n_faces, "degenerate": int(polys.n_faces - n_in),
                  "polygons_out": stored.n_faces,
                  "growth": stored.n_faces / n_in if n_in else 1.0, "work": work,
+                 "t_junctions": t_junctions,
                  "build_seconds": time.perf_counter() - t0}
         return cls(stored, plane, child, nstart, _facing(stored, plane, nstart), stats)
 

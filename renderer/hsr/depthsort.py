@@ -27,6 +27,13 @@ An edge is cut only when its ends are farther than ``eps`` on opposite sides, so
 is never within ``eps`` of an existing one and a vertex near the plane goes to both pieces.
 A piece inherits its parent's plane instead of refitting one to a possibly thin polygon.
 
+Limits. The work (grid entries visited and pairs tested, ``work_limit``) and the splits
+(``split_limit``) are bounded, both scaled by ``--hsr-budget``; a sort that would pass
+either stops with ``WorkLimitError``, and one that meets a cycle no plane of its polygons
+opens raises ``RenderError`` rather than paint it in list order: an order this module
+returns is always a correct one. Cut vertices that lie inside a neighbour's edge are then
+inserted into it (``seams``).
+
 Attributes of cut vertices are interpolated perspective-correctly: in NPC and device space the
 batch keeps clip w in its last column, and 1/w is affine in the image.
 """
@@ -38,20 +45,19 @@ import numpy as np
 
 from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
 from ..batch import Polys, flat_arrays, grown_batch
-from ..errors import WorkLimitError
+from ..errors import RenderError, WorkLimitError
 from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMAX, XMIN, YMAX,
                         YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
                         split_by_plane)
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import inline_kernel, kernel
 from ..tolerance import TOL
+from .seams import close_t_junctions
 
 # polygon states in the depth-sort list
 _HEAP, _STACK, _OUT, _DEAD = 0, 1, 2, 3
 # outcomes of the pair test
 _OK, _MOVE, _SPLIT = 0, 1, 2
-# the longest cycle searched for a pair of polygons that cut each other
-_CYCLE_SEARCH = 48
 
 
 # ---- the pair test of Script 10.3.2 ---------------------------------------------------------
@@ -198,13 +204,12 @@ def _presort(X, S, PV, n, PB, state, hk, hi, order, cell_head, e_next, e_poly, g
 @inline_kernel
 def _cut_in_cycle(X, S, PV, PB, q, state, stack, sp, eps):
     """A cycle closed by the stacked q whose closing pair does not cut: the first pair (a, b)
-    of the cycle's stacked polygons where b's plane cuts a, searched in cycles of at most
-    _CYCLE_SEARCH polygons. Returns (a, b), or (-1, -1)."""
+    of the cycle's stacked polygons where b's plane cuts a. Returns (a, b, pairs tested), or
+    (-1, -1, pairs tested). A long cycle costs the square of its length, counted as work."""
     k = sp - 1
     while stack[k] != q:
         k -= 1
-    if sp - k > _CYCLE_SEARCH:
-        return -1, -1
+    tests = 0
     for ia in range(k, sp):
         a = stack[ia]
         if state[a] != _STACK:
@@ -213,26 +218,28 @@ def _cut_in_cycle(X, S, PV, PB, q, state, stack, sp, eps):
             b = stack[ib]
             if b == a or state[b] != _STACK:
                 continue
+            tests += 1
             a_pos, a_neg = _sides(X, S, PV, a, PB, b, eps)
             if a_pos and a_neg:
-                return a, b
-    return -1, -1
+                return a, b, tests
+    return -1, -1, tests
 
 
 @inline_kernel
 def _cut_pair(X, S, PV, PB, p, q, q_stacked, state, stack, sp, eps):
     """Fig. 10.25: which polygon to split (the victim) and by whose plane (the knife) when p
     and q conflict both ways: p by q's plane if it cuts p, else q by p's, else, in a cycle,
-    another pair of it. Returns (victim, knife), or (-1, -1) when no plane cuts."""
+    another pair of it. Returns (victim, knife, pairs tested), victim and knife -1 when no
+    plane cuts."""
     p_pos, p_neg = _sides(X, S, PV, p, PB, q, eps)
     if p_pos and p_neg:
-        return p, q
+        return p, q, 1
     q_pos, q_neg = _sides(X, S, PV, q, PB, p, eps)
     if q_pos and q_neg:
-        return q, p
+        return q, p, 2
     if q_stacked:
         return _cut_in_cycle(X, S, PV, PB, q, state, stack, sp, eps)
-    return -1, -1
+    return -1, -1, 2
 
 
 @inline_kernel
@@ -297,7 +304,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
 
     Returns the grown arrays, the counts, the output order and the counters
     (pair tests, splits, moves, unresolved cycles, degenerate polygons, work, and 1 when
-    the work passed ``max_work`` and the sort stopped).
+    the work passed ``max_work``, 2 when a split past ``max_splits`` was needed: the sort
+    stopped).
     """
     n0 = len(S) - 1
     nv = X.shape[0]
@@ -408,11 +416,17 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
         # so split one of a pair (Fig. 10.25)
         victim = -1
         knife = -1
-        if q >= 0 and splits < max_splits:
-            victim, knife = _cut_pair(Xg, Sg, PVg, PB, p, q, q_stacked, state, stack, sp, eps)
+        if q >= 0:
+            if splits >= max_splits:
+                # a picture painted from here on could be wrong: stop instead
+                over_budget = 2
+                break
+            victim, knife, cut_tests = _cut_pair(Xg, Sg, PVg, PB, p, q, q_stacked, state, stack,
+                                                 sp, eps)
+            work += cut_tests
         if victim < 0:
-            # nothing to paint first, or a cycle that no plane of the pair opens, or the split
-            # budget spent: paint p
+            # nothing to paint first, or a cycle that no plane of the pair opens: paint p (the
+            # wrapper refuses an order with unresolved cycles)
             if q >= 0:
                 unresolved += 1
             state[p] = _OUT
@@ -454,6 +468,18 @@ WORK_BASE = 300_000_000
 WORK_PER_POLYGON = 200
 
 
+def split_limit(n: int, budget: float = 1.0) -> int:
+    """The default number of splits allowed for sorting n polygons. Meshes need a few (the
+    Stanford bunny 109 for 69,451 faces, torus knots of 10k-100k faces 2-4); every split adds
+    a polygon to sort, so a scene whose polygons all cut each other needs splits growing far
+    faster than n, and the limit stops it at about 8 per polygon."""
+    return int(min(budget * (SPLITS_BASE + SPLITS_PER_POLYGON * n), 2 ** 62))
+
+
+SPLITS_BASE = 64
+SPLITS_PER_POLYGON = 8
+
+
 def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | None = None,
                max_work: int | None = None):
     """Back-to-front order of NPC polygons by Newell's depth-sort (Scripts 10.3.2-10.3.6).
@@ -466,10 +492,13 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
     eps : float, distance within which a vertex is on a plane and projections are said to
         touch rather than overlap, in units of the picture's extent (x and y are scaled by a
         power of two into [-1, 1] for the tests, so the order does not depend on the scale).
-    max_splits : int, optional; after that many splits a remaining cycle is painted in list
-        order instead of split (counted as ``unresolved``). Default 8 n + 64.
+    max_splits : int, optional; the sort raises ``WorkLimitError`` when it needs a split
+        past this many. Default ``split_limit(n)``.
     max_work : int, optional; the sort raises ``WorkLimitError`` once it has visited this
         many grid entries and tested this many pairs together. Default ``work_limit(n)``.
+
+    A cycle that no plane of its polygons opens (it would be painted in list order, which
+    can be wrong) raises ``RenderError``: a returned order has ``unresolved`` 0.
 
     Returns
     -------
@@ -483,7 +512,7 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
     t0 = time.perf_counter()
     n = polys.n_faces
     if max_splits is None:
-        max_splits = 8 * n + 64
+        max_splits = split_limit(n)
     if max_work is None:
         max_work = work_limit(n)
     # the tolerances are distances in units of the picture: scale x and y by a power of two
@@ -496,14 +525,26 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
         xyzw, *flat_arrays(polys), float(eps), TOL.edge_on, int(max_splits),
         int(min(max_work, 2 ** 62)), gx0, gy0, cell, nx, ny)
     tests, splits, moves, unresolved, degenerate, work, over = (int(c) for c in counters)
-    if over:
+    if over == 1:
         raise WorkLimitError(
             f"depth-sort stopped after {work:,} steps on {n:,} polygons (limit "
             f"{max_work:,}): "
             "the polygons overlap too much for --hsr depthsort; use --hsr zbuffer, or "
             "--hsr-budget to allow more work")
+    if over == 2:
+        raise WorkLimitError(
+            f"depth-sort stopped at its limit of {max_splits:,} splits on {n:,} polygons: "
+            "the polygons cut each other too much for --hsr depthsort; use --hsr zbuffer "
+            "or --hsr bsp, or --hsr-budget to allow more splits")
+    if unresolved:
+        raise RenderError(
+            f"depth-sort could not order {unresolved:,} cycles of polygons that no plane of "
+            f"theirs separates ({n:,} polygons): use --hsr bsp or --hsr zbuffer")
+    # cut vertices left inside neighbours' edges join those edges (no seam opens)
+    X, A, S, PV, t_junctions = close_t_junctions(X, A, S, PV, polys.n_vertices, eps)
     out = grown_batch(polys, X, A, S, PV, F, scale, 2).select(order)
     stats = {"n_in": n, "n_out": out.n_faces, "splits": splits, "pair_tests": tests,
              "moves": moves, "unresolved": unresolved, "degenerate": degenerate, "work": work,
+             "t_junctions": t_junctions,
              "seconds": time.perf_counter() - t0}
     return out, stats
