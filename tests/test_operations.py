@@ -249,12 +249,20 @@ def test_a_section_keeps_only_the_half_space_and_what_lies_wholly_in_it(name, no
     # a plane through a point of the scene's box, so that it cuts
     d = -float(n @ (lo + where * (hi - lo)))
     value = scene.positions[scene.poly_vert] @ n + d
+    size = float(np.linalg.norm(hi - lo))
     if (value > 0).all():
         with pytest.raises(RenderError, match="leaves nothing"):
             operations.section(scene, tuple(n) + (d,))
         return
+    if (value > -1e-12 * size).all():
+        # the plane only touches the scene (through a corner of its box): what is kept has
+        # no area, or a rounding's worth, so either answer is right
+        try:
+            operations.section(scene, tuple(n) + (d,))
+        except RenderError as e:
+            assert "leaves nothing" in str(e)
+        return
     cut = operations.section(scene, tuple(n) + (d,))
-    size = float(np.linalg.norm(hi - lo))
     if (value <= 0).all():
         # nothing to cut away, but for vertices on the plane itself, which rounding may put
         # a hair on either side (the clipper sums the plane's terms in its own order)
