@@ -5,6 +5,10 @@
 the module when that folder is writable and falls back to a per-user cache folder otherwise
 (``NUMBA_CACHE_DIR`` overrides both). ``fastmath`` stays off: pictures must be reproducible
 to the bit, and depth tests must see IEEE comparisons.
+
+Every kernel made here is listed in ``KERNELS`` (``render warmup --list`` shows them), and a
+compilation of one of them (a kernel the cache did not hold) is reported to
+``renderer/firstrun.py``, which says so once on the command line.
 """
 import os
 
@@ -13,15 +17,73 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba  # noqa: E402
+from numba.core import event  # noqa: E402
+from numba.core.runtime import rtsys  # noqa: E402
 
-kernel = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
-parallel_kernel = numba.njit(cache=True, nogil=True, fastmath=False, parallel=True,
-                             error_model="numpy")
+from . import firstrun  # noqa: E402
+
+#: every dispatcher made by the decorators below, in the order their modules were imported
+KERNELS: list = []
+
+
+def _load_without_refresh(dispatcher) -> None:
+    """Load ``dispatcher``'s cached code without first refreshing numba's registries.
+
+    numba's cache refreshes the target context before every load: on the first load in a
+    process that imports and installs every typing and lowering registry numba has (linear
+    algebra, random generators, typed containers...), a tenth of a second or more, and
+    loading machine code needs none of it. numba refreshes the context itself before
+    anything it compiles or lowers, so only the runtime (NRT), which the loaded code
+    allocates through, is started here. Where numba's cache lacks these methods the load is
+    left as numba does it."""
+    cache = getattr(dispatcher, "_cache", None)
+    guard = getattr(cache, "_guard_against_spurious_io_errors", None)
+    load = getattr(cache, "_load_overload", None)
+    if guard is None or load is None:
+        return
+
+    def load_overload(sig, target_context):
+        rtsys.initialize(target_context)
+        with guard():
+            return load(sig, target_context)
+        return None     # the guard swallowed an I/O error: compile instead
+
+    cache.load_overload = load_overload
+
+
+def _listed(decorator):
+    """``decorator``, which also lists the dispatcher it makes in ``KERNELS``."""
+    def make(f):
+        dispatcher = decorator(f)
+        _load_without_refresh(dispatcher)
+        KERNELS.append(dispatcher)
+        return dispatcher
+    return make
+
+
+kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy"))
+parallel_kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False, parallel=True,
+                                     error_model="numpy"))
 # The named steps of a long kernel: numba inlines them into their caller before compiling
 # it, which saves the call. The arrays a step takes are still reference-counted each time it
 # runs, so a step that runs very often must take few arrays or stay written out in its
 # caller's loop: as a step, the BSP build's partition of a list (a dozen arrays, once per
 # node) cost 5 % of the build.
-inline_kernel = numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy",
-                           inline="always")
+inline_kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False,
+                                   error_model="numpy", inline="always"))
 prange = numba.prange
+
+
+class _Compiles(event.Listener):
+    """Tells ``firstrun`` when numba compiles one of our kernels (never on a cache hit)."""
+
+    def on_start(self, ev):
+        dispatcher = (ev.data or {}).get("dispatcher")
+        if dispatcher is not None and any(dispatcher is k for k in KERNELS):
+            firstrun.compiling(dispatcher.py_func.__qualname__)
+
+    def on_end(self, ev):
+        pass
+
+
+event.register("numba:compile", _Compiles())
