@@ -117,7 +117,7 @@ def _plain(v):
 
 def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
           elevation: float | None, views: str | None) -> None:
-    from .render import _warn_to_stderr, command_options, print_stats
+    from .render import _warn_to_stderr, announce_compiling, command_options, print_stats
 
     t0 = time.perf_counter()
     _warn_to_stderr(given["quiet"])
@@ -134,6 +134,7 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
                                    "{frame}, e.g. frames/{frame:04d}.png") from None
         given = dict(given, output=sample)
     options = command_options(given)
+    announce_compiling(given["quiet"], options.backend.value)
     if not numbered and not options.exporter.multi_frame:
         raise click.UsageError(f"{options.exporter.name.upper()} holds one picture: write "
                                "an animation (.apng, .gif) or numbered pictures "

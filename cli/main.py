@@ -207,6 +207,21 @@ def diff(expected, actual, diff_image, as_json, quiet, **given):
     return run_diff(expected, actual, _tolerance(given), diff_image, as_json, quiet)
 
 
+@cli.command()
+@click.option("--list", "as_list", is_flag=True,
+              help="List every kernel, its kind and what numba's cache holds of it; compile "
+                   "nothing.")
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable --list.")
+@click.option("-j", "--jobs", "workers", type=click.IntRange(1), default=2,
+              help="Processes compiling at once  [default: 2]")
+def warmup(as_list, as_json, workers):
+    """Compile (or load) every kernel ahead of time, with progress: for CI images and after
+    an installation, so that no render pays the JIT."""
+    from .render import warmup as run_warmup
+
+    return run_warmup(as_list, as_json, workers)
+
+
 def _terminate(signum, frame):
     # turn SIGTERM into an exception so that temporary files are cleaned up on the way out
     raise SystemExit(128 + signum)

@@ -46,10 +46,20 @@ def command_options(given: dict):
     return render_options(**values)
 
 
+def announce_compiling(quiet: bool, backend: str = "zbuffer"):
+    """Say once on stderr when this command compiles kernels numba's cache does not hold."""
+    from vrender.renderer import firstrun
+
+    if not quiet:
+        firstrun.notify(lambda _kernel: click.echo(f"render: {firstrun.message(backend)}",
+                                                   err=True))
+
+
 def run(scene: str, given: dict):
     t0 = time.perf_counter()
     _warn_to_stderr(given["quiet"])
     options = command_options(given)
+    announce_compiling(given["quiet"], options.backend.value)
     from vrender.renderer.load import load_scene
     from vrender.renderer.output import refuse_inputs, write_atomic
 
@@ -132,6 +142,7 @@ def show_info(scene: str, as_json: bool, debug: bool, up_axis: str | None = None
     from vrender.renderer.options import BY_NAME
 
     asked = BY_NAME["up_axis"].convert(up_axis)
+    announce_compiling(False)
     info = scene_info(load_scene(scene), up_axis=asked)
     if as_json:
         click.echo(json.dumps(info, indent=2, default=str))
@@ -146,9 +157,41 @@ def show_cells(scene: str, only, exclude, every_cell: bool, as_json: bool):
     from vrender.renderer.load import load_scene
     from vrender.renderer.options import BY_NAME
 
+    announce_compiling(False)
     info = cells_info(load_scene(scene), BY_NAME["only"].convert(only),
                       BY_NAME["exclude"].convert(exclude))
     if as_json:
         click.echo(json.dumps(info, indent=2))
     else:
         click.echo(format_cells(info, every_cell))
+
+
+def warmup(as_list: bool, as_json: bool, workers: int) -> int:
+    """`render warmup`: the kernels' list, or the exercises that compile them all."""
+    from vrender.renderer.warmup import kernels, warm
+
+    if not as_list:
+        t = time.perf_counter()
+        click.echo("render: warmup: compiling every kernel (a few minutes on a fresh "
+                   "installation, seconds when the cache is already full)", err=True)
+        warm(workers, progress=lambda line: click.echo(f"render: warmup: {line}", err=True))
+        click.echo(f"render: warmup: done in {time.perf_counter() - t:.1f} s", err=True)
+    table = kernels()
+    missing = [k for k in table if k.kind != "inline" and not k.cached]
+    if as_json:
+        click.echo(json.dumps([k.__dict__ for k in table], indent=1))
+    elif as_list:
+        width = max(len(f"{k.module}.{k.name}") for k in table)
+        for k in table:
+            cached = "-" if k.cached is None else str(k.cached)
+            click.echo(f"{k.module + '.' + k.name:<{width}}  {k.kind:<8}  cached {cached}")
+        compiled = [k for k in table if k.kind != "inline"]
+        click.echo(f"{len(table)} kernels: {len(compiled)} compiled on their own "
+                   f"({sum(k.kind == 'parallel' for k in table)} parallel), "
+                   f"{len(table) - len(compiled)} inlined into their callers; "
+                   f"{len(compiled) - len(missing)} in the cache, {len(missing)} not")
+    if not as_list and missing:
+        names = ", ".join(f"{k.module}.{k.name}" for k in missing)
+        click.echo(f"render: warmup: {len(missing)} kernels are not called by any render "
+                   f"here and were not compiled: {names}", err=True)
+    return 0

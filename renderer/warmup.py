@@ -1,0 +1,240 @@
+"""Kernels ahead of time: the list of every jitted function with what numba's on-disk cache
+holds of it, and ``warm``, the small renders that compile (or load) every kernel once, so
+that a CI image or a fresh installation pays the JIT before its first real picture.
+
+A kernel without an explicit signature is compiled for the argument types of its first
+call, so the only faithful way to compile what a render will ask for is to render: each
+``Exercise`` is one small render of a built-in scene (or of a small file of each format
+the loaders read) through one backend, shading or output format, and together they reach
+every stage of the pipeline. What they do not reach is listed by ``render warmup`` as not
+cached, never hidden.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import pkgutil
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from typing import Callable
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """One render that compiles a share of the kernels: ``scene`` (a built-in name or one of
+    ``FILES``), RenderOptions keywords, and a label for the progress line."""
+
+    label: str
+    scene: str
+    options: dict = field(default_factory=dict)
+    kind: str = "export"        # export | info | cells
+
+
+#: the first exercise compiles the kernels every render shares (loading, view, clip,
+#: project, cull, raster, shade); the others run after it, in parallel, each adding its own
+COMMON = Exercise("house, z-buffer, PNG", "house", {"format": "png"})
+EXERCISES = (
+    Exercise("house, depth-sort, PNG", "house", {"format": "png", "hsr": "depthsort"}),
+    Exercise("house, BSP tree, PNG", "house", {"format": "png", "hsr": "bsp"}),
+    Exercise("house, Gouraud, 2x2 supersampling", "house",
+             {"format": "png", "shading": "gouraud", "ssaa": 2}),
+    Exercise("house, Phong, transparent, float depth", "house",
+             {"format": "png", "shading": "phong", "transparent": True, "depth_bits": 32}),
+    Exercise("house, flat, 2x2 supersampling, wide lines", "house",
+             {"format": "png", "ssaa": 2, "line_width": 3}),
+    Exercise("house, clipped by the window", "house", {"format": "png", "frame": "window"}),
+    Exercise("translucent OBJ, depth peeling", "translucent.obj", {"format": "png"}),
+    Exercise("closed box, BSP tree", "box.ply", {"format": "png", "hsr": "bsp"}),
+    Exercise("spheres, smooth", "spheres", {"format": "png"}),
+    Exercise("torus, Phong", "torus", {"format": "png", "shading": "phong"}),
+    Exercise("rgbcube, colour per vertex", "rgbcube", {"format": "png"}),
+    Exercise("lights-spot, spot light", "lights-spot", {"format": "png"}),
+    Exercise("spots, three spots", "spots", {"format": "png", "shading": "phong"}),
+    Exercise("textured", "textured", {"format": "png"}),
+    Exercise("texturedhouse, BSP tree", "texturedhouse", {"format": "png", "hsr": "bsp"}),
+    Exercise("house, SVG fragments", "house", {"format": "svg"}),
+    Exercise("house, SVG painter, BSP", "house",
+             {"format": "svg", "vector": "painter", "hsr": "bsp"}),
+    Exercise("house, PDF", "house", {"format": "pdf"}),
+    Exercise("house, SWF movie", "house", {"format": "swf", "view": "isometric,cabinet"}),
+    Exercise("house, VRML97", "house", {"format": "vrml"}),
+    Exercise("house, X3D", "house", {"format": "x3d"}),
+    Exercise("house, GIF movie", "house", {"format": "gif", "view": "isometric,cabinet"}),
+    Exercise("house, APNG movie", "house", {"format": "apng", "view": "isometric,cabinet"}),
+    Exercise("jewel, exploded cells, section", "jewel",
+             {"format": "png", "explode": "1.4", "explode_parts": "cells",
+              "section": "1,1,0,-1"}),
+    Exercise("house, projected onto a plane", "house", {"format": "png", "onto": "1,1,1,0"}),
+    Exercise("house, cells", "house", kind="cells"),
+    Exercise("OBJ with a concave face", "concave.obj", {"format": "png"}),
+    Exercise("PLY", "box.ply", {"format": "png"}),
+    Exercise("STL", "box.stl", {"format": "png"}),
+    Exercise("OFF", "box.off", {"format": "png"}),
+    Exercise("GLB", "box.glb", {"format": "png"}),
+    Exercise("GLB, info", "box.glb", kind="info"),
+)
+
+#: small files of every format the loaders read, written into a temporary folder
+_CONCAVE_OBJ = """\
+v 0 0 0
+v 2 0 0
+v 2 2 0
+v 1 1 0
+v 0 2 0
+v 0 0 1
+v 2 0 1
+f 1 2 3 4 5
+f 1 2 7 6
+"""
+
+
+_TRANSLUCENT_OBJ = """\
+mtllib translucent.mtl
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+usemtl solid
+f 1 4 3 2
+usemtl glass
+f 5 6 7 8
+f 1 2 6 5
+f 3 4 8 7
+f 2 3 7 6
+f 1 5 8 4
+"""
+
+
+def _write_files(folder: str) -> None:
+    import trimesh
+
+    for name, text in (("concave.obj", _CONCAVE_OBJ), ("translucent.obj", _TRANSLUCENT_OBJ),
+                       ("translucent.mtl", "newmtl glass\nKd 0.2 0.6 0.9\nd 0.5\n"
+                                          "newmtl solid\nKd 0.8 0.3 0.2\n")):
+        with open(os.path.join(folder, name), "w") as fh:
+            fh.write(text)
+    box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+    for ext in ("ply", "stl", "off", "glb"):
+        box.export(os.path.join(folder, f"box.{ext}"))
+
+
+def kernel_modules() -> list[str]:
+    """Import every module of the renderer and the built-in scenes, so that ``jit.KERNELS``
+    lists every kernel; returns the module names."""
+    import vrender.renderer
+    import vrender.scenes
+
+    names = []
+    for package in (vrender.renderer, vrender.scenes):
+        for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+            importlib.import_module(info.name)
+            names.append(info.name)
+    return names
+
+
+def cached_signatures(dispatcher) -> int | None:
+    """How many signatures numba's on-disk cache holds for ``dispatcher`` and its current
+    source (None when the dispatcher has no cache). Reads the cache's index file, the
+    ``.nbi`` beside the ``.nbc`` data files: an index of another numba version or of an
+    older source counts as empty, as numba itself takes it."""
+    cache = getattr(dispatcher, "_cache", None)
+    index = getattr(cache, "_cache_file", None)
+    if index is None:
+        return None
+    return len(index._load_index())
+
+
+@dataclass(frozen=True)
+class KernelInfo:
+    """One jitted function: ``module.name``, its kind (parallel, serial, or inlined into its
+    callers), the signatures compiled in this process and those in the on-disk cache."""
+
+    module: str
+    name: str
+    kind: str
+    signatures: int
+    cached: int | None
+
+
+def kernels() -> list[KernelInfo]:
+    """Every kernel of the renderer (all its modules imported), in module order."""
+    from .jit import KERNELS
+
+    kernel_modules()
+    out = []
+    for d in KERNELS:
+        opts = d.targetoptions
+        kind = ("inline" if opts.get("inline") == "always"
+                else "parallel" if opts.get("parallel") else "serial")
+        out.append(KernelInfo(d.py_func.__module__.removeprefix("vrender."),
+                              d.py_func.__qualname__, kind, len(d.signatures),
+                              cached_signatures(d)))
+    return out
+
+
+def run_exercise(ex: Exercise, folder: str) -> float:
+    """Run one exercise in this process; its wall seconds."""
+    from .load import load_scene
+    from .options import render_options
+
+    t = time.perf_counter()
+    path = os.path.join(folder, ex.scene)
+    scene = load_scene(path if os.path.exists(path) else ex.scene)
+    if ex.kind == "info":
+        from .info import scene_info
+
+        scene_info(scene)
+    elif ex.kind == "cells":
+        from .info import cells_info
+
+        cells_info(scene, None, None)
+    else:
+        from .pipeline import export
+
+        export(scene, render_options(**ex.options))
+    return time.perf_counter() - t
+
+
+def _run_share(exercises: list[Exercise], folder: str) -> list[tuple[str, float]]:
+    import warnings
+
+    warnings.simplefilter("ignore")
+    return [(ex.label, run_exercise(ex, folder)) for ex in exercises]
+
+
+def warm(workers: int = 2, progress: Callable[[str], None] | None = None) -> list[tuple[str, float]]:
+    """Run ``COMMON`` here, then ``EXERCISES`` over ``workers`` processes (each loads the
+    shared kernels from the cache ``COMMON`` filled and compiles its own: two cores compile
+    two kernels at once), reporting each exercise to ``progress``. Returns (label, seconds) per exercise, in the order run."""
+    import warnings
+
+    say = progress or (lambda _line: None)
+    total = len(EXERCISES) + 1
+    done = []
+    with tempfile.TemporaryDirectory(prefix="vrender-warmup-") as folder:
+        _write_files(folder)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            seconds = run_exercise(COMMON, folder)
+        done.append((COMMON.label, seconds))
+        say(f"[1/{total}] {COMMON.label}: {seconds:.1f} s")
+        if workers <= 1:
+            for ex in EXERCISES:
+                done.append((ex.label, run_exercise(ex, folder)))
+                say(f"[{len(done)}/{total}] {ex.label}: {done[-1][1]:.1f} s")
+            return done
+        # one exercise per task, so that the progress comes as each one ends
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            futures = [pool.submit(_run_share, [ex], folder) for ex in EXERCISES]
+            for f in futures:
+                for label, seconds in f.result():
+                    done.append((label, seconds))
+                    say(f"[{len(done)}/{total}] {label}: {seconds:.1f} s")
+    return done

@@ -1,0 +1,135 @@
+"""Start-up: commands that draw nothing load no numba, a render imports only the stages it
+runs, the first compilation is announced once, and `render warmup` lists every kernel."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from vrender.cli.main import main
+from vrender.renderer import firstrun, jit
+
+RENDER = Path(sys.executable).with_name("render")
+
+#: the modules of the object-space backends, the vector outputs and the 3D exporters
+NOT_FOR_A_PNG = ("vrender.renderer.hsr.bsp", "vrender.renderer.hsr.depthsort",
+                 "vrender.renderer.hsr.fragments", "vrender.renderer.export.svg",
+                 "vrender.renderer.export.pdf", "vrender.renderer.export.swf",
+                 "vrender.renderer.export.vrml", "vrender.renderer.export.x3d",
+                 "vrender.renderer.export.animated", "trimesh")
+
+
+def modules_after(tmp_path, *argv):
+    """The modules a fresh interpreter has imported once `render ARGV` has run, and its exit
+    status."""
+    out = tmp_path / "modules.json"
+    code = ("import json, sys\n"
+            "from vrender.cli.main import main\n"
+            f"code = main({list(argv)!r})\n"
+            f"json.dump([code, sorted(sys.modules)], open({str(out)!r}, 'w'))\n")
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                   check=True)
+    status, modules = json.loads(out.read_text())
+    return status, set(modules)
+
+
+@pytest.mark.parametrize("argv", [
+    ["--help"], ["--version"], ["views"], ["views", "--json"], ["info", "--help"],
+    ["warmup", "--help"], ["house", "--bogus", "-o", "x.png"],
+    ["house", "-o", "x.png", "--size", "0x0"], ["house", "-o", "x.png", "--view", "nowhere"],
+    ["house", "-o", "x.unknown"],
+], ids=lambda a: " ".join(a))
+def test_commands_that_draw_nothing_load_no_numba(tmp_path, argv):
+    status, modules = modules_after(tmp_path, *argv)
+    assert status in (0, 2)
+    assert "numba" not in modules and "vrender.renderer.jit" not in modules
+    assert not any(m.startswith("llvmlite") for m in modules)
+
+
+def test_a_png_z_buffer_render_imports_no_other_backend_or_exporter(tmp_path):
+    status, modules = modules_after(tmp_path, "house", "-o", "house.png")
+    assert status == 0 and (tmp_path / "house.png").stat().st_size > 0
+    assert "vrender.renderer.raster" in modules and "vrender.renderer.export.png" in modules
+    assert sorted(m for m in NOT_FOR_A_PNG if m in modules) == []
+
+
+def test_an_svg_render_imports_its_backend_and_exporter_only(tmp_path):
+    status, modules = modules_after(tmp_path, "house", "-o", "house.svg")
+    assert status == 0
+    assert {"vrender.renderer.hsr.depthsort", "vrender.renderer.export.svg"} <= modules
+    assert "vrender.renderer.hsr.bsp" not in modules
+    assert "vrender.renderer.export.pdf" not in modules
+
+
+def test_the_first_compilation_in_a_process_is_announced_once():
+    heard = []
+    firstrun.notify(heard.append)
+    try:
+        @jit.kernel
+        def twice(x):
+            return 2 * x
+
+        @jit.kernel
+        def thrice(x):
+            return 3 * x
+
+        assert twice(2) == 4 and twice(2.5) == 5.0 and thrice(1) == 3
+    finally:
+        firstrun.notify(None)
+    assert heard == ["test_the_first_compilation_in_a_process_is_announced_once.<locals>.twice"]
+
+
+def test_nothing_is_announced_without_a_listener_or_for_numba_s_own_functions():
+    import numba
+
+    heard = []
+    firstrun.notify(None)
+
+    @jit.kernel
+    def unheard(x):
+        return x + 1
+
+    assert unheard(1) == 2
+    firstrun.notify(heard.append)
+    try:
+        @numba.njit
+        def not_ours(x):
+            return x - 1
+
+        assert not_ours(1) == 0 and unheard(2) == 3
+    finally:
+        firstrun.notify(None)
+    assert heard == []
+
+
+def test_the_notice_names_the_measured_first_run_and_the_warmup():
+    for backend, seconds in firstrun.FIRST_RUN_SECONDS.items():
+        text = firstrun.message(backend)
+        assert f"about {seconds} s, once" in text and "render warmup" in text
+
+
+def test_a_render_whose_kernels_are_cached_says_nothing(tmp_path):
+    out = tmp_path / "house.png"
+    subprocess.run([str(RENDER), "house", "-o", str(out)], check=True, capture_output=True)
+    p = subprocess.run([str(RENDER), "house", "-o", str(out)], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stderr == ""
+
+
+def test_warmup_list_shows_every_kernel_with_its_kind(capfd):
+    assert main(["warmup", "--list", "--json"]) == 0
+    table = json.loads(capfd.readouterr().out)
+    assert len(table) == len(jit.KERNELS) and len(table) > 50
+    names = {f"{k['module']}.{k['name']}" for k in table}
+    assert "renderer.raster._raster" in names
+    assert {"renderer.hsr.bsp", "renderer.hsr.depthsort", "renderer.texture",
+            "renderer.load.polygons"} <= {k["module"] for k in table}
+    assert {k["kind"] for k in table} == {"serial", "parallel", "inline"}
+    for k in table:
+        assert k["cached"] is None or k["cached"] >= 0
+
+
+def test_warmup_list_counts_in_words(capfd):
+    assert main(["warmup", "--list"]) == 0
+    last = capfd.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith(f"{len(jit.KERNELS)} kernels: ") and "inlined" in last
