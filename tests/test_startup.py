@@ -12,12 +12,13 @@ from vrender.renderer import firstrun, jit
 
 RENDER = Path(sys.executable).with_name("render")
 
-#: the modules of the object-space backends, the vector outputs and the 3D exporters
+#: the modules of the object-space backends, the vector outputs and the 3D exporters, and
+#: the libraries a PNG of a built-in scene does not need (PNG is written by export/png.py)
 NOT_FOR_A_PNG = ("vrender.renderer.hsr.bsp", "vrender.renderer.hsr.depthsort",
                  "vrender.renderer.hsr.fragments", "vrender.renderer.export.svg",
                  "vrender.renderer.export.pdf", "vrender.renderer.export.swf",
                  "vrender.renderer.export.vrml", "vrender.renderer.export.x3d",
-                 "vrender.renderer.export.animated", "trimesh")
+                 "vrender.renderer.export.animated", "trimesh", "PIL")
 
 
 def modules_after(tmp_path, *argv):
