@@ -104,13 +104,25 @@ def write_makefile(folder: Path, outputs: str) -> Path:
     return path
 
 
-def make(folder: Path, jobs: int, outputs: str, env: dict, wrap=lambda cmd: cmd):
+#: the one line a render may say on stderr: the first-run notice, when it compiles
+COMPILING = "render: compiling the renderer's kernels for this machine"
+
+
+def make(folder: Path, jobs: int, outputs: str, env: dict, wrap=lambda cmd: cmd,
+         compiles=False):
+    """Run the Makefile; every render silent, or (``compiles``) saying at most the first-run
+    notice, once."""
     (folder / outputs).mkdir()
     cmd = wrap(["make", "-s", f"-j{jobs}", "-f", str(write_makefile(folder, outputs)),
                 "-C", str(folder)])
     p = subprocess.run(cmd, env=env, capture_output=True, timeout=1800)
     assert p.returncode == 0, p.stderr.decode()
-    assert p.stderr.decode().strip() == "", "a render said something on stderr"
+    said = p.stderr.decode().strip().splitlines()
+    if compiles:
+        assert all(line.startswith(COMPILING) for line in said), p.stderr.decode()
+        assert len(said) <= len(MAKE_JOBS)
+    else:
+        assert said == [], "a render said something on stderr"
     return {f.name: f.read_bytes() for f in sorted((folder / outputs).iterdir())}
 
 
@@ -125,7 +137,7 @@ def test_make_j16_on_a_cold_cache_gives_the_bytes_of_renders_one_by_one(tmp_path
     cache.mkdir()
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "MAKE"))}
     env["NUMBA_CACHE_DIR"] = str(cache)
-    together = make(tmp_path, 16, "together", env)
+    together = make(tmp_path, 16, "together", env, compiles=True)
     assert len(together) == 16
     assert list(cache.rglob("*.nbi")), "the kernels were not cached"
     alone = make(tmp_path, 1, "alone", env)
