@@ -192,6 +192,7 @@ def warmup(as_list: bool, as_json: bool, workers: int) -> int:
                    f"{len(compiled) - len(missing)} in the cache, {len(missing)} not")
     if not as_list and missing:
         names = ", ".join(f"{k.module}.{k.name}" for k in missing)
-        click.echo(f"render: warmup: {len(missing)} kernels are not called by any render "
-                   f"here and were not compiled: {names}", err=True)
+        count = "1 kernel is" if len(missing) == 1 else f"{len(missing)} kernels are"
+        click.echo(f"render: warmup: {count} not called by any render here and not "
+                   f"compiled: {names}", err=True)
     return 0
