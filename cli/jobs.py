@@ -134,7 +134,7 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
                                    "{frame}, e.g. frames/{frame:04d}.png") from None
         given = dict(given, output=sample)
     options = command_options(given)
-    announce_compiling(given["quiet"], options.backend.value)
+    announce_compiling(given["quiet"], options)
     if not numbered and not options.exporter.multi_frame:
         raise click.UsageError(f"{options.exporter.name.upper()} holds one picture: write "
                                "an animation (.apng, .gif) or numbered pictures "

@@ -46,10 +46,15 @@ def command_options(given: dict):
     return render_options(**values)
 
 
-def announce_compiling(quiet: bool, backend: str = "zbuffer"):
-    """Say once on stderr when this command compiles kernels numba's cache does not hold."""
+def announce_compiling(quiet: bool, options=None):
+    """Say once on stderr when this command compiles kernels numba's cache does not hold
+    (the figure of the options' hidden-surface backend; the z-buffer's for a scene output,
+    which has none, and for commands that do not render)."""
     from vrender.renderer import firstrun
 
+    backend = "zbuffer"
+    if options is not None and (options.hsr or options.exporter.default_hsr):
+        backend = options.backend.value
     if not quiet:
         firstrun.notify(lambda _kernel: click.echo(f"render: {firstrun.message(backend)}",
                                                    err=True))
@@ -59,7 +64,7 @@ def run(scene: str, given: dict):
     t0 = time.perf_counter()
     _warn_to_stderr(given["quiet"])
     options = command_options(given)
-    announce_compiling(given["quiet"], options.backend.value)
+    announce_compiling(given["quiet"], options)
     from vrender.renderer.load import load_scene
     from vrender.renderer.output import refuse_inputs, write_atomic
 

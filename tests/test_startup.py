@@ -134,3 +134,9 @@ def test_warmup_list_counts_in_words(capfd):
     assert main(["warmup", "--list"]) == 0
     last = capfd.readouterr().out.strip().splitlines()[-1]
     assert last.startswith(f"{len(jit.KERNELS)} kernels: ") and "inlined" in last
+
+
+@pytest.mark.parametrize("name", ["house.wrl", "house.x3d"])
+def test_a_scene_output_which_has_no_backend_renders(tmp_path, name):
+    assert main(["house", "-o", str(tmp_path / name)]) == 0
+    assert (tmp_path / name).stat().st_size > 0
