@@ -63,7 +63,10 @@ def test_an_svg_render_imports_its_backend_and_exporter_only(tmp_path):
     assert "vrender.renderer.export.pdf" not in modules
 
 
-def test_the_first_compilation_in_a_process_is_announced_once():
+def test_the_first_compilation_in_a_process_is_announced_once(tmp_path, monkeypatch):
+    import numba
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))   # nothing cached yet
     heard = []
     firstrun.notify(heard.append)
     try:

@@ -112,14 +112,19 @@ ZUP_GOLDENS = [("bunny/trimetric-zbuffer-zup.png", "stanford-bunny/stanford-bunn
 
 
 @pytest.mark.parametrize("golden, model, view", ZUP_GOLDENS)
-def test_up_axis_plus_z_restores_the_pictures_of_before_byte_for_byte(
+def test_up_axis_plus_z_restores_the_pictures_of_before_pixel_for_pixel(
         capfdbinary, tmp_path, models, golden, model, view):
-    """The goldens kept from before the up axis existed, through the command."""
+    """The goldens kept from before the up axis existed, through the command: every pixel
+    (the PNG encoder may change, so the bytes of a file written before may not)."""
+    from PIL import Image
+
     out = tmp_path / "out.png"
     code, _, err = run(capfdbinary, models / model, "--view", view, "--size", "320x240",
                        "--up-axis", "+z", "-o", out)
     assert code == 0, err
-    assert out.read_bytes() == (ROOT / "golden" / golden).read_bytes()
+    with Image.open(out) as got, Image.open(ROOT / "golden" / golden) as kept:
+        assert got.mode == kept.mode and got.size == kept.size
+        assert np.array_equal(np.asarray(got), np.asarray(kept))
 
 
 def test_plus_z_up_leaves_the_scene_itself():
