@@ -17,8 +17,11 @@ What it measures (see bench/README.md for what each figure means):
 3. Image agreement between our picture and the naive numba peer's picture (silhouette IoU,
    fraction of pixels where the same face is seen), so that the timings compare like with like.
 4. Whole-process ("cold") times of the ``render`` command (fresh process, numba's on-disk
-   cache warm): ``render house -o out.png`` and ``render MESH.ply -o out.png`` next to
-   ``python -c "import numpy, numba, trimesh, PIL"``, interleaved, median of 5 after 1 warm-up.
+   cache warm): ``render house -o out.png`` and ``render MESH.ply -o out.png`` (10k at
+   512x512, 1M at 1920x1080) next to ``python -c "import numpy, numba, trimesh, PIL"`` and
+   the pyrender and VTK ``--cold`` scripts of ../shared/bench/peers.py (import, load, one
+   render, PNG), interleaved, median of 5 after 1 warm-up; ``--before-render`` adds another
+   checkout's ``render`` to the same rounds.
 
 Prints markdown tables and writes bench/results/<timestamp>.json (and .md).
 """
@@ -49,7 +52,12 @@ CACHE = os.path.join(RESULTS, "cache")
 
 # Targets the figures are reported against.
 TARGET_PYRENDER_RATIO = 3.0      # pyrender warm frame / ours, 1M triangles, 1920x1080: at least
-TARGET_COLD_HOUSE_RATIO = 2.0    # render house / import baseline, whole process: at most
+TARGET_COLD_HOUSE_RATIO = 1.3    # render house / import baseline, whole process: at most
+# issue 13, whole process: ours / theirs at most
+TARGET_COLD = {("1M", "pyrender"): 0.55, ("1M", "vtk"): 0.8, ("10k", "import baseline"): 1.3,
+               ("10k", "pyrender"): 0.7}
+#: the meshes and sizes of the whole-process rows
+COLD_CASES = {10000: (512, 512), 1000000: (1920, 1080)}
 
 # The renderer must be importable: run with the project venv's interpreter if we are not.
 try:
@@ -177,6 +185,17 @@ def run_peer(peer, n_target, width, height, budget, save_png=None, timeout=600,
     row.update({"renderer": peer, "status": "ok", "process_wall_s": wall,
                 "cmd": " ".join(cmd[1:])})
     return row
+
+
+def peer_cold_cmd(peer, n_target, width, height, png):
+    """A peer's whole-process script (import, load, set up, one render, PNG, exit) as an argv
+    for bench/spawn_timer.py: its environment is given through env(1)."""
+    env = peers_env()
+    keep = ["PEER_BENCH_CACHE", "PYOPENGL_PLATFORM", "PEER_NUMBA_CACHE", "NUMBA_CACHE_DIR"]
+    return (["/usr/bin/env"] + [f"{k}={env[k]}" for k in keep] +
+            [PEERS_PY, os.path.join(SHARED_BENCH, "peers.py"), "--peer", peer, "--scene", "mesh",
+             "--n", str(n_target), "--res", f"{width}x{height}", "--camera", "ortho",
+             "--shading", "flat", "--cold", "--save-png", png])
 
 
 # ------------------------------------------------------------------ image agreement
@@ -680,7 +699,25 @@ def targets(res):
                      f"{'met' if r <= TARGET_COLD_HOUSE_RATIO else 'NOT met'}")
     else:
         lines.append("render house / import baseline: not measured in this run")
+    for (size, theirs), limit in TARGET_COLD.items():
+        ours = next((c for name, c in cold.items() if name.startswith("render mesh")
+                     and c.get("status") == "ok" and "(before)" not in name
+                     and _size_tag(name) == size), None)
+        them = cold.get(theirs) if theirs == "import baseline" else next(
+            (c for name, c in cold.items() if name.startswith(f"{theirs} --cold")
+             and c.get("status") == "ok" and _size_tag(name) == size), None)
+        if ours is None or them is None or them.get("status") != "ok":
+            lines.append(f"whole process, {size} mesh, ours / {theirs}: not measured in this run")
+            continue
+        r = ours["wall_s"] / them["wall_s"]
+        lines.append(f"whole process `render mesh.ply -o out.png`, {size} mesh / {theirs}: "
+                     f"{r:.2f}x (target <= {limit:g}x): {'met' if r <= limit else 'NOT met'}")
     return lines
+
+
+def _size_tag(name):
+    """'1M' or '10k' for a whole-process row's name (by its triangle count)."""
+    return "1M" if "999,936" in name else "10k" if "9,988" in name else "?"
 
 
 def machine_info():
@@ -731,6 +768,9 @@ def main():
     ap.add_argument("--before", default=None,
                     help="interpreter of another checkout (e.g. ../main/.venv/bin/python) whose "
                          "flat frame is measured in the same run")
+    ap.add_argument("--before-render", default=None,
+                    help="the render command of another checkout (e.g. ../main/.venv/bin/render), "
+                         "timed in the same whole-process rounds")
     ap.add_argument("--skip-cold", action="store_true")
     ap.add_argument("--skip-warm", action="store_true", help="only the whole-process runs")
     ap.add_argument("--out", default=None, help="JSON output path (default bench/results/<timestamp>.json)")
@@ -812,15 +852,25 @@ def main():
         if not a.skip_cold:
             ok, why = render_cli_ok()
             commands = [("import baseline", [PROJECT_PY, "-c", "import numpy, numba, trimesh, PIL"])]
+            renders = [("", RENDER_CMD)] + ([(" (before)", a.before_render)]
+                                            if a.before_render else [])
             if ok:
-                commands.append(("render house", [RENDER_CMD, "house", "-o", os.path.join(work, "out.png")]))
-                w, h = sizes[-1]
+                for tag, cmd in renders:
+                    commands.append((f"render house{tag}",
+                                     [cmd, "house", "-o", os.path.join(work, "out.png")]))
                 for n_target in cold_ns:
                     mesh = meshes[n_target]
+                    w, h = COLD_CASES.get(n_target, sizes[-1])
                     path = mesh_file(mesh, n_target, a.mesh_format)
-                    commands.append((f"render mesh {len(mesh['faces']):,} ({a.mesh_format}, {w}x{h})",
-                                     [RENDER_CMD, path, "-o", os.path.join(work, "mesh.png"),
-                                      "--view", "isometric", "--size", f"{w}x{h}"]))
+                    label = f"{len(mesh['faces']):,} ({a.mesh_format}, {w}x{h})"
+                    for tag, cmd in renders:
+                        commands.append((f"render mesh {label}{tag}",
+                                         [cmd, path, "-o", os.path.join(work, "mesh.png"),
+                                          "--view", "isometric", "--size", f"{w}x{h}"]))
+                    if have_peers:
+                        for peer in ("pyrender", "vtk"):
+                            commands.append((f"{peer} --cold {label}", peer_cold_cmd(
+                                peer, n_target, w, h, os.path.join(work, f"{peer}.png"))))
             else:
                 res["cold_note"] = f"the render command is not usable yet ({why}); only the import baseline was run"
                 log(res["cold_note"])
