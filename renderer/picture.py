@@ -65,8 +65,10 @@ def rasterize(w) -> raster.Frame:
         opaque = np.flatnonzero(~see)
         w.see_through = np.flatnonzero(see)
         frame = _raster(w, w.polys.xyzw, w.tri[opaque], depth_test=w.hsr is HSR.ZBUFFER)
-        ids = frame.tri_id
-        frame.tri_id = np.where(ids >= 0, opaque[np.maximum(ids, 0)], -1).astype(np.int32)
+        # with no opaque triangle at all the buffer stays background, for the peeling
+        if len(opaque):
+            ids = frame.tri_id
+            frame.tri_id = np.where(ids >= 0, opaque[np.maximum(ids, 0)], -1).astype(np.int32)
         return frame
     return _raster(w, w.polys.xyzw, w.tri, depth_test=w.hsr is HSR.ZBUFFER)
 

@@ -229,6 +229,18 @@ def test_crease_angle_option_smooths_a_sphere_and_keeps_a_box_sharp():
     assert np.array_equal(sharp.rgba, flat.rgba)
 
 
+def test_a_scene_of_only_translucent_faces_is_blended_over_the_background():
+    """No opaque triangle at all: the z-buffer's picture is the peeled faces over white."""
+    light = Light(kind="directional", direction=(0, 0, -1), ambient_intensity=0.0)
+    red = Material(name="red", diffuse=(1, 0, 0), ambient_intensity=0.0, transparency=0.5)
+    pts = np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)])
+    scene = make_scene("glass", pts, [0, 4], [0, 1, 2, 3], [0], (red,), lights=(light,),
+                       closed=False)
+    for hsr in ("zbuffer", "bsp", "depthsort"):
+        rgba = top(scene, hsr=hsr, edges=False)
+        assert np.abs(rgba[100, 100, :3].astype(int) - (255, 128, 128)).max() <= 1, hsr
+
+
 def test_transparency_blends_the_same_with_every_backend():
     """A half-transparent red square over an opaque blue one: the mix, whether painted back
     to front (depth-sort, BSP) or peeled from the z-buffer."""
