@@ -139,19 +139,11 @@ def power_of_two_extent(values: np.ndarray) -> float:
 def degenerate_faces(points, start, vert) -> np.ndarray:
     """(F,) bool: faces with zero area (relative to the size of the whole point set) or a
     vertex repeated consecutively."""
-    normals = newell_normals(normalised_points(points), start, vert)
     # twice the area over half the extent squared: a dimensionless number of order 1 for a
     # face as big as the scene
-    area2 = np.sqrt(np.einsum("ij,ij->i", normals, normals))
-    tiny = area2 <= TOL.degenerate_area
-    nxt = np.arange(1, len(vert) + 1)
-    nxt[start[1:] - 1] = start[:-1]
-    same = vert == vert[nxt]
-    repeated = np.zeros(len(start) - 1, bool)
-    if same.any():
-        face_of = np.repeat(np.arange(len(start) - 1), np.diff(start))
-        repeated[face_of[same]] = True
-    return tiny | repeated
+    pts = np.asarray(points, dtype=np.float64)[:, :3]
+    normalised = np.ascontiguousarray(normalised_points(pts)) if len(pts) else np.zeros((0, 3))
+    return degenerate_faces_of_normalised(normalised, start, vert)
 
 
 def convex_hull_2d(points: np.ndarray) -> np.ndarray:
@@ -422,3 +414,272 @@ def overlap_xy(X, S, PV, p, q, eps):
             if hi1 <= lo2 + eps or hi2 <= lo1 + eps:
                 return False
     return True
+
+
+# ---- whole-scene checks (``scene.make_scene``), one pass each over flat arrays -------------
+
+@parallel_kernel
+def _point_ranges(points, lo, hi, bad):
+    """Row c of lo, hi: the box of chunk c of the (V, 3) points; bad[c]: the first point of
+    the chunk with a coordinate that is not finite, or -1 (the caller combines the chunks)."""
+    n_chunks = lo.shape[0]
+    step = (points.shape[0] + n_chunks - 1) // n_chunks
+    for c in prange(n_chunks):
+        bad[c] = -1
+        for j in range(3):
+            lo[c, j] = np.inf
+            hi[c, j] = -np.inf
+        for v in range(c * step, min((c + 1) * step, points.shape[0])):
+            for j in range(3):
+                x = points[v, j]
+                if not np.isfinite(x):
+                    if bad[c] < 0:
+                        bad[c] = v
+                    continue
+                lo[c, j] = min(lo[c, j], x)
+                hi[c, j] = max(hi[c, j], x)
+
+
+def point_box(points: np.ndarray):
+    """((3,) min, (3,) max, first non-finite point or -1) of (V, 3) float64 points, in one
+    pass (the box of the finite coordinates)."""
+    n_chunks = 8
+    lo, hi = np.empty((n_chunks, 3)), np.empty((n_chunks, 3))
+    bad = np.empty(n_chunks, np.int64)
+    _point_ranges(points, lo, hi, bad)
+    found = bad[bad >= 0]
+    return lo.min(axis=0), hi.max(axis=0), int(found.min()) if len(found) else -1
+
+
+@parallel_kernel
+def _index_ranges(vert, start, lo, hi, small):
+    """Per chunk: the smallest and largest index of ``vert`` and the smallest face size."""
+    n_chunks = lo.shape[0]
+    step = (len(vert) + n_chunks - 1) // n_chunks
+    fstep = (len(start) - 1 + n_chunks - 1) // n_chunks
+    for c in prange(n_chunks):
+        a = np.iinfo(np.int64).max
+        b = np.iinfo(np.int64).min
+        for k in range(c * step, min((c + 1) * step, len(vert))):
+            a = min(a, vert[k])
+            b = max(b, vert[k])
+        lo[c], hi[c] = a, b
+        m = np.iinfo(np.int64).max
+        for f in range(c * fstep, min((c + 1) * fstep, len(start) - 1)):
+            m = min(m, start[f + 1] - start[f])
+        small[c] = m
+
+
+def index_ranges(start: np.ndarray, vert: np.ndarray):
+    """(smallest vertex index, largest vertex index, smallest face size) of CSR polygons,
+    in one pass."""
+    n_chunks = 8
+    lo, hi, small = (np.empty(n_chunks, np.int64) for _ in range(3))
+    _index_ranges(vert, start, lo, hi, small)
+    return int(lo.min()), int(hi.max()), int(small.min())
+
+
+@parallel_kernel
+def _normalise(points, centre, half, out):
+    """``normalised_points`` point by point: (p - centre) / half, the same operations."""
+    for v in prange(points.shape[0]):
+        for j in range(3):
+            out[v, j] = (points[v, j] - centre[j]) / half
+
+
+@parallel_kernel
+def _degenerate(points, start, vert, min_area2, bad):
+    """Whether each face is degenerate: twice its area (Newell) at most ``min_area2``, or a
+    vertex repeated next to itself."""
+    for f in prange(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        repeated = False
+        for k in range(s, e):
+            b = vert[k + 1] if k + 1 < e else vert[s]
+            repeated |= vert[k] == b
+        nx, ny, nz = newell_normal(points, vert, s, e)
+        bad[f] = repeated or np.sqrt(nx * nx + ny * ny + nz * nz) <= min_area2
+
+
+@parallel_kernel
+def _unit_newell(points, start, vert, unit):
+    """Unit Newell normal of each face (zero for a degenerate one), scaled as
+    ``unit_vectors`` scales: by the largest component first, so that nothing underflows."""
+    for f in prange(len(start) - 1):
+        nx, ny, nz = newell_normal(points, vert, start[f], start[f + 1])
+        big = max(abs(nx), abs(ny), abs(nz))
+        if big > 0.0:
+            nx, ny, nz = nx / big, ny / big, nz / big
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if length > 0.0:
+            nx, ny, nz = nx / length, ny / length, nz / length
+        unit[f, 0], unit[f, 1], unit[f, 2] = nx, ny, nz
+
+
+def normalised_box_points(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``normalised_points`` of (V, 3) float64 points whose box ``lo``, ``hi`` is known, in
+    one pass (the same operations, so the same numbers)."""
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    half = float(np.max(hi - lo)) / 2.0 if len(pts) else 0.0
+    out = np.empty_like(pts)
+    _normalise(pts, (lo + hi) / 2.0, half if half > 0 else 1.0, out)
+    return out
+
+
+def degenerate_faces_of_normalised(normalised: np.ndarray, start: np.ndarray,
+                                   vert: np.ndarray) -> np.ndarray:
+    """(F,) bool ``degenerate_faces`` of points already normalised (``normalised_points``)."""
+    bad = np.empty(len(start) - 1, np.bool_)
+    _degenerate(normalised, np.ascontiguousarray(start, dtype=np.int64),
+                np.ascontiguousarray(vert, dtype=np.int64), TOL.degenerate_area, bad)
+    return bad
+
+
+def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 unit Newell normals of CSR polygons (zero for a degenerate one),
+    computed on ``normalised_points``: the numbers of ``unit_vectors(newell_normals(...))``
+    in one kernel."""
+    pts = np.asarray(points, dtype=np.float64)[:, :3]
+    normalised = normalised_points(pts) if len(pts) else np.zeros((0, 3))
+    unit = np.empty((len(start) - 1, 3))
+    _unit_newell(np.ascontiguousarray(normalised), np.ascontiguousarray(start, dtype=np.int64),
+                 np.ascontiguousarray(vert, dtype=np.int64), unit)
+    return unit
+
+
+# ---- closed and oriented (``scene.is_closed_oriented``) ------------------------------------
+
+#: a vertex with more edges than this has them sorted, and the way back binary-searched;
+#: below it a scan of the few edges is quicker than either
+SCAN_DEGREE = 16
+
+
+@kernel
+def _out_edges(start, vert, ids, n_ids, offset, target):
+    """The directed edges a -> b of every polygon (vertices mapped through ``ids``), grouped
+    by a: ``target[offset[a]:offset[a + 1]]`` (a counting sort). False, before grouping,
+    when an edge is a loop (a == b) or a vertex starts as many edges as it ends, neither of
+    which a closed oriented surface allows."""
+    ends = np.zeros(n_ids, np.int64)
+    for k in range(n_ids + 1):
+        offset[k] = 0
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for k in range(s, e):
+            a = ids[vert[k]]
+            b = ids[vert[k + 1]] if k + 1 < e else ids[vert[s]]
+            if a == b:
+                return False
+            offset[a + 1] += 1
+            ends[b] += 1
+    for a in range(n_ids):
+        if offset[a + 1] != ends[a]:
+            return False
+        offset[a + 1] += offset[a]
+    fill = offset[:-1].copy()
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for k in range(s, e):
+            a = ids[vert[k]]
+            target[fill[a]] = ids[vert[k + 1]] if k + 1 < e else ids[vert[s]]
+            fill[a] += 1
+    return True
+
+
+@inline_kernel
+def _count_in(target, s, e, value):
+    """How often ``value`` is among ``target[s:e]`` (sorted when longer than SCAN_DEGREE)."""
+    if e - s <= SCAN_DEGREE:
+        n = 0
+        for j in range(s, e):
+            n += target[j] == value
+        return n
+    lo = s + np.searchsorted(target[s:e], value)
+    hi = lo
+    while hi < e and target[hi] == value:
+        hi += 1
+    return hi - lo
+
+
+@parallel_kernel
+def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
+    """ok[c]: every edge a -> b from the vertices of chunk c appears once, and b -> a once."""
+    step = (n_ids + chunks - 1) // chunks
+    for c in prange(chunks):
+        good = True
+        for a in range(c * step, min((c + 1) * step, n_ids)):
+            s, e = offset[a], offset[a + 1]
+            if e - s > SCAN_DEGREE:
+                target[s:e].sort()
+        # every vertex of a high degree must be sorted before any chunk reads it
+        ok[c] = good
+    for c in prange(chunks):
+        good = True
+        for a in range(c * step, min((c + 1) * step, n_ids)):
+            s, e = offset[a], offset[a + 1]
+            for i in range(s, e):
+                b = target[i]
+                if _count_in(target, s, e, b) != 1 or \
+                        _count_in(target, offset[b], offset[b + 1], a) != 1:
+                    good = False
+                    break
+            if not good:
+                break
+        ok[c] = good
+
+
+def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray) -> bool:
+    """Every edge (after mapping vertices through ``ids``, (V,) int64 in 0..n-1) used exactly
+    once in each direction: the test of ``edge_pairing`` in linear time (the edges grouped by
+    their first vertex instead of sorted)."""
+    ids = np.ascontiguousarray(ids, dtype=np.int64)
+    n_ids = int(ids.max()) + 1 if len(ids) else 0
+    offset = np.empty(n_ids + 1, np.int64)
+    target = np.empty(len(vert), np.int64)
+    if not _out_edges(start, vert, ids, n_ids, offset, target):
+        return False
+    chunks = 64
+    ok = np.empty(chunks, np.bool_)
+    _each_edge_once_each_way(offset, target, n_ids, chunks, ok)
+    return bool(ok.all())
+
+
+@kernel
+def _hash_points(bits, table, out):
+    """Id of every row of ``bits`` (V, 3) int64 (the coordinates' bit patterns), equal for
+    equal rows, numbered in order of first appearance (open addressing, linear probing)."""
+    mask = len(table) - 1
+    table[:] = -1
+    n = 0
+    for v in range(bits.shape[0]):
+        h = np.uint64(14695981039346656037)
+        for j in range(3):
+            h = (h ^ np.uint64(bits[v, j])) * np.uint64(1099511628211)
+        h ^= h >> np.uint64(29)
+        slot = np.int64(h & np.uint64(mask))
+        while True:
+            u = table[slot]
+            if u < 0:
+                table[slot] = v
+                out[v] = n
+                n += 1
+                break
+            if bits[u, 0] == bits[v, 0] and bits[u, 1] == bits[v, 1] and \
+                    bits[u, 2] == bits[v, 2]:
+                out[v] = out[u]
+                break
+            slot = (slot + 1) & mask
+    return n
+
+
+def coincident_ids(positions: np.ndarray,
+                   decimals: int = TOL.coincident_decimals) -> tuple[np.ndarray, int]:
+    """((V,) int64 id per vertex, number of ids): vertices at the same position rounded to
+    ``decimals`` decimals share one id, as with ``merge_coincident``, found by hashing in
+    linear time (ids in order of first appearance, not of position)."""
+    q = np.round(np.asarray(positions, np.float64), decimals) + 0.0  # -0.0 == 0.0
+    bits = np.ascontiguousarray(q).view(np.int64).reshape(-1, 3)
+    size = 1 << max(4, int(2 * len(bits)).bit_length())
+    out = np.empty(len(bits), np.int64)
+    n = _hash_points(bits, np.empty(size, np.int64), out)
+    return out, int(n)

@@ -74,6 +74,7 @@ def scene_info(scene, up_axis: str | None = None) -> dict:
                    "size": [float(x) for x in hi - lo]},
         "materials": materials,
         "vertex_colors": scene.vertex_colors is not None,
+        "face_colors": scene.face_colors is not None,
         "vertex_normals": scene.vertex_normals is not None,
         "uv": scene.uv is not None,
         "closed": bool(scene.closed),
@@ -103,6 +104,10 @@ def format_info(info: dict) -> str:
         f"size       {' x '.join(map(_g, b['size']))}",
         f"per vertex colours {yes[info['vertex_colors']]}, normals {yes[info['vertex_normals']]}, "
         f"texture coordinates {yes[info['uv']]}",
+    ]
+    if info.get("face_colors"):
+        lines.append("per face   colours (one per face, in place of the materials' diffuse)")
+    lines += [
         f"closed and consistently oriented: {yes[info['closed']]}"
         + ("" if info["closed"] else
            f" ({topo['boundary']:,} boundary, {topo['non_manifold']:,} non-manifold, "

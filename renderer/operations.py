@@ -146,6 +146,8 @@ def _with_faces(scene, start, vert, idx, face_part, positions, closed, **fields)
     source = idx if scene.source_face is None else scene.source_face[idx]
     if closed is None:
         closed = bool(scene.closed) and is_closed_oriented(start, vert, positions)
+    if scene.face_colors is not None:
+        fields.setdefault("face_colors", scene.face_colors[idx])
     return scene.replace(positions=positions, poly_start=start, poly_vert=vert,
                          face_material=scene.face_material[idx], part_start=part_start,
                          part_names=names, source_face=np.asarray(source, np.int64),

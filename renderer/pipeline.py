@@ -34,6 +34,7 @@ from typing import Callable
 import numpy as np
 
 from . import attributes
+from . import face_colours
 from . import clip as clip_mod
 from . import cull as cull_mod
 from . import light as light_mod
@@ -129,6 +130,7 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     bounds, the shading, culling and clipping planes chosen, the lighting described. The
     scene operations the options ask for (up axis, selection, explosion, section) are
     applied first, here, so that every entry point and backend sees one derived scene."""
+    scene = face_colours.readable(scene, options)
     source, scene = scene, operations.apply(scene, options)
     width, height = options.size
     ssaa = options.ssaa

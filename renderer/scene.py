@@ -91,6 +91,32 @@ class Light:
     cut_off_angle: float = 0.785398
 
 
+class _Closedness:
+    """``Scene.closed``: given when the scene is made, or else decided by
+    ``is_closed_oriented`` on first read and kept (the first render of a scene pays it, not
+    the load). Unknown is stored as None."""
+
+    def __set_name__(self, owner, name):
+        self.slot = "_" + name
+
+    def __get__(self, scene, owner=None):
+        if scene is None:
+            return None  # the field's default: not known yet
+        value = scene.__dict__.get(self.slot)
+        if value is None:
+            value = is_closed_oriented(scene.poly_start, scene.poly_vert, scene.positions)
+            scene.__dict__[self.slot] = value
+        return value
+
+    def __set__(self, scene, value):
+        scene.__dict__[self.slot] = None if value is None else bool(value)
+
+    @staticmethod
+    def known(scene) -> bool | None:
+        """The scene's closedness if it is already known, without deciding it."""
+        return scene.__dict__.get("_closed")
+
+
 @dataclass(frozen=True)
 class Scene:
     """World-space polygons and their attributes.
@@ -101,13 +127,17 @@ class Scene:
     face_material : (F,) int32, index into ``materials``.
     materials : tuple of Material, at least one.
     vertex_colors : (V, 4) float32 RGBA in 0..1, or None.
+    face_colors : (F, 4) float32 RGBA in 0..1 of each face, or None: a colour per face
+        replaces its material's diffuse colour (and its alpha multiplies the opacity), as
+        VRML's Color node with colorPerVertex FALSE does.
     vertex_normals : (V, 3) float64 unit normals, or None.
     uv : (V, 2) float64 texture coordinates, or None.
     part_start : (P + 1,) int64, CSR offsets of faces per part (scene-graph node), so that a
         whole part can be culled by its bounding box; a single part when not given.
     part_names : tuple of str, one per part.
     closed : True when every edge is shared by exactly two faces with opposite directions
-        (closed and consistently oriented), which makes back-face culling safe.
+        (closed and consistently oriented), which makes back-face culling safe; None when
+        the scene is made means "find out on first use" (``is_closed_oriented``).
     lights : tuple of Light, the scene's own lights.
     up_axis : the direction the scene's coordinates take as up ('+y', '-z', ...), which
         ``--up-axis auto`` turns onto +z before viewing; ``up_reason`` says why (the file
@@ -131,7 +161,7 @@ class Scene:
     uv: np.ndarray | None = None
     part_start: np.ndarray | None = None
     part_names: tuple = ()
-    closed: bool = False
+    closed: bool | None = _Closedness()
     lights: tuple = ()
     sources: tuple = field(default=(), compare=False)
     notes: tuple = field(default=(), compare=False)
@@ -139,6 +169,7 @@ class Scene:
     up_reason: str = "the scene's own coordinates"
     source_face: np.ndarray | None = field(default=None, compare=False, repr=False)
     cache: dict = field(default_factory=dict, compare=False, repr=False)
+    face_colors: np.ndarray | None = None
 
     @property
     def n_faces(self) -> int:
@@ -167,19 +198,31 @@ class Scene:
     def unit_normals(self) -> np.ndarray:
         """(F, 3) unit external normals of the faces (Newell; zero for a degenerate face)."""
         if "unit_normals" not in self.cache:
-            from .geometry import newell_normals, normalised_points, unit_vectors
+            from .geometry import unit_face_normals
 
             # on normalised points: the directions are the same, and tiny or huge scenes
             # do not underflow or overflow
-            n = newell_normals(normalised_points(self.positions), self.poly_start,
-                               self.poly_vert)
-            self.cache["unit_normals"] = unit_vectors(n)
+            self.cache["unit_normals"] = unit_face_normals(self.positions, self.poly_start,
+                                                           self.poly_vert)
         return self.cache["unit_normals"]
+
+    #: fields that say what a scene is called and where it came from, not what it is
+    LABELS = ("name", "sources", "notes", "up_axis", "up_reason")
+
+    def with_labels(self, **changes) -> "Scene":
+        """A new scene with some of its ``LABELS`` changed and the same geometry, so with
+        what was computed from it (the cache, closedness) kept."""
+        unknown = set(changes) - set(self.LABELS)
+        if unknown:
+            raise TypeError(f"not labels: {', '.join(sorted(unknown))}")
+        return self.replace(cache=dict(self.cache), **changes)
 
     def replace(self, **changes) -> "Scene":
         """A new scene with some fields changed and an empty cache: what was computed from
         the old geometry (bounds, normals, part boxes, BSP trees) is not carried over."""
         changes.setdefault("cache", {})
+        # carried over as it is known: reading it here would decide it
+        changes.setdefault("closed", _Closedness.known(self))
         return dataclasses.replace(self, **changes)
 
 
@@ -191,6 +234,9 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     indices, faces with fewer than three vertices and scenes without faces. Zero-area and
     repeated-vertex faces are dropped with a warning when others remain.
     """
+    from .geometry import (degenerate_faces_of_normalised, index_ranges, normalised_box_points,
+                           point_box)
+
     where = source or name
     positions = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
     poly_start = np.ascontiguousarray(poly_start, dtype=np.int64)
@@ -198,36 +244,38 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     n_faces = len(poly_start) - 1
     if n_faces <= 0 or len(poly_vert) == 0:
         raise SceneError(where, "the scene has no faces")
-    if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or np.any(np.diff(poly_start) < 0):
+    # one pass over each array finds whether anything is wrong; only then is the first
+    # offender looked for, so that the message names it
+    low, high, smallest = index_ranges(poly_start, poly_vert)
+    if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or smallest < 0:
         raise SceneError(where, "inconsistent face offsets")
+    lo, hi, first_bad = point_box(positions) if len(positions) else (np.zeros(3),
+                                                                      np.zeros(3), -1)
     # vertices are named by their 0-based index here: the loaders of 1-based formats (OBJ)
     # report the file's own numbers and lines before this point
-    finite = np.isfinite(positions)
-    if not finite.all():
-        bad, axis = np.argwhere(~finite)[0]
-        raise SceneError(where, f"vertex {bad} (counting from 0) has a non-finite coordinate "
-                                f"({'xyz'[axis]} = {positions[bad, axis]})")
-    big = np.abs(positions) > MAX_COORDINATE
-    if big.any():
-        bad, axis = np.argwhere(big)[0]
+    if first_bad >= 0:
+        axis = int(np.argmax(~np.isfinite(positions[first_bad])))
+        raise SceneError(where, f"vertex {first_bad} (counting from 0) has a non-finite "
+                                f"coordinate ({'xyz'[axis]} = {positions[first_bad, axis]})")
+    if len(positions) and max(-lo.min(), hi.max()) > MAX_COORDINATE:
+        bad, axis = np.argwhere(np.abs(positions) > MAX_COORDINATE)[0]
         raise SceneError(where, f"vertex {bad} (counting from 0) has {'xyz'[axis]} = "
                                 f"{positions[bad, axis]:g}; coordinates beyond "
                                 f"+-{MAX_COORDINATE:g} cannot be rendered reliably")
-    extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
+    extent = float((hi - lo).max()) if len(positions) else 0.0
     if 0.0 < extent < MIN_EXTENT:
         # areas (products of two coordinate differences) would underflow to zero
         raise SceneError(where, f"the scene spans only {extent:g}; scenes smaller than "
                                 f"{MIN_EXTENT:g} cannot be rendered reliably (scale it up)")
-    out_of_range = (poly_vert < 0) | (poly_vert >= len(positions))
-    if out_of_range.any():
-        k = int(np.argmax(out_of_range))
+    if low < 0 or high >= len(positions):
+        k = int(np.argmax((poly_vert < 0) | (poly_vert >= len(positions))))
         face = int(np.searchsorted(poly_start, k, side="right")) - 1
         have = (f"the {len(positions)} vertices are numbered 0 to {len(positions) - 1}"
                 if len(positions) else "there are no vertices")
         raise SceneError(where, f"face {face} (counting from 0) refers to vertex "
                                 f"{int(poly_vert[k])}, but {have}")
-    sizes = np.diff(poly_start)
-    if sizes.min() < 3:
+    if smallest < 3:
+        sizes = np.diff(poly_start)
         f = int(np.argmax(sizes < 3))
         raise SceneError(where, f"face {f} (counting from 0) has {sizes[f]} vertices; a face "
                                 "needs at least 3")
@@ -241,9 +289,8 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     notes = list(extra.pop("notes", ()))
     _check_attributes(where, positions, poly_start, poly_vert, extra, notes)
 
-    from .geometry import degenerate_faces
-
-    bad = degenerate_faces(positions, poly_start, poly_vert)
+    bad = degenerate_faces_of_normalised(normalised_box_points(positions, lo, hi),
+                                         poly_start, poly_vert)
     if bad.any():
         if bad.all():
             raise SceneError(where, "every face is degenerate (zero area or repeated vertices)")
@@ -253,6 +300,8 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
         keep = ~bad
         poly_start, poly_vert, kept_idx = select_faces(poly_start, poly_vert, keep)
         face_material = face_material[keep]
+        if extra.get("face_colors") is not None:
+            extra["face_colors"] = extra["face_colors"][keep]
         part_start = extra.get("part_start")
         if part_start is not None:
             # part offsets count kept faces only
@@ -264,12 +313,13 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     part_names = tuple(extra.pop("part_names", ())) or tuple(
         f"part{i}" for i in range(len(part_start) - 1))
     closed = extra.pop("closed", None)
-    if closed is None:
-        closed = is_closed_oriented(poly_start, poly_vert, positions) if check_closed else False
+    if closed is None and not check_closed:
+        closed = False
+    # closed None: decided when a render first asks (back-face culling), not here
     return Scene(name=name, positions=positions, poly_start=poly_start, poly_vert=poly_vert,
                  face_material=face_material, materials=materials,
                  part_start=np.asarray(part_start, np.int64), part_names=part_names,
-                 closed=bool(closed), notes=tuple(notes), **extra)
+                 closed=closed, notes=tuple(notes), **extra)
 
 
 def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):
@@ -277,18 +327,22 @@ def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):
     bounds checks), finite colours and uv; non-finite normals, which some exporters write
     for degenerate triangles, are replaced by the normals of the faces around the vertex."""
     V = len(positions)
-    for key, widths in (("vertex_colors", (3, 4)), ("vertex_normals", (3,)), ("uv", (2,))):
+    F = len(poly_start) - 1
+    for key, widths, rows in (("vertex_colors", (3, 4), V), ("vertex_normals", (3,), V),
+                              ("uv", (2,), V), ("face_colors", (4,), F)):
         arr = extra.get(key)
         if arr is None:
             continue
         arr = np.asarray(arr)
-        if arr.ndim != 2 or arr.shape[0] != V or arr.shape[1] not in widths:
+        if arr.ndim != 2 or arr.shape[0] != rows or arr.shape[1] not in widths:
             raise SceneError(where, f"{key.replace('_', ' ')} have shape {arr.shape}, "
-                                    f"expected ({V}, {widths[-1]})")
+                                    f"expected ({rows}, {widths[-1]})")
         finite = np.isfinite(arr).all(axis=1)
         if finite.all():
             continue
         k = int(np.argmax(~finite))
+        if key == "face_colors":
+            raise SceneError(where, f"face {k} (counting from 0) has a non-finite colour")
         if key != "vertex_normals":
             what = "colour" if key == "vertex_colors" else "texture coordinate"
             raise SceneError(where, f"vertex {k} (counting from 0) has a non-finite {what}")
@@ -325,15 +379,15 @@ def is_closed_oriented(poly_start, poly_vert, positions=None) -> bool:
     repeated, so that meshes whose vertices are split per face (as glTF exporters do) still
     count as closed.
     """
-    from .geometry import edge_pairing
+    from .geometry import coincident_ids, edges_paired
 
-    if edge_pairing(poly_start, poly_vert, np.arange(int(poly_vert.max()) + 1)):
+    if len(poly_vert) == 0:
+        return False
+    if edges_paired(poly_start, poly_vert, np.arange(int(poly_vert.max()) + 1)):
         return True
     if positions is None or len(positions) == 0:
         return False
-    from .geometry import merge_coincident
-
-    ids = merge_coincident(positions)
-    if ids.max() + 1 == len(positions):
+    ids, n = coincident_ids(positions)
+    if n == len(positions):
         return False
-    return edge_pairing(poly_start, poly_vert, ids)
+    return edges_paired(poly_start, poly_vert, ids)

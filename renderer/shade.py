@@ -75,7 +75,8 @@ class Lighting:
                    eye=np.asarray(eye, np.float64), two_sided=bool(two_sided),
                    spec_mode=int(spec_mode), unlit=len(lights) == 0, atlas=atlas,
                    face_base=face_base_colours(scene), face_centre=face_centres(scene),
-                   face_rgb=face_rgb(scene), coloured=scene.vertex_colors is not None)
+                   face_rgb=face_rgb(scene),
+                   coloured=scene.vertex_colors is not None or scene.face_colors is not None)
 
     @property
     def textured(self) -> bool:
@@ -92,6 +93,9 @@ def face_base_colours(scene) -> np.ndarray:
     if "face_base" not in scene.cache:
         mats = np.array([[*m.diffuse, 1.0 - m.transparency] for m in scene.materials])
         base = mats[scene.face_material]
+        if scene.face_colors is not None:
+            # a colour per face replaces the diffuse colour and opacity (face_colours.py)
+            base = np.asarray(scene.face_colors, np.float64)
         if scene.vertex_colors is not None:
             vc = np.asarray(scene.vertex_colors, np.float64)
             if vc.shape[1] == 3:

@@ -79,10 +79,10 @@ def load_file(path) -> "Scene":
         if ext in OBJ_FORMATS:
             from .obj import load_obj
 
-            return load_obj(path).replace(up_axis=up, up_reason=reason)
+            return load_obj(path).with_labels(up_axis=up, up_reason=reason)
         from .mesh import load_mesh
 
-        return load_mesh(path).replace(up_axis=up, up_reason=reason)
+        return load_mesh(path).with_labels(up_axis=up, up_reason=reason)
     except SceneError:
         raise
     except MemoryError:

@@ -64,6 +64,17 @@ def load_mesh(path) -> "Scene":
         source = _check_off(path)
     elif ext == ".ply":
         _check_ply(path)
+    fast = None
+    if ext == ".ply":
+        from . import ply
+
+        fast = ply.read(path)
+    elif ext == ".stl" and source == str(path):
+        from . import stl
+
+        fast = stl.read(path)
+    if fast is not None:
+        return fast.with_labels(sources=tuple(sources))
 
     import trimesh  # here, not at module level: built-in scenes must not pay for it
 
@@ -78,7 +89,7 @@ def load_mesh(path) -> "Scene":
         except Exception as exc:  # trimesh raises anything from KeyError to struct.error
             raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
         try:
-            return _to_scene(path, loaded, trimesh, doc).replace(sources=tuple(sources))
+            return _to_scene(path, loaded, trimesh, doc).with_labels(sources=tuple(sources))
         except SceneError:
             raise
         except Exception as exc:
@@ -439,7 +450,8 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
     textures: dict = {}
     skipped = 0
     offset = 0
-    any_normals = any_colors = any_uv = False
+    any_normals = any_colors = any_uv = any_face_colors = False
+    face_colors = []
     per_part = []
     for node in graph.nodes_geometry:
         matrix, geom_name = graph[node]
@@ -471,16 +483,17 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
                     vn = None
             else:
                 vn = None
-        fm, vc, uv = _visual(geo, materials, material_index, textures, infos, path)
+        fm, vc, uv, fc = _visual(geo, materials, material_index, textures, infos, path)
         any_normals |= vn is not None
         any_colors |= vc is not None
         any_uv |= uv is not None
-        per_part.append((v, f, vn, vc, uv, fm))
+        any_face_colors |= fc is not None
+        per_part.append((v, f, vn, vc, uv, fm, fc))
         part_names.append(str(node))
     if not per_part:
         raise SceneError(path, "the scene has no triangle meshes"
                                + (f" ({skipped} non-mesh node(s) ignored)" if skipped else ""))
-    for v, f, vn, vc, uv, fm in per_part:
+    for v, f, vn, vc, uv, fm, fc in per_part:
         n = len(v)
         positions.append(v)
         verts.append(f.reshape(-1) + offset)
@@ -497,6 +510,13 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
             colors.append(vc)
         if any_uv:
             uvs.append(uv if uv is not None else np.zeros((n, 2)))
+        if any_face_colors:
+            if fc is None:
+                # a colour per face replaces the diffuse colour: the others keep theirs
+                table = np.array([[*m.diffuse, 1.0 - m.transparency] for m in materials],
+                                 np.float32)
+                fc = table[fm]
+            face_colors.append(fc)
         offset += n
     n_faces = int(sum(part_sizes))
     poly_start = np.arange(0, 3 * n_faces + 1, 3, dtype=np.int64)
@@ -516,6 +536,7 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
                       vertex_colors=np.concatenate(colors) if any_colors else None,
                       vertex_normals=vertex_normals,
                       uv=np.concatenate(uvs) if any_uv else None,
+                      face_colors=np.concatenate(face_colors) if any_face_colors else None,
                       part_start=part_start, part_names=_unique_names(part_names),
                       notes=tuple(notes))
 
@@ -558,7 +579,8 @@ def _check_ply_faces(path: Path, geo) -> None:
 
 
 def _visual(geo, materials, material_index, textures, infos=(), where=""):
-    """(F,) int32 material of each face, (V, 4) colours or None, (V, 2) uv or None.
+    """(F,) int32 material of each face, (V, 4) colours or None, (V, 2) uv or None, (F, 4)
+    colours per face or None.
 
     New materials are appended to ``materials``; ``material_index`` and ``textures`` share
     materials and images between meshes that use the same ones.
@@ -578,20 +600,17 @@ def _visual(geo, materials, material_index, textures, infos=(), where=""):
         attrs = getattr(visual, "vertex_attributes", None) or {}
         if "color" in attrs and len(attrs["color"]) == n_verts:
             vc = _unit_colors(attrs["color"]) * factor
-        return fm, vc, uv
+        return fm, vc, uv, None
     if kind == "vertex":
         vc = _unit_colors(visual.vertex_colors)
         index = _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default")
-        return np.full(n_faces, index, np.int32), vc, None
+        return np.full(n_faces, index, np.int32), vc, None, None
     if kind == "face":
-        fc = _unit_colors(visual.face_colors)
-        table, inverse = np.unique(np.round(fc, 6), axis=0, return_inverse=True)
-        lookup = np.array([_plain_material(materials, material_index, tuple(map(float, c[:3])),
-                                           float(1.0 - c[3]), f"color{k}")
-                           for k, c in enumerate(table)], np.int32)
-        return lookup[inverse.reshape(-1)], None, None
+        # one array, not a material per distinct colour (a scan may have a million)
+        index = _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default")
+        return np.full(n_faces, index, np.int32), None, None, _unit_colors(visual.face_colors)
     index = _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default")
-    return np.full(n_faces, index, np.int32), None, None
+    return np.full(n_faces, index, np.int32), None, None, None
 
 
 def _plain_material(materials, material_index, diffuse, transparency, name):
