@@ -683,3 +683,44 @@ def coincident_ids(positions: np.ndarray,
     out = np.empty(len(bits), np.int64)
     n = _hash_points(bits, np.empty(size, np.int64), out)
     return out, int(n)
+
+
+# ---- per-face and per-corner tables of a scene ---------------------------------------------
+
+@parallel_kernel
+def _centroids(points, start, vert, out):
+    for f in prange(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for j in range(3):
+            # summed in order, then divided: the numbers of np.add.reduceat and a division
+            c = points[vert[s], j]
+            for k in range(s + 1, e):
+                c += points[vert[k], j]
+            out[f, j] = c / (e - s)
+
+
+def face_centroids(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 mean of each polygon's vertices."""
+    out = np.empty((len(start) - 1, 3))
+    _centroids(np.ascontiguousarray(np.asarray(points)[:, :3], dtype=np.float64),
+               np.ascontiguousarray(start, dtype=np.int64),
+               np.ascontiguousarray(vert, dtype=np.int64), out)
+    return out
+
+
+@parallel_kernel
+def _corner_faces(start, out):
+    for f in prange(len(start) - 1):
+        for k in range(start[f], start[f + 1]):
+            out[k] = f
+
+
+def corner_faces(start: np.ndarray) -> np.ndarray:
+    """(N,) int64 polygon of each corner (each entry of the vertex list) of CSR polygons."""
+    start = np.ascontiguousarray(start, dtype=np.int64)
+    out = np.empty(int(start[-1] - start[0]) if len(start) else 0, np.int64)
+    if len(start) > 1 and start[0] == 0:
+        _corner_faces(start, out)
+    else:
+        out[:] = np.repeat(np.arange(len(start) - 1), np.diff(start))
+    return out

@@ -21,32 +21,99 @@ import math
 
 import numpy as np
 
-from .geometry import merge_coincident
-from .jit import kernel, parallel_kernel, prange
+from .geometry import coincident_ids, corner_faces
+from .jit import inline_kernel, kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
+
+#: the faces are shared out among this many tasks when their joints are found
+JOINT_CHUNKS = 64
+#: a face's neighbours are sorted by insertion up to this many (a mesh's few dozen), beyond
+#: it (the centre of a fan) by a quicker sort for long runs
+SORT_BY_INSERTION = 48
 
 
 @kernel
-def _pairs(order, group_start, face_of, unit, cos_crease, out):
-    """The pairs of faces at one vertex whose normals are within the angle of ``cos_crease``
-    (an empty ``out``: only count them); column 2 of ``out`` gets the cosine."""
-    n = 0
-    for g in range(len(group_start) - 1):
-        lo, hi = group_start[g], group_start[g + 1]
-        for a in range(lo, hi):
-            f = face_of[order[a]]
-            for b in range(lo, hi):
-                h = face_of[order[b]]
-                if h == f:
-                    continue
+def _corners_by_vertex(vid, n_ids, offset, corners):
+    """The corners at each merged vertex, ``corners[offset[v]:offset[v + 1]]`` (a counting
+    sort of ``vid``)."""
+    offset[:] = 0
+    for k in range(len(vid)):
+        offset[vid[k] + 1] += 1
+    for v in range(n_ids):
+        offset[v + 1] += offset[v]
+    fill = offset[:-1].copy()
+    for k in range(len(vid)):
+        corners[fill[vid[k]]] = k
+        fill[vid[k]] += 1
+
+
+@kernel
+def _most_corners(start, vid, offset):
+    """The most corners at the vertices of any one face (with its own)."""
+    most = 0
+    for f in range(len(start) - 1):
+        m = 0
+        for k in range(start[f], start[f + 1]):
+            m += offset[vid[k] + 1] - offset[vid[k]]
+        most = max(most, m)
+    return most
+
+
+@inline_kernel
+def _touching(f, start, vid, offset, corners, face_of, scratch):
+    """The faces that share a vertex with face f, sorted, into ``scratch``, each as often
+    as the pairs of corners (one of f, one of it) at a common vertex; returns their count."""
+    m = 0
+    for k in range(start[f], start[f + 1]):
+        v = vid[k]
+        for i in range(offset[v], offset[v + 1]):
+            h = face_of[corners[i]]
+            if h != f:
+                scratch[m] = h
+                m += 1
+    if m <= SORT_BY_INSERTION:
+        for i in range(1, m):
+            h = scratch[i]
+            j = i
+            while j > 0 and scratch[j - 1] > h:
+                scratch[j] = scratch[j - 1]
+                j -= 1
+            scratch[j] = h
+    else:
+        scratch[:m].sort()
+    return m
+
+
+@parallel_kernel
+def _joints(start, vid, offset, corners, face_of, unit, cos_vertex, cos_edge, chunks,
+            room, joint_start, joint_face):
+    """Faces continued smoothly by each face, in two passes: with an empty ``joint_face``
+    their count per face into ``joint_start[f + 1]``, then the faces themselves, in order,
+    from ``joint_start[f]`` on. A face continues f when their normals meet within
+    ``cos_vertex`` and they share one pair of corners, or within ``cos_edge`` and more.
+    ``room``: the most corners at the vertices of any one face (the scratch size)."""
+    n_faces = len(start) - 1
+    step = (n_faces + chunks - 1) // chunks
+    fill = joint_face.shape[0] > 0
+    for c in prange(chunks):
+        scratch = np.empty(room, np.int64)
+        for f in range(c * step, min((c + 1) * step, n_faces)):
+            m = _touching(f, start, vid, offset, corners, face_of, scratch)
+            out = joint_start[f] if fill else 0
+            i = 0
+            while i < m:
+                h = scratch[i]
+                j = i
+                while j < m and scratch[j] == h:
+                    j += 1
                 d = unit[f, 0] * unit[h, 0] + unit[f, 1] * unit[h, 1] + unit[f, 2] * unit[h, 2]
-                if d >= cos_crease:
-                    if out.shape[0] > 0:
-                        out[n, 0] = f
-                        out[n, 1] = h
-                        out[n, 2] = d
-                    n += 1
-    return n
+                if d >= cos_vertex and (j - i == 1 or d >= cos_edge):
+                    if fill:
+                        joint_face[out] = h
+                    out += 1
+                i = j
+            if not fill:
+                joint_start[f + 1] = out
 
 
 def smooth_joints(scene, crease_degrees: float | None):
@@ -58,33 +125,26 @@ def smooth_joints(scene, crease_degrees: float | None):
     key = ("smooth_joints", crease)
     if key in scene.cache:
         return scene.cache[key]
-    vid = merge_coincident(scene.positions)[scene.poly_vert].astype(np.int64)
-    face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start)).astype(np.int64)
-    order = np.argsort(vid, kind="stable").astype(np.int64)
-    sv = vid[order]
-    group_start = np.concatenate([[0], np.flatnonzero(np.diff(sv)) + 1,
-                                  [len(sv)]]).astype(np.int64)
+    ids, n_ids = coincident_ids(scene.positions)
+    vid = ids[scene.poly_vert]
+    face_of = corner_faces(scene.poly_start)
+    offset = np.empty(n_ids + 1, np.int64)
+    corners = np.empty(len(vid), np.int64)
+    _corners_by_vertex(vid, n_ids, offset, corners)
     unit = np.ascontiguousarray(scene.unit_normals())
     # faces that share an edge continue each other within the crease angle; faces that share
     # only a vertex (diagonal neighbours in a grid, whose normals differ by the two angles of
     # the edges between them, about sqrt(2) times one) within sqrt(2) times the crease angle
     angle = math.radians(crease) + ANGLE_TOLERANCE
     cos_edge, cos_vertex = math.cos(angle), math.cos(min(math.sqrt(2.0) * angle, math.pi))
-    n = _pairs(order, group_start, face_of, unit, cos_vertex, np.zeros((0, 3)))
-    found = np.empty((n, 3))
-    _pairs(order, group_start, face_of, unit, cos_vertex, found)
-    if n:
-        keys, first, counts = np.unique(found[:, :2].astype(np.int64), axis=0,
-                                        return_index=True, return_counts=True)
-        # a pair met at two or more vertices shares an edge
-        keep = (counts == 1) | (found[first, 2] >= cos_edge)
-        pairs = keys[keep]
-    else:
-        pairs = np.zeros((0, 2), np.int64)
     start = np.zeros(scene.n_faces + 1, np.int64)
-    np.add.at(start, pairs[:, 0] + 1, 1)
+    args = (scene.poly_start, vid, offset, corners, face_of, unit, cos_vertex, cos_edge,
+            JOINT_CHUNKS, _most_corners(scene.poly_start, vid, offset))
+    _joints(*args, start, np.zeros(0, np.int64))
     np.cumsum(start, out=start)
-    scene.cache[key] = (start, np.ascontiguousarray(pairs[:, 1]))
+    neighbours = np.empty(int(start[-1]), np.int64)
+    _joints(*args, start, neighbours)
+    scene.cache[key] = (start, neighbours)
     return scene.cache[key]
 
 

@@ -117,8 +117,10 @@ def face_rgb(scene) -> np.ndarray:
 def face_centres(scene) -> np.ndarray:
     """(F, 3) mean of each face's vertices (where a flat face is lit)."""
     if "face_centre" not in scene.cache:
-        sums = np.add.reduceat(scene.positions[scene.poly_vert], scene.poly_start[:-1], axis=0)
-        scene.cache["face_centre"] = sums / np.diff(scene.poly_start)[:, None]
+        from .geometry import face_centroids
+
+        scene.cache["face_centre"] = face_centroids(scene.positions, scene.poly_start,
+                                                    scene.poly_vert)
     return scene.cache["face_centre"]
 
 
