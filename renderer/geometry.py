@@ -141,9 +141,10 @@ def degenerate_faces(points, start, vert) -> np.ndarray:
     vertex repeated consecutively."""
     # twice the area over half the extent squared: a dimensionless number of order 1 for a
     # face as big as the scene
-    pts = np.asarray(points, dtype=np.float64)[:, :3]
-    normalised = np.ascontiguousarray(normalised_points(pts)) if len(pts) else np.zeros((0, 3))
-    return degenerate_faces_of_normalised(normalised, start, vert)
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, :3])
+    if len(pts) == 0:
+        return np.ones(len(start) - 1, bool)
+    return degenerate_faces_in_box(pts, start, vert, pts.min(axis=0), pts.max(axis=0))
 
 
 def convex_hull_2d(points: np.ndarray) -> np.ndarray:
@@ -480,24 +481,24 @@ def index_ranges(start: np.ndarray, vert: np.ndarray):
 
 
 @parallel_kernel
-def _normalise(points, centre, half, out):
-    """``normalised_points`` point by point: (p - centre) / half, the same operations."""
-    for v in prange(points.shape[0]):
-        for j in range(3):
-            out[v, j] = (points[v, j] - centre[j]) / half
-
-
-@parallel_kernel
-def _degenerate(points, start, vert, min_area2, bad):
-    """Whether each face is degenerate: twice its area (Newell) at most ``min_area2``, or a
-    vertex repeated next to itself."""
+def _degenerate(points, centre, area_unit, min_area2, start, vert, bad):
+    """Whether each face is degenerate: twice its area (Newell, on the points moved by
+    -centre) over ``area_unit`` at most ``min_area2``, or a vertex repeated next to itself."""
     for f in prange(len(start) - 1):
         s, e = start[f], start[f + 1]
         repeated = False
+        nx = ny = nz = 0.0
         for k in range(s, e):
+            a = vert[k]
             b = vert[k + 1] if k + 1 < e else vert[s]
-            repeated |= vert[k] == b
-        nx, ny, nz = newell_normal(points, vert, s, e)
+            repeated |= a == b
+            ax, ay, az = points[a, 0] - centre[0], points[a, 1] - centre[1], points[a, 2] - centre[2]
+            bx, by, bz = points[b, 0] - centre[0], points[b, 1] - centre[1], points[b, 2] - centre[2]
+            nx += (ay - by) * (az + bz)
+            ny += (az - bz) * (ax + bx)
+            nz += (ax - bx) * (ay + by)
+        # in area units before squaring: the square of a tiny scene's area would underflow
+        nx, ny, nz = nx / area_unit, ny / area_unit, nz / area_unit
         bad[f] = repeated or np.sqrt(nx * nx + ny * ny + nz * nz) <= min_area2
 
 
@@ -516,22 +517,22 @@ def _unit_newell(points, start, vert, unit):
         unit[f, 0], unit[f, 1], unit[f, 2] = nx, ny, nz
 
 
-def normalised_box_points(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """``normalised_points`` of (V, 3) float64 points whose box ``lo``, ``hi`` is known, in
-    one pass (the same operations, so the same numbers)."""
-    pts = np.ascontiguousarray(points, dtype=np.float64)
-    half = float(np.max(hi - lo)) / 2.0 if len(pts) else 0.0
-    out = np.empty_like(pts)
-    _normalise(pts, (lo + hi) / 2.0, half if half > 0 else 1.0, out)
-    return out
+def degenerate_faces_in_box(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
+                            lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(F,) bool ``degenerate_faces`` of (V, 3) float64 points whose box ``lo``, ``hi`` is
+    known, in one pass over the faces and no copy of the points.
 
-
-def degenerate_faces_of_normalised(normalised: np.ndarray, start: np.ndarray,
-                                   vert: np.ndarray) -> np.ndarray:
-    """(F,) bool ``degenerate_faces`` of points already normalised (``normalised_points``)."""
+    The faces' areas are taken about the box's centre (where Newell's sums lose least) in
+    units of half the extent squared, which is the test on ``normalised_points`` up to
+    rounding; coordinates within +-MAX_COORDINATE and extents above MIN_EXTENT
+    (``scene.make_scene``) keep the products in range.
+    """
+    half = float(np.max(hi - lo)) / 2.0 if len(points) else 0.0
+    half = half if half > 0 else 1.0
     bad = np.empty(len(start) - 1, np.bool_)
-    _degenerate(normalised, np.ascontiguousarray(start, dtype=np.int64),
-                np.ascontiguousarray(vert, dtype=np.int64), TOL.degenerate_area, bad)
+    _degenerate(np.ascontiguousarray(points, dtype=np.float64), (lo + hi) / 2.0, half * half,
+                TOL.degenerate_area, np.ascontiguousarray(start, dtype=np.int64),
+                np.ascontiguousarray(vert, dtype=np.int64), bad)
     return bad
 
 

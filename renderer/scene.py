@@ -234,8 +234,7 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     indices, faces with fewer than three vertices and scenes without faces. Zero-area and
     repeated-vertex faces are dropped with a warning when others remain.
     """
-    from .geometry import (degenerate_faces_of_normalised, index_ranges, normalised_box_points,
-                           point_box)
+    from .geometry import degenerate_faces_in_box, index_ranges, point_box
 
     where = source or name
     positions = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
@@ -289,8 +288,7 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     notes = list(extra.pop("notes", ()))
     _check_attributes(where, positions, poly_start, poly_vert, extra, notes)
 
-    bad = degenerate_faces_of_normalised(normalised_box_points(positions, lo, hi),
-                                         poly_start, poly_vert)
+    bad = degenerate_faces_in_box(positions, poly_start, poly_vert, lo, hi)
     if bad.any():
         if bad.all():
             raise SceneError(where, "every face is degenerate (zero area or repeated vertices)")
