@@ -693,7 +693,7 @@ def _centroids(points, start, vert, out):
     for f in prange(len(start) - 1):
         s, e = start[f], start[f + 1]
         for j in range(3):
-            # summed in order, then divided: the numbers of np.add.reduceat and a division
+            # summed in order, then divided: the same numbers on every machine and thread count
             c = points[vert[s], j]
             for k in range(s + 1, e):
                 c += points[vert[k], j]

@@ -1,7 +1,8 @@
 """Scene sources: files by extension, built-in scenes by name.
 
-OBJ is read by our own parser (:mod:`.obj`); glTF, glb, PLY, STL and OFF go through trimesh
-(:mod:`.mesh`), which is imported only when one of those is loaded.
+OBJ is read by our own parser (:mod:`.obj`), binary triangle PLY and binary STL by our own
+readers (:mod:`.ply`, :mod:`.stl`); glTF, glb, other PLY and STL files and OFF go through
+trimesh (:mod:`.mesh`), which is imported only when one of those is loaded.
 """
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""glTF 2.0 (.gltf, .glb), PLY, STL and OFF through trimesh, placed node by node.
+"""glTF 2.0 (.gltf, .glb), PLY, STL and OFF through trimesh, placed node by node (binary
+triangle PLY and binary STL, once checked here, by our own readers in ``ply`` and ``stl``).
 
 trimesh is imported only here and only when such a file is loaded, so the built-in scenes and
 OBJ files do not pay for it. trimesh gives a scene graph; each node that carries geometry
@@ -33,7 +34,7 @@ FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off":
 _UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
 
 
-def load_mesh(path) -> "Scene":
+def load_mesh(path, own_readers: bool = True) -> "Scene":
     """Read a glTF/glb/PLY/STL/OFF file into a Scene, one part per placed node.
 
     glTF materials map to VRML ones: base colour factor -> diffuse (its alpha -> transparency
@@ -43,6 +44,10 @@ def load_mesh(path) -> "Scene":
     diffuse colour). Normals are kept only where the file gives them; when some parts have
     them, the others get the area-weighted normals of their faces
     (``geometry.vertex_normals``).
+
+    Binary triangle PLY and binary STL are read by our own readers (:mod:`.ply`,
+    :mod:`.stl`) unless ``own_readers`` is False (trimesh reads everything then, which the
+    tests compare with).
 
     Raises SceneError for unsafe URIs, truncated or malformed files and empty scenes.
     """
@@ -65,7 +70,9 @@ def load_mesh(path) -> "Scene":
     elif ext == ".ply":
         _check_ply(path)
     fast = None
-    if ext == ".ply":
+    if not own_readers:
+        pass
+    elif ext == ".ply":
         from . import ply
 
         fast = ply.read(path)
@@ -462,14 +469,15 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
         _check_ply_faces(path, geo)
         matrix = np.asarray(matrix, np.float64)
         linear, shift = matrix[:3, :3], matrix[:3, 3]
-        v = np.asarray(geo.vertices, np.float64)
-        finite = np.isfinite(v)
-        if not finite.all():
+        v = np.ascontiguousarray(geo.vertices, np.float64)
+        k = geometry.point_box(v)[2] if len(v) else -1
+        if k >= 0:
             # before the transform, which would turn an inf into NaNs in the other axes
-            k, axis = np.argwhere(~finite)[0]
+            axis = int(np.argmax(~np.isfinite(v[k])))
             raise SceneError(path, f"vertex {k} (counting from 0) of mesh {geom_name!r} has a "
                                    f"non-finite coordinate ({'xyz'[axis]} = {v[k, axis]})")
-        v = v @ linear.T + shift
+        if not (np.array_equal(linear, np.eye(3)) and not shift.any()):
+            v = v @ linear.T + shift  # a node's placement; most single-mesh files have none
         f = np.asarray(geo.faces, np.int64)
         if np.linalg.det(linear) < 0:
             f = f[:, ::-1]
@@ -496,7 +504,7 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
     for v, f, vn, vc, uv, fm, fc in per_part:
         n = len(v)
         positions.append(v)
-        verts.append(f.reshape(-1) + offset)
+        verts.append(f.reshape(-1) + offset if offset else f.reshape(-1))
         face_mat.append(fm)
         part_sizes.append(len(f))
         if any_normals:
@@ -530,8 +538,11 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
     notes = []
     if skipped:
         notes.append(f"ignored {skipped} node(s) without triangles (points or lines)")
-    return make_scene(path.stem, np.concatenate(positions), poly_start, np.concatenate(verts),
-                      np.concatenate(face_mat), tuple(materials) or (Material(),),
+    def joined(arrays):
+        return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+
+    return make_scene(path.stem, joined(positions), poly_start, joined(verts),
+                      joined(face_mat), tuple(materials) or (Material(),),
                       source=str(path),
                       vertex_colors=np.concatenate(colors) if any_colors else None,
                       vertex_normals=vertex_normals,

@@ -1,0 +1,232 @@
+"""The per-scene kernels (make_scene's checks, closedness, coincident vertices, face tables,
+outline joints) against plain numpy statements of the same definitions."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import naive
+from scenes_for_tests import box, scene_from, uv_sphere
+from vrender.renderer import geometry as g
+from vrender.renderer import outline
+from vrender.renderer.normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
+from vrender.renderer.tolerance import TOL
+
+SETTINGS = settings(max_examples=naive.examples(40), deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+coord = st.floats(-1.0, 1.0, allow_nan=False, allow_subnormal=False)
+
+
+@st.composite
+def meshes(draw):
+    """Points (a few repeated exactly) and CSR faces of 3 to 6 corners over them."""
+    n_pts = draw(st.integers(3, 12))
+    pts = draw(arrays(np.float64, (n_pts, 3), elements=coord))
+    copies = draw(st.lists(st.integers(0, n_pts - 1), max_size=4))
+    pts = np.vstack([pts, pts[copies]]) if copies else pts
+    sizes = draw(st.lists(st.integers(3, 6), min_size=1, max_size=10))
+    vert = np.array(draw(st.lists(st.integers(0, len(pts) - 1), min_size=sum(sizes),
+                                  max_size=sum(sizes))), np.int64)
+    start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    return pts, start, vert
+
+
+def closed_meshes():
+    """Closed oriented surfaces, as (points, start, vert): a box of quads, a sphere, the box
+    with its vertices split per face (matched by position only)."""
+    v, f = box()
+    yield v, np.arange(0, 25, 4), np.asarray(f).reshape(-1)
+    sphere = scene_from(*uv_sphere(6, 10))
+    yield sphere.positions, sphere.poly_start, sphere.poly_vert
+    faces = np.asarray(f)
+    yield v[faces.reshape(-1)], np.arange(0, 25, 4), np.arange(24)
+
+
+def edge_pairing_by_sorting(start, vert, ids) -> bool:
+    """Every edge used once in each direction, by sorting the directed edges."""
+    nxt = np.arange(1, len(vert) + 1)
+    nxt[start[1:] - 1] = start[:-1]
+    a, b = ids[vert], ids[vert[nxt]]
+    if (a == b).any():
+        return False
+    directed = set()
+    for e in zip(a.tolist(), b.tolist()):
+        if e in directed:
+            return False
+        directed.add(e)
+    return all((y, x) in directed for x, y in directed)
+
+
+# ---- closedness ---------------------------------------------------------------------------
+
+@SETTINGS
+@given(meshes())
+def test_edges_paired_is_the_sorting_test(mesh):
+    pts, start, vert = mesh
+    ids = np.arange(len(pts))
+    assert g.edges_paired(start, vert, ids) == edge_pairing_by_sorting(start, vert, ids)
+    merged, _ = g.coincident_ids(pts)
+    assert g.edges_paired(start, vert, merged) == edge_pairing_by_sorting(start, vert, merged)
+
+
+def test_closed_surfaces_are_found_closed_and_a_flipped_face_is_not():
+    from vrender.renderer.scene import is_closed_oriented
+
+    for pts, start, vert in closed_meshes():
+        assert is_closed_oriented(start, vert, pts)
+        flipped = vert.copy()
+        flipped[start[0]:start[1]] = flipped[start[0]:start[1]][::-1]
+        assert not is_closed_oriented(start, flipped, pts)
+        assert not is_closed_oriented(start[:-1], vert[:start[-2]], pts)
+
+
+def test_a_fan_around_one_vertex_of_high_degree_is_paired():
+    # a double cone of 200 triangles on each side: the apexes have degree 200
+    n = 200
+    ring = [(math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n), 0.0)
+            for k in range(n)]
+    pts = np.array([(0, 0, 1.0), (0, 0, -1.0), *ring])
+    top = [(0, 2 + k, 2 + (k + 1) % n) for k in range(n)]
+    bottom = [(1, 2 + (k + 1) % n, 2 + k) for k in range(n)]
+    vert = np.array(top + bottom, np.int64).reshape(-1)
+    start = np.arange(0, len(vert) + 1, 3)
+    assert g.edges_paired(start, vert, np.arange(len(pts)))
+    vert[:3] = vert[:3][::-1]
+    assert not g.edges_paired(start, vert, np.arange(len(pts)))
+
+
+@SETTINGS
+@given(meshes(), st.integers(3, 9))
+def test_coincident_ids_group_as_merge_coincident_does(mesh, decimals):
+    pts = mesh[0]
+    ids, n = g.coincident_ids(pts, decimals)
+    ranks = g.merge_coincident(pts, decimals)
+    assert n == ranks.max() + 1
+    # the same partition: equal ids exactly where the ranks are equal
+    assert np.array_equal(ids[:, None] == ids[None, :], ranks[:, None] == ranks[None, :])
+
+
+# ---- make_scene's one-pass checks ---------------------------------------------------------
+
+@SETTINGS
+@given(meshes())
+def test_point_box_and_index_ranges_are_numpys(mesh):
+    pts, start, vert = mesh
+    lo, hi, bad = g.point_box(pts)
+    assert bad == -1
+    assert np.array_equal(lo, pts.min(axis=0)) and np.array_equal(hi, pts.max(axis=0))
+    assert g.index_ranges(start, vert) == (vert.min(), vert.max(), np.diff(start).min())
+
+
+def test_point_box_finds_the_first_point_that_is_not_finite():
+    pts = np.zeros((1000, 3))
+    pts[700, 2] = np.nan
+    pts[401, 1] = -np.inf
+    pts[999, 0] = 5.0
+    lo, hi, bad = g.point_box(pts)
+    assert bad == 401 and hi[0] == 5.0 and np.isfinite(lo).all()
+
+
+@SETTINGS
+@given(meshes())
+def test_degenerate_faces_are_those_of_zero_area_or_a_repeated_corner(mesh):
+    pts, start, vert = mesh
+    normals = g.newell_normals(g.normalised_points(pts), start, vert)
+    area2 = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    nxt = np.arange(1, len(vert) + 1)
+    nxt[start[1:] - 1] = start[:-1]
+    face_of = np.repeat(np.arange(len(start) - 1), np.diff(start))
+    repeated = np.zeros(len(start) - 1, bool)
+    repeated[face_of[vert == vert[nxt]]] = True
+    expected = repeated | (area2 <= TOL.degenerate_area)
+    # rounding may decide a face within a few ulps of the tolerance either way
+    clear = np.abs(area2 - TOL.degenerate_area) > 1e-9 * TOL.degenerate_area
+    assert np.array_equal(g.degenerate_faces(pts, start, vert)[clear], expected[clear])
+
+
+def test_degenerate_faces_do_not_depend_on_the_scale():
+    v, f = box()
+    start, vert = np.arange(0, 25, 4), np.asarray(f).reshape(-1)
+    sliver = np.vstack([v, [[0.5, 0.5, 1e-9], [0.5 + 1e-9, 0.5, 1e-9], [0.5, 0.5 + 1e-9, 1e-9]]])
+    start = np.append(start, 27)
+    vert = np.append(vert, [8, 9, 10])
+    for k in (-460, -30, 0, 30, 460):
+        assert g.degenerate_faces(sliver * 2.0 ** k, start, vert).tolist() == \
+            [False] * 6 + [True]
+
+
+@SETTINGS
+@given(meshes())
+def test_unit_face_normals_are_the_unit_newell_normals(mesh):
+    pts, start, vert = mesh
+    expected = g.unit_vectors(g.newell_normals(g.normalised_points(pts), start, vert))
+    np.testing.assert_allclose(g.unit_face_normals(pts, start, vert), expected, rtol=0,
+                               atol=4e-16)
+
+
+@SETTINGS
+@given(meshes())
+def test_face_centroids_and_corner_faces(mesh):
+    pts, start, vert = mesh
+    expected = np.add.reduceat(pts[vert], start[:-1], axis=0) / np.diff(start)[:, None]
+    np.testing.assert_allclose(g.face_centroids(pts, start, vert), expected, rtol=0,
+                               atol=1e-15)
+    assert np.array_equal(g.corner_faces(start),
+                          np.repeat(np.arange(len(start) - 1), np.diff(start)))
+
+
+# ---- outline joints -----------------------------------------------------------------------
+
+def joints_by_pairs(scene, crease):
+    """The faces each face continues smoothly, from every pair of corners at a common
+    vertex: within sqrt(2) times the crease angle at one shared vertex, within the angle at
+    more (the definition in outline.smooth_joints)."""
+    ids = g.merge_coincident(scene.positions)[scene.poly_vert]
+    face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
+    unit = scene.unit_normals()
+    angle = math.radians(crease) + ANGLE_TOLERANCE
+    cos_edge, cos_vertex = math.cos(angle), math.cos(min(math.sqrt(2) * angle, math.pi))
+    count: dict = {}
+    for a in range(len(ids)):
+        for b in range(len(ids)):
+            f, h = face_of[a], face_of[b]
+            if ids[a] == ids[b] and f != h:
+                count[f, h] = count.get((f, h), 0) + 1
+    out = [[] for _ in range(scene.n_faces)]
+    for (f, h), n in sorted(count.items()):
+        d = unit[f] @ unit[h]
+        if d >= cos_vertex and (n == 1 or d >= cos_edge):
+            out[f].append(h)
+    return out
+
+
+@SETTINGS
+@given(meshes(), st.sampled_from([DEFAULT_CREASE_DEGREES, 10.0, 80.0]))
+def test_smooth_joints_are_the_pairs_of_corners_definition(mesh, crease):
+    import warnings
+
+    from vrender.renderer.errors import SceneError
+    from vrender.renderer.scene import make_scene
+
+    pts, start, vert = mesh
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            scene = make_scene("m", pts, start, vert)
+    except SceneError:
+        return  # every face degenerate
+    js, jf = outline.smooth_joints(scene, crease)
+    got = [jf[js[f]:js[f + 1]].tolist() for f in range(scene.n_faces)]
+    assert got == joints_by_pairs(scene, crease)
+
+
+def test_smooth_joints_of_a_sphere_join_every_face_to_its_neighbours():
+    sphere = scene_from(*uv_sphere(8, 12))
+    js, jf = outline.smooth_joints(sphere, DEFAULT_CREASE_DEGREES)
+    got = [jf[js[f]:js[f + 1]].tolist() for f in range(sphere.n_faces)]
+    assert got == joints_by_pairs(sphere, DEFAULT_CREASE_DEGREES)
+    assert min(len(n) for n in got) >= 3
