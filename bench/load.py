@@ -15,7 +15,13 @@
 2. First frame: ``render`` of the 1M PLY at 1920x1080 (flat, z-buffer, default view) in a
    fresh process after the load, against the warm frame (the same render again in that
    process), median over ``rounds`` fresh processes; what the first frame spends beyond the
-   warm one is split by stage (``--stats``'s timings).
+   warm one is split by stage (``--stats``'s timings). A second kind of process renders a
+   small built-in scene first, so that its 1M first frame pays the scene's own set-up
+   (closedness, normals, face tables, outline joints) but not numba's loading of kernels.
+
+``--before PYTHON`` runs all of it with another interpreter too (another checkout's venv, or
+a script that sets PYTHONPATH to one), in turns with this one (A B A B), and prints both
+tables with the ratio of the two.
 
 Files are written once into bench/results/cache (git-ignored).
 """
@@ -145,15 +151,24 @@ warm.sort()
 print(json.dumps({"load": load, "first": t_first, "warm": warm[1],
                   "first_stages": first.stats["seconds"], "warm_stages": w.stats["seconds"]}))
 """
+#: the same, after a small scene was rendered at the same size (kernels already loaded)
+FIRST_FRAME_KERNELS_LOADED = FIRST_FRAME.replace(
+    "t = time.perf_counter(); first =",
+    "from vrender.renderer.load import load_scene as _l; render(_l('house'), opts)\n"
+    "t = time.perf_counter(); first =")
 
 
-def time_first_frames(path, rounds):
-    runs = []
+def time_first_frames(path, rounds, python=sys.executable):
+    """Medians over ``rounds`` fresh processes of each kind, taken in turns."""
+    runs, loaded = [], []
     for _ in range(rounds):
-        out = subprocess.run([sys.executable, "-c", FIRST_FRAME, path], capture_output=True,
-                             text=True, check=True)
-        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        for script, into in ((FIRST_FRAME, runs), (FIRST_FRAME_KERNELS_LOADED, loaded)):
+            out = subprocess.run([python, "-c", script, path], capture_output=True, text=True,
+                                 check=True, cwd=HERE)
+            into.append(json.loads(out.stdout.strip().splitlines()[-1]))
     med = {k: statistics.median(r[k] for r in runs) for k in ("load", "first", "warm")}
+    med["first_kernels_loaded"] = statistics.median(r["first"] for r in loaded)
+    med["warm_kernels_loaded"] = statistics.median(r["warm"] for r in loaded)
     stages = {}
     for k in runs[0]["first_stages"]:
         stages[k] = (statistics.median(r["first_stages"].get(k, 0.0) for r in runs),
@@ -164,14 +179,20 @@ def time_first_frames(path, rounds):
 def markdown(rows, frame) -> str:
     lines = ["| 1M triangles | faces | `trimesh.load(process=False)` s | ours s | ours / trimesh |",
              "|---|---|---|---|---|"]
+    rows = [(r["label"], r["trimesh"], r["ours"], r["faces"]) if isinstance(r, dict) else r
+            for r in rows]
     for label, them, us, faces in rows:
         lines.append(f"| {label} | {faces:,} | {them:.3f} | {us:.3f} | {us / them:.2f}x |")
     if frame:
         med, stages = frame
         lines += ["", "| 1M PLY, 1920x1080, flat, z-buffer | first frame s | warm frame s |",
                   "|---|---|---|"]
-        lines.append(f"| render() | {med['first']:.3f} | {med['warm']:.3f} "
-                     f"({med['first'] / med['warm']:.2f}x) |")
+        lines.append(f"| render(), first in the process | {med['first']:.3f} "
+                     f"({med['first'] / med['warm']:.2f}x) | {med['warm']:.3f} |")
+        lines.append(f"| render(), first of this scene, kernels loaded | "
+                     f"{med['first_kernels_loaded']:.3f} "
+                     f"({med['first_kernels_loaded'] / med['warm_kernels_loaded']:.2f}x) | "
+                     f"{med['warm_kernels_loaded']:.3f} |")
         for k, (a, b) in stages.items():
             lines.append(f"| {k} | {a:.3f} | {b:.3f} |")
         lines.append(f"| (load before it) | {med['load']:.3f} | - |")
@@ -185,19 +206,60 @@ def main():
     ap.add_argument("--no-frames", action="store_true", help="loading rows only")
     ap.add_argument("--only", default="", help="comma-separated labels' first words")
     ap.add_argument("--markdown", help="also write the tables to this file")
+    ap.add_argument("--before", help="interpreter of the code to compare with, in turns")
+    ap.add_argument("--pairs", type=int, default=2, help="turns of each side with --before")
+    ap.add_argument("--json", action="store_true", help="print one JSON object (for --before)")
     a = ap.parse_args()
     warnings.simplefilter("ignore")
     files = write_files()
     if a.only:
         want = [w.strip() for w in a.only.split(",")]
         files = [f for f in files if any(f[0].startswith(w) for w in want)]
+    if a.before:
+        return side_by_side(a)
     rows = time_loads(files, a.rounds)
     frame = None if a.no_frames else time_first_frames(dict(write_files())["PLY"], a.rounds)
+    if a.json:
+        print(json.dumps({"rows": [dict(zip(("label", "trimesh", "ours", "faces"), r))
+                                   for r in rows], "frame": frame}))
+        return
     text = markdown(rows, frame)
     print(text)
     if a.markdown:
         with open(a.markdown, "w") as fh:
             fh.write(text + "\n")
+
+
+def side_by_side(a):
+    """This checkout and ``a.before``'s in turns, ``a.pairs`` runs each; medians over all."""
+    args = [os.path.abspath(__file__), "--json", "--rounds", str(a.rounds)]
+    args += ["--no-frames"] if a.no_frames else []
+    args += ["--only", a.only] if a.only else []
+    results = {"before": [], "after": []}
+    for _ in range(a.pairs):
+        for side, python in (("before", a.before), ("after", sys.executable)):
+            out = subprocess.run([python, *args], capture_output=True, text=True, check=True,
+                                 cwd=HERE)
+            results[side].append(json.loads(out.stdout.strip().splitlines()[-1]))
+            print(f"  {side} run {len(results[side])} done", file=sys.stderr)
+    text = []
+    for side, runs in results.items():
+        rows = []
+        for i, row in enumerate(runs[0]["rows"]):
+            them = statistics.median(r["rows"][i]["trimesh"] for r in runs)
+            us = statistics.median(r["rows"][i]["ours"] for r in runs)
+            rows.append((row["label"], them, us, row["faces"]))
+        frame = None
+        if runs[0]["frame"]:
+            meds = [r["frame"][0] for r in runs]
+            frame = ({k: statistics.median(m[k] for m in meds) for k in meds[0]},
+                     {k: tuple(statistics.median(r["frame"][1][k][j] for r in runs)
+                               for j in range(2)) for k in runs[0]["frame"][1]})
+        text += [f"### {side}", "", markdown(rows, frame), ""]
+    print("\n".join(text))
+    if a.markdown:
+        with open(a.markdown, "w") as fh:
+            fh.write("\n".join(text) + "\n")
 
 
 if __name__ == "__main__":

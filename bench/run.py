@@ -734,6 +734,8 @@ def main():
     ap.add_argument("--skip-cold", action="store_true")
     ap.add_argument("--skip-warm", action="store_true", help="only the whole-process runs")
     ap.add_argument("--out", default=None, help="JSON output path (default bench/results/<timestamp>.json)")
+    ap.add_argument("--skip-load", action="store_true",
+                    help="leave out bench/load.py (loading next to trimesh, first frames)")
     a = ap.parse_args()
 
     if a.quick:
@@ -845,6 +847,11 @@ def main():
         fh.write(text)
     log(f"wrote {out} and {os.path.splitext(out)[0]}.md")
     print(text)
+    if not a.skip_load:
+        # loading and first frames: their own process and table (bench/load.py)
+        subprocess.run([PROJECT_PY, os.path.join(HERE, "load.py"), "--rounds",
+                        "3" if a.quick else "5", "--markdown",
+                        os.path.splitext(out)[0] + "-load.md"], check=False)
 
 
 if __name__ == "__main__":
