@@ -48,13 +48,14 @@ def as_materials(scene: Scene) -> Scene:
     if "face_colours_as_materials" not in scene.cache:
         from dataclasses import replace
 
-        rounded = np.round(np.asarray(scene.face_colors, np.float64), COLOUR_DECIMALS)
-        keys = np.column_stack([rounded, scene.face_material.astype(np.float64)])
+        # rounded as float32, as the colours are, so that equal colours of the file stay equal
+        rounded = np.round(np.asarray(scene.face_colors, np.float32), COLOUR_DECIMALS)
+        keys = np.column_stack([rounded, scene.face_material.astype(np.float32)])
         table, inverse = np.unique(keys, axis=0, return_inverse=True)
         materials = tuple(
             replace(scene.materials[int(row[4])], name=f"color{k}",
-                    diffuse=tuple(float(c) for c in row[:3]),
-                    transparency=round(float(1.0 - row[3]), COLOUR_DECIMALS))
+                    diffuse=tuple(round(float(c), COLOUR_DECIMALS) for c in row[:3]),
+                    transparency=round(float(np.float32(1.0) - row[3]), COLOUR_DECIMALS))
             for k, row in enumerate(table))
         derived = scene.replace(materials=materials, face_colors=None,
                                 face_material=inverse.reshape(-1).astype(np.int32))
