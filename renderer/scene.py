@@ -360,13 +360,12 @@ class SceneWarning(UserWarning):
 
 def select_faces(poly_start, poly_vert, keep):
     """CSR arrays of the faces where ``keep`` is True, and their old indices."""
-    keep = np.asarray(keep, bool)
-    sizes = np.diff(poly_start)[keep]
-    idx = np.nonzero(keep)[0]
-    new_start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-    take = np.repeat(poly_start[:-1][keep], sizes) + (
-        np.arange(new_start[-1]) - np.repeat(new_start[:-1], sizes))
-    return new_start, poly_vert[take], idx
+    from .batch import compact_csr
+
+    keep = np.ascontiguousarray(keep, dtype=bool)
+    new_start, new_vert = compact_csr(np.ascontiguousarray(poly_start, dtype=np.int64),
+                                      np.ascontiguousarray(poly_vert, dtype=np.int64), keep)
+    return new_start, new_vert, np.flatnonzero(keep)
 
 
 def is_closed_oriented(poly_start, poly_vert, positions=None) -> bool:

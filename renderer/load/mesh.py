@@ -30,6 +30,9 @@ from ..scene import Material, SceneWarning, Texture, make_scene
 
 FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off": "OFF"}
 
+#: vertices of a mesh below which numpy checks it (a kernel's start costs more)
+SMALL_MESH = 1 << 16
+
 # decoders trimesh does not have: the geometry would come out as zeros
 _UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
 
@@ -470,7 +473,11 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
         matrix = np.asarray(matrix, np.float64)
         linear, shift = matrix[:3, :3], matrix[:3, 3]
         v = np.ascontiguousarray(geo.vertices, np.float64)
-        k = geometry.point_box(v)[2] if len(v) else -1
+        # one pass over a large mesh; numpy's two are quicker than a kernel's start for a small
+        if len(v) >= SMALL_MESH:
+            k = geometry.point_box(v)[2]
+        else:
+            k = -1 if np.isfinite(v).all() else int(np.argmax(~np.isfinite(v).all(axis=1)))
         if k >= 0:
             # before the transform, which would turn an inf into NaNs in the other axes
             axis = int(np.argmax(~np.isfinite(v[k])))
