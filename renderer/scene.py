@@ -206,6 +206,11 @@ class Scene:
                                                            self.poly_vert)
         return self.cache["unit_normals"]
 
+    @property
+    def closed_if_known(self) -> bool | None:
+        """``closed`` if it is already known, else None (reading ``closed`` decides it)."""
+        return _Closedness.known(self)
+
     #: fields that say what a scene is called and where it came from, not what it is
     LABELS = ("name", "sources", "notes", "up_axis", "up_reason")
 
@@ -222,7 +227,7 @@ class Scene:
         the old geometry (bounds, normals, part boxes, BSP trees) is not carried over."""
         changes.setdefault("cache", {})
         # carried over as it is known: reading it here would decide it
-        changes.setdefault("closed", _Closedness.known(self))
+        changes.setdefault("closed", self.closed_if_known)
         return dataclasses.replace(self, **changes)
 
 

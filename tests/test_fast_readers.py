@@ -188,11 +188,11 @@ def test_closedness_is_decided_on_first_use_not_when_loading(tmp_path):
     v, f = knot()
     path = exported(tmp_path, trimesh.Trimesh(v, f, process=False), "knot.ply")
     scene = load_scene(str(path))
-    assert scene.__dict__["_closed"] is None
-    assert scene.replace(name="other").__dict__["_closed"] is None
+    assert scene.closed_if_known is None
+    assert scene.replace(name="other").closed_if_known is None
     assert scene.closed is True
-    assert scene.__dict__["_closed"] is True
-    assert scene.replace(name="other").__dict__["_closed"] is True
+    assert scene.closed_if_known is True
+    assert scene.replace(name="other").closed_if_known is True
 
 
 def test_an_open_mesh_is_found_open_on_first_use(tmp_path):
