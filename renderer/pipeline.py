@@ -34,11 +34,11 @@ from typing import Callable
 import numpy as np
 
 from . import attributes
-from . import face_colours
 from . import clip as clip_mod
 from . import cull as cull_mod
 from . import light as light_mod
 from . import operations, picture, project, raster, shade, transform
+from . import face_colours
 from .batch import FaceTable, Polys, from_scene
 from .errors import RenderError, RenderWarning
 from .export import Need
