@@ -241,6 +241,10 @@ def side_by_side(a):
             out = subprocess.run([python, *args], capture_output=True, text=True, check=True,
                                  cwd=HERE)
             results[side].append(json.loads(out.stdout.strip().splitlines()[-1]))
+            # each run kept as it ends, so that a long comparison cut short still has them
+            os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
+            with open(os.path.join(HERE, "results", "load-runs.jsonl"), "a") as fh:
+                fh.write(json.dumps({"side": side, **results[side][-1]}) + "\n")
             print(f"  {side} run {len(results[side])} done", file=sys.stderr)
     text = []
     for side, runs in results.items():
