@@ -1,4 +1,5 @@
-"""glTF 2.0 (.gltf, .glb), PLY, STL and OFF through trimesh, placed node by node.
+"""glTF 2.0 (.gltf, .glb), PLY, STL and OFF through trimesh, placed node by node (binary
+triangle PLY and binary STL, once checked here, by our own readers in ``ply`` and ``stl``).
 
 trimesh is imported only here and only when such a file is loaded, so the built-in scenes and
 OBJ files do not pay for it. trimesh gives a scene graph; each node that carries geometry
@@ -29,11 +30,14 @@ from ..scene import Material, SceneWarning, Texture, make_scene
 
 FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off": "OFF"}
 
+#: vertices of a mesh below which numpy checks it (a kernel's start costs more)
+SMALL_MESH = 1 << 16
+
 # decoders trimesh does not have: the geometry would come out as zeros
 _UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
 
 
-def load_mesh(path) -> "Scene":
+def load_mesh(path, own_readers: bool = True) -> "Scene":
     """Read a glTF/glb/PLY/STL/OFF file into a Scene, one part per placed node.
 
     glTF materials map to VRML ones: base colour factor -> diffuse (its alpha -> transparency
@@ -43,6 +47,10 @@ def load_mesh(path) -> "Scene":
     diffuse colour). Normals are kept only where the file gives them; when some parts have
     them, the others get the area-weighted normals of their faces
     (``geometry.vertex_normals``).
+
+    Binary triangle PLY and binary STL are read by our own readers (:mod:`.ply`,
+    :mod:`.stl`) unless ``own_readers`` is False (trimesh reads everything then, which the
+    tests compare with).
 
     Raises SceneError for unsafe URIs, truncated or malformed files and empty scenes.
     """
@@ -64,6 +72,19 @@ def load_mesh(path) -> "Scene":
         source = _check_off(path)
     elif ext == ".ply":
         _check_ply(path)
+    fast = None
+    if not own_readers:
+        pass
+    elif ext == ".ply":
+        from . import ply
+
+        fast = ply.read(path)
+    elif ext == ".stl" and source == str(path):
+        from . import stl
+
+        fast = stl.read(path)
+    if fast is not None:
+        return fast.with_labels(sources=tuple(sources))
 
     import trimesh  # here, not at module level: built-in scenes must not pay for it
 
@@ -78,7 +99,7 @@ def load_mesh(path) -> "Scene":
         except Exception as exc:  # trimesh raises anything from KeyError to struct.error
             raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
         try:
-            return _to_scene(path, loaded, trimesh, doc).replace(sources=tuple(sources))
+            return _to_scene(path, loaded, trimesh, doc).with_labels(sources=tuple(sources))
         except SceneError:
             raise
         except Exception as exc:
@@ -439,7 +460,8 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
     textures: dict = {}
     skipped = 0
     offset = 0
-    any_normals = any_colors = any_uv = False
+    any_normals = any_colors = any_uv = any_face_colors = False
+    face_colors = []
     per_part = []
     for node in graph.nodes_geometry:
         matrix, geom_name = graph[node]
@@ -450,14 +472,19 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
         _check_ply_faces(path, geo)
         matrix = np.asarray(matrix, np.float64)
         linear, shift = matrix[:3, :3], matrix[:3, 3]
-        v = np.asarray(geo.vertices, np.float64)
-        finite = np.isfinite(v)
-        if not finite.all():
+        v = np.ascontiguousarray(geo.vertices, np.float64)
+        # one pass over a large mesh; numpy's two are quicker than a kernel's start for a small
+        if len(v) >= SMALL_MESH:
+            k = geometry.point_box(v)[2]
+        else:
+            k = -1 if np.isfinite(v).all() else int(np.argmax(~np.isfinite(v).all(axis=1)))
+        if k >= 0:
             # before the transform, which would turn an inf into NaNs in the other axes
-            k, axis = np.argwhere(~finite)[0]
+            axis = int(np.argmax(~np.isfinite(v[k])))
             raise SceneError(path, f"vertex {k} (counting from 0) of mesh {geom_name!r} has a "
                                    f"non-finite coordinate ({'xyz'[axis]} = {v[k, axis]})")
-        v = v @ linear.T + shift
+        if not (np.array_equal(linear, np.eye(3)) and not shift.any()):
+            v = v @ linear.T + shift  # a node's placement; most single-mesh files have none
         f = np.asarray(geo.faces, np.int64)
         if np.linalg.det(linear) < 0:
             f = f[:, ::-1]
@@ -471,19 +498,20 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
                     vn = None
             else:
                 vn = None
-        fm, vc, uv = _visual(geo, materials, material_index, textures, infos, path)
+        fm, vc, uv, fc = _visual(geo, materials, material_index, textures, infos, path)
         any_normals |= vn is not None
         any_colors |= vc is not None
         any_uv |= uv is not None
-        per_part.append((v, f, vn, vc, uv, fm))
+        any_face_colors |= fc is not None
+        per_part.append((v, f, vn, vc, uv, fm, fc))
         part_names.append(str(node))
     if not per_part:
         raise SceneError(path, "the scene has no triangle meshes"
                                + (f" ({skipped} non-mesh node(s) ignored)" if skipped else ""))
-    for v, f, vn, vc, uv, fm in per_part:
+    for v, f, vn, vc, uv, fm, fc in per_part:
         n = len(v)
         positions.append(v)
-        verts.append(f.reshape(-1) + offset)
+        verts.append(f.reshape(-1) + offset if offset else f.reshape(-1))
         face_mat.append(fm)
         part_sizes.append(len(f))
         if any_normals:
@@ -497,6 +525,13 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
             colors.append(vc)
         if any_uv:
             uvs.append(uv if uv is not None else np.zeros((n, 2)))
+        if any_face_colors:
+            if fc is None:
+                # a colour per face replaces the diffuse colour: the others keep theirs
+                table = np.array([[*m.diffuse, 1.0 - m.transparency] for m in materials],
+                                 np.float32)
+                fc = table[fm]
+            face_colors.append(fc)
         offset += n
     n_faces = int(sum(part_sizes))
     poly_start = np.arange(0, 3 * n_faces + 1, 3, dtype=np.int64)
@@ -510,12 +545,16 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
     notes = []
     if skipped:
         notes.append(f"ignored {skipped} node(s) without triangles (points or lines)")
-    return make_scene(path.stem, np.concatenate(positions), poly_start, np.concatenate(verts),
-                      np.concatenate(face_mat), tuple(materials) or (Material(),),
+    def joined(arrays):
+        return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+
+    return make_scene(path.stem, joined(positions), poly_start, joined(verts),
+                      joined(face_mat), tuple(materials) or (Material(),),
                       source=str(path),
                       vertex_colors=np.concatenate(colors) if any_colors else None,
                       vertex_normals=vertex_normals,
                       uv=np.concatenate(uvs) if any_uv else None,
+                      face_colors=np.concatenate(face_colors) if any_face_colors else None,
                       part_start=part_start, part_names=_unique_names(part_names),
                       notes=tuple(notes))
 
@@ -558,7 +597,8 @@ def _check_ply_faces(path: Path, geo) -> None:
 
 
 def _visual(geo, materials, material_index, textures, infos=(), where=""):
-    """(F,) int32 material of each face, (V, 4) colours or None, (V, 2) uv or None.
+    """(F,) int32 material of each face, (V, 4) colours or None, (V, 2) uv or None, (F, 4)
+    colours per face or None.
 
     New materials are appended to ``materials``; ``material_index`` and ``textures`` share
     materials and images between meshes that use the same ones.
@@ -578,20 +618,17 @@ def _visual(geo, materials, material_index, textures, infos=(), where=""):
         attrs = getattr(visual, "vertex_attributes", None) or {}
         if "color" in attrs and len(attrs["color"]) == n_verts:
             vc = _unit_colors(attrs["color"]) * factor
-        return fm, vc, uv
+        return fm, vc, uv, None
     if kind == "vertex":
         vc = _unit_colors(visual.vertex_colors)
         index = _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default")
-        return np.full(n_faces, index, np.int32), vc, None
+        return np.full(n_faces, index, np.int32), vc, None, None
     if kind == "face":
-        fc = _unit_colors(visual.face_colors)
-        table, inverse = np.unique(np.round(fc, 6), axis=0, return_inverse=True)
-        lookup = np.array([_plain_material(materials, material_index, tuple(map(float, c[:3])),
-                                           float(1.0 - c[3]), f"color{k}")
-                           for k, c in enumerate(table)], np.int32)
-        return lookup[inverse.reshape(-1)], None, None
+        # one array, not a material per distinct colour (a scan may have a million)
+        index = _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default")
+        return np.full(n_faces, index, np.int32), None, None, _unit_colors(visual.face_colors)
     index = _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default")
-    return np.full(n_faces, index, np.int32), None, None
+    return np.full(n_faces, index, np.int32), None, None, None
 
 
 def _plain_material(materials, material_index, diffuse, transparency, name):
