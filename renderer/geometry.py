@@ -198,44 +198,6 @@ def fan_triangles(start: np.ndarray, vert: np.ndarray):
 
 
 @kernel
-def _edge_keys(start, vert, ids, keys):
-    """Undirected edge key * 2 + direction bit for every polygon edge; -1 for a loop edge."""
-    n = np.int64(ids.max()) + 1
-    for f in range(len(start) - 1):
-        s, e = start[f], start[f + 1]
-        for k in range(s, e):
-            a = ids[vert[k]]
-            b = ids[vert[k + 1]] if k + 1 < e else ids[vert[s]]
-            if a == b:
-                keys[k] = -1
-            elif a < b:
-                keys[k] = (a * n + b) * 2
-            else:
-                keys[k] = (b * n + a) * 2 + 1
-
-
-@kernel
-def _paired(sorted_keys):
-    m = len(sorted_keys)
-    if m % 2 or (m and sorted_keys[0] < 0):
-        return False
-    for i in range(0, m, 2):
-        a, b = sorted_keys[i], sorted_keys[i + 1]
-        # the same undirected edge, once in each direction, and no third use
-        if (a >> 1) != (b >> 1) or (a & 1) != 0 or (b & 1) != 1:
-            return False
-    return True
-
-
-def edge_pairing(start, vert, ids) -> bool:
-    """Every edge (after mapping vertices through ``ids``) used once each way."""
-    keys = np.empty(len(vert), np.int64)
-    _edge_keys(start, vert, np.ascontiguousarray(ids, dtype=np.int64), keys)
-    keys.sort()
-    return bool(_paired(keys))
-
-
-@kernel
 def _runs(order, q, out):
     cur = -1
     for i in range(len(order)):
@@ -631,8 +593,8 @@ def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
 
 def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray) -> bool:
     """Every edge (after mapping vertices through ``ids``, (V,) int64 in 0..n-1) used exactly
-    once in each direction: the test of ``edge_pairing`` in linear time (the edges grouped by
-    their first vertex instead of sorted)."""
+    once in each direction, the closed-mesh test, in linear time (the edges grouped by their
+    first vertex rather than sorted)."""
     ids = np.ascontiguousarray(ids, dtype=np.int64)
     n_ids = int(ids.max()) + 1 if len(ids) else 0
     offset = np.empty(n_ids + 1, np.int64)

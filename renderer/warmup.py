@@ -70,6 +70,10 @@ EXERCISES = (
     Exercise("house, projected onto a plane", "house", {"format": "png", "onto": "1,1,1,0"}),
     Exercise("house, cells", "house", kind="cells"),
     Exercise("OBJ with a concave face", "concave.obj", {"format": "png"}),
+    Exercise("crossed squares, perspective depth-sort (splits, seams)", "crossed.obj",
+             {"format": "png", "hsr": "depthsort", "view": "threepoints", "cull": False}),
+    Exercise("crossed squares, perspective BSP tree (splits, seams)", "crossed.obj",
+             {"format": "png", "hsr": "bsp", "view": "threepoints", "cull": False}),
     Exercise("PLY", "box.ply", {"format": "png"}),
     Exercise("STL", "box.stl", {"format": "png"}),
     Exercise("OFF", "box.off", {"format": "png"}),
@@ -112,10 +116,30 @@ f 1 5 8 4
 """
 
 
+# two squares that cut each other beside a third that shares an edge with one of them: the
+# backends split them, and the cut vertex on the shared edge is a T-junction to close
+_CROSSED_OBJ = """\
+v -1 -1 0
+v 1 -1 0
+v 1 1 0
+v -1 1 0
+v 0 -1 -1
+v 0 1 -1
+v 0 1 1
+v 0 -1 1
+v 2 -1 0
+v 2 1 0
+f 1 2 3 4
+f 5 6 7 8
+f 2 9 10 3
+"""
+
+
 def _write_files(folder: str) -> None:
     import trimesh
 
     for name, text in (("concave.obj", _CONCAVE_OBJ), ("translucent.obj", _TRANSLUCENT_OBJ),
+                       ("crossed.obj", _CROSSED_OBJ),
                        ("translucent.mtl", "newmtl glass\nKd 0.2 0.6 0.9\nd 0.5\n"
                                           "newmtl solid\nKd 0.8 0.3 0.2\n")):
         with open(os.path.join(folder, name), "w") as fh:
