@@ -53,32 +53,21 @@ SOUPS = settings(max_examples=naive.examples(6), deadline=None,
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("hsr", ["depthsort", "bsp"])
 @SOUPS
 @given(n=st.sampled_from([100, 400, 1000]), seed=st.integers(0, 2 ** 16),
        view=st.sampled_from(VIEWS))
-def test_depth_sort_of_an_intersecting_soup_agrees_or_stops_at_its_limit(n, seed, view):
+def test_an_intersecting_soup_agrees_with_the_zbuffer_or_stops_at_its_limit(hsr, n, seed,
+                                                                           view):
     scene = intersecting_soup(n, seed)
     try:
-        picture = render(scene, options(view, "depthsort"))
+        picture = render(scene, options(view, hsr))
     except WorkLimitError as e:
         assert "--hsr-budget" in str(e) and "--hsr zbuffer" in str(e)
         return
-    assert picture.stats["depthsort"]["unresolved"] == 0
-    assert agrees_with_the_zbuffer(scene, options(view, "depthsort"), picture)
-
-
-@pytest.mark.slow
-@SOUPS
-@given(n=st.sampled_from([100, 400, 1000]), seed=st.integers(0, 2 ** 16),
-       view=st.sampled_from(VIEWS))
-def test_bsp_of_an_intersecting_soup_agrees_or_stops_at_its_limit(n, seed, view):
-    scene = intersecting_soup(n, seed)
-    try:
-        picture = render(scene, options(view, "bsp"))
-    except WorkLimitError as e:
-        assert "--hsr-budget" in str(e) and "--hsr zbuffer" in str(e)
-        return
-    assert agrees_with_the_zbuffer(scene, options(view, "bsp"), picture)
+    if hsr == "depthsort":
+        assert picture.stats["depthsort"]["unresolved"] == 0
+    assert agrees_with_the_zbuffer(scene, options(view, hsr), picture)
 
 
 @pytest.mark.slow
