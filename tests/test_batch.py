@@ -219,18 +219,20 @@ def test_the_report_has_timings_and_stats(tmp_path, capfdbinary):
 def test_an_interrupt_leaves_whole_files_and_a_resumable_state(tmp_path):
     from vrender.renderer.view import STANDARD_VIEWS
 
-    # enough work that the batch is still running when three outputs exist, however fast
-    # each job is: 5 scenes x 15 views x 3 backends, each a picture of 0.75 Mpixel (at
-    # 400 x 300 a quiet machine finished all 225 before the signal arrived)
+    # enough jobs that the batch is still running when three outputs exist, however fast
+    # each one is: 5 scenes x 15 views x 3 backends
     views = list(STANDARD_VIEWS)
     total = 5 * len(views) * 3
     write_manifest(tmp_path, f'scenes = ["house", "jewel", "convex1", "convex2", "convex3"]\n'
                              f'views = {json.dumps(views)}\n'
                              f'hsr = ["zbuffer", "bsp", "depthsort"]\n'
-                             f'size = "1000x750"\noutput = "out/{{scene}}/{{view}}-{{hsr}}.png"\n')
+                             f'size = "400x300"\noutput = "out/{{scene}}/{{view}}-{{hsr}}.png"\n')
     out = tmp_path / "out"
+    # a child of a shell's background job (CI's) starts with SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler; a terminal's Ctrl-C reaches a foreground job
     proc = subprocess.Popen(RENDER + ["batch", "manifest.toml", "-j", "2"], cwd=tmp_path,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 300
     while time.time() < deadline and len(list(out.rglob("*.png"))) < 3:
         time.sleep(0.02)
@@ -244,7 +246,7 @@ def test_an_interrupt_leaves_whole_files_and_a_resumable_state(tmp_path):
     for p in written:
         with Image.open(p) as im:
             im.load()
-            assert im.size == (1000, 750)
+            assert im.size == (400, 300)
     leftovers = [p for p in out.rglob("*") if p.is_file() and
                  (p.name.endswith(".part") or p.name.startswith(".") and p.name != STATE_NAME)]
     assert leftovers == []
