@@ -37,6 +37,19 @@ def _slot(i, j, k, mask):
     return ((i * 73856093) ^ (j * 19349663) ^ (k * 83492791)) & mask
 
 
+@inline_kernel
+def _cell(x, lo, h):
+    """The grid coordinate of x (cells of side h from lo; below lo counts as cell 0)."""
+    return max(int((x - lo) / h), 0)
+
+
+@inline_kernel
+def _vertex_slot(X, w, lo, h, mask):
+    """The hash-table slot of the grid cell vertex row w falls in."""
+    return _slot(_cell(X[w, 0], lo[0], h), _cell(X[w, 1], lo[1], h), _cell(X[w, 2], lo[2], h),
+                 mask)
+
+
 @kernel
 def _grid_of_new(X, first_new, nv, h):
     """The new vertices bucketed by the grid cell of side h they fall in, the cells hashed
@@ -56,16 +69,12 @@ def _grid_of_new(X, first_new, nv, h):
     mask = size - 1
     count = np.zeros(size + 1, np.int64)
     for w in range(first_new, nv):
-        i, j, k = (int((X[w, 0] - lo[0]) / h), int((X[w, 1] - lo[1]) / h),
-                   int((X[w, 2] - lo[2]) / h))
-        count[_slot(i, j, k, mask) + 1] += 1
+        count[_vertex_slot(X, w, lo, h, mask) + 1] += 1
     slot_start = np.cumsum(count)
     fill = slot_start[:-1].copy()
     slot_vertex = np.empty(n_new, np.int64)
     for w in range(first_new, nv):
-        i, j, k = (int((X[w, 0] - lo[0]) / h), int((X[w, 1] - lo[1]) / h),
-                   int((X[w, 2] - lo[2]) / h))
-        q = _slot(i, j, k, mask)
+        q = _vertex_slot(X, w, lo, h, mask)
         slot_vertex[fill[q]] = w
         fill[q] += 1
     return lo, mask, slot_start, slot_vertex
@@ -88,12 +97,6 @@ def _on_edge(X, u, v, w, eps):
     if rx * rx + ry * ry + rz * rz > eps * eps:
         return -1.0
     return t
-
-
-@inline_kernel
-def _cell(x, lo, h):
-    """The grid coordinate of x (cells of side h from lo; below lo counts as cell 0)."""
-    return max(int((x - lo) / h), 0)
 
 
 @kernel
