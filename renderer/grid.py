@@ -21,12 +21,17 @@ def xy_boxes(xy: np.ndarray, start: np.ndarray) -> np.ndarray:
     """(F, 4) float64 xmin, xmax, ymin, ymax of each polygon, from (N, 2) points in CSR order
     (polygon f's points are ``xy[start[f]:start[f + 1]]``)."""
     n = len(start) - 1
-    face_of = np.repeat(np.arange(n), np.diff(start))
-    lo = np.full((n, 2), np.inf)
-    hi = np.full((n, 2), -np.inf)
-    np.minimum.at(lo, face_of, xy)
-    np.maximum.at(hi, face_of, xy)
-    return np.column_stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]])
+    if n and np.all(start[1:] > start[:-1]):
+        # every polygon has points: one reduction per column over the CSR runs
+        lo = np.minimum.reduceat(xy[:, :2], start[:-1], axis=0)
+        hi = np.maximum.reduceat(xy[:, :2], start[:-1], axis=0)
+    else:
+        face_of = np.repeat(np.arange(n), np.diff(start))
+        lo = np.full((n, 2), np.inf)
+        hi = np.full((n, 2), -np.inf)
+        np.minimum.at(lo, face_of, xy)
+        np.maximum.at(hi, face_of, xy)
+    return np.column_stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]]).astype(np.float64)
 
 
 def grid_over(box: np.ndarray, min_span: float):

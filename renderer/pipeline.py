@@ -139,8 +139,13 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     cull_back = scene.closed if options.cull is None else bool(options.cull)
     shading = choose_shading(scene, options)
     lights = light_mod.light_table(light_mod.render_lights(scene.lights, options))
-    atlas, texture_index = attributes.scene_textures(scene)
-    textured = atlas is not None and bool(attributes.textured_faces(scene).any())
+    # a vector picture fills each path with one colour (``vector``): its textures are never
+    # sampled, so they are not packed
+    if _draws_vectors(options):
+        atlas, texture_index, textured = None, None, False
+    else:
+        atlas, texture_index = attributes.scene_textures(scene)
+        textured = atlas is not None and bool(attributes.textured_faces(scene).any())
     mesh, attr, attr_names = attributes.layout(
         scene, smooth=shading is not Shading.FLAT, lit_per_vertex=shading is Shading.GOURAUD,
         crease=options.crease, textured=textured)

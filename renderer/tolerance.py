@@ -101,5 +101,15 @@ class Tolerances:
     #: removed (Clipper's default, about sqrt 2: one quantum of rounding in each axis).
     clean_distance: float = 1.415
 
+    #: A vertex within this many quanta of an occluder's edge line is on the line when a
+    #: polygon is cut into convex pieces (``convex_rest``): polygons that only touch, which
+    #: the integer pair test already sees as apart, are not cut into slivers.
+    fragment_on_line: float = 1.0
+
+    #: More convex pieces than this in one polygon's rest (a polygon torn by many occluders,
+    #: as in a soup of intersecting triangles): the integer booleans take it instead, whose
+    #: rings stay few however many pieces the cuts would make.
+    fragment_pieces: int = 16
+
 
 TOL = Tolerances()

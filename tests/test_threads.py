@@ -4,7 +4,8 @@ processes, one with NUMBA_NUM_THREADS=1 and one with 2, give the same bytes.
 Every parallel kernel of a z-buffer frame is on the way (view, cull's chunked compaction,
 the raster's row blocks, the flat picture's seen faces, Gouraud and Phong resolves), on a
 closed mesh with culling and on a deep soup of overlapping, interpenetrating and exactly
-coincident triangles (where the drawing order decides depth ties).
+coincident triangles (where the drawing order decides depth ties); and the visible
+fragments of a vector picture.
 """
 import json
 import os
@@ -38,6 +39,14 @@ soup = make_scene("soup", corners, np.arange(0, 3 * m + 1, 3), np.arange(3 * m),
 for shading in ("flat", "gouraud"):
     pic = vrender.render(soup, shading=shading, size=(400, 300), cull=False, edges=False)
     out["soup-" + shading] = hashlib.sha256(np.ascontiguousarray(pic).tobytes()).hexdigest()
+# visible fragments of a self-occluding torus: the polygons' rests are cut by runs of
+# polygons on the threads
+from vrender.renderer import pipeline
+from vrender.renderer.options import render_options
+torus = vrender.load("torus")
+for view in ("isometric", "cabinet"):
+    data, _ = pipeline.export(torus, render_options(format="svg", view=view, size=(320, 240)))
+    out["torus-svg-" + view] = hashlib.sha256(data).hexdigest()
 print(json.dumps(out))
 """
 
@@ -61,4 +70,4 @@ def test_one_and_two_threads_give_the_same_pictures(digests):
 
 def test_every_render_of_the_comparison_ran(digests):
     assert sorted(digests[1]) == ["house-flat", "house-gouraud", "house-phong", "soup-flat",
-                                  "soup-gouraud"]
+                                  "soup-gouraud", "torus-svg-cabinet", "torus-svg-isometric"]

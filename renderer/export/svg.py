@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .paths import fixed, hex_colour, hex_colours, opacity, seam_width
+from ..jit import inline_kernel, kernel
+from .paths import fixed, hex_colour, opacity, seam_width
 
 #: viewBox units per pixel
 PER_PIXEL = 10
@@ -49,26 +50,112 @@ def encode(picture) -> bytes:
         out.append(f'<g stroke-width="{width}" stroke-linejoin="round">\n')
     else:
         out.append("<g>\n")
-    seams = seam_width(picture) is not None
-    ring_text = _ring_texts(picture)
-    ps = picture.path_start
-    rgba8 = picture.rgba8()
-    for p, (colour, a) in enumerate(zip(hex_colours(rgba8), rgba8[:, 3].tolist())):
-        d = "".join(ring_text[ps[p]:ps[p + 1]])
-        alpha = f' fill-opacity="{opacity(a)}"' if a < 255 else (
-            f' stroke="{colour}"' if seams else "")
-        out.append(f'<path fill="{colour}"{alpha} d="{d}"/>\n')
+    out.append(_paths(picture))
     out.append("</g>\n</svg>\n")
-    return "".join(out).encode("ascii")
+    return b"".join(o if isinstance(o, bytes) else o.encode("ascii") for o in out)
 
 
-def _ring_texts(picture) -> list:
-    """Path data of every ring: an absolute move to its first point, relative steps."""
+def _paths(picture) -> bytes:
+    """Every ``<path>`` element: one per path of the picture, its rings as path data."""
     ints = fixed(picture.xy, PER_PIXEL)
     rs = picture.ring_start
     step = np.empty_like(ints)
     step[1:] = ints[1:] - ints[:-1]
     step[rs[:-1]] = ints[rs[:-1]]
-    points = [f"{x} {y}" for x, y in zip(step[:, 0].tolist(), step[:, 1].tolist())]
-    return [f"M{points[a]}l{' '.join(points[a + 1:b])}z"
-            for a, b in zip(rs[:-1].tolist(), rs[1:].tolist())]
+    return _path_text(np.ascontiguousarray(picture.rgba8(), np.int64),
+                      seam_width(picture) is not None, _OPACITY, _OPACITY_START, step,
+                      np.ascontiguousarray(rs, np.int64),
+                      np.ascontiguousarray(picture.path_start, np.int64)).tobytes()
+
+
+#: ``opacity(level)`` of every 8-bit level, as ASCII: level a is
+#: _OPACITY[_OPACITY_START[a]:_OPACITY_START[a + 1]]
+_OPACITY = np.frombuffer("".join(opacity(a) for a in range(256)).encode("ascii"), np.uint8)
+_OPACITY_START = np.cumsum([0] + [len(opacity(a)) for a in range(256)]).astype(np.int64)
+_FILL = np.frombuffer(b'<path fill="#', np.uint8)
+_FILL_OPACITY = np.frombuffer(b'" fill-opacity="', np.uint8)
+_STROKE = np.frombuffer(b'" stroke="#', np.uint8)
+_DATA = np.frombuffer(b'" d="', np.uint8)
+_HEX_DIGITS = np.frombuffer(b"0123456789abcdef", np.uint8)
+
+
+@inline_kernel
+def _put(out, n, text):
+    for k in range(text.shape[0]):
+        out[n + k] = text[k]
+    return n + text.shape[0]
+
+
+@inline_kernel
+def _put_hex(out, n, rgba8):
+    """'rrggbb' of the first three 8-bit levels of ``rgba8``."""
+    for c in range(3):
+        out[n] = _HEX_DIGITS[rgba8[c] >> 4]
+        out[n + 1] = _HEX_DIGITS[rgba8[c] & 15]
+        n += 2
+    return n
+
+
+@inline_kernel
+def _put_int(out, n, value):
+    """The decimal digits of ``value`` at out[n:]. Returns the new length."""
+    if value < 0:
+        out[n] = 45  # '-'
+        n += 1
+        value = -value
+    digits = 1
+    rest = value // 10
+    while rest > 0:
+        digits += 1
+        rest //= 10
+    for k in range(digits - 1, -1, -1):
+        out[n + k] = 48 + value % 10
+        value //= 10
+    return n + digits
+
+
+@kernel
+def _path_text(rgba8, seams, opacities, opacity_start, step, ring_start, path_start):
+    """(B,) uint8 ASCII text of every path element: ``<path fill="#rrggbb"``, its
+    ``fill-opacity`` when translucent, else a stroke in its colour when ``seams``, then the
+    data: each ring as ``M x y l dx dy ... z`` from the (N, 2) int64 steps (absolute at a
+    ring's first point), then ``"/>`` and a newline."""
+    # a number is at most 20 characters and its separator 1; an opening under 64
+    out = np.empty(21 * 2 * step.shape[0] + 4 * ring_start.shape[0]
+                   + 68 * path_start.shape[0], np.uint8)
+    n = 0
+    for p in range(path_start.shape[0] - 1):
+        n = _put(out, n, _FILL)
+        n = _put_hex(out, n, rgba8[p])
+        a8 = rgba8[p, 3]
+        if a8 < 255:
+            n = _put(out, n, _FILL_OPACITY)
+            n = _put(out, n, opacities[opacity_start[a8]:opacity_start[a8 + 1]])
+        elif seams:
+            n = _put(out, n, _STROKE)
+            n = _put_hex(out, n, rgba8[p])
+        n = _put(out, n, _DATA)
+        for r in range(path_start[p], path_start[p + 1]):
+            a, b = ring_start[r], ring_start[r + 1]
+            out[n] = 77  # 'M'
+            n += 1
+            for v in range(a, b):
+                if v == a + 1:
+                    out[n] = 108  # 'l'
+                    n += 1
+                elif v > a:
+                    out[n] = 32
+                    n += 1
+                n = _put_int(out, n, step[v, 0])
+                out[n] = 32
+                n += 1
+                n = _put_int(out, n, step[v, 1])
+            if b - a == 1:
+                out[n] = 108
+                n += 1
+            out[n] = 122  # 'z'
+            n += 1
+        for c in (34, 47, 62, 10):  # '"/>' and a newline
+            out[n] = c
+            n += 1
+    return out[:n]

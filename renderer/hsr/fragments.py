@@ -8,11 +8,19 @@ cover exactly the union of the input's projections. Vector exporters draw them i
 The apparent boundary is never built whole: only the part of B inside p matters, and that is
 the union of the earlier polygons whose projections overlap p's (B grows by whole polygons,
 since the fragment drawn for q joined to B is q itself). A numba kernel lists those pairs
-(a uniform grid over the xy boxes, then the exact separating-axis test), so the work per
-polygon follows its local depth complexity and the run does not become quadratic; polygons
-that nothing earlier overlaps are visible whole, with their exact coordinates, without a
-boolean operation. The one loop over polygons in Python is the sequence of Clipper calls,
-which has no vectorised interface.
+(a uniform grid over the xy boxes, then the separating-axis test on the integer points, which
+tells the neighbours of a mesh, touching along an edge, from overlapping polygons exactly),
+so the work per polygon follows its local depth complexity and the run does not become
+quadratic; polygons that nothing earlier overlaps are visible whole, with their exact
+coordinates, without a boolean operation.
+
+The others are all convex, and so are their occluders: ``convex_rest`` cuts each by its
+occluders' edges in a kernel. Most of them vanish (hidden) or keep one convex piece (a
+corner cut off), which is their fragment, in exact coordinates. Only a rest of several
+pieces, a polygon torn by occluders into a non-convex or holed shape, goes to the boolean
+library, whose rings join the pieces (on the 10k torus knot in isometric view, 130 of 1,500
+overlapped polygons): the one loop over polygons in Python is the sequence of those Clipper
+calls, which has no vectorised interface.
 
 The boolean library: pyclipper (Clipper 1, Vatti's algorithm on integer coordinates).
 Measured against shapely 2 (GEOS OverlayNG) on 10k random NPC triangles in front-to-back
@@ -42,10 +50,10 @@ import pyclipper
 from ..arrays import grow_ints
 from ..batch import Polys, contiguous_attr
 from ..errors import WorkLimitError
-from ..geometry import overlap_xy
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
 from ..tolerance import TOL
+from .convex_rest import ONE_PIECE, PIECES, convex_apart, convex_rests
 
 _QUANTA = float(2 ** 29)
 # rings of at least this area are not thin (``_is_sliver``): none is longer than the
@@ -103,11 +111,11 @@ class Fragments:
 
 
 @kernel
-def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
+def _earlier_overlaps(box, alive, P, S, gx0, gy0, cell, nx, ny, max_pairs):
     """Pairs (i, j), j < i, of convex polygons whose xy projections overlap, grouped by i.
 
     box : (n, 4) xmin, xmax, ymin, ymax of each polygon; P : (N, 2) its points, polygon i
-    being P[PV[S[i]:S[i + 1]]]. Boxes are pruned by the grid, then the exact separating-axis
+    being P[S[i]:S[i + 1]], counter-clockwise. Boxes are pruned by the grid, then the exact separating-axis
     test drops pairs that only touch. Returns the CSR offsets per i, the js, and True when
     the search stopped at more than ``max_pairs`` pairs.
     """
@@ -140,7 +148,8 @@ def _earlier_overlaps(box, alive, P, S, PV, gx0, gy0, cell, nx, ny, max_pairs):
                     stamp[j] = i
                     if (box[j, 0] < box[i, 1] and box[i, 0] < box[j, 1]
                             and box[j, 2] < box[i, 3] and box[i, 2] < box[j, 3]
-                            and overlap_xy(P, S, PV, i, j, 0.0)):
+                            and not convex_apart(P, S[i], S[i + 1], P, S[j], S[j + 1],
+                                                 0.0)):
                         js = grow_ints(js, nj + 1)
                         js[nj] = j
                         nj += 1
@@ -213,14 +222,12 @@ def _oriented_int_paths(polys: Polys):
     scale = _QUANTA / half if half > 1e-290 else 1.0
     ixy = np.rint((used - centre) * scale).astype(np.int64)
     sizes = np.diff(polys.start)
-    face_of = np.repeat(np.arange(polys.n_faces), sizes)
     # exact twice-areas in int64: a fan from the first vertex keeps every product below 2^61
     # and, the polygons being convex, every partial sum below the whole
     nxt = _next_in_ring(polys.start)
     rel = ixy - ixy[np.repeat(polys.start[:-1], sizes)]
     cross = rel[:, 0] * rel[nxt, 1] - rel[nxt, 0] * rel[:, 1]
-    area2 = np.zeros(polys.n_faces, np.int64)
-    np.add.at(area2, face_of, cross)
+    area2 = _polygon_sums(cross, polys.start)
     # reverse clockwise polygons so that non-zero filling of overlapping clips is a union
     pos = np.arange(len(ixy)) - np.repeat(polys.start[:-1], sizes)
     rev = np.repeat(area2 < 0, sizes)
@@ -255,8 +262,8 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     -------
     Fragments, one per polygon with a visible part, in input order; each keeps its source
     polygon's ``face``. ``stats``: polygons, fragments, rings, pairs (earlier polygons whose
-    projections overlap a later one's), clipped (polygons that needed a boolean operation),
-    seconds.
+    projections overlap a later one's), clipped (polygons that some earlier one overlaps),
+    booleans (those whose rest needed a Clipper operation), seconds.
     """
     if polys.space not in ("npc", "device"):
         raise ValueError(f"visible fragments are computed in the image plane (NPC or device), "
@@ -273,62 +280,54 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     ixy, fxy, area2, centre, scale = _oriented_int_paths(polys)
     # polygons thinner than 2 integer units (seen edge-on, or slivers) hide and show nothing
     edge = ixy[_next_in_ring(polys.start)] - ixy
-    perimeter = np.zeros(n)
-    np.add.at(perimeter, np.repeat(np.arange(n), np.diff(polys.start)),
-              np.hypot(edge[:, 0], edge[:, 1]))
+    perimeter = _polygon_sums(np.hypot(edge[:, 0], edge[:, 1]), polys.start)
     alive = np.abs(area2) > TOL.sliver_width * perimeter
     box = xy_boxes(ixy, polys.start)
     # boxes all at one point still get a cell one quantum wide
     gx0, gy0, cell, nx, ny = grid_over(box[alive], 1.0)
     if max_pairs is None:
         max_pairs = pair_limit(n)
-    start, js, over = _earlier_overlaps(box, alive, ixy.astype(np.float64), polys.start,
-                                        np.arange(len(ixy), dtype=np.int64), gx0, gy0, cell,
-                                        nx, ny, int(min(max_pairs, 2 ** 62)))
+    start, js, over = _earlier_overlaps(box, alive, ixy.astype(np.float64), polys.start, gx0,
+                                        gy0, cell, nx, ny, int(min(max_pairs, 2 ** 62)))
     if over:
         raise WorkLimitError(
             f"visible fragments stopped at {len(js):,} overlapping pairs of {n:,} polygons "
             f"(limit {max_pairs:,}): the polygons overlap too much for exact fragments; use a "
             "raster picture (--hsr zbuffer), or --hsr-budget to allow more work")
 
-    paths = ixy.tolist()
-    ring_chunks = []   # per fragment: its rings, floats if whole, Clipper's integers if cut
-    frag_src = []
-    clipped = 0
-    pc = pyclipper.Pyclipper()
-    for i in range(n):
-        if not alive[i]:
-            continue
-        subject = paths[polys.start[i]:polys.start[i + 1]]
-        occ = js[start[i]:start[i + 1]]
-        if len(occ) == 0:
-            # visible whole: keep the exact coordinates rather than their integer image
-            ring_chunks.append([fxy[polys.start[i]:polys.start[i + 1]]])
-            frag_src.append(i)
-            continue
-        clipped += 1
-        pc.Clear()
-        pc.AddPath(subject, pyclipper.PT_SUBJECT, True)
-        pc.AddPaths([paths[polys.start[j]:polys.start[j + 1]] for j in occ],
-                    pyclipper.PT_CLIP, True)
-        rest = pc.Execute(pyclipper.CT_DIFFERENCE, pyclipper.PFT_NONZERO,
-                          pyclipper.PFT_NONZERO)
-        # intersections rounded to the integer grid can leave rings about one quantum wide
-        # along collinear edges: drop vertices within ~1.4 quanta of their neighbours' line
-        rest = [r for r in pyclipper.CleanPolygons(rest, TOL.clean_distance)
-                if not _is_sliver(r)]
-        if rest:
-            ring_chunks.append([np.asarray(r, dtype=np.int64) for r in rest])
-            frag_src.append(i)
-
-    rings = [r for chunk in ring_chunks for r in chunk]
-    rings = _to_floats(rings, ixy, fxy, centre, scale)
-    ring_len = np.array([len(r) for r in rings], dtype=np.int64)
-    ring_start = np.zeros(len(rings) + 1, np.int64)
+    # the rest of each overlapped polygon: convex pieces where that suffices (none: hidden,
+    # one: its exact outline), Clipper's difference where several pieces would have to be
+    # joined into rings
+    todo = np.flatnonzero(alive & (np.diff(start) > 0))
+    outcome, piece_xy, piece_start = convex_rests(
+        fxy, polys.start, todo, start, js, TOL.fragment_on_line / scale,
+        TOL.sliver_width / scale, TOL.fragment_pieces)
+    several = todo[outcome == PIECES]
+    clip_rings, clip_src = _clipper_rests(ixy, polys.start, several, start, js)
+    clip_rings = _to_floats(clip_rings, ixy, fxy, centre, scale)
+    whole = np.flatnonzero(alive & (np.diff(start) == 0))
+    one = todo[outcome == ONE_PIECE]
+    # every fragment's rings from one pool of points: whole polygons, one-piece rests, the
+    # rings of Clipper's rests
+    clip_len = np.array([len(r) for r in clip_rings], np.int64)
+    pool = np.concatenate([fxy, piece_xy] + clip_rings)
+    ring_src = np.concatenate([whole, one, clip_src])
+    ring_from = np.concatenate([polys.start[:-1][whole],
+                                len(fxy) + piece_start[:-1][outcome == ONE_PIECE],
+                                len(fxy) + len(piece_xy) + np.cumsum(clip_len) - clip_len])
+    ring_len = np.concatenate([np.diff(polys.start)[whole],
+                               np.diff(piece_start)[outcome == ONE_PIECE], clip_len])
+    # fragments in input order, each polygon's rings together (a stable sort keeps Clipper's)
+    by_src = np.argsort(ring_src, kind="stable")
+    ring_src, ring_from, ring_len = ring_src[by_src], ring_from[by_src], ring_len[by_src]
+    ring_start = np.zeros(len(ring_len) + 1, np.int64)
     np.cumsum(ring_len, out=ring_start[1:])
-    frag_start = np.zeros(len(ring_chunks) + 1, np.int64)
-    np.cumsum([len(c) for c in ring_chunks], out=frag_start[1:])
-    xy = np.concatenate(rings) if rings else np.zeros((0, 2))
+    xy = pool[np.repeat(ring_from - ring_start[:-1], ring_len) + np.arange(ring_start[-1])]
+    first = np.ones(len(ring_src), bool)
+    first[1:] = ring_src[1:] != ring_src[:-1]
+    frag_start = np.append(np.flatnonzero(first), len(ring_src)).astype(np.int64)
+    frag_src = ring_src[first]
+    clipped = len(todo)
     source = np.asarray(frag_src, dtype=np.int64)
     src_of_vertex = np.repeat(np.repeat(source, np.diff(frag_start)), ring_len)
     z = np.empty(len(xy))
@@ -336,10 +335,43 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
     _lift(np.ascontiguousarray(xy), src_of_vertex, np.ascontiguousarray(polys.xyzw, dtype=float),
           contiguous_attr(polys),
           polys.start, polys.vert, z, attr)
-    stats = {"polygons": n, "fragments": len(source), "rings": len(rings),
-             "pairs": int(len(js)), "clipped": clipped, "seconds": time.perf_counter() - t0}
+    stats = {"polygons": n, "fragments": len(source), "rings": len(ring_len),
+             "pairs": int(len(js)), "clipped": clipped, "booleans": len(several),
+             "seconds": time.perf_counter() - t0}
     return Fragments(xy, z, attr, ring_start, frag_start, polys.face[source].copy(), source,
                      polys.space, polys.attr_names, stats)
+
+
+def _clipper_rests(ixy, S, polys, start, js):
+    """Clipper's difference of each polygon of ``polys`` and its occluders, on the integer
+    points: ([rings as (m, 2) int64], (R,) int64 polygon of each ring)."""
+    rings, src = [], []
+    pc = pyclipper.Pyclipper()
+    for i in polys.tolist():
+        pc.Clear()
+        pc.AddPath(ixy[S[i]:S[i + 1]].tolist(), pyclipper.PT_SUBJECT, True)
+        pc.AddPaths([ixy[S[j]:S[j + 1]].tolist() for j in js[start[i]:start[i + 1]].tolist()],
+                    pyclipper.PT_CLIP, True)
+        rest = pc.Execute(pyclipper.CT_DIFFERENCE, pyclipper.PFT_NONZERO,
+                          pyclipper.PFT_NONZERO)
+        # intersections rounded to the integer grid can leave rings about one quantum wide
+        # along collinear edges: drop vertices within ~1.4 quanta of their neighbours' line
+        for r in pyclipper.CleanPolygons(rest, TOL.clean_distance):
+            if not _is_sliver(r):
+                rings.append(np.asarray(r, dtype=np.int64))
+                src.append(i)
+    return rings, np.asarray(src, dtype=np.int64)
+
+
+def _polygon_sums(values: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """(F,) sum of each polygon's values (CSR ``start``; int64 sums stay exact)."""
+    if len(values) == 0:
+        return np.zeros(len(start) - 1, values.dtype)
+    if np.all(start[1:] > start[:-1]):
+        return np.add.reduceat(values, start[:-1])
+    out = np.zeros(len(start) - 1, values.dtype)
+    np.add.at(out, np.repeat(np.arange(len(start) - 1), np.diff(start)), values)
+    return out
 
 
 def _next_in_ring(start: np.ndarray) -> np.ndarray:
