@@ -145,6 +145,10 @@ def shade_frame(w) -> np.ndarray:
                  if shade.needs_positions(lighting.lights, lighting.mats, lighting.eye)
                  else None)
         vlight = shade.light_vertices(polys, lighting, world, shade.vertex_materials(polys))
+        if w.ssaa == 1 and joints is None:
+            # the common case straight to 8 bits
+            return shade.resolve_gouraud8(frame.tri_id, frame.bary, w.tri, vlight, front,
+                                          background)
         pic = shade.resolve_gouraud(frame.tri_id, frame.bary, w.tri, vlight, front,
                                     background)
     else:

@@ -30,7 +30,7 @@ from .batch import FaceTable, Polys
 from .illumination import (HALFWAY, REFLECTION, illuminate, light_points, material_table,
                            shade_colour, view_vector)
 from .illumination import needs_positions
-from .jit import parallel_kernel, prange
+from .jit import inline_kernel, parallel_kernel, prange
 from .texture import sample
 
 FLAT, GOURAUD, PHONG, UNLIT = 0, 1, 2, 3
@@ -377,6 +377,51 @@ def _resolve_gouraud(ids, bary, tri, lit, back, front, background, out):
                     v = b0 * lit[i0, c] + b1 * lit[i1, c] + b2 * lit[i2, c]
                     out[y, x, c] = min(max(v, 0.0), 1.0)
             out[y, x, 3] = 1.0
+
+
+@parallel_kernel
+def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, out):
+    """``_resolve_gouraud`` and ``_quantise`` of one sample per pixel in one pass: the same
+    float32 colour, rounded to 8 bits as ``_quantise`` rounds it."""
+    H, W = ids.shape
+    two = back.shape[0] > 0
+    bg8 = np.empty(4, np.uint8)
+    for c in range(4):
+        bg8[c] = _to8(background[c])
+    for y in prange(H):
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                for c in range(4):
+                    out[y, x, c] = bg8[c]
+                continue
+            b1 = bary[y, x, 0]
+            b2 = bary[y, x, 1]
+            b0 = 1.0 - b1 - b2
+            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            colours = back if two and not front[t] else lit
+            for c in range(3):
+                v = b0 * colours[i0, c] + b1 * colours[i1, c] + b2 * colours[i2, c]
+                out[y, x, c] = _to8(np.float32(min(max(v, 0.0), 1.0)))
+            out[y, x, 3] = 255
+
+
+@inline_kernel
+def _to8(value):
+    """A colour channel in 0..1 (float32) to 8 bits, as ``_quantise`` rounds one sample."""
+    v = np.float64(value) * 255.0 + 0.5
+    return 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+
+
+def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background) -> np.ndarray:
+    """(H, W, 4) uint8 picture from lit colours per vertex of the raster triangles, one
+    sample per pixel: ``to_rgba8(resolve_gouraud(...))`` without the float picture."""
+    out = np.empty(ids.shape + (4,), np.uint8)
+    _resolve_gouraud8(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
+                      np.ascontiguousarray(vlight.lit, np.float32),
+                      np.ascontiguousarray(vlight.back, np.float32), front,
+                      np.asarray(background, np.float32), out)
+    return out
 
 
 def resolve_gouraud(ids, bary, tri, vlight: VertexLight, front, background) -> np.ndarray:

@@ -257,3 +257,27 @@ def test_transparency_blends_the_same_with_every_backend():
         assert np.abs(rgba[100, 100, :3].astype(int) - (128, 0, 128)).max() <= 1, hsr
         assert tuple(rgba[10, 10, :3]) == (0, 0, 255), hsr
     assert np.array_equal(pictures["zbuffer"], pictures["bsp"])
+
+
+@pytest.mark.parametrize("name, options", [
+    ("spheres", {}), ("torus", {}), ("lights", {}), ("spots", {}),
+    ("house", {"shading": "gouraud", "view": "cabinet"}),
+    ("../shared/models/utah-teapot/teapot.obj", {"shading": "gouraud", "cull": False}),
+])
+def test_gouraud_straight_to_8_bits_is_the_float_picture_rounded(monkeypatch, name, options):
+    """One sample per pixel without outlines skips the float picture: the same bytes."""
+    import vrender
+    from vrender.renderer import shade
+
+    scene = vrender.load(name)
+    fast = np.asarray(vrender.render(scene, size=(240, 180), **options))
+    calls = []
+
+    def through_floats(*args):
+        calls.append(1)
+        return shade.to_rgba8(shade.resolve_gouraud(*args))
+
+    monkeypatch.setattr(shade, "resolve_gouraud8", through_floats)
+    slow = vrender.render(scene, size=(240, 180), **options)
+    assert calls and slow.stats["shading"] == "gouraud"
+    assert np.array_equal(fast, np.asarray(slow))
