@@ -28,3 +28,13 @@ def models() -> Path:
     if not SHARED_MODELS.is_dir():
         pytest.fail(f"third-party models not found at {SHARED_MODELS}")
     return SHARED_MODELS
+
+
+#: third-party models kept with the tests (two glTF samples that shared/models lacks)
+OWN_MODELS = Path(__file__).resolve().parent / "models"
+
+
+@pytest.fixture(scope="session")
+def own_models() -> Path:
+    """tests/models: third-party models copied here with their licences."""
+    return OWN_MODELS

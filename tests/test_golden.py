@@ -37,9 +37,12 @@ SCENE_OPERATIONS = ("up_axis", "explode", "explode_parts", "only", "exclude", "s
 
 
 def scene_path(spec: str) -> str:
-    """Built-in names stay; 'models:...' points into the shared third-party models."""
+    """Built-in names stay; 'models:...' points into the shared third-party models,
+    'tests:...' into those kept with the tests (tests/models)."""
     if spec.startswith("models:"):
         return str(ROOT.parent / "shared" / "models" / spec[len("models:"):])
+    if spec.startswith("tests:"):
+        return str(ROOT / "tests" / "models" / spec[len("tests:"):])
     return spec
 
 

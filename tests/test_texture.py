@@ -181,16 +181,19 @@ def test_a_checkerboard_in_perspective_keeps_its_lines_straight():
 @pytest.mark.parametrize("model", [
     "khronos-box-textured/BoxTextured.glb", "khronos-duck/Duck.glb",
     "khronos-suzanne/Suzanne.gltf", "khronos-negative-scale-test/NegativeScaleTest.glb",
-    "assimp-spider/spider.obj"])
-def test_textured_models_show_their_textures(models, model):
+    "assimp-spider/spider.obj", "tests:khronos-cesium-milk-truck/CesiumMilkTruck.glb",
+    "tests:khronos-fox/Fox.glb"])
+def test_textured_models_show_their_textures(models, own_models, model):
     """Each pixel's colour follows the texel under it: the picture has the texture's
     variety, which the untextured render of the same geometry lacks. Seen from the front of
-    a +y-up model (glTF's +z, turned to -y: the standard views look from +y, at its back)."""
+    a +y-up model (glTF's +z, turned to -y: the standard views look from +y, at its back).
+    The milk truck and the fox are kept in tests/models ("tests:")."""
     import warnings
 
+    path = own_models / model[6:] if model.startswith("tests:") else models / model
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        scene = load_scene(str(models / model))
+        scene = load_scene(str(path))
     assert any(m.texture is not None for m in scene.materials)
     opts = dict(vpn=(1, -2, 1), size=(160, 120), headlight=False, edges=False)
     textured = render(scene, RenderOptions(**opts)).rgba
