@@ -18,146 +18,81 @@ a disc, so that ``--ssaa`` averages them into antialiased lines.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import coincident_ids, corner_faces
-from .jit import inline_kernel, kernel, parallel_kernel, prange
+from .geometry import coincident_ids
+from .jit import inline_kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 
-#: the faces are shared out among this many tasks when their joints are found
-JOINT_CHUNKS = 64
-#: a face's neighbours are sorted by insertion up to this many (a mesh's few dozen), beyond
-#: it (the centre of a fan) by a quicker sort for long runs
-SORT_BY_INSERTION = 48
+
+@dataclass(frozen=True)
+class Joints:
+    """What tells whether two faces continue each other smoothly (``continues``), kept per
+    scene: the faces' corners as merged vertex ids (CSR ``start``, ``vid``: vertices matched
+    by position), their unit normals and the two angles' cosines. Nothing is listed per pair:
+    the visibility buffer asks only about the faces it shows side by side."""
+
+    start: np.ndarray
+    vid: np.ndarray
+    unit: np.ndarray
+    cos_vertex: float
+    cos_edge: float
 
 
-@kernel
-def _corners_by_vertex(vid, n_ids, offset, corners):
-    """The corners at each merged vertex, ``corners[offset[v]:offset[v + 1]]`` (a counting
-    sort of ``vid``)."""
-    offset[:] = 0
-    for k in range(len(vid)):
-        offset[vid[k] + 1] += 1
-    for v in range(n_ids):
-        offset[v + 1] += offset[v]
-    fill = offset[:-1].copy()
-    for k in range(len(vid)):
-        corners[fill[vid[k]]] = k
-        fill[vid[k]] += 1
-
-
-@kernel
-def _most_corners(start, vid, offset):
-    """The most corners at the vertices of any one face (with its own)."""
-    most = 0
-    for f in range(len(start) - 1):
-        m = 0
-        for k in range(start[f], start[f + 1]):
-            m += offset[vid[k] + 1] - offset[vid[k]]
-        most = max(most, m)
-    return most
-
-
-@inline_kernel
-def _touching(f, start, vid, offset, corners, face_of, scratch):
-    """The faces that share a vertex with face f, sorted, into ``scratch``, each as often
-    as the pairs of corners (one of f, one of it) at a common vertex; returns their count."""
-    m = 0
-    for k in range(start[f], start[f + 1]):
-        v = vid[k]
-        for i in range(offset[v], offset[v + 1]):
-            h = face_of[corners[i]]
-            if h != f:
-                scratch[m] = h
-                m += 1
-    if m <= SORT_BY_INSERTION:
-        for i in range(1, m):
-            h = scratch[i]
-            j = i
-            while j > 0 and scratch[j - 1] > h:
-                scratch[j] = scratch[j - 1]
-                j -= 1
-            scratch[j] = h
-    else:
-        scratch[:m].sort()
-    return m
-
-
-@parallel_kernel
-def _joints(start, vid, offset, corners, face_of, unit, cos_vertex, cos_edge, chunks,
-            room, joint_start, joint_face):
-    """Faces continued smoothly by each face, in two passes: with an empty ``joint_face``
-    their count per face into ``joint_start[f + 1]``, then the faces themselves, in order,
-    from ``joint_start[f]`` on. A face continues f when their normals meet within
-    ``cos_vertex`` and they share one pair of corners, or within ``cos_edge`` and more.
-    ``room``: the most corners at the vertices of any one face (the scratch size)."""
-    n_faces = len(start) - 1
-    step = (n_faces + chunks - 1) // chunks
-    fill = joint_face.shape[0] > 0
-    for c in prange(chunks):
-        scratch = np.empty(room, np.int64)
-        for f in range(c * step, min((c + 1) * step, n_faces)):
-            m = _touching(f, start, vid, offset, corners, face_of, scratch)
-            out = joint_start[f] if fill else 0
-            i = 0
-            while i < m:
-                h = scratch[i]
-                j = i
-                while j < m and scratch[j] == h:
-                    j += 1
-                d = unit[f, 0] * unit[h, 0] + unit[f, 1] * unit[h, 1] + unit[f, 2] * unit[h, 2]
-                if d >= cos_vertex and (j - i == 1 or d >= cos_edge):
-                    if fill:
-                        joint_face[out] = h
-                    out += 1
-                i = j
-            if not fill:
-                joint_start[f + 1] = out
-
-
-def smooth_joints(scene, crease_degrees: float | None):
-    """CSR (start (F+1,), neighbours) of the faces each face continues smoothly: sharing an
-    edge with it and meeting it at most at the crease angle, or sharing only a vertex and
-    meeting it within sqrt(2) times that angle (vertices matched by position).
-    Kept in the scene's cache."""
+def smooth_joints(scene, crease_degrees: float | None) -> Joints:
+    """The scene's ``Joints`` for a crease angle: a face continues another when they share an
+    edge and meet at most at the crease angle, or share only a vertex and meet within sqrt(2)
+    times that angle (faces that share only a vertex are diagonal neighbours in a grid,
+    whose normals differ by the two angles of the edges between them, about sqrt(2) times
+    one). Kept in the scene's cache."""
     crease = DEFAULT_CREASE_DEGREES if crease_degrees is None else float(crease_degrees)
     key = ("smooth_joints", crease)
     if key in scene.cache:
         return scene.cache[key]
-    ids, n_ids = coincident_ids(scene.positions)
-    vid = ids[scene.poly_vert]
-    face_of = corner_faces(scene.poly_start)
-    offset = np.empty(n_ids + 1, np.int64)
-    corners = np.empty(len(vid), np.int64)
-    _corners_by_vertex(vid, n_ids, offset, corners)
-    unit = np.ascontiguousarray(scene.unit_normals())
-    # faces that share an edge continue each other within the crease angle; faces that share
-    # only a vertex (diagonal neighbours in a grid, whose normals differ by the two angles of
-    # the edges between them, about sqrt(2) times one) within sqrt(2) times the crease angle
+    ids, _ = coincident_ids(scene.positions)
     angle = math.radians(crease) + ANGLE_TOLERANCE
-    cos_edge, cos_vertex = math.cos(angle), math.cos(min(math.sqrt(2.0) * angle, math.pi))
-    start = np.zeros(scene.n_faces + 1, np.int64)
-    args = (scene.poly_start, vid, offset, corners, face_of, unit, cos_vertex, cos_edge,
-            JOINT_CHUNKS, _most_corners(scene.poly_start, vid, offset))
-    _joints(*args, start, np.zeros(0, np.int64))
-    np.cumsum(start, out=start)
-    neighbours = np.empty(int(start[-1]), np.int64)
-    _joints(*args, start, neighbours)
-    scene.cache[key] = (start, neighbours)
+    scene.cache[key] = Joints(
+        start=np.ascontiguousarray(scene.poly_start, np.int64),
+        vid=np.ascontiguousarray(ids[scene.poly_vert], np.int64),
+        unit=np.ascontiguousarray(scene.unit_normals(), np.float64),
+        cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
     return scene.cache[key]
 
 
-@kernel
-def _continues(f, g, joint_start, joint_face):
-    for k in range(joint_start[f], joint_start[f + 1]):
-        if joint_face[k] == g:
-            return True
-    return False
+@inline_kernel
+def _continues(f, g, start, vid, unit, cos_vertex, cos_edge):
+    """Whether face g continues face f: the pairs of corners (one of each) at a common
+    vertex, one (a shared vertex) within ``cos_vertex``, more (an edge) within ``cos_edge``."""
+    shared = 0
+    for a in range(start[f], start[f + 1]):
+        for b in range(start[g], start[g + 1]):
+            if vid[a] == vid[b]:
+                shared += 1
+    if shared == 0:
+        return False
+    d = unit[f, 0] * unit[g, 0] + unit[f, 1] * unit[g, 1] + unit[f, 2] * unit[g, 2]
+    return d >= cos_vertex and (shared == 1 or d >= cos_edge)
 
 
-@kernel
-def _separated(tp, tq, tri_face, front, joint_start, joint_face):
+@parallel_kernel
+def _continues_pairs(f, g, start, vid, unit, cos_vertex, cos_edge, out):
+    for k in prange(len(f)):
+        out[k] = _continues(f[k], g[k], start, vid, unit, cos_vertex, cos_edge)
+
+
+def continues(joints: Joints, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """(n,) bool: face g[k] continues face f[k] smoothly (for tests and tools)."""
+    f = np.ascontiguousarray(f, np.int64)
+    out = np.empty(len(f), np.bool_)
+    _continues_pairs(f, np.ascontiguousarray(g, np.int64), joints.start, joints.vid,
+                     joints.unit, joints.cos_vertex, joints.cos_edge, out)
+    return out
+
+
+@inline_kernel
+def _separated(tp, tq, tri_face, front, start, vid, unit, cos_vertex, cos_edge):
     if tq < 0:
         return True
     fp, fq = tri_face[tp], tri_face[tq]
@@ -165,11 +100,11 @@ def _separated(tp, tq, tri_face, front, joint_start, joint_face):
         return False
     if front[tp] != front[tq]:
         return True
-    return not _continues(fp, fq, joint_start, joint_face)
+    return not _continues(fp, fq, start, vid, unit, cos_vertex, cos_edge)
 
 
 @parallel_kernel
-def _mark(ids, depth, tri_face, front, joint_start, joint_face, mark):
+def _mark(ids, depth, tri_face, front, start, vid, unit, cos_vertex, cos_edge, mark):
     H, W = ids.shape
     for y in prange(H):
         for x in range(W):
@@ -184,7 +119,8 @@ def _mark(ids, depth, tri_face, front, joint_start, joint_face, mark):
                 if qx < 0 or qy < 0 or qx >= W or qy >= H:
                     continue
                 tq = ids[qy, qx]
-                if not _separated(tp, tq, tri_face, front, joint_start, joint_face):
+                if not _separated(tp, tq, tri_face, front, start, vid, unit, cos_vertex,
+                                  cos_edge):
                     continue
                 if tq >= 0:
                     zq = depth[qy, qx]
@@ -219,11 +155,11 @@ def _widen(mark, radius, out):
             out[y, x] = hit
 
 
-def coverage(ids, depth, tri_face, front, joints, width_samples: float) -> np.ndarray:
+def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float) -> np.ndarray:
     """(H, W) float32 line coverage of every sample (0 or 1)."""
     mark = np.empty(ids.shape, np.uint8)
-    start, faces = joints
-    _mark(ids, depth, np.ascontiguousarray(tri_face, np.int64), front, start, faces, mark)
+    _mark(ids, depth, np.ascontiguousarray(tri_face, np.int64), front, joints.start,
+          joints.vid, joints.unit, joints.cos_vertex, joints.cos_edge, mark)
     out = np.empty(ids.shape, np.float32)
     radius = (float(width_samples) - 1.0) / 2.0
     if radius < 0.5:

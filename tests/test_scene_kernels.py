@@ -184,7 +184,7 @@ def test_face_centroids_and_corner_faces(mesh):
 def joints_by_pairs(scene, crease):
     """The faces each face continues smoothly, from every pair of corners at a common
     vertex: within sqrt(2) times the crease angle at one shared vertex, within the angle at
-    more (the definition in outline.smooth_joints)."""
+    more (the definition in outline.smooth_joints and outline.continues)."""
     ids = g.merge_coincident(scene.positions)[scene.poly_vert]
     face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
     unit = scene.unit_normals()
@@ -219,14 +219,21 @@ def test_smooth_joints_are_the_pairs_of_corners_definition(mesh, crease):
             scene = make_scene("m", pts, start, vert)
     except SceneError:
         return  # every face degenerate
-    js, jf = outline.smooth_joints(scene, crease)
-    got = [jf[js[f]:js[f + 1]].tolist() for f in range(scene.n_faces)]
-    assert got == joints_by_pairs(scene, crease)
+    assert continued(scene, crease) == joints_by_pairs(scene, crease)
+
+
+def continued(scene, crease):
+    """The faces each face continues, asked of ``outline.continues`` for every other face."""
+    n = scene.n_faces
+    f, h = (a.ravel() for a in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
+    other = f != h
+    f, h = f[other], h[other]
+    yes = outline.continues(outline.smooth_joints(scene, crease), f, h)
+    return [h[(f == k) & yes].tolist() for k in range(n)]
 
 
 def test_smooth_joints_of_a_sphere_join_every_face_to_its_neighbours():
     sphere = scene_from(*uv_sphere(8, 12))
-    js, jf = outline.smooth_joints(sphere, DEFAULT_CREASE_DEGREES)
-    got = [jf[js[f]:js[f + 1]].tolist() for f in range(sphere.n_faces)]
+    got = continued(sphere, DEFAULT_CREASE_DEGREES)
     assert got == joints_by_pairs(sphere, DEFAULT_CREASE_DEGREES)
     assert min(len(n) for n in got) >= 3
