@@ -163,7 +163,9 @@ def test_a_render_stopped_at_a_random_moment_leaves_one_whole_file_or_the_old_on
     time.sleep(1.0)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=300)
-    assert p.returncode in (0, 143), err.decode()
+    # a machine busy enough that the signal comes before the command has set its handler
+    # up ends it there, by the signal's default action (-15): the earlier file is untouched
+    assert p.returncode in (0, 143, -signal.SIGTERM), err.decode()
     data = out.read_bytes()
     assert data == EARLIER or (p.returncode == 0 and data[:8] == b"\x89PNG\r\n\x1a\n")
     assert sorted(os.listdir(tmp_path)) == ["big.png"]
