@@ -352,9 +352,25 @@ def resolve_flat(ids, tri_face, face_rgb, background) -> np.ndarray:
     return out
 
 
+@inline_kernel
+def _gouraud_at(bary, tri, lit, back, two, front, t, y, x):
+    """Eqs. 10.13-10.15 at pixel (y, x) of raster triangle t, with perspective-correct
+    weights: its vertices' colours (the back's when it shows its back) interpolated,
+    clamped to 0..1."""
+    b1 = bary[y, x, 0]
+    b2 = bary[y, x, 1]
+    b0 = 1.0 - b1 - b2
+    i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+    colours = back if two and not front[t] else lit
+    r = b0 * colours[i0, 0] + b1 * colours[i1, 0] + b2 * colours[i2, 0]
+    g = b0 * colours[i0, 1] + b1 * colours[i1, 1] + b2 * colours[i2, 1]
+    b = b0 * colours[i0, 2] + b1 * colours[i1, 2] + b2 * colours[i2, 2]
+    return min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
+
+
 @parallel_kernel
 def _resolve_gouraud(ids, bary, tri, lit, back, front, background, out):
-    """Eqs. 10.13-10.15 with perspective-correct weights: interpolate vertex colours."""
+    """The float picture of vertex colours interpolated (``_gouraud_at``)."""
     H, W = ids.shape
     two = back.shape[0] > 0
     for y in prange(H):
@@ -364,18 +380,8 @@ def _resolve_gouraud(ids, bary, tri, lit, back, front, background, out):
                 for c in range(4):
                     out[y, x, c] = background[c]
                 continue
-            b1 = bary[y, x, 0]
-            b2 = bary[y, x, 1]
-            b0 = 1.0 - b1 - b2
-            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-            if two and not front[t]:
-                for c in range(3):
-                    v = b0 * back[i0, c] + b1 * back[i1, c] + b2 * back[i2, c]
-                    out[y, x, c] = min(max(v, 0.0), 1.0)
-            else:
-                for c in range(3):
-                    v = b0 * lit[i0, c] + b1 * lit[i1, c] + b2 * lit[i2, c]
-                    out[y, x, c] = min(max(v, 0.0), 1.0)
+            out[y, x, 0], out[y, x, 1], out[y, x, 2] = _gouraud_at(bary, tri, lit, back, two,
+                                                                   front, t, y, x)
             out[y, x, 3] = 1.0
 
 
@@ -395,14 +401,10 @@ def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, out):
                 for c in range(4):
                     out[y, x, c] = bg8[c]
                 continue
-            b1 = bary[y, x, 0]
-            b2 = bary[y, x, 1]
-            b0 = 1.0 - b1 - b2
-            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-            colours = back if two and not front[t] else lit
-            for c in range(3):
-                v = b0 * colours[i0, c] + b1 * colours[i1, c] + b2 * colours[i2, c]
-                out[y, x, c] = _to8(np.float32(min(max(v, 0.0), 1.0)))
+            r, g, b = _gouraud_at(bary, tri, lit, back, two, front, t, y, x)
+            out[y, x, 0] = _to8(np.float32(r))
+            out[y, x, 1] = _to8(np.float32(g))
+            out[y, x, 2] = _to8(np.float32(b))
             out[y, x, 3] = 255
 
 

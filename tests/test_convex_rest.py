@@ -58,9 +58,9 @@ def rests(subject, occluders):
     return convex_rests(P, S, np.zeros(1, np.int64), occ_start, occ, EPS, THIN, 16)
 
 
-@SETTINGS
-@given(convex_polygons(n_min=2, n_max=7))
-def test_the_rest_is_the_shapely_difference_when_hidden_or_one_convex_piece(polys):
+def check_rest_against_shapely(polys):
+    """The first polygon minus the others: hidden when shapely leaves (almost) nothing, the
+    exact difference when one convex counter-clockwise piece, something when several."""
     if len(polys) < 2:
         return
     subject, occluders = polys[0], polys[1:]
@@ -81,19 +81,16 @@ def test_the_rest_is_the_shapely_difference_when_hidden_or_one_convex_piece(poly
 
 
 @SETTINGS
+@given(convex_polygons(n_min=2, n_max=7))
+def test_the_rest_is_the_shapely_difference_when_hidden_or_one_convex_piece(polys):
+    check_rest_against_shapely(polys)
+
+
+@SETTINGS
 @given(convex_polygons(n_min=2, n_max=7, grid=4))
 def test_occluders_on_a_coarse_grid_share_edges_and_corners_with_the_subject(polys):
     """Shared edges, shared corners and collinear edges: no sliver survives as a piece."""
-    if len(polys) < 2:
-        return
-    subject, occluders = polys[0], polys[1:]
-    outcome, pts, start = rests(subject, occluders)
-    want = shapely.Polygon(subject).difference(
-        shapely.union_all([shapely.Polygon(o) for o in occluders]))
-    if outcome[0] == HIDDEN:
-        assert want.area < 1e-6
-    elif outcome[0] == ONE_PIECE:
-        assert shapely.Polygon(pts[start[0]:start[1]]).symmetric_difference(want).area < 1e-6
+    check_rest_against_shapely(polys)
 
 
 def test_a_polygon_behind_a_larger_one_is_hidden_and_a_corner_cut_leaves_one_piece():
