@@ -49,7 +49,8 @@ class Lighting:
     unlit : no light at all (colours as given); atlas : the scene's textures
     (``texture.Atlas``) or None; face_base : (F0, 4) float64 RGBA base colour of each scene
     face (the mean of its vertices' colours, or its material's diffuse colour and opacity);
-    face_centre : (F0, 3) float64 centroid of each scene face.
+    face_centre : (F0, 3) float64 centroid of each scene face, or no rows when lighting does
+    not depend on positions (``illumination.needs_positions``).
     """
 
     mats: np.ndarray
@@ -70,11 +71,15 @@ class Lighting:
         """The lighting of a scene under a light table (``light.light_table``), with its
         packed textures and the texture of each material (``attributes.scene_textures``)."""
         tex_index = texture_index if texture_index is not None else [-1] * len(scene.materials)
-        return cls(mats=material_table(scene.materials, tex_index),
-                   lights=np.ascontiguousarray(lights, np.float64).reshape(-1, 19),
-                   eye=np.asarray(eye, np.float64), two_sided=bool(two_sided),
+        mats = material_table(scene.materials, tex_index)
+        lights = np.ascontiguousarray(lights, np.float64).reshape(-1, 19)
+        eye = np.asarray(eye, np.float64)
+        # faces are lit at their centres only when where a point is matters
+        centres = (face_centres(scene) if needs_positions(lights, mats, eye, two_sided)
+                   else np.zeros((0, 3)))
+        return cls(mats=mats, lights=lights, eye=eye, two_sided=bool(two_sided),
                    spec_mode=int(spec_mode), unlit=len(lights) == 0, atlas=atlas,
-                   face_base=face_base_colours(scene), face_centre=face_centres(scene),
+                   face_base=face_base_colours(scene), face_centre=centres,
                    face_rgb=face_rgb(scene),
                    coloured=scene.vertex_colors is not None or scene.face_colors is not None)
 
