@@ -44,7 +44,7 @@ import time
 import numpy as np
 
 from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
-from ..batch import Polys, flat_arrays, grown_batch
+from ..batch import Polys, flat_arrays, grown_batch, select_csr
 from ..errors import RenderError, WorkLimitError
 from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMAX, XMIN, YMAX,
                         YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
@@ -79,7 +79,76 @@ def _sides(X, S, PV, f, PB, g, eps):
 
 
 @kernel
-def _depth_test(X, S, PV, PB, p, q, eps, vtol):
+def sides_over_overlap(X, S, PV, p, q, plane, eps, ring, spare):
+    """Whether convex polygon p, where its xy projection overlaps q's, has points strictly
+    in front of (> eps) / behind (< -eps) the plane (a, b, c, d) of q.
+
+    p is clipped by the lines of q's xy edges (Sutherland-Hodgman), its points interpolated
+    in 3D along its own edges, so they stay on p. Over the common projection the two depths
+    differ by an affine function, so the signs at the clipped ring's vertices are the signs
+    everywhere in it: p and q overlapping in xy have a consistent order unless they cross
+    there. ``ring`` and ``spare`` are (R, 3) float64 scratch arrays; when R rows are too
+    few (never for R >= 2 (m_p + m_q)) both sides are reported, which a caller must treat
+    as a crossing.
+    """
+    a, b, c, d = plane[0], plane[1], plane[2], plane[3]
+    cap = ring.shape[0]
+    n = S[p + 1] - S[p]
+    if n > cap:
+        return True, True
+    for k in range(n):
+        v = PV[S[p] + k]
+        ring[k, 0], ring[k, 1], ring[k, 2] = X[v, 0], X[v, 1], X[v, 2]
+    # q's turning in xy, so that "inside" is on the left of its edges either way
+    sq, eq = S[q], S[q + 1]
+    area2 = 0.0
+    for k in range(sq, eq):
+        v0 = PV[k]
+        v1 = PV[k + 1] if k + 1 < eq else PV[sq]
+        area2 += X[v0, 0] * X[v1, 1] - X[v1, 0] * X[v0, 1]
+    if area2 == 0.0:
+        return False, False
+    turn = 1.0 if area2 > 0.0 else -1.0
+    src, dst = ring, spare
+    for k in range(sq, eq):
+        v0 = PV[k]
+        v1 = PV[k + 1] if k + 1 < eq else PV[sq]
+        x0, y0 = X[v0, 0], X[v0, 1]
+        ex, ey = X[v1, 0] - x0, X[v1, 1] - y0
+        m = 0
+        for i in range(n):
+            j = i + 1 if i + 1 < n else 0
+            di = turn * (ex * (src[i, 1] - y0) - ey * (src[i, 0] - x0))
+            dj = turn * (ex * (src[j, 1] - y0) - ey * (src[j, 0] - x0))
+            if di >= 0.0:
+                if m >= cap:
+                    return True, True
+                dst[m, 0], dst[m, 1], dst[m, 2] = src[i, 0], src[i, 1], src[i, 2]
+                m += 1
+            if (di >= 0.0) != (dj >= 0.0):
+                if m >= cap:
+                    return True, True
+                t = di / (di - dj)
+                for kk in range(3):
+                    dst[m, kk] = src[i, kk] + t * (src[j, kk] - src[i, kk])
+                m += 1
+        src, dst = dst, src
+        n = m
+        if n == 0:
+            return False, False
+    pos = False
+    neg = False
+    for i in range(n):
+        dist = a * src[i, 0] + b * src[i, 1] + c * src[i, 2] + d
+        if dist > eps:
+            pos = True
+        elif dist < -eps:
+            neg = True
+    return pos, neg
+
+
+@kernel
+def _depth_test(X, S, PV, PB, p, q, eps, vtol, ring, spare):
     """Script 10.3.2 for head p against q: _OK (p cannot cover q), _MOVE (q must be painted
     before p: the converse tests hold), or _SPLIT (the planes cut each other).
 
@@ -109,6 +178,13 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     if PB[q, ZMAX] <= PB[p, ZMIN] + eps:
         return _MOVE
     if not q_pos or not p_neg:
+        return _MOVE
+    # each straddles the other's plane, which does not make them cross where they overlap:
+    # the depths there decide (p wholly behind q there, or wholly in front, or both)
+    front, behind = sides_over_overlap(X, S, PV, p, q, PB[q], eps, ring, spare)
+    if not front:
+        return _OK
+    if not behind:
         return _MOVE
     return _SPLIT
 
@@ -296,6 +372,44 @@ def _split_victim(X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, 
             nv, hn, sp, ne)
 
 
+@kernel
+def _regrid(PB, state, npoly, e_next, e_poly):
+    """A new grid over the boxes of the polygons still in the list (heap or stack), cells
+    about twice their typical box (``grid.grid_over``'s rule): split pieces are smaller than
+    the polygons the grid was made for. Returns the grid (origin, cell, shape, cell heads)
+    and its entries."""
+    live = 0
+    for f in range(npoly):
+        if state[f] == _HEAP or state[f] == _STACK:
+            live += 1
+    size = np.empty(max(live, 1))
+    x0 = y0 = np.inf
+    x1 = y1 = -np.inf
+    k = 0
+    for f in range(npoly):
+        if state[f] == _HEAP or state[f] == _STACK:
+            size[k] = max(PB[f, XMAX] - PB[f, XMIN], PB[f, YMAX] - PB[f, YMIN])
+            k += 1
+            x0, x1 = min(x0, PB[f, XMIN]), max(x1, PB[f, XMAX])
+            y0, y1 = min(y0, PB[f, YMIN]), max(y1, PB[f, YMAX])
+    if live == 0:
+        return 0.0, 0.0, 1.0, 1, 1, -np.ones(1, np.int64), e_next, e_poly, 0
+    span = max(x1 - x0, y1 - y0, 1e-12)
+    cell = max(2.0 * np.median(size[:live]), span / max(1.0, np.sqrt(4.0 * live)),
+               span / 2048.0)
+    nx = int(np.floor((x1 - x0) / cell)) + 1
+    ny = int(np.floor((y1 - y0) / cell)) + 1
+    cell_head = -np.ones(nx * ny, np.int64)
+    ne = 0
+    for f in range(npoly):
+        if state[f] == _HEAP or state[f] == _STACK:
+            i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX],
+                                        x0, y0, cell, nx, ny)
+            e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0,
+                                             j1, nx)
+    return x0, y0, cell, nx, ny, cell_head, e_next, e_poly, ne
+
+
 # ---- the depth-sort -------------------------------------------------------------------------
 
 @kernel
@@ -320,6 +434,12 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     stack = np.empty(cap, np.int64)
     order = np.empty(cap, np.int64)
     cand = np.empty(64, np.int64)
+    zkey = np.empty(64)
+    max_m = 3
+    for f in range(n0):
+        max_m = max(max_m, S[f + 1] - S[f])
+    ring = np.empty((4 * max_m, 3))
+    spare = np.empty((4 * max_m, 3))
     dist = np.empty(8, np.float64)
     cut = np.empty(8, np.int64)
     cell_head = -np.ones(nx * ny, np.int64)
@@ -341,10 +461,16 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     # the steps taken for every head are written out in the loop: as sub-kernels, counting
     # references to the arrays they take cost a few percent of the sort, and so did walking
     # the grid's cells apart from the tests that filter the candidates
+    regrid_at = 2 * n0
     while True:
         if work > max_work:
             over_budget = 1
             break
+        if npoly >= regrid_at:
+            gx0, gy0, cell, nx, ny, cell_head, e_next, e_poly, ne = _regrid(
+                PB, state, npoly, e_next, e_poly)
+            work += ne
+            regrid_at = 2 * npoly
         # the head of the list: the top of the stack of moved polygons, else the heap's minimum
         while sp > 0 and state[stack[sp - 1]] != _STACK:
             sp -= 1
@@ -366,16 +492,27 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                                     gy0, cell, nx, ny)
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
-                en = cell_head[j * nx + i]
+                c = j * nx + i
+                prev = -1
+                en = cell_head[c]
                 while en >= 0:
                     q = e_poly[en]
-                    en = e_next[en]
+                    nxt = e_next[en]
                     work += 1
+                    if state[q] == _DEAD or state[q] == _OUT:
+                        # a split or painted polygon never comes back: unlink its entry, so
+                        # that a query costs the cell's live polygons, not all it ever held
+                        if prev < 0:
+                            cell_head[c] = nxt
+                        else:
+                            e_next[prev] = nxt
+                        en = nxt
+                        continue
+                    prev = en
+                    en = nxt
                     if q == p or stamp[q] == query:
                         continue
                     stamp[q] = query
-                    if state[q] != _HEAP and state[q] != _STACK:
-                        continue
                     if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
                         continue
                     if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
@@ -385,21 +522,43 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                     cand = grow_ints(cand, nc + 1)
                     cand[nc] = q
                     nc += 1
-        # the first q in list order that p conflicts with (Script 10.3.2): stacked ones, which
-        # close a cycle, before the heap's
+        # the q that p conflicts with (Script 10.3.2): a stacked one, which closes a cycle,
+        # before the heap's; of those the highest on the stack (the shortest cycle), of these
+        # the first in list order (min z, index), so the heap's are tested in that order
+        # until one conflicts
         q = -1
         code = _OK
         q_stacked = False
+        q_level = -1
+        n_heap = 0
+        zkey = grow_floats(zkey, nc)
         for k in range(nc):
             r = cand[k]
-            r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol)
+            if state[r] != _STACK:
+                cand[n_heap] = r
+                zkey[n_heap] = PB[r, ZMIN]
+                n_heap += 1
+                continue
+            tests += 1
+            r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
             if r_code == _OK:
                 continue
-            stacked = state[r] == _STACK
-            if q < 0 or (stacked and not q_stacked) or (stacked == q_stacked and (
-                    PB[r, ZMIN] < PB[q, ZMIN] or (PB[r, ZMIN] == PB[q, ZMIN] and r < q))):
-                q, code, q_stacked = r, r_code, stacked
-        tests += nc
+            level = sp - 1
+            while stack[level] != r:
+                level -= 1
+            work += sp - level
+            if level > q_level:
+                q, code, q_stacked, q_level = r, r_code, True, level
+        if q < 0 and n_heap > 0:
+            by_z = np.argsort(zkey[:n_heap])
+            for k in range(n_heap):
+                r = cand[by_z[k]]
+                if q >= 0 and PB[r, ZMIN] > PB[q, ZMIN]:
+                    break
+                tests += 1
+                r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
+                if r_code != _OK and (q < 0 or r < q):
+                    q, code = r, r_code
         work += nc
         if q >= 0 and code == _MOVE and not q_stacked:
             # Script 10.3.5: q must be painted before p, so it goes on the stack above p
@@ -440,6 +599,11 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                                          hi, dist, cut, cell_head, e_next, e_poly, victim, knife,
                                          p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell, nx, ny)
         splits += 1
+        for piece in range(npoly, npoly + 2):
+            if Sg[piece + 1] - Sg[piece] > max_m:
+                max_m = Sg[piece + 1] - Sg[piece]
+                ring = np.empty((4 * max_m, 3))
+                spare = np.empty((4 * max_m, 3))
         npoly += 2
 
     counters = np.array([tests, splits, moves, unresolved, n_degenerate, work, over_budget],
@@ -540,9 +704,11 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
         raise RenderError(
             f"depth-sort could not order {unresolved:,} cycles of polygons that no plane of "
             f"theirs separates ({n:,} polygons): use --hsr bsp or --hsr zbuffer")
-    # cut vertices left inside neighbours' edges join those edges (no seam opens)
+    # the polygons in their order, without the split ones: their cut vertices left inside
+    # neighbours' edges join those edges (no seam opens)
+    S, PV = select_csr(S, PV, order)
     X, A, S, PV, t_junctions = close_t_junctions(X, A, S, PV, polys.n_vertices, eps)
-    out = grown_batch(polys, X, A, S, PV, F, scale, 2).select(order)
+    out = grown_batch(polys, X, A, S, PV, F[order], scale, 2)
     stats = {"n_in": n, "n_out": out.n_faces, "splits": splits, "pair_tests": tests,
              "moves": moves, "unresolved": unresolved, "degenerate": degenerate, "work": work,
              "t_junctions": t_junctions,
