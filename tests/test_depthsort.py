@@ -186,3 +186,119 @@ def test_painter_raster_of_the_order_matches_the_zbuffer(seed):
     _, tied = naive.visible(polys, pts, tie=1e-5)  # float32 depths in the z-buffer
     skip = (tied | naive.near_edges(polys, pts, 2.0 / n)).reshape(n, n)
     assert np.array_equal(zbuffer[~skip], painted[~skip])
+
+
+# ---- which pairs are split: only those that cross where their projections overlap --------
+
+def overlap_corners(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k, 2) corners of the common part of two convex xy polygons (m, 2): the corners of
+    each inside the other and the crossings of their edges (found independently of the
+    kernel's clipping)."""
+    def inside(points, poly):
+        edge = np.roll(poly, -1, axis=0) - poly
+        turn = np.sign(np.sum(poly[:, 0] * np.roll(poly, -1, axis=0)[:, 1]
+                              - np.roll(poly, -1, axis=0)[:, 0] * poly[:, 1]))
+        rel = points[:, None, :] - poly[None, :, :]
+        cross = edge[None, :, 0] * rel[:, :, 1] - edge[None, :, 1] * rel[:, :, 0]
+        return np.all(turn * cross >= -1e-12, axis=1)
+
+    found = [a[inside(a, b)], b[inside(b, a)]]
+    for p0, p1 in zip(a, np.roll(a, -1, axis=0)):
+        for q0, q1 in zip(b, np.roll(b, -1, axis=0)):
+            d = np.array([[p1[0] - p0[0], q0[0] - q1[0]], [p1[1] - p0[1], q0[1] - q1[1]]])
+            if abs(np.linalg.det(d)) < 1e-15:
+                continue
+            s, t = np.linalg.solve(d, q0 - p0)
+            if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
+                found.append((p0 + s * (p1 - p0))[None])
+    return np.concatenate(found)
+
+
+def plane(tri: np.ndarray) -> np.ndarray:
+    """Unit plane (a, b, c, d) of a triangle (3, 3), turned to c >= 0 (the eye's side)."""
+    n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+    n = n / np.linalg.norm(n) * (1.0 if n[2] >= 0 else -1.0)
+    return np.append(n, -n @ tri.mean(axis=0))
+
+
+def hull_area(points: np.ndarray) -> float:
+    """Area of the convex hull of (k, 2) points (Andrew's monotone chain)."""
+    pts = sorted(set(map(tuple, points)))
+    if len(pts) < 3:
+        return 0.0
+
+    def half(seq):
+        chain = []
+        for pt in seq:
+            while len(chain) >= 2 and (
+                    (chain[-1][0] - chain[-2][0]) * (pt[1] - chain[-2][1])
+                    - (chain[-1][1] - chain[-2][1]) * (pt[0] - chain[-2][0])) <= 0:
+                chain.pop()
+            chain.append(pt)
+        return chain[:-1]
+
+    ring = np.array(half(pts) + half(pts[::-1]))
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * abs(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def depth_gap(p: np.ndarray, q: np.ndarray):
+    """(least, greatest) signed distance to q's plane of p's points over the common part of
+    their projections, and that part's area (None when they do not overlap): the distance
+    is affine there, so taken at its corners."""
+    corners = overlap_corners(p[:, :2], q[:, :2])
+    if len(corners) == 0:
+        return None
+    a, b, c, d = plane(p)
+    z = -(a * corners[:, 0] + b * corners[:, 1] + d) / c
+    gap = np.column_stack([corners, z]) @ plane(q)[:3] + plane(q)[3]
+    return gap.min(), gap.max(), hull_area(corners)
+
+
+#: a gap this far from the on-plane tolerance is decided the same way by any rounding
+MARGIN = 1e-6
+
+#: pairs of triangles of some size, neither seen nearly edge-on
+steep_free_pairs = arrays(np.float64, (2, 3, 3), elements=st.floats(
+    -1.0, 1.0, allow_nan=False, allow_subnormal=False)).filter(
+    lambda t: all(np.linalg.norm(np.cross(tri[1] - tri[0], tri[2] - tri[0])) > 1e-3
+                  and abs(plane(tri)[2]) > 0.05 for tri in t))
+
+
+@SETTINGS
+@given(steep_free_pairs)
+def test_the_overlap_sides_are_the_signs_of_the_depth_gap_at_its_corners(tris):
+    from vrender.renderer.hsr.depthsort import sides_over_overlap
+
+    xyzw = np.ones((6, 4))
+    xyzw[:, :3] = tris.reshape(6, 3)
+    front, behind = sides_over_overlap(xyzw, np.array([0, 3, 6]), np.arange(6), 0, 1,
+                                       plane(tris[1]), 1e-9, np.empty((12, 3)),
+                                       np.empty((12, 3)))
+    gap = depth_gap(tris[0], tris[1])
+    if gap is None:
+        assert not front and not behind
+        return
+    least, greatest, area = gap
+    if greatest < -MARGIN:
+        assert not front
+    if least > MARGIN:
+        assert not behind
+    # a common part of no area (projections that touch) may come out empty
+    if area > MARGIN:
+        assert front == (greatest > MARGIN) or abs(greatest) <= MARGIN
+        assert behind == (least < -MARGIN) or abs(least) <= MARGIN
+
+
+@SETTINGS
+@given(steep_free_pairs)
+def test_two_triangles_are_split_only_when_they_cross_where_they_overlap(tris):
+    """Each may straddle the other's plane (Script 10.3.2's tests fail both ways) without
+    crossing it over their common projection: then one is painted first, uncut."""
+    gap = depth_gap(tris[0], tris[1])
+    out, stats = assert_paints_visible_surface(naive.triangles(tris), 64)
+    if gap is None or gap[0] > MARGIN or gap[1] < -MARGIN:
+        assert stats["splits"] == 0
+    elif gap[0] < -MARGIN and gap[1] > MARGIN and gap[2] > MARGIN:
+        # projections that only touch do not conflict, whatever their depths
+        assert stats["splits"] >= 1

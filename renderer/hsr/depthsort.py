@@ -13,11 +13,24 @@ head. The list is therefore a *stack* of moved polygons (the prefix, top = head)
 heap of the others ordered on (min z, index). A polygon on the stack is "marked": the stack
 is a chain in which every entry must be painted before the one below it, so a stacked Q that
 would move again closes a cycle of the visibility relation, and one polygon of the pair is
-split by the plane of the other instead.
+split by the plane of the other instead. Of the polygons that conflict with the head, a
+stacked one comes first, the highest on the stack (the shortest cycle); else the first in
+list order, so the heap's candidates are tested in that order until one conflicts.
+
+Which pairs are cut. Script 10.3.2's tests are sufficient conditions: when they fail both
+ways each polygon straddles the other's plane, which does not make them cross. Over the
+common part of their xy projections the difference of their depths is affine, so its signs
+at the corners of that part (p clipped to q's outline, ``sides_over_overlap``) give the
+exact relation: p behind q there (no conflict), in front (q is painted first), or crossing
+it, and only then is one of them split. A split just because the planes straddle would add
+pieces, and with them cycles, that the order does not need.
 
 How pairs are pruned. Only polygons whose xy bounding boxes meet can conflict: a uniform grid
 over the xy boxes yields the candidates of each head, so a scene whose depth complexity is
-bounded costs about n log n (the heap) instead of the bubble-sort's n^2.
+bounded costs about n log n (the heap) instead of the bubble-sort's n^2. The grid holds the
+live polygons only: a query unlinks the entries of split and painted polygons it meets, and
+each time the polygon count doubles the grid is made again over the live ones, its cells
+fitted to the pieces, which are smaller than the polygons it was first made for.
 
 Tolerances (NPC units, ``eps``). A vertex within ``eps`` of a plane is *on* it: edge-sharing
 and coplanar polygons, and polygons touching at a vertex, are not split and are ordered by the
@@ -27,12 +40,13 @@ An edge is cut only when its ends are farther than ``eps`` on opposite sides, so
 is never within ``eps`` of an existing one and a vertex near the plane goes to both pieces.
 A piece inherits its parent's plane instead of refitting one to a possibly thin polygon.
 
-Limits. The work (grid entries visited and pairs tested, ``work_limit``) and the splits
+Limits. The work (grid entries visited or made, candidates and pairs tested, ``work_limit``)
+and the splits
 (``split_limit``) are bounded, both scaled by ``--hsr-budget``; a sort that would pass
 either stops with ``WorkLimitError``, and one that meets a cycle no plane of its polygons
 opens raises ``RenderError`` rather than paint it in list order: an order this module
 returns is always a correct one. Cut vertices that lie inside a neighbour's edge are then
-inserted into it (``seams``).
+inserted into the ordered polygons' edges (``seams``).
 
 Attributes of cut vertices are interpolated perspective-correctly: in NPC and device space the
 batch keeps clip w in its last column, and 1/w is affine in the image.
@@ -150,7 +164,9 @@ def sides_over_overlap(X, S, PV, p, q, plane, eps, ring, spare):
 @kernel
 def _depth_test(X, S, PV, PB, p, q, eps, vtol, ring, spare):
     """Script 10.3.2 for head p against q: _OK (p cannot cover q), _MOVE (q must be painted
-    before p: the converse tests hold), or _SPLIT (the planes cut each other).
+    before p: the converse tests hold), or _SPLIT (p crosses q where they overlap in xy).
+    When neither pair's tests hold, ``sides_over_overlap`` decides; ``ring`` and ``spare``
+    are its scratch rows.
 
     Planes are oriented with c >= 0, so the eye (+z at infinity) is on their positive side;
     a plane with |c| <= vtol contains the eye, and then either side separates (§10.3.3 case 1).
@@ -180,7 +196,7 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol, ring, spare):
     if not q_pos or not p_neg:
         return _MOVE
     # each straddles the other's plane, which does not make them cross where they overlap:
-    # the depths there decide (p wholly behind q there, or wholly in front, or both)
+    # the depths there decide (p nowhere in front of q there, nowhere behind it, or both)
     front, behind = sides_over_overlap(X, S, PV, p, q, PB[q], eps, ring, spare)
     if not front:
         return _OK
@@ -450,7 +466,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     splits = 0
     moves = 0
     unresolved = 0
-    # grid entries visited plus pair tests: past max_work the sort gives up (over budget)
+    # grid entries visited or made, candidates and pair tests: past max_work the sort gives
+    # up (over budget)
     work = 0
     over_budget = 0
 
@@ -621,10 +638,11 @@ def _grid(xy: np.ndarray, start: np.ndarray):
 
 
 def work_limit(n: int, budget: float = 1.0) -> int:
-    """The default work allowed for sorting n polygons: grid entries visited plus pair
-    tests. Scenes of bounded depth complexity need a few per n log2 n (torus knots of 1k-100k
-    triangles 3.4, the Stanford bunny 11); random soups of overlapping triangles need about
-    25,000, growing like n^2. The base is about 10 s of sorting."""
+    """The default work allowed for sorting n polygons: grid entries visited or made, plus
+    candidates and pairs tested. Scenes of bounded depth complexity need a few per n log2 n
+    (torus knots of 1k-100k triangles about 4, the Stanford bunny 5); soups of intersecting
+    triangles far more, growing faster than n^2 (400 of them 5,500, 1,000 about 58,000).
+    The base is several seconds of sorting."""
     return int(min(budget * (WORK_BASE + WORK_PER_POLYGON * n * np.log2(n + 2)), 2 ** 62))
 
 
@@ -633,10 +651,12 @@ WORK_PER_POLYGON = 200
 
 
 def split_limit(n: int, budget: float = 1.0) -> int:
-    """The default number of splits allowed for sorting n polygons. Meshes need a few (the
-    Stanford bunny 109 for 69,451 faces, torus knots of 10k-100k faces 2-4); every split adds
-    a polygon to sort, so a scene whose polygons all cut each other needs splits growing far
-    faster than n, and the limit stops it at about 8 per polygon."""
+    """The default number of splits allowed for sorting n polygons. Meshes need few or none
+    (the Utah teapot 152 for 6,320 faces, the Stanford bunny and torus knots of 1k-100k faces
+    none); every split adds a polygon to sort, so a scene whose polygons all cut each other
+    needs splits growing far faster than n (soups of intersecting triangles: 400 about 9,000,
+    1,000 about 90,000-106,000, ``--hsr-budget`` 3 and 16), and the limit stops it at about
+    8 per polygon."""
     return int(min(budget * (SPLITS_BASE + SPLITS_PER_POLYGON * n), 2 ** 62))
 
 
@@ -658,8 +678,9 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
         power of two into [-1, 1] for the tests, so the order does not depend on the scale).
     max_splits : int, optional; the sort raises ``WorkLimitError`` when it needs a split
         past this many. Default ``split_limit(n)``.
-    max_work : int, optional; the sort raises ``WorkLimitError`` once it has visited this
-        many grid entries and tested this many pairs together. Default ``work_limit(n)``.
+    max_work : int, optional; the sort raises ``WorkLimitError`` once its work (grid entries
+        visited or made, candidates and pairs tested) passes this. Default
+        ``work_limit(n)``.
 
     A cycle that no plane of its polygons opens (it would be painted in list order, which
     can be wrong) raises ``RenderError``: a returned order has ``unresolved`` 0.
