@@ -72,7 +72,7 @@ def test_an_intersecting_soup_agrees_with_the_zbuffer_or_stops_at_its_limit(hsr,
 
 @pytest.mark.slow
 def test_the_soup_that_stops_depth_sort_goes_through_right_with_more_budget():
-    """400 triangles need about 12,900 splits, four times the default limit of 8 n + 64."""
+    """400 triangles need about 9,000 splits, three times the default limit of 8 n + 64."""
     scene = intersecting_soup(400, 1)
     with pytest.raises(WorkLimitError, match=r"limit of 3,264 splits on 400 polygons"):
         render(scene, options("isometric", "depthsort"))
@@ -80,6 +80,20 @@ def test_the_soup_that_stops_depth_sort_goes_through_right_with_more_budget():
     stats = picture.stats["depthsort"]
     assert stats["splits"] > 3264 and stats["unresolved"] == 0
     assert agrees_with_the_zbuffer(scene, options("isometric", "depthsort", 4), picture)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("view, seed", [("isometric", 1), ("twopoints", 2), ("cabinet", 3)])
+def test_the_1000_triangle_soup_goes_through_depth_sort_right_with_budget_16(view, seed):
+    """1,000 triangles need 90,000-106,000 splits, 11-13 times the default limit of 8 n + 64:
+    the default limits refuse them, --hsr-budget 16 lets them through."""
+    scene = intersecting_soup(1000, seed)
+    with pytest.raises(WorkLimitError, match=r"limit of 8,064 splits on 1,000 polygons"):
+        render(scene, options(view, "depthsort"))
+    picture = render(scene, options(view, "depthsort", budget=16))
+    stats = picture.stats["depthsort"]
+    assert stats["splits"] > 8 * 8064 and stats["unresolved"] == 0
+    assert agrees_with_the_zbuffer(scene, options(view, "depthsort", 16), picture)
 
 
 def fragment_faces(frags, points: np.ndarray):
