@@ -190,6 +190,7 @@ def test_bsp_and_depth_sort_draw_every_model_as_the_zbuffer_does_up_to_ties(mode
     assert refused == REFUSED.get(model, set())
 
 
-#: the work limits stop one sort: 7,724 polygons in stacks of overlapping sheets, seen
-#: from twopoints, need more than the default 3.2e8 steps
-REFUSED = {"khronos-negative-scale-test/NegativeScaleTest.glb": {("twopoints", "depthsort")}}
+#: the models whose sorts the default limits stop, by view and backend: none (the 7,724
+#: polygons of NegativeScaleTest, stacks of overlapping sheets, seen from twopoints, take
+#: depth-sort 7e7 of the 3.2e8 steps allowed, and come out as the z-buffer draws them)
+REFUSED: dict[str, set] = {}
