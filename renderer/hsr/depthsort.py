@@ -15,7 +15,10 @@ is a chain in which every entry must be painted before the one below it, so a st
 would move again closes a cycle of the visibility relation, and one polygon of the pair is
 split by the plane of the other instead. Of the polygons that conflict with the head, a
 stacked one comes first, the highest on the stack (the shortest cycle); else the first in
-list order, so the heap's candidates are tested in that order until one conflicts.
+list order, so the heap's candidates are tested in that order until one conflicts. Each
+stacked polygon keeps the rest of that list: when what was moved above it has been painted
+it goes on where it stopped, since the pairs tested before cannot conflict later (polygons
+never change, and the pieces of one it does not cover it does not cover either).
 
 Which pairs are cut. Script 10.3.2's tests are sufficient conditions: when they fail both
 ways each polygon straddles the other's plane, which does not make them cross. Over the
@@ -451,6 +454,14 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     order = np.empty(cap, np.int64)
     cand = np.empty(64, np.int64)
     zkey = np.empty(64)
+    # the list of each stack level's polygon (and of the heap's head, level 0): its
+    # candidates not yet known to be painted safely before it, pool[lvl_cur:lvl_hi]
+    pool = np.empty(256, np.int64)
+    lvl_poly = -np.ones(cap, np.int64)
+    lvl_cur = np.zeros(cap, np.int64)
+    lvl_hi = np.zeros(cap, np.int64)
+    # the first of the two pieces of each split polygon
+    child = -np.ones(cap, np.int64)
     max_m = 3
     for f in range(n0):
         max_m = max(max_m, S[f + 1] - S[f])
@@ -501,82 +512,112 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                 break
             p = hi[0]
             on_stack = False
-        # candidates: polygons in the list sharing a grid cell with p, their boxes overlapping
-        # p's and not wholly nearer (eq. 10.3); ``stamp`` marks those seen for this head
-        query += 1
-        nc = 0
-        i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0,
-                                    gy0, cell, nx, ny)
-        for j in range(j0, j1 + 1):
-            for i in range(i0, i1 + 1):
-                c = j * nx + i
-                prev = -1
-                en = cell_head[c]
-                while en >= 0:
-                    q = e_poly[en]
-                    nxt = e_next[en]
-                    work += 1
-                    if state[q] == _DEAD or state[q] == _OUT:
-                        # a split or painted polygon never comes back: unlink its entry, so
-                        # that a query costs the cell's live polygons, not all it ever held
-                        if prev < 0:
-                            cell_head[c] = nxt
-                        else:
-                            e_next[prev] = nxt
-                        en = nxt
-                        continue
-                    prev = en
-                    en = nxt
-                    if q == p or stamp[q] == query:
-                        continue
-                    stamp[q] = query
-                    if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
-                        continue
-                    if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
-                        continue
-                    if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
-                        continue
-                    cand = grow_ints(cand, nc + 1)
-                    cand[nc] = q
-                    nc += 1
-        # the q that p conflicts with (Script 10.3.2): a stacked one, which closes a cycle,
-        # before the heap's; of those the highest on the stack (the shortest cycle), of these
-        # the first in list order (min z, index), so the heap's are tested in that order
-        # until one conflicts
+        level = sp - 1 if on_stack else 0
         q = -1
         code = _OK
         q_stacked = False
-        q_level = -1
-        n_heap = 0
-        zkey = grow_floats(zkey, nc)
-        for k in range(nc):
-            r = cand[k]
-            if state[r] != _STACK:
-                cand[n_heap] = r
-                zkey[n_heap] = PB[r, ZMIN]
-                n_heap += 1
-                continue
-            tests += 1
-            r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
-            if r_code == _OK:
-                continue
-            level = sp - 1
-            while stack[level] != r:
-                level -= 1
-            work += sp - level
-            if level > q_level:
-                q, code, q_stacked, q_level = r, r_code, True, level
-        if q < 0 and n_heap > 0:
-            by_z = np.argsort(zkey[:n_heap])
-            for k in range(n_heap):
-                r = cand[by_z[k]]
-                if q >= 0 and PB[r, ZMIN] > PB[q, ZMIN]:
-                    break
+        if not (on_stack and lvl_poly[level] == p):
+            # a new head's candidates: polygons in the list sharing a grid cell with p, their
+            # boxes overlapping p's and not wholly nearer (eq. 10.3); ``stamp`` marks those
+            # seen for this head. The stacked ones are tested at once (a conflict closes a
+            # cycle: of those the highest on the stack, the shortest cycle); the heap's, in
+            # list order (min z), become p's list
+            query += 1
+            nc = 0
+            i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0,
+                                        gy0, cell, nx, ny)
+            for j in range(j0, j1 + 1):
+                for i in range(i0, i1 + 1):
+                    c = j * nx + i
+                    prev = -1
+                    en = cell_head[c]
+                    while en >= 0:
+                        q = e_poly[en]
+                        nxt = e_next[en]
+                        work += 1
+                        if state[q] == _DEAD or state[q] == _OUT:
+                            # a split or painted polygon never comes back: unlink its entry, so
+                            # that a query costs the cell's live polygons, not all it ever held
+                            if prev < 0:
+                                cell_head[c] = nxt
+                            else:
+                                e_next[prev] = nxt
+                            en = nxt
+                            continue
+                        prev = en
+                        en = nxt
+                        if q == p or stamp[q] == query:
+                            continue
+                        stamp[q] = query
+                        if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
+                            continue
+                        if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
+                            continue
+                        if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
+                            continue
+                        cand = grow_ints(cand, nc + 1)
+                        cand[nc] = q
+                        nc += 1
+            q = -1
+            q_level = -1
+            n_heap = 0
+            zkey = grow_floats(zkey, nc)
+            for k in range(nc):
+                r = cand[k]
+                if state[r] != _STACK:
+                    cand[n_heap] = r
+                    zkey[n_heap] = PB[r, ZMIN]
+                    n_heap += 1
+                    continue
                 tests += 1
                 r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
-                if r_code != _OK and (q < 0 or r < q):
+                if r_code == _OK:
+                    continue
+                r_level = sp - 1
+                while stack[r_level] != r:
+                    r_level -= 1
+                work += sp - r_level
+                if r_level > q_level:
+                    q, code, q_stacked, q_level = r, r_code, True, r_level
+            work += nc
+            lo = lvl_hi[level - 1] if level > 0 else 0
+            pool = grow_ints(pool, lo + n_heap)
+            if q >= 0:
+                lvl_poly[level] = -1
+            else:
+                by_z = np.argsort(zkey[:n_heap])
+                for k in range(n_heap):
+                    pool[lo + k] = cand[by_z[k]]
+                lvl_poly[level] = p
+                lvl_cur[level] = lo
+                lvl_hi[level] = lo + n_heap
+        if q < 0:
+            # the first of p's list that it conflicts with. Those before it leave the list: p
+            # does not cover them, nor ever will, nor their pieces; when p is the head again
+            # (what was moved above it painted) the list goes on from there. Nothing stacked
+            # below p has changed meanwhile, and a split polygon stands for its two pieces.
+            cur = lvl_cur[level]
+            top = lvl_hi[level]
+            while cur < top:
+                r = pool[cur]
+                work += 1
+                if state[r] == _DEAD:
+                    pool = grow_ints(pool, top + 1)
+                    pool[cur] = child[r]
+                    pool[top] = child[r] + 1
+                    top += 1
+                    continue
+                if state[r] == _OUT:
+                    cur += 1
+                    continue
+                tests += 1
+                r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
+                if r_code != _OK:
                     q, code = r, r_code
-        work += nc
+                    break
+                cur += 1
+            lvl_cur[level] = cur
+            lvl_hi[level] = top
         if q >= 0 and code == _MOVE and not q_stacked:
             # Script 10.3.5: q must be painted before p, so it goes on the stack above p
             if not on_stack:
@@ -585,6 +626,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                 sp += 1
             state[q] = _STACK
             stack[sp] = q
+            lvl_poly[sp] = -1
             sp += 1
             moves += 1
             continue
@@ -616,6 +658,11 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                                          hi, dist, cut, cell_head, e_next, e_poly, victim, knife,
                                          p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell, nx, ny)
         splits += 1
+        lvl_poly = grow_ints(lvl_poly, npoly + 2)
+        lvl_cur = grow_ints(lvl_cur, npoly + 2)
+        lvl_hi = grow_ints(lvl_hi, npoly + 2)
+        child = grow_ints(child, npoly + 2)
+        child[victim] = npoly
         for piece in range(npoly, npoly + 2):
             if Sg[piece + 1] - Sg[piece] > max_m:
                 max_m = Sg[piece + 1] - Sg[piece]
