@@ -13,11 +13,27 @@ head. The list is therefore a *stack* of moved polygons (the prefix, top = head)
 heap of the others ordered on (min z, index). A polygon on the stack is "marked": the stack
 is a chain in which every entry must be painted before the one below it, so a stacked Q that
 would move again closes a cycle of the visibility relation, and one polygon of the pair is
-split by the plane of the other instead.
+split by the plane of the other instead. Of the polygons that conflict with the head, a
+stacked one comes first, the highest on the stack (the shortest cycle); else the first in
+list order, so the heap's candidates are tested in that order until one conflicts. Each
+stacked polygon keeps the rest of that list: when what was moved above it has been painted
+it goes on where it stopped, since the pairs tested before cannot conflict later (polygons
+never change, and the pieces of one it does not cover it does not cover either).
+
+Which pairs are cut. Script 10.3.2's tests are sufficient conditions: when they fail both
+ways each polygon straddles the other's plane, which does not make them cross. Over the
+common part of their xy projections the difference of their depths is affine, so its signs
+at the corners of that part (p clipped to q's outline, ``sides_over_overlap``) give the
+exact relation: p behind q there (no conflict), in front (q is painted first), or crossing
+it, and only then is one of them split. A split just because the planes straddle would add
+pieces, and with them cycles, that the order does not need.
 
 How pairs are pruned. Only polygons whose xy bounding boxes meet can conflict: a uniform grid
 over the xy boxes yields the candidates of each head, so a scene whose depth complexity is
-bounded costs about n log n (the heap) instead of the bubble-sort's n^2.
+bounded costs about n log n (the heap) instead of the bubble-sort's n^2. The grid holds the
+live polygons only: a query unlinks the entries of split and painted polygons it meets, and
+each time the polygon count doubles the grid is made again over the live ones, its cells
+fitted to the pieces, which are smaller than the polygons it was first made for.
 
 Tolerances (NPC units, ``eps``). A vertex within ``eps`` of a plane is *on* it: edge-sharing
 and coplanar polygons, and polygons touching at a vertex, are not split and are ordered by the
@@ -27,12 +43,13 @@ An edge is cut only when its ends are farther than ``eps`` on opposite sides, so
 is never within ``eps`` of an existing one and a vertex near the plane goes to both pieces.
 A piece inherits its parent's plane instead of refitting one to a possibly thin polygon.
 
-Limits. The work (grid entries visited and pairs tested, ``work_limit``) and the splits
+Limits. The work (grid entries visited or made, candidates and pairs tested, ``work_limit``)
+and the splits
 (``split_limit``) are bounded, both scaled by ``--hsr-budget``; a sort that would pass
 either stops with ``WorkLimitError``, and one that meets a cycle no plane of its polygons
 opens raises ``RenderError`` rather than paint it in list order: an order this module
 returns is always a correct one. Cut vertices that lie inside a neighbour's edge are then
-inserted into it (``seams``).
+inserted into the ordered polygons' edges (``seams``).
 
 Attributes of cut vertices are interpolated perspective-correctly: in NPC and device space the
 batch keeps clip w in its last column, and 1/w is affine in the image.
@@ -44,7 +61,7 @@ import time
 import numpy as np
 
 from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
-from ..batch import Polys, flat_arrays, grown_batch
+from ..batch import Polys, flat_arrays, grown_batch, select_csr
 from ..errors import RenderError, WorkLimitError
 from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMAX, XMIN, YMAX,
                         YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
@@ -79,9 +96,80 @@ def _sides(X, S, PV, f, PB, g, eps):
 
 
 @kernel
-def _depth_test(X, S, PV, PB, p, q, eps, vtol):
+def sides_over_overlap(X, S, PV, p, q, plane, eps, ring, spare):
+    """Whether convex polygon p, where its xy projection overlaps q's, has points strictly
+    in front of (> eps) / behind (< -eps) the plane (a, b, c, d) of q.
+
+    p is clipped by the lines of q's xy edges (Sutherland-Hodgman), its points interpolated
+    in 3D along its own edges, so they stay on p. Over the common projection the two depths
+    differ by an affine function, so the signs at the clipped ring's vertices are the signs
+    everywhere in it: p and q overlapping in xy have a consistent order unless they cross
+    there. ``ring`` and ``spare`` are (R, 3) float64 scratch arrays; when R rows are too
+    few (never for R >= 2 (m_p + m_q)) both sides are reported, which a caller must treat
+    as a crossing.
+    """
+    a, b, c, d = plane[0], plane[1], plane[2], plane[3]
+    cap = ring.shape[0]
+    n = S[p + 1] - S[p]
+    if n > cap:
+        return True, True
+    for k in range(n):
+        v = PV[S[p] + k]
+        ring[k, 0], ring[k, 1], ring[k, 2] = X[v, 0], X[v, 1], X[v, 2]
+    # q's turning in xy, so that "inside" is on the left of its edges either way
+    sq, eq = S[q], S[q + 1]
+    area2 = 0.0
+    for k in range(sq, eq):
+        v0 = PV[k]
+        v1 = PV[k + 1] if k + 1 < eq else PV[sq]
+        area2 += X[v0, 0] * X[v1, 1] - X[v1, 0] * X[v0, 1]
+    if area2 == 0.0:
+        return False, False
+    turn = 1.0 if area2 > 0.0 else -1.0
+    src, dst = ring, spare
+    for k in range(sq, eq):
+        v0 = PV[k]
+        v1 = PV[k + 1] if k + 1 < eq else PV[sq]
+        x0, y0 = X[v0, 0], X[v0, 1]
+        ex, ey = X[v1, 0] - x0, X[v1, 1] - y0
+        m = 0
+        for i in range(n):
+            j = i + 1 if i + 1 < n else 0
+            di = turn * (ex * (src[i, 1] - y0) - ey * (src[i, 0] - x0))
+            dj = turn * (ex * (src[j, 1] - y0) - ey * (src[j, 0] - x0))
+            if di >= 0.0:
+                if m >= cap:
+                    return True, True
+                dst[m, 0], dst[m, 1], dst[m, 2] = src[i, 0], src[i, 1], src[i, 2]
+                m += 1
+            if (di >= 0.0) != (dj >= 0.0):
+                if m >= cap:
+                    return True, True
+                t = di / (di - dj)
+                for kk in range(3):
+                    dst[m, kk] = src[i, kk] + t * (src[j, kk] - src[i, kk])
+                m += 1
+        src, dst = dst, src
+        n = m
+        if n == 0:
+            return False, False
+    pos = False
+    neg = False
+    for i in range(n):
+        dist = a * src[i, 0] + b * src[i, 1] + c * src[i, 2] + d
+        if dist > eps:
+            pos = True
+        elif dist < -eps:
+            neg = True
+    return pos, neg
+
+
+@kernel
+def _depth_test(X, S, PV, PB, p, q, eps, vtol, ring, spare):
     """Script 10.3.2 for head p against q: _OK (p cannot cover q), _MOVE (q must be painted
-    before p: the converse tests hold), or _SPLIT (the planes cut each other).
+    before p: the converse tests hold), or _SPLIT (p crosses q where they overlap in xy).
+    When neither pair's tests hold, ``sides_over_overlap`` decides; ``ring`` and ``spare``
+    are its scratch rows.
 
     Planes are oriented with c >= 0, so the eye (+z at infinity) is on their positive side;
     a plane with |c| <= vtol contains the eye, and then either side separates (§10.3.3 case 1).
@@ -109,6 +197,13 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol):
     if PB[q, ZMAX] <= PB[p, ZMIN] + eps:
         return _MOVE
     if not q_pos or not p_neg:
+        return _MOVE
+    # each straddles the other's plane, which does not make them cross where they overlap:
+    # the depths there decide (p nowhere in front of q there, nowhere behind it, or both)
+    front, behind = sides_over_overlap(X, S, PV, p, q, PB[q], eps, ring, spare)
+    if not front:
+        return _OK
+    if not behind:
         return _MOVE
     return _SPLIT
 
@@ -296,6 +391,44 @@ def _split_victim(X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, 
             nv, hn, sp, ne)
 
 
+@kernel
+def _regrid(PB, state, npoly, e_next, e_poly):
+    """A new grid over the boxes of the polygons still in the list (heap or stack), cells
+    about twice their typical box (``grid.grid_over``'s rule): split pieces are smaller than
+    the polygons the grid was made for. Returns the grid (origin, cell, shape, cell heads)
+    and its entries."""
+    live = 0
+    for f in range(npoly):
+        if state[f] == _HEAP or state[f] == _STACK:
+            live += 1
+    size = np.empty(max(live, 1))
+    x0 = y0 = np.inf
+    x1 = y1 = -np.inf
+    k = 0
+    for f in range(npoly):
+        if state[f] == _HEAP or state[f] == _STACK:
+            size[k] = max(PB[f, XMAX] - PB[f, XMIN], PB[f, YMAX] - PB[f, YMIN])
+            k += 1
+            x0, x1 = min(x0, PB[f, XMIN]), max(x1, PB[f, XMAX])
+            y0, y1 = min(y0, PB[f, YMIN]), max(y1, PB[f, YMAX])
+    if live == 0:
+        return 0.0, 0.0, 1.0, 1, 1, -np.ones(1, np.int64), e_next, e_poly, 0
+    span = max(x1 - x0, y1 - y0, 1e-12)
+    cell = max(2.0 * np.median(size[:live]), span / max(1.0, np.sqrt(4.0 * live)),
+               span / 2048.0)
+    nx = int(np.floor((x1 - x0) / cell)) + 1
+    ny = int(np.floor((y1 - y0) / cell)) + 1
+    cell_head = -np.ones(nx * ny, np.int64)
+    ne = 0
+    for f in range(npoly):
+        if state[f] == _HEAP or state[f] == _STACK:
+            i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX],
+                                        x0, y0, cell, nx, ny)
+            e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0,
+                                             j1, nx)
+    return x0, y0, cell, nx, ny, cell_head, e_next, e_poly, ne
+
+
 # ---- the depth-sort -------------------------------------------------------------------------
 
 @kernel
@@ -320,6 +453,20 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     stack = np.empty(cap, np.int64)
     order = np.empty(cap, np.int64)
     cand = np.empty(64, np.int64)
+    zkey = np.empty(64)
+    # the list of each stack level's polygon (and of the heap's head, level 0): its
+    # candidates not yet known to be painted safely before it, pool[lvl_cur:lvl_hi]
+    pool = np.empty(256, np.int64)
+    lvl_poly = -np.ones(cap, np.int64)
+    lvl_cur = np.zeros(cap, np.int64)
+    lvl_hi = np.zeros(cap, np.int64)
+    # the first of the two pieces of each split polygon
+    child = -np.ones(cap, np.int64)
+    max_m = 3
+    for f in range(n0):
+        max_m = max(max_m, S[f + 1] - S[f])
+    ring = np.empty((4 * max_m, 3))
+    spare = np.empty((4 * max_m, 3))
     dist = np.empty(8, np.float64)
     cut = np.empty(8, np.int64)
     cell_head = -np.ones(nx * ny, np.int64)
@@ -330,7 +477,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     splits = 0
     moves = 0
     unresolved = 0
-    # grid entries visited plus pair tests: past max_work the sort gives up (over budget)
+    # grid entries visited or made, candidates and pair tests: past max_work the sort gives
+    # up (over budget)
     work = 0
     over_budget = 0
 
@@ -341,10 +489,16 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     # the steps taken for every head are written out in the loop: as sub-kernels, counting
     # references to the arrays they take cost a few percent of the sort, and so did walking
     # the grid's cells apart from the tests that filter the candidates
+    regrid_at = 2 * n0
     while True:
         if work > max_work:
             over_budget = 1
             break
+        if npoly >= regrid_at:
+            gx0, gy0, cell, nx, ny, cell_head, e_next, e_poly, ne = _regrid(
+                PB, state, npoly, e_next, e_poly)
+            work += ne
+            regrid_at = 2 * npoly
         # the head of the list: the top of the stack of moved polygons, else the heap's minimum
         while sp > 0 and state[stack[sp - 1]] != _STACK:
             sp -= 1
@@ -358,49 +512,112 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                 break
             p = hi[0]
             on_stack = False
-        # candidates: polygons in the list sharing a grid cell with p, their boxes overlapping
-        # p's and not wholly nearer (eq. 10.3); ``stamp`` marks those seen for this head
-        query += 1
-        nc = 0
-        i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0,
-                                    gy0, cell, nx, ny)
-        for j in range(j0, j1 + 1):
-            for i in range(i0, i1 + 1):
-                en = cell_head[j * nx + i]
-                while en >= 0:
-                    q = e_poly[en]
-                    en = e_next[en]
-                    work += 1
-                    if q == p or stamp[q] == query:
-                        continue
-                    stamp[q] = query
-                    if state[q] != _HEAP and state[q] != _STACK:
-                        continue
-                    if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
-                        continue
-                    if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
-                        continue
-                    if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
-                        continue
-                    cand = grow_ints(cand, nc + 1)
-                    cand[nc] = q
-                    nc += 1
-        # the first q in list order that p conflicts with (Script 10.3.2): stacked ones, which
-        # close a cycle, before the heap's
+        level = sp - 1 if on_stack else 0
         q = -1
         code = _OK
         q_stacked = False
-        for k in range(nc):
-            r = cand[k]
-            r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol)
-            if r_code == _OK:
-                continue
-            stacked = state[r] == _STACK
-            if q < 0 or (stacked and not q_stacked) or (stacked == q_stacked and (
-                    PB[r, ZMIN] < PB[q, ZMIN] or (PB[r, ZMIN] == PB[q, ZMIN] and r < q))):
-                q, code, q_stacked = r, r_code, stacked
-        tests += nc
-        work += nc
+        if not (on_stack and lvl_poly[level] == p):
+            # a new head's candidates: polygons in the list sharing a grid cell with p, their
+            # boxes overlapping p's and not wholly nearer (eq. 10.3); ``stamp`` marks those
+            # seen for this head. The stacked ones are tested at once (a conflict closes a
+            # cycle: of those the highest on the stack, the shortest cycle); the heap's, in
+            # list order (min z), become p's list
+            query += 1
+            nc = 0
+            i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0,
+                                        gy0, cell, nx, ny)
+            for j in range(j0, j1 + 1):
+                for i in range(i0, i1 + 1):
+                    c = j * nx + i
+                    prev = -1
+                    en = cell_head[c]
+                    while en >= 0:
+                        q = e_poly[en]
+                        nxt = e_next[en]
+                        work += 1
+                        if state[q] == _DEAD or state[q] == _OUT:
+                            # a split or painted polygon never comes back: unlink its entry, so
+                            # that a query costs the cell's live polygons, not all it ever held
+                            if prev < 0:
+                                cell_head[c] = nxt
+                            else:
+                                e_next[prev] = nxt
+                            en = nxt
+                            continue
+                        prev = en
+                        en = nxt
+                        if q == p or stamp[q] == query:
+                            continue
+                        stamp[q] = query
+                        if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
+                            continue
+                        if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
+                            continue
+                        if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
+                            continue
+                        cand = grow_ints(cand, nc + 1)
+                        cand[nc] = q
+                        nc += 1
+            q = -1
+            q_level = -1
+            n_heap = 0
+            zkey = grow_floats(zkey, nc)
+            for k in range(nc):
+                r = cand[k]
+                if state[r] != _STACK:
+                    cand[n_heap] = r
+                    zkey[n_heap] = PB[r, ZMIN]
+                    n_heap += 1
+                    continue
+                tests += 1
+                r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
+                if r_code == _OK:
+                    continue
+                r_level = sp - 1
+                while stack[r_level] != r:
+                    r_level -= 1
+                work += sp - r_level
+                if r_level > q_level:
+                    q, code, q_stacked, q_level = r, r_code, True, r_level
+            work += nc
+            lo = lvl_hi[level - 1] if level > 0 else 0
+            pool = grow_ints(pool, lo + n_heap)
+            if q >= 0:
+                lvl_poly[level] = -1
+            else:
+                by_z = np.argsort(zkey[:n_heap])
+                for k in range(n_heap):
+                    pool[lo + k] = cand[by_z[k]]
+                lvl_poly[level] = p
+                lvl_cur[level] = lo
+                lvl_hi[level] = lo + n_heap
+        if q < 0:
+            # the first of p's list that it conflicts with. Those before it leave the list: p
+            # does not cover them, nor ever will, nor their pieces; when p is the head again
+            # (what was moved above it painted) the list goes on from there. Nothing stacked
+            # below p has changed meanwhile, and a split polygon stands for its two pieces.
+            cur = lvl_cur[level]
+            top = lvl_hi[level]
+            while cur < top:
+                r = pool[cur]
+                work += 1
+                if state[r] == _DEAD:
+                    pool = grow_ints(pool, top + 1)
+                    pool[cur] = child[r]
+                    pool[top] = child[r] + 1
+                    top += 1
+                    continue
+                if state[r] == _OUT:
+                    cur += 1
+                    continue
+                tests += 1
+                r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
+                if r_code != _OK:
+                    q, code = r, r_code
+                    break
+                cur += 1
+            lvl_cur[level] = cur
+            lvl_hi[level] = top
         if q >= 0 and code == _MOVE and not q_stacked:
             # Script 10.3.5: q must be painted before p, so it goes on the stack above p
             if not on_stack:
@@ -409,6 +626,7 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                 sp += 1
             state[q] = _STACK
             stack[sp] = q
+            lvl_poly[sp] = -1
             sp += 1
             moves += 1
             continue
@@ -440,6 +658,16 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
                                          hi, dist, cut, cell_head, e_next, e_poly, victim, knife,
                                          p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell, nx, ny)
         splits += 1
+        lvl_poly = grow_ints(lvl_poly, npoly + 2)
+        lvl_cur = grow_ints(lvl_cur, npoly + 2)
+        lvl_hi = grow_ints(lvl_hi, npoly + 2)
+        child = grow_ints(child, npoly + 2)
+        child[victim] = npoly
+        for piece in range(npoly, npoly + 2):
+            if Sg[piece + 1] - Sg[piece] > max_m:
+                max_m = Sg[piece + 1] - Sg[piece]
+                ring = np.empty((4 * max_m, 3))
+                spare = np.empty((4 * max_m, 3))
         npoly += 2
 
     counters = np.array([tests, splits, moves, unresolved, n_degenerate, work, over_budget],
@@ -457,10 +685,11 @@ def _grid(xy: np.ndarray, start: np.ndarray):
 
 
 def work_limit(n: int, budget: float = 1.0) -> int:
-    """The default work allowed for sorting n polygons: grid entries visited plus pair
-    tests. Scenes of bounded depth complexity need a few per n log2 n (torus knots of 1k-100k
-    triangles 3.4, the Stanford bunny 11); random soups of overlapping triangles need about
-    25,000, growing like n^2. The base is about 10 s of sorting."""
+    """The default work allowed for sorting n polygons: grid entries visited or made, plus
+    candidates and pairs tested. Scenes of bounded depth complexity need a few per n log2 n
+    (torus knots of 1k-100k triangles about 4, the Stanford bunny 5); soups of intersecting
+    triangles far more, growing faster than n^2 (400 of them 5,500, 1,000 about 58,000).
+    The base is several seconds of sorting."""
     return int(min(budget * (WORK_BASE + WORK_PER_POLYGON * n * np.log2(n + 2)), 2 ** 62))
 
 
@@ -469,10 +698,12 @@ WORK_PER_POLYGON = 200
 
 
 def split_limit(n: int, budget: float = 1.0) -> int:
-    """The default number of splits allowed for sorting n polygons. Meshes need a few (the
-    Stanford bunny 109 for 69,451 faces, torus knots of 10k-100k faces 2-4); every split adds
-    a polygon to sort, so a scene whose polygons all cut each other needs splits growing far
-    faster than n, and the limit stops it at about 8 per polygon."""
+    """The default number of splits allowed for sorting n polygons. Meshes need few or none
+    (the Utah teapot 152 for 6,320 faces, the Stanford bunny and torus knots of 1k-100k faces
+    none); every split adds a polygon to sort, so a scene whose polygons all cut each other
+    needs splits growing far faster than n (soups of intersecting triangles: 400 about 9,000,
+    1,000 about 90,000-106,000, ``--hsr-budget`` 3 and 16), and the limit stops it at about
+    8 per polygon."""
     return int(min(budget * (SPLITS_BASE + SPLITS_PER_POLYGON * n), 2 ** 62))
 
 
@@ -494,8 +725,9 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
         power of two into [-1, 1] for the tests, so the order does not depend on the scale).
     max_splits : int, optional; the sort raises ``WorkLimitError`` when it needs a split
         past this many. Default ``split_limit(n)``.
-    max_work : int, optional; the sort raises ``WorkLimitError`` once it has visited this
-        many grid entries and tested this many pairs together. Default ``work_limit(n)``.
+    max_work : int, optional; the sort raises ``WorkLimitError`` once its work (grid entries
+        visited or made, candidates and pairs tested) passes this. Default
+        ``work_limit(n)``.
 
     A cycle that no plane of its polygons opens (it would be painted in list order, which
     can be wrong) raises ``RenderError``: a returned order has ``unresolved`` 0.
@@ -540,9 +772,11 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
         raise RenderError(
             f"depth-sort could not order {unresolved:,} cycles of polygons that no plane of "
             f"theirs separates ({n:,} polygons): use --hsr bsp or --hsr zbuffer")
-    # cut vertices left inside neighbours' edges join those edges (no seam opens)
+    # the polygons in their order, without the split ones: their cut vertices left inside
+    # neighbours' edges join those edges (no seam opens)
+    S, PV = select_csr(S, PV, order)
     X, A, S, PV, t_junctions = close_t_junctions(X, A, S, PV, polys.n_vertices, eps)
-    out = grown_batch(polys, X, A, S, PV, F, scale, 2).select(order)
+    out = grown_batch(polys, X, A, S, PV, F[order], scale, 2)
     stats = {"n_in": n, "n_out": out.n_faces, "splits": splits, "pair_tests": tests,
              "moves": moves, "unresolved": unresolved, "degenerate": degenerate, "work": work,
              "t_junctions": t_junctions,
