@@ -227,6 +227,9 @@ def run_pool(tasks: list[Task], workers: int) -> Iterator[Outcome]:
                     code = w.process.exitcode
                     outcome = Outcome(w.task.index, error=f"the worker process died "
                                       f"(exit status {code}) in this job")
+                    # its pipe and its sentinel may both be ready in this round: the job
+                    # is counted once
+                    w.task = None
                     pool[pool.index(w)] = w = _Worker(context, threads)
                 left -= 1
                 yield outcome

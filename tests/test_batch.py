@@ -282,3 +282,25 @@ def test_the_readme_manifest_reads_as_it_says(tmp_path):
     # the jobs table starts from the top level's options: its size and hsr axis
     assert all(j.options.size == (320, 240) and j.options.shading == "gouraud"
                for j in extra)
+
+
+class _EndsTheWorker:
+    """Options that end the worker process that unpickles them (a job it dies in)."""
+
+    def __reduce__(self):
+        return os._exit, (3,)
+
+
+def test_a_worker_that_dies_in_a_job_fails_that_job_and_the_others_finish():
+    from vrender.renderer.options import render_options
+    from vrender.renderer.workers import Task, run_pool
+
+    good = render_options(format="png", size=(64, 48))
+    tasks = [Task(i, "house", _EndsTheWorker() if i % 2 else good) for i in range(6)]
+    outcomes = {o.index: o for o in run_pool(tasks, 2)}
+    assert sorted(outcomes) == list(range(6))
+    for i, o in outcomes.items():
+        if i % 2:
+            assert o.data is None and "worker process died (exit status 3)" in o.error
+        else:
+            assert o.error is None and o.data[:8] == b"\x89PNG\r\n\x1a\n"
