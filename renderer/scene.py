@@ -184,8 +184,9 @@ class Scene:
         return np.diff(self.poly_start)
 
     def n_triangles(self) -> int:
-        """Triangles after fanning every convex polygon."""
-        return int(np.sum(self.face_sizes - 2))
+        """Triangles after fanning every convex polygon: an m-gon gives m - 2."""
+        start = self.poly_start
+        return int(start[-1] - start[0]) - 2 * (len(start) - 1) if len(start) else 0
 
     def bounds(self) -> np.ndarray:
         """(2, 3) min and max corner of the vertices that faces use."""
