@@ -98,8 +98,8 @@ def _outside_an_edge(A, a0, a1, B, b0, b1, eps):
         ex, ey = A[k1, 0] - A[k, 0], A[k1, 1] - A[k, 1]
         if ex == 0.0 and ey == 0.0:
             continue
-        # the depth of B inside the edge's line, in units of the edge's length when eps is
-        # 0, so that touching polygons need no square root to be told apart
+        # the depth of B inside the edge's line: a distance when eps > 0; with eps 0 only
+        # its sign matters, so the cross product serves and no square root rounds it
         scale = 1.0 / np.hypot(ex, ey) if eps > 0.0 else 1.0
         deepest = -np.inf
         for v in range(b0, b1):

@@ -115,9 +115,10 @@ def _earlier_overlaps(box, alive, P, S, gx0, gy0, cell, nx, ny, max_pairs):
     """Pairs (i, j), j < i, of convex polygons whose xy projections overlap, grouped by i.
 
     box : (n, 4) xmin, xmax, ymin, ymax of each polygon; P : (N, 2) its points, polygon i
-    being P[S[i]:S[i + 1]], counter-clockwise. Boxes are pruned by the grid, then the exact separating-axis
-    test drops pairs that only touch. Returns the CSR offsets per i, the js, and True when
-    the search stopped at more than ``max_pairs`` pairs.
+    being P[S[i]:S[i + 1]], counter-clockwise. Boxes are pruned by the grid, then the exact
+    separating-axis test (``convex_apart``) drops pairs that only touch. Returns the CSR
+    offsets per i, the js, and True when the search stopped at more than ``max_pairs``
+    pairs.
     """
     n = box.shape[0]
     head = -np.ones(nx * ny, np.int64)
