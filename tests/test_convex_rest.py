@@ -74,7 +74,11 @@ def check_rest_against_shapely(polys):
         got = shapely.Polygon(ring)
         assert shapely.LinearRing(ring).is_ccw
         assert abs(got.area - got.convex_hull.area) < 1e-9  # convex
-        assert got.symmetric_difference(want).area < 1e-6 * max(1.0, want.area)
+        # the same region: inside shapely's difference (grown by 1e-6) with the same area.
+        # Not an overlay of the two: GEOS can find nearly identical triangles disjoint, and
+        # its difference may carry zero-width spikes
+        assert abs(got.area - want.area) < 1e-6 * max(1.0, want.area)
+        assert want.buffer(1e-6).covers(got)
     else:
         assert outcome[0] == PIECES
         assert want.area > 0
