@@ -111,5 +111,10 @@ class Tolerances:
     #: rings stay few however many pieces the cuts would make.
     fragment_pieces: int = 16
 
+    #: A rest of up to this many convex pieces is joined by a union of its pieces; beyond
+    #: it, by the difference of the polygon and all its occluders (a union of thousands of
+    #: pieces costs more than the difference).
+    fragment_pieces_joined: int = 256
+
 
 TOL = Tolerances()

@@ -140,6 +140,27 @@ def test_the_visible_fragments_of_an_intersecting_soup_are_the_zbuffer_faces(n, 
     assert np.array_equal(face[clear], z.face_id[ys[clear], xs[clear]])
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("view", VIEWS)
+def test_the_visible_fragments_of_the_1000_triangle_soup_are_refused_then_right_with_budget_2(
+        view):
+    """At the default limits the fragments stop at their pair limit with the one-line
+    advice; with --hsr-budget 2 every clear pixel centre is in a fragment of the z-buffer's
+    face (93k BSP pieces, 8M overlapping pairs: 12-14 s each)."""
+    scene = intersecting_soup(1000, 7)
+    o = RenderOptions(size=(200, 200), view=view, hsr="bsp", cull=False)
+    with pytest.raises(WorkLimitError, match="overlapping pairs .* --hsr-budget"):
+        fragments(scene, o)
+    o = RenderOptions(**{**o.__dict__, "hsr_budget": 2.0})
+    frags = fragments(scene, o)
+    z = render(scene, RenderOptions(**{**o.__dict__, "hsr": "zbuffer"}))
+    ys, xs = np.indices(z.face_id.shape).reshape(2, -1)
+    face, dist = fragment_faces(frags, np.column_stack([xs + 0.5, ys + 0.5]))
+    clear = dist > ties.SNAP
+    assert clear.mean() > 0.9
+    assert np.array_equal(face[clear], z.face_id[ys[clear], xs[clear]])
+
+
 def test_a_stopped_depth_sort_writes_nothing_and_says_why_in_one_line(tmp_path):
     scene = intersecting_soup(400, 1)
     obj = tmp_path / "soup.obj"

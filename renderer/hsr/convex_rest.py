@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..arrays import grow_ints, grow_rows
-from ..jit import inline_kernel, parallel_kernel, prange
+from ..jit import inline_kernel, kernel, parallel_kernel, prange
 
 #: outcome of ``convex_rests`` for a polygon: nothing left, one convex piece, more pieces
 HIDDEN, ONE_PIECE, PIECES = 0, 1, 2
@@ -120,8 +120,9 @@ def convex_apart(A, a0, a1, B, b0, b1, eps):
 
 @inline_kernel
 def _rest_of(P, S, i, occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur, nxt, dist):
-    """Polygon i minus its occluders: (outcome, the piece left when one is, the scratch
-    arrays, grown)."""
+    """Polygon i minus its occluders: (outcome, the piece left when one is, the number of
+    pieces left (-1: more than ``max_pieces`` at some step), the scratch arrays, grown; the
+    pieces are ``cur[:count]``, their points ``buf[pstart[k]:pstart[k] + plen[k]]``)."""
     nb = 0
     npc = 0
     buf, nb, pstart, plen, npc = _append_piece(buf, nb, pstart, plen, npc, P, S[i],
@@ -208,11 +209,14 @@ def _rest_of(P, S, i, occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, 
             break
         if n_cur == 0:
             break
-    if over or n_cur > 1:
-        return PIECES, -1, buf, pstart, plen, cur, nxt, dist
+    # the pieces left are cur[:n_cur] (-1 pieces: more than max_pieces at some step)
+    if over:
+        return PIECES, -1, -1, buf, pstart, plen, cur, nxt, dist
+    if n_cur > 1:
+        return PIECES, -1, n_cur, buf, pstart, plen, cur, nxt, dist
     if n_cur == 0:
-        return HIDDEN, -1, buf, pstart, plen, cur, nxt, dist
-    return ONE_PIECE, cur[0], buf, pstart, plen, cur, nxt, dist
+        return HIDDEN, -1, 0, buf, pstart, plen, cur, nxt, dist
+    return ONE_PIECE, cur[0], 1, buf, pstart, plen, cur, nxt, dist
 
 
 #: a one-piece rest of an m-gon keeps at most 2 m + this many points (more, which cuts
@@ -253,7 +257,7 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
         nxt = np.empty(64, np.int64)
         dist = np.empty(64)
         for t in range(r * T // n_runs, (r + 1) * T // n_runs):
-            kind, piece, buf, pstart, plen, cur, nxt, dist = _rest_of(
+            kind, piece, _, buf, pstart, plen, cur, nxt, dist = _rest_of(
                 P, S, todo[t], occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur,
                 nxt, dist)
             if kind == ONE_PIECE and plen[piece] > slot[t + 1] - slot[t]:
@@ -274,3 +278,43 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
             out[out_start[t] + v, 0] = slots[slot[t] + v, 0]
             out[out_start[t] + v, 1] = slots[slot[t] + v, 1]
     return outcome, out, out_start
+
+
+@kernel
+def convex_pieces(P, S, todo, occ_start, occ, eps, thin, max_pieces):
+    """Each polygon of ``todo`` minus the union of its occluders as all its convex pieces
+    (``convex_rests`` keeps only rests of one): (T,) int64 number of pieces (-1 for more than
+    ``max_pieces`` at any step), the pieces as CSR points (M, 2) float64 and offsets
+    (K + 1,) int64, and the polygon of ``todo`` of each piece (K,) int64."""
+    T = todo.shape[0]
+    count = np.empty(T, np.int64)
+    out = np.empty((64, 2))
+    out_start = np.zeros(64, np.int64)
+    owner = np.empty(64, np.int64)
+    n_out = 0
+    k_out = 0
+    buf = np.empty((256, 2))
+    pstart = np.empty(64, np.int64)
+    plen = np.empty(64, np.int64)
+    cur = np.empty(64, np.int64)
+    nxt = np.empty(64, np.int64)
+    dist = np.empty(64)
+    for t in range(T):
+        _, _, n, buf, pstart, plen, cur, nxt, dist = _rest_of(
+            P, S, todo[t], occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur, nxt,
+            dist)
+        count[t] = n
+        for c in range(max(n, 0)):
+            piece = cur[c]
+            m = plen[piece]
+            out = grow_rows(out, n_out + m)
+            out_start = grow_ints(out_start, k_out + 2)
+            owner = grow_ints(owner, k_out + 1)
+            for v in range(m):
+                out[n_out + v, 0] = buf[pstart[piece] + v, 0]
+                out[n_out + v, 1] = buf[pstart[piece] + v, 1]
+            n_out += m
+            owner[k_out] = t
+            k_out += 1
+            out_start[k_out] = n_out
+    return count, out[:n_out], out_start[:k_out + 1], owner[:k_out]

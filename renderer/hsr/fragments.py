@@ -18,9 +18,11 @@ The others are all convex, and so are their occluders: ``convex_rest`` cuts each
 occluders' edges in a kernel. Most of them vanish (hidden) or keep one convex piece (a
 corner cut off), which is their fragment, in exact coordinates. Only a rest of several
 pieces, a polygon torn by occluders into a non-convex or holed shape, goes to the boolean
-library, whose rings join the pieces (on the 10k torus knot in isometric view, 130 of 1,500
-overlapped polygons): the one loop over polygons in Python is the sequence of those Clipper
-calls, which has no vectorised interface.
+library, whose union of the pieces joins them into rings (on the 10k torus knot in isometric
+view, 130 of 1,500 overlapped polygons; in a 1,000-triangle soup cut into 93k BSP pieces,
+1,500 with up to 32 pieces each, against hundreds of occluders each in a difference): the
+one loop over polygons in Python is the sequence of those Clipper calls, which has no
+vectorised interface.
 
 The boolean library: pyclipper (Clipper 1, Vatti's algorithm on integer coordinates).
 Measured against shapely 2 (GEOS OverlayNG) on 10k random NPC triangles in front-to-back
@@ -53,7 +55,7 @@ from ..errors import WorkLimitError
 from ..grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..jit import kernel
 from ..tolerance import TOL
-from .convex_rest import ONE_PIECE, PIECES, convex_apart, convex_rests
+from .convex_rest import ONE_PIECE, PIECES, convex_apart, convex_pieces, convex_rests
 
 _QUANTA = float(2 ** 29)
 # rings of at least this area are not thin (``_is_sliver``): none is longer than the
@@ -304,7 +306,8 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
         fxy, polys.start, todo, start, js, TOL.fragment_on_line / scale,
         TOL.sliver_width / scale, TOL.fragment_pieces)
     several = todo[outcome == PIECES]
-    clip_rings, clip_src = _clipper_rests(ixy, polys.start, several, start, js)
+    clip_rings, clip_src = _joined_rests(fxy, ixy, polys.start, several, start, js, centre,
+                                         scale)
     clip_rings = _to_floats(clip_rings, ixy, fxy, centre, scale)
     whole = np.flatnonzero(alive & (np.diff(start) == 0))
     one = todo[outcome == ONE_PIECE]
@@ -341,6 +344,44 @@ def visible_fragments(polys: Polys, max_pairs: int | None = None) -> Fragments:
              "seconds": time.perf_counter() - t0}
     return Fragments(xy, z, attr, ring_start, frag_start, polys.face[source].copy(), source,
                      polys.space, polys.attr_names, stats)
+
+
+def _joined_rests(fxy, ixy, S, polys, start, js, centre, scale):
+    """The rests of ``polys`` that are several convex pieces, as Clipper's rings: the union
+    of the pieces on the integer points, which joins them along their cuts, or, for a
+    polygon torn into more than ``TOL.fragment_pieces_joined`` pieces, the difference of the
+    polygon and all its occluders. ([rings as (m, 2) int64], (R,) int64 polygon of each)."""
+    if len(polys) == 0:
+        return [], np.zeros(0, np.int64)
+    count, pts, piece_start, owner = convex_pieces(
+        fxy, S, polys, start, js, TOL.fragment_on_line / scale, TOL.sliver_width / scale,
+        TOL.fragment_pieces_joined)
+    ipts = np.rint((pts - centre) * scale).astype(np.int64)
+    first = np.searchsorted(owner, np.arange(len(polys) + 1))
+    rings, src, torn = [], [], []
+    pc = pyclipper.Pyclipper()
+    for t, i in enumerate(polys.tolist()):
+        if count[t] < 0:
+            torn.append(i)
+            continue
+        pc.Clear()
+        added = 0
+        for k in range(first[t], first[t + 1]):
+            try:
+                pc.AddPath(ipts[piece_start[k]:piece_start[k + 1]].tolist(),
+                           pyclipper.PT_SUBJECT, True)
+                added += 1
+            except pyclipper.ClipperException:
+                pass  # a piece flat on the integer points: nothing of it is seen
+        if not added:
+            continue
+        joined = pc.Execute(pyclipper.CT_UNION, pyclipper.PFT_NONZERO, pyclipper.PFT_NONZERO)
+        for r in pyclipper.CleanPolygons(joined, TOL.clean_distance):
+            if not _is_sliver(r):
+                rings.append(np.asarray(r, dtype=np.int64))
+                src.append(i)
+    more, more_src = _clipper_rests(ixy, S, np.asarray(torn, np.int64), start, js)
+    return rings + more, np.concatenate([np.asarray(src, np.int64), more_src])
 
 
 def _clipper_rests(ixy, S, polys, start, js):
