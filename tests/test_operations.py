@@ -250,11 +250,14 @@ def test_a_section_keeps_only_the_half_space_and_what_lies_wholly_in_it(name, no
     d = -float(n @ (lo + where * (hi - lo)))
     value = scene.positions[scene.poly_vert] @ n + d
     size = float(np.linalg.norm(hi - lo))
-    if (value > 0).all():
+    # a corner within a rounding of the plane is on it: the clipper sums the plane's terms in
+    # its own order and may put it a hair on either side
+    on = 1e-12 * size
+    if (value > on).all():
         with pytest.raises(RenderError, match="leaves nothing"):
             operations.section(scene, tuple(n) + (d,))
         return
-    if (value > -1e-12 * size).all():
+    if (value > -on).all():
         # the plane only touches the scene (through a corner of its box): what is kept has
         # no area, or a rounding's worth, so either answer is right
         try:
@@ -263,17 +266,17 @@ def test_a_section_keeps_only_the_half_space_and_what_lies_wholly_in_it(name, no
             assert "leaves nothing" in str(e)
         return
     cut = operations.section(scene, tuple(n) + (d,))
-    if (value <= 0).all():
-        # nothing to cut away, but for vertices on the plane itself, which rounding may put
-        # a hair on either side (the clipper sums the plane's terms in its own order)
-        if (value < -1e-12 * size).all():
+    if (value <= on).all():
+        # nothing to cut away, but for corners on the plane itself
+        if (value < -on).all():
             assert cut is scene
         return
-    assert (cut.positions[cut.poly_vert] @ n + d <= 1e-12 * size).all()
+    assert (cut.positions[cut.poly_vert] @ n + d <= on).all()
     assert not cut.closed  # cut faces are left open
     corner_face = np.repeat(np.arange(scene.n_faces), scene.face_sizes)
+    # faces wholly inside, not touching the plane (a corner on it may be cut a hair)
     inside = np.ones(scene.n_faces, bool)
-    np.logical_and.at(inside, corner_face, value <= 0)
+    np.logical_and.at(inside, corner_face, value < -on)
     kept = {int(f): k for k, f in enumerate(cut.source_face)}
     for f in np.flatnonzero(inside):
         np.testing.assert_array_equal(corners(cut, kept[f]), corners(scene, f))

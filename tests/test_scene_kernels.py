@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -14,6 +14,7 @@ from scenes_for_tests import box, scene_from, uv_sphere
 from vrender.renderer import geometry as g
 from vrender.renderer import outline
 from vrender.renderer.normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
+from vrender.renderer.scene import MIN_EXTENT
 from vrender.renderer.tolerance import TOL
 
 SETTINGS = settings(max_examples=naive.examples(40), deadline=None,
@@ -135,6 +136,9 @@ def test_point_box_finds_the_first_point_that_is_not_finite():
 @given(meshes())
 def test_degenerate_faces_are_those_of_zero_area_or_a_repeated_corner(mesh):
     pts, start, vert = mesh
+    # scenes spanning less than MIN_EXTENT are refused (their areas underflow)
+    extent = float(np.ptp(pts, axis=0).max())
+    assume(not 0.0 < extent < MIN_EXTENT)
     normals = g.newell_normals(g.normalised_points(pts), start, vert)
     area2 = np.sqrt(np.einsum("ij,ij->i", normals, normals))
     nxt = np.arange(1, len(vert) + 1)
