@@ -297,20 +297,25 @@ def seen_faces(ids, tri_face, n_faces: int) -> np.ndarray:
     return np.flatnonzero(seen)
 
 
+@inline_kernel
+def _to8(value):
+    """A colour channel in 0..1 to 8 bits, rounded as ``_quantise`` rounds one sample."""
+    v = np.float64(value) * 255.0 + 0.5
+    return 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+
+
 @parallel_kernel
 def _paint_flat8(ids, tri_face, faces, face_rgb, background, face8, out):
     """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), then each pixel its
     face's four bytes or the background's."""
     for i in prange(len(faces)):
         for c in range(4):
-            v = (face_rgb[i, c] if c < 3 else 1.0) * 255.0 + 0.5
-            face8[faces[i], c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+            face8[faces[i], c] = _to8(face_rgb[i, c] if c < 3 else 1.0)
     H, W = ids.shape
     for y in prange(H):
         bg = np.empty(4, np.uint8)
         for c in range(4):
-            v = background[c] * 255.0 + 0.5
-            bg[c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+            bg[c] = _to8(background[c])
         for x in range(W):
             t = ids[y, x]
             if t < 0:
@@ -411,13 +416,6 @@ def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, out):
             out[y, x, 1] = _to8(np.float32(g))
             out[y, x, 2] = _to8(np.float32(b))
             out[y, x, 3] = 255
-
-
-@inline_kernel
-def _to8(value):
-    """A colour channel in 0..1 (float32) to 8 bits, as ``_quantise`` rounds one sample."""
-    v = np.float64(value) * 255.0 + 0.5
-    return 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
 
 
 def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background) -> np.ndarray:

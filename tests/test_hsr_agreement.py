@@ -130,7 +130,13 @@ def test_the_visible_fragments_of_an_intersecting_soup_are_the_zbuffer_faces(n, 
     """Every pixel centre farther from a fragment's boundary than snapping moves a vertex
     lies in a fragment of the face the z-buffer shows there (in none on the background)."""
     scene = intersecting_soup(n, seed)
-    o = RenderOptions(size=(200, 200), view=view, hsr="bsp", cull=False)
+    assert_fragments_show_the_zbuffer_faces(
+        scene, RenderOptions(size=(200, 200), view=view, hsr="bsp", cull=False))
+
+
+def assert_fragments_show_the_zbuffer_faces(scene, o):
+    """Every pixel centre clear of a fragment boundary (more than snapping moves a vertex)
+    lies in a fragment of the face the z-buffer shows there, or in none on the background."""
     frags = fragments(scene, o)
     z = render(scene, RenderOptions(**{**o.__dict__, "hsr": "zbuffer"}))
     ys, xs = np.indices(z.face_id.shape).reshape(2, -1)
@@ -151,14 +157,8 @@ def test_the_visible_fragments_of_the_1000_triangle_soup_are_refused_then_right_
     o = RenderOptions(size=(200, 200), view=view, hsr="bsp", cull=False)
     with pytest.raises(WorkLimitError, match="overlapping pairs .* --hsr-budget"):
         fragments(scene, o)
-    o = RenderOptions(**{**o.__dict__, "hsr_budget": 2.0})
-    frags = fragments(scene, o)
-    z = render(scene, RenderOptions(**{**o.__dict__, "hsr": "zbuffer"}))
-    ys, xs = np.indices(z.face_id.shape).reshape(2, -1)
-    face, dist = fragment_faces(frags, np.column_stack([xs + 0.5, ys + 0.5]))
-    clear = dist > ties.SNAP
-    assert clear.mean() > 0.9
-    assert np.array_equal(face[clear], z.face_id[ys[clear], xs[clear]])
+    assert_fragments_show_the_zbuffer_faces(
+        scene, RenderOptions(**{**o.__dict__, "hsr_budget": 2.0}))
 
 
 def test_a_stopped_depth_sort_writes_nothing_and_says_why_in_one_line(tmp_path):

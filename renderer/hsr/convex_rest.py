@@ -119,6 +119,14 @@ def convex_apart(A, a0, a1, B, b0, b1, eps):
 
 
 @inline_kernel
+def _scratch():
+    """The growing scratch arrays of ``_rest_of``: piece points, piece starts and lengths,
+    the current and next lists of pieces, distances to a line."""
+    return (np.empty((256, 2)), np.empty(64, np.int64), np.empty(64, np.int64),
+            np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64))
+
+
+@inline_kernel
 def _rest_of(P, S, i, occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur, nxt, dist):
     """Polygon i minus its occluders: (outcome, the piece left when one is, the number of
     pieces left (-1: more than ``max_pieces`` at some step), the scratch arrays, grown; the
@@ -250,12 +258,7 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
     slots = np.empty((slot[T], 2))
     n_runs = min(T, 64)
     for r in prange(n_runs):
-        buf = np.empty((256, 2))
-        pstart = np.empty(64, np.int64)
-        plen = np.empty(64, np.int64)
-        cur = np.empty(64, np.int64)
-        nxt = np.empty(64, np.int64)
-        dist = np.empty(64)
+        buf, pstart, plen, cur, nxt, dist = _scratch()
         for t in range(r * T // n_runs, (r + 1) * T // n_runs):
             kind, piece, _, buf, pstart, plen, cur, nxt, dist = _rest_of(
                 P, S, todo[t], occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur,
@@ -293,12 +296,7 @@ def convex_pieces(P, S, todo, occ_start, occ, eps, thin, max_pieces):
     owner = np.empty(64, np.int64)
     n_out = 0
     k_out = 0
-    buf = np.empty((256, 2))
-    pstart = np.empty(64, np.int64)
-    plen = np.empty(64, np.int64)
-    cur = np.empty(64, np.int64)
-    nxt = np.empty(64, np.int64)
-    dist = np.empty(64)
+    buf, pstart, plen, cur, nxt, dist = _scratch()
     for t in range(T):
         _, _, n, buf, pstart, plen, cur, nxt, dist = _rest_of(
             P, S, todo[t], occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur, nxt,
