@@ -80,6 +80,48 @@ def _decide(xyzw, start, vert, back_faces, keep, counts):
 
 
 @parallel_kernel
+def _decide_triangles(xyzw, tri, back_faces, keep, counts):
+    """``_decide`` for a batch of triangles only: no offsets to read (half the memory
+    traffic of the general pass on a large mesh)."""
+    F = tri.shape[0]
+    for f in prange(F):
+        a, b, c = tri[f, 0], tri[f, 1], tri[f, 2]
+        ax, ay, az = xyzw[a, 0], xyzw[a, 1], xyzw[a, 2]
+        bx, by, bz = xyzw[b, 0], xyzw[b, 1], xyzw[b, 2]
+        cx, cy, cz = xyzw[c, 0], xyzw[c, 1], xyzw[c, 2]
+        not_finite = (ax * 0.0 + ay * 0.0 + az * 0.0 + bx * 0.0 + by * 0.0 + bz * 0.0
+                      + cx * 0.0 + cy * 0.0 + cz * 0.0)
+        area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay) + not_finite
+        finite = area * 0.0 == 0.0
+        kept = finite and (area > 0.0 if back_faces else area != 0.0)
+        keep[f] = 1 if kept else (0 if finite else 2)
+    for c in prange(counts.shape[0]):
+        n_keep = n_bad = 0
+        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
+            k = keep[f]
+            n_keep += k == 1
+            n_bad += k == 2
+        counts[c, 0] = n_keep
+        counts[c, 1] = 3 * n_keep
+        counts[c, 2] = n_bad
+
+
+@parallel_kernel
+def _write_kept_triangles(tri, face, keep, offsets, out_tri, out_face):
+    """``_write_kept`` for a batch of triangles only."""
+    F = tri.shape[0]
+    for c in prange(offsets.shape[0]):
+        j = offsets[c, 0]
+        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
+            if keep[f] == 1:
+                out_tri[j, 0] = tri[f, 0]
+                out_tri[j, 1] = tri[f, 1]
+                out_tri[j, 2] = tri[f, 2]
+                out_face[j] = face[f]
+                j += 1
+
+
+@parallel_kernel
 def _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face):
     """The kept polygons of each chunk from its offsets (polygons, vertices) on."""
     F = len(start) - 1
@@ -119,13 +161,26 @@ def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
     vert = np.ascontiguousarray(polys.vert, np.int64)
     keep = np.empty(F, np.uint8)
     counts = np.empty(((F + CHUNK - 1) // CHUNK, 3), np.int64)
-    _decide(np.ascontiguousarray(polys.xyzw), start, vert, bool(back_faces), keep, counts)
+    xyzw = np.ascontiguousarray(polys.xyzw)
+    # every polygon has three vertices or more, so 3 F of them means triangles only
+    triangles = len(vert) == 3 * F
+    if triangles:
+        _decide_triangles(xyzw, vert.reshape(F, 3), bool(back_faces), keep, counts)
+    else:
+        _decide(xyzw, start, vert, bool(back_faces), keep, counts)
     n_keep = int(counts[:, 0].sum())
     stats = {"polygons_in": F, "culled": F - n_keep, "not_finite": int(counts[:, 2].sum())}
     if n_keep == F:
         return polys, stats
     offsets = np.zeros_like(counts[:, :2])
     np.cumsum(counts[:-1, :2], axis=0, out=offsets[1:])
+    if triangles:
+        out_tri = np.empty((n_keep, 3), np.int64)
+        out_face = np.empty(n_keep, np.int64)
+        _write_kept_triangles(vert.reshape(F, 3), np.ascontiguousarray(polys.face, np.int64),
+                              keep, offsets, out_tri, out_face)
+        return polys.replace(start=np.arange(0, 3 * n_keep + 1, 3, dtype=np.int64),
+                             vert=out_tri.reshape(-1), face=out_face), stats
     out_start = np.empty(n_keep + 1, np.int64)
     out_start[0] = 0
     out_vert = np.empty(int(counts[:, 1].sum()), np.int64)

@@ -130,25 +130,28 @@ def colour_of(od_r, od_g, od_b, mat, m, d0, d1, d2, s0, s1, s2):
 
 
 @parallel_kernel
-def _light_points(normals, points, base, material, mats, lights, eye, two_sided, facing,
-                  spec_mode, side, clamp, lit, factors):
+def _light_points(normals, points, base, material, only, mats, lights, eye, two_sided,
+                  facing, spec_mode, side, clamp, lit, factors):
     """Light every point: ``lit`` (n, 3) the colour (clamped to 0..1 with ``clamp``),
     ``factors`` (n, 6) D and S (when it has rows); ``clamp``: lit is clamped. side: +1 the front, -1 the back; 0
     towards the viewer when two-sided. Without ``points`` rows the lighting does not depend
     on the position (directional lights, a viewer at infinity); without ``base`` rows the
-    base colour is the material's diffuse colour."""
+    base colour is the material's diffuse colour. With ``only`` rows, output i is point
+    only[i]."""
     have_points = points.shape[0] > 0
     have_base = base.shape[0] > 0
     want = factors.shape[0] > 0
-    for i in prange(normals.shape[0]):
-        m = material[i] if material.shape[0] > 1 else material[0]
-        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+    some = only.shape[0] > 0
+    for i in prange(lit.shape[0]):
+        j = only[i] if some else np.int64(i)
+        m = material[j] if material.shape[0] > 1 else material[0]
+        nx, ny, nz = normals[j, 0], normals[j, 1], normals[j, 2]
         ln = math.sqrt(nx * nx + ny * ny + nz * nz)
         if ln > 0.0:
             nx, ny, nz = nx / ln, ny / ln, nz / ln
         px = py = pz = 0.0
         if have_points:
-            px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+            px, py, pz = points[j, 0], points[j, 1], points[j, 2]
         vx, vy, vz = view_vector(eye, px, py, pz)
         flip = side < 0
         if side == 0 and two_sided:
@@ -159,7 +162,7 @@ def _light_points(normals, points, base, material, mats, lights, eye, two_sided,
         d0, d1, d2, s0, s1, s2 = illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3],
                                             mats[m, 10], lights, spec_mode)
         if have_base:
-            r, g, b = colour_of(base[i, 0], base[i, 1], base[i, 2], mats, m, d0, d1, d2,
+            r, g, b = colour_of(base[j, 0], base[j, 1], base[j, 2], mats, m, d0, d1, d2,
                                 s0, s1, s2)
         else:
             r, g, b = colour_of(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, d0, d1, d2,
@@ -181,17 +184,20 @@ def needs_positions(lights: np.ndarray, mats: np.ndarray, eye, two_sided=False) 
 
 
 def light_points(normals, points, base, material, mats, lights, eye, *, two_sided, side,
-                 spec_mode, want_factors=False, clamp32=False):
+                 spec_mode, want_factors=False, clamp32=False, only=None):
     """Eq. 10.11 at n points: returns (lit (n, 3), factors (n, 6) or empty, facing (n,) bool:
     the front was lit, for ``side`` 0). ``points`` and ``base`` may have no rows (see
-    ``_light_points``), ``material`` one row (every point's); ``clamp32``: lit is float32 in
-    0..1."""
-    n = len(normals)
+    ``_light_points``), ``material`` (n,) int32 (converted otherwise) or one row (every point's); ``clamp32``: lit is float32 in
+    0..1. ``only``: (n,) int64 indices of the points to light, in that order (all when
+    None)."""
+    n = len(normals) if only is None else len(only)
+    only = np.zeros(0, np.int64) if only is None else np.ascontiguousarray(only, np.int64)
     lit = np.empty((n, 3), np.float32 if clamp32 else np.float64)
     factors = np.empty((n if want_factors else 0, 6))
     facing = np.ones(n, np.bool_)
-    _light_points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
-                  np.asarray(base, np.float64), np.asarray(material, np.int64), mats, lights,
-                  np.asarray(eye, np.float64), bool(two_sided), facing, int(spec_mode),
-                  int(side), bool(clamp32), lit, factors)
+    if n:
+        _light_points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
+                      np.asarray(base, np.float64), np.asarray(material, np.int32), only, mats,
+                      lights, np.asarray(eye, np.float64), bool(two_sided), facing,
+                      int(spec_mode), int(side), bool(clamp32), lit, factors)
     return lit, factors, facing

@@ -35,6 +35,14 @@ def wants_barycentrics(w) -> bool:
     return w.shading is not Shading.FLAT or w.lighting.textured
 
 
+def triangle_faces(w) -> np.ndarray:
+    """(T,) the scene face of each raster triangle."""
+    if len(w.tri_poly) == w.polys.n_faces:
+        # every polygon is one triangle, in order: no gather
+        return w.polys.face
+    return w.polys.face[w.tri_poly]
+
+
 def transparent_faces(w) -> np.ndarray | None:
     """(F0,) bool of the scene faces that may be seen through, or None when none may."""
     scene, lighting = w.scene, w.lighting
@@ -58,8 +66,7 @@ def rasterize(w) -> raster.Frame:
     """The raster stage: the opaque triangles into the visibility buffer (all of them when
     nothing is transparent); ``w.see_through`` keeps the indices of the others."""
     maybe = transparent_faces(w)
-    tri_face = w.polys.face[w.tri_poly]
-    see = None if maybe is None else maybe[tri_face]
+    see = None if maybe is None else maybe[triangle_faces(w)]
     w.see_through = None
     if see is not None and see.any():
         opaque = np.flatnonzero(~see)
@@ -120,7 +127,7 @@ def shade_frame(w) -> np.ndarray:
     """(H, W, 4) uint8 picture of the render ``w`` after its raster stage."""
     frame, polys, lighting = w.frame, w.polys, w.lighting
     background = np.asarray(w.options.background, np.float32)
-    tri_face = polys.face[w.tri_poly]
+    tri_face = triangle_faces(w)
     see_through = getattr(w, "see_through", None)
     simple_flat = (w.shading is Shading.FLAT and not lighting.textured
                    and see_through is None)

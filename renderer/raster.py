@@ -41,7 +41,8 @@ class Frame:
 
     tri_id : (H, W) int32, index of the triangle seen at each pixel, -1 for the background.
     depth : (H, W) float32 NPC depth (or int32 24-bit depth), larger is nearer.
-    bary : (H, W, 2) float32 perspective-correct barycentrics of vertices 1 and 2, or None.
+    bary : (H, W, 2) float32 perspective-correct barycentrics of vertices 1 and 2 (where
+        ``tri_id`` is -1 they are undefined), or None.
     """
 
     tri_id: np.ndarray
@@ -85,8 +86,18 @@ def _rows(fx, fy, tri, width, height, rows):
 
 @parallel_kernel
 def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
-            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling):
+            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling, clear):
     for part in prange(nparts):
+        if clear:
+            # each thread clears the rows it owns: the buffers are cleared by both cores,
+            # and its rows are in its cache when its triangles reach them
+            for iy in range(height):
+                if block_owner[iy >> BLOCK_SHIFT] == part:
+                    ids[iy, :] = -1
+                    if int_depth:
+                        zbuf_i[iy, :] = -1
+                    else:
+                        zbuf_f[iy, :] = -np.inf
         for t in range(len(tri)):
             # rows first, from the compact per-triangle array: most triangles are skipped by
             # the threads that do not own their rows without touching their vertices
@@ -258,22 +269,27 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     else:
         n_bad = _snap(xyzw, ws.scale_x, ws.scale_y, ws.offset_x, ws.offset_y, fx, fy, finite)
     int_depth = depth_bits == 24
+    # the kernel clears the buffers (background id, farthest depth) unless the depth starts
+    # from depth_init
+    clear = depth_init is None
     if int_depth:
-        zbuf_i = np.full((height, width), -1, np.int32)
+        zbuf_i = np.empty((height, width), np.int32)
         zbuf_f = np.zeros((1, 1), np.float32)
     elif depth_init is not None:
         zbuf_f = np.array(depth_init, np.float32, copy=True).reshape(height, width)
         zbuf_i = np.zeros((1, 1), np.int32)
     else:
-        zbuf_f = np.full((height, width), -np.inf, np.float32)
+        zbuf_f = np.empty((height, width), np.float32)
         zbuf_i = np.zeros((1, 1), np.int32)
     use_ceiling = depth_ceiling is not None
     ceiling = (np.ascontiguousarray(depth_ceiling, np.float32) if use_ceiling
                else np.zeros((1, 1), np.float32))
     if (use_ceiling or depth_init is not None) and (int_depth or not depth_test):
         raise ValueError("peeling needs the float32 depth test")
-    ids = np.full((height, width), -1, np.int32)
-    bary = np.zeros((height, width, 2) if want_bary else (1, 1, 2), np.float32)
+    ids = np.empty((height, width), np.int32) if clear else np.full((height, width), -1,
+                                                                      np.int32)
+    # written wherever a triangle is seen, and read nowhere else
+    bary = np.empty((height, width, 2) if want_bary else (1, 1, 2), np.float32)
     nparts = threads or numba.get_num_threads()
     tri = np.ascontiguousarray(tri, dtype=np.int64).reshape(-1, 3)
     if n_bad:
@@ -287,6 +303,6 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     # the thread that owns each block of rows (a table: no division per row)
     block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)
     _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
-            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling)
+            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling, clear)
     return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,
                  bary=bary if want_bary else None)

@@ -137,23 +137,20 @@ def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False,
     normal, on the side the viewer sees when two-sided), indexed by a batch's ``face``; with
     ``factors`` also the (F0, 6) factors D and S (for textured faces). ``only``: (S,) int64
     scene faces to light, the rows returned (the faces a picture shows)."""
-    def rows(a):
-        return a if only is None or len(a) == 0 else a[only]
-
     if lighting.unlit:
-        lit = np.clip(rows(lighting.face_base)[:, :3], 0.0, 1.0).astype(np.float32)
+        base = lighting.face_base if only is None else lighting.face_base[only]
+        lit = np.clip(base[:, :3], 0.0, 1.0).astype(np.float32)
         fac = np.zeros((len(lit), 6))
     else:
         base = lighting.face_rgb if lighting.coloured else np.zeros((0, 3))
         points = (lighting.face_centre if needs_positions(lighting.lights, lighting.mats,
                                                           lighting.eye, lighting.two_sided)
                   else np.zeros((0, 3)))
-        lit, fac, _ = light_points(rows(faces.normal), rows(points), rows(base),
-                                   rows(faces.material), lighting.mats,
-                                   lighting.lights, lighting.eye,
+        lit, fac, _ = light_points(faces.normal, points, base, faces.material,
+                                   lighting.mats, lighting.lights, lighting.eye,
                                    two_sided=lighting.two_sided, side=0,
                                    spec_mode=lighting.spec_mode, want_factors=factors,
-                                   clamp32=True)
+                                   clamp32=True, only=only)
     return (lit, fac) if factors else lit
 
 
@@ -170,8 +167,8 @@ def vertex_materials(polys: Polys) -> np.ndarray:
     the vertices shared by faces of different materials), or (1,) when all faces have one."""
     mats = polys.faces.material
     if len(mats) and (mats == mats[0]).all():
-        return np.array([mats[0]], np.int64)
-    out = np.zeros(polys.n_vertices, np.int64)
+        return np.array([mats[0]], np.int32)
+    out = np.zeros(polys.n_vertices, np.int32)
     _vertex_material(polys.start, polys.vert, polys.face, polys.faces.material, out)
     return out
 
@@ -226,7 +223,7 @@ def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
     empty3, empty6 = np.zeros((0, 3)), np.zeros((0, 6))
     if lighting.unlit:
         if len(material) == 1 and "r" not in polys.attr_names:
-            material = np.full(polys.n_vertices, material[0], np.int64)
+            material = np.full(polys.n_vertices, material[0], np.int32)
         return VertexLight(base_colours(polys, lighting, material)[:, :3], empty3, empty6,
                            empty6)
     base = polys.columns("r", "g", "b") if "r" in polys.attr_names else empty3

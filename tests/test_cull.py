@@ -87,9 +87,10 @@ coordinate = st.one_of(st.floats(-1e6, 1e6), st.sampled_from([np.inf, -np.inf, n
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.lists(coordinate, min_size=9, max_size=9), min_size=1, max_size=20))
 def test_triangles_get_the_area_of_the_general_polygon_loop(rows):
-    """Triangles take a written-out path: it gives what the loop over any polygon gives for
-    the same triangle with its last vertex repeated (a zero term), NaN where a coordinate is
-    not finite, and cull drops and counts exactly those."""
+    """Triangles take a written-out path, and a batch of triangles only its own pass: they
+    give what the loop over any polygon gives for the same triangle with its last vertex
+    repeated (a zero term), NaN where a coordinate is not finite, and cull drops and counts
+    exactly those."""
     xyz = np.asarray(rows, float).reshape(-1, 3)
     xyzw = np.c_[xyz, np.ones(len(xyz))]
     n = len(rows)
@@ -108,4 +109,9 @@ def test_triangles_get_the_area_of_the_general_polygon_loop(rows):
         expected = np.flatnonzero(finite & ((a_tri > 0) if back else (a_tri != 0)))
         assert np.array_equal(kept.face, expected)
         assert kept.vert.tolist() == np.arange(3 * n).reshape(n, 3)[expected].reshape(-1).tolist()
+        assert kept.start.tolist() == list(range(0, 3 * len(expected) + 1, 3))
+        assert stats["not_finite"] == int(bad.sum())
+        kept_quads, stats_quads = cull.cull(quads, back_faces=back)
+        assert np.array_equal(kept_quads.face, kept.face)
+        assert stats_quads == stats
         assert stats["not_finite"] == int(np.count_nonzero(~finite))
