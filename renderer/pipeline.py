@@ -43,7 +43,7 @@ from .batch import FaceTable, Polys, from_scene
 from .errors import RenderError, RenderWarning
 from .export import Need
 from .geometry import fan_triangles, used_bounds
-from .memory import check_size
+from .memory import check_size, reuse_freed_buffers
 from .options import HSR, ClipPlanes, Frame, RenderOptions, Shading
 from .view import Viewing, resolve
 
@@ -51,6 +51,9 @@ from .view import Viewing, resolve
 STAGE_RUNS: Counter = Counter()
 #: called as hook(work, stage) after each stage has run (progress bars)
 STAGE_HOOKS: list = []
+
+# frames of one process reuse each other's freed buffers instead of faulting in new pages
+reuse_freed_buffers()
 
 
 @dataclass

@@ -31,7 +31,7 @@ ONE = 1 << SUBPIXEL_BITS
 HALF = ONE >> 1
 BLOCK_SHIFT = 3
 NARROW = 8  # boxes narrower than this many pixels find their spans by testing centres
-GUARD = float(1 << 23)  # |device coordinate| kept below 2^23 px so products fit in int64
+GUARD = float(1 << 22)  # |device coordinate| kept below 2^22 px: fixed point fits in int32
 DEPTH24 = float((1 << 24) - 1)
 
 
@@ -62,8 +62,8 @@ def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite):
         n_bad += 0 if ok else 1
         x = min(max(ox + sx * xyzw[i, 0], -GUARD), GUARD)
         y = min(max(oy - sy * xyzw[i, 1], -GUARD), GUARD)
-        fx[i] = np.int64(np.round(x * ONE)) if ok else 0
-        fy[i] = np.int64(np.round(y * ONE)) if ok else 0
+        fx[i] = np.int32(np.round(x * ONE)) if ok else 0
+        fy[i] = np.int32(np.round(y * ONE)) if ok else 0
     return n_bad
 
 
@@ -73,10 +73,10 @@ def _rows(fx, fy, tri, width, height, rows):
     the box holds no column of centres: most slivers are dropped here, once)."""
     for t in prange(len(tri)):
         i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-        x0, x1, x2 = fx[i0], fx[i1], fx[i2]
+        x0, x1, x2 = np.int64(fx[i0]), np.int64(fx[i1]), np.int64(fx[i2])
         xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
         xmax = min((max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
-        y0, y1, y2 = fy[i0], fy[i1], fy[i2]
+        y0, y1, y2 = np.int64(fy[i0]), np.int64(fy[i1]), np.int64(fy[i2])
         rows[t, 0] = max((min(y0, y1, y2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
         rows[t, 1] = min((max(y0, y1, y2) - HALF) >> SUBPIXEL_BITS, height - 1)
         if xmin > xmax:
@@ -101,8 +101,8 @@ def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_
         for t in range(len(tri)):
             # rows first, from the compact per-triangle array: most triangles are skipped by
             # the threads that do not own their rows without touching their vertices
-            ymin = rows[t, 0]
-            ymax = rows[t, 1]
+            ymin = np.int64(rows[t, 0])
+            ymax = np.int64(rows[t, 1])
             if ymin > ymax:
                 continue
             b0 = ymin >> BLOCK_SHIFT
@@ -115,9 +115,9 @@ def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_
                 if not mine:
                     continue
             i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-            x0, y0 = fx[i0], fy[i0]
-            x1, y1 = fx[i1], fy[i1]
-            x2, y2 = fx[i2], fy[i2]
+            x0, y0 = np.int64(fx[i0]), np.int64(fy[i0])
+            x1, y1 = np.int64(fx[i1]), np.int64(fy[i1])
+            x2, y2 = np.int64(fx[i2]), np.int64(fy[i2])
             area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
             if area2 == 0:
                 continue
@@ -259,8 +259,9 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     if depth_bits not in (24, 32):
         raise ValueError("depth_bits must be 24 or 32")
     V = len(xyzw)
-    fx = np.empty(V, np.int64)
-    fy = np.empty(V, np.int64)
+    # fixed point in int32 and rows in int32: half the bytes the raster threads read
+    fx = np.empty(V, np.int32)
+    fy = np.empty(V, np.int32)
     finite = np.empty(V, np.bool_)
     xyzw = np.ascontiguousarray(xyzw, dtype=np.float64)
     ws = workstation
@@ -298,7 +299,7 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
         # triangles keep their indices
         tri = tri.copy()
         tri[~finite[tri].all(axis=1)] = 0
-    rows = np.empty((len(tri), 2), np.int64)
+    rows = np.empty((len(tri), 2), np.int32)
     _rows(fx, fy, tri, width, height, rows)
     # the thread that owns each block of rows (a table: no division per row)
     block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)

@@ -201,3 +201,27 @@ def test_the_depth_range_holds_the_whole_scene_from_any_direction(vpn):
                        projection=projection)
         r = render(scene, RenderOptions(view=vm, size=(64, 64), cull=False))
         assert r.stats["clip"]["outside"] == 0 and r.stats["clip"]["clipped"] == 0
+
+
+def test_frames_reuse_the_memory_of_the_frame_before():
+    """A warm frame maps no fresh pages: the buffers the last frame freed are kept (glibc's
+    thresholds, ``memory.reuse_freed_buffers``), whatever sizes the stages allocate."""
+    import resource
+
+    from vrender.renderer import memory
+
+    assert memory.reuse_freed_buffers()  # this machine runs glibc
+    v, f = uv_sphere(200, 400)  # 160k triangles: blocks of a few MiB each stage
+    scene = scene_from(v, f)
+    for shading in ("flat", "gouraud"):
+        opts = RenderOptions(view=STANDARD_VIEWS["isometric"], size=(1280, 720),
+                             shading=shading, edges=False)
+        render(scene, opts)
+        render(scene, opts)
+        faults = []
+        for _ in range(3):
+            before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+            render(scene, opts)
+            faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+        # a 1280x720 frame's buffers are some 2,000 pages: none of them is mapped afresh
+        assert min(faults) < 200, (shading, faults)
