@@ -302,33 +302,31 @@ def _to8(value):
 
 
 @parallel_kernel
-def _paint_flat8(ids, tri_face, faces, face_rgb, background, face8, out):
+def _paint_flat8(ids, tri_face, faces, face_rgb, background, face8, face32, out32):
     """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), then each pixel its
-    face's four bytes or the background's."""
+    face's four bytes or the background's, four bytes at a time (``face32`` and ``out32``
+    are views of ``face8`` and of the picture as one uint32 per pixel)."""
     for i in prange(len(faces)):
         for c in range(4):
             face8[faces[i], c] = _to8(face_rgb[i, c] if c < 3 else 1.0)
+    bg8 = np.empty(4, np.uint8)
+    for c in range(4):
+        bg8[c] = _to8(background[c])
+    bg32 = bg8.view(np.uint32)[0]
     H, W = ids.shape
     for y in prange(H):
-        bg = np.empty(4, np.uint8)
-        for c in range(4):
-            bg[c] = _to8(background[c])
         for x in range(W):
             t = ids[y, x]
-            if t < 0:
-                for c in range(4):
-                    out[y, x, c] = bg[c]
-            else:
-                f = tri_face[t]
-                for c in range(4):
-                    out[y, x, c] = face8[f, c]
+            out32[y, x] = bg32 if t < 0 else face32[tri_face[t]]
 
 
 def _flat8(ids, tri_face, faces, face_rgb, n_faces, background) -> np.ndarray:
     out = np.empty(ids.shape + (4,), np.uint8)
-    face8 = np.zeros((n_faces, 4), np.uint8)  # only the rows of seen faces are touched
+    # only the rows of the faces seen are written, and only those are read
+    face8 = np.empty((n_faces, 4), np.uint8)
     _paint_flat8(ids, tri_face, faces, np.ascontiguousarray(face_rgb, dtype=np.float32),
-                 np.asarray(background, np.float32), face8, out)
+                 np.asarray(background, np.float32), face8,
+                 face8.view(np.uint32).reshape(n_faces), out.view(np.uint32).reshape(ids.shape))
     return out
 
 
