@@ -93,11 +93,11 @@ def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_
             # and its rows are in its cache when its triangles reach them
             for iy in range(height):
                 if block_owner[iy >> BLOCK_SHIFT] == part:
-                    ids[iy, :] = -1
+                    ids[iy, :width] = -1
                     if int_depth:
-                        zbuf_i[iy, :] = -1
+                        zbuf_i[iy, :width] = -1
                     else:
-                        zbuf_f[iy, :] = -np.inf
+                        zbuf_f[iy, :width] = -np.inf
         for t in range(len(tri)):
             # rows first, from the compact per-triangle array: most triangles are skipped by
             # the threads that do not own their rows without touching their vertices

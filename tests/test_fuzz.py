@@ -518,8 +518,11 @@ def raster_padded(xyzw, tri, width, height, depth_test, bits, bary):
             # vertex tables are 64-bit)
             if isinstance(a, np.ndarray) and a.ndim >= 2 and a.shape[:2] == (height, width) \
                     and a.dtype in (np.int32, np.float32):
-                fill = a.flat[0]  # the buffers start uniform: -1, -inf or 0
+                # a value no render writes around the viewport, which starts as handed over
+                # (the kernel clears it itself, or it holds the depths to start from)
+                fill = a.dtype.type(0x5A5A5A5A if a.dtype == np.int32 else 1234.5)
                 big = np.full((height + PAD, width + PAD) + a.shape[2:], fill, a.dtype)
+                big[:height, :width] = a
                 swaps.append((a, big, fill))
                 args[i] = big
         kernel(*args)
