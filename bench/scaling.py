@@ -23,7 +23,7 @@ Tables (each a markdown table on stdout; every figure also in bench/results/scal
   belongs to one face; no culling), flat, 1920x1080;
 - ``threads``: the 1M mesh at 1920x1080, flat, in fresh processes with NUMBA_NUM_THREADS=1
   and 2, interleaved (1 2 1 2 ...), median of each;
-- ``memory``: peak resident set (ru_maxrss) of a fresh process that builds the 1M mesh and
+- ``memory``: peak resident set (VmHWM) of a fresh process that builds the 1M mesh and
   renders it at 4096x4096, per shading mode, and the same process's peak before the render.
 
 Each frame is the median of ``--repeats`` warm re-renders (after one warm-up render); the
@@ -282,18 +282,28 @@ def threads_table(a, res):
 
 MEMORY_SCRIPT = r"""
 import json, resource, sys
+def peak_kib():
+    # VmHWM belongs to this address space, made new by exec; ru_maxrss is carried over from
+    # the process that forked this one (the benchmark, which may hold a 5M mesh by now)
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 sys.path.insert(0, sys.argv[1])
 import run as bench_run
 from vrender.renderer.pipeline import RenderOptions, render
 scene = bench_run.our_scene(bench_run.scenes.load("mesh", int(sys.argv[2])))
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = peak_kib()
 w = h = int(sys.argv[3])
 more = {"edges": False} if sys.argv[5] == "none" else {}
 opts = RenderOptions(view=bench_run.ortho_view(w, h, "window"), size=(w, h), hsr="zbuffer",
                      frame="window", shading=sys.argv[4], **more)
 render(scene, opts)
-print(json.dumps({"before_mib": before / 1024, "peak_mib":
-                  resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+print(json.dumps({"before_mib": before / 1024, "peak_mib": peak_kib() / 1024}))
 """
 
 
@@ -312,7 +322,7 @@ def memory_table(a, res):
     lines = ["| shading | peak MiB | before the render MiB |", "|---|---|---|"]
     lines += [f"| {r['shading']} | {r['peak_mib']:.0f} | {r['before_mib']:.0f} |" for r in rows]
     return (f"### Peak memory, 1M mesh at {a.memory_size}x{a.memory_size} (fresh process, "
-            "ru_maxrss; default outlines)\n\n" + "\n".join(lines) + "\n")
+            "VmHWM; default outlines)\n\n" + "\n".join(lines) + "\n")
 
 
 BEFORE_SCRIPT = r"""
