@@ -14,7 +14,7 @@ the pixel centre in that triangle. Shading is a later, separate pass over these 
 - Depth: float32, or 24-bit integers (``depth_bits=24``). Larger z is nearer (NPC).
 - With ``depth_test`` off the triangles are painted in the given order (painter's algorithm,
   for the depth-sort and BSP backends).
-- Rows are dealt to threads in blocks of 8 interleaved: every pixel is written by one thread,
+- Rows are dealt to threads in blocks of 32 interleaved: every pixel is written by one thread,
   in triangle order, so the picture does not depend on the number of threads.
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ from .jit import parallel_kernel, prange
 SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
 HALF = ONE >> 1
-BLOCK_SHIFT = 3
+BLOCK_SHIFT = 5  # blocks of 32 rows: fewer triangles straddle two threads than with 8
 NARROW = 8  # boxes narrower than this many pixels find their spans by testing centres
 GUARD = float(1 << 22)  # |device coordinate| kept below 2^22 px: fixed point fits in int32
 DEPTH24 = float((1 << 24) - 1)
