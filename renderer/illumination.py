@@ -187,9 +187,9 @@ def light_points(normals, points, base, material, mats, lights, eye, *, two_side
                  spec_mode, want_factors=False, clamp32=False, only=None):
     """Eq. 10.11 at n points: returns (lit (n, 3), factors (n, 6) or empty, facing (n,) bool:
     the front was lit, for ``side`` 0). ``points`` and ``base`` may have no rows (see
-    ``_light_points``), ``material`` (n,) int32 (converted otherwise) or one row (every point's); ``clamp32``: lit is float32 in
-    0..1. ``only``: (n,) int64 indices of the points to light, in that order (all when
-    None)."""
+    ``_light_points``); ``material`` is int32 (other types are converted), one row per
+    point or one row for all; ``clamp32``: lit is float32 in 0..1. ``only``: (n,) int64
+    indices of the points to light, in that order (all of them when None)."""
     n = len(normals) if only is None else len(only)
     only = np.zeros(0, np.int64) if only is None else np.ascontiguousarray(only, np.int64)
     lit = np.empty((n, 3), np.float32 if clamp32 else np.float64)
