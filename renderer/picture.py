@@ -36,11 +36,14 @@ def wants_barycentrics(w) -> bool:
 
 
 def triangle_faces(w) -> np.ndarray:
-    """(T,) the scene face of each raster triangle."""
+    """(T,) the scene face of each raster triangle (a writable array: the kernels are
+    compiled for those, and a read-only one would be another signature to compile)."""
+    face = w.polys.face
     if len(w.tri_poly) == w.polys.n_faces:
-        # every polygon is one triangle, in order: no gather
-        return w.polys.face
-    return w.polys.face[w.tri_poly]
+        # every polygon is one triangle, in order: no gather, unless the batch still holds
+        # the scene's read-only face ids (nothing was culled)
+        return face if face.flags.writeable else face.copy()
+    return face[w.tri_poly]
 
 
 def transparent_faces(w) -> np.ndarray | None:
