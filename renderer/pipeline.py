@@ -236,7 +236,8 @@ def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     work.stats["seconds"]["setup"] = time.perf_counter() - t
     run(work, stages(work, Need.RASTER))
     work.stats["pixels"] = work.width * work.height
-    tri_face = work.polys.face[work.tri_poly]
+    # the stages' own array (a read-only one of the scene is copied): no gather to hand out
+    tri_face = picture.triangle_faces(work)
     if work.scene.source_face is not None:
         # the faces of the scene the caller gave, not of the one the operations derived
         tri_face = work.scene.source_face[tri_face]
