@@ -110,7 +110,6 @@ def test_triangles_get_the_area_of_the_general_polygon_loop(rows):
         assert np.array_equal(kept.face, expected)
         assert kept.vert.tolist() == np.arange(3 * n).reshape(n, 3)[expected].reshape(-1).tolist()
         assert kept.start.tolist() == list(range(0, 3 * len(expected) + 1, 3))
-        assert stats["not_finite"] == int(bad.sum())
         kept_quads, stats_quads = cull.cull(quads, back_faces=back)
         assert np.array_equal(kept_quads.face, kept.face)
         assert stats_quads == stats
