@@ -150,7 +150,11 @@ def test_split_by_plane_keeps_area_orientation_faces_and_sides(poly, normal, off
     a, b, c = normal / np.linalg.norm(normal)
     d = offset - (a * poly[:, 0] + b * poly[:, 1] + c * poly[:, 2]).mean()
     dist = poly @ (a, b, c) + d
-    assume(dist.max() > eps and dist.min() < -eps)  # a polygon the plane cuts
+    # a polygon the plane cuts by more than the rounding of the distances: a plane through
+    # the polygon's own plane leaves only rounding noise, whose signs say nothing, and the
+    # backends classify such a polygon as on the plane before they would split it
+    noise = 1e-12 * (1.0 + np.abs(poly).max())
+    assume(dist.max() > eps + noise and dist.min() < -eps - noise)
     X, A, S, PV, F = batch_of([poly])
     m = len(poly)
     nv = g.split_by_plane(X, A, S, PV, F, 0, a, b, c, d, eps, m, 1, np.empty(m),
