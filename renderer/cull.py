@@ -23,19 +23,32 @@ CHUNK = 1 << 14
 
 
 @inline_kernel
+def _triangle_area2(xyzw, a, b, c):
+    """Twice the signed xy area of triangle (a, b, c), written out without loops (twice as
+    fast as the polygon loop); NaN when a vertex is not finite in x, y or z."""
+    ax, ay, az = xyzw[a, 0], xyzw[a, 1], xyzw[a, 2]
+    bx, by, bz = xyzw[b, 0], xyzw[b, 1], xyzw[b, 2]
+    cx, cy, cz = xyzw[c, 0], xyzw[c, 1], xyzw[c, 2]
+    # x * 0 is 0 for a finite x and NaN otherwise, so one sum tests the nine coordinates
+    not_finite = (ax * 0.0 + ay * 0.0 + az * 0.0 + bx * 0.0 + by * 0.0 + bz * 0.0
+                  + cx * 0.0 + cy * 0.0 + cz * 0.0)
+    return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay) + not_finite
+
+
+@inline_kernel
+def _verdict(area, back_faces):
+    """1: the polygon of this signed area is kept, 0: dropped, 2: not finite."""
+    finite = area * 0.0 == 0.0  # np.isfinite, without the call
+    kept = finite and (area > 0.0 if back_faces else area != 0.0)
+    return 1 if kept else (0 if finite else 2)
+
+
+@inline_kernel
 def _area2(xyzw, vert, s, e):
     """Twice the signed xy area of the polygon vert[s:e] (shoelace, fanned from its first
     vertex); NaN when a vertex is not finite in x, y or z."""
     if e - s == 3:
-        # the common case written out without loops (twice as fast as the loops below);
-        # x * 0 is 0 for a finite x and NaN otherwise, so one sum tests the nine coordinates
-        a, b, c = vert[s], vert[s + 1], vert[s + 2]
-        ax, ay, az = xyzw[a, 0], xyzw[a, 1], xyzw[a, 2]
-        bx, by, bz = xyzw[b, 0], xyzw[b, 1], xyzw[b, 2]
-        cx, cy, cz = xyzw[c, 0], xyzw[c, 1], xyzw[c, 2]
-        not_finite = (ax * 0.0 + ay * 0.0 + az * 0.0 + bx * 0.0 + by * 0.0 + bz * 0.0
-                      + cx * 0.0 + cy * 0.0 + cz * 0.0)
-        return (bx - ax) * (cy - ay) - (cx - ax) * (by - ay) + not_finite
+        return _triangle_area2(xyzw, vert[s], vert[s + 1], vert[s + 2])
     acc = 0.0
     x0, y0 = xyzw[vert[s], 0], xyzw[vert[s], 1]
     for k in range(s + 1, e - 1):
@@ -61,10 +74,7 @@ def _decide(xyzw, start, vert, back_faces, keep, counts):
     kept, their vertices, polygons not finite) of chunk c."""
     F = len(start) - 1
     for f in prange(F):
-        area = _area2(xyzw, vert, start[f], start[f + 1])
-        finite = area * 0.0 == 0.0  # np.isfinite, without the call
-        kept = finite and (area > 0.0 if back_faces else area != 0.0)
-        keep[f] = 1 if kept else (0 if finite else 2)
+        keep[f] = _verdict(_area2(xyzw, vert, start[f], start[f + 1]), back_faces)
     for c in prange(counts.shape[0]):
         n_keep = n_vert = n_bad = 0
         for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
@@ -85,16 +95,7 @@ def _decide_triangles(xyzw, tri, back_faces, keep, counts):
     traffic of the general pass on a large mesh)."""
     F = tri.shape[0]
     for f in prange(F):
-        a, b, c = tri[f, 0], tri[f, 1], tri[f, 2]
-        ax, ay, az = xyzw[a, 0], xyzw[a, 1], xyzw[a, 2]
-        bx, by, bz = xyzw[b, 0], xyzw[b, 1], xyzw[b, 2]
-        cx, cy, cz = xyzw[c, 0], xyzw[c, 1], xyzw[c, 2]
-        not_finite = (ax * 0.0 + ay * 0.0 + az * 0.0 + bx * 0.0 + by * 0.0 + bz * 0.0
-                      + cx * 0.0 + cy * 0.0 + cz * 0.0)
-        area = (bx - ax) * (cy - ay) - (cx - ax) * (by - ay) + not_finite
-        finite = area * 0.0 == 0.0
-        kept = finite and (area > 0.0 if back_faces else area != 0.0)
-        keep[f] = 1 if kept else (0 if finite else 2)
+        keep[f] = _verdict(_triangle_area2(xyzw, tri[f, 0], tri[f, 1], tri[f, 2]), back_faces)
     for c in prange(counts.shape[0]):
         n_keep = n_bad = 0
         for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):

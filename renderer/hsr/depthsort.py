@@ -79,6 +79,13 @@ _OK, _MOVE, _SPLIT = 0, 1, 2
 
 # ---- the pair test of Script 10.3.2 ---------------------------------------------------------
 
+@inline_kernel
+def _count_side(dist, eps, pos, neg):
+    """(pos, neg) once a point at signed distance ``dist`` from a plane is counted: strictly
+    above it (> eps) / below it (< -eps)."""
+    return pos or dist > eps, neg or dist < -eps
+
+
 @kernel
 def _sides(X, S, PV, f, PB, g, eps):
     """Whether polygon f has a vertex strictly above (> eps) / below (< -eps) g's plane."""
@@ -87,11 +94,7 @@ def _sides(X, S, PV, f, PB, g, eps):
     neg = False
     for k in range(S[f], S[f + 1]):
         v = PV[k]
-        dist = a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d
-        if dist > eps:
-            pos = True
-        elif dist < -eps:
-            neg = True
+        pos, neg = _count_side(a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d, eps, pos, neg)
     return pos, neg
 
 
@@ -156,11 +159,8 @@ def sides_over_overlap(X, S, PV, p, q, plane, eps, ring, spare):
     pos = False
     neg = False
     for i in range(n):
-        dist = a * src[i, 0] + b * src[i, 1] + c * src[i, 2] + d
-        if dist > eps:
-            pos = True
-        elif dist < -eps:
-            neg = True
+        pos, neg = _count_side(a * src[i, 0] + b * src[i, 1] + c * src[i, 2] + d, eps, pos,
+                               neg)
     return pos, neg
 
 
