@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .jit import kernel, parallel_kernel, prange
+from .scene import fan_triangle_count
 
 
 @dataclass(frozen=True)
@@ -55,8 +56,7 @@ class Polys:
         return len(self.xyzw)
 
     def n_triangles(self) -> int:
-        # sum(start[f + 1] - start[f] - 2) telescopes: no pass over the offsets
-        return int(self.start[-1] - self.start[0]) - 2 * self.n_faces if self.n_faces else 0
+        return fan_triangle_count(self.start)
 
     def replace(self, **changes) -> "Polys":
         return dataclasses.replace(self, **changes)

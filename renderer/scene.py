@@ -184,9 +184,8 @@ class Scene:
         return np.diff(self.poly_start)
 
     def n_triangles(self) -> int:
-        """Triangles after fanning every convex polygon: an m-gon gives m - 2."""
-        start = self.poly_start
-        return int(start[-1] - start[0]) - 2 * (len(start) - 1) if len(start) else 0
+        """Triangles after fanning every convex polygon."""
+        return fan_triangle_count(self.poly_start)
 
     def bounds(self) -> np.ndarray:
         """(2, 3) min and max corner of the vertices that faces use."""
@@ -230,6 +229,13 @@ class Scene:
         # carried over as it is known: reading it here would decide it
         changes.setdefault("closed", self.closed_if_known)
         return dataclasses.replace(self, **changes)
+
+
+def fan_triangle_count(start: np.ndarray) -> int:
+    """Triangles after fanning the convex polygons of CSR offsets ``start``: an m-gon gives
+    m - 2, and the sum telescopes, so no pass over the offsets is needed."""
+    n = len(start) - 1
+    return int(start[-1] - start[0]) - 2 * n if n > 0 else 0
 
 
 def make_scene(name, positions, poly_start, poly_vert, face_material=None, materials=None,
