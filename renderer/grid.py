@@ -43,14 +43,23 @@ def grid_over(box: np.ndarray, min_span: float):
     """
     if len(box) == 0:
         return 0.0, 0.0, 1.0, 1, 1
-    glo = np.array([box[:, 0].min(), box[:, 2].min()])
-    ghi = np.array([box[:, 1].max(), box[:, 3].max()])
-    span = max(float(np.max(ghi - glo)), min_span)
+    x0, x1 = float(box[:, 0].min()), float(box[:, 1].max())
+    y0, y1 = float(box[:, 2].min()), float(box[:, 3].max())
     typical = float(np.median(np.maximum(box[:, 1] - box[:, 0], box[:, 3] - box[:, 2])))
-    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * len(box))), span / 2048.0)
-    nx = int(np.floor((ghi[0] - glo[0]) / cell)) + 1
-    ny = int(np.floor((ghi[1] - glo[1]) / cell)) + 1
-    return float(glo[0]), float(glo[1]), float(cell), nx, ny
+    cell, nx, ny = grid_shape(x0, y0, x1, y1, typical, len(box), float(min_span))
+    return x0, y0, cell, nx, ny
+
+
+@inline_kernel
+def grid_shape(x0, y0, x1, y1, typical, n, min_span):
+    """Cell size and shape (cell, nx, ny) of a grid over n boxes within [x0, x1] x [y0, y1]
+    whose typical size is ``typical``: cells about twice a typical box, never more than
+    about 4 n of them nor more than 2048 a side."""
+    span = max(x1 - x0, y1 - y0, min_span)
+    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * n)), span / 2048.0)
+    nx = int(np.floor((x1 - x0) / cell)) + 1
+    ny = int(np.floor((y1 - y0) / cell)) + 1
+    return cell, nx, ny
 
 
 @inline_kernel

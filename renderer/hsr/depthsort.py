@@ -66,7 +66,7 @@ from ..errors import RenderError, WorkLimitError
 from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMAX, XMIN, YMAX,
                         YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
                         split_by_plane)
-from ..grid import cell_range, grid_insert, grid_over, xy_boxes
+from ..grid import cell_range, grid_insert, grid_over, grid_shape, xy_boxes
 from ..jit import inline_kernel, kernel
 from ..tolerance import TOL
 from .seams import close_t_junctions
@@ -394,7 +394,7 @@ def _split_victim(X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, 
 @kernel
 def _regrid(PB, state, npoly, e_next, e_poly):
     """A new grid over the boxes of the polygons still in the list (heap or stack), cells
-    about twice their typical box (``grid.grid_over``'s rule): split pieces are smaller than
+    about twice their typical box (``grid.grid_shape``): split pieces are smaller than
     the polygons the grid was made for. Returns the grid (origin, cell, shape, cell heads)
     and its entries."""
     live = 0
@@ -413,11 +413,7 @@ def _regrid(PB, state, npoly, e_next, e_poly):
             y0, y1 = min(y0, PB[f, YMIN]), max(y1, PB[f, YMAX])
     if live == 0:
         return 0.0, 0.0, 1.0, 1, 1, -np.ones(1, np.int64), e_next, e_poly, 0
-    span = max(x1 - x0, y1 - y0, 1e-12)
-    cell = max(2.0 * np.median(size[:live]), span / max(1.0, np.sqrt(4.0 * live)),
-               span / 2048.0)
-    nx = int(np.floor((x1 - x0) / cell)) + 1
-    ny = int(np.floor((y1 - y0) / cell)) + 1
+    cell, nx, ny = grid_shape(x0, y0, x1, y1, np.median(size[:live]), live, 1e-12)
     cell_head = -np.ones(nx * ny, np.int64)
     ne = 0
     for f in range(npoly):
