@@ -465,11 +465,30 @@ def _degenerate(points, centre, area_unit, min_area2, start, vert, bad):
 
 
 @parallel_kernel
-def _unit_newell(points, start, vert, unit):
-    """Unit Newell normal of each face (zero for a degenerate one), scaled as
+def _unit_newell(points, centre, half, start, vert, unit):
+    """Unit Newell normal of each face (zero for a degenerate one) of the points moved by
+    -centre and divided by ``half`` (``normalised_points`` without its copy), scaled as
     ``unit_vectors`` scales: by the largest component first, so that nothing underflows."""
     for f in prange(len(start) - 1):
-        nx, ny, nz = newell_normal(points, vert, start[f], start[f + 1])
+        s, e = start[f], start[f + 1]
+        nx = ny = nz = 0.0
+        v = vert[s]
+        x0 = (points[v, 0] - centre[0]) / half
+        y0 = (points[v, 1] - centre[1]) / half
+        z0 = (points[v, 2] - centre[2]) / half
+        ax, ay, az = x0, y0, z0
+        for k in range(s, e):
+            if k + 1 < e:
+                v = vert[k + 1]
+                bx = (points[v, 0] - centre[0]) / half
+                by = (points[v, 1] - centre[1]) / half
+                bz = (points[v, 2] - centre[2]) / half
+            else:
+                bx, by, bz = x0, y0, z0
+            nx += (ay - by) * (az + bz)
+            ny += (az - bz) * (ax + bx)
+            nz += (ax - bx) * (ay + by)
+            ax, ay, az = bx, by, bz
         big = max(abs(nx), abs(ny), abs(nz))
         if big > 0.0:
             nx, ny, nz = nx / big, ny / big, nz / big
@@ -498,14 +517,21 @@ def degenerate_faces_in_box(points: np.ndarray, start: np.ndarray, vert: np.ndar
     return bad
 
 
-def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
+                      box=None) -> np.ndarray:
     """(F, 3) float64 unit Newell normals of CSR polygons (zero for a degenerate one),
     computed on ``normalised_points``: the numbers of ``unit_vectors(newell_normals(...))``
-    in one kernel."""
-    pts = np.asarray(points, dtype=np.float64)[:, :3]
-    normalised = normalised_points(pts) if len(pts) else np.zeros((0, 3))
+    in one kernel, which normalises each point as it reads it. ``box``: the (lo, hi) of
+    ``point_box(points)`` when it is known."""
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, :3])
     unit = np.empty((len(start) - 1, 3))
-    _unit_newell(np.ascontiguousarray(normalised), np.ascontiguousarray(start, dtype=np.int64),
+    if len(pts) == 0:
+        unit[:] = 0.0
+        return unit
+    lo, hi = box if box is not None else point_box(pts)[:2]
+    half = float(np.max(hi - lo)) / 2.0
+    _unit_newell(pts, (lo + hi) / 2.0, half if half > 0 else 1.0,
+                 np.ascontiguousarray(start, dtype=np.int64),
                  np.ascontiguousarray(vert, dtype=np.int64), unit)
     return unit
 
@@ -566,7 +592,10 @@ def _count_in(target, s, e, value):
 
 @parallel_kernel
 def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
-    """ok[c]: every edge a -> b from the vertices of chunk c appears once, and b -> a once."""
+    """ok[c]: every edge a -> b from the vertices of chunk c has exactly one edge b -> a.
+
+    That every edge appears once is implied, so it is not counted: an edge a -> b listed k
+    times leaves its way back b -> a, if there is one, with k edges a -> b to count."""
     step = (n_ids + chunks - 1) // chunks
     for c in prange(chunks):
         good = True
@@ -582,8 +611,7 @@ def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
             s, e = offset[a], offset[a + 1]
             for i in range(s, e):
                 b = target[i]
-                if _count_in(target, s, e, b) != 1 or \
-                        _count_in(target, offset[b], offset[b + 1], a) != 1:
+                if _count_in(target, offset[b], offset[b + 1], a) != 1:
                     good = False
                     break
             if not good:

@@ -147,7 +147,8 @@ class Scene:
     sources : tuple of str, the files the scene was read from (the scene file, its material
         libraries, buffers and images), so that no output replaces one of them.
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
-        trees); a scene made by ``replace`` starts with an empty one.
+        trees), and the box of every position (``point_box``, found by ``make_scene``'s
+        checks); a scene made by ``replace`` starts with an empty one.
     """
 
     name: str
@@ -203,7 +204,8 @@ class Scene:
             # on normalised points: the directions are the same, and tiny or huge scenes
             # do not underflow or overflow
             self.cache["unit_normals"] = unit_face_normals(self.positions, self.poly_start,
-                                                           self.poly_vert)
+                                                           self.poly_vert,
+                                                           self.cache.get("point_box"))
         return self.cache["unit_normals"]
 
     @property
@@ -329,7 +331,7 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     return Scene(name=name, positions=positions, poly_start=poly_start, poly_vert=poly_vert,
                  face_material=face_material, materials=materials,
                  part_start=np.asarray(part_start, np.int64), part_names=part_names,
-                 closed=closed, notes=tuple(notes), **extra)
+                 closed=closed, notes=tuple(notes), cache={"point_box": (lo, hi)}, **extra)
 
 
 def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):

@@ -92,30 +92,60 @@ class Lighting:
         return 1.0 - self.mats[:, 11]
 
 
+@parallel_kernel
+def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, base, rgb):
+    """Row f of ``base``: face f's material colour and opacity, or its own colour when
+    ``face_colors`` has rows; when ``vertex_colors`` has rows, the mean of its vertices'
+    colours in place of the RGB, and their mean alpha times the opacity. ``rgb``: the first
+    three columns of ``base``."""
+    per_face = face_colors.shape[0] > 0
+    per_vertex = vertex_colors.shape[0] > 0
+    with_alpha = vertex_colors.shape[1] == 4
+    for f in prange(len(start) - 1):
+        if per_face:
+            r, g, b, a = (np.float64(face_colors[f, 0]), np.float64(face_colors[f, 1]),
+                          np.float64(face_colors[f, 2]), np.float64(face_colors[f, 3]))
+        else:
+            m = face_material[f]
+            r, g, b, a = mats[m, 0], mats[m, 1], mats[m, 2], mats[m, 3]
+        if per_vertex:
+            s, e = start[f], start[f + 1]
+            r = g = b = alpha = 0.0
+            for k in range(s, e):
+                v = vert[k]
+                r += np.float64(vertex_colors[v, 0])
+                g += np.float64(vertex_colors[v, 1])
+                b += np.float64(vertex_colors[v, 2])
+                alpha += np.float64(vertex_colors[v, 3]) if with_alpha else 1.0
+            n = np.float64(e - s)
+            r, g, b, a = r / n, g / n, b / n, alpha / n * a
+        base[f, 0], base[f, 1], base[f, 2], base[f, 3] = r, g, b, a
+        rgb[f, 0], rgb[f, 1], rgb[f, 2] = r, g, b
+
+
 def face_base_colours(scene) -> np.ndarray:
     """(F, 4) RGBA base colour of every face: its material's diffuse colour and opacity, or
     the mean of its vertices' colours (Script 10.6.1: a flat face coloured per vertex)."""
     if "face_base" not in scene.cache:
         mats = np.array([[*m.diffuse, 1.0 - m.transparency] for m in scene.materials])
-        base = mats[scene.face_material]
-        if scene.face_colors is not None:
-            # a colour per face replaces the diffuse colour and opacity (face_colours.py)
-            base = np.asarray(scene.face_colors, np.float64)
-        if scene.vertex_colors is not None:
-            vc = np.asarray(scene.vertex_colors, np.float64)
-            if vc.shape[1] == 3:
-                vc = np.column_stack([vc, np.ones(len(vc))])
-            sums = np.add.reduceat(vc[scene.poly_vert], scene.poly_start[:-1], axis=0)
-            mean = sums / np.diff(scene.poly_start)[:, None]
-            base = np.column_stack([mean[:, :3], mean[:, 3] * base[:, 3]])
-        scene.cache["face_base"] = np.ascontiguousarray(base)
+        none = np.zeros((0, 4), np.float32)
+        face_colors = none if scene.face_colors is None else scene.face_colors
+        vertex_colors = none if scene.vertex_colors is None else scene.vertex_colors
+        base = np.empty((scene.n_faces, 4))
+        rgb = np.empty((scene.n_faces, 3))
+        _face_base(mats, np.ascontiguousarray(scene.face_material, np.int32),
+                   np.ascontiguousarray(face_colors, np.float32),
+                   np.ascontiguousarray(vertex_colors, np.float32),
+                   np.ascontiguousarray(scene.poly_start, np.int64),
+                   np.ascontiguousarray(scene.poly_vert, np.int64), base, rgb)
+        scene.cache["face_base"], scene.cache["face_rgb"] = base, rgb
     return scene.cache["face_base"]
 
 
 def face_rgb(scene) -> np.ndarray:
     """(F, 3) contiguous RGB of ``face_base_colours``."""
     if "face_rgb" not in scene.cache:
-        scene.cache["face_rgb"] = np.ascontiguousarray(face_base_colours(scene)[:, :3])
+        face_base_colours(scene)
     return scene.cache["face_rgb"]
 
 

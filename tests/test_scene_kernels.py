@@ -170,6 +170,50 @@ def test_unit_face_normals_are_the_unit_newell_normals(mesh):
     expected = g.unit_vectors(g.newell_normals(g.normalised_points(pts), start, vert))
     np.testing.assert_allclose(g.unit_face_normals(pts, start, vert), expected, rtol=0,
                                atol=4e-16)
+    # the box make_scene found is the box the kernel would find
+    box = g.point_box(pts)[:2]
+    assert np.array_equal(g.unit_face_normals(pts, start, vert, box),
+                          g.unit_face_normals(pts, start, vert))
+
+
+def base_colours_by_numpy(mats, face_material, face_colors, vertex_colors, start, vert):
+    """Script 10.6.1's base colour of each face: the material's, or the face's own colour,
+    with the mean of its vertices' colours in place of the RGB (alpha times the opacity)."""
+    base = mats[face_material] if face_colors is None else face_colors.astype(np.float64)
+    if vertex_colors is None:
+        return base
+    vc = vertex_colors.astype(np.float64)
+    if vc.shape[1] == 3:
+        vc = np.column_stack([vc, np.ones(len(vc))])
+    mean = np.add.reduceat(vc[vert], start[:-1], axis=0) / np.diff(start)[:, None]
+    return np.column_stack([mean[:, :3], mean[:, 3] * base[:, 3]])
+
+
+@SETTINGS
+@given(meshes(), st.integers(1, 3), st.booleans(), st.sampled_from([None, 3, 4]),
+       st.integers(0, 2**32 - 1))
+def test_face_base_colours_are_the_material_face_or_mean_vertex_colours(
+        mesh, n_materials, per_face, vertex_width, seed):
+    from vrender.renderer.scene import Material, Scene
+    from vrender.renderer.shade import face_base_colours, face_rgb
+
+    pts, start, vert = mesh
+    rng = np.random.default_rng(seed)
+    n_faces = len(start) - 1
+    materials = tuple(Material(diffuse=tuple(rng.random(3)), transparency=float(rng.random()))
+                      for _ in range(n_materials))
+    face_material = rng.integers(0, n_materials, n_faces).astype(np.int32)
+    face_colors = rng.random((n_faces, 4)).astype(np.float32) if per_face else None
+    vertex_colors = (rng.random((len(pts), vertex_width)).astype(np.float32)
+                     if vertex_width else None)
+    scene = Scene(name="s", positions=pts, poly_start=start, poly_vert=vert,
+                  face_material=face_material, materials=materials,
+                  face_colors=face_colors, vertex_colors=vertex_colors, closed=False)
+    mats = np.array([[*m.diffuse, 1.0 - m.transparency] for m in materials])
+    expected = base_colours_by_numpy(mats, face_material, face_colors, vertex_colors, start,
+                                     vert)
+    np.testing.assert_allclose(face_base_colours(scene), expected, rtol=1e-15, atol=0)
+    assert np.array_equal(face_rgb(scene), face_base_colours(scene)[:, :3])
 
 
 @SETTINGS
