@@ -115,6 +115,9 @@ def _soup(scenes):
 def time_loads(files, rounds):
     """(label, trimesh median s, ours median s, faces) per file, interleaved."""
     import trimesh
+    # what a `render` command has imported before it loads: the pipeline sets how freed
+    # memory is reused (memory.reuse_freed_buffers), for trimesh's arrays as for ours
+    import vrender.renderer.pipeline  # noqa: F401
     from vrender.renderer.load import load_scene
 
     rows = []

@@ -144,7 +144,7 @@ def degenerate_faces(points, start, vert) -> np.ndarray:
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, :3])
     if len(pts) == 0:
         return np.ones(len(start) - 1, bool)
-    return degenerate_faces_in_box(pts, start, vert, pts.min(axis=0), pts.max(axis=0))
+    return check_faces(pts, start, vert, pts.min(axis=0), pts.max(axis=0))[3]
 
 
 def convex_hull_2d(points: np.ndarray) -> np.ndarray:
@@ -415,53 +415,99 @@ def point_box(points: np.ndarray):
 
 
 @parallel_kernel
-def _index_ranges(vert, start, lo, hi, small):
-    """Per chunk: the smallest and largest index of ``vert`` and the smallest face size."""
-    n_chunks = lo.shape[0]
-    step = (len(vert) + n_chunks - 1) // n_chunks
-    fstep = (len(start) - 1 + n_chunks - 1) // n_chunks
+def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, high, small,
+                 bad):
+    """One pass over CSR faces. Per chunk c: ``low[c]``, ``high[c]`` the smallest and largest
+    vertex index and ``small[c]`` the smallest face size. ``bad[f]``: face f is degenerate,
+    twice its area (Newell, on the points moved by -centre) times ``per_area_unit`` at most
+    ``min_area2`` or a vertex repeated next to itself; False for a face whose offsets leave
+    ``vert`` or whose indices leave the points (the caller refuses those first). Triangles
+    take the cross product of two sides for Newell's sum: the same vector, fewer roundings."""
+    n_chunks = low.shape[0]
+    n_faces = len(start) - 1
+    step = (n_faces + n_chunks - 1) // n_chunks
+    n_points = points.shape[0]
     for c in prange(n_chunks):
-        a = np.iinfo(np.int64).max
-        b = np.iinfo(np.int64).min
-        for k in range(c * step, min((c + 1) * step, len(vert))):
-            a = min(a, vert[k])
-            b = max(b, vert[k])
-        lo[c], hi[c] = a, b
-        m = np.iinfo(np.int64).max
-        for f in range(c * fstep, min((c + 1) * fstep, len(start) - 1)):
-            m = min(m, start[f + 1] - start[f])
-        small[c] = m
+        lo_index = np.iinfo(np.int64).max
+        hi_index = np.iinfo(np.int64).min
+        smallest = np.iinfo(np.int64).max
+        for f in range(c * step, min((c + 1) * step, n_faces)):
+            s, e = start[f], start[f + 1]
+            smallest = min(smallest, e - s)
+            bad[f] = False
+            if s < 0 or e > len(vert) or e <= s:
+                continue
+            inside = True
+            for k in range(s, e):
+                v = vert[k]
+                lo_index = min(lo_index, v)
+                hi_index = max(hi_index, v)
+                inside &= (v >= 0) & (v < n_points)
+            if not inside:
+                continue
+            if e - s == 3:
+                # a triangle: twice its area is the cross product of two sides, which needs
+                # no centre (differences of points) and a third of Newell's products
+                a, b, d = vert[s], vert[s + 1], vert[s + 2]
+                ux, uy, uz = (points[b, 0] - points[a, 0], points[b, 1] - points[a, 1],
+                              points[b, 2] - points[a, 2])
+                wx, wy, wz = (points[d, 0] - points[a, 0], points[d, 1] - points[a, 1],
+                              points[d, 2] - points[a, 2])
+                nx = (uy * wz - uz * wy) * per_area_unit
+                ny = (uz * wx - ux * wz) * per_area_unit
+                nz = (ux * wy - uy * wx) * per_area_unit
+                bad[f] = (a == b) | (b == d) | (d == a) | (
+                    nx * nx + ny * ny + nz * nz <= min_area2 * min_area2)
+                continue
+            # each point moved by -centre once, the face's first kept for its closing edge
+            first = vert[s]
+            x0, y0, z0 = (points[first, 0] - centre[0], points[first, 1] - centre[1],
+                          points[first, 2] - centre[2])
+            a = first
+            ax, ay, az = x0, y0, z0
+            repeated = False
+            nx = ny = nz = 0.0
+            for k in range(s, e):
+                if k + 1 < e:
+                    b = vert[k + 1]
+                    bx, by, bz = (points[b, 0] - centre[0], points[b, 1] - centre[1],
+                                  points[b, 2] - centre[2])
+                else:
+                    b = first
+                    bx, by, bz = x0, y0, z0
+                repeated |= a == b
+                nx += (ay - by) * (az + bz)
+                ny += (az - bz) * (ax + bx)
+                nz += (ax - bx) * (ay + by)
+                a, ax, ay, az = b, bx, by, bz
+            # in area units before squaring: the square of a tiny scene's area would underflow
+            nx, ny, nz = nx * per_area_unit, ny * per_area_unit, nz * per_area_unit
+            bad[f] = repeated or nx * nx + ny * ny + nz * nz <= min_area2 * min_area2
+        low[c], high[c], small[c] = lo_index, hi_index, smallest
 
 
-def index_ranges(start: np.ndarray, vert: np.ndarray):
-    """(smallest vertex index, largest vertex index, smallest face size) of CSR polygons,
-    in one pass."""
+def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.ndarray,
+                hi: np.ndarray):
+    """(smallest vertex index, largest vertex index, smallest face size, (F,) bool
+    degenerate faces) of CSR polygons over (V, 3) float64 points whose box ``lo``, ``hi`` is
+    known (``point_box``), in one pass over the faces and no copy of the points.
+
+    The faces' areas are taken about the box's centre (where Newell's sums lose least) in
+    units of half the extent squared, which is the test on ``normalised_points`` up to
+    rounding; coordinates within +-MAX_COORDINATE and extents above MIN_EXTENT
+    (``scene.make_scene``) keep the products in range. The degenerate flags hold only for
+    faces whose offsets and indices are in range: a caller refuses the others first.
+    """
     n_chunks = 8
-    lo, hi, small = (np.empty(n_chunks, np.int64) for _ in range(3))
-    _index_ranges(vert, start, lo, hi, small)
-    return int(lo.min()), int(hi.max()), int(small.min())
-
-
-@parallel_kernel
-def _degenerate(points, centre, area_unit, min_area2, start, vert, bad):
-    """Whether each face is degenerate: twice its area (Newell, on the points moved by
-    -centre) over ``area_unit`` at most ``min_area2``, or a vertex repeated next to itself."""
-    for f in prange(len(start) - 1):
-        s, e = start[f], start[f + 1]
-        repeated = False
-        nx = ny = nz = 0.0
-        for k in range(s, e):
-            a = vert[k]
-            b = vert[k + 1] if k + 1 < e else vert[s]
-            repeated |= a == b
-            ax, ay, az = points[a, 0] - centre[0], points[a, 1] - centre[1], points[a, 2] - centre[2]
-            bx, by, bz = points[b, 0] - centre[0], points[b, 1] - centre[1], points[b, 2] - centre[2]
-            nx += (ay - by) * (az + bz)
-            ny += (az - bz) * (ax + bx)
-            nz += (ax - bx) * (ay + by)
-        # in area units before squaring: the square of a tiny scene's area would underflow
-        nx, ny, nz = nx / area_unit, ny / area_unit, nz / area_unit
-        bad[f] = repeated or np.sqrt(nx * nx + ny * ny + nz * nz) <= min_area2
+    half = float(np.max(hi - lo)) / 2.0 if len(points) else 0.0
+    half = half if half > 0 else 1.0
+    low, high, small = (np.empty(n_chunks, np.int64) for _ in range(3))
+    bad = np.empty(len(start) - 1, np.bool_)
+    _check_faces(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3),
+                 np.asarray((lo + hi) / 2.0, np.float64), 1.0 / (half * half), TOL.degenerate_area,
+                 np.ascontiguousarray(start, dtype=np.int64),
+                 np.ascontiguousarray(vert, dtype=np.int64), low, high, small, bad)
+    return int(low.min()), int(high.max()), int(small.min()), bad
 
 
 @parallel_kernel
@@ -496,25 +542,6 @@ def _unit_newell(points, centre, half, start, vert, unit):
         if length > 0.0:
             nx, ny, nz = nx / length, ny / length, nz / length
         unit[f, 0], unit[f, 1], unit[f, 2] = nx, ny, nz
-
-
-def degenerate_faces_in_box(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
-                            lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """(F,) bool ``degenerate_faces`` of (V, 3) float64 points whose box ``lo``, ``hi`` is
-    known, in one pass over the faces and no copy of the points.
-
-    The faces' areas are taken about the box's centre (where Newell's sums lose least) in
-    units of half the extent squared, which is the test on ``normalised_points`` up to
-    rounding; coordinates within +-MAX_COORDINATE and extents above MIN_EXTENT
-    (``scene.make_scene``) keep the products in range.
-    """
-    half = float(np.max(hi - lo)) / 2.0 if len(points) else 0.0
-    half = half if half > 0 else 1.0
-    bad = np.empty(len(start) - 1, np.bool_)
-    _degenerate(np.ascontiguousarray(points, dtype=np.float64), (lo + hi) / 2.0, half * half,
-                TOL.degenerate_area, np.ascontiguousarray(start, dtype=np.int64),
-                np.ascontiguousarray(vert, dtype=np.int64), bad)
-    return bad
 
 
 def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray,

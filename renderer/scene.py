@@ -248,7 +248,7 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     indices, faces with fewer than three vertices and scenes without faces. Zero-area and
     repeated-vertex faces are dropped with a warning when others remain.
     """
-    from .geometry import degenerate_faces_in_box, index_ranges, point_box
+    from .geometry import check_faces, point_box
 
     where = source or name
     positions = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
@@ -257,13 +257,14 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     n_faces = len(poly_start) - 1
     if n_faces <= 0 or len(poly_vert) == 0:
         raise SceneError(where, "the scene has no faces")
-    # one pass over each array finds whether anything is wrong; only then is the first
-    # offender looked for, so that the message names it
-    low, high, smallest = index_ranges(poly_start, poly_vert)
-    if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or smallest < 0:
-        raise SceneError(where, "inconsistent face offsets")
+    # one pass over the points and one over the faces find whether anything is wrong (and
+    # which faces are degenerate); only then is the first offender looked for, so that the
+    # message names it
     lo, hi, first_bad = point_box(positions) if len(positions) else (np.zeros(3),
                                                                       np.zeros(3), -1)
+    low, high, smallest, bad = check_faces(positions, poly_start, poly_vert, lo, hi)
+    if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or smallest < 0:
+        raise SceneError(where, "inconsistent face offsets")
     # vertices are named by their 0-based index here: the loaders of 1-based formats (OBJ)
     # report the file's own numbers and lines before this point
     if first_bad >= 0:
@@ -302,7 +303,6 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     notes = list(extra.pop("notes", ()))
     _check_attributes(where, positions, poly_start, poly_vert, extra, notes)
 
-    bad = degenerate_faces_in_box(positions, poly_start, poly_vert, lo, hi)
     if bad.any():
         if bad.all():
             raise SceneError(where, "every face is degenerate (zero area or repeated vertices)")

@@ -143,6 +143,47 @@ def test_big_endian_double_ply_with_an_extra_property(tmp_path):
     same_scene(ours, quietly(load_mesh, path, own_readers=False))
 
 
+def little_endian_ply(tmp_path, v, f, index="uint", name="little.ply"):
+    """A little-endian PLY whose face records hold a float before the corner list and a
+    colour after it (the list is not where trimesh's writer puts it), written byte by byte."""
+    head = ["ply", "format binary_little_endian 1.0", f"element vertex {len(v)}",
+            "property float x", "property float y", "property float z",
+            f"element face {len(f)}", "property float quality",
+            f"property list uchar {index} vertex_indices", "property uchar red",
+            "property uchar green", "property uchar blue", "end_header"]
+    code = "I" if index == "uint" else "i"
+    body = bytearray(np.asarray(v, "<f4").tobytes())
+    for k, tri in enumerate(f):
+        body += struct.pack(f"<fB{code}{code}{code}BBB", 0.25, 3, *map(int, tri),
+                            k % 256, 7, 200)
+    path = tmp_path / name
+    path.write_bytes(("\n".join(head) + "\n").encode() + bytes(body))
+    return path
+
+
+@pytest.mark.parametrize("index", ["uint", "int"])
+def test_face_records_with_fields_around_the_corners_read_as_trimesh_reads_them(
+        tmp_path, index):
+    v, f = knot(100)
+    path = little_endian_ply(tmp_path, v, f, index)
+    ours = load_mesh(path)
+    np.testing.assert_array_equal(ours.poly_vert, f.reshape(-1))
+    np.testing.assert_array_equal(ours.face_colors[:, 0] * 255, np.arange(len(f)) % 256)
+    same_scene(ours, quietly(load_mesh, path, own_readers=False))
+
+
+@pytest.mark.parametrize("index, vertex", [("uint", 3_000_000_000), ("int", -2)])
+def test_a_corner_beyond_the_vertices_is_named_as_the_file_gives_it(tmp_path, index, vertex):
+    from vrender.renderer.errors import SceneError
+
+    v, f = knot(100)
+    f = f.astype(np.int64)
+    f[7, 1] = vertex
+    path = little_endian_ply(tmp_path, v, f, index)
+    with pytest.raises(SceneError, match=f"face 7 .* refers to vertex {vertex},"):
+        load_mesh(path)
+
+
 def test_ply_quads_and_ascii_ply_are_left_to_trimesh(tmp_path):
     quad = ("ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
             "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"

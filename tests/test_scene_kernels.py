@@ -120,7 +120,28 @@ def test_point_box_and_index_ranges_are_numpys(mesh):
     lo, hi, bad = g.point_box(pts)
     assert bad == -1
     assert np.array_equal(lo, pts.min(axis=0)) and np.array_equal(hi, pts.max(axis=0))
-    assert g.index_ranges(start, vert) == (vert.min(), vert.max(), np.diff(start).min())
+    assert g.check_faces(pts, start, vert, lo, hi)[:3] == (vert.min(), vert.max(),
+                                                           np.diff(start).min())
+
+
+@SETTINGS
+@given(meshes(), st.integers(-3, 3), st.sampled_from(["index", "offsets"]))
+def test_the_face_checks_read_nothing_outside_and_report_what_is(mesh, shift, what):
+    """Out-of-range indices and offsets are reported, never followed (a face they spoil is
+    not called degenerate: make_scene refuses the scene for them first)."""
+    pts, start, vert = mesh
+    start, vert = start.copy(), vert.copy()
+    if what == "index":
+        vert[len(vert) // 2] = len(pts) + shift if shift >= 0 else shift
+    else:
+        start[len(start) // 2] = len(vert) + 5 + shift
+    lo, hi, _ = g.point_box(pts)
+    low, high, smallest, bad = g.check_faces(pts, start, vert, lo, hi)
+    if what == "index":
+        assert (low < 0) or (high >= len(pts))
+    else:  # a face runs backwards, or the last one past the end
+        assert smallest < 0 or start[-1] != len(vert)
+    assert not bad[np.diff(start) < 0].any()
 
 
 def test_point_box_finds_the_first_point_that_is_not_finite():

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..jit import parallel_kernel, prange
 from ..scene import Material, make_scene
 
 #: PLY's scalar types as numpy's (without the byte order)
@@ -51,11 +52,11 @@ def read(path: Path):
         size = dtype.itemsize * count
         if offset + size > len(data):
             return None  # truncated: trimesh says how
-        tables[name] = np.frombuffer(data, dtype, count, offset)
+        tables[name] = (np.frombuffer(data, dtype, count, offset), offset)
         offset += size
     if offset != len(data) or "vertex" not in tables or "face" not in tables:
         return None
-    return _scene(path, tables["vertex"], tables["face"])
+    return _scene(path, data, tables["vertex"], tables["face"])
 
 
 def _header(head: bytes):
@@ -118,35 +119,90 @@ def _record(order: str, props, element: str):
     return np.dtype(fields)
 
 
-def _scene(path: Path, vertex, face):
+def _scene(path: Path, data: bytes, vertex_table, face_table):
+    vertex, face = vertex_table[0], face_table[0]
     names = vertex.dtype.names
     if not set(POSITION) <= set(names) or UV_NAMES & set(names):
         return None
-    if (face["count"] != 3).any():
+    poly_vert = _triangles(data, *face_table)
+    if poly_vert is None:
         return None  # polygons of other sizes: trimesh triangulates them
     vertex_colors = _colours(vertex)
     face_colors = _colours(face)
     if vertex_colors is False or face_colors is False or (
             vertex_colors is not None and face_colors is not None):
         return None
-    positions = np.empty((len(vertex), 3))
-    for j, axis in enumerate(POSITION):
-        positions[:, j] = vertex[axis]
+    positions = _vectors(data, *vertex_table, POSITION)
     normals = None
     if set(NORMAL) <= set(names):
-        normals = np.empty((len(vertex), 3))
-        for j, axis in enumerate(NORMAL):
-            normals[:, j] = vertex[axis]
+        normals = _vectors(data, *vertex_table, NORMAL)
         length = np.linalg.norm(normals, axis=1, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):
             normals = np.where(length > 0, normals / length, (0.0, 0.0, 1.0))
     n_faces = len(face)
-    poly_vert = np.empty(3 * n_faces, np.int64)
-    poly_vert.reshape(-1, 3)[:] = face["index"]
     return make_scene(path.stem, positions, np.arange(0, 3 * n_faces + 1, 3, dtype=np.int64),
                       poly_vert, np.zeros(n_faces, np.int32), (Material(),), source=str(path),
                       vertex_colors=vertex_colors, vertex_normals=normals,
                       face_colors=face_colors, part_names=(path.name,))
+
+
+def _vectors(data: bytes, table, offset: int, axes) -> np.ndarray:
+    """(n, 3) float64 of a table's three columns ``axes``: in one pass when they are three
+    consecutive fields of one type (x, y, z as PLY writers put them), else column by
+    column."""
+    fields = table.dtype.fields
+    kinds = {fields[a][0] for a in axes}
+    at = [fields[a][1] for a in axes]
+    out = np.empty((len(table), 3))
+    if len(kinds) == 1:
+        kind = kinds.pop()
+        if at[1] == at[0] + kind.itemsize and at[2] == at[1] + kind.itemsize:
+            out[:] = np.ndarray((len(table), 3), kind, data, offset + at[0],
+                                (table.dtype.itemsize, kind.itemsize))
+            return out
+    for j, axis in enumerate(axes):
+        out[:, j] = table[axis]
+    return out
+
+
+def _triangles(data: bytes, face, offset: int):
+    """(3F,) int64 vertex indices of the triangles of a face table, or None when a face has
+    another number of corners. Read by ``_triangle_records`` straight from the file's bytes
+    when the count is one byte and the indices four little-endian ones (``list uchar int``,
+    as nearly every writer puts it), else through numpy."""
+    fields = face.dtype.fields
+    count_type, count_at = fields["count"][:2]
+    index_type, index_at = fields["index"][:2]
+    item = index_type.base
+    stride = face.dtype.itemsize
+    poly_vert = np.empty(3 * len(face), np.int64)
+    if count_type.itemsize == 1 and item.itemsize == 4 and item.kind in "iu" and \
+            item.byteorder != ">":
+        # unaligned views of the records' fields: the kernel reads them where they lie
+        counts = np.ndarray((len(face),), np.uint8, data, offset + count_at, (stride,))
+        corners = np.ndarray((len(face), 3), np.int32, data, offset + index_at, (stride, 4))
+        others = _triangle_records(counts, corners, poly_vert)
+        if item.kind == "u" and others == 0 and (poly_vert < 0).any():
+            others = None  # indices from 2^31, read as int32: decoded again below
+    else:
+        others = None
+    if others is None:
+        others = int((face["count"] != 3).sum())
+        poly_vert.reshape(-1, 3)[:] = face["index"]
+    return poly_vert if others == 0 else None
+
+
+@parallel_kernel
+def _triangle_records(counts, corners, vert):
+    """The (F, 3) ``corners`` of the face records of a binary PLY into ``vert``, row after
+    row; returns how many of the records' ``counts`` are not 3."""
+    others = 0
+    for f in prange(corners.shape[0]):
+        others += counts[f] != 3
+        vert[3 * f] = corners[f, 0]
+        vert[3 * f + 1] = corners[f, 1]
+        vert[3 * f + 2] = corners[f, 2]
+    return others
 
 
 def _colours(table):
