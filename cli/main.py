@@ -290,5 +290,26 @@ def main(argv=None):
         return 1
 
 
+def entry() -> None:
+    """The `render` command's process: ``main``, then an exit without the interpreter's
+    teardown, once the exit handlers have run, other threads have ended and the output
+    streams are flushed. Freeing every module and the compiled kernels' code one by one
+    costs a render about 80 ms, and releases nothing the system does not release itself."""
+    import atexit
+    import threading
+
+    code = main()
+    for thread in threading.enumerate():
+        if thread is not threading.main_thread() and not thread.daemon:
+            thread.join()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a reader that went away, a stream already closed
+            pass
+    os._exit(code if isinstance(code, int) else 0 if code is None else 1)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

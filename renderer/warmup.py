@@ -12,6 +12,7 @@ cached, never hidden.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import os
 import pkgutil
 import tempfile
@@ -163,6 +164,26 @@ def kernel_modules() -> list[str]:
     return names
 
 
+def byte_compile() -> list[str]:
+    """Write the bytecode of every module of the product beside its source, as installing
+    from a wheel does, so that a command reads it instead of compiling each module from
+    source on every run (60 ms for `render house`): imports do not write it where
+    PYTHONDONTWRITEBYTECODE is set or the folder was not writable then. Returns the
+    folders that could not be written."""
+    import compileall
+
+    folders = set()
+    # each top package on its own: an editable installation maps them to separate folders
+    for top in ("vrender", "vrender.cli", "vrender.renderer", "vrender.scenes"):
+        package = importlib.import_module(top)
+        folders.add(os.path.dirname(package.__file__))
+        for info in pkgutil.walk_packages(package.__path__, top + "."):
+            if info.ispkg:
+                folders.add(os.path.dirname(importlib.util.find_spec(info.name).origin))
+    return [d for d in sorted(folders)
+            if not compileall.compile_dir(d, maxlevels=0, quiet=2)]
+
+
 def cached_signatures(dispatcher) -> int | None:
     """How many signatures numba's on-disk cache holds for ``dispatcher`` and its current
     source (None when the dispatcher has no cache). Reads the cache's index file, the
@@ -242,6 +263,9 @@ def warm(workers: int = 2, progress: Callable[[str], None] | None = None) -> lis
     say = progress or (lambda _line: None)
     total = len(EXERCISES) + 1
     done = []
+    unwritten = byte_compile()
+    say("bytecode of every module written" if not unwritten else
+        "bytecode not written in " + ", ".join(unwritten) + " (not writable)")
     with tempfile.TemporaryDirectory(prefix="vrender-warmup-") as folder:
         _write_files(folder)
         with warnings.catch_warnings():

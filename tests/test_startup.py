@@ -143,3 +143,36 @@ def test_warmup_list_counts_in_words(capfd):
 def test_a_scene_output_which_has_no_backend_renders(tmp_path, name):
     assert main(["house", "-o", str(tmp_path / name)]) == 0
     assert (tmp_path / name).stat().st_size > 0
+
+
+def test_the_render_process_ends_with_its_status_and_its_whole_output(tmp_path):
+    """The command skips the interpreter's teardown at its end: what it wrote to a pipe is
+    complete, and a failure still exits 1 with its one line."""
+    from PIL import Image
+    import io
+
+    p = subprocess.run([str(RENDER), "house", "--size", "64x48", "--format", "png", "-o", "-"],
+                       capture_output=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    subprocess.run([str(RENDER), "house", "--size", "64x48", "-o", str(tmp_path / "h.png")],
+                   check=True, capture_output=True, timeout=300)
+    assert p.stdout == (tmp_path / "h.png").read_bytes()
+    assert Image.open(io.BytesIO(p.stdout)).size == (64, 48)
+    bad = subprocess.run([str(RENDER), "no-such-scene", "-o", str(tmp_path / "x.png")],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 1 and len(bad.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_warmup_writes_the_bytecode_of_every_module():
+    import importlib.util
+    import os
+    import pkgutil
+
+    import vrender.renderer
+    from vrender.renderer.warmup import byte_compile
+
+    assert byte_compile() == []
+    for info in pkgutil.walk_packages(vrender.renderer.__path__, "vrender.renderer."):
+        source = importlib.util.find_spec(info.name).origin
+        assert os.path.exists(importlib.util.cache_from_source(source)), info.name
