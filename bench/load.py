@@ -28,6 +28,7 @@ Files are written once into bench/results/cache (git-ignored).
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import statistics
@@ -126,13 +127,17 @@ def time_loads(files, rounds):
         trimesh.load(path, process=False)
         load_scene(path)  # the warm-up: kernels loaded, page cache filled
         for _ in range(rounds):
+            # each side's result dropped and collected before the next load, so that
+            # neither allocates its arrays while the other's (or its own last) are held
+            gc.collect()
             t = time.perf_counter()
             trimesh.load(path, process=False)
             t_them.append(time.perf_counter() - t)
+            gc.collect()
             t = time.perf_counter()
-            scene = load_scene(path)
+            n_faces = load_scene(path).n_faces
             t_us.append(time.perf_counter() - t)
-        rows.append((label, statistics.median(t_them), statistics.median(t_us), scene.n_faces))
+        rows.append((label, statistics.median(t_them), statistics.median(t_us), n_faces))
         print(f"  {label}: trimesh {rows[-1][1]:.3f} s, ours {rows[-1][2]:.3f} s, "
               f"{rows[-1][2] / rows[-1][1]:.2f}x", file=sys.stderr)
     return rows

@@ -349,9 +349,11 @@ def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):
         if arr.ndim != 2 or arr.shape[0] != rows or arr.shape[1] not in widths:
             raise SceneError(where, f"{key.replace('_', ' ')} have shape {arr.shape}, "
                                     f"expected ({rows}, {widths[-1]})")
-        finite = np.isfinite(arr).all(axis=1)
-        if finite.all():
+        # min and max are NaN when any value is, and infinite when one is: two passes
+        # without a temporary, and the rows are looked at only when one is not finite
+        if len(arr) == 0 or (np.isfinite(arr.min()) and np.isfinite(arr.max())):
             continue
+        finite = np.isfinite(arr).all(axis=1)
         k = int(np.argmax(~finite))
         if key == "face_colors":
             raise SceneError(where, f"face {k} (counting from 0) has a non-finite colour")

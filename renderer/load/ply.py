@@ -127,8 +127,8 @@ def _scene(path: Path, data: bytes, vertex_table, face_table):
     poly_vert = _triangles(data, *face_table)
     if poly_vert is None:
         return None  # polygons of other sizes: trimesh triangulates them
-    vertex_colors = _colours(vertex)
-    face_colors = _colours(face)
+    vertex_colors = _colours(data, *vertex_table)
+    face_colors = _colours(data, *face_table)
     if vertex_colors is False or face_colors is False or (
             vertex_colors is not None and face_colors is not None):
         return None
@@ -150,19 +150,29 @@ def _vectors(data: bytes, table, offset: int, axes) -> np.ndarray:
     """(n, 3) float64 of a table's three columns ``axes``: in one pass when they are three
     consecutive fields of one type (x, y, z as PLY writers put them), else column by
     column."""
-    fields = table.dtype.fields
-    kinds = {fields[a][0] for a in axes}
-    at = [fields[a][1] for a in axes]
     out = np.empty((len(table), 3))
-    if len(kinds) == 1:
-        kind = kinds.pop()
-        if at[1] == at[0] + kind.itemsize and at[2] == at[1] + kind.itemsize:
-            out[:] = np.ndarray((len(table), 3), kind, data, offset + at[0],
-                                (table.dtype.itemsize, kind.itemsize))
-            return out
+    columns = _side_by_side(data, table, offset, axes)
+    if columns is not None:
+        out[:] = columns
+        return out
     for j, axis in enumerate(axes):
         out[:, j] = table[axis]
     return out
+
+
+def _side_by_side(data: bytes, table, offset: int, names):
+    """An (n, len(names)) view of a table's fields ``names`` when they are consecutive
+    fields of one type, else None."""
+    fields = table.dtype.fields
+    kinds = {fields[name][0] for name in names}
+    if len(kinds) != 1:
+        return None
+    kind = kinds.pop()
+    at = [fields[name][1] for name in names]
+    if any(b != a + kind.itemsize for a, b in zip(at, at[1:])):
+        return None
+    return np.ndarray((len(table), len(names)), kind, data, offset + at[0],
+                      (table.dtype.itemsize, kind.itemsize))
 
 
 def _triangles(data: bytes, face, offset: int):
@@ -205,7 +215,7 @@ def _triangle_records(counts, corners, vert):
     return others
 
 
-def _colours(table):
+def _colours(data: bytes, table, offset: int):
     """(n, 4) float32 RGBA in 0..1 of a table's red, green, blue (and alpha) uchar columns;
     None without colours, False for colours of another type (trimesh's reading then)."""
     names = table.dtype.names
@@ -214,8 +224,13 @@ def _colours(table):
     channels = COLOUR + (("alpha",) if "alpha" in names else ())
     if any(table.dtype[c] != np.uint8 for c in channels):
         return False
-    out = np.ones((len(table), 4), np.float32)
-    for j, c in enumerate(channels):
-        out[:, j] = table[c]
-    out[:, :len(channels)] /= np.float32(255.0)
+    out = np.empty((len(table), 4), np.float32)
+    if len(channels) == 3:
+        out[:, 3] = 1.0
+    columns = _side_by_side(data, table, offset, channels)
+    if columns is None:
+        for j, c in enumerate(channels):
+            out[:, j] = table[c]
+        columns = out[:, :len(channels)]
+    np.divide(columns, np.float32(255.0), out=out[:, :len(channels)], dtype=np.float32)
     return out
