@@ -51,6 +51,55 @@ def _load_without_refresh(dispatcher) -> None:
     cache.load_overload = load_overload
 
 
+def _symbols_looked_up_when_asked() -> None:
+    """Let numba's JIT engine look a symbol up in the modules of the code it loaded from the
+    cache when it is asked for it, instead of listing every symbol of each module as it loads.
+
+    numba keeps the names of the symbols its session defines to answer one question, "is
+    this name defined?" (the address of a kernel's entry point, its recursion stubs). For
+    code loaded from the cache it lists them by walking each module's functions and globals
+    one foreign call at a time: a third of a kernel's load, 50 ms of a first `render house`.
+    Here a loaded module is kept, and a name asked for is looked up in those modules
+    directly: the same answers for every name that can be asked (functions and the globals
+    other modules can see; a module's own constants are never asked for by name). Modules
+    numba compiles are listed as numba lists them. Where numba's engine lacks these methods
+    it is left as it is."""
+    from numba.core.codegen import JitEngine
+
+    if not all(hasattr(JitEngine, name) for name in (
+            "_load_defined_symbols", "is_symbol_defined", "add_module")):
+        return
+    list_symbols = JitEngine._load_defined_symbols
+
+    def keep_module(self, mod):
+        self.__dict__.setdefault("_modules_to_ask", []).append(mod)
+
+    def is_symbol_defined(self, name):
+        if name in self._defined_symbols:
+            return True
+        for mod in self.__dict__.get("_modules_to_ask", ()):
+            for find in (mod.get_function, mod.get_global_variable):
+                try:
+                    found = find(name)
+                except NameError:
+                    continue
+                if not found.is_declaration:
+                    self._defined_symbols.add(name)
+                    return True
+        return False
+
+    def add_module(self, module):
+        list_symbols(self, module)
+        return self._ee.add_module(module)
+
+    JitEngine._load_defined_symbols = keep_module
+    JitEngine.is_symbol_defined = is_symbol_defined
+    JitEngine.add_module = add_module
+
+
+_symbols_looked_up_when_asked()
+
+
 def _listed(decorator):
     """``decorator``, which also lists the dispatcher it makes in ``KERNELS``."""
     def make(f):

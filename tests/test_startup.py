@@ -176,3 +176,26 @@ def test_warmup_writes_the_bytecode_of_every_module():
     for info in pkgutil.walk_packages(vrender.renderer.__path__, "vrender.renderer."):
         source = importlib.util.find_spec(info.name).origin
         assert os.path.exists(importlib.util.cache_from_source(source)), info.name
+
+
+def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
+    """Symbols of loaded code are looked up when asked (renderer/jit.py): every symbol a
+    kernel's module defines is found (but its own constants, which nobody asks for by name),
+    one it only declares or that nothing defines is not."""
+    import llvmlite.binding as ll
+    import numpy as np
+
+    from vrender.renderer import geometry
+
+    geometry.point_box(np.zeros((4, 3)))
+    library = next(iter(geometry._point_ranges.overloads.values())).library
+    module = getattr(library, "_shared_module", None) or library._final_module
+    engine = library._codegen._engine
+    own = {ll.Linkage.private, ll.Linkage.internal}
+    defined = {f.name for f in module.functions if not f.is_declaration} | {
+        g.name for g in module.global_variables if not g.is_declaration and g.linkage not in own}
+    declared = {f.name for f in module.functions if f.is_declaration} - defined
+    assert defined and all(engine.is_symbol_defined(name) for name in defined)
+    assert not any(engine.is_symbol_defined(name) for name in declared
+                   if not name.startswith("NRT_") and not name.startswith("numba_"))
+    assert not engine.is_symbol_defined("no_such_symbol_in_any_module")
