@@ -51,11 +51,15 @@ def smooth_joints(scene, crease_degrees: float | None) -> Joints:
     key = ("smooth_joints", crease)
     if key in scene.cache:
         return scene.cache[key]
-    ids, _ = coincident_ids(scene.positions)
+    ids, n_ids = coincident_ids(scene.positions)
+    # no two vertices at one place (an indexed mesh): the corners' vertices are their ids
+    # (a read-only array would be another signature of the kernels: gathered then too)
+    same = n_ids == scene.n_vertices and scene.poly_vert.flags.writeable
+    vid = scene.poly_vert if same else ids[scene.poly_vert]
     angle = math.radians(crease) + ANGLE_TOLERANCE
     scene.cache[key] = Joints(
         start=np.ascontiguousarray(scene.poly_start, np.int64),
-        vid=np.ascontiguousarray(ids[scene.poly_vert], np.int64),
+        vid=np.ascontiguousarray(vid, np.int64),
         unit=np.ascontiguousarray(scene.unit_normals(), np.float64),
         cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
     return scene.cache[key]
