@@ -501,10 +501,14 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
     n_chunks = 8
     half = float(np.max(hi - lo)) / 2.0 if len(points) else 0.0
     half = half if half > 0 else 1.0
+    # a scene too small or too large for areas (make_scene refuses it after these checks)
+    # has its square underflow or overflow: its flags are then meaningless, not an error
+    area_unit = half * half
     low, high, small = (np.empty(n_chunks, np.int64) for _ in range(3))
     bad = np.empty(len(start) - 1, np.bool_)
     _check_faces(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3),
-                 np.asarray((lo + hi) / 2.0, np.float64), 1.0 / (half * half), TOL.degenerate_area,
+                 np.asarray((lo + hi) / 2.0, np.float64),
+                 1.0 / area_unit if area_unit > 0 else np.inf, TOL.degenerate_area,
                  np.ascontiguousarray(start, dtype=np.int64),
                  np.ascontiguousarray(vert, dtype=np.int64), low, high, small, bad)
     return int(low.min()), int(high.max()), int(small.min()), bad

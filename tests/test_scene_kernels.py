@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -306,3 +307,16 @@ def test_smooth_joints_of_a_sphere_join_every_face_to_its_neighbours():
     got = continued(sphere, DEFAULT_CREASE_DEGREES)
     assert got == joints_by_pairs(sphere, DEFAULT_CREASE_DEGREES)
     assert min(len(n) for n in got) >= 3
+
+
+@pytest.mark.parametrize("size, message", [(1e-300, "spans only"), (1e300, "beyond")])
+def test_a_scene_too_small_or_too_large_for_areas_is_refused_in_one_line(size, message):
+    """Its area unit underflows or overflows: the face checks run before make_scene refuses
+    the scene, and must not fail on their own first."""
+    from vrender.renderer.errors import SceneError
+    from vrender.renderer.scene import make_scene
+
+    points = np.array([(0, 0, 0), (0, 0, size), (0, size, 0)], float)
+    for faces in ([0, 1, 2], [0]):
+        with pytest.raises(SceneError, match=message):
+            make_scene("x", points, np.array([0, len(faces)]), np.array(faces))
