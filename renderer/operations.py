@@ -65,11 +65,16 @@ def resolve_up(scene: Scene, asked: str | None) -> tuple[str, str]:
 
 
 def _turned(points: np.ndarray, axis: str) -> np.ndarray:
-    """Points or directions (n, 3) turned: a permutation with signs, so exact."""
+    """Points or directions (n, 3) turned: a permutation with signs, so exact, and without
+    negative zeros (x + 0 and 0 - x are +0 for either zero), one pass per column."""
+    points = np.asarray(points, np.float64)
     out = np.empty_like(points)
     for row, (col, sign) in enumerate(UP_ROTATIONS[axis]):
-        out[:, row] = points[:, col] if sign > 0 else -points[:, col]
-    return out + 0.0  # no negative zeros
+        if sign > 0:
+            np.add(points[:, col], 0.0, out=out[:, row])
+        else:
+            np.subtract(0.0, points[:, col], out=out[:, row])
+    return out
 
 
 def turn_up(scene: Scene, axis: str) -> Scene:

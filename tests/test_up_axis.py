@@ -56,6 +56,16 @@ def test_turning_moves_points_normals_and_lights_and_keeps_the_winding(axis):
     assert turned.closed == scene.closed
 
 
+@pytest.mark.parametrize("axis", AXES)
+def test_turned_points_are_exact_and_have_no_negative_zeros(axis):
+    points = np.array([[0.0, -0.0, 1.5], [-0.0, 0.0, -0.0], [-2.5, 3.0, 0.0],
+                       [1e-300, -1e300, 7.0]])
+    turned = operations._turned(points, axis)
+    m = operations.up_matrix(axis)
+    np.testing.assert_array_equal(turned, points @ m.T)
+    assert not np.signbit(turned[turned == 0.0]).any()
+
+
 def _box_file(tmp_path, ext):
     path = tmp_path / f"box{ext}"
     trimesh.creation.box().export(path)
