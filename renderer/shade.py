@@ -50,7 +50,9 @@ class Lighting:
     (``texture.Atlas``) or None; face_base : (F0, 4) float64 RGBA base colour of each scene
     face (the mean of its vertices' colours, or its material's diffuse colour and opacity);
     face_centre : (F0, 3) float64 centroid of each scene face, or no rows when lighting does
-    not depend on positions (``illumination.needs_positions``).
+    not depend on positions (``illumination.needs_positions``); face_rgb : (F0, 3) the RGB
+    of face_base when the scene has colours per face or per vertex (``coloured``), else
+    None (faces are lit from their materials then).
     """
 
     mats: np.ndarray
@@ -71,6 +73,7 @@ class Lighting:
         """The lighting of a scene under a light table (``light.light_table``), with its
         packed textures and the texture of each material (``attributes.scene_textures``)."""
         tex_index = texture_index if texture_index is not None else [-1] * len(scene.materials)
+        coloured = scene.vertex_colors is not None or scene.face_colors is not None
         mats = material_table(scene.materials, tex_index)
         lights = np.ascontiguousarray(lights, np.float64).reshape(-1, 19)
         eye = np.asarray(eye, np.float64)
@@ -80,8 +83,7 @@ class Lighting:
         return cls(mats=mats, lights=lights, eye=eye, two_sided=bool(two_sided),
                    spec_mode=int(spec_mode), unlit=len(lights) == 0, atlas=atlas,
                    face_base=face_base_colours(scene), face_centre=centres,
-                   face_rgb=face_rgb(scene),
-                   coloured=scene.vertex_colors is not None or scene.face_colors is not None)
+                   face_rgb=face_rgb(scene) if coloured else None, coloured=coloured)
 
     @property
     def textured(self) -> bool:
@@ -96,8 +98,9 @@ class Lighting:
 def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, base, rgb):
     """Row f of ``base``: face f's material colour and opacity, or its own colour when
     ``face_colors`` has rows; when ``vertex_colors`` has rows, the mean of its vertices'
-    colours in place of the RGB, and their mean alpha times the opacity. ``rgb``: the first
-    three columns of ``base``."""
+    colours in place of the RGB, and their mean alpha times the opacity. ``rgb``, when it
+    has rows: the first three columns of ``base``."""
+    with_rgb = rgb.shape[0] > 0
     per_face = face_colors.shape[0] > 0
     per_vertex = vertex_colors.shape[0] > 0
     with_alpha = vertex_colors.shape[1] == 4
@@ -120,7 +123,8 @@ def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, bas
             n = np.float64(e - s)
             r, g, b, a = r / n, g / n, b / n, alpha / n * a
         base[f, 0], base[f, 1], base[f, 2], base[f, 3] = r, g, b, a
-        rgb[f, 0], rgb[f, 1], rgb[f, 2] = r, g, b
+        if with_rgb:
+            rgb[f, 0], rgb[f, 1], rgb[f, 2] = r, g, b
 
 
 def face_base_colours(scene) -> np.ndarray:
@@ -132,20 +136,25 @@ def face_base_colours(scene) -> np.ndarray:
         face_colors = none if scene.face_colors is None else scene.face_colors
         vertex_colors = none if scene.vertex_colors is None else scene.vertex_colors
         base = np.empty((scene.n_faces, 4))
-        rgb = np.empty((scene.n_faces, 3))
+        # the contiguous RGB that coloured faces are lit from (``face_rgb``), made with them
+        coloured = scene.face_colors is not None or scene.vertex_colors is not None
+        rgb = np.empty((scene.n_faces if coloured else 0, 3))
         _face_base(mats, np.ascontiguousarray(scene.face_material, np.int32),
                    np.ascontiguousarray(face_colors, np.float32),
                    np.ascontiguousarray(vertex_colors, np.float32),
                    np.ascontiguousarray(scene.poly_start, np.int64),
                    np.ascontiguousarray(scene.poly_vert, np.int64), base, rgb)
-        scene.cache["face_base"], scene.cache["face_rgb"] = base, rgb
+        scene.cache["face_base"] = base
+        if coloured:
+            scene.cache["face_rgb"] = rgb
     return scene.cache["face_base"]
 
 
 def face_rgb(scene) -> np.ndarray:
     """(F, 3) contiguous RGB of ``face_base_colours``."""
     if "face_rgb" not in scene.cache:
-        face_base_colours(scene)
+        base = face_base_colours(scene)
+        scene.cache.setdefault("face_rgb", np.ascontiguousarray(base[:, :3]))
     return scene.cache["face_rgb"]
 
 
