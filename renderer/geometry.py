@@ -576,20 +576,23 @@ SCAN_DEGREE = 16
 
 @kernel
 def _out_edges(start, vert, ids, n_ids, offset, target):
-    """The directed edges a -> b of every polygon (vertices mapped through ``ids``), grouped
-    by a: ``target[offset[a]:offset[a + 1]]`` (a counting sort). False, before grouping,
-    when an edge is a loop (a == b) or a vertex starts as many edges as it ends, neither of
-    which a closed oriented surface allows."""
+    """The directed edges a -> b of every polygon (vertices mapped through ``ids``, or taken
+    as they are when ``ids`` is empty), grouped by a: ``target[offset[a]:offset[a + 1]]``
+    (a counting sort). False, before grouping, when an edge is a loop (a == b) or a vertex
+    starts as many edges as it ends, neither of which a closed oriented surface allows, or
+    when an id is outside 0..n_ids-1 (a caller's bound that was wrong)."""
+    identity = len(ids) == 0
     ends = np.zeros(n_ids, np.int64)
     for k in range(n_ids + 1):
         offset[k] = 0
     for f in range(len(start) - 1):
         s, e = start[f], start[f + 1]
         for k in range(s, e):
-            a = ids[vert[k]]
-            b = ids[vert[k + 1]] if k + 1 < e else ids[vert[s]]
-            if a == b:
-                return False
+            j = k + 1 if k + 1 < e else s
+            a = vert[k] if identity else ids[vert[k]]
+            b = vert[j] if identity else ids[vert[j]]
+            if a == b or a < 0 or b < 0 or a >= n_ids or b >= n_ids:
+                return False  # a loop, or an id beyond the bound it was given
             offset[a + 1] += 1
             ends[b] += 1
     for a in range(n_ids):
@@ -600,8 +603,9 @@ def _out_edges(start, vert, ids, n_ids, offset, target):
     for f in range(len(start) - 1):
         s, e = start[f], start[f + 1]
         for k in range(s, e):
-            a = ids[vert[k]]
-            target[fill[a]] = ids[vert[k + 1]] if k + 1 < e else ids[vert[s]]
+            j = k + 1 if k + 1 < e else s
+            a = vert[k] if identity else ids[vert[k]]
+            target[fill[a]] = vert[j] if identity else ids[vert[j]]
             fill[a] += 1
     return True
 
@@ -650,14 +654,19 @@ def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
         ok[c] = good
 
 
-def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray) -> bool:
-    """Every edge (after mapping vertices through ``ids``, (V,) int64 in 0..n-1) used exactly
-    once in each direction, the closed-mesh test, in linear time (the edges grouped by their
-    first vertex rather than sorted)."""
-    ids = np.ascontiguousarray(ids, dtype=np.int64)
-    n_ids = int(ids.max()) + 1 if len(ids) else 0
+def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray | None = None,
+                 n_ids: int | None = None) -> bool:
+    """Every edge (after mapping vertices through ``ids``, (V,) int64 in 0..n-1; the vertices
+    themselves when None) used exactly once in each direction, the closed-mesh test, in
+    linear time (the edges grouped by their first vertex rather than sorted). ``n_ids``: a
+    bound on the ids (the number of vertices), found when not given."""
+    ids = np.zeros(0, np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64)
+    if n_ids is None:
+        named = ids if len(ids) else vert
+        n_ids = int(named.max()) + 1 if len(named) else 0
     offset = np.empty(n_ids + 1, np.int64)
-    target = np.empty(len(vert), np.int64)
+    # the grouped ends are vertex ids: four bytes each while they fit, half the traffic
+    target = np.empty(len(vert), np.int32 if n_ids < 2 ** 31 else np.int64)
     if not _out_edges(start, vert, ids, n_ids, offset, target):
         return False
     chunks = 64

@@ -396,7 +396,9 @@ def is_closed_oriented(poly_start, poly_vert, positions=None) -> bool:
 
     if len(poly_vert) == 0:
         return False
-    if edges_paired(poly_start, poly_vert, np.arange(int(poly_vert.max()) + 1)):
+    # the vertices as they are, numbered below the number of points when it is known
+    if edges_paired(poly_start, poly_vert, None,
+                    len(positions) if positions is not None and len(positions) else None):
         return True
     if positions is None or len(positions) == 0:
         return False

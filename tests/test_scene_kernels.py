@@ -71,6 +71,10 @@ def test_edges_paired_is_the_sorting_test(mesh):
     pts, start, vert = mesh
     ids = np.arange(len(pts))
     assert g.edges_paired(start, vert, ids) == edge_pairing_by_sorting(start, vert, ids)
+    # the vertices as they are, with or without their count
+    assert g.edges_paired(start, vert) == edge_pairing_by_sorting(start, vert, ids)
+    assert g.edges_paired(start, vert, None, len(pts)) == \
+        edge_pairing_by_sorting(start, vert, ids)
     merged, _ = g.coincident_ids(pts)
     assert g.edges_paired(start, vert, merged) == edge_pairing_by_sorting(start, vert, merged)
 
@@ -97,6 +101,9 @@ def test_a_fan_around_one_vertex_of_high_degree_is_paired():
     vert = np.array(top + bottom, np.int64).reshape(-1)
     start = np.arange(0, len(vert) + 1, 3)
     assert g.edges_paired(start, vert, np.arange(len(pts)))
+    assert g.edges_paired(start, vert)
+    # a bound below the ids is refused, never written past
+    assert not g.edges_paired(start, vert, None, len(pts) - 1)
     vert[:3] = vert[:3][::-1]
     assert not g.edges_paired(start, vert, np.arange(len(pts)))
 
