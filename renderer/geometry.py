@@ -708,11 +708,14 @@ def coincident_ids(positions: np.ndarray,
     """((V,) int64 id per vertex, number of ids): vertices at the same position rounded to
     ``decimals`` decimals share one id, as with ``merge_coincident``, found by hashing in
     linear time (ids in order of first appearance, not of position)."""
-    q = np.round(np.asarray(positions, np.float64), decimals) + 0.0  # -0.0 == 0.0
+    q = np.round(np.asarray(positions, np.float64).reshape(-1, 3), decimals)
+    np.add(q, 0.0, out=q)  # -0.0 == 0.0
     bits = np.ascontiguousarray(q).view(np.int64).reshape(-1, 3)
     size = 1 << max(4, int(2 * len(bits)).bit_length())
     out = np.empty(len(bits), np.int64)
-    n = _hash_points(bits, np.empty(size, np.int64), out)
+    # the table holds vertex numbers: four bytes each while they fit, half the cache lines
+    table = np.empty(size, np.int32 if len(bits) < 2 ** 31 else np.int64)
+    n = _hash_points(bits, table, out)
     return out, int(n)
 
 
