@@ -217,6 +217,8 @@ def main():
     ap.add_argument("--before", help="interpreter of the code to compare with, in turns")
     ap.add_argument("--pairs", type=int, default=2, help="turns of each side with --before")
     ap.add_argument("--json", action="store_true", help="print one JSON object (for --before)")
+    ap.add_argument("--python", default=sys.executable,
+                    help="interpreter of the first frames' processes (--before passes its own)")
     a = ap.parse_args()
     warnings.simplefilter("ignore")
     files = write_files()
@@ -226,7 +228,8 @@ def main():
     if a.before:
         return side_by_side(a)
     rows = time_loads(files, a.rounds)
-    frame = None if a.no_frames else time_first_frames(dict(write_files())["PLY"], a.rounds)
+    frame = None if a.no_frames else time_first_frames(dict(write_files())["PLY"], a.rounds,
+                                                       a.python)
     if a.json:
         print(json.dumps({"rows": [dict(zip(("label", "trimesh", "ours", "faces"), r))
                                    for r in rows], "frame": frame}))
@@ -246,8 +249,8 @@ def side_by_side(a):
     results = {"before": [], "after": []}
     for _ in range(a.pairs):
         for side, python in (("before", a.before), ("after", sys.executable)):
-            out = subprocess.run([python, *args], capture_output=True, text=True, check=True,
-                                 cwd=HERE)
+            out = subprocess.run([python, *args, "--python", python], capture_output=True,
+                                 text=True, check=True, cwd=HERE)
             results[side].append(json.loads(out.stdout.strip().splitlines()[-1]))
             # each run kept as it ends, so that a long comparison cut short still has them
             os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
