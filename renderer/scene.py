@@ -299,6 +299,13 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     if materials is None or len(materials) == 0:
         materials = (Material(),)
     materials = tuple(materials)
+    if len(face_material) != n_faces:
+        raise SceneError(where, f"{len(face_material)} face materials for {n_faces} faces")
+    # the kernels index the material table by these without bounds checks
+    if n_faces and (face_material.min() < 0 or face_material.max() >= len(materials)):
+        f = int(np.argmax((face_material < 0) | (face_material >= len(materials))))
+        raise SceneError(where, f"face {f} (counting from 0) has material "
+                                f"{int(face_material[f])}, but there are {len(materials)}")
 
     notes = list(extra.pop("notes", ()))
     _check_attributes(where, positions, poly_start, poly_vert, extra, notes)

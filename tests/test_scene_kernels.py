@@ -327,3 +327,16 @@ def test_a_scene_too_small_or_too_large_for_areas_is_refused_in_one_line(size, m
     for faces in ([0, 1, 2], [0]):
         with pytest.raises(SceneError, match=message):
             make_scene("x", points, np.array([0, len(faces)]), np.array(faces))
+
+
+@pytest.mark.parametrize("material", [-1, 2])
+def test_a_face_material_beyond_the_materials_is_refused_in_one_line(material):
+    """The base colour kernel reads the material table without bounds checks."""
+    from vrender.renderer.errors import SceneError
+    from vrender.renderer.scene import Material, make_scene
+
+    points = np.array([(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)], float)
+    vert = np.array([0, 1, 2, 0, 1, 3])
+    with pytest.raises(SceneError, match=f"face 1 .* has material {material}, but there are 2"):
+        make_scene("x", points, np.array([0, 3, 6]), vert, np.array([0, material]),
+                   (Material(), Material(name="b")))
