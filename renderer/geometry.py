@@ -427,6 +427,7 @@ def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, hig
     n_faces = len(start) - 1
     step = (n_faces + n_chunks - 1) // n_chunks
     n_points = points.shape[0]
+    n_unsigned = np.uint64(n_points)
     for c in prange(n_chunks):
         lo_index = np.iinfo(np.int64).max
         hi_index = np.iinfo(np.int64).min
@@ -437,18 +438,16 @@ def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, hig
             bad[f] = False
             if s < 0 or e > len(vert) or e <= s:
                 continue
-            inside = True
-            for k in range(s, e):
-                v = vert[k]
-                lo_index = min(lo_index, v)
-                hi_index = max(hi_index, v)
-                inside &= (v >= 0) & (v < n_points)
-            if not inside:
-                continue
             if e - s == 3:
                 # a triangle: twice its area is the cross product of two sides, which needs
                 # no centre (differences of points) and a third of Newell's products
                 a, b, d = vert[s], vert[s + 1], vert[s + 2]
+                lo_index = min(lo_index, a, b, d)
+                hi_index = max(hi_index, a, b, d)
+                # one unsigned comparison each: a negative index is a huge unsigned one
+                if not ((np.uint64(a) < n_unsigned) & (np.uint64(b) < n_unsigned)
+                        & (np.uint64(d) < n_unsigned)):
+                    continue
                 ux, uy, uz = (points[b, 0] - points[a, 0], points[b, 1] - points[a, 1],
                               points[b, 2] - points[a, 2])
                 wx, wy, wz = (points[d, 0] - points[a, 0], points[d, 1] - points[a, 1],
@@ -458,6 +457,14 @@ def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, hig
                 nz = (ux * wy - uy * wx) * per_area_unit
                 bad[f] = (a == b) | (b == d) | (d == a) | (
                     nx * nx + ny * ny + nz * nz <= min_area2 * min_area2)
+                continue
+            inside = True
+            for k in range(s, e):
+                v = vert[k]
+                lo_index = min(lo_index, v)
+                hi_index = max(hi_index, v)
+                inside &= (v >= 0) & (v < n_points)
+            if not inside:
                 continue
             # each point moved by -centre once, the face's first kept for its closing edge
             first = vert[s]
