@@ -415,14 +415,16 @@ def point_box(points: np.ndarray):
 
 
 @parallel_kernel
-def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, high, small,
-                 bad):
+def _check_faces(points, centre, per_area_unit, min_area2, triangles, start, vert, low, high,
+                 small, bad):
     """One pass over CSR faces. Per chunk c: ``low[c]``, ``high[c]`` the smallest and largest
     vertex index and ``small[c]`` the smallest face size. ``bad[f]``: face f is degenerate,
     twice its area (Newell, on the points moved by -centre) times ``per_area_unit`` at most
     ``min_area2`` or a vertex repeated next to itself; False for a face whose offsets leave
     ``vert`` or whose indices leave the points (the caller refuses those first). Triangles
-    take the cross product of two sides for Newell's sum: the same vector, fewer roundings."""
+    take the cross product of two sides for Newell's sum: the same vector, fewer roundings.
+    ``triangles``: every face is a triangle, face f at ``vert[3f:3f + 3]`` (``start`` is not
+    read)."""
     n_chunks = low.shape[0]
     n_faces = len(start) - 1
     step = (n_faces + n_chunks - 1) // n_chunks
@@ -433,7 +435,10 @@ def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, hig
         hi_index = np.iinfo(np.int64).min
         smallest = np.iinfo(np.int64).max
         for f in range(c * step, min((c + 1) * step, n_faces)):
-            s, e = start[f], start[f + 1]
+            if triangles:
+                s, e = 3 * f, 3 * f + 3
+            else:
+                s, e = start[f], start[f + 1]
             smallest = min(smallest, e - s)
             bad[f] = False
             if s < 0 or e > len(vert) or e <= s:
@@ -494,7 +499,7 @@ def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, hig
 
 
 def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.ndarray,
-                hi: np.ndarray):
+                hi: np.ndarray, triangles: bool = False):
     """(smallest vertex index, largest vertex index, smallest face size, (F,) bool
     degenerate faces) of CSR polygons over (V, 3) float64 points whose box ``lo``, ``hi`` is
     known (``point_box``), in one pass over the faces and no copy of the points.
@@ -504,6 +509,8 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
     rounding; coordinates within +-MAX_COORDINATE and extents above MIN_EXTENT
     (``scene.make_scene``) keep the products in range. The degenerate flags hold only for
     faces whose offsets and indices are in range: a caller refuses the others first.
+    ``triangles``: the faces are the triangles ``vert[3f:3f + 3]``, whatever ``start`` says
+    (it is not read).
     """
     n_chunks = 8
     half = float(np.max(hi - lo)) / 2.0 if len(points) else 0.0
@@ -516,6 +523,7 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
     _check_faces(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3),
                  np.asarray((lo + hi) / 2.0, np.float64),
                  1.0 / area_unit if area_unit > 0 else np.inf, TOL.degenerate_area,
+                 bool(triangles),
                  np.ascontiguousarray(start, dtype=np.int64),
                  np.ascontiguousarray(vert, dtype=np.int64), low, high, small, bad)
     return int(low.min()), int(high.max()), int(small.min()), bad

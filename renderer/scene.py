@@ -242,7 +242,8 @@ def fan_triangle_count(start: np.ndarray) -> int:
 
 def make_scene(name, positions, poly_start, poly_vert, face_material=None, materials=None,
                *, source=None, check_closed=True, **extra) -> Scene:
-    """Validate raw arrays and build a Scene.
+    """Validate raw arrays and build a Scene. ``poly_start`` None: every face is a triangle,
+    face f the corners ``poly_vert[3f:3f + 3]`` (what the mesh readers give).
 
     Raises SceneError (naming ``source``) for non-finite coordinates, out-of-range or negative
     indices, faces with fewer than three vertices and scenes without faces. Zero-area and
@@ -252,8 +253,15 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
 
     where = source or name
     positions = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
-    poly_start = np.ascontiguousarray(poly_start, dtype=np.int64)
     poly_vert = np.ascontiguousarray(poly_vert, dtype=np.int64)
+    # no offsets: every face a triangle, which the checks need not read offsets for
+    triangles = poly_start is None
+    if triangles:
+        if len(poly_vert) % 3:
+            raise SceneError(where, f"{len(poly_vert)} triangle corners are not a whole "
+                                    "number of triangles")
+        poly_start = np.arange(0, len(poly_vert) + 1, 3, dtype=np.int64)
+    poly_start = np.ascontiguousarray(poly_start, dtype=np.int64)
     n_faces = len(poly_start) - 1
     if n_faces <= 0 or len(poly_vert) == 0:
         raise SceneError(where, "the scene has no faces")
@@ -262,7 +270,8 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     # message names it
     lo, hi, first_bad = point_box(positions) if len(positions) else (np.zeros(3),
                                                                       np.zeros(3), -1)
-    low, high, smallest, bad = check_faces(positions, poly_start, poly_vert, lo, hi)
+    low, high, smallest, bad = check_faces(positions, poly_start, poly_vert, lo, hi,
+                                           triangles)
     if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or smallest < 0:
         raise SceneError(where, "inconsistent face offsets")
     # vertices are named by their 0-based index here: the loaders of 1-based formats (OBJ)

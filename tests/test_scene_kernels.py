@@ -3,6 +3,7 @@ outline joints) against plain numpy statements of the same definitions."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -340,3 +341,31 @@ def test_a_face_material_beyond_the_materials_is_refused_in_one_line(material):
     with pytest.raises(SceneError, match=f"face 1 .* has material {material}, but there are 2"):
         make_scene("x", points, np.array([0, 3, 6]), vert, np.array([0, material]),
                    (Material(), Material(name="b")))
+
+
+@SETTINGS
+@given(st.integers(1, 12), st.integers(0, 2**32 - 1))
+def test_triangles_without_offsets_are_checked_as_with_them(n_tri, seed):
+    """make_scene with no offsets (every face a triangle) gives the scene its offsets give,
+    degenerate triangles and out-of-range corners included."""
+    from vrender.renderer.errors import SceneError
+    from vrender.renderer.scene import make_scene
+
+    rng = np.random.default_rng(seed)
+    pts = rng.integers(-2, 3, (6, 3)).astype(float)  # coarse: repeats and zero areas
+    vert = rng.integers(0, 7, 3 * n_tri)              # 6 is one past the last point
+    start = np.arange(0, 3 * n_tri + 1, 3)
+    lo, hi, _ = g.point_box(pts)
+    fast = g.check_faces(pts, start, vert, lo, hi, True)
+    general = g.check_faces(pts, start, vert, lo, hi)
+    assert fast[:3] == general[:3] and np.array_equal(fast[3], general[3])
+    outcomes = []
+    for offsets in (None, start):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                scene = make_scene("t", pts, offsets, vert)
+            outcomes.append((scene.poly_start.tolist(), scene.poly_vert.tolist()))
+        except SceneError as err:
+            outcomes.append(str(err))
+    assert outcomes[0] == outcomes[1]

@@ -533,8 +533,6 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
                 fc = table[fm]
             face_colors.append(fc)
         offset += n
-    n_faces = int(sum(part_sizes))
-    poly_start = np.arange(0, 3 * n_faces + 1, 3, dtype=np.int64)
     part_start = np.concatenate([[0], np.cumsum(part_sizes)]).astype(np.int64)
     vertex_normals = None
     if any_normals:
@@ -548,7 +546,7 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
     def joined(arrays):
         return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
 
-    return make_scene(path.stem, joined(positions), poly_start, joined(verts),
+    return make_scene(path.stem, joined(positions), None, joined(verts),
                       joined(face_mat), tuple(materials) or (Material(),),
                       source=str(path),
                       vertex_colors=np.concatenate(colors) if any_colors else None,

@@ -140,10 +140,9 @@ def _scene(path: Path, data: bytes, vertex_table, face_table):
         with np.errstate(invalid="ignore", divide="ignore"):
             normals = np.where(length > 0, normals / length, (0.0, 0.0, 1.0))
     n_faces = len(face)
-    return make_scene(path.stem, positions, np.arange(0, 3 * n_faces + 1, 3, dtype=np.int64),
-                      poly_vert, np.zeros(n_faces, np.int32), (Material(),), source=str(path),
-                      vertex_colors=vertex_colors, vertex_normals=normals,
-                      face_colors=face_colors, part_names=(path.name,))
+    return make_scene(path.stem, positions, None, poly_vert, np.zeros(n_faces, np.int32),
+                      (Material(),), source=str(path), vertex_colors=vertex_colors,
+                      vertex_normals=normals, face_colors=face_colors, part_names=(path.name,))
 
 
 def _vectors(data: bytes, table, offset: int, axes) -> np.ndarray:

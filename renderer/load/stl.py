@@ -30,6 +30,6 @@ def read(path: Path):
     n_vert = 3 * count
     positions = np.empty((n_vert, 3))
     positions.reshape(count, 3, 3)[:] = records["corners"]  # one pass: gathered and widened
-    return make_scene(path.stem, positions, np.arange(0, n_vert + 1, 3, dtype=np.int64),
-                      np.arange(n_vert, dtype=np.int64), np.zeros(count, np.int32),
-                      (Material(),), source=str(path), part_names=(path.name,))
+    return make_scene(path.stem, positions, None, np.arange(n_vert, dtype=np.int64),
+                      np.zeros(count, np.int32), (Material(),), source=str(path),
+                      part_names=(path.name,))
