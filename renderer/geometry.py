@@ -30,6 +30,32 @@ def newell_normal(points, vert, s, e):
 
 
 @inline_kernel
+def newell_normal_about(points, vert, s, e, centre, scale):
+    """``newell_normal`` of the polygon ``vert[s:e]`` on its points moved by -centre and
+    divided by ``scale`` (where Newell's sums lose least, and neither underflow nor
+    overflow), each point moved once as it is read."""
+    nx = ny = nz = 0.0
+    v = vert[s]
+    x0 = (points[v, 0] - centre[0]) / scale
+    y0 = (points[v, 1] - centre[1]) / scale
+    z0 = (points[v, 2] - centre[2]) / scale
+    ax, ay, az = x0, y0, z0
+    for k in range(s, e):
+        if k + 1 < e:
+            v = vert[k + 1]
+            bx = (points[v, 0] - centre[0]) / scale
+            by = (points[v, 1] - centre[1]) / scale
+            bz = (points[v, 2] - centre[2]) / scale
+        else:
+            bx, by, bz = x0, y0, z0
+        nx += (ay - by) * (az + bz)
+        ny += (az - bz) * (ax + bx)
+        nz += (ax - bx) * (ay + by)
+        ax, ay, az = bx, by, bz
+    return nx, ny, nz
+
+
+@inline_kernel
 def vertex_sum_and_box(points, vert, s, e):
     """Sum (cx, cy, cz) and bounding box (x0, x1, y0, y1, z0, z1) of the vertices
     ``vert[s:e]``: the centroid is the sum over e - s."""
@@ -471,27 +497,10 @@ def _check_faces(points, centre, per_area_unit, min_area2, triangles, start, ver
                 inside &= (v >= 0) & (v < n_points)
             if not inside:
                 continue
-            # each point moved by -centre once, the face's first kept for its closing edge
-            first = vert[s]
-            x0, y0, z0 = (points[first, 0] - centre[0], points[first, 1] - centre[1],
-                          points[first, 2] - centre[2])
-            a = first
-            ax, ay, az = x0, y0, z0
             repeated = False
-            nx = ny = nz = 0.0
             for k in range(s, e):
-                if k + 1 < e:
-                    b = vert[k + 1]
-                    bx, by, bz = (points[b, 0] - centre[0], points[b, 1] - centre[1],
-                                  points[b, 2] - centre[2])
-                else:
-                    b = first
-                    bx, by, bz = x0, y0, z0
-                repeated |= a == b
-                nx += (ay - by) * (az + bz)
-                ny += (az - bz) * (ax + bx)
-                nz += (ax - bx) * (ay + by)
-                a, ax, ay, az = b, bx, by, bz
+                repeated |= vert[k] == (vert[k + 1] if k + 1 < e else vert[s])
+            nx, ny, nz = newell_normal_about(points, vert, s, e, centre, 1.0)
             # in area units before squaring: the square of a tiny scene's area would underflow
             nx, ny, nz = nx * per_area_unit, ny * per_area_unit, nz * per_area_unit
             bad[f] = repeated or nx * nx + ny * ny + nz * nz <= min_area2 * min_area2
@@ -535,25 +544,7 @@ def _unit_newell(points, centre, half, start, vert, unit):
     -centre and divided by ``half`` (``normalised_points`` without its copy), scaled as
     ``unit_vectors`` scales: by the largest component first, so that nothing underflows."""
     for f in prange(len(start) - 1):
-        s, e = start[f], start[f + 1]
-        nx = ny = nz = 0.0
-        v = vert[s]
-        x0 = (points[v, 0] - centre[0]) / half
-        y0 = (points[v, 1] - centre[1]) / half
-        z0 = (points[v, 2] - centre[2]) / half
-        ax, ay, az = x0, y0, z0
-        for k in range(s, e):
-            if k + 1 < e:
-                v = vert[k + 1]
-                bx = (points[v, 0] - centre[0]) / half
-                by = (points[v, 1] - centre[1]) / half
-                bz = (points[v, 2] - centre[2]) / half
-            else:
-                bx, by, bz = x0, y0, z0
-            nx += (ay - by) * (az + bz)
-            ny += (az - bz) * (ax + bx)
-            nz += (ax - bx) * (ay + by)
-            ax, ay, az = bx, by, bz
+        nx, ny, nz = newell_normal_about(points, vert, start[f], start[f + 1], centre, half)
         big = max(abs(nx), abs(ny), abs(nz))
         if big > 0.0:
             nx, ny, nz = nx / big, ny / big, nz / big

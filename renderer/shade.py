@@ -95,12 +95,10 @@ class Lighting:
 
 
 @parallel_kernel
-def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, base, rgb):
+def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, base):
     """Row f of ``base``: face f's material colour and opacity, or its own colour when
     ``face_colors`` has rows; when ``vertex_colors`` has rows, the mean of its vertices'
-    colours in place of the RGB, and their mean alpha times the opacity. ``rgb``, when it
-    has rows: the first three columns of ``base``."""
-    with_rgb = rgb.shape[0] > 0
+    colours in place of the RGB, and their mean alpha times the opacity."""
     per_face = face_colors.shape[0] > 0
     per_vertex = vertex_colors.shape[0] > 0
     with_alpha = vertex_colors.shape[1] == 4
@@ -123,8 +121,6 @@ def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, bas
             n = np.float64(e - s)
             r, g, b, a = r / n, g / n, b / n, alpha / n * a
         base[f, 0], base[f, 1], base[f, 2], base[f, 3] = r, g, b, a
-        if with_rgb:
-            rgb[f, 0], rgb[f, 1], rgb[f, 2] = r, g, b
 
 
 def face_base_colours(scene) -> np.ndarray:
@@ -136,25 +132,19 @@ def face_base_colours(scene) -> np.ndarray:
         face_colors = none if scene.face_colors is None else scene.face_colors
         vertex_colors = none if scene.vertex_colors is None else scene.vertex_colors
         base = np.empty((scene.n_faces, 4))
-        # the contiguous RGB that coloured faces are lit from (``face_rgb``), made with them
-        coloured = scene.face_colors is not None or scene.vertex_colors is not None
-        rgb = np.empty((scene.n_faces if coloured else 0, 3))
         _face_base(mats, np.ascontiguousarray(scene.face_material, np.int32),
                    np.ascontiguousarray(face_colors, np.float32),
                    np.ascontiguousarray(vertex_colors, np.float32),
                    np.ascontiguousarray(scene.poly_start, np.int64),
-                   np.ascontiguousarray(scene.poly_vert, np.int64), base, rgb)
+                   np.ascontiguousarray(scene.poly_vert, np.int64), base)
         scene.cache["face_base"] = base
-        if coloured:
-            scene.cache["face_rgb"] = rgb
     return scene.cache["face_base"]
 
 
 def face_rgb(scene) -> np.ndarray:
     """(F, 3) contiguous RGB of ``face_base_colours``."""
     if "face_rgb" not in scene.cache:
-        base = face_base_colours(scene)
-        scene.cache.setdefault("face_rgb", np.ascontiguousarray(base[:, :3]))
+        scene.cache["face_rgb"] = np.ascontiguousarray(face_base_colours(scene)[:, :3])
     return scene.cache["face_rgb"]
 
 
