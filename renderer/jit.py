@@ -11,6 +11,7 @@ compilation of one of them (a kernel the cache did not hold) is reported to
 ``renderer/firstrun.py``, which says so once on the command line.
 """
 import os
+import threading
 
 # Idle OpenMP workers sleep instead of spinning: renders often run many at once (make -j),
 # and a spinning worker steals the core another render needs. Read when the pool starts.
@@ -98,6 +99,107 @@ def _symbols_looked_up_when_asked() -> None:
 
 
 _symbols_looked_up_when_asked()
+
+
+def _runtime_file(codegen) -> str:
+    """Where the runtime's machine code for ``codegen`` is kept: the folder numba caches this
+    module's kernels in, under a name keyed by what the code depends on (numba's and
+    llvmlite's versions, the target machine's triple, CPU and features, numba's NRT debugging
+    settings)."""
+    import hashlib
+
+    import llvmlite
+    from numba.core import caching, config
+
+    key = repr((numba.__version__, llvmlite.__version__, codegen.magic_tuple(),
+                config.DEBUG_NRT, config.DEBUG_NRT_STACK_LIMIT, config.MACHINE_BITS))
+    folder = caching.CompileResultCacheImpl(_runtime_file).locator.get_cache_path()
+    return os.path.join(folder, f"nrt-{hashlib.sha256(key.encode()).hexdigest()[:16]}.bin")
+
+
+def _load_runtime(path: str, codegen):
+    """The runtime's library kept at ``path``, or None when its digest does not match."""
+    import hashlib
+    import pickle
+
+    with open(path, "rb") as f:
+        digest, payload = f.read(32), f.read()
+    if hashlib.sha256(payload).digest() != digest:
+        return None
+    return codegen.unserialize_library(pickle.loads(payload))
+
+
+def _store_runtime(path: str, library) -> None:
+    """Keep ``library`` at ``path``, whole or not at all (a render started beside this one
+    reads either no file or a complete one)."""
+    import hashlib
+    import pickle
+
+    payload = pickle.dumps(library.serialize_using_object_code(), protocol=4)
+    temp = f"{path}.{os.getpid()}-{threading.get_ident()}.tmp"
+    try:
+        with open(temp, "xb") as f:
+            f.write(hashlib.sha256(payload).digest() + payload)
+        os.replace(temp, path)
+    except BaseException:
+        if os.path.exists(temp):
+            os.unlink(temp)
+        raise
+
+
+def _compile_runtime(ctx):
+    """The runtime's library compiled as numba compiles it, its machine code kept for
+    storing."""
+    from numba.core.runtime import nrtdynmod
+
+    ir_module, library = nrtdynmod.create_nrt_module(ctx)
+    library.enable_object_caching()
+    library.add_ir_module(ir_module)
+    library.finalize()
+    return library
+
+
+def _runtime_library(ctx):
+    """numba's runtime (NRT) functions for ``ctx``: loaded from the kernel cache, or compiled
+    and kept there. A file that is missing, of another key or damaged is compiled again."""
+    try:
+        codegen = ctx.codegen()
+        path = _runtime_file(codegen)
+    except Exception:       # no cache folder numba could use: compile, as numba does
+        return _compile_runtime(ctx)
+    try:
+        library = _load_runtime(path, codegen)
+        if library is not None:
+            return library
+    except Exception:       # missing, cut short, or pickled by another numba
+        pass
+    library = _compile_runtime(ctx)
+    try:
+        _store_runtime(path, library)
+    except OSError:         # a read-only cache folder: the next process compiles again
+        pass
+    return library
+
+
+def _runtime_from_cache() -> None:
+    """Let numba's runtime load its few functions as machine code kept in the kernel cache,
+    instead of compiling them from LLVM IR in every process (20-30 ms of each command, a
+    twentieth of a `render house`). numba makes them the same way each time from its own
+    source, so the code depends only on what ``_runtime_file`` keys it by. Where numba lacks
+    the functions used here, the runtime is left as numba makes it."""
+    try:
+        from numba.core import caching
+        from numba.core.runtime import nrtdynmod
+    except ImportError:
+        return
+    if not all((hasattr(nrtdynmod, "compile_nrt_functions"),
+                hasattr(nrtdynmod, "create_nrt_module"),
+                hasattr(caching, "CompileResultCacheImpl"))):
+        return
+    nrtdynmod.compile_nrt_functions = _runtime_library
+
+
+_runtime_from_cache()
 
 
 def _listed(decorator):

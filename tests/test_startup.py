@@ -199,3 +199,68 @@ def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
     assert not any(engine.is_symbol_defined(name) for name in declared
                    if not name.startswith("NRT_") and not name.startswith("numba_"))
     assert not engine.is_symbol_defined("no_such_symbol_in_any_module")
+
+
+#: `render house` with the runtime's machine code kept at argv[1]; with argv[2] "must-load",
+#: compiling the runtime fails the process, so that only a load from the file can succeed
+RUNTIME_FROM = """
+import sys
+from vrender.renderer import jit
+jit._runtime_file = lambda codegen: sys.argv[1]
+if sys.argv[2] == "must-load":
+    def refuse(ctx):
+        raise SystemExit("the runtime was compiled, not loaded")
+    jit._compile_runtime = refuse
+from vrender.cli.main import main
+sys.exit(main(["house", "--size", "64x48", "-o", sys.argv[3]]))
+"""
+
+
+def render_with_runtime(tmp_path, kept, mode, name):
+    p = subprocess.run([sys.executable, "-c", RUNTIME_FROM, str(kept), mode,
+                        str(tmp_path / name)], capture_output=True, text=True, timeout=300)
+    return p.returncode, p.stderr, tmp_path / name
+
+
+def test_numba_s_runtime_is_compiled_once_then_loaded_with_the_same_picture(tmp_path):
+    """numba's runtime functions are kept as machine code beside the kernels: the first
+    process compiles and keeps them whole, a later one loads them and draws the same bytes."""
+    kept = tmp_path / "cache" / "nrt.bin"
+    kept.parent.mkdir()
+    status, err, first = render_with_runtime(tmp_path, kept, "may-compile", "first.png")
+    assert status == 0, err
+    assert kept.stat().st_size > 1000 and not list(kept.parent.glob("*.tmp"))
+    status, err, second = render_with_runtime(tmp_path, kept, "must-load", "second.png")
+    assert status == 0, err
+    reference = tmp_path / "reference.png"
+    assert main(["house", "--size", "64x48", "-o", str(reference)]) == 0
+    assert first.read_bytes() == second.read_bytes() == reference.read_bytes()
+
+
+@pytest.mark.parametrize("damage", ["flipped byte", "cut short", "empty", "not ours"])
+def test_a_damaged_runtime_file_is_compiled_again_and_replaced(tmp_path, damage):
+    kept = tmp_path / "nrt.bin"
+    status, err, good = render_with_runtime(tmp_path, kept, "may-compile", "good.png")
+    assert status == 0, err
+    data = kept.read_bytes()
+    kept.write_bytes({"flipped byte": data[:-7] + bytes([data[-7] ^ 0x40]) + data[-6:],
+                      "cut short": data[:len(data) // 2],
+                      "empty": b"",
+                      "not ours": b"\x00" * 32 + b"not a pickle"}[damage])
+    assert render_with_runtime(tmp_path, kept, "must-load", "refused.png")[0] != 0
+    status, err, again = render_with_runtime(tmp_path, kept, "may-compile", "again.png")
+    assert status == 0, err
+    assert again.read_bytes() == good.read_bytes()
+    status, err, loaded = render_with_runtime(tmp_path, kept, "must-load", "loaded.png")
+    assert status == 0, err
+    assert loaded.read_bytes() == good.read_bytes()
+
+
+def test_a_runtime_file_that_cannot_be_written_leaves_the_render_as_it_is(tmp_path):
+    kept = tmp_path / "no-such-folder" / "nrt.bin"
+    status, err, picture = render_with_runtime(tmp_path, kept, "may-compile", "p.png")
+    assert status == 0, err
+    assert not kept.parent.exists()
+    reference = tmp_path / "reference.png"
+    assert main(["house", "--size", "64x48", "-o", str(reference)]) == 0
+    assert picture.read_bytes() == reference.read_bytes()
