@@ -202,6 +202,48 @@ def _runtime_from_cache() -> None:
 _runtime_from_cache()
 
 
+def _environments_without_numba_s_modules() -> None:
+    """Rebuild the environment of cached code from one of numba's own modules without
+    importing that module.
+
+    Each function of a kernel's cached code comes with an environment: the globals of the
+    module it was written in and a list of constants. Loading rebuilds it by importing the
+    module for its dictionary. A parallel kernel's code holds numba's implementations of
+    array allocation and reductions, so the first one loaded imports ``numba.np.arrayobj``
+    and ``numba.np.arraymath`` with their typing registrations (30 to 45 ms of every
+    command). The globals are read only by code numba compiled in object mode, which numba's
+    implementations never are; so an environment of a numba module not imported yet gets a
+    dictionary that holds the module's name only (what numba checks to pickle it again).
+    Environments with constants, and those of any other module, are rebuilt as numba does.
+    Where numba lacks the functions used here, it is left as it is."""
+    import sys
+
+    from numba.core import environment
+
+    rebuild = getattr(environment, "_rebuild_env", None)
+    Environment = getattr(environment, "Environment", None)
+    if rebuild is None or getattr(Environment, "_memo", None) is None:
+        return
+
+    def rebuild_env(modname, consts, env_name):
+        if (consts or not isinstance(modname, str) or not modname.startswith("numba.")
+                or modname in sys.modules
+                or environment.lookup_environment(env_name) is not None):
+            return rebuild(modname, consts, env_name)
+        env = Environment({"__name__": modname})
+        env.env_name = env_name
+        Environment._memo[env_name] = env
+        return env
+
+    # pickled environments name numba's function, as numba writes them, so that a cache
+    # written here reads the same in a process without this change
+    rebuild_env.__module__, rebuild_env.__qualname__ = rebuild.__module__, rebuild.__qualname__
+    environment._rebuild_env = rebuild_env
+
+
+_environments_without_numba_s_modules()
+
+
 def _listed(decorator):
     """``decorator``, which also lists the dispatcher it makes in ``KERNELS``."""
     def make(f):

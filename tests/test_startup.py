@@ -264,3 +264,43 @@ def test_a_runtime_file_that_cannot_be_written_leaves_the_render_as_it_is(tmp_pa
     reference = tmp_path / "reference.png"
     assert main(["house", "--size", "64x48", "-o", str(reference)]) == 0
     assert picture.read_bytes() == reference.read_bytes()
+
+
+def test_cached_kernels_load_without_importing_numba_s_array_implementations(tmp_path):
+    """The environments of numba's own functions in cached code are rebuilt without their
+    modules (renderer/jit.py): a whole render imports neither, and draws the same picture as
+    when numba rebuilds them by importing."""
+    status, modules = modules_after(tmp_path, "house", "--size", "64x48", "-o", "new.png")
+    assert status == 0
+    assert not {"numba.np.arraymath", "numba.np.arrayobj"} & modules
+    code = ("import sys\n"
+            "from numba.core import environment\n"
+            "rebuild = environment._rebuild_env\n"
+            "import vrender.renderer.jit\n"
+            "environment._rebuild_env = rebuild\n"
+            "from vrender.cli.main import main\n"
+            "sys.exit(main(['house', '--size', '64x48', '-o', 'old.png']))\n")
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True, timeout=300,
+                   capture_output=True)
+    assert (tmp_path / "new.png").read_bytes() == (tmp_path / "old.png").read_bytes()
+
+
+def test_other_environments_are_rebuilt_as_numba_rebuilds_them():
+    """Only an environment of a numba module not imported yet, with no constants, is rebuilt
+    without its module; one of our modules, or one with constants, gets the module's
+    globals."""
+    import pickle
+
+    from numba.core import environment
+
+    from vrender.renderer import geometry
+
+    ours = environment._rebuild_env("vrender.renderer.geometry", [], "test-env-ours")
+    assert ours.globals is geometry.__dict__
+    held = environment._rebuild_env("numba.tests.no_such_module_x", [], "test-env-numba")
+    assert held.globals == {"__name__": "numba.tests.no_such_module_x"}
+    assert held.can_cache() and pickle.loads(pickle.dumps(held)) is held
+    # pickled as numba pickles it: a reference to numba's function by its name
+    assert b"numba.core.environment" in pickle.dumps(held, protocol=0)
+    with pytest.raises(ImportError):
+        environment._rebuild_env("numba.tests.no_such_module_y", [1.5], "test-env-consts")
