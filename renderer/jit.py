@@ -10,6 +10,7 @@ Every kernel made here is listed in ``KERNELS`` (``render warmup --list`` shows 
 compilation of one of them (a kernel the cache did not hold) is reported to
 ``renderer/firstrun.py``, which says so once on the command line.
 """
+import contextlib
 import os
 import threading
 
@@ -45,60 +46,89 @@ def _load_without_refresh(dispatcher) -> None:
 
     def load_overload(sig, target_context):
         rtsys.initialize(target_context)
-        with guard():
+        with guard(), _without_llvm_lock_events():
             return load(sig, target_context)
         return None     # the guard swallowed an I/O error: compile instead
 
     cache.load_overload = load_overload
 
 
-def _symbols_looked_up_when_asked() -> None:
-    """Let numba's JIT engine look a symbol up in the modules of the code it loaded from the
-    cache when it is asked for it, instead of listing every symbol of each module as it loads.
+@contextlib.contextmanager
+def _without_llvm_lock_events():
+    """No numba events around each foreign call into LLVM while cached code loads.
 
-    numba keeps the names of the symbols its session defines to answer one question, "is
-    this name defined?" (the address of a kernel's entry point, its recursion stubs). For
-    code loaded from the cache it lists them by walking each module's functions and globals
-    one foreign call at a time: a third of a kernel's load, 50 ms of a first `render house`.
-    Here a loaded module is kept, and a name asked for is looked up in those modules
-    directly: the same answers for every name that can be asked (functions and the globals
-    other modules can see; a module's own constants are never asked for by name). Modules
-    numba compiles are listed as numba lists them. Where numba's engine lacks these methods
-    it is left as it is."""
-    from numba.core.codegen import JitEngine
+    numba broadcasts an event each time a thread takes LLVM's lock, for the timings it
+    reports of a compilation; loading a kernel takes the lock some sixty times, and the
+    events cost more than the calls (10 ms of a `render house`). A load runs under numba's
+    compiler lock, so no compilation, whose timings they are, runs meanwhile."""
+    from llvmlite.binding import ffi
 
-    if not all(hasattr(JitEngine, name) for name in (
-            "_load_defined_symbols", "is_symbol_defined", "add_module")):
+    callbacks = getattr(getattr(getattr(ffi, "lib", None), "_lock", None), "_cblist", None)
+    if not isinstance(callbacks, list):
+        yield
         return
-    list_symbols = JitEngine._load_defined_symbols
+    held = callbacks[:]
+    callbacks.clear()
+    try:
+        yield
+    finally:
+        callbacks[:] = held + [c for c in callbacks if c not in held]
 
-    def keep_module(self, mod):
-        self.__dict__.setdefault("_modules_to_ask", []).append(mod)
+
+def _cached_code_loaded_as_machine_code() -> None:
+    """Load cached code as machine code only: its LLVM bitcode is parsed when a compilation
+    links against it, and the JIT engine is asked for its symbols instead of listing them.
+
+    numba caches each kernel as its machine code plus its LLVM bitcode, which a later
+    compilation needs to link (inline) it into new code. Loading parses the bitcode at once
+    and lists every symbol it defines, one foreign call at a time, to answer one question
+    later, "is this name defined?" (a kernel's entry point, its recursion stubs): 3 to 4 ms
+    of each kernel's load, 60 ms of a `render house`, for code that is only run. Here a
+    loaded library keeps its bitcode unparsed until numba asks for the module to link, and
+    a name that is not among the symbols of the modules numba compiled in this process is
+    looked up in the engine, which knows the symbols of the machine code it loaded (functions
+    and the globals other modules can see; a module's own constants are never asked for by
+    name). Where numba lacks these methods it is left as it is."""
+    import llvmlite.binding as ll
+    from numba.core.codegen import CPUCodeLibrary, JitEngine
+
+    if not all(hasattr(CPUCodeLibrary, name) for name in (
+            "_unserialize", "_get_module_for_linking", "_set_compiled_object",
+            "enable_object_caching", "_finalize_final_module")) or \
+            not all(hasattr(JitEngine, name) for name in (
+                "is_symbol_defined", "get_global_value_address")):
+        return
+    unserialize = CPUCodeLibrary._unserialize.__func__
+    module_for_linking = CPUCodeLibrary._get_module_for_linking
+
+    def load_machine_code(cls, codegen, state):
+        name, kind, data = state
+        if kind != "object":
+            return unserialize(cls, codegen, state)
+        object_code, shared_bitcode = data
+        library = codegen.create_library(name)
+        assert isinstance(library, cls)
+        library.enable_object_caching()
+        library._set_compiled_object(object_code)
+        library._bitcode_to_link = shared_bitcode
+        library._finalize_final_module()
+        return library
+
+    def parsed_for_linking(self):
+        bitcode = self.__dict__.pop("_bitcode_to_link", None)
+        if bitcode is not None and self._shared_module is None:
+            self._shared_module = ll.parse_bitcode(bitcode)
+        return module_for_linking(self)
 
     def is_symbol_defined(self, name):
-        if name in self._defined_symbols:
-            return True
-        for mod in self.__dict__.get("_modules_to_ask", ()):
-            for find in (mod.get_function, mod.get_global_variable):
-                try:
-                    found = find(name)
-                except NameError:
-                    continue
-                if not found.is_declaration:
-                    self._defined_symbols.add(name)
-                    return True
-        return False
+        return name in self._defined_symbols or self.get_global_value_address(name) != 0
 
-    def add_module(self, module):
-        list_symbols(self, module)
-        return self._ee.add_module(module)
-
-    JitEngine._load_defined_symbols = keep_module
+    CPUCodeLibrary._unserialize = classmethod(load_machine_code)
+    CPUCodeLibrary._get_module_for_linking = parsed_for_linking
     JitEngine.is_symbol_defined = is_symbol_defined
-    JitEngine.add_module = add_module
 
 
-_symbols_looked_up_when_asked()
+_cached_code_loaded_as_machine_code()
 
 
 def _runtime_file(codegen) -> str:

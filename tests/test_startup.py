@@ -179,9 +179,9 @@ def test_warmup_writes_the_bytecode_of_every_module():
 
 
 def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
-    """Symbols of loaded code are looked up when asked (renderer/jit.py): every symbol a
-    kernel's module defines is found (but its own constants, which nobody asks for by name),
-    one it only declares or that nothing defines is not."""
+    """Symbols of loaded code are looked up in the engine when asked (renderer/jit.py):
+    every symbol a kernel's module defines is found (but its own constants, which nobody
+    asks for by name), one it only declares or that nothing defines is not."""
     import llvmlite.binding as ll
     import numpy as np
 
@@ -189,7 +189,9 @@ def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
 
     geometry.point_box(np.zeros((4, 3)))
     library = next(iter(geometry._point_ranges.overloads.values())).library
-    module = getattr(library, "_shared_module", None) or library._final_module
+    assert getattr(library, "_bitcode_to_link", None) is not None, "parsed at its load"
+    module = library._get_module_for_linking()
+    assert library._get_module_for_linking() is module
     engine = library._codegen._engine
     own = {ll.Linkage.private, ll.Linkage.internal}
     defined = {f.name for f in module.functions if not f.is_declaration} | {
@@ -304,3 +306,58 @@ def test_other_environments_are_rebuilt_as_numba_rebuilds_them():
     assert b"numba.core.environment" in pickle.dumps(held, protocol=0)
     with pytest.raises(ImportError):
         environment._rebuild_env("numba.tests.no_such_module_y", [1.5], "test-env-consts")
+
+
+LINKED = """
+import numpy as np
+from vrender.renderer.jit import kernel
+
+@kernel
+def step(x):
+    return 3 * x + 1
+"""
+
+
+def test_a_kernel_compiled_after_cached_code_loads_links_against_it(tmp_path):
+    """Cached code is loaded without its bitcode parsed (renderer/jit.py); a compilation
+    that calls it afterwards in the same process parses and links it, and runs right."""
+    (tmp_path / "linked_steps.py").write_text(LINKED)
+    use = ("import sys, numba\n"
+           "sys.path.insert(0, sys.argv[1])\n"
+           "from linked_steps import step\n"
+           "assert step(2) == 7\n"
+           "library = next(iter(step.overloads.values())).library\n"
+           "print(getattr(library, '_bitcode_to_link', None) is not None)\n"
+           "@numba.njit\n"
+           "def twice(x):\n"
+           "    return step(step(x))\n"
+           "assert twice(2) == 22, twice(2)\n"
+           "print(library._shared_module is not None)\n")
+    env = dict(__import__("os").environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    runs = [subprocess.run([sys.executable, "-c", use, str(tmp_path)], env=env,
+                           capture_output=True, text=True, timeout=300) for _ in range(2)]
+    assert all(p.returncode == 0 for p in runs), [p.stderr for p in runs]
+    # compiled the first time (nothing to load), loaded unparsed the second, then linked
+    assert runs[0].stdout.split() == ["False", "True"]
+    assert runs[1].stdout.split() == ["True", "True"]
+
+
+def test_numba_s_llvm_lock_events_are_back_once_cached_code_has_loaded(tmp_path):
+    """Cached code loads without numba's event around each call into LLVM; the events are
+    back afterwards, for the timings numba reports of a compilation."""
+    import numba
+    from llvmlite.binding import ffi
+    from numba.core import event
+
+    held = list(ffi.lib._lock._cblist)
+    assert held, "numba registers its lock callbacks on import"
+    assert main(["house", "--size", "64x48", "-o", str(tmp_path / "h.png")]) == 0
+    assert ffi.lib._lock._cblist == held
+
+    @numba.njit
+    def fresh(x):
+        return x + 1
+
+    with event.install_recorder("numba:llvm_lock") as recorder:
+        assert fresh(1) == 2
+    assert recorder.buffer
