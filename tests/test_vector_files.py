@@ -219,7 +219,7 @@ def test_a_translucent_material_with_fragments_fails_without_a_file(tmp_path, ca
 
 # ---- the SWF shape records, read back by yaswfp ----------------------------------------------
 
-from hypothesis import given, settings  # noqa: E402
+from hypothesis import example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import naive  # noqa: E402
@@ -232,6 +232,8 @@ rings = st.lists(st.lists(st.tuples(coordinate, coordinate), min_size=3, max_siz
 
 @settings(max_examples=naive.examples(40), deadline=None)
 @given(rings=rings, styles=st.integers(1, 300), outline=st.booleans())
+# a move to y = -1: a one-bit signed field reads as +1 in some readers
+@example(rings=[[(0, -1), (0, 0), (0, 1)]], styles=1, outline=False)
 def test_swf_edges_walk_through_every_ring_vertex_in_order(tmp_path_factory, rings, styles,
                                                            outline):
     """The bit-packed StyleChange and StraightEdge records of any rings (negative and

@@ -249,7 +249,9 @@ def _encode_records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits,
         pos = _put(out, pos, 1 if new_fill else 0, 1)        # StateFillStyle1
         pos = _put(out, pos, 1 if first else 0, 1)           # StateFillStyle0
         pos = _put(out, pos, 1, 1)                           # StateMoveTo
-        mb = max(_sbits(x0), _sbits(y0))
+        # at least two bits: some readers take a one-bit signed field as unsigned, and
+        # would move to +1 where -1 is written
+        mb = max(2, _sbits(x0), _sbits(y0))
         pos = _put(out, pos, mb, 5)
         pos = _put(out, pos, x0, mb)
         pos = _put(out, pos, y0, mb)
