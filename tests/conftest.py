@@ -11,6 +11,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 # a longer fuzzing campaign: HYPOTHESIS_PROFILE=long pytest ...
 settings.register_profile("default", deadline=None)
 settings.register_profile("long", deadline=None, max_examples=5000)
+# CI: the same examples on every run, so that a red build is the change's and can be rerun
+# (local runs and the long campaign keep drawing new ones)
+settings.register_profile("ci", deadline=None, derandomize=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 ROOT = Path(__file__).resolve().parents[1]
