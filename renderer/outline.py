@@ -1,19 +1,35 @@
 """Outlines (--edges): the visible edges of a drawing, from the visibility buffer.
 
-An edge is drawn where the picture passes from one scene face to another that does not
-continue it smoothly: a crease (the faces meet at more than the crease angle), a boundary (a
-face has no neighbour there), a silhouette (against the background, or where a surface turns
-from front to back) or an occluding contour (the faces are not neighbours at all: one hides
-the other). Faces that touch (share a vertex) and meet within the crease angle with the same
-side towards the viewer, the pieces of one face (clipping, BSP and depth-sort splits) and the
-triangles of one polygon are not separated by a line. (Faces that share only a vertex count
-as neighbours because the four neighbours of a sample at a corner of a grid of squares lie in
-squares that touch only there.)
+The rule, for an edge between two faces f and g of the scene (and for a boundary edge, which
+has one face): it is drawn where it is seen and
+
+- it is a boundary (the surface ends there: against the background or what lies behind);
+- it is a crease: f and g meet at more than the crease angle (``--crease``, 45 degrees);
+- it is a contour: f turns its front to the viewer and g its back (two-sided surfaces);
+- it is an occluding contour: f and g are not neighbours on the surface but one is seen
+  beside the other, and a gap separates them at the pixel scale: the point seen of either
+  lies farther than ``TOL.outline_depth_gap`` pixel footprints (the width of a pixel at
+  that depth, in world units) from the other's plane.
+
+Faces that touch (share a vertex) and meet within the crease angle with the same side
+towards the viewer, the pieces of one face (clipping, BSP and depth-sort splits) and the
+triangles of one polygon are not separated by a line. Faces that do not touch but are seen
+side by side without a depth gap are one surface sampled more coarsely than it is
+tessellated (a dense mesh: several of its edges inside one pixel); they are separated only
+where their normals differ by more than the crease angle (a crease at the pixel scale), so a
+smooth curve of a million triangles is drawn by its silhouette and its real creases, not by
+the sub-pixel edges of its tessellation. (Faces that share only a vertex count as
+neighbours, within sqrt(2) times the crease angle, because the four neighbours of a sample
+at a corner of a grid of squares lie in squares that touch only there.)
 
 Samples are compared with their four neighbours in the visibility buffer, which every
 hidden-surface backend fills the same way; the nearer sample of a separated pair is marked,
 and the marks are widened to ``--line-width`` (in pixels, times the supersampling factor) by
-a disc, so that ``--ssaa`` averages them into antialiased lines.
+a disc, so that ``--ssaa`` averages them into antialiased lines. The gap is measured from the
+faces' own planes and the samples' lines of sight (their world points found from the view's
+matrices, not from the quantised depth buffer), so it is the same for every backend and
+depth format; the footprint is the distance between neighbouring samples' lines of sight
+at that depth, times the supersampling factor.
 """
 from __future__ import annotations
 
@@ -22,21 +38,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import coincident_ids
+from .geometry import coincident_ids, face_centroids
 from .jit import inline_kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
+from .tolerance import TOL
 
 
 @dataclass(frozen=True)
 class Joints:
     """What tells whether two faces continue each other smoothly (``continues``), kept per
     scene: the faces' corners as merged vertex ids (CSR ``start``, ``vid``: vertices matched
-    by position), their unit normals and the two angles' cosines. Nothing is listed per pair:
-    the visibility buffer asks only about the faces it shows side by side."""
+    by position), their unit normals, the offsets of their planes (``unit[f] . x = offset[f]``
+    in world coordinates) and the two angles' cosines. Nothing is listed per pair: the
+    visibility buffer asks only about the faces it shows side by side."""
 
     start: np.ndarray
     vid: np.ndarray
     unit: np.ndarray
+    offset: np.ndarray
     cos_vertex: float
     cos_edge: float
 
@@ -57,23 +76,39 @@ def smooth_joints(scene, crease_degrees: float | None) -> Joints:
     same = n_ids == scene.n_vertices and scene.poly_vert.flags.writeable
     vid = scene.poly_vert if same else ids[scene.poly_vert]
     angle = math.radians(crease) + ANGLE_TOLERANCE
+    unit = np.ascontiguousarray(scene.unit_normals(), np.float64)
+    offset = np.empty(scene.n_faces)
+    _plane_offsets(unit, face_centroids(scene.positions, scene.poly_start, scene.poly_vert),
+                   offset)
     scene.cache[key] = Joints(
         start=np.ascontiguousarray(scene.poly_start, np.int64),
-        vid=np.ascontiguousarray(vid, np.int64),
-        unit=np.ascontiguousarray(scene.unit_normals(), np.float64),
+        vid=np.ascontiguousarray(vid, np.int64), unit=unit, offset=offset,
         cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
     return scene.cache[key]
+
+
+@parallel_kernel
+def _plane_offsets(unit, centre, out):
+    for f in prange(len(out)):
+        out[f] = unit[f, 0] * centre[f, 0] + unit[f, 1] * centre[f, 1] + unit[f, 2] * centre[f, 2]
+
+
+@inline_kernel
+def _shared_corners(f, g, start, vid):
+    """The pairs of corners (one of f, one of g) at a common vertex."""
+    shared = 0
+    for a in range(start[f], start[f + 1]):
+        for b in range(start[g], start[g + 1]):
+            if vid[a] == vid[b]:
+                shared += 1
+    return shared
 
 
 @inline_kernel
 def _continues(f, g, start, vid, unit, cos_vertex, cos_edge):
     """Whether face g continues face f: the pairs of corners (one of each) at a common
     vertex, one (a shared vertex) within ``cos_vertex``, more (an edge) within ``cos_edge``."""
-    shared = 0
-    for a in range(start[f], start[f + 1]):
-        for b in range(start[g], start[g + 1]):
-            if vid[a] == vid[b]:
-                shared += 1
+    shared = _shared_corners(f, g, start, vid)
     if shared == 0:
         return False
     d = unit[f, 0] * unit[g, 0] + unit[f, 1] * unit[g, 1] + unit[f, 2] * unit[g, 2]
@@ -95,42 +130,131 @@ def continues(joints: Joints, f: np.ndarray, g: np.ndarray) -> np.ndarray:
     return out
 
 
+def sample_rays(clip_from_world: np.ndarray, workstation) -> np.ndarray:
+    """(2, 3, 4) float64: the line of sight through sample (x, y) runs from the world point
+    ``R[0, 0] + x R[0, 1] + y R[0, 2]`` (homogeneous; on the near plane, NPC z = 1) to
+    ``R[1, 0] + x R[1, 1] + y R[1, 2]`` (on the far plane, NPC z = 0), the sample's centre
+    being at device (x + 1/2, y + 1/2): the inverse of the viewing and workstation
+    transformations, which is linear in x and y before the homogeneous divide."""
+    world_from_clip = np.linalg.inv(np.asarray(clip_from_world, np.float64))
+    ws = workstation
+    rays = np.empty((2, 3, 4))
+    for k, z in enumerate((1.0, 0.0)):
+        rays[k, 0] = world_from_clip @ [(0.5 - ws.offset_x) / ws.scale_x,
+                                        (ws.offset_y - 0.5) / ws.scale_y, z, 1.0]
+        rays[k, 1] = world_from_clip @ [1.0 / ws.scale_x, 0.0, 0.0, 0.0]
+        rays[k, 2] = world_from_clip @ [0.0, -1.0 / ws.scale_y, 0.0, 0.0]
+    return rays
+
+
 @inline_kernel
-def _separated(tp, tq, tri_face, front, start, vid, unit, cos_vertex, cos_edge):
+def _ray_point(rays, k, x, y, c):
+    """Coordinate c of the world point ``rays[k]`` gives for sample (x, y), before its
+    homogeneous divide."""
+    return rays[k, 0, c] + x * rays[k, 1, c] + y * rays[k, 2, c]
+
+
+@inline_kernel
+def _ray(rays, x, y, out):
+    """out[0:3] the near point and out[3:6] the direction (far minus near) of sample
+    (x, y)'s line of sight, in world coordinates."""
+    wn = _ray_point(rays, 0, x, y, 3)
+    wf = _ray_point(rays, 1, x, y, 3)
+    for c in range(3):
+        near = _ray_point(rays, 0, x, y, c) / wn
+        out[c] = near
+        out[3 + c] = _ray_point(rays, 1, x, y, c) / wf - near
+
+
+@inline_kernel
+def _along(ray, unit, offset, f):
+    """The parameter at which a line of sight meets face f's plane (inf when it runs
+    along it)."""
+    den = unit[f, 0] * ray[3] + unit[f, 1] * ray[4] + unit[f, 2] * ray[5]
+    if den == 0.0:
+        return np.inf
+    num = offset[f] - (unit[f, 0] * ray[0] + unit[f, 1] * ray[1] + unit[f, 2] * ray[2])
+    return num / den
+
+
+@inline_kernel
+def _apart(rp, rq, f, g, unit, offset, reach):
+    """Whether the surfaces of faces f (seen along line of sight rp) and g (along rq) are
+    apart at the pixel scale: the point of either farther than ``reach`` footprints from the
+    other's plane, the footprint being the distance from f's point to line rq at its depth."""
+    tpf = _along(rp, unit, offset, f)
+    tqg = _along(rq, unit, offset, g)
+    if not (abs(tpf) < np.inf and abs(tqg) < np.inf):
+        return True  # a face seen edge-on: the surface turns away there
+    # points at one parameter of two lines of sight lie at one depth (both run from the
+    # near plane to the far one): the footprint is from f's point to rq at tpf
+    s2 = 0.0
+    hp = hq = 0.0
+    for c in range(3):
+        p = rp[c] + tpf * rp[3 + c]
+        q = rq[c] + tqg * rq[3 + c]
+        d = (rq[c] + tpf * rq[3 + c]) - p
+        s2 += d * d
+        hp += unit[g, c] * p
+        hq += unit[f, c] * q
+    limit = reach * math.sqrt(s2)
+    return abs(hp - offset[g]) > limit or abs(hq - offset[f]) > limit
+
+
+@inline_kernel
+def _separated(tp, tq, rp, rq, tri_face, front, start, vid, unit, offset, cos_vertex,
+               cos_edge, reach):
     if tq < 0:
         return True
     fp, fq = tri_face[tp], tri_face[tq]
     if fp == fq:
         return False
-    if front[tp] != front[tq]:
-        return True
-    return not _continues(fp, fq, start, vid, unit, cos_vertex, cos_edge)
+    d = unit[fp, 0] * unit[fq, 0] + unit[fp, 1] * unit[fq, 1] + unit[fp, 2] * unit[fq, 2]
+    shared = _shared_corners(fp, fq, start, vid)
+    if shared > 0:
+        # neighbours on the surface: a contour, or a crease of the edge or vertex they share
+        if front[tp] != front[tq]:
+            return True
+        return not (d >= cos_vertex and (shared == 1 or d >= cos_edge))
+    # not neighbours: an occluding contour, or one surface finer than the samples, whose
+    # creases are where its normals turn by more than the crease angle between samples
+    return _apart(rp, rq, fp, fq, unit, offset, reach) or d < cos_edge
 
 
 @parallel_kernel
-def _mark(ids, depth, tri_face, front, start, vid, unit, cos_vertex, cos_edge, mark):
+def _mark(ids, depth, tri_face, front, start, vid, unit, offset, rays, cos_vertex, cos_edge,
+          reach, mark):
     H, W = ids.shape
     for y in prange(H):
+        rp = np.empty(6)
+        rq = np.empty(6)
         for x in range(W):
             tp = ids[y, x]
             mark[y, x] = 0
             if tp < 0:
                 continue
             zp = depth[y, x]
+            have_ray = False
             for k in range(4):
                 qx = x + (1 if k == 0 else (-1 if k == 1 else 0))
                 qy = y + (1 if k == 2 else (-1 if k == 3 else 0))
                 if qx < 0 or qy < 0 or qx >= W or qy >= H:
                     continue
                 tq = ids[qy, qx]
-                if not _separated(tp, tq, tri_face, front, start, vid, unit, cos_vertex,
-                                  cos_edge):
-                    continue
                 if tq >= 0:
+                    if tq == tp or tri_face[tq] == tri_face[tp]:
+                        continue
                     zq = depth[qy, qx]
                     # the nearer side of the pair carries the line (larger z is nearer)
                     if zq > zp or (zq == zp and tri_face[tq] > tri_face[tp]):
                         continue
+                    if not have_ray:
+                        _ray(rays, np.float64(x), np.float64(y), rp)
+                        have_ray = True
+                    _ray(rays, np.float64(qx), np.float64(qy), rq)
+                if not _separated(tp, tq, rp, rq, tri_face, front, start, vid, unit, offset,
+                                  cos_vertex, cos_edge, reach):
+                    continue
                 mark[y, x] = 1
                 break
 
@@ -159,11 +283,16 @@ def _widen(mark, radius, out):
             out[y, x] = hit
 
 
-def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float) -> np.ndarray:
-    """(H, W) float32 line coverage of every sample (0 or 1)."""
+def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
+             rays: np.ndarray, samples_per_pixel: int = 1) -> np.ndarray:
+    """(H, W) float32 line coverage of every sample (0 or 1). ``rays``: the samples' lines
+    of sight (``sample_rays``); ``samples_per_pixel``: the supersampling factor, so that
+    depth gaps are measured at the scale of a pixel, not of a sample."""
     mark = np.empty(ids.shape, np.uint8)
     _mark(ids, depth, np.ascontiguousarray(tri_face, np.int64), front, joints.start,
-          joints.vid, joints.unit, joints.cos_vertex, joints.cos_edge, mark)
+          joints.vid, joints.unit, joints.offset, np.ascontiguousarray(rays, np.float64),
+          joints.cos_vertex, joints.cos_edge,
+          float(TOL.outline_depth_gap * samples_per_pixel), mark)
     out = np.empty(ids.shape, np.float32)
     radius = (float(width_samples) - 1.0) / 2.0
     if radius < 0.5:

@@ -138,13 +138,11 @@ def shade_frame(w) -> np.ndarray:
              else np.ones(len(w.tri), np.bool_))
     joints = (outline.smooth_joints(w.scene, w.options.crease)
               if w.edges and w.options.line_color[3] > 0 else None)
-    width = w.options.line_width * w.ssaa
     if simple_flat and w.ssaa == 1:
         # the common case straight to 8 bits
         rgba = shade.flat_picture8(frame.tri_id, tri_face, polys.faces, lighting, background)
         if joints is not None:
-            cov = outline.coverage(frame.tri_id, frame.depth, tri_face, front, joints, width)
-            outline.draw8(rgba, cov, w.options.line_color)
+            outline.draw8(rgba, outlines(w, tri_face, front, joints), w.options.line_color)
         return rgba
     if simple_flat:
         face_rgb = shade.light_faces(polys.faces, lighting)
@@ -168,9 +166,15 @@ def shade_frame(w) -> np.ndarray:
         if see_through is not None:
             pic = _blend_layers(w, pic, surf, front, tri_face, background)
     if joints is not None:
-        cov = outline.coverage(frame.tri_id, frame.depth, tri_face, front, joints, width)
-        outline.draw(pic, cov, w.options.line_color)
+        outline.draw(pic, outlines(w, tri_face, front, joints), w.options.line_color)
     return shade.to_rgba8(pic, w.ssaa)
+
+
+def outlines(w, tri_face, front, joints) -> np.ndarray:
+    """(H, W) float32 outline coverage of the render ``w`` after its raster stage."""
+    rays = outline.sample_rays(w.viewing.clip_from_world, w.workstation)
+    return outline.coverage(w.frame.tri_id, w.frame.depth, tri_face, front, joints,
+                            w.options.line_width * w.ssaa, rays, w.ssaa)
 
 
 def _blend_layers(w, opaque: np.ndarray, surf, front, tri_face, background) -> np.ndarray:

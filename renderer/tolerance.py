@@ -116,5 +116,19 @@ class Tolerances:
     #: pieces costs more than the difference).
     fragment_pieces_joined: int = 256
 
+    # ---- outlines (outline.py), pixel footprints ----------------------------------------------
+
+    #: Two faces that are not neighbours on the surface but are seen in neighbouring samples
+    #: are one surface at the pixel scale when the point seen of each lies within this many
+    #: pixel footprints (the width of a pixel at its depth, in world units) of the other
+    #: face's plane; farther, a gap separates them and the nearer one's outline is drawn (an
+    #: occluding contour). A smooth surface of radius R pixels leaves the plane of a face one
+    #: pixel away on the picture by about 1 / (2 R cos^2 theta) footprints, theta the angle
+    #: between its normal and the line of sight: below 2 except within a fraction of a pixel
+    #: of its silhouette (for R above 10 pixels), while a surface seen through a window or
+    #: past a contour lies many footprints away; the noise of a scanned surface's triangles
+    #: (tens of degrees between neighbours) stays below it except at grazing angles.
+    outline_depth_gap: float = 2.0
+
 
 TOL = Tolerances()

@@ -52,3 +52,45 @@ def uv_sphere(n_lat=24, n_lon=48, radius=1.0):
     for j in range(n_lon):
         faces.append((base + j, south, base + (j + 1) % n_lon))
     return v, faces
+
+
+def icosphere(levels: int):
+    """Unit icosphere: the icosahedron's 20 triangles each split into four ``levels`` times
+    (20 * 4**levels triangles), the new vertices pushed onto the sphere; (V, 3) float64
+    vertices and (F, 3) int64 outward counter-clockwise triangles."""
+    t = (1.0 + 5.0 ** 0.5) / 2.0
+    v = np.array([(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+                  (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)],
+                 float)
+    f = np.array([(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9),
+                  (5, 11, 4), (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2),
+                  (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10),
+                  (8, 6, 7), (9, 8, 1)], np.int64)
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    for _ in range(levels):
+        edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+        key = np.sort(edges, axis=1)
+        unique, inverse = np.unique(key[:, 0] * len(v) + key[:, 1], return_inverse=True)
+        mid = v[unique // len(v)] + v[unique % len(v)]
+        mid /= np.linalg.norm(mid, axis=1, keepdims=True)
+        m = (inverse.reshape(3, -1) + len(v)).T  # midpoints of edges 01, 12, 20
+        v = np.vstack([v, mid])
+        a, b, c = f[:, 0], f[:, 1], f[:, 2]
+        m01, m12, m20 = m[:, 0], m[:, 1], m[:, 2]
+        f = np.concatenate([np.column_stack([a, m01, m20]), np.column_stack([b, m12, m01]),
+                            np.column_stack([c, m20, m12]), np.column_stack([m01, m12, m20])])
+    return v, f
+
+
+def write_binary_ply(path, v, f):
+    """A binary little-endian PLY of triangles with no normals (what a scan exports)."""
+    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\n"
+              "property float x\nproperty float y\nproperty float z\n"
+              f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n")
+    faces = np.empty(len(f), dtype=[("n", "u1"), ("i", "<i4", 3)])
+    faces["n"] = 3
+    faces["i"] = f
+    with open(path, "wb") as out:
+        out.write(header.encode("ascii"))
+        out.write(np.ascontiguousarray(v, "<f4").tobytes())
+        out.write(faces.tobytes())
