@@ -94,3 +94,22 @@ def write_binary_ply(path, v, f):
         out.write(header.encode("ascii"))
         out.write(np.ascontiguousarray(v, "<f4").tobytes())
         out.write(faces.tobytes())
+
+
+def tessellated_box(n: int):
+    """Closed unit cube whose every side is an n x n grid of squares, each cut into two
+    triangles (12 n^2 triangles): a dense mesh with real creases at the cube's edges."""
+    t = np.linspace(0.0, 1.0, n + 1)
+    u, v = np.meshgrid(t, t, indexing="ij")
+    u, v = u.ravel(), v.ravel()
+    zero, one = np.zeros_like(u), np.ones_like(u)
+    sides = [np.column_stack(s) for s in ((u, v, one), (v, u, zero), (one, u, v),
+                                          (zero, v, u), (v, one, u), (u, zero, v))]
+    k = np.arange(n)
+    i, j = np.meshgrid(k, k, indexing="ij")
+    a = (i * (n + 1) + j).ravel()
+    quads = np.column_stack([a, a + n + 1, a + n + 2, a + 1])
+    tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    per = (n + 1) ** 2
+    return (np.vstack(sides),
+            np.concatenate([tris + s * per for s in range(6)]).astype(np.int64))

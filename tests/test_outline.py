@@ -5,10 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vrender.renderer.load import load_scene
 from vrender.renderer.pipeline import RenderOptions, render
+from vrender.renderer.scene import make_scene
 from vrender.scenes import build
 
-from scenes_for_tests import box, scene_from, uv_sphere
+from scenes_for_tests import (box, icosphere, scene_from, tessellated_box, uv_sphere,
+                              write_binary_ply)
 
 BLACK = (0, 0, 0)
 
@@ -96,3 +99,94 @@ def test_line_width_and_antialiasing():
 def test_no_edges_for_smooth_shading_by_default():
     r = render(build("spheres"), RenderOptions(size=(160, 120), line_color="magenta"))
     assert not lines(r.rgba).any()
+
+
+# ---- legible outlines whatever the triangle density ----------------------------------------
+
+def rim_of(covered):
+    """The covered pixels with an uncovered 4-neighbour (or on the picture's border)."""
+    inner = covered.copy()
+    inner[1:] &= covered[:-1]; inner[:-1] &= covered[1:]
+    inner[:, 1:] &= covered[:, :-1]; inner[:, :-1] &= covered[:, 1:]
+    return covered & ~inner
+
+
+def near(on, steps=1):
+    """``on`` grown by ``steps`` pixels (4-neighbourhood)."""
+    out = on.copy()
+    for _ in range(steps):
+        grown = out.copy()
+        grown[1:] |= out[:-1]; grown[:-1] |= out[1:]
+        grown[:, 1:] |= out[:, :-1]; grown[:, :-1] |= out[:, 1:]
+        out = grown
+    return out
+
+
+@pytest.fixture(scope="module")
+def icosphere_files(tmp_path_factory):
+    """Icospheres of 327,680 and 1,310,720 triangles as binary PLY without normals, as a
+    scan or a subdivided mesh is exported: flat shading, outlines on, by default."""
+    folder = tmp_path_factory.mktemp("icospheres")
+    files = {}
+    for levels in (7, 8):
+        v, f = icosphere(levels)
+        files[len(f)] = folder / f"icosphere-{len(f)}.ply"
+        write_binary_ply(files[len(f)], v, f)
+    return files
+
+
+@pytest.mark.parametrize("triangles", [327_680, 1_310_720])
+def test_a_dense_sphere_is_drawn_by_its_silhouette_not_its_tessellation(icosphere_files,
+                                                                        triangles):
+    """The default picture of a smooth dense mesh: at most 5 % of its pixels in lines (38 %
+    before, for 1.3M triangles: moire and a solid black rim), and the silhouette drawn."""
+    scene = load_scene(str(icosphere_files[triangles]))
+    assert scene.n_faces == triangles and scene.vertex_normals is None
+    r = render(scene, RenderOptions(line_color="magenta"))
+    assert r.stats["shading"] == "flat"
+    model = r.face_id >= 0
+    on = lines(r.rgba)
+    assert on[model].mean() <= 0.05
+    assert on[rim_of(model)].mean() > 0.95
+
+
+def test_the_bunny_is_drawn_without_hatching(models):
+    """The Stanford bunny's default picture (flat, outlines on): at most 5 % of its pixels
+    in lines, also at the goldens' 320x240, where a pixel holds two triangles."""
+    bunny = load_scene(str(models / "stanford-bunny/stanford-bunny.obj"))
+    for options in (RenderOptions(line_color="magenta"),
+                    RenderOptions(view="trimetric", size=(320, 240), line_color="magenta")):
+        r = render(bunny, options)
+        model = r.face_id >= 0
+        on = lines(r.rgba)
+        assert on[model].mean() <= 0.05, options.size
+        assert on[rim_of(model)].mean() > 0.8
+
+
+def test_a_dense_mesh_keeps_its_creases_and_its_occluding_contours():
+    """Legible is not empty: a cube of 120,000 triangles shows its edges (a crease at the
+    pixel scale between faces that share no vertex), and a dense sphere in front of another
+    shows where it hides it (a gap at the pixel scale), with no line inside either."""
+    v, f = tessellated_box(100)
+    cube = make_scene("cube", v, None, f.reshape(-1))
+    r = render(cube, RenderOptions(size=(400, 300), line_color="magenta"))
+    on, fid = lines(r.rgba), r.face_id
+    side = np.where(fid >= 0, fid // (2 * 100 * 100), -1)  # which of the six sides
+    change = np.zeros_like(on)
+    change[:, :-1] |= (side[:, :-1] != side[:, 1:]) & (side[:, :-1] >= 0)
+    change[:-1] |= (side[:-1] != side[1:]) & (side[:-1] >= 0)
+    assert change.sum() > 300 and near(on)[change].mean() > 0.98
+    assert on[(side >= 0) & ~near(change | rim_of(side >= 0), 2)].mean() < 0.002
+
+    v, f = icosphere(6)
+    both = make_scene("two spheres", np.vstack([v, v * 0.8 + (0.9, 0.9, 0.9)]), None,
+                      np.concatenate([f, f + len(v)]).reshape(-1))
+    r = render(both, RenderOptions(size=(400, 300), line_color="magenta"))
+    on, fid = lines(r.rgba), r.face_id
+    sphere = np.where(fid >= 0, fid // len(f), -1)
+    meet = np.zeros_like(on)
+    meet[:, :-1] |= (sphere[:, :-1] != sphere[:, 1:]) & (sphere[:, :-1] >= 0) & (sphere[:, 1:] >= 0)
+    meet[:-1] |= (sphere[:-1] != sphere[1:]) & (sphere[:-1] >= 0) & (sphere[1:] >= 0)
+    assert meet.sum() > 100 and near(on)[meet].mean() > 0.98
+    inside = (sphere >= 0) & ~near(rim_of(sphere >= 0) | meet, 2)
+    assert on[inside].mean() < 0.002
