@@ -48,14 +48,14 @@ from .tolerance import TOL
 class Joints:
     """What tells whether two faces continue each other smoothly (``continues``), kept per
     scene: the faces' corners as merged vertex ids (CSR ``start``, ``vid``: vertices matched
-    by position), their unit normals, the offsets of their planes (``unit[f] . x = offset[f]``
-    in world coordinates) and the two angles' cosines. Nothing is listed per pair: the
+    by position), their planes (``plane[f, :3]`` the unit normal, ``plane[f, :3] . x =
+    plane[f, 3]`` in world coordinates, one row of four numbers for the kernels to read)
+    and the two angles' cosines. Nothing is listed per pair: the
     visibility buffer asks only about the faces it shows side by side."""
 
     start: np.ndarray
     vid: np.ndarray
-    unit: np.ndarray
-    offset: np.ndarray
+    plane: np.ndarray
     cos_vertex: float
     cos_edge: float
 
@@ -76,21 +76,24 @@ def smooth_joints(scene, crease_degrees: float | None) -> Joints:
     same = n_ids == scene.n_vertices and scene.poly_vert.flags.writeable
     vid = scene.poly_vert if same else ids[scene.poly_vert]
     angle = math.radians(crease) + ANGLE_TOLERANCE
-    unit = np.ascontiguousarray(scene.unit_normals(), np.float64)
-    offset = np.empty(scene.n_faces)
-    _plane_offsets(unit, face_centroids(scene.positions, scene.poly_start, scene.poly_vert),
-                   offset)
+    plane = np.empty((scene.n_faces, 4))
+    _planes(np.ascontiguousarray(scene.unit_normals(), np.float64),
+            face_centroids(scene.positions, scene.poly_start, scene.poly_vert), plane)
     scene.cache[key] = Joints(
         start=np.ascontiguousarray(scene.poly_start, np.int64),
-        vid=np.ascontiguousarray(vid, np.int64), unit=unit, offset=offset,
+        vid=np.ascontiguousarray(vid, np.int64), plane=plane,
         cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
     return scene.cache[key]
 
 
 @parallel_kernel
-def _plane_offsets(unit, centre, out):
+def _planes(unit, centre, out):
+    """Each face's plane through its centre."""
     for f in prange(len(out)):
-        out[f] = unit[f, 0] * centre[f, 0] + unit[f, 1] * centre[f, 1] + unit[f, 2] * centre[f, 2]
+        for c in range(3):
+            out[f, c] = unit[f, c]
+        out[f, 3] = (unit[f, 0] * centre[f, 0] + unit[f, 1] * centre[f, 1]
+                     + unit[f, 2] * centre[f, 2])
 
 
 @inline_kernel
@@ -105,20 +108,24 @@ def _shared_corners(f, g, start, vid):
 
 
 @inline_kernel
-def _continues(f, g, start, vid, unit, cos_vertex, cos_edge):
-    """Whether face g continues face f: the pairs of corners (one of each) at a common
-    vertex, one (a shared vertex) within ``cos_vertex``, more (an edge) within ``cos_edge``."""
-    shared = _shared_corners(f, g, start, vid)
-    if shared == 0:
-        return False
-    d = unit[f, 0] * unit[g, 0] + unit[f, 1] * unit[g, 1] + unit[f, 2] * unit[g, 2]
-    return d >= cos_vertex and (shared == 1 or d >= cos_edge)
+def _cosine(f, g, plane):
+    """The cosine of the angle between faces f and g's normals."""
+    return plane[f, 0] * plane[g, 0] + plane[f, 1] * plane[g, 1] + plane[f, 2] * plane[g, 2]
+
+
+@inline_kernel
+def _joined(shared, d, cos_vertex, cos_edge):
+    """Whether faces with ``shared`` pairs of corners at common vertices and normals at
+    cosine d continue each other: one (a shared vertex) within ``cos_vertex``, more (an
+    edge) within ``cos_edge``."""
+    return shared > 0 and d >= cos_vertex and (shared == 1 or d >= cos_edge)
 
 
 @parallel_kernel
-def _continues_pairs(f, g, start, vid, unit, cos_vertex, cos_edge, out):
+def _continues_pairs(f, g, start, vid, plane, cos_vertex, cos_edge, out):
     for k in prange(len(f)):
-        out[k] = _continues(f[k], g[k], start, vid, unit, cos_vertex, cos_edge)
+        out[k] = _joined(_shared_corners(f[k], g[k], start, vid), _cosine(f[k], g[k], plane),
+                         cos_vertex, cos_edge)
 
 
 def continues(joints: Joints, f: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -126,7 +133,7 @@ def continues(joints: Joints, f: np.ndarray, g: np.ndarray) -> np.ndarray:
     f = np.ascontiguousarray(f, np.int64)
     out = np.empty(len(f), np.bool_)
     _continues_pairs(f, np.ascontiguousarray(g, np.int64), joints.start, joints.vid,
-                     joints.unit, joints.cos_vertex, joints.cos_edge, out)
+                     joints.plane, joints.cos_vertex, joints.cos_edge, out)
     return out
 
 
@@ -167,23 +174,23 @@ def _ray(rays, x, y, out):
 
 
 @inline_kernel
-def _along(ray, unit, offset, f):
+def _along(ray, plane, f):
     """The parameter at which a line of sight meets face f's plane (inf when it runs
     along it)."""
-    den = unit[f, 0] * ray[3] + unit[f, 1] * ray[4] + unit[f, 2] * ray[5]
+    den = plane[f, 0] * ray[3] + plane[f, 1] * ray[4] + plane[f, 2] * ray[5]
     if den == 0.0:
         return np.inf
-    num = offset[f] - (unit[f, 0] * ray[0] + unit[f, 1] * ray[1] + unit[f, 2] * ray[2])
-    return num / den
+    return (plane[f, 3] - (plane[f, 0] * ray[0] + plane[f, 1] * ray[1]
+                           + plane[f, 2] * ray[2])) / den
 
 
 @inline_kernel
-def _apart(rp, rq, f, g, unit, offset, reach):
+def _apart(rp, rq, f, g, plane, reach):
     """Whether the surfaces of faces f (seen along line of sight rp) and g (along rq) are
     apart at the pixel scale: the point of either farther than ``reach`` footprints from the
     other's plane, the footprint being the distance from f's point to line rq at its depth."""
-    tpf = _along(rp, unit, offset, f)
-    tqg = _along(rq, unit, offset, g)
+    tpf = _along(rp, plane, f)
+    tqg = _along(rq, plane, g)
     if not (abs(tpf) < np.inf and abs(tqg) < np.inf):
         return True  # a face seen edge-on: the surface turns away there
     # points at one parameter of two lines of sight lie at one depth (both run from the
@@ -195,35 +202,41 @@ def _apart(rp, rq, f, g, unit, offset, reach):
         q = rq[c] + tqg * rq[3 + c]
         d = (rq[c] + tpf * rq[3 + c]) - p
         s2 += d * d
-        hp += unit[g, c] * p
-        hq += unit[f, c] * q
+        hp += plane[g, c] * p
+        hq += plane[f, c] * q
     limit = reach * math.sqrt(s2)
-    return abs(hp - offset[g]) > limit or abs(hq - offset[f]) > limit
+    return abs(hp - plane[g, 3]) > limit or abs(hq - plane[f, 3]) > limit
 
 
 @inline_kernel
-def _separated(tp, tq, rp, rq, tri_face, front, start, vid, unit, offset, cos_vertex,
-               cos_edge, reach):
+def _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane, cos_vertex, cos_edge,
+               reach):
+    """Whether a line separates the samples of raster triangles tp and tq (-1: the
+    background), seen along lines of sight rp and rq (the rule of the module's docstring)."""
     if tq < 0:
         return True
     fp, fq = tri_face[tp], tri_face[tq]
     if fp == fq:
         return False
-    d = unit[fp, 0] * unit[fq, 0] + unit[fp, 1] * unit[fq, 1] + unit[fp, 2] * unit[fq, 2]
+    d = _cosine(fp, fq, plane)
+    turned = front[tp] != front[tq]
+    apart = _apart(rp, rq, fp, fq, plane, reach)
+    if not turned and not apart and d >= cos_edge:
+        # one smooth surface here, whether the faces are neighbours or not (the vertex
+        # test, which reads both faces' corners, is left out: the common case)
+        return False
     shared = _shared_corners(fp, fq, start, vid)
     if shared > 0:
         # neighbours on the surface: a contour, or a crease of the edge or vertex they share
-        if front[tp] != front[tq]:
-            return True
-        return not (d >= cos_vertex and (shared == 1 or d >= cos_edge))
+        return turned or not _joined(shared, d, cos_vertex, cos_edge)
     # not neighbours: an occluding contour, or one surface finer than the samples, whose
     # creases are where its normals turn by more than the crease angle between samples
-    return _apart(rp, rq, fp, fq, unit, offset, reach) or d < cos_edge
+    return apart or d < cos_edge
 
 
 @parallel_kernel
-def _mark(ids, depth, tri_face, front, start, vid, unit, offset, rays, cos_vertex, cos_edge,
-          reach, mark):
+def _mark(ids, depth, tri_face, front, start, vid, plane, rays, cos_vertex, cos_edge, reach,
+          mark):
     H, W = ids.shape
     for y in prange(H):
         rp = np.empty(6)
@@ -234,6 +247,7 @@ def _mark(ids, depth, tri_face, front, start, vid, unit, offset, rays, cos_verte
             if tp < 0:
                 continue
             zp = depth[y, x]
+            fp = tri_face[tp]
             have_ray = False
             for k in range(4):
                 qx = x + (1 if k == 0 else (-1 if k == 1 else 0))
@@ -242,17 +256,18 @@ def _mark(ids, depth, tri_face, front, start, vid, unit, offset, rays, cos_verte
                     continue
                 tq = ids[qy, qx]
                 if tq >= 0:
-                    if tq == tp or tri_face[tq] == tri_face[tp]:
+                    fq = tri_face[tq]
+                    if fq == fp:
                         continue
                     zq = depth[qy, qx]
                     # the nearer side of the pair carries the line (larger z is nearer)
-                    if zq > zp or (zq == zp and tri_face[tq] > tri_face[tp]):
+                    if zq > zp or (zq == zp and fq > fp):
                         continue
                     if not have_ray:
                         _ray(rays, np.float64(x), np.float64(y), rp)
                         have_ray = True
                     _ray(rays, np.float64(qx), np.float64(qy), rq)
-                if not _separated(tp, tq, rp, rq, tri_face, front, start, vid, unit, offset,
+                if not _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane,
                                   cos_vertex, cos_edge, reach):
                     continue
                 mark[y, x] = 1
@@ -290,7 +305,7 @@ def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
     depth gaps are measured at the scale of a pixel, not of a sample."""
     mark = np.empty(ids.shape, np.uint8)
     _mark(ids, depth, np.ascontiguousarray(tri_face, np.int64), front, joints.start,
-          joints.vid, joints.unit, joints.offset, np.ascontiguousarray(rays, np.float64),
+          joints.vid, joints.plane, np.ascontiguousarray(rays, np.float64),
           joints.cos_vertex, joints.cos_edge,
           float(TOL.outline_depth_gap * samples_per_pixel), mark)
     out = np.empty(ids.shape, np.float32)

@@ -185,8 +185,9 @@ def test_a_dense_mesh_keeps_its_creases_and_its_occluding_contours():
     on, fid = lines(r.rgba), r.face_id
     sphere = np.where(fid >= 0, fid // len(f), -1)
     meet = np.zeros_like(on)
-    meet[:, :-1] |= (sphere[:, :-1] != sphere[:, 1:]) & (sphere[:, :-1] >= 0) & (sphere[:, 1:] >= 0)
-    meet[:-1] |= (sphere[:-1] != sphere[1:]) & (sphere[:-1] >= 0) & (sphere[1:] >= 0)
+    seen = sphere >= 0
+    meet[:, :-1] |= (sphere[:, :-1] != sphere[:, 1:]) & seen[:, :-1] & seen[:, 1:]
+    meet[:-1] |= (sphere[:-1] != sphere[1:]) & seen[:-1] & seen[1:]
     assert meet.sum() > 100 and near(on)[meet].mean() > 0.98
-    inside = (sphere >= 0) & ~near(rim_of(sphere >= 0) | meet, 2)
+    inside = seen & ~near(rim_of(seen) | meet, 2)
     assert on[inside].mean() < 0.002
