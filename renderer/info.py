@@ -34,25 +34,34 @@ def edge_topology(scene) -> dict:
 def scene_info(scene, up_axis: str | None = None) -> dict:
     """A plain dict (JSON-serialisable) describing a Scene.
 
-    Keys: name, vertices, faces, triangles, polygons ({vertex count: faces}), parts
+    Faces are counted as the scene's source gives them (an OBJ face, a glTF triangle, a
+    built-in's MKPOL cell), however many convex cells a loader cut them into.
+
+    Keys: name, vertices, faces, triangles, polygons ({vertex count: faces}), cells (the
+    convex cells the faces became), cell_polygons ({vertex count: cells}) and faces_cut
+    (the faces cut into more than one cell), parts
     ([{name, faces}]), bounds ({min, max, size} lists of 3 floats), materials ([{name,
-    diffuse, transparency, texture: [w, h] or None}]), vertex_colors, vertex_normals, uv
-    (bools), closed (closed and consistently oriented, so back faces may be culled),
-    topology (see :func:`edge_topology`), lights (count), notes (list of str) and up
-    ({axis, reason}: the up axis a render with ``--up-axis up_axis`` assumes, and why).
+    diffuse, transparency, texture: [w, h] or None, faces}]), vertex_colors,
+    vertex_normals, uv (bools), closed (closed and consistently oriented, so back faces may
+    be culled), topology (see :func:`edge_topology`), lights (count), notes (list of str)
+    and up ({axis, reason}: the up axis a render with ``--up-axis up_axis`` assumes, and
+    why).
     """
     from .operations import resolve_up
+    from .source_faces import polygon_counts, polygon_sizes, runs
 
     axis, reason = resolve_up(scene, up_axis)
-    sizes = scene.face_sizes
-    counts = np.bincount(sizes)
-    polygons = {int(k): int(c) for k, c in enumerate(counts) if c}
+    polygons = _histogram(polygon_sizes(scene))
     parts = []
     ps = scene.part_start
+    per_part = polygon_counts(scene, ps)
     for k, name in enumerate(scene.part_names):
-        parts.append({"name": name, "faces": int(ps[k + 1] - ps[k])})
+        parts.append({"name": name, "faces": int(per_part[k])})
     lo, hi = scene.bounds()
-    used = np.bincount(scene.face_material, minlength=len(scene.materials))
+    # every cell of a source face has its material: count each face once, by its first cell
+    first = (scene.face_material if scene.face_polygon is None
+             else scene.face_material[runs(scene.face_polygon)[:-1]])
+    used = np.bincount(first, minlength=len(scene.materials))
     materials = []
     for k, m in enumerate(scene.materials):
         tex = m.texture
@@ -66,9 +75,13 @@ def scene_info(scene, up_axis: str | None = None) -> dict:
     return {
         "name": scene.name,
         "vertices": int(scene.n_vertices),
-        "faces": int(scene.n_faces),
+        "faces": int(scene.n_polygons()),
         "triangles": int(scene.n_triangles()),
         "polygons": polygons,
+        "cells": int(scene.n_faces),
+        "cell_polygons": _histogram(scene.face_sizes),
+        "faces_cut": (0 if scene.face_polygon is None
+                      else int(np.count_nonzero(np.diff(runs(scene.face_polygon)) > 1))),
         "parts": parts,
         "bounds": {"min": [float(x) for x in lo], "max": [float(x) for x in hi],
                    "size": [float(x) for x in hi - lo]},
@@ -85,6 +98,12 @@ def scene_info(scene, up_axis: str | None = None) -> dict:
     }
 
 
+def _histogram(sizes) -> dict:
+    """{vertex count: how many} of polygon sizes."""
+    counts = np.bincount(sizes) if len(sizes) else np.zeros(0, np.int64)
+    return {int(k): int(c) for k, c in enumerate(counts) if c}
+
+
 def _g(x: float) -> str:
     return f"{x:.6g}"
 
@@ -92,13 +111,20 @@ def _g(x: float) -> str:
 def format_info(info: dict) -> str:
     """Readable text of :func:`scene_info`'s dict, one fact per line."""
     yes = {True: "yes", False: "no"}
-    poly = ", ".join(f"{c:,} {_polygon_word(k)}" for k, c in sorted(info["polygons"].items()))
+    poly = _polygon_list(info["polygons"])
     b = info["bounds"]
     topo = info["topology"]
     lines = [
         f"scene      {info['name']}",
         f"vertices   {info['vertices']:,}",
         f"faces      {info['faces']:,} ({poly})",
+    ]
+    cells = info.get("cells", info["faces"])
+    if cells != info["faces"]:
+        cut = info.get("faces_cut", 0)
+        lines.append(f"cells      {cells:,} convex ({_polygon_list(info['cell_polygons'])}): "
+                     f"{_count(cut, 'face')} not convex and planar, cut into triangles")
+    lines += [
         f"triangles  {info['triangles']:,} after fanning",
         f"bounds     min ({', '.join(map(_g, b['min']))})  max ({', '.join(map(_g, b['max']))})",
         f"size       {' x '.join(map(_g, b['size']))}",
@@ -120,7 +146,7 @@ def format_info(info: dict) -> str:
         lines.append(f"lights     {info['lights']}")
     lines.append(f"parts      {len(info['parts'])}")
     for p in info["parts"][:20]:
-        lines.append(f"  {p['name']}: {p['faces']:,} faces")
+        lines.append(f"  {p['name']}: {_count(p['faces'], 'face')}")
     if len(info["parts"]) > 20:
         lines.append(f"  ... and {len(info['parts']) - 20} more")
     lines.append(f"materials  {len(info['materials'])}")
@@ -131,7 +157,7 @@ def format_info(info: dict) -> str:
         if m["transparency"]:
             extra += f", transparency {m['transparency']:g}"
         lines.append(f"  {m['name']}: diffuse ({', '.join(f'{c:g}' for c in m['diffuse'])})"
-                     f"{extra}, {m['faces']:,} faces")
+                     f"{extra}, {_count(m['faces'], 'face')}")
     if len(info["materials"]) > 20:
         lines.append(f"  ... and {len(info['materials']) - 20} more")
     for note in info["notes"]:
@@ -139,8 +165,13 @@ def format_info(info: dict) -> str:
     return "\n".join(lines)
 
 
-def _polygon_word(k: int) -> str:
-    return {3: "triangles", 4: "quads"}.get(k, f"{k}-gons")
+def _polygon_list(histogram: dict) -> str:
+    return ", ".join(f"{c:,} {_polygon_word(k, c)}" for k, c in sorted(histogram.items()))
+
+
+def _polygon_word(k: int, n: int = 2) -> str:
+    word = {3: "triangle", 4: "quad"}.get(k, f"{k}-gon")
+    return word if n == 1 else word + "s"
 
 
 def cells_info(scene, only=None, exclude=None) -> dict:

@@ -32,6 +32,7 @@ from .errors import RenderError
 from .cells import cells, group_boxes
 from .geometry import degenerate_faces, unit_vectors
 from .scene import MAX_COORDINATE, Light, Scene, is_closed_oriented, select_faces
+from .source_faces import renumbered
 
 
 # ---- the up axis ---------------------------------------------------------------------------
@@ -153,6 +154,9 @@ def _with_faces(scene, start, vert, idx, face_part, positions, closed, **fields)
         closed = bool(scene.closed) and is_closed_oriented(start, vert, positions)
     if scene.face_colors is not None:
         fields.setdefault("face_colors", scene.face_colors[idx])
+    if scene.face_polygon is not None:
+        # the cells kept of each source face (a section may cut one into more cells)
+        fields.setdefault("face_polygon", renumbered(scene.face_polygon[idx]))
     return scene.replace(positions=positions, poly_start=start, poly_vert=vert,
                          face_material=scene.face_material[idx], part_start=part_start,
                          part_names=names, source_face=np.asarray(source, np.int64),
@@ -168,6 +172,9 @@ def groups(scene: Scene, what: str) -> np.ndarray:
     if what == "cells":
         return cells(scene).face_cell
     if what == "polygons":
+        # the faces as the source gives them: a concave face cut into triangles moves whole
+        if scene.face_polygon is not None:
+            return scene.face_polygon
         return np.arange(scene.n_faces, dtype=np.int64)
     raise ValueError(what)
 

@@ -451,9 +451,12 @@ def _draws_vectors(options) -> bool:
 # ---- per-scene data, computed once and kept with the scene ---------------------------------
 
 def face_table(scene) -> FaceTable:
-    """The scene's faces as the batch carries them: unit normals and materials."""
+    """The scene's faces as the batch carries them: the unit normals they are lit with
+    (their source faces', ``source_faces.lit_normals``) and materials."""
     if "face_table" not in scene.cache:
-        scene.cache["face_table"] = FaceTable(normal=scene.unit_normals(),
+        from .source_faces import lit_normals
+
+        scene.cache["face_table"] = FaceTable(normal=lit_normals(scene),
                                               material=scene.face_material)
     return scene.cache["face_table"]
 

@@ -144,6 +144,13 @@ class Scene:
         format's convention, or that a scene was already turned).
     source_face : (F,) int64 face of the scene this one was derived from (by the scene
         operations of ``renderer/operations.py``), or None for a scene as loaded.
+    face_polygon : (F,) int64 the face of the scene's source (an OBJ, PLY or OFF face, a
+        glTF triangle, a built-in's MKPOL cell) that each convex cell comes from, when a
+        loader cut some into several cells (a concave or twisted file face); the cells of
+        one are consecutive and numbered 0, 1, 2, ... by runs. None when every cell is a
+        face of the source: nothing is stored or computed for the usual scene. Flat shading
+        lights each such face once and ``render info`` counts them
+        (``renderer/source_faces.py``); the scene operations keep it.
     sources : tuple of str, the files the scene was read from (the scene file, its material
         libraries, buffers and images), so that no output replaces one of them.
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
@@ -169,6 +176,7 @@ class Scene:
     up_axis: str = "+z"
     up_reason: str = "the scene's own coordinates"
     source_face: np.ndarray | None = field(default=None, compare=False, repr=False)
+    face_polygon: np.ndarray | None = field(default=None, compare=False, repr=False)
     cache: dict = field(default_factory=dict, compare=False, repr=False)
     face_colors: np.ndarray | None = None
 
@@ -187,6 +195,11 @@ class Scene:
     def n_triangles(self) -> int:
         """Triangles after fanning every convex polygon."""
         return fan_triangle_count(self.poly_start)
+
+    def n_polygons(self) -> int:
+        """Faces as the scene's source gives them (``face_polygon``)."""
+        fp = self.face_polygon
+        return self.n_faces if fp is None else (int(fp[-1]) + 1 if len(fp) else 0)
 
     def bounds(self) -> np.ndarray:
         """(2, 3) min and max corner of the vertices that faces use."""
@@ -318,6 +331,15 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
 
     notes = list(extra.pop("notes", ()))
     _check_attributes(where, positions, poly_start, poly_vert, extra, notes)
+    if extra.get("face_polygon") is not None:
+        from .source_faces import check
+
+        extra["face_polygon"] = np.ascontiguousarray(extra["face_polygon"], np.int64)
+        problem = check(extra["face_polygon"], n_faces)
+        if problem:
+            raise SceneError(where, problem)
+        if n_faces and extra["face_polygon"][-1] == n_faces - 1:
+            extra["face_polygon"] = None  # every cell a face of its own
 
     if bad.any():
         if bad.all():
@@ -330,6 +352,10 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
         face_material = face_material[keep]
         if extra.get("face_colors") is not None:
             extra["face_colors"] = extra["face_colors"][keep]
+        if extra.get("face_polygon") is not None:
+            from .source_faces import renumbered
+
+            extra["face_polygon"] = renumbered(extra["face_polygon"][keep])
         part_start = extra.get("part_start")
         if part_start is not None:
             # part offsets count kept faces only

@@ -3,8 +3,9 @@
 The raster stage leaves, per sample, the triangle seen there and the perspective-correct
 barycentrics of the sample in it; this stage turns them into colours:
 
-- flat: one colour per scene face, lit once (eq. 10.11 with the face's normal, at its
-  centroid); a face coloured per vertex takes the mean of its vertices' colours;
+- flat: one colour per face of the scene as its source gives it, lit once (eq. 10.11 with
+  the face's normal, at its area centroid: ``source_faces``), which its cells and their
+  pieces inherit; a face coloured per vertex takes the mean of its vertices' colours;
 - Gouraud (eqs. 10.13-10.15): every vertex of the batch is lit (after clipping and splitting,
   so new vertices are lit too) and the colours are interpolated;
 - Phong (eqs. 10.16-10.18): normals, positions and colours are interpolated and every sample
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import source_faces
 from .batch import FaceTable, Polys
 from .illumination import (HALFWAY, REFLECTION, illuminate, light_points, material_table,
                            shade_colour, view_vector)
@@ -95,12 +97,15 @@ class Lighting:
 
 
 @parallel_kernel
-def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, base):
+def _face_base(mats, face_material, face_colors, vertex_colors, vertex_means, start, vert,
+               base):
     """Row f of ``base``: face f's material colour and opacity, or its own colour when
     ``face_colors`` has rows; when ``vertex_colors`` has rows, the mean of its vertices'
-    colours in place of the RGB, and their mean alpha times the opacity."""
+    colours in place of the RGB, and their mean alpha times the opacity (the means of its
+    source face's vertices when ``vertex_means`` has rows, one per face)."""
     per_face = face_colors.shape[0] > 0
     per_vertex = vertex_colors.shape[0] > 0
+    means = vertex_means.shape[0] > 0
     with_alpha = vertex_colors.shape[1] == 4
     for f in prange(len(start) - 1):
         if per_face:
@@ -109,7 +114,10 @@ def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, bas
         else:
             m = face_material[f]
             r, g, b, a = mats[m, 0], mats[m, 1], mats[m, 2], mats[m, 3]
-        if per_vertex:
+        if per_vertex and means:
+            r, g, b = vertex_means[f, 0], vertex_means[f, 1], vertex_means[f, 2]
+            a *= vertex_means[f, 3] if with_alpha else 1.0
+        elif per_vertex:
             s, e = start[f], start[f + 1]
             r = g = b = alpha = 0.0
             for k in range(s, e):
@@ -125,16 +133,20 @@ def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, bas
 
 def face_base_colours(scene) -> np.ndarray:
     """(F, 4) RGBA base colour of every face: its material's diffuse colour and opacity, or
-    the mean of its vertices' colours (Script 10.6.1: a flat face coloured per vertex)."""
+    the mean of its vertices' colours (Script 10.6.1: a flat face coloured per vertex; of
+    its source face's vertices for a cell of a face cut into several)."""
     if "face_base" not in scene.cache:
         mats = np.array([[*m.diffuse, 1.0 - m.transparency] for m in scene.materials])
         none = np.zeros((0, 4), np.float32)
         face_colors = none if scene.face_colors is None else scene.face_colors
         vertex_colors = none if scene.vertex_colors is None else scene.vertex_colors
+        means = (source_faces.vertex_colour_means(scene, vertex_colors)
+                 if len(vertex_colors) else None)
         base = np.empty((scene.n_faces, 4))
         _face_base(mats, np.ascontiguousarray(scene.face_material, np.int32),
                    np.ascontiguousarray(face_colors, np.float32),
                    np.ascontiguousarray(vertex_colors, np.float32),
+                   np.zeros((0, 4)) if means is None else means,
                    np.ascontiguousarray(scene.poly_start, np.int64),
                    np.ascontiguousarray(scene.poly_vert, np.int64), base)
         scene.cache["face_base"] = base
@@ -149,13 +161,9 @@ def face_rgb(scene) -> np.ndarray:
 
 
 def face_centres(scene) -> np.ndarray:
-    """(F, 3) mean of each face's vertices (where a flat face is lit)."""
-    if "face_centre" not in scene.cache:
-        from .geometry import face_centroids
-
-        scene.cache["face_centre"] = face_centroids(scene.positions, scene.poly_start,
-                                                    scene.poly_vert)
-    return scene.cache["face_centre"]
+    """(F, 3) where a flat face is lit: the area centroid of its source face (the face as
+    the scene's source gives it, ``source_faces``)."""
+    return source_faces.lit_points(scene)
 
 
 # ---- lighting per face and per vertex ------------------------------------------------------

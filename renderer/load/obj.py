@@ -19,6 +19,7 @@ import numpy as np
 from ..batch import select_csr
 from ..errors import SceneError
 from ..scene import MAX_COORDINATE, Material, SceneWarning, Texture, make_scene
+from ..source_faces import renumbered
 from .polygons import make_cells
 
 _V, _VT, _VN, _F = 1, 2, 3, 4
@@ -120,6 +121,9 @@ def load_obj(path) -> "Scene":
         poly_start, poly_vert = select_csr(poly_start, poly_vert, order)
         face_material = face_material[order]
         part_of_face = part_of_face[order]
+        owner = owner[order]
+    # the file face each cell comes from (the cells of one stay consecutive)
+    face_polygon = renumbered(owner) if n_split else None
     counts = np.bincount(part_of_face, minlength=len(part_names))
     present = counts > 0
     part_start = np.concatenate([[0], np.cumsum(counts[present])]).astype(np.int64)
@@ -131,7 +135,7 @@ def load_obj(path) -> "Scene":
                       materials, source=str(path), sources=(str(path), *libraries, *images),
                       vertex_colors=vertex_colors,
                       vertex_normals=vertex_normals, uv=uv, part_start=part_start,
-                      part_names=part_names, notes=tuple(notes))
+                      part_names=part_names, face_polygon=face_polygon, notes=tuple(notes))
 
 
 # --------------------------------------------------------------------------------- lines
