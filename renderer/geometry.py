@@ -311,6 +311,20 @@ def plane_box(X, S, PV, f, out):
     return length
 
 
+@inline_kernel
+def edge_cut(X, va, vb, di, dj):
+    """Where a plane crosses the edge from vertex va to vb, at signed distances di and dj
+    of opposite signs: (t, u, w), t the parameter of the position, u that of the
+    attributes (the projective weight of the last column, clip w, so that they stay
+    perspective-correct; u = t in world space, where w = 1) and w the new vertex's w."""
+    t = di / (di - dj)
+    wa, wb = X[va, 3], X[vb, 3]
+    if wa > 0.0 and wb > 0.0:
+        inv_w = (1.0 - t) / wa + t / wb
+        return t, (t / wb) / inv_w, 1.0 / inv_w
+    return t, t, wa + t * (wb - wa)
+
+
 @kernel
 def split_by_plane(X, A, S, PV, F, f, a, b, c, d, eps, nv, npoly, dist, cut):
     """Cut convex polygon f by the plane (a, b, c, d) (Fig. 10.25).
@@ -336,17 +350,10 @@ def split_by_plane(X, A, S, PV, F, f, a, b, c, d, eps, nv, npoly, dist, cut):
         cut[i] = -1
         if (di > eps and dj < -eps) or (di < -eps and dj > eps):
             va, vb = PV[s + i], PV[s + j]
-            t = di / (di - dj)
+            t, u, w = edge_cut(X, va, vb, di, dj)
             for k in range(3):
                 X[nv, k] = X[va, k] + t * (X[vb, k] - X[va, k])
-            wa, wb = X[va, 3], X[vb, 3]
-            if wa > 0.0 and wb > 0.0:
-                inv_w = (1.0 - t) / wa + t / wb
-                u = (t / wb) / inv_w
-                X[nv, 3] = 1.0 / inv_w
-            else:
-                u = t
-                X[nv, 3] = wa + t * (wb - wa)
+            X[nv, 3] = w
             for k in range(K):
                 A[nv, k] = A[va, k] + u * (A[vb, k] - A[va, k])
             cut[i] = nv

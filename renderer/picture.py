@@ -115,15 +115,28 @@ def surface(w, front) -> shade.Surface:
         mode = shade.FLAT
         face_lit, face_fac = shade.light_faces(polys.faces, lighting, factors=True)
     else:
-        world = shade.world_positions(polys, w.viewing.clip_from_world)
         if w.shading is Shading.GOURAUD:
             mode = shade.GOURAUD
-            vlight = shade.light_vertices(polys, lighting, world,
-                                          shade.vertex_materials(polys))
+            vlight = vertex_light(w)
         else:
             mode = shade.UNLIT if lighting.unlit else shade.PHONG
             normals = polys.columns("nx", "ny", "nz")
+            world = shade.world_positions(polys, w.viewing.clip_from_world)
     return shade.Surface(mode, face_lit, face_fac, vlight, normals, world, colour, uv, dev)
+
+
+def vertex_light(w) -> shade.VertexLight:
+    """Gouraud's lit vertices of the render ``w``: those its batch carries (lit before
+    anything was cut, pipeline stage ``light``), or, with no light at all, the vertices'
+    colours as they are."""
+    carried = shade.carried_vertex_light(w.polys)
+    if carried is not None:
+        return carried
+    polys, lighting = w.polys, w.lighting
+    world = (shade.world_positions(polys, w.viewing.clip_from_world)
+             if shade.needs_positions(lighting.lights, lighting.mats, lighting.eye)
+             else None)
+    return shade.light_vertices(polys, lighting, world, shade.vertex_materials(polys))
 
 
 def shade_frame(w) -> np.ndarray:
@@ -149,10 +162,7 @@ def shade_frame(w) -> np.ndarray:
         pic = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
     elif (w.shading is Shading.GOURAUD and not lighting.textured and see_through is None
           and "a" not in polys.attr_names):
-        world = (shade.world_positions(polys, w.viewing.clip_from_world)
-                 if shade.needs_positions(lighting.lights, lighting.mats, lighting.eye)
-                 else None)
-        vlight = shade.light_vertices(polys, lighting, world, shade.vertex_materials(polys))
+        vlight = vertex_light(w)
         if w.ssaa == 1 and joints is None:
             # the common case straight to 8 bits
             return shade.resolve_gouraud8(frame.tri_id, frame.bary, w.tri, vlight, front,

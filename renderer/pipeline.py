@@ -4,7 +4,8 @@ format needs out (a picture, exact visible fragments, ordered polygons).
 A render is a list of named stages, built from the options and the scene by ``stages``,
 leaving out those that would do nothing (as Mesa's draw module builds its pipe):
 
-    [parts] -> world | bsp -> view -> clip -> project -> cull -> [depthsort] -> device
+    [parts] -> world | bsp -> [light] -> view -> clip -> project -> cull -> [depthsort]
+            -> device
             -> raster -> shade                        (a picture: z-buffer or painter's)
             -> fragments | ordered -> colour          (vector outputs, Script 10.3.7)
                                                       (3D outputs: device frames the view)
@@ -12,6 +13,7 @@ leaving out those that would do nothing (as Mesa's draw module builds its pipe):
 - parts: hierarchical culling of scene-graph nodes by their boxes (scenes of several parts);
 - world: the scene's polygons as a world batch with the vertex columns shading needs;
   bsp: the same batch in the order of the scene's BSP tree from the eye (§10.3.5);
+  light: Gouraud's lit vertices as columns of the batch, before anything is cut (§10.6);
 - view: world -> clip space, with the clipping outcodes; clip: homogeneous clipping;
   project: the divide to NPC; cull: back faces and edge-on polygons;
 - depthsort: Newell's order in NPC (§10.3.4); device: the workstation transformation;
@@ -115,6 +117,7 @@ class Work:
     rgba: np.ndarray | None = None
     fragments: object = None
     picture: object = None
+    tree: object = None
     stats: dict = field(default_factory=lambda: {"seconds": {}})
 
     @property
@@ -196,6 +199,9 @@ def stages(work: Work, need: Need = Need.RASTER) -> list[Stage]:
     if ps is not None and len(ps) > 2:
         out.append(Stage("parts", _parts))
     out.append(Stage("bsp", _bsp) if hsr is HSR.BSP else Stage("world", _world))
+    if (need is Need.RASTER and work.shading is Shading.GOURAUD
+            and not work.lighting.unlit):
+        out.append(Stage("light", _light))
     out += [Stage("view", _view), Stage("clip", _clip), Stage("project", _project),
             Stage("cull", _cull)]
     if hsr is HSR.DEPTHSORT:
@@ -345,10 +351,10 @@ def _parts(w: Work):
 
 def _world(w: Work):
     scene, mesh = w.scene, w.mesh
-    polys = Polys(xyzw=mesh.positions, attr=w.attr, start=scene.poly_start,
-                  vert=mesh.poly_vert, face=face_ids(scene),
+    start, vert, face = batch_polygons(scene, mesh, w.attr_names)
+    polys = Polys(xyzw=mesh.positions, attr=w.attr, start=start, vert=vert, face=face,
                   space="world", attr_names=w.attr_names, faces=face_table(scene))
-    w.polys = polys if w.visible is None else polys.select(w.visible)
+    w.polys = polys if w.visible is None else polys.select(w.visible[face])
 
 
 def _bsp(w: Work):
@@ -360,9 +366,34 @@ def _bsp(w: Work):
     tree = bsp_tree(w.scene, w.attr, w.attr_names, o.seed, o.hsr_budget, mesh=w.mesh)
     ordered = tree.order(o.view_model.eye_world(), front_to_back=w.front_to_back,
                          cull_back=w.cull_back)
+    w.tree = tree
     w.stats["bsp"] = dict(tree.stats)
     ordered = ordered.replace(faces=face_table(w.scene))
     w.polys = ordered if w.visible is None else ordered.select(w.visible[ordered.face])
+
+
+def _light(w: Work):
+    # Gouraud's vertex colours (eq. 10.13), lit in world space before clipping or a backend
+    # cuts a polygon: a vertex made on an edge takes the colours of the edge's ends,
+    # interpolated as the polygon's pixels are (§10.6), and is never lit on its own; the
+    # colours replace the normals, which nothing after needs
+    polys, lighting = w.polys, w.lighting
+    if w.tree is not None:
+        # the tree's vertices come from the scene's: light those, and carry them through
+        # the splits and seams that made the others
+        mesh = Polys(xyzw=w.mesh.positions, attr=w.attr, start=w.scene.poly_start,
+                     vert=w.mesh.poly_vert, face=face_ids(w.scene), space="world",
+                     attr_names=w.attr_names, faces=face_table(w.scene))
+        lit = shade.light_vertices(mesh, lighting, mesh.xyzw, shade.vertex_materials(mesh))
+        columns, names = shade.vertex_light_columns(lit)
+        columns = w.tree.carry(columns)
+    else:
+        lit = shade.light_vertices(polys, lighting, np.asarray(polys.xyzw)[:, :3],
+                                   shade.vertex_materials(polys))
+        columns, names = shade.vertex_light_columns(lit)
+    keep = [k for k, n in enumerate(polys.attr_names) if n not in attributes.NORMAL_COLUMNS]
+    w.polys = polys.replace(attr=np.column_stack([polys.attr[:, keep], columns]),
+                            attr_names=tuple(polys.attr_names[k] for k in keep) + names)
 
 
 def _view(w: Work):
@@ -461,6 +492,27 @@ def face_table(scene) -> FaceTable:
     return scene.cache["face_table"]
 
 
+def batch_polygons(scene, mesh, attr_names: tuple) -> tuple:
+    """The world batch's polygons over the vertices of ``mesh``: CSR offsets, vertex
+    indices and scene face ids (kept with the scene). The scene's cells as they are; or,
+    when the batch carries columns to interpolate (normals, colours, texture coordinates)
+    and some cells have more than three corners, the triangles the rasteriser would fan
+    them into: the picture of a cell is the picture of its fan, and a piece that clipping
+    or a backend cuts from it then lies in one of those triangles, so that its columns are
+    interpolated as the whole cell's pixels there are (the pieces of a quad fanned again on
+    their own would bend its Gouraud colours and Phong normals along other diagonals)."""
+    if not attr_names or scene.n_triangles() == scene.n_faces:
+        return scene.poly_start, mesh.poly_vert, face_ids(scene)
+    key = ("fanned", id(mesh))
+    if key not in scene.cache:
+        tri, poly = fan_triangles(np.ascontiguousarray(scene.poly_start, np.int64),
+                                  np.ascontiguousarray(mesh.poly_vert, np.int64))
+        start = np.arange(0, 3 * len(tri) + 1, 3, dtype=np.int64)
+        scene.cache[key] = (start, np.ascontiguousarray(tri.reshape(-1)), poly, mesh)
+    start, vert, face, _ = scene.cache[key]
+    return start, vert, face
+
+
 def face_ids(scene) -> np.ndarray:
     """(F,) int64 0, 1, ..., F - 1, read-only, kept with the scene (the world batch's
     ``face``: a new 8 MB array per frame of a million faces otherwise)."""
@@ -485,6 +537,9 @@ def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0, mes
             xyzw = np.ones((len(mesh.positions), 4))
             xyzw[:, :3] = mesh.positions
             world = world.replace(xyzw=xyzw, vert=mesh.poly_vert)
+        if mesh is not None:
+            start, vert, face = batch_polygons(scene, mesh, tuple(attr_names))
+            world = world.replace(start=start, vert=vert, face=face)
         scene.cache[key] = BSPTree.build(world, seed=seed, budget=budget)
         STAGE_RUNS["bsp build"] += 1
     return scene.cache[key]

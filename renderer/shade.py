@@ -279,6 +279,45 @@ def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
     return VertexLight(lit, back, fac if want else empty6, fac_b if want else empty6)
 
 
+#: the batch columns of Gouraud's lit vertices (``carried_vertex_light``): the front's
+#: colours, the back's, the factors D and S of the front and of the back (textures)
+LIT_COLUMNS = ("lit_r", "lit_g", "lit_b")
+LIT_BACK_COLUMNS = ("lit_back_r", "lit_back_g", "lit_back_b")
+FACTOR_COLUMNS = ("d_r", "d_g", "d_b", "s_r", "s_g", "s_b")
+FACTOR_BACK_COLUMNS = tuple(c.replace("_", "_back_") for c in FACTOR_COLUMNS)
+
+
+def vertex_light_columns(v: VertexLight) -> tuple[np.ndarray, tuple]:
+    """(V, K) float64 columns of lit vertices and their names, for a batch to carry through
+    clipping and the backends' splits: a vertex made on an edge then takes the colours of
+    the edge's ends, interpolated, which is what Gouraud's interpolation gives the
+    polygon's pixels there (eqs. 10.13-10.15), instead of being lit again."""
+    parts, names = [v.lit], LIT_COLUMNS
+    for block, cols in ((v.back, LIT_BACK_COLUMNS), (v.factors, FACTOR_COLUMNS),
+                        (v.factors_back, FACTOR_BACK_COLUMNS)):
+        if len(block):
+            parts.append(block)
+            names = names + cols
+    return np.column_stack(parts).astype(np.float64), names
+
+
+def carried_vertex_light(polys: Polys) -> VertexLight | None:
+    """The lit vertices a batch carries in its columns (``vertex_light_columns``), or None
+    when it carries none."""
+    if LIT_COLUMNS[0] not in polys.attr_names:
+        return None
+
+    def block(cols, dtype):
+        if cols[0] not in polys.attr_names:
+            return np.zeros((0, len(cols)), dtype)
+        return np.ascontiguousarray(polys.columns(*cols), dtype)
+
+    # the types ``light_vertices`` gives: colours float32 (clamped), factors float64
+    return VertexLight(block(LIT_COLUMNS, np.float32), block(LIT_BACK_COLUMNS, np.float32),
+                       block(FACTOR_COLUMNS, np.float64),
+                       block(FACTOR_BACK_COLUMNS, np.float64))
+
+
 @parallel_kernel
 def _front(xyzw, tri, out):
     for t in prange(len(tri)):

@@ -43,11 +43,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..arrays import batch_with_room, grow_int_rows, grow_ints, grow_rows, room_for_pieces
+from ..arrays import (batch_with_room, grow_floats, grow_int_rows, grow_ints, grow_rows,
+                      room_for_pieces)
 from ..batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
-from ..geometry import (PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN, newell_normals,
-                        normalised_points, plane_box, power_of_two_extent, split_by_plane)
+from ..geometry import (PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN, edge_cut,
+                        newell_normals, normalised_points, plane_box, power_of_two_extent,
+                        split_by_plane)
 from ..jit import inline_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 from .seams import close_t_junctions
@@ -267,6 +269,38 @@ def _push_children(pending, wn, off, n_a, n_b, node, depth):
     return pending, wn
 
 
+@inline_kernel
+def _record_cuts(X, S, PV, q, m, dist, cut, nv0, org, org_w):
+    """The two vertices and the attribute weight of each vertex ``split_by_plane`` just cut
+    on an edge of polygon q (``cut``, ``dist``: its scratch arrays): row r - nv0 of ``org``
+    and ``org_w`` for vertex r. Returns the (grown) arrays."""
+    s = S[q]
+    for i in range(m):
+        r = cut[i]
+        if r < 0:
+            continue
+        j = i + 1 if i + 1 < m else 0
+        va, vb = PV[s + i], PV[s + j]
+        _, u, _ = edge_cut(X, va, vb, dist[i], dist[j])
+        org = grow_int_rows(org, r - nv0 + 1)
+        org_w = grow_floats(org_w, r - nv0 + 1)
+        org[r - nv0, 0], org[r - nv0, 1] = va, vb
+        org_w[r - nv0] = u
+    return org, org_w
+
+
+@kernel
+def _carry(values, first, parent, weight):
+    """Rows ``first`` on of ``values`` made as the tree made its vertices, in that order:
+    row first + i = row parent[i, 0] + weight[i] (row parent[i, 1] - row parent[i, 0]),
+    from rows made before it (the interpolation of ``split_by_plane``'s attributes)."""
+    for i in range(len(weight)):
+        a, b = parent[i, 0], parent[i, 1]
+        u = weight[i]
+        for c in range(values.shape[1]):
+            values[first + i, c] = values[a, c] + u * (values[b, c] - values[a, c])
+
+
 # ---- the construction -----------------------------------------------------------------------
 
 @kernel
@@ -284,8 +318,11 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     passes ``max_work``, or (flag 2) when the tree holds more than ``max_polys`` polygons.
     """
     nv = X.shape[0]
+    nv0 = nv
     npoly = len(S) - 1
     Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
+    org = np.empty((16, 2), np.int64)
+    org_w = np.empty(16)
     PB = np.empty((Fg.shape[0], PLANE_BOX_WIDTH))
     for f in range(npoly):
         plane_box(Xg, Sg, PVg, f, PB[f])
@@ -384,6 +421,8 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                     cut = np.empty(msz, np.int64)
                 nv = split_by_plane(Xg, Ag, Sg, PVg, Fg, q, pa, pb, pc, pd, eps, nv, npoly, dist,
                                     cut)
+                # where each cut vertex came from, for values the tree does not carry
+                org, org_w = _record_cuts(Xg, Sg, PVg, q, msz, dist, cut, nv0, org, org_w)
                 for piece in range(npoly, npoly + 2):
                     # a piece lies in its parent's plane: inherit it rather than refit a sliver
                     plane_box(Xg, Sg, PVg, piece, PB[piece])
@@ -409,7 +448,8 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     counters = np.array([splits, max_depth, work, over_budget], np.int64)
     return (Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly],
             node_plane[:nn].copy(), node_child[:2 * nn].reshape(nn, 2).copy(),
-            node_start[:nn + 1].copy(), node_poly[:node_start[nn]].copy(), counters)
+            node_start[:nn + 1].copy(), node_poly[:node_start[nn]].copy(), counters,
+            org[:nv - nv0].copy(), org_w[:nv - nv0].copy())
 
 
 @parallel_kernel
@@ -524,6 +564,19 @@ def limits(n: int, budget: float = 1.0) -> tuple[int, int]:
     return int(min(work, 2 ** 62)), int(min(polys, 2 ** 62))
 
 
+@dataclass(frozen=True)
+class VertexOrigins:
+    """How the tree's vertices were made from the ``n_base`` vertices of the batch it was
+    built from: rows n_base + i, in the order the splits and the seams made them, are
+    row parent[i, 0] + weight[i] (row parent[i, 1] - row parent[i, 0]) of rows made
+    before; ``order`` is the row of that numbering of each of the tree's vertices."""
+
+    n_base: int
+    parent: np.ndarray
+    weight: np.ndarray
+    order: np.ndarray
+
+
 @dataclass
 class BSPTree:
     """A BSP tree over a world-space batch, stored as flat arrays (see the module docstring).
@@ -535,6 +588,7 @@ class BSPTree:
     facing : (F,) int8, +1 / -1 where a stored polygon faces the way of its node's plane
         normal or against it, 0 when too thin to tell (for culling in the traversal).
     stats : dict, build figures; ``order`` adds its last traversal time.
+    origins : where the tree's vertices come from (``VertexOrigins``), for ``carry``.
     """
 
     polys: Polys
@@ -543,6 +597,7 @@ class BSPTree:
     node_start: np.ndarray
     facing: np.ndarray | None = None
     stats: dict = field(default_factory=dict)
+    origins: "VertexOrigins | None" = field(default=None, repr=False, compare=False)
     _all: tuple | None = field(default=None, repr=False, compare=False)
 
     @classmethod
@@ -589,7 +644,7 @@ class BSPTree:
         keep = area2 > TOL.world_degenerate_area * diag ** 2
         state = np.random.default_rng(seed).integers(0, 2 ** 63, dtype=np.uint64)
         max_work, max_polys = limits(int(keep.sum()), budget)
-        X, A, S, PV, F, plane, child, nstart, npoly, counters = _build(
+        X, A, S, PV, F, plane, child, nstart, npoly, counters, cut_from, cut_weight = _build(
             xyzw, *flat_arrays(polys), keep, float(eps), slack, np.uint64(state),
             int(candidates), float(split_weight), int(max(sample, 1)), max_work, max_polys)
         splits, depth, work, over = (int(c) for c in counters)
@@ -602,10 +657,12 @@ class BSPTree:
                 "zbuffer, or --hsr-budget to allow more work")
         # the cut vertices the splits left inside neighbours' edges join those edges, so that
         # no seam of the surface opens between pixels
-        X, A, S, PV, t_junctions = close_t_junctions(X, A, S, PV, len(xyzw), eps)
+        X, A, S, PV, t_junctions, seam_from, seam_weight = close_t_junctions(
+            X, A, S, PV, len(xyzw), eps, origins=True)
         plane = plane.copy()
         plane[:, 3] *= scale  # a x + b y + c z + d s = 0 in the original units
-        stored = _in_node_order(grown_batch(polys, X, A, S, PV, F, scale, 3).select(npoly))
+        stored, vertex_order = _in_node_order(
+            grown_batch(polys, X, A, S, PV, F, scale, 3).select(npoly))
         n_in = int(keep.sum())
         stats = {"nodes": len(plane), "splits": splits, "depth": depth,
                  "polygons_in": polys.n_faces, "degenerate": int(polys.n_faces - n_in),
@@ -613,7 +670,10 @@ class BSPTree:
                  "growth": stored.n_faces / n_in if n_in else 1.0, "work": work,
                  "t_junctions": t_junctions,
                  "build_seconds": time.perf_counter() - t0}
-        return cls(stored, plane, child, nstart, _facing(stored, plane, nstart), stats)
+        origins = VertexOrigins(polys.n_vertices, np.concatenate([cut_from, seam_from]),
+                                np.concatenate([cut_weight, seam_weight]), vertex_order)
+        return cls(stored, plane, child, nstart, _facing(stored, plane, nstart), stats,
+                   origins=origins)
 
     def order(self, eye, front_to_back: bool = False, cull_back: bool = False) -> Polys:
         """The tree's polygons ordered for an eye (Script 10.3.8, or 10.3.9).
@@ -664,6 +724,19 @@ class BSPTree:
         self.stats["culled_in_traversal"] = p.n_faces - n_out
         return result
 
+    def carry(self, values: np.ndarray) -> np.ndarray:
+        """(V', K) values of the tree's vertices from (V, K) ``values`` of the vertices of
+        the batch it was built from: each vertex a split or a seam made takes the values
+        of the two it was made between, interpolated as its attributes were, so that
+        what was computed at the batch's vertices (Gouraud's lit colours, which depend on
+        the eye) is never computed again at a cut."""
+        o = self.origins
+        values = np.asarray(values, np.float64).reshape(o.n_base, -1)
+        full = np.empty((o.n_base + len(o.weight), values.shape[1]))
+        full[:o.n_base] = values
+        _carry(full, o.n_base, o.parent, o.weight)
+        return full[o.order]
+
     def _sizes(self, keep: np.ndarray) -> tuple:
         """Kept polygons and vertices per node and per subtree (``_subtree_sizes``)."""
         sizes = tuple(np.empty(len(self.node_plane), np.int64) for _ in range(4))
@@ -671,10 +744,11 @@ class BSPTree:
         return sizes
 
 
-def _in_node_order(polys: Polys) -> Polys:
+def _in_node_order(polys: Polys) -> tuple[Polys, np.ndarray]:
     """The same polygons with their vertices renumbered in order of first use (any unused
     ones last): a subtree's polygons are contiguous in node order and every traversal
-    visits subtrees whole, so the stages after it read vertices nearly in sequence."""
+    visits subtrees whole, so the stages after it read vertices nearly in sequence. Also
+    returns the old number of each new vertex."""
     used, first = np.unique(polys.vert, return_index=True)
     unused = np.ones(polys.n_vertices, bool)
     unused[used] = False
@@ -682,7 +756,7 @@ def _in_node_order(polys: Polys) -> Polys:
     renumber = np.empty(polys.n_vertices, np.int64)
     renumber[order] = np.arange(polys.n_vertices, dtype=np.int64)
     return polys.replace(xyzw=polys.xyzw[order], attr=polys.attr[order],
-                         vert=renumber[polys.vert])
+                         vert=renumber[polys.vert]), order
 
 
 def _facing(polys: Polys, node_plane: np.ndarray, node_start: np.ndarray) -> np.ndarray:

@@ -166,11 +166,14 @@ def _find(X, S, PV, first_new, nv, eps, h):
 def _insert(X, A, S, PV, nv, hit_poly, hit_edge, hit_t, hit_vertex, n_hits, eps):
     """The batch with the hits inserted into their edges, in order of t along each edge;
     each inserted vertex a new row (position copied, attributes of its own edge). Returns
-    the arrays and the number of vertices inserted."""
+    the arrays, the number of vertices inserted, and for each the two vertices of its edge
+    and the weight its attributes were interpolated with."""
     K = A.shape[1]
     n_poly = len(S) - 1
     X2 = np.empty((nv + n_hits, X.shape[1]))
     A2 = np.empty((nv + n_hits, K))
+    parent = np.empty((n_hits, 2), np.int64)
+    weight = np.empty(n_hits)
     X2[:nv] = X[:nv]
     A2[:nv] = A[:nv]
     S2 = np.empty(n_poly + 1, np.int64)
@@ -227,14 +230,16 @@ def _insert(X, A, S, PV, nv, hit_poly, hit_edge, hit_t, hit_vertex, n_hits, eps)
                     X2[row, 3] = wu + t * (wv - wu)
                 for c in range(K):
                     A2[row, c] = A[u, c] + g * (A[v, c] - A[u, c])
+                parent[row - nv, 0], parent[row - nv, 1] = u, v
+                weight[row - nv] = g
                 PV2[out] = row
                 out += 1
                 row += 1
     S2[n_poly] = out
-    return X2[:row], A2[:row], S2, PV2[:out], row - nv
+    return X2[:row], A2[:row], S2, PV2[:out], row - nv, parent[:row - nv], weight[:row - nv]
 
 
-def close_t_junctions(X, A, S, PV, first_new: int, eps: float):
+def close_t_junctions(X, A, S, PV, first_new: int, eps: float, origins: bool = False):
     """Insert every vertex of rows ``first_new`` on that lies inside a polygon's edge.
 
     Parameters
@@ -245,14 +250,18 @@ def close_t_junctions(X, A, S, PV, first_new: int, eps: float):
     eps : float, distance within which a vertex is on an edge, in the units of X (the
         splitting's on-plane distance: a cut vertex lies within rounding of its edge).
 
+    origins : also return, for each inserted vertex (rows V on), the two vertices of the
+        edge it was inserted into ((n, 2) int64) and its attributes' weight between them.
+
     Returns
     -------
     X, A, S, PV with the same polygons in the same order, and the number of vertices
-    inserted.
+    inserted (and with ``origins`` the two arrays).
     """
     nv = X.shape[0]
+    none = (np.zeros((0, 2), np.int64), np.zeros(0)) if origins else ()
     if nv <= first_new or len(S) < 2:
-        return X, A, S, PV, 0
+        return (X, A, S, PV, 0) + none
     # cells about as large as a typical edge: an edge's box covers a few, and each holds
     # the few cut vertices near it; at least 2^-20 of the span, so coordinates stay small
     ends = PV[np.r_[1:len(PV), 0]]
@@ -263,6 +272,6 @@ def close_t_junctions(X, A, S, PV, first_new: int, eps: float):
     hits = _find(X, S, PV, int(first_new), nv, float(eps), h)
     n_hits = int(hits[-1])
     if n_hits == 0:
-        return X, A, S, PV, 0
-    X2, A2, S2, PV2, n_inserted = _insert(X, A, S, PV, nv, *hits, float(eps))
-    return X2, A2, S2, PV2, int(n_inserted)
+        return (X, A, S, PV, 0) + none
+    X2, A2, S2, PV2, n_inserted, parent, weight = _insert(X, A, S, PV, nv, *hits, float(eps))
+    return (X2, A2, S2, PV2, int(n_inserted)) + ((parent, weight) if origins else ())
