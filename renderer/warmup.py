@@ -71,10 +71,14 @@ EXERCISES = (
     Exercise("house, projected onto a plane", "house", {"format": "png", "onto": "1,1,1,0"}),
     Exercise("house, cells", "house", kind="cells"),
     Exercise("OBJ with a concave face", "concave.obj", {"format": "png"}),
+    Exercise("OBJ with a concave face coloured per vertex, point light", "coloured.obj",
+             {"format": "png", "shading": "flat", "lights": "point location=1,1,3"}),
     Exercise("crossed squares, perspective depth-sort (splits, seams)", "crossed.obj",
              {"format": "png", "hsr": "depthsort", "view": "threepoints", "cull": False}),
     Exercise("crossed squares, perspective BSP tree (splits, seams)", "crossed.obj",
              {"format": "png", "hsr": "bsp", "view": "threepoints", "cull": False}),
+    Exercise("crossed squares, Gouraud BSP tree (lit vertices carried)", "crossed.obj",
+             {"format": "png", "hsr": "bsp", "shading": "gouraud", "cull": False}),
     Exercise("PLY", "box.ply", {"format": "png"}),
     Exercise("STL", "box.stl", {"format": "png"}),
     Exercise("OFF", "box.off", {"format": "png"}),
@@ -94,6 +98,10 @@ v 2 0 1
 f 1 2 3 4 5
 f 1 2 7 6
 """
+
+
+# the concave face coloured per vertex: flat shading takes the mean of its six corners
+_COLOURED_OBJ = _CONCAVE_OBJ.replace(" 0\n", " 0 1 0.5 0\n").replace(" 1\n", " 1 0 0.5 1\n")
 
 
 _TRANSLUCENT_OBJ = """\
@@ -139,7 +147,8 @@ f 2 9 10 3
 def _write_files(folder: str) -> None:
     import trimesh
 
-    for name, text in (("concave.obj", _CONCAVE_OBJ), ("translucent.obj", _TRANSLUCENT_OBJ),
+    for name, text in (("concave.obj", _CONCAVE_OBJ), ("coloured.obj", _COLOURED_OBJ),
+                       ("translucent.obj", _TRANSLUCENT_OBJ),
                        ("crossed.obj", _CROSSED_OBJ),
                        ("translucent.mtl", "newmtl glass\nKd 0.2 0.6 0.9\nd 0.5\n"
                                           "newmtl solid\nKd 0.8 0.3 0.2\n")):
