@@ -17,7 +17,11 @@ split (attributes interpolated along the cut edges, face ids kept); polygons lyi
 (within ``eps``) are stored at the node. Randomness comes from a splitmix64 stream seeded by a
 ``numpy.random.Generator``, so the same seed gives the same tree. After the build, a cut
 vertex that lies inside a neighbour's edge is inserted into it (``seams``), so that split
-pieces and their unsplit neighbours still meet edge to edge in the picture.
+pieces and their unsplit neighbours still meet edge to edge in the picture. The tree
+records where each vertex it made comes from (the two vertices of the edge it was cut or
+inserted on, and the weight its attributes were interpolated with: ``VertexOrigins``), so
+that values the tree cannot hold, because they depend on the eye (Gouraud's lit colours),
+are computed at the scene's vertices only and carried to its own (``BSPTree.carry``).
 
 Everything is iterative over flat arrays: the lists of the pending subtrees live in one
 buffer used as a stack (the list being split is always the last one in it, so its children
