@@ -501,7 +501,7 @@ def batch_polygons(scene, mesh, attr_names: tuple) -> tuple:
     or a backend cuts from it then lies in one of those triangles, so that its columns are
     interpolated as the whole cell's pixels there are (the pieces of a quad fanned again on
     their own would bend its Gouraud colours and Phong normals along other diagonals)."""
-    if not attr_names or scene.n_triangles() == scene.n_faces:
+    if not fans_cells(scene, attr_names):
         return scene.poly_start, mesh.poly_vert, face_ids(scene)
     key = ("fanned", id(mesh))
     if key not in scene.cache:
@@ -511,6 +511,12 @@ def batch_polygons(scene, mesh, attr_names: tuple) -> tuple:
         scene.cache[key] = (start, np.ascontiguousarray(tri.reshape(-1)), poly, mesh)
     start, vert, face, _ = scene.cache[key]
     return start, vert, face
+
+
+def fans_cells(scene, attr_names: tuple) -> bool:
+    """Whether the world batch of a layout with columns ``attr_names`` holds the fan
+    triangles of the scene's cells (``batch_polygons``)."""
+    return bool(attr_names) and scene.n_triangles() != scene.n_faces
 
 
 def face_ids(scene) -> np.ndarray:
@@ -537,7 +543,7 @@ def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0, mes
             xyzw = np.ones((len(mesh.positions), 4))
             xyzw[:, :3] = mesh.positions
             world = world.replace(xyzw=xyzw, vert=mesh.poly_vert)
-        if mesh is not None:
+        if mesh is not None and fans_cells(scene, tuple(attr_names)):
             start, vert, face = batch_polygons(scene, mesh, tuple(attr_names))
             world = world.replace(start=start, vert=vert, face=face)
         scene.cache[key] = BSPTree.build(world, seed=seed, budget=budget)
