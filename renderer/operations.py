@@ -37,15 +37,21 @@ from .scene import MAX_COORDINATE, Light, Scene, is_closed_oriented, select_face
 # ---- the up axis ---------------------------------------------------------------------------
 
 #: for each up axis: the world axis (0, 1, 2) and sign that each new coordinate x', y', z'
-#: takes, a proper rotation carrying that axis onto +z (+y up -> +z up as Blender's glTF
-#: importer does it: (x, y, z) -> (x, -z, y), a quarter turn about x)
+#: takes, a proper rotation carrying that axis onto +z (SPEC §2). The positive axes turn by
+#: the cyclic permutation that brings them to +z, so that +y up takes a Y-up asset's front
+#: (+z, glTF's and most exporters') to +x, the side the house's front wall (its door, at
+#: x = 14) faces and from which ``onepoint`` and ``orthox`` look. A negative axis first takes
+#: a half turn about the axis that becomes +x, then its positive axis's turn:
+#:   +z: identity                  -z: half a turn about x: (x, -y, -z)
+#:   +y: (x, y, z) -> (z, x, y)    -y: half a turn about z, then +y's: (z, -x, -y)
+#:   +x: (x, y, z) -> (y, z, x)    -x: half a turn about y, then +x's: (y, -z, -x)
 UP_ROTATIONS = {
     "+z": ((0, 1), (1, 1), (2, 1)),
-    "-z": ((0, 1), (1, -1), (2, -1)),   # half a turn about x
-    "+y": ((0, 1), (2, -1), (1, 1)),    # a quarter turn about x
-    "-y": ((0, 1), (2, 1), (1, -1)),    # a quarter turn the other way
-    "+x": ((2, -1), (1, 1), (0, 1)),    # a quarter turn about y
-    "-x": ((2, 1), (1, 1), (0, -1)),
+    "-z": ((0, 1), (1, -1), (2, -1)),
+    "+y": ((2, 1), (0, 1), (1, 1)),
+    "-y": ((2, 1), (0, -1), (1, -1)),
+    "+x": ((1, 1), (2, 1), (0, 1)),
+    "-x": ((1, 1), (2, -1), (0, -1)),
 }
 
 

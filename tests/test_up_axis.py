@@ -212,3 +212,83 @@ def test_the_textured_box_has_its_labels_the_right_way_up(models):
         np.testing.assert_allclose(_texture_up(turned, f), [0, 0, 1], atol=1e-9)
     as_is = [f for f in range(scene.n_faces) if abs(scene.unit_normals()[f][2]) < 1e-9]
     assert not all(np.allclose(_texture_up(scene, f), [0, 0, 1]) for f in as_is)
+
+
+# ---- the turn for y-up files shows a model's front where the house shows its door --------
+
+@pytest.mark.parametrize("axis, image", [
+    ("+z", lambda x, y, z: (x, y, z)), ("+y", lambda x, y, z: (z, x, y)),
+    ("+x", lambda x, y, z: (y, z, x)), ("-z", lambda x, y, z: (x, -y, -z)),
+    ("-y", lambda x, y, z: (z, -x, -y)), ("-x", lambda x, y, z: (y, -z, -x))])
+def test_each_up_axis_takes_the_turn_spec_section_2_names(axis, image):
+    """+y: (x, y, z) -> (z, x, y), the front (+z) onto +x; +x: (y, z, x); +z: identity; a
+    negative axis: a half turn about the axis that becomes +x, then its positive axis's."""
+    m = operations.up_matrix(axis)
+    for p in np.eye(3):
+        np.testing.assert_array_equal(m @ p, image(*p))
+    if axis[0] == "-":
+        positive = operations.up_matrix("+" + axis[1])
+        first = positive.T[:, 0]  # the file's axis that becomes +x
+        half = 2.0 * np.outer(first, first) - np.eye(3)  # half a turn about it
+        np.testing.assert_array_equal(m, positive @ half)
+
+
+FACE_COLOURS = {(0, 0, 1): (1, 0, 0), (0, 0, -1): (0, 1, 1), (1, 0, 0): (0, 1, 0),
+                (-1, 0, 0): (1, 0, 1), (0, 1, 0): (0, 0, 1), (0, -1, 0): (1, 1, 0)}
+
+
+def _cube_gltf(path):
+    """A unit cube in a .gltf, one primitive and material per face, counter-clockwise from
+    outside: +z red (the asset's front, glTF 2.0), +y blue (up), -z cyan, +x green, -x
+    magenta, -y yellow."""
+    import base64
+
+    blob, accessors, views, prims, materials = b"", [], [], [], []
+    for k, (normal, colour) in enumerate(FACE_COLOURS.items()):
+        n = np.array(normal, float)
+        a = np.array([n[1], n[2], n[0]]) if n[0] == 0 else np.array([0.0, 1.0, 0.0])
+        b = np.cross(n, a)
+        corners = [n * 0.5 + sa * a * 0.5 + sb * b * 0.5
+                   for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        pos = np.array(corners, np.float32)
+        index = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+        for data, target, kind, count, extra in (
+                (pos.tobytes(), 34962, "VEC3", 4, {"min": pos.min(0).tolist(),
+                                                   "max": pos.max(0).tolist()}),
+                (index.tobytes() + b"\0\0", 34963, "SCALAR", 6, {})):
+            views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(data),
+                          "target": target})
+            accessors.append({"bufferView": len(views) - 1, "count": count, "type": kind,
+                              "componentType": 5126 if kind == "VEC3" else 5123, **extra})
+            blob += data
+        prims.append({"attributes": {"POSITION": 2 * k}, "indices": 2 * k + 1,
+                      "material": k})
+        materials.append({"pbrMetallicRoughness": {"baseColorFactor": [*colour, 1],
+                                                   "metallicFactor": 0}})
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+           "nodes": [{"mesh": 0}], "meshes": [{"primitives": prims}],
+           "materials": materials, "accessors": accessors, "bufferViews": views,
+           "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;"
+                        "base64," + base64.b64encode(blob).decode()}]}
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def _mostly(rgba, colour):
+    drawn = np.any(rgba[..., :3] != 255, axis=2)
+    mean = rgba[drawn][:, :3].mean(axis=0) / 255
+    return drawn.mean() > 0.05 and all((m > 0.35) == bool(c) for m, c in zip(mean, colour))
+
+
+@pytest.mark.parametrize("view", ["orthox", "onepoint"])
+def test_a_gltf_boxs_front_faces_where_the_houses_door_does(tmp_path, view):
+    """The +z face of a glTF asset (its front) turned to +x: orthox and onepoint look at it
+    from there, as at the house's door wall (before, +z went to -y and every view saw the
+    back of glTF assets)."""
+    scene = vrender.load(_cube_gltf(tmp_path / "cube.gltf"))
+    assert scene.up_axis == "+y"
+    assert _mostly(vrender.render(scene, view=view, size="80x60"), (1, 0, 0))
+    assert _mostly(vrender.render(scene, view="orthoz", size="80x60"), (0, 0, 1))  # up
+    # taken as it is (+z up), its top is what the file calls the front
+    assert _mostly(vrender.render(scene, view="orthoz", size="80x60", up_axis="+z"),
+                   (1, 0, 0))
