@@ -1,7 +1,8 @@
 """Animations: the frames of an orbit about a scene, or one frame per named view.
 
 An orbit turns the whole camera rigidly (vrp, vpn and the eye) about the axis through the
-centre of the scene's bounding box along the view model's up vector (vuv), so the projection
+centre of the scene's bounding box (the scene as the frames draw it: after the up-axis turn
+and the other scene operations) along the view model's up vector (vuv), so the projection
 kind of the view model is kept: an isometric stays an orthogonal axonometric, a cabinet stays
 oblique, a perspective keeps its prp. ``elevation`` first tilts the camera, about the same
 centre, to that angle above the plane normal to the up axis.
@@ -21,9 +22,10 @@ import warnings
 
 import numpy as np
 
+from . import operations
 from .errors import OptionError
 from .options import Frame, RenderOptions
-from .view import ViewModel, vrc_from_world
+from .view import ViewModel, carried, vrc_from_world
 
 #: how many points of the bounding sphere are projected to size the steady window; the
 #: window is then widened by the largest gap between neighbouring samples
@@ -60,8 +62,10 @@ def orbit_frames(scene, options: RenderOptions, frames: int, turns: float = 1.0,
         raise OptionError("--frames must be at least 1")
     if elevation is not None and not -90.0 < elevation < 90.0:
         raise OptionError(f"--elevation {elevation:g} is not between -90 and 90 degrees")
-    vm = options.view_model
-    box = np.asarray(scene.bounds(), float)
+    # the scene the frames will show: after the up-axis turn and the other operations,
+    # which move it (a y-up model's bounds as read are not where it is drawn)
+    box = np.asarray(operations.apply(scene, options).bounds(), float)
+    vm = carried(options.view_model, box)
     centre = box.mean(axis=0)
     radius = float(np.linalg.norm(box[1] - box[0])) / 2.0 or 1.0
     up = np.asarray(vm.vuv, float)

@@ -45,7 +45,7 @@ from .export import Need
 from .geometry import fan_triangles, used_bounds
 from .memory import check_size, reuse_freed_buffers
 from .options import HSR, ClipPlanes, Frame, RenderOptions, Shading
-from .view import Viewing, resolve
+from .view import Viewing, carried, resolve
 
 #: how many times each stage has run in this process (for tests and reports)
 STAGE_RUNS: Counter = Counter()
@@ -129,8 +129,8 @@ class Stage:
 
 
 def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool = False) -> Work:
-    """The set-up of one render: sizes checked, the view model resolved against the scene's
-    bounds, the shading, culling and clipping planes chosen, the lighting described. The
+    """The set-up of one render: sizes checked, the view model carried onto the scene and
+    resolved against its bounds, the shading, culling and clipping planes chosen, the lighting described. The
     scene operations the options ask for (up axis, selection, explosion, section) are
     applied first, here, so that every entry point and backend sees one derived scene."""
     scene = face_colours.readable(scene, options)
@@ -138,7 +138,11 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     width, height = options.size
     ssaa = options.ssaa
     check_size(width, height, ssaa)
-    vm = options.view_model
+    # a standard perspective is the house's, carried onto this scene (SPEC §3); the work's
+    # options hold the carried model, which every stage after this one reads
+    vm = carried(options.view_model, scene.bounds())
+    if vm is not options.view_model:
+        options = options.replace(view_model=vm)
     cull_back = scene.closed if options.cull is None else bool(options.cull)
     shading = choose_shading(scene, options)
     lights = light_mod.light_table(light_mod.render_lights(scene.lights, options))

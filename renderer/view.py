@@ -219,6 +219,49 @@ def standard_view(name: str) -> ViewModel:
     raise KeyError(name)
 
 
+#: the scene the standard view models were written for: the bounding box of the house of
+#: Script 10.8.2 (SPEC §2: walls at x = 0 and 14, y = 0 and 10, 7 high on the ground z = 0)
+HOUSE_BOX = ((0.0, 0.0, 0.0), (14.0, 10.0, 7.0))
+
+
+def bounding_sphere(box) -> tuple[np.ndarray, float]:
+    """The centre and radius of the sphere about a bounding box (min, max): its centre and
+    half its diagonal."""
+    lo, hi = (np.asarray(c, float) for c in box)
+    return (lo + hi) / 2.0, float(np.linalg.norm(hi - lo)) / 2.0
+
+
+def carried(vm: ViewModel, box) -> ViewModel:
+    """A standard perspective view model carried from the house to a scene (SPEC §3).
+
+    The standard models are the house's: onepoint, twopoints and threepoints stand their
+    eye at n = 35 from a vrp beside the house. For another scene they are carried by the
+    similarity that maps the house's bounding sphere (c0, r0) onto the scene's (c, r),
+    p -> s (p - c0) + c with s = r / r0: vrp' = s (vrp - c0) + c, the directions vpn and
+    vuv kept, and prp, window, front and back (lengths in VRC, whose origin is vrp) times
+    s, so the scene is seen as the house is, whatever its size and place. The house maps
+    onto itself: it gets ``vm`` itself, the seed's pictures exactly. Any other model (a
+    parallel one, whose fitted picture does not depend on the scene's size or place and
+    whose window is kept literal for ``--frame window``; a septuple or camera the user
+    gave, whose coordinates mean what they say) is returned as it is.
+    """
+    if not vm.is_perspective or STANDARD_VIEWS.get(vm.name) != vm:
+        return vm
+    c0, r0 = bounding_sphere(HOUSE_BOX)
+    c, r = bounding_sphere(box)
+    if not r > 0.0:
+        r = r0  # a single point: the house's size about it
+    if r == r0 and np.array_equal(c, c0):
+        return vm
+    s = r / r0
+    vrp = s * (np.asarray(vm.vrp, float) - c0) + c
+    return ViewModel(name=vm.name, vrp=tuple(vrp), vpn=vm.vpn, vuv=vm.vuv,
+                     prp=tuple(s * np.asarray(vm.prp, float)),
+                     window=tuple(s * np.asarray(vm.window, float)),
+                     front=s * vm.front, back=s * vm.back, projection=vm.projection,
+                     kind=vm.kind)
+
+
 CAMERA_KIND = "perspective (camera)"
 
 

@@ -176,3 +176,57 @@ def test_apngdis_reads_the_frames_back(capfdbinary, tmp_path):
         assert np.array_equal(got, pipeline.render(HOUSE, f).rgba)
         # apngdis writes each frame's delay as num/den seconds
         assert (tmp_path / f"frame{k + 1}.txt").read_text().strip() == "delay=1/10"
+
+
+# ---- y-up models: the orbit frames the scene as it is drawn (issue: after the turn) ------
+
+Y_UP_MODELS = [("models", "stanford-bunny/stanford-bunny.obj"),
+               ("own_models", "khronos-cesium-milk-truck/CesiumMilkTruck.glb"),
+               ("models", "assimp-spider/spider.obj")]
+
+
+@pytest.mark.parametrize("where, model", Y_UP_MODELS, ids=lambda v: v.split("/")[-1])
+def test_orbits_of_y_up_models_keep_every_frame_inside_the_image(request, where, model):
+    """The steady window comes from the scene the frames draw, after the up-axis turn: the
+    projected centre of its bounding box is the middle of every frame, and nothing of the
+    model touches the border (before, the window came from the bounds as read, and frame 0
+    of the bunny was cut off at the top)."""
+    from vrender.renderer import operations
+    from vrender.renderer.view import resolve
+
+    scene = load_scene(str(request.getfixturevalue(where) / model))
+    assert scene.up_axis == "+y"
+    base = render_options(size="96x72")
+    drawn_scene = operations.apply(scene, base)
+    lo, hi = drawn_scene.bounds()
+    centre = np.append((lo + hi) / 2.0, 1.0)
+    for k, f in enumerate(animation.orbit_frames(scene, base, 6)):
+        viewing = resolve(f.view_model, drawn_scene.bounds())
+        clip = viewing.clip_from_world @ centre
+        # NPC (0, 0) is the middle of the image when the window is mapped literally; the
+        # window is sized on samples of the bounding sphere, hence a tolerance (in NPC,
+        # 1e-3 is a 50th of a pixel here)
+        assert f.framing.value == "window"
+        np.testing.assert_allclose(clip[:2] / clip[3], [0.0, 0.0], atol=1e-3)
+        rgba = pipeline.render(scene, f).rgba
+        drawn = np.any(rgba[..., :3] != 255, axis=2)
+        assert drawn.sum() > 200, k
+        assert not (drawn[0].any() or drawn[-1].any() or drawn[:, 0].any()
+                    or drawn[:, -1].any()), f"frame {k} of {model} touches the border"
+        rows, cols = np.nonzero(drawn)
+        # the drawing itself is about the middle too (a model's image is not symmetric
+        # about its box's centre, but nowhere near the 21-22 % off it drifted by)
+        assert abs((rows.min() + rows.max()) / 2 - 35.5) < 0.15 * 72
+        assert abs((cols.min() + cols.max()) / 2 - 47.5) < 0.15 * 96
+
+
+def test_the_orbit_command_frames_the_bunny_whole(capfdbinary, tmp_path, models):
+    code, _, err = run(capfdbinary, "orbit", models / "stanford-bunny/stanford-bunny.obj",
+                       "--frames", "3", "--size", "96x72",
+                       "-o", tmp_path / "f" / "{frame:02d}.png")
+    assert code == 0, err
+    for k in range(3):
+        with Image.open(tmp_path / "f" / f"{k:02d}.png") as im:
+            drawn = np.any(np.asarray(im.convert("RGB")) != 255, axis=2)
+        assert not (drawn[0].any() or drawn[-1].any() or drawn[:, 0].any()
+                    or drawn[:, -1].any())
