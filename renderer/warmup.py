@@ -31,7 +31,7 @@ class Exercise:
     label: str
     scene: str
     options: dict = field(default_factory=dict)
-    kind: str = "export"        # export | info | cells
+    kind: str = "export"        # export | info | cells | strips (both PLY encodings)
 
 
 #: the first exercise compiles the kernels every render shares (loading, view, clip,
@@ -76,6 +76,8 @@ EXERCISES = (
     Exercise("crossed squares, perspective BSP tree (splits, seams)", "crossed.obj",
              {"format": "png", "hsr": "bsp", "view": "threepoints", "cull": False}),
     Exercise("PLY", "box.ply", {"format": "png"}),
+    Exercise("PLY of triangle strips, binary and ASCII", "strips.ply",
+             {"format": "png"}, kind="strips"),
     Exercise("STL", "box.stl", {"format": "png"}),
     Exercise("OFF", "box.off", {"format": "png"}),
     Exercise("GLB", "box.glb", {"format": "png"}),
@@ -136,8 +138,31 @@ f 2 9 10 3
 """
 
 
+#: a tetrahedron as one triangle strip, with a restart (-1) before a last, lone triangle
+_STRIP_VERTICES = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+_STRIP = (0, 1, 2, 3, 0, 1, -1, 0, 2, 3)
+
+
+def _write_strips(folder: str) -> None:
+    import struct
+
+    head = ("ply\nformat {} 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+            "property float z\nelement tristrips 1\nproperty list int int vertex_indices\n"
+            "end_header\n")
+    with open(os.path.join(folder, "strips-ascii.ply"), "w") as fh:
+        fh.write(head.format("ascii") + _STRIP_VERTICES
+                 + f"{len(_STRIP)} " + " ".join(map(str, _STRIP)) + "\n")
+    points = [float(x) for x in _STRIP_VERTICES.split()]
+    with open(os.path.join(folder, "strips.ply"), "wb") as fh:
+        fh.write(head.format("binary_little_endian").encode()
+                 + struct.pack("<12f", *points)
+                 + struct.pack(f"<i{len(_STRIP)}i", len(_STRIP), *_STRIP))
+
+
 def _write_files(folder: str) -> None:
     import trimesh
+
+    _write_strips(folder)
 
     for name, text in (("concave.obj", _CONCAVE_OBJ), ("translucent.obj", _TRANSLUCENT_OBJ),
                        ("crossed.obj", _CROSSED_OBJ),
@@ -232,7 +257,12 @@ def run_exercise(ex: Exercise, folder: str) -> float:
     t = time.perf_counter()
     path = os.path.join(folder, ex.scene)
     scene = load_scene(path if os.path.exists(path) else ex.scene)
-    if ex.kind == "info":
+    if ex.kind == "strips":
+        from .pipeline import export
+
+        for name in ("strips.ply", "strips-ascii.ply"):
+            export(load_scene(os.path.join(folder, name)), render_options(**ex.options))
+    elif ex.kind == "info":
         from .info import scene_info
 
         scene_info(scene)
