@@ -69,7 +69,8 @@ def run(scene: str, given: dict):
     from vrender.renderer.output import refuse_inputs, write_atomic
 
     output = given["output"]
-    refuse_inputs(output, [("the scene file", scene), ("the view file", options.view_file)])
+    refuse_inputs(output, [("the scene file", scene), ("the view file", options.view_file),
+                           ("the texture", options.texture and options.texture.path)])
     scene_obj = load_scene(scene)
     refuse_inputs(output, [("a file the scene reads", p) for p in scene_obj.sources])
     t_load = time.perf_counter()

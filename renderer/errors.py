@@ -10,6 +10,16 @@ class OptionError(RenderError):
     2), found before any work is done."""
 
 
+class InertOption(OptionError):
+    """An option that the others given with it make do nothing (SPEC §3, §8: never silently
+    ignored). ``option`` is its name: a batch manifest leaves it out of the jobs of a product
+    axis where it does nothing, and refuses it only where it does nothing in every job."""
+
+    def __init__(self, option: str, message: str):
+        super().__init__(message)
+        self.option = option
+
+
 class SceneError(RenderError):
     """A scene file that cannot be read or makes no sense."""
 

@@ -160,7 +160,7 @@ def _expand(t: dict, base: Path, where: str, first: int) -> list[Job]:
         for combo in itertools.product(*choices):
             given = dict(zip(names, combo))
             for k, v in given.items():
-                if BY_NAME[k].parse is path:
+                if BY_NAME[k].parse is path or getattr(BY_NAME[k].parse, "takes_path", False):
                     given[k] = str(base / v) if isinstance(v, str) else v
             jobs.append(_job(first + len(jobs), scene, source, label, given, template,
                              fields, base, where))
@@ -257,6 +257,8 @@ def field_text(options: RenderOptions, name: str) -> str:
         return "default"
     if BY_NAME[name].parse is path:
         return Path(v).stem  # a view file by its name, not its folders
+    if getattr(BY_NAME[name].parse, "takes_path", False):
+        return Path(v.path).stem  # a texture by its file's name
     return str(v)
 
 

@@ -3,6 +3,7 @@
 Each turns a Scene into a new Scene; ``apply`` runs the ones the options ask for, in this
 order, for every backend and output format alike (the pipeline calls it first):
 
+0. a texture (``--texture``) for the materials that name none;
 1. the up axis (``--up-axis``): the scene's up direction turned onto +z, the view models'
    up, by a rotation (never a mirror: handedness and the winding of faces stay);
 2. selection (``--only``, ``--exclude``): parts or cells chosen by glob patterns of their
@@ -28,7 +29,7 @@ import numpy as np
 
 from . import clip as clip_mod
 from .batch import from_scene
-from .errors import RenderError
+from .errors import InertOption, OptionError, RenderError
 from .cells import cells, group_boxes
 from .geometry import degenerate_faces, unit_vectors
 from .scene import MAX_COORDINATE, Light, Scene, is_closed_oriented, select_faces
@@ -276,12 +277,43 @@ def section(scene: Scene, plane) -> Scene:
                        closed=False, **fields)
 
 
+# ---- a texture for the materials that name none ----------------------------------------
+
+#: the files whose materials say their own textures (glTF's baseColorTexture): --texture
+#: is refused for them rather than guessing which material it should go to
+OWN_TEXTURES = (".gltf", ".glb")
+
+
+def textured(scene: Scene, texture) -> Scene:
+    """The scene with ``texture`` (a ``load.texture_file.TextureFile``) as the diffuse
+    texture of every material of its faces that has none, the default material included;
+    a texture the file names is never replaced (SPEC §2, ``--texture``). A glTF scene,
+    and a scene whose materials all have a texture already, are refused: the option would
+    do nothing, or not what it says."""
+    source = scene.sources[0] if scene.sources else ""
+    if source.lower().endswith(OWN_TEXTURES):
+        raise OptionError(f"--texture gives a texture to OBJ, PLY, OFF and STL files; "
+                          f"{scene.name} is glTF, whose materials name their own "
+                          "(baseColorTexture)")
+    used = np.unique(scene.face_material)
+    bare = [int(m) for m in used if scene.materials[int(m)].texture is None]
+    if not bare:
+        raise InertOption("texture", f"every material of {scene.name} names its own "
+                                     "texture, and --texture never replaces one, so it "
+                                     "would do nothing")
+    import dataclasses
+
+    materials = tuple(dataclasses.replace(m, texture=texture.texture) if k in bare else m
+                      for k, m in enumerate(scene.materials))
+    return scene.replace(materials=materials)
+
+
 # ---- all of them ---------------------------------------------------------------------------
 
 def asked(options) -> tuple:
     """The operations' options as given (the up axis unresolved): a derived scene's mark."""
     return (options.up_axis, options.only, options.exclude, options.explode,
-            options.explode_parts or "nodes", options.section)
+            options.explode_parts or "nodes", options.section, options.texture)
 
 
 def operations_key(scene: Scene, options) -> tuple | None:
@@ -289,7 +321,7 @@ def operations_key(scene: Scene, options) -> tuple | None:
     resolved), or None when they ask none."""
     up, _ = resolve_up(scene, options.up_axis)
     key = (up,) + asked(options)[1:]
-    if up == "+z" and not any(key[1:4]) and key[5] is None:
+    if up == "+z" and not any(key[1:4]) and key[5] is None and key[6] is None:
         return None
     return key
 
@@ -308,6 +340,8 @@ def summary(scene: Scene, options) -> str:
     if options.section:
         a, b, c, d = options.section
         out.append(f"section {a:g}x{b:+g}y{c:+g}z{d:+g} <= 0")
+    if options.texture is not None:
+        out.append(f"texture {options.texture.path} on the materials without one")
     return "; ".join(out)
 
 
@@ -323,8 +357,9 @@ def apply(scene: Scene, options) -> Scene:
     cached = scene.cache.get(("operations", key))
     if cached is not None:
         return cached
-    up, only, exclude, factors, parts, plane = key
-    derived = turn_up(scene, up)
+    up, only, exclude, factors, parts, plane, texture = key
+    derived = scene if texture is None else textured(scene, texture)
+    derived = turn_up(derived, up)
     derived = select(derived, only, exclude)
     if factors is not None:
         derived = explode(derived, factors, parts)

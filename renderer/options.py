@@ -315,6 +315,20 @@ def light_file(value):
 light_file.metavar = "FILE"
 
 
+def texture_file(value):
+    """An image file, read and decoded now (a ``load.texture_file.TextureFile``)."""
+    from .load.texture_file import TextureFile, read_texture_file
+
+    if isinstance(value, TextureFile):
+        return value
+    return read_texture_file(path(value))
+
+
+texture_file.metavar = "FILE"
+#: a manifest's relative value of this option is relative to the manifest
+texture_file.takes_path = True
+
+
 def view_name(value):
     """A standard view model by name (any case), or a ViewModel object (Python API); several
     names separated by commas ('isometric,cabinet', or a list) are the views of the frames of
@@ -614,6 +628,10 @@ OPTIONS: tuple[Option, ...] = (
            "ax+by+cz+d=0 (§10.8.1): VPN = DOP = (a,b,c), fitted; instead of --view.", "view"),
     Option("section", "--section", plane, None, "Section: keep the half-space "
            "ax+by+cz+d <= 0 (world coordinates, z up), cut faces left open.", "scene"),
+    Option("texture", "--texture", texture_file, None, "An image as the diffuse texture of "
+           "every material that names none (OBJ, PLY, OFF, STL; on their texture "
+           "coordinates, or VRML's default mapping without them); never replaces a "
+           "texture the file names; not for glTF, whose materials say their own.", "scene"),
     # vector and 3D outputs (renderer/vector.py, renderer/export/)
     Option("vector", "--vector", enum_choice(Vector), None, "SVG, PDF, SWF: 'fragments' "
            "draws only the exact visible fragments (front to back with the apparent "

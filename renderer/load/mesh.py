@@ -607,11 +607,14 @@ def _visual(geo, materials, material_index, textures, infos=(), where=""):
     vc = uv = None
     if kind == "texture":
         mat = getattr(visual, "material", None)
-        index, factor, textured = _material(mat, materials, material_index, textures, infos,
-                                            where)
+        # coordinates without a picture: the default material, the coordinates kept for a
+        # texture given on the command line (--texture)
+        stand_in = _stand_in(mat)
+        index, factor, textured = _material(None if stand_in else mat, materials,
+                                            material_index, textures, infos, where)
         fm = np.full(n_faces, index, np.int32)
         raw_uv = getattr(visual, "uv", None)
-        if textured and raw_uv is not None and len(raw_uv) == n_verts:
+        if (textured or stand_in) and raw_uv is not None and len(raw_uv) == n_verts:
             uv = np.asarray(raw_uv, np.float64)[:, :2]
         attrs = getattr(visual, "vertex_attributes", None) or {}
         if "color" in attrs and len(attrs["color"]) == n_verts:
@@ -627,6 +630,23 @@ def _visual(geo, materials, material_index, textures, infos=(), where=""):
         return np.full(n_faces, index, np.int32), None, None, _unit_colors(visual.face_colors)
     index = _plain_material(materials, material_index, (0.8, 0.8, 0.8), 0.0, "default")
     return np.full(n_faces, index, np.int32), None, None, None
+
+
+#: the one colour of the picture trimesh makes up for texture coordinates that come without
+#: one (``trimesh.visual.material.empty_material``: 2 x 2 pixels)
+STAND_IN_COLOUR = (100, 100, 100, 255)
+
+
+def _stand_in(mat) -> bool:
+    """Whether ``mat`` is trimesh's stand-in for texture coordinates without a picture (a
+    PLY or OFF file with coordinates and no texture file): no texture of the file's."""
+    image = getattr(mat, "image", None)
+    if image is None or hasattr(mat, "baseColorTexture") or getattr(image, "filename", None):
+        return False
+    if tuple(image.size) != (2, 2):
+        return False
+    pixels = np.asarray(image.convert("RGBA")).reshape(-1, 4)
+    return bool((pixels == STAND_IN_COLOUR).all())
 
 
 def _plain_material(materials, material_index, diffuse, transparency, name):
