@@ -133,6 +133,11 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
             raise click.UsageError(f"'{output}': the only field of a frame template is "
                                    "{frame}, e.g. frames/{frame:04d}.png") from None
         given = dict(given, output=sample)
+    steady = given.get("frame") is None
+    if steady:
+        # the frames share a window that holds the scene's bounding sphere, with the margin
+        # (or, with the eye inside that sphere, each is fitted): --frame fit's meaning
+        given = dict(given, frame="fit")
     options = command_options(given)
     announce_compiling(given["quiet"], options)
     if not numbered and not options.exporter.multi_frame:
@@ -149,8 +154,7 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
     else:
         frame_options = animation.orbit_frames(
             scene_obj, options, 36 if frames is None else frames,
-            1.0 if turns is None else turns, elevation,
-            steady=given.get("frame") is None)
+            1.0 if turns is None else turns, elevation, steady=steady)
     before = dict(pipeline.STAGE_RUNS)
     t_load = time.perf_counter()
     enabled = wanted(given["quiet"])

@@ -40,8 +40,10 @@ def command_options(given: dict):
     """The RenderOptions of a command line (values as typed; None where not given)."""
     from vrender.renderer.options import BY_NAME, RENDER, render_options
 
+    # a flag left off (False) and a repeatable option not given (()) were not given
     values = {k: v for k, v in given.items() if BY_NAME[k].scope == RENDER and v is not None
-              and not (BY_NAME[k].multiple and v == ())}
+              and not (BY_NAME[k].multiple and v == ()) and not (BY_NAME[k].is_flag
+                                                                  and v is False)}
     values["format"] = output_format(given["output"], given.get("format"))
     return render_options(**values)
 

@@ -78,15 +78,21 @@ def orbit_frames(scene, options: RenderOptions, frames: int, turns: float = 1.0,
         if held is None:
             warnings.warn("the eye is inside the scene's bounding sphere: each frame of the "
                           "orbit is fitted on its own")
+            framing = Frame.FIT
         else:
             vm, framing = held, Frame.WINDOW
-    plain = {k: None for k in ("vrp", "vpn", "vuv", "prp", "window", "front", "back",
-                               "projection", "eye", "view_file")}
+    # each frame is the turned view model itself: the options that made it are spent
+    spent = ("vrp", "vpn", "vuv", "prp", "window", "front", "back", "projection", "eye",
+             "target", "up", "fov", "fov_axis", "view_file")
+    if steady and framing is Frame.WINDOW:
+        spent += ("margin",)  # in the steady window already
+    plain = {k: None for k in spent}
+    explicit = (options.explicit - set(spent)) | {"view", "frame"}
     out = []
     for k in range(frames):
         angle = 2.0 * math.pi * turns * k / frames
         turned = _moved(vm, centre, rotation(up, angle), f"{vm.name}@{math.degrees(angle):.6g}")
-        out.append(options.replace(view=turned, frame=framing, **plain))
+        out.append(options.replace(view=turned, frame=framing, explicit=explicit, **plain))
     return out
 
 

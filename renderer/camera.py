@@ -51,7 +51,9 @@ class SceneView:
     scene : the world scene. viewing : view.Viewing (model and matrices). workstation :
     project.Workstation (NPC -> pixels, fitted as for the picture). width, height : pixels.
     cull_back : back faces are culled (the mesh is ``solid``). shading : options.Shading
-    (flat or Gouraud). background : RGBA. headlight : bool. vrml_ortho : bool.
+    (flat or Gouraud). background : RGBA. headlight : bool. vrml_ortho : bool. lights : the
+    scene's lights and those the options add (``--light``, ``--light-file``), which the file
+    carries; the headlight is NavigationInfo's, on by default when there are none.
     """
 
     scene: object
@@ -65,18 +67,22 @@ class SceneView:
     headlight: bool
     vrml_ortho: bool
     stats: dict = field(default_factory=dict, compare=False)
+    lights: tuple = ()
 
     @classmethod
     def of(cls, work) -> "SceneView":
         options = work.options
+        lights = tuple(work.scene.lights) + tuple(getattr(options, "lights", None) or ())
+        if getattr(options, "light_file", None) is not None:
+            lights += tuple(options.light_file.lights)
         headlight = getattr(options, "headlight", None)
         if headlight is None:
-            headlight = not work.scene.lights
+            headlight = not lights
         return cls(scene=work.scene, viewing=work.viewing, workstation=work.workstation,
                    width=options.size[0], height=options.size[1], cull_back=work.cull_back,
                    shading=work.shading, background=tuple(options.background),
                    headlight=bool(headlight), vrml_ortho=bool(options.vrml_ortho),
-                   stats=work.stats)
+                   stats=work.stats, lights=lights)
 
 
 @dataclass(frozen=True)

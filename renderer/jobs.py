@@ -15,7 +15,9 @@ plus four batch keys::
     output = "out/extra/{scene}-{hsr}.png"       # the hsr axis is inherited too
 
 A list is a product axis unless it is itself one value of its option (``size = [320, 240]``,
-``eye = [3, 2, 2]``, ``background = [1, 0, 0]``). The top level is a set of jobs when it names
+``eye = [3, 2, 2]``, ``background = [1, 0, 0]``). An option that the other options of a job
+make do nothing (``seed`` in the z-buffer jobs of ``hsr = ["zbuffer", "bsp"]``) is left out
+of that job; one that does nothing in every job that has it is refused. The top level is a set of jobs when it names
 ``scenes``; each ``[[jobs]]`` table starts from the top level's options (not from its scenes,
 views or output). Files (scenes, and options that take a path) are relative to the manifest.
 
@@ -32,7 +34,7 @@ from enum import Enum
 from pathlib import Path
 
 from . import export
-from .errors import OptionError
+from .errors import InertOption, OptionError
 from .jobstate import job_key
 from .options import BY_NAME, RENDER, RENDER_OPTIONS, RenderOptions, path, render_options
 from .view import ViewModel
@@ -65,6 +67,10 @@ class Job:
     output: Path
     relative: str
     fields: dict = field(default_factory=dict)
+    #: the option names the manifest gave this job, and those left out of it because the
+    #: others made them do nothing here ({name: why})
+    given: frozenset = frozenset()
+    dropped: dict = field(default_factory=dict)
 
     @property
     def key(self) -> str:
@@ -114,6 +120,7 @@ def jobs_of(table: dict, base: Path, name: str = "manifest") -> list[Job]:
     jobs = []
     for where, t in sets:
         jobs += _expand(t, base, where, len(jobs))
+    _check_inert(jobs)
     _check_outputs(jobs)
     # golden counterparts are named relative to the deepest folder that every template's
     # fixed part names: unique like the outputs, and the same whatever the scenes are
@@ -219,22 +226,47 @@ def _job(index, scene, source, label, given, template, fields, base, where) -> J
             raise ManifestError(f"{where}: cannot tell the format of '{template}' from its "
                                 f"extension (known: {known}); give format")
         fmt = exporter.name
-    try:
-        options = render_options(source=where, **dict(given, format=fmt))
-    except OptionError as e:
-        raise ManifestError(str(e)) from None
-    values = {k: field_text(options, k) for k in fields if k not in ("scene", "ext")}
+    given = dict(given, format=fmt)
+    dropped = {}
+    while True:
+        try:
+            options = render_options(source=where, **given)
+            break
+        except InertOption as e:
+            if e.option not in given or e.option in dropped:
+                raise ManifestError(str(e)) from None
+            # what the other axes make this job leave without effect: left out of it, and
+            # refused only when it does nothing in every job (``_check_inert``)
+            dropped[e.option] = (given.pop(e.option), str(e))
+        except OptionError as e:
+            raise ManifestError(str(e)) from None
+    values = {k: field_text(options, k) if k not in dropped else
+              value_text(k, BY_NAME[k].convert(dropped[k][0]))
+              for k in fields if k not in ("scene", "ext")}
     values.update(scene=label, ext=options.exporter.extensions[0].lstrip("."))
     output = (base / _fill(template, values)).resolve()
     fixed = template.split("{", 1)[0]
     fixed_dir = base / fixed if fixed.endswith("/") or not fixed else (base / fixed).parent
     # the template's fixed folder for now: jobs_of makes the golden names from them
     return Job(index, scene, source, label, options, output, str(fixed_dir.resolve()),
-               {k: values[k] for k in fields} | {"scene": label})
+               {k: values[k] for k in fields} | {"scene": label},
+               given=frozenset(given) | frozenset(dropped),
+               dropped={k: why for k, (_, why) in dropped.items()})
 
 
 def _fill(template: str, values: dict) -> str:
     return template.format(**values)
+
+
+def _check_inert(jobs: list[Job]) -> None:
+    """A key of the manifest that does nothing in every job that has it (``seed`` with
+    ``hsr = "zbuffer"`` alone) is refused; one that acts in some jobs of its axes only
+    (``seed`` with ``hsr = ["zbuffer", "bsp"]``) was left out of the others."""
+    dropped = [k for j in jobs for k in j.dropped]
+    for key in dict.fromkeys(dropped):
+        having = [j for j in jobs if key in j.given]
+        if all(key in j.dropped for j in having):
+            raise ManifestError(having[0].dropped[key])
 
 
 def field_text(options: RenderOptions, name: str) -> str:
@@ -242,7 +274,11 @@ def field_text(options: RenderOptions, name: str) -> str:
     commas; the backend actually used for ``hsr``."""
     if name == "hsr":
         return options.backend.value
-    v = getattr(options, name)
+    return value_text(name, getattr(options, name))
+
+
+def value_text(name: str, v) -> str:
+    """A typed value of option ``name`` as a template field shows it."""
     if isinstance(v, ViewModel):
         return v.name
     if isinstance(v, Enum):

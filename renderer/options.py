@@ -24,7 +24,7 @@ from enum import Enum
 from typing import Any, Callable
 
 from . import export
-from .errors import OptionError, RenderError
+from .errors import InertOption, OptionError, RenderError
 from .memory import check_size
 from .view import CAMERA_KIND, STANDARD_VIEWS, ViewModel
 
@@ -674,8 +674,9 @@ class _RenderOptions:
     text / TOML / JSON values (``size="320x240"``, ``hsr="bsp"``, ``background="cmy(0,1,1)"``).
     ``view`` is a standard view name or a ``ViewModel``. An option left out (or None) takes
     its declared default. Raises OptionError (a usage error) for a bad value or a conflict,
-    RenderError for a view file that cannot be read. ``view_model`` is derived: the view
-    model the view options resolve to.
+    InertOption for an option the others make do nothing (``inert.py``), RenderError for a
+    view file that cannot be read. ``view_model`` is derived: the view model the view
+    options resolve to.
     """
 
     def __post_init__(self):
@@ -687,6 +688,9 @@ class _RenderOptions:
             value = getattr(self, option.name)
             converted = option.convert(option.default if value is None else value)
             object.__setattr__(self, option.name, converted)
+        if self.asked_transparent is None:
+            # --transparent as asked, before a transparent background also sets it
+            object.__setattr__(self, "asked_transparent", bool(self.transparent))
         if self.transparent and self.background[3] == 1.0:
             object.__setattr__(self, "background", self.background[:3] + (0.0,))
         object.__setattr__(self, "transparent", self.background[3] < 1.0)
@@ -695,6 +699,9 @@ class _RenderOptions:
         check_size(*self.size, self.ssaa)
         if self.view_model is None:
             object.__setattr__(self, "view_model", _resolve_view(self))
+        from . import inert
+
+        inert.check(self)
 
     @property
     def exporter(self) -> "export.Exporter":
@@ -725,6 +732,10 @@ class _RenderOptions:
         """A copy with some options changed (checked again; the view model is derived again
         unless ``view_model`` itself is given)."""
         changes.setdefault("view_model", None)
+        if "transparent" in changes:
+            changes.setdefault("asked_transparent", None)
+        else:
+            changes.setdefault("asked_transparent", self.asked_transparent)
         changes.setdefault("explicit", self.explicit | {
             k for k, v in changes.items() if v is not None and k in BY_NAME})
         return dataclasses.replace(self, **changes)
@@ -757,7 +768,9 @@ RenderOptions = dataclasses.make_dataclass(
     "RenderOptions",
     [(o.name, Any, dataclasses.field(default=None)) for o in RENDER_OPTIONS]
     + [("view_model", Any, dataclasses.field(default=None, compare=False, repr=False))]
-    + [("explicit", Any, dataclasses.field(default=None, compare=False, repr=False))],
+    + [("explicit", Any, dataclasses.field(default=None, compare=False, repr=False))]
+    + [("asked_transparent", Any, dataclasses.field(default=None, compare=False,
+                                                     repr=False))],
     bases=(_RenderOptions,), frozen=True)
 RenderOptions.__module__ = __name__
 RenderOptions.__doc__ = _RenderOptions.__doc__
@@ -774,6 +787,10 @@ def render_options(source: str = "", **values) -> RenderOptions:
                           f"(options: {known})")
     try:
         return RenderOptions(**values)
+    except InertOption as e:
+        if source:
+            raise InertOption(e.option, f"{source}: {e}") from None
+        raise
     except OptionError as e:
         if source:
             raise OptionError(f"{source}: {e}") from None

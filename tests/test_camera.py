@@ -77,12 +77,17 @@ def test_the_field_of_view_changes_the_picture(capfdbinary, tmp_path):
                            "--fov", fov, "--size", "160x120", "-o", out)
         assert code == 0, err
     assert a.read_bytes() != b.read_bytes()
-    # fitting is still there when asked for, and then the field of view cannot matter
-    fa, fb = tmp_path / "fa.png", tmp_path / "fb.png"
-    for out, fov in ((fa, 20), (fb, 60)):
-        run(capfdbinary, "house", "--eye", "30,20,10", "--target", "7,5,3", "--fov", fov,
-            "--frame", "fit", "--size", "160x120", "-o", out)
-    assert fa.read_bytes() == fb.read_bytes()
+    # fitting is still there when asked for, and then the field of view cannot matter: so
+    # giving one with it is refused (an option that would do nothing)
+    fit = tmp_path / "fit.png"
+    code, _, err = run(capfdbinary, "house", "--eye", "30,20,10", "--target", "7,5,3",
+                       "--frame", "fit", "--size", "160x120", "-o", fit)
+    assert code == 0, err
+    code, _, err = run(capfdbinary, "house", "--eye", "30,20,10", "--target", "7,5,3",
+                       "--fov", 20, "--frame", "fit", "--size", "160x120",
+                       "-o", tmp_path / "fa.png")
+    assert code == 2 and "a fitted picture does not use" in err
+    assert not (tmp_path / "fa.png").exists()
 
 
 def test_the_eye_inside_the_house_sees_the_back_wall_fill_its_share_of_the_picture():

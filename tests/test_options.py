@@ -34,7 +34,7 @@ def test_every_command_line_option_is_declared_once_and_maps_onto_the_options_ob
         assert o.flag in p.opts
         assert (o.negative in p.secondary_opts) if o.negative else not p.secondary_opts
     fields = [f for f in RenderOptions.__dataclass_fields__
-              if f not in ("view_model", "explicit")]
+              if f not in ("view_model", "explicit", "asked_transparent")]
     assert sorted(fields) == sorted(o.name for o in OPTIONS if o.scope == RENDER)
 
 
@@ -46,12 +46,13 @@ def test_declared_defaults_are_what_an_empty_options_object_holds():
 
 
 def test_text_and_typed_values_give_the_same_options():
-    a = RenderOptions(size="320x240", background="cmy(0,1,1)", hsr="bsp", vpn="1,1,1",
+    a = RenderOptions(size="320x240", background="cmy(0,1,1)", hsr="zbuffer", vpn="1,1,1",
                       depth_bits="24", ssaa="2", shading="FLAT".lower())
-    b = RenderOptions(size=(320, 240), background=(1, 0, 0), hsr=HSR.BSP, vpn=[1, 1, 1],
+    b = RenderOptions(size=(320, 240), background=(1, 0, 0), hsr=HSR.ZBUFFER, vpn=[1, 1, 1],
                       depth_bits=24, ssaa=2, shading=Shading.FLAT)
     assert a == b
-    assert a.hsr is HSR.BSP and a.hsr == "bsp" and a.depth_bits == 24
+    assert a.hsr is HSR.ZBUFFER and a.hsr == "zbuffer" and a.depth_bits == 24
+    assert RenderOptions(hsr="bsp").hsr is HSR.BSP
     assert a.background == (1.0, 0.0, 0.0, 1.0)
 
 

@@ -44,8 +44,12 @@ def test_vrml_ortho_adds_the_orthoviewpoint_before_the_approximation():
     text = wrl(scene, view="isometric", vrml_ortho=True)
     assert text.index("OrthoViewpoint {") < text.index("Viewpoint {\n  position", text.index(
         "OrthoViewpoint {") + 20)
-    # a perspective view has no parallel camera to add
-    assert "OrthoViewpoint" not in wrl(scene, view="threepoints", vrml_ortho=True)
+    # a perspective view has no parallel camera to add: the option would do nothing
+    assert "OrthoViewpoint" not in wrl(scene, view="threepoints")
+    from vrender.renderer.errors import InertOption
+
+    with pytest.raises(InertOption, match="is a perspective"):
+        wrl(scene, view="threepoints", vrml_ortho=True)
 
 
 def test_every_part_is_a_transform_with_one_shape_per_material(features):

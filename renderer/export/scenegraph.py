@@ -6,7 +6,8 @@ order), which ``classic`` writes in the VRML97 / X3D classic encoding and x3d.py
     WorldInfo, NavigationInfo (headlight as asked), Background (the background colour),
     [OrthoViewpoint], Viewpoint (camera.camera: the view model's camera),
     Transform (the view's baked map, camera.py; left out when it is the identity) {
-      the scene's lights (DirectionalLight, PointLight, SpotLight, VRML fields),
+      the scene's lights and the options' (DirectionalLight, PointLight, SpotLight, VRML
+      fields),
       one Transform per part (scene-graph node), holding one Shape per material:
         Appearance { Material, ImageTexture | PixelTexture, TextureTransform }
         IndexedFaceSet { coord (one Coordinate for the scene, DEF / USE), coordIndex,
@@ -123,7 +124,7 @@ def build(view, strict_vrml97: bool) -> list:
                                       ("orientation", nums(cam.orientation)),
                                       ("fieldOfView", num(cam.field_of_view)),
                                       ("description", label)]))
-    children = [_light(light) for light in scene.lights] + _parts(view, used)
+    children = [_light(light) for light in view.lights] + _parts(view, used)
     if cam.transform is None:
         out += children
     else:
