@@ -11,4 +11,4 @@ numba kernels over flat arrays (see ``renderer.jit``). ``options`` declares what
 can be asked to do; ``export`` registers the output formats.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
