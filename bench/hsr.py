@@ -291,7 +291,8 @@ def run_case(name, scenes_mod, args, extra):
     meter = Contention()
     log(f"== {name}: {what}, {scene.n_faces} faces")
 
-    oz = RenderOptions(hsr="zbuffer", **opts)
+    # the z-buffer has no work limits: a budget given to it would be refused as doing nothing
+    oz = RenderOptions(hsr="zbuffer", **{k: v for k, v in opts.items() if k != "hsr_budget"})
     res = render(scene, oz)
     row["culled"] = res.stats["cull"]["culled"]
     row["back_face_culling"] = res.stats["cull"]["back_face_culling"]
