@@ -25,6 +25,7 @@ import client_tools as ct
 import vrender
 from scene_features import feature_scene
 from vrender.cli.main import main
+from vrender.renderer.view import standard_view
 from vrender.scenes import build, builtin_names
 
 pytestmark = pytest.mark.client
@@ -71,8 +72,11 @@ def out(tmp_path_factory) -> Path:
         for ext in ("wrl", "x3d", "x3dv"):
             render(scene, "--view", view, "--size", size, "--background", "magenta",
                    "-o", f"{stem}.{ext}")
+        # a perspective has no parallel camera to add: --vrml-ortho, which would do nothing
+        # there, is refused, and its file is the plain one
+        ortho = [] if standard_view(view).is_perspective else ["--vrml-ortho"]
         render(scene, "--view", view, "--size", size, "--background", "magenta",
-               "--vrml-ortho", "-o", f"{stem}-ortho.wrl")
+               *ortho, "-o", f"{stem}-ortho.wrl")
         render(scene, "--view", view, "--hsr", "bsp", "--size", size,
                "--background", "magenta", "-o", f"{stem}-magenta.png")
     for n, view in enumerate(("threepoints", "isometric", "cabinet"), start=1):

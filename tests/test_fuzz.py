@@ -675,8 +675,9 @@ def test_the_pipeline_draws_adversarial_scenes_from_adversarial_views(data):
                          cull=data.draw(st.sampled_from([None, False, True])),
                          clip=data.draw(st.sampled_from(["none", "front", "back", "both"])),
                          frame=data.draw(st.sampled_from(["fit", "window"])),
-                         depth_bits=data.draw(st.sampled_from([24, 32])),
                          shading=data.draw(st.sampled_from(["auto", "flat", "gouraud"])))
+    if opts.backend.value == "zbuffer":  # the depth's precision is the z-buffer's only
+        opts = opts.replace(depth_bits=data.draw(st.sampled_from([24, 32])))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         # underflow to zero or a subnormal is harmless, and numpy's default is to ignore it
@@ -864,8 +865,12 @@ def test_a_polygon_cut_into_an_unprojectable_vertex_is_dropped_not_drawn():
     later stage (the depth-sort's grid first) meets a NaN."""
     scene = make_scene("far", np.array([[0, 0, 0], [0, 0, 1e140], [1e140, 0, 0]], float),
                        [0, 3], [0, 1, 2])
+    from vrender.renderer.view import STANDARD_VIEWS, with_fields
+
+    # onepoint's septuple as the seed gives it, not carried onto this scene's size (SPEC §3)
+    seeds = with_fields(STANDARD_VIEWS["onepoint"], name="onepoint as given")
     for hsr in ("zbuffer", "depthsort", "bsp"):
-        result = render(scene, RenderOptions(view="onepoint", size=(8, 8), hsr=hsr,
+        result = render(scene, RenderOptions(view=seeds, size=(8, 8), hsr=hsr,
                                              clip="front"))
         assert result.stats["cull"]["not_finite"] == 1
         assert (result.tri_id >= 0).sum() == 0

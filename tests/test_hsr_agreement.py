@@ -138,7 +138,8 @@ def assert_fragments_show_the_zbuffer_faces(scene, o):
     """Every pixel centre clear of a fragment boundary (more than snapping moves a vertex)
     lies in a fragment of the face the z-buffer shows there, or in none on the background."""
     frags = fragments(scene, o)
-    z = render(scene, RenderOptions(**{**o.__dict__, "hsr": "zbuffer"}))
+    z = render(scene, RenderOptions(**{**o.__dict__, "hsr": "zbuffer", "hsr_budget": None,
+                                       "explicit": o.explicit - {"hsr_budget"}}))
     ys, xs = np.indices(z.face_id.shape).reshape(2, -1)
     face, dist = fragment_faces(frags, np.column_stack([xs + 0.5, ys + 0.5]))
     clear = dist > ties.SNAP

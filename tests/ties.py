@@ -64,7 +64,11 @@ def differences(scene, options: RenderOptions, picture=None) -> dict:
     ties, 'right' (the backend's face is the nearer one in exact arithmetic: the z-buffer's
     rounding lost), and 'wrong' (anything else)."""
     r = picture if picture is not None else render(scene, options)
-    options = RenderOptions(**{**options.__dict__, "hsr": "zbuffer"})
+    # the z-buffer's picture: no work limits or tree seed of the other backends (they would
+    # do nothing there, and are refused)
+    spent = {"hsr_budget", "seed"}
+    options = RenderOptions(**{**options.__dict__, "hsr": "zbuffer", "hsr_budget": None,
+                               "seed": None, "explicit": options.explicit - spent})
     z = render(scene, options)
     out = {"edge": 0, "depth": 0, "right": 0, "wrong": 0, "pixels": 0}
     where = np.argwhere(r.face_id != z.face_id)
