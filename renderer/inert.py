@@ -10,7 +10,7 @@ make an option do nothing in some of its jobs only (``seed`` with ``hsr = ["zbuf
 
 Combinations that depend on the scene (``--texture`` on a glTF file, or on a file whose
 materials all name a texture) are refused where the scene is known
-(``operations.apply_texture``). The pairs the tests go through, option by option, are in
+(``operations.textured``). The pairs the tests go through, option by option, are in
 ``tests/test_options_inert.py``.
 
 This module imports neither numba nor the pipeline.
@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from .errors import InertOption
+from .export import Need
 
 
 @dataclass(frozen=True)
@@ -33,28 +34,26 @@ class Rule:
 
 
 def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
+    """The command line's flag of option ``name`` (with its negative, if it has one)."""
+    from .options import BY_NAME
 
-
-def _needs(o):
-    from .export import Need
-
-    return o.exporter.needs, Need
+    o = BY_NAME[name]
+    return f"{o.flag}/{o.negative}" if o.negative else o.flag
 
 
 def _raster(o) -> bool:
-    needs, Need = _needs(o)
-    return needs is Need.RASTER
+    """A picture of pixels (PNG, JPEG, ...)."""
+    return o.exporter.needs is Need.RASTER
 
 
 def _vector(o) -> bool:
-    needs, Need = _needs(o)
-    return needs in (Need.FRAGMENTS, Need.ORDERED)
+    """A vector picture (SVG, PDF, SWF)."""
+    return o.exporter.needs in (Need.FRAGMENTS, Need.ORDERED)
 
 
 def _world(o) -> bool:
-    needs, Need = _needs(o)
-    return needs is Need.WORLD
+    """A 3D file holding the scene itself (VRML, X3D)."""
+    return o.exporter.needs is Need.WORLD
 
 
 def _backend(o):

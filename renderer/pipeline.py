@@ -130,9 +130,10 @@ class Stage:
 
 def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool = False) -> Work:
     """The set-up of one render: sizes checked, the view model carried onto the scene and
-    resolved against its bounds, the shading, culling and clipping planes chosen, the lighting described. The
-    scene operations the options ask for (up axis, selection, explosion, section) are
-    applied first, here, so that every entry point and backend sees one derived scene."""
+    resolved against its bounds, the shading, culling and clipping planes chosen, the
+    lighting described. The scene operations the options ask for (texture, up axis,
+    selection, explosion, section) are applied first, here, so that every entry point and
+    backend sees one derived scene."""
     scene = face_colours.readable(scene, options)
     source, scene = scene, operations.apply(scene, options)
     width, height = options.size

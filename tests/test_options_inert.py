@@ -53,10 +53,10 @@ PAIRS = [
     (("--vrml-ortho", "--view", "twopoints", "--format", "vrml"), "is a perspective"),
     (CAMERA + ("--vrml-ortho", "--format", "vrml"), "is a perspective"),
     (("--fill", "red", "--shading", "phong", "--format", "svg"), "so --shading"),
-    (("--fill", "red", "--light", "point location=1,2,3", "--format", "svg"), "so --lights"),
+    (("--fill", "red", "--light", "point location=1,2,3", "--format", "svg"), "so --light "),
     (("--fill", "red", "--light-file", "{lights}", "--format", "pdf"), "so --light-file"),
-    (("--fill", "red", "--headlight", "--format", "swf"), "so --headlight"),
-    (("--fill", "red", "--no-headlight", "--format", "svg"), "so --headlight"),
+    (("--fill", "red", "--headlight", "--format", "swf"), "so --headlight/--no-headlight"),
+    (("--fill", "red", "--no-headlight", "--format", "svg"), "so --headlight/--no-headlight"),
     (("--fill", "red", "--specular", "reflection", "--format", "svg"), "so --specular"),
     (("--fill", "red", "--texture", "{texture}", "--format", "svg"), "so --texture"),
     # refused before: kept here so that the table is whole
