@@ -40,8 +40,10 @@ def command_options(given: dict):
     """The RenderOptions of a command line (values as typed; None where not given)."""
     from vrender.renderer.options import BY_NAME, RENDER, render_options
 
+    # a flag left off (False) and a repeatable option not given (()) were not given
     values = {k: v for k, v in given.items() if BY_NAME[k].scope == RENDER and v is not None
-              and not (BY_NAME[k].multiple and v == ())}
+              and not (BY_NAME[k].multiple and v == ()) and not (BY_NAME[k].is_flag
+                                                                  and v is False)}
     values["format"] = output_format(given["output"], given.get("format"))
     return render_options(**values)
 
@@ -69,7 +71,8 @@ def run(scene: str, given: dict):
     from vrender.renderer.output import refuse_inputs, write_atomic
 
     output = given["output"]
-    refuse_inputs(output, [("the scene file", scene), ("the view file", options.view_file)])
+    refuse_inputs(output, [("the scene file", scene), ("the view file", options.view_file),
+                           ("the texture", options.texture and options.texture.path)])
     scene_obj = load_scene(scene)
     refuse_inputs(output, [("a file the scene reads", p) for p in scene_obj.sources])
     t_load = time.perf_counter()
