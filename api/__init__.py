@@ -13,11 +13,11 @@ command line with the same options give the same bytes::
 
 Options are keyword arguments with the command line's names (``--hsr-budget`` is
 ``hsr_budget``) and the same checks: a bad value raises ``vrender.OptionError`` with the
-message the command line prints. Nothing heavy is imported until a function is called.
+message the command line prints. Nothing heavy is imported until a function is called (not
+even numpy: ``Picture`` comes from ``vrender.picture`` when first asked for), so that the
+pytest plugin (``vrender.pytest_plugin``) costs a test run nothing.
 """
 from __future__ import annotations
-
-import numpy as np
 
 from vrender.renderer import __version__
 from vrender.renderer.errors import OptionError, RenderError, SceneError
@@ -55,6 +55,8 @@ def render(scene, **values) -> "Picture":
     from vrender.renderer.pipeline import render as render_scene
 
     opts = options(**values)
+    from .picture import Picture
+
     return Picture.of(render_scene(load(scene), opts), opts)
 
 
@@ -77,41 +79,10 @@ def export(scene, path=None, **values) -> bytes:
     return data
 
 
-class Picture(np.ndarray):
-    """An (H, W, 4) uint8 RGBA picture with what the render knows about it.
+def __getattr__(name: str):
+    # ``vrender.Picture`` without importing numpy with the package
+    if name == "Picture":
+        from .picture import Picture
 
-    stats : dict, the stages run, timings per stage and counts (as ``render --stats``).
-    face_id : (H*ssaa, W*ssaa) int64, the scene face seen at each sample, -1 for none.
-    """
-
-    @classmethod
-    def of(cls, result, opts) -> "Picture":
-        picture = np.asarray(result.rgba).view(cls)
-        picture._result, picture._options = result, opts
-        return picture
-
-    def __array_finalize__(self, obj):
-        self._result = getattr(obj, "_result", None)
-        self._options = getattr(obj, "_options", None)
-
-    @property
-    def stats(self) -> dict:
-        return self._result.stats
-
-    @property
-    def face_id(self) -> np.ndarray:
-        return self._result.face_id
-
-    def save(self, path, format: str | None = None) -> None:
-        """Write the picture to ``path`` atomically, in a raster format (from the extension,
-        or ``format``); the same bytes as ``render ... -o path``."""
-        from vrender.renderer import export as registry
-        from vrender.renderer.export import Need
-        from vrender.renderer.output import write_atomic
-
-        exporter = registry.get(format) if format else registry.for_path(path)
-        if exporter is None or exporter.needs is not Need.RASTER:
-            raise OptionError(f"a picture saves as {', '.join(registry.raster_names())}; "
-                              "vrender.export writes the other formats")
-        opts = self._options.replace(format=exporter.name)
-        write_atomic(path, exporter.encode([self._result], opts))
+        return Picture
+    raise AttributeError(f"module 'vrender' has no attribute {name!r}")

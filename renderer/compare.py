@@ -10,9 +10,11 @@ counting. Files Pillow cannot decode (vector and 3D formats) must be equal byte 
 from __future__ import annotations
 
 import base64
+import difflib
 import html
 import io
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -37,6 +39,29 @@ class Tolerance:
     channel_tol: int = CHANNEL_TOL
     max_bad_fraction: float = MAX_BAD_FRACTION
     max_rms: float = MAX_RMS
+
+    @classmethod
+    def of(cls, values: dict) -> "Tolerance":
+        """The tolerances ``values`` gives (by name; the defaults for the others), checked as
+        ``render diff`` checks its options: ValueError naming the first bad one."""
+        names = tuple(f for f in cls.__dataclass_fields__)
+        for key, v in values.items():
+            if key not in names:
+                close = difflib.get_close_matches(key, names, n=1)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                raise ValueError(f"unknown tolerance '{key}'{hint}; the tolerances are "
+                                 f"{', '.join(names)}")
+            ok = not isinstance(v, bool) and isinstance(v, (int, float)) and v >= 0
+            if key == "channel_tol":
+                ok = ok and isinstance(v, int) and v <= 255
+            elif key == "max_bad_fraction":
+                ok = ok and v <= 1
+            if not ok:
+                limits = {"channel_tol": "a whole number of levels, 0 to 255",
+                          "max_bad_fraction": "a share from 0 to 1",
+                          "max_rms": "a number of levels, at least 0"}[key]
+                raise ValueError(f"{key} = {v!r} is not {limits}")
+        return cls(**values)
 
 
 @dataclass
@@ -173,23 +198,31 @@ def read(path) -> bytes:
         raise RenderError(f"{path}: cannot read ({e.strerror})") from None
 
 
-# ---- a batch against its goldens -----------------------------------------------------------
+# ---- outputs against their goldens ----------------------------------------------------------
 
 @dataclass
 class Check:
     """One output against its golden: name (the output relative to its template's fixed
-    folder), the files, the comparison (None when the golden is missing or the job failed),
-    a note (missing, failed, updated)."""
+    folder, or a test's name), the files, the comparison (None when the golden is missing or
+    the job failed), a note (missing, failed, updated) and where the diff image was written
+    (None when none was)."""
 
     name: str
     actual: Path
     golden: Path
     comparison: Comparison | None
     note: str = ""
+    diff_path: Path | None = None
+    failed_job: bool = False
+    seconds: float = 0.0
 
     @property
     def passed(self) -> bool:
         return self.comparison is not None and self.comparison.equal
+
+    @property
+    def missing(self) -> bool:
+        return self.comparison is None and not self.failed_job
 
     @property
     def badness(self) -> tuple:
@@ -197,50 +230,90 @@ class Check:
             return (2, 1.0, 0.0)
         return (int(self.comparison.badness[0]),) + self.comparison.badness[1:]
 
+    def summary(self) -> str:
+        """One line: the figures, or why there are none."""
+        if self.comparison is None:
+            return self.note
+        text = self.comparison.summary()
+        return text + (f"; {self.note}" if self.note else "")
 
-def check_outputs(items: list[tuple[str, Path, str | None]], golden_dir, tol: Tolerance,
-                  update: bool = False) -> list[Check]:
-    """Compare each (name, output, failure) with ``golden_dir / name``; with ``update``
-    rewrite the goldens that differ or are missing. Worst first."""
+
+def check_file(name: str, actual: Path, golden: Path, tol: Tolerance = Tolerance(),
+               update: bool = False, diff_dir=None) -> Check:
+    """Compare the file ``actual`` with ``golden``, as ``render diff`` does: the one
+    comparison of ``render diff``, ``render batch --check`` and the pytest plugin. With
+    ``update`` the golden is rewritten when it differs or is missing; with ``diff_dir`` the
+    diff image of a difference is written to ``diff_dir / (name + '.diff.png')``."""
     from .output import write_atomic
 
+    t = time.perf_counter()
+    actual, golden = Path(actual), Path(golden)
+    data = read(actual)
+    if not golden.is_file():
+        c = Check(name, actual, golden, None, f"no golden {golden} (looked in "
+                                              f"{golden.parent})")
+    else:
+        c = Check(name, actual, golden, compare_bytes(read(golden), data, tol, want_diff=True))
+        if not c.passed and diff_dir is not None and c.comparison.diff is not None:
+            c.diff_path = Path(diff_dir) / f"{name}.diff.png"
+            c.diff_path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(c.diff_path, png_bytes(c.comparison.diff))
+    if update and not c.passed:
+        golden.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(golden, data)
+        c.note = (c.note + "; " if c.note else "") + "golden updated"
+    c.seconds = time.perf_counter() - t
+    return c
+
+
+def check_outputs(items: list[tuple], golden_dir, tol: Tolerance, update: bool = False,
+                  diff_dir=None) -> list[Check]:
+    """Compare each (name, output, failure[, tolerance]) with ``golden_dir / name``
+    (``check_file``, under the item's tolerance or else ``tol``); with ``update`` rewrite
+    the goldens that differ or are missing. Worst first."""
     golden_dir = Path(golden_dir)
     checks = []
-    for name, actual, failure in items:
-        golden = golden_dir / name
+    for name, actual, failure, *own in items:
         if failure is not None:
-            checks.append(Check(name, actual, golden, None, f"job failed: {failure}"))
+            checks.append(Check(name, Path(actual), golden_dir / name, None,
+                                f"job failed: {failure}", failed_job=True))
             continue
-        data = read(actual)
-        if not golden.is_file():
-            c = Check(name, actual, golden, None, "no golden")
-        else:
-            c = Check(name, actual, golden, compare_bytes(read(golden), data, tol,
-                                                          want_diff=True))
-        if update and not c.passed:
-            golden.parent.mkdir(parents=True, exist_ok=True)
-            write_atomic(golden, data)
-            c.note = (c.note + "; " if c.note else "") + "golden updated"
+        c = check_file(name, actual, golden_dir / name, own[0] if own else tol, update,
+                       diff_dir)
+        if c.comparison is None:
+            # the folder searched, whole: a relative one is the manifest's, not the user's
+            c.note = c.note.replace(f"no golden {c.golden} (looked in {c.golden.parent})",
+                                    f"no golden {name} in {golden_dir.resolve()}")
         checks.append(c)
     checks.sort(key=lambda c: c.badness, reverse=True)
     return checks
 
 
-def html_report(checks: list[Check], title: str) -> str:
+#: the largest side of the thumbnail a passing output gets in the report
+THUMBNAIL = 96
+
+
+def html_report(checks: list[Check], title: str, page=None) -> str:
     """A page that opens in any browser: for each output, worst first, the golden, the
-    output and their difference side by side (the pictures inside the page, so that it can
-    be kept as a CI artifact on its own)."""
+    output and their difference side by side. The failures' pictures are inside the page,
+    so that it can be kept as a CI artifact on its own; a passing output gets a thumbnail
+    and links to its files (relative to ``page``, where the page is written), so that a
+    report of many good pictures stays small."""
     failed = sum(not c.passed for c in checks)
+    folder = Path(page).resolve().parent if page is not None else None
     rows = []
     for c in checks:
         status = "pass" if c.passed else "FAIL"
-        text = c.note or (c.comparison.summary() if c.comparison else "")
+        text = c.summary()
         if c.passed and not c.note and c.comparison.worst == 0:
             text = "identical pixels"
-        cells = [_picture(c.golden, "expected"), _picture(c.actual, "actual")]
-        diff = c.comparison.diff if c.comparison is not None else None
-        cells.append(_img(png_bytes(diff), "diff") if diff is not None and not c.passed
-                     else "<td></td>")
+        if c.passed:
+            cells = [_link(c.golden, "expected", folder), _thumbnail(c.actual, folder),
+                     "<td></td>"]
+        else:
+            cells = [_picture(c.golden, "expected"), _picture(c.actual, "actual")]
+            diff = c.comparison.diff if c.comparison is not None else None
+            cells.append(_img(png_bytes(diff), "diff") if diff is not None else "<td></td>")
         rows.append(f'<tr class="{status.lower()}"><td><b>{html.escape(c.name)}</b><br>'
                     f'{status}<br><small>{html.escape(text)}</small></td>{"".join(cells)}</tr>')
     return f"""<!DOCTYPE html>
@@ -254,11 +327,49 @@ tr.pass td:first-child {{ background: #dfd; }}
 img {{ image-rendering: pixelated; max-width: 400px; }}
 </style></head><body>
 <h1>{html.escape(title)}</h1>
-<p>{failed} of {len(checks)} outputs differ from their goldens (worst first).</p>
+<p>{failed} of {len(checks)} outputs differ from their goldens (worst first); the pictures of
+those that differ are in this page, the others are linked.</p>
 <table><tr><th>output</th><th>expected</th><th>actual</th><th>difference</th></tr>
 {chr(10).join(rows)}
 </table></body></html>
 """
+
+
+def _href(path: Path, folder) -> str:
+    """A link to ``path`` from the page's folder (relative where it can be)."""
+    target = Path(path).resolve()
+    if folder is not None:
+        try:
+            return html.escape(Path(os.path.relpath(target, folder)).as_posix(), quote=True)
+        except ValueError:  # another drive
+            pass
+    return html.escape(target.as_uri(), quote=True)
+
+
+def _link(path: Path, alt: str, folder) -> str:
+    if not Path(path).is_file():
+        return f"<td>{alt}: none</td>"
+    return f'<td><a href="{_href(path, folder)}">{html.escape(os.path.basename(path))}</a></td>'
+
+
+def _thumbnail(path: Path, folder) -> str:
+    """A small picture of the file's first frame, linked to the file."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError:
+        return "<td>actual: none</td>"
+    frames = decode(data)
+    link = f'<a href="{_href(path, folder)}">{html.escape(os.path.basename(path))}</a>'
+    if frames is None:
+        return f"<td>{link} ({len(data)} bytes)</td>"
+    from PIL import Image
+
+    small = Image.fromarray(frames[0])
+    small.thumbnail((THUMBNAIL, THUMBNAIL))
+    buf = io.BytesIO()
+    small.save(buf, format="PNG")
+    return (f'<td><a href="{_href(path, folder)}"><img alt="actual" src="data:image/png;base64,'
+            f'{base64.b64encode(buf.getvalue()).decode()}"></a><br>{link}</td>')
 
 
 def _picture(path: Path, alt: str) -> str:
