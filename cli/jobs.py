@@ -23,8 +23,8 @@ def default_workers() -> int:
 # ---- render batch ------------------------------------------------------------------------
 
 def batch(manifest: str, workers: int | None, force: bool, report_path: str | None,
-          check: str | None, update: bool, check_report: str | None, scheduler: str | None,
-          tolerance: dict, quiet: bool) -> int:
+          check: str | None, update: bool, check_report: str | None, junit_path: str | None,
+          scheduler: str | None, tolerance: dict, quiet: bool) -> int:
     from .render import _warn_to_stderr
 
     _warn_to_stderr(quiet)
@@ -39,11 +39,9 @@ def batch(manifest: str, workers: int | None, force: bool, report_path: str | No
                                "workers run the jobs")
     if workers is not None and workers < 1:
         raise click.UsageError("-j must be at least 1")
-    from vrender.renderer.compare import Tolerance
     from vrender.renderer.jobrun import DONE, FAILED, NOT_RUN, SKIPPED, report, run_batch
     from vrender.renderer.jobs import read_manifest
 
-    tol = Tolerance(**tolerance)
     jobs = read_manifest(manifest)
     with progress(len(jobs), "render batch", wanted(quiet)) as bar:
         result = run_batch(jobs, workers=workers or default_workers(), scheduler=scheduler,
@@ -58,51 +56,91 @@ def batch(manifest: str, workers: int | None, force: bool, report_path: str | No
         lines.append(f"  failed: {_shown(r.job.output)} ({r.job.scene}): {r.error}")
     if result.failed:
         code = 1
-    if report_path:
-        from vrender.renderer.output import write_atomic
+    from vrender.renderer.output import write_atomic
 
+    if report_path:
         write_atomic(report_path, (json.dumps(report(result, str(manifest)), indent=1,
                                               default=_plain) + "\n").encode())
+    checks = None
     if check and not result.interrupted:
-        lines += _check(result, check, check_report, manifest, tol, update)
-        if any(line.startswith("  differs") or line.startswith("  missing")
-               for line in lines) and not update:
+        golden_dir = Path(check) if os.path.isabs(check) else Path(manifest).parent / check
+        checks, more = _check(result, golden_dir, check_report, manifest, tolerance, update)
+        lines += more
+        if any(not c.passed and not c.failed_job for c in checks) and not update:
             code = 1
+    if junit_path:
+        _junit(junit_path, result, checks, manifest)
     click.echo("\n".join(lines), err=True)
     if result.interrupted:
         return 130
     return code
 
 
-def _check(result, golden_dir, check_report, manifest, tol, update) -> list[str]:
-    from vrender.renderer.compare import check_outputs, html_report
+def _check(result, golden_dir: Path, check_report, manifest, tolerance: dict, update):
+    """Compare the outputs with their goldens, under the manifest's tolerances and those of
+    the command line over them; the checks and the summary's lines."""
+    from vrender.renderer.compare import Tolerance, check_outputs, html_report
     from vrender.renderer.output import write_atomic
 
-    items = [(r.job.relative, r.job.output, r.error if r.status == "failed" else None)
-             for r in result.records]
-    checks = check_outputs(items, golden_dir, tol, update=update)
+    items = [(r.job.relative, r.job.output, r.error if r.status == "failed" else None,
+              Tolerance(**{**r.job.tolerance, **tolerance})) for r in result.records]
     page = Path(check_report) if check_report else \
         Path(manifest).parent / f"{Path(manifest).stem}-check.html"
+    diffs = page.with_name(f"{page.stem}-diffs")
+    checks = check_outputs(items, golden_dir, Tolerance(), update=update, diff_dir=diffs)
     write_atomic(page, html_report(checks, f"render batch {manifest} --check "
-                                           f"{golden_dir}").encode())
+                                           f"{golden_dir}", page).encode())
     bad = [c for c in checks if not c.passed]
-    lines = [f"render batch: --check {golden_dir}: {len(checks) - len(bad)} of {len(checks)} "
-             f"equal to their goldens; report {page}"]
+    lines = [f"render batch: --check {_shown(golden_dir)}: {len(checks) - len(bad)} of "
+             f"{len(checks)} equal to their goldens; report {page}"]
     for c in bad:
-        if c.comparison is None and c.note.startswith("job failed"):
+        if c.failed_job:
             continue  # already listed among the failed jobs
         what = "missing" if c.comparison is None else "differs"
-        detail = c.note if c.comparison is None else c.comparison.summary()
+        detail = c.summary() + (f"; diff {_shown(c.diff_path)}" if c.diff_path else "")
         lines.append(f"  {what}: {c.name}: {detail}"
                      + ("; golden updated" if update and "updated" not in detail else ""))
-    return lines
+    return checks, lines
+
+
+def _junit(path: str, result, checks, manifest) -> None:
+    """The JUnit XML report: a testcase per output, in the manifest's order, named by its
+    path relative to the manifest's folder (as its ``output`` template names it)."""
+    from vrender.renderer.depfile import shown
+    from vrender.renderer.junit import Case, junit_xml
+    from vrender.renderer.output import write_atomic
+
+    base = Path(manifest).resolve().parent
+    by_output = {c.actual: c for c in checks or ()}
+    cases = []
+    for r in result.records:
+        name = Path(os.path.relpath(r.job.output, base)).as_posix()
+        case = Case(name, str(manifest), r.seconds)
+        c = by_output.get(r.job.output)
+        if r.status == "failed":
+            case.error = (r.error, r.error)
+        elif r.status == "not run":
+            case.skipped = "not run: the batch was interrupted"
+        elif c is not None:
+            case.seconds += c.seconds
+        if c is not None and not c.passed and not c.failed_job:
+            message = (f"{name}: {c.summary()}" if c.comparison is None else
+                       f"{name} differs from its golden: {c.summary()}")
+            text = [message, f"expected: {shown(c.golden)}", f"actual: {shown(c.actual)}"]
+            if c.diff_path:
+                message += f"; diff image {shown(c.diff_path)}"
+                text.append(f"diff image: {shown(c.diff_path)}")
+            case.failure = (message, "\n".join(text))
+        cases.append(case)
+    seconds = result.seconds + sum(c.seconds for c in checks or ())
+    write_atomic(path, junit_xml(f"render batch {manifest}", cases, seconds))
 
 
 def _shown(p) -> str:
-    try:
-        return os.path.relpath(p)
-    except ValueError:
-        return str(p)
+    """A path in a message: relative to the current folder when inside it, else as it is."""
+    from vrender.renderer.depfile import shown
+
+    return shown(p)
 
 
 def _plain(v):

@@ -151,12 +151,16 @@ def _tolerance(given: dict) -> dict:
 @click.option("--report", "report_path", metavar="FILE",
               help="Write a JSON report: per job its status, reason, timings and stats.")
 @click.option("--check", metavar="GOLDEN_DIR",
-              help="Compare every output with its golden counterpart in GOLDEN_DIR and "
-                   "write an HTML report; exit 1 when one differs or is missing.")
+              help="Compare every output with its golden counterpart in GOLDEN_DIR (a "
+                   "relative one is in MANIFEST's folder, as the outputs are) and write an "
+                   "HTML report; exit 1 when one differs or is missing.")
 @click.option("--update", is_flag=True, help="With --check: rewrite the goldens that "
                                              "differ or are missing.")
 @click.option("--check-report", metavar="FILE", help="Where --check writes its HTML report "
               "[default: MANIFEST's name with -check.html, beside it].")
+@click.option("--junit", "junit_path", metavar="FILE", help="Write a JUnit XML report: one "
+              "testcase per output, a failure for an output that differs from its golden or "
+              "has none, an error for a job that failed.")
 @click.option("--scheduler", metavar="tcp://HOST:8786", help="Run the jobs on this Dask "
               "distributed cluster (pip install 'vrender[cluster]').")
 @tolerance_options

@@ -19,10 +19,20 @@ A list is a product axis unless it is itself one value of its option (``size = [
 ``scenes``; each ``[[jobs]]`` table starts from the top level's options (not from its scenes,
 views or output). Files (scenes, and options that take a path) are relative to the manifest.
 
+Three more keys serve builds and checks::
+
+    depfile = "{output}.d"        # a make depfile beside each output (fields: output and
+                                  # those of the output template)
+    scene_dirs = ["../models"]    # folders a scene file is looked for in, after the
+                                  # manifest's own (top level only)
+    [check]                       # the tolerances of --check (renderer/compare.py's
+    max_rms = 1.5                 # defaults otherwise; a [[jobs]] table may set its own)
+
 What an output is made from, and which jobs are up to date: ``jobstate``.
 """
 from __future__ import annotations
 
+import difflib
 import itertools
 import os
 import string
@@ -34,11 +44,16 @@ from pathlib import Path
 from . import export
 from .errors import OptionError
 from .jobstate import job_key
-from .options import BY_NAME, RENDER, RENDER_OPTIONS, RenderOptions, path, render_options
+from .options import (ALIASES, BY_NAME, RENDER, RENDER_OPTIONS, RenderOptions, path,
+                      render_options)
 from .view import ViewModel
 
 #: keys of a manifest that are not render options
-BATCH_KEYS = ("scenes", "views", "output", "jobs")
+BATCH_KEYS = ("scenes", "views", "output", "jobs", "depfile", "check", "scene_dirs")
+#: keys of a set of jobs that are its own, not options inherited by [[jobs]] tables
+OWN_KEYS = ("scenes", "views", "view", "output", "jobs", "scene_dirs")
+#: the keys of a [check] table: the tolerances of a comparison (renderer/compare.py)
+CHECK_KEYS = ("channel_tol", "max_bad_fraction", "max_rms")
 
 
 class ManifestError(OptionError):
@@ -54,7 +69,8 @@ class Job:
     built-in's name or the file's stem). output : absolute path. relative : the output
     relative to the deepest folder that the fixed parts of all the manifest's templates
     share (the path of its golden counterpart). fields : the template's values, for
-    reports.
+    reports. depfile : where its make depfile goes (absolute), or None. tolerance : the
+    manifest's tolerances for --check (``CHECK_KEYS``; the defaults where it gives none).
     """
 
     index: int
@@ -65,6 +81,8 @@ class Job:
     output: Path
     relative: str
     fields: dict = field(default_factory=dict)
+    depfile: Path | None = None
+    tolerance: dict = field(default_factory=dict)
 
     @property
     def key(self) -> str:
@@ -96,10 +114,11 @@ def read_manifest(manifest) -> list[Job]:
 def jobs_of(table: dict, base: Path, name: str = "manifest") -> list[Job]:
     """The jobs of a manifest's table; ``base`` is the folder relative paths start from."""
     _check_keys(table, name)
+    dirs = _scene_dirs(table.get("scene_dirs", []), base, name)
     sets = []
     if "scenes" in table:
         sets.append((name, table))
-    defaults = {k: v for k, v in table.items() if k not in BATCH_KEYS}
+    defaults = {k: v for k, v in table.items() if k not in OWN_KEYS}
     extra = table.get("jobs", [])
     if not isinstance(extra, list) or not all(isinstance(t, dict) for t in extra):
         raise ManifestError(f"{name}: jobs must be an array of tables ([[jobs]])")
@@ -108,12 +127,15 @@ def jobs_of(table: dict, base: Path, name: str = "manifest") -> list[Job]:
         _check_keys(t, where, nested=True)
         if "scenes" not in t:
             raise ManifestError(f"{where}: names no scenes")
-        sets.append((where, {**defaults, **t}))
+        merged = {**defaults, **t}
+        if "check" in defaults and "check" in t:
+            merged["check"] = {**defaults["check"], **t["check"]}
+        sets.append((where, merged))
     if not sets:
         raise ManifestError(f"{name}: names no scenes (scenes = [...] or [[jobs]] tables)")
     jobs = []
     for where, t in sets:
-        jobs += _expand(t, base, where, len(jobs))
+        jobs += _expand(t, base, where, len(jobs), dirs)
     _check_outputs(jobs)
     # golden counterparts are named relative to the deepest folder that every template's
     # fixed part names: unique like the outputs, and the same whatever the scenes are
@@ -124,21 +146,59 @@ def jobs_of(table: dict, base: Path, name: str = "manifest") -> list[Job]:
 
 
 def _check_keys(table: dict, where: str, nested: bool = False) -> None:
-    allowed = set(BATCH_KEYS) - ({"jobs"} if nested else set())
+    allowed = set(BATCH_KEYS) - ({"jobs", "scene_dirs"} if nested else set())
     for key in table:
         if key in allowed:
             continue
-        o = BY_NAME.get(key)
+        if key in ALIASES and ALIASES[key] in table:
+            raise ManifestError(f"{where}: give {key} or {ALIASES[key]}, not both")
+        o = BY_NAME.get(ALIASES.get(key, key))
         if o is None or o.scope != RENDER:
+            known = sorted(allowed | {o.name for o in RENDER_OPTIONS})
+            close = difflib.get_close_matches(key, known + sorted(ALIASES), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise ManifestError(
-                f"{where}: unknown key '{key}' (batch keys: "
+                f"{where}: unknown key '{key}'{hint}; batch keys: "
                 f"{', '.join(sorted(allowed))}; options: "
-                f"{', '.join(sorted(o.name for o in RENDER_OPTIONS))})")
+                f"{', '.join(sorted(o.name for o in RENDER_OPTIONS))}")
     if "view" in table and "views" in table:
         raise ManifestError(f"{where}: give view or views, not both")
+    if "check" in table:
+        _tolerance(table["check"], where)
+    if "depfile" in table and (not isinstance(table["depfile"], str) or not table["depfile"]):
+        raise ManifestError(f"{where}: depfile must be a path template such as "
+                            "\"{output}.d\"")
 
 
-def _expand(t: dict, base: Path, where: str, first: int) -> list[Job]:
+def _tolerance(value, where: str) -> dict:
+    """A [check] table's tolerances, checked as ``render diff`` checks its options."""
+    from .compare import Tolerance
+
+    if not isinstance(value, dict):
+        raise ManifestError(f"{where}: check must be a table ([check]) of "
+                            f"{', '.join(CHECK_KEYS)}")
+    try:
+        Tolerance.of(value)
+    except ValueError as e:
+        raise ManifestError(f"{where}: [check]: {e}") from None
+    return dict(value)
+
+
+def _scene_dirs(value, base: Path, where: str) -> list[Path]:
+    """The folders of ``scene_dirs``, relative to the manifest; each must exist."""
+    value = [value] if isinstance(value, str) else value
+    if not isinstance(value, list) or not all(isinstance(d, str) and d for d in value):
+        raise ManifestError(f"{where}: scene_dirs must be a list of folders")
+    dirs = []
+    for d in value:
+        folder = (base / d).resolve()
+        if not folder.is_dir():
+            raise ManifestError(f"{where}: scene_dirs: {d} ({folder}) is not a folder")
+        dirs.append(folder)
+    return dirs
+
+
+def _expand(t: dict, base: Path, where: str, first: int, dirs: list) -> list[Job]:
     """The product of a set's axes: scenes x every option given as a list of values."""
     scenes = t["scenes"]
     scenes = [scenes] if isinstance(scenes, str) else scenes
@@ -149,21 +209,28 @@ def _expand(t: dict, base: Path, where: str, first: int) -> list[Job]:
     if not isinstance(template, str) or not template:
         raise ManifestError(f"{where}: needs output, a path template such as "
                             "\"out/{scene}/{view}-{hsr}.png\"")
-    values = {("view" if k == "views" else k): v for k, v in t.items()
-              if k not in ("scenes", "output", "jobs")}
+    values = {ALIASES.get(k, "view" if k == "views" else k): v for k, v in t.items()
+              if k not in BATCH_KEYS or k == "views"}
     axes = {k: _axis(k, v, where) for k, v in values.items()}
     fields = _template_fields(template, where)
+    depfile = t.get("depfile")
+    dep_fields = _template_fields(depfile, where, extra=("output",)) if depfile else []
+    tolerance = _tolerance(t.get("check", {}), where)
     names, choices = list(axes), list(axes.values())
     jobs = []
     for scene in scenes:
-        source, label = _scene_source(scene, base)
+        source, label = _scene_source(scene, base, dirs)
         for combo in itertools.product(*choices):
             given = dict(zip(names, combo))
             for k, v in given.items():
                 if BY_NAME[k].parse is path:
                     given[k] = str(base / v) if isinstance(v, str) else v
-            jobs.append(_job(first + len(jobs), scene, source, label, given, template,
-                             fields, base, where))
+            job = _job(first + len(jobs), scene, source, label, given, template, fields,
+                       base, where)
+            if depfile:
+                job.depfile = _depfile(depfile, dep_fields, job, base)
+            job.tolerance = tolerance
+            jobs.append(job)
     return jobs
 
 
@@ -185,8 +252,8 @@ def _axis(key: str, value, where: str) -> list:
     return value
 
 
-def _template_fields(template: str, where: str) -> list[str]:
-    known = {"scene", "ext"} | {o.name for o in RENDER_OPTIONS}
+def _template_fields(template: str, where: str, extra: tuple = ()) -> list[str]:
+    known = {"scene", "ext", *extra} | {o.name for o in RENDER_OPTIONS}
     try:
         names = [f for _, f, _, _ in string.Formatter().parse(template) if f is not None]
     except ValueError as e:
@@ -198,14 +265,19 @@ def _template_fields(template: str, where: str) -> list[str]:
     return names
 
 
-def _scene_source(scene: str, base: Path) -> tuple[str, str]:
-    """What to load for a manifest's scene, and its ``{scene}``: a file beside the manifest,
-    else a built-in scene, else the file (which will fail to load, alone)."""
+def _scene_source(scene: str, base: Path, dirs: list = ()) -> tuple[str, str]:
+    """What to load for a manifest's scene, and its ``{scene}``: a file beside the manifest
+    or in one of ``dirs`` (``scene_dirs``), else a built-in scene, else the file (which will
+    fail to load, alone)."""
     from vrender.scenes import BUILTIN
 
     candidate = base / scene
-    if not candidate.exists() and scene.lower() in BUILTIN:
-        return scene.lower(), scene.lower()
+    if not candidate.exists():
+        for d in dirs:
+            if (d / scene).exists():
+                return str((d / scene).resolve()), Path(scene).stem
+        if scene.lower() in BUILTIN:
+            return scene.lower(), scene.lower()
     return str(candidate.resolve()), Path(scene).stem
 
 
@@ -231,6 +303,20 @@ def _job(index, scene, source, label, given, template, fields, base, where) -> J
     # the template's fixed folder for now: jobs_of makes the golden names from them
     return Job(index, scene, source, label, options, output, str(fixed_dir.resolve()),
                {k: values[k] for k in fields} | {"scene": label})
+
+
+def _depfile(template: str, fields: list, job: Job, base: Path) -> Path:
+    """Where a job's depfile goes: ``depfile``'s template filled with the job's output
+    (relative to the manifest, as its template gives it) and option values."""
+    values = {k: field_text(job.options, k) for k in fields
+              if k not in ("scene", "ext", "output")}
+    values.update(scene=job.label, ext=job.options.exporter.extensions[0].lstrip("."),
+                  output=os.path.relpath(job.output, base))
+    path = (base / _fill(template, values)).resolve()
+    if path == job.output:
+        raise ManifestError(f"{path}: the depfile of a job is its output; use a template "
+                            "such as \"{output}.d\"")
+    return path
 
 
 def _fill(template: str, values: dict) -> str:
@@ -263,9 +349,19 @@ def field_text(options: RenderOptions, name: str) -> str:
 def _check_outputs(jobs: list[Job]) -> None:
     seen: dict[Path, Job] = {}
     inputs = {Path(j.source) for j in jobs if not j.is_builtin}
+    outputs = {j.output for j in jobs}
+    depfiles: dict[Path, Job] = {}
     for j in jobs:
         if j.output in inputs:
             raise ManifestError(f"{j.output}: an output of the batch is one of its scenes")
+        if j.depfile is not None:
+            if j.depfile in outputs or j.depfile in inputs:
+                raise ManifestError(f"{j.depfile}: a depfile of the batch is one of its "
+                                    "outputs or scenes")
+            if j.depfile in depfiles:
+                raise ManifestError(f"{j.depfile}: the depfile of two jobs; put {{output}} "
+                                    "in the depfile template")
+            depfiles[j.depfile] = j
         if j.output in seen:
             other = seen[j.output]
             mine, theirs = j.options.as_dict(), other.options.as_dict()

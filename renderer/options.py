@@ -734,6 +734,10 @@ class _RenderOptions:
 
 
 RENDER_OPTIONS = tuple(o for o in OPTIONS if o.scope == RENDER)
+#: the command line's names where they differ from the options' (``--light`` is ``lights``),
+#: taken as well by the Python API and manifests
+ALIASES: dict[str, str] = {o.flag[2:].replace("-", "_"): o.name for o in RENDER_OPTIONS
+                           if o.flag[2:].replace("-", "_") != o.name}
 
 RenderOptions = dataclasses.make_dataclass(
     "RenderOptions",
@@ -748,6 +752,12 @@ RenderOptions.__doc__ = _RenderOptions.__doc__
 def render_options(source: str = "", **values) -> RenderOptions:
     """RenderOptions from keywords, refusing names that are not options; ``source`` (a file,
     a manifest table) prefixes the message of an error."""
+    for alias, name in ALIASES.items():
+        if alias in values:
+            if name in values:
+                raise OptionError(f"{source + ': ' if source else ''}give {alias} or {name}, "
+                                  "not both")
+            values[name] = values.pop(alias)
     unknown = sorted(k for k in values if k not in BY_NAME or BY_NAME[k].scope != RENDER)
     if unknown:
         known = ", ".join(sorted(o.name for o in RENDER_OPTIONS))
