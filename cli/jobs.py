@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from .progress import progress, stage_progress, wanted
+from .progress import frame_progress, progress, wanted
 
 
 def default_workers() -> int:
@@ -155,11 +155,12 @@ def _plain(v):
 
 def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
           elevation: float | None, views: str | None) -> None:
-    from .render import _warn_to_stderr, announce_compiling, command_options, print_stats
+    from .render import (_warn_to_stderr, announce_compiling, check_depfile, command_options,
+                         load_command_scene, print_stats, refuse_binary_to_terminal)
 
     t0 = time.perf_counter()
     _warn_to_stderr(given["quiet"])
-    output = given["output"]
+    output, depfile = given["output"], given.get("depfile")
     numbered = "{frame" in output
     if views and (frames is not None or turns is not None or elevation is not None):
         raise click.UsageError("--views makes one frame per view: drop --frames, --turns "
@@ -172,16 +173,17 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
                                    "{frame}, e.g. frames/{frame:04d}.png") from None
         given = dict(given, output=sample)
     options = command_options(given)
+    refuse_binary_to_terminal(given["output"], options, given.get("force", False))
+    check_depfile(depfile, given["output"])
     announce_compiling(given["quiet"], options)
     if not numbered and not options.exporter.multi_frame:
         raise click.UsageError(f"{options.exporter.name.upper()} holds one picture: write "
                                "an animation (.apng, .gif) or numbered pictures "
                                "(-o frames/{frame:04d}.png)")
     from vrender.renderer import animation, pipeline
-    from vrender.renderer.load import load_scene
     from vrender.renderer.output import write_atomic
 
-    scene_obj = load_scene(scene)
+    scene_obj = load_command_scene(scene, given)
     if views:
         frame_options = animation.view_frames(options, views)
     else:
@@ -197,15 +199,23 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
         if str(folder) and not folder.is_dir():
             folder.mkdir(parents=True, exist_ok=True)
         stats = None
-        with stage_progress(enabled, len(frame_options), "render orbit", delay=0.0):
+        targets = []
+        with progress(len(frame_options), "render orbit", enabled) as bar:
             for k, f in enumerate(frame_options):
                 data, s = pipeline.export(scene_obj, f)
-                write_atomic(output.format(frame=k), data)
+                targets.append(output.format(frame=k))
+                write_atomic(targets[-1], data)
                 stats = stats or s
+                bar.advance(1, f"frame {k + 1}")
     else:
-        with stage_progress(enabled, len(frame_options), "render orbit", delay=0.0):
+        with frame_progress(enabled, len(frame_options), "render orbit"):
             data, stats = pipeline.export_frames(scene_obj, frame_options)
         write_atomic(output, data)
+        targets = [output]
+    if depfile:
+        from vrender.renderer import depfile as deps
+
+        deps.write(depfile, targets, deps.inputs(scene_obj, options))
     t_end = time.perf_counter()
     if given["stats"]:
         runs = {k: v - before.get(k, 0) for k, v in pipeline.STAGE_RUNS.items()

@@ -86,3 +86,28 @@ def stage_progress(enabled: bool, frames: int = 1, label: str = "rendering",
         if enabled:
             pipeline.STAGE_HOOKS.remove(on_stage)
         bar.close()
+
+
+@contextmanager
+def frame_progress(enabled: bool, frames: int, label: str):
+    """A bar of ``frames`` steps, one per frame the pipeline finishes (its last stage),
+    however many stages each frame runs."""
+    from vrender.renderer import pipeline
+
+    bar = Progress(frames, label, enabled)
+    done = [0]
+
+    def on_stage(work, stage):
+        names = work.stats.get("stages", [])
+        if names and stage.name == names[-1]:
+            done[0] += 1
+            bar.advance(1, f"frame {done[0]}")
+
+    if enabled:
+        pipeline.STAGE_HOOKS.append(on_stage)
+    try:
+        yield bar
+    finally:
+        if enabled:
+            pipeline.STAGE_HOOKS.remove(on_stage)
+        bar.close()

@@ -5,6 +5,8 @@ Imported only when a command runs, so that `render --help` never loads numba.
 from __future__ import annotations
 
 import json
+import os
+import sys
 import time
 import warnings
 
@@ -22,6 +24,9 @@ def _warn_to_stderr(quiet: bool):
 def output_format(output: str, fmt: str | None) -> str | None:
     """The format named by --format, or else by the output's extension (the exporter
     registry's); a usage error when neither says."""
+    if output != "-" and os.path.isdir(output):
+        raise click.UsageError(f"-o {output}: is a folder; name a file in it, e.g. "
+                               f"-o {os.path.join(output, 'picture.png')}")
     if fmt:
         return fmt
     if output == "-":
@@ -60,18 +65,71 @@ def announce_compiling(quiet: bool, options=None):
                                                    err=True))
 
 
+def refuse_binary_to_terminal(output: str, options, force: bool) -> None:
+    """'-o -' of a binary format to a terminal is refused unless --force is given, as gzip
+    does: it would fill the screen with bytes. Text formats (SVG, VRML, X3D) are written."""
+    if output == "-" and not force and not options.exporter.text and sys.stdout.isatty():
+        raise click.UsageError(f"refusing to write {options.exporter.name.upper()} (binary) "
+                               "to a terminal; redirect standard output (> file), or give "
+                               "--force")
+
+
+def load_command_scene(scene: str, given: dict):
+    """The scene a command names: a file, a built-in name, or '-' for standard input (with
+    --input-format, and --input-dir for the files it names)."""
+    from vrender.renderer.options import BY_NAME
+
+    fmt, folder = given.get("input_format"), given.get("input_dir")
+    if scene != "-":
+        if fmt or folder:
+            raise click.UsageError("--input-format and --input-dir describe a scene read from "
+                                   "standard input (SCENE '-')")
+        from vrender.renderer.load import load_scene
+
+        return load_scene(scene)
+    if not fmt:
+        raise click.UsageError("a scene from standard input ('-') needs --input-format "
+                               "obj|ply|stl|off|glb")
+    fmt = BY_NAME["input_format"].convert(fmt)
+    if folder and fmt not in ("obj", "glb", "gltf"):
+        raise click.UsageError(f"--input-dir says where an OBJ's or a glTF's files are; a "
+                               f"{fmt.upper()} names none")
+    if sys.stdin is None or sys.stdin.isatty():
+        raise click.UsageError("SCENE '-' reads the scene from standard input, which is a "
+                               "terminal: pipe a file in (cat scene.obj | render - ...)")
+    from vrender.renderer.load.stream import load_stream
+
+    return load_stream(sys.stdin.buffer.read(), fmt, folder)
+
+
+def check_depfile(depfile: str | None, output: str) -> None:
+    if depfile is None:
+        return
+    if output == "-":
+        raise click.UsageError("--depfile names the files OUT was made from; it needs a file "
+                               "output (-o FILE), not '-'")
+    if os.path.abspath(depfile) == os.path.abspath(output):
+        raise click.UsageError(f"--depfile {depfile} is the output itself; choose another "
+                               "name, e.g. OUT.d")
+
+
 def run(scene: str, given: dict):
     t0 = time.perf_counter()
     _warn_to_stderr(given["quiet"])
     options = command_options(given)
+    output, depfile = given["output"], given.get("depfile")
+    refuse_binary_to_terminal(output, options, given.get("force", False))
+    check_depfile(depfile, output)
     announce_compiling(given["quiet"], options)
-    from vrender.renderer.load import load_scene
     from vrender.renderer.output import refuse_inputs, write_atomic
 
-    output = given["output"]
     refuse_inputs(output, [("the scene file", scene), ("the view file", options.view_file)])
-    scene_obj = load_scene(scene)
-    refuse_inputs(output, [("a file the scene reads", p) for p in scene_obj.sources])
+    scene_obj = load_command_scene(scene, given)
+    read = [("a file the scene reads", p) for p in scene_obj.sources]
+    refuse_inputs(output, read)
+    if depfile:
+        refuse_inputs(depfile, read + [("the scene file", scene),
+                                       ("the view file", options.view_file)])
     t_load = time.perf_counter()
     from vrender.renderer.pipeline import export
 
@@ -82,6 +140,11 @@ def run(scene: str, given: dict):
         data, stats = export(scene_obj, options)
     t_encoded = time.perf_counter()
     write_atomic(output, data)
+    if depfile:
+        from vrender.renderer import depfile as deps
+
+        # after the output, so that a depfile is never newer than what it describes
+        deps.write(depfile, [output], deps.inputs(scene_obj, options))
     t_write = time.perf_counter()
     if given["stats"]:
         stats["seconds"] = {"startup+load": t_load - t0, **stats["seconds"],

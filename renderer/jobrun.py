@@ -68,6 +68,11 @@ def run_batch(jobs: list[Job], workers: int = 1, scheduler: str | None = None,
     for j in jobs:
         if not force and state.up_to_date(j):
             records[j.index].status = SKIPPED
+            if j.depfile is not None and not j.depfile.is_file():
+                try:
+                    _write_depfile(j, state.inputs(j))
+                except RenderError as e:
+                    records[j.index].status, records[j.index].error = FAILED, str(e)
             if progress:
                 progress(records[j.index])
         else:
@@ -137,7 +142,24 @@ def _settle(record: JobRecord, outcome: Outcome, state: BatchState) -> None:
             f"{job.output}: cannot write ({e.strerror})"
         return
     state.record(job, outcome.inputs, outcome.data)
+    if job.depfile is not None:
+        try:
+            _write_depfile(job, outcome.inputs)
+        except (RenderError, OSError) as e:
+            record.status, record.error = FAILED, str(e) if isinstance(e, RenderError) else \
+                f"{job.depfile}: cannot write ({e.strerror})"
+            return
     record.status = DONE
+
+
+def _write_depfile(job: Job, inputs) -> None:
+    """The job's make depfile, after its output: the files its scene was read from (those
+    the loader opened) and its view and light files."""
+    from . import depfile
+
+    Path(job.depfile).parent.mkdir(parents=True, exist_ok=True)
+    depfile.write(job.depfile, [depfile.shown(job.output)],
+                  [depfile.shown(p) for p in inputs] + depfile.inputs(None, job.options))
 
 
 def report(result: BatchResult, manifest: str) -> dict:

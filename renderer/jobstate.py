@@ -117,8 +117,11 @@ def opened_files():
     finally:
         _RECORDING.files = None
         kept = []
+        # the interpreter's own files, and the system's (numba reads /proc/cpuinfo at its
+        # first kernel: not a file the scene was made from)
         system = tuple({os.path.realpath(p) + os.sep for p in
-                        (sys.prefix, sys.base_prefix, sys.exec_prefix)})
+                        (sys.prefix, sys.base_prefix, sys.exec_prefix)}
+                       | {"/proc/", "/sys/", "/dev/"})
         for f in files:
             real = os.path.realpath(f)
             if real.endswith((".py", ".pyc", ".so", ".pth")) or "__pycache__" in real \
@@ -138,8 +141,8 @@ def load_recorded(source: str):
         return load_scene(source), {}
     with opened_files() as files:
         scene = load_scene(source)
-    if source not in files:
-        files.insert(0, source)
+    # the scene file first, then what it names, in the order they were read
+    files[:] = [source] + [f for f in files if f != source]
     return scene, {f: file_digest(f) for f in files}
 
 
@@ -188,6 +191,12 @@ class BatchState:
         if any(self._digest(p) != d for p, d in inputs.items()):
             return False
         return file_digest(job.output) == entry.get("output")
+
+    def inputs(self, job) -> list:
+        """The files the job's output was last made from, its scene file first (the state
+        keeps them in name order)."""
+        files = list(self.entries.get(self._name(job), {}).get("inputs", {}))
+        return sorted(files, key=lambda f: f != job.source)
 
     def record(self, job, inputs: dict, data: bytes) -> None:
         self.entries[self._name(job)] = {"key": job.key, "scene": job.scene,

@@ -282,6 +282,14 @@ def path(value) -> str:
 path.metavar = "FILE"
 
 
+def folder(value) -> str:
+    """A folder's path (checked when it is used)."""
+    return path(value)
+
+
+folder.metavar = "DIR"
+
+
 def flag(value) -> bool:
     if isinstance(value, bool):
         return value
@@ -502,6 +510,20 @@ OPTIONS: tuple[Option, ...] = (
            show_default=False),
     Option("format", "--format", format_name, None, "Output format, overriding the "
            "extension (needed with '-o -').", "output", show_default=False),
+    Option("force", "--force", flag, False, "Write a binary format ('-o -') to a terminal "
+           "all the same.", "output", scope=COMMAND, is_flag=True),
+    Option("depfile", "--depfile", path, None, "Also write a make dependency file (gcc -MD "
+           "format) naming every file the render read: OUT: scene.obj scene.mtl ... (written "
+           "after OUT; in a manifest a template such as \"{output}.d\").", "output",
+           scope=COMMAND),
+    # where the scene comes from when it is '-' (standard input)
+    Option("input_format", "--input-format", choice(("obj", "ply", "stl", "off", "glb",
+                                                       "gltf")), None,
+           "The format of a scene read from standard input (SCENE '-').", "scene",
+           scope=COMMAND, show_default=False),
+    Option("input_dir", "--input-dir", folder, None, "The folder the relative files of a scene "
+           "from standard input come from (an OBJ's .mtl and textures, a glTF's buffers and "
+           "images); without it such a scene is refused.", "scene", scope=COMMAND),
     # the view model (§10.1-10.2)
     Option("view", "--view", view_name, None, "Standard view model of Script 10.2.1 "
            "(see 'render views'); several, separated by commas, are the frames of a movie.",

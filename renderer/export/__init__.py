@@ -39,7 +39,9 @@ class Exporter:
     name : the ``--format`` value; extensions : file extensions, lower case, with the dot;
     needs : what the pipeline must deliver; module : the writer module in this package;
     alpha : whether a transparent background survives; multi_frame : whether several views
-    or an animation make one file; description : one line for the help.
+    or an animation make one file; text : whether the file is text a terminal can show
+    (``-o -`` writes it to a terminal; a binary format needs --force there); description :
+    one line for the help.
     """
 
     name: str
@@ -48,6 +50,7 @@ class Exporter:
     module: str
     alpha: bool = True
     multi_frame: bool = False
+    text: bool = False
     description: str = ""
 
     @property
@@ -81,14 +84,17 @@ EXPORTERS: dict[str, Exporter] = {e.name: e for e in (
     Exporter("tiff", (".tif", ".tiff"), Need.RASTER, "png", description="TIFF picture"),
     Exporter("bmp", (".bmp",), Need.RASTER, "png", alpha=False, description="BMP picture"),
     # vector pictures (--vector fragments|painter decides between FRAGMENTS and ORDERED)
-    Exporter("svg", (".svg",), Need.FRAGMENTS, "svg", description="SVG vector picture"),
+    Exporter("svg", (".svg",), Need.FRAGMENTS, "svg", text=True,
+             description="SVG vector picture"),
     Exporter("pdf", (".pdf",), Need.FRAGMENTS, "pdf", description="one-page PDF vector picture"),
     Exporter("swf", (".swf",), Need.FRAGMENTS, "swf", alpha=False, multi_frame=True,
              description="SWF (Flash) movie, one frame per view"),
     # the scene itself
-    Exporter("vrml", (".wrl",), Need.WORLD, "vrml", description="VRML97 scene"),
-    Exporter("x3d", (".x3d",), Need.WORLD, "x3d", description="X3D scene (XML encoding)"),
-    Exporter("x3dv", (".x3dv",), Need.WORLD, "x3d", description="X3D scene (classic encoding)"),
+    Exporter("vrml", (".wrl",), Need.WORLD, "vrml", text=True, description="VRML97 scene"),
+    Exporter("x3d", (".x3d",), Need.WORLD, "x3d", text=True,
+             description="X3D scene (XML encoding)"),
+    Exporter("x3dv", (".x3dv",), Need.WORLD, "x3d", text=True,
+             description="X3D scene (classic encoding)"),
     Exporter("apng", (".apng",), Need.RASTER, "animated", multi_frame=True,
              description="animated PNG, one frame per view or orbit step"),
     Exporter("gif", (".gif",), Need.RASTER, "animated", alpha=False, multi_frame=True,

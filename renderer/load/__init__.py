@@ -65,8 +65,10 @@ def load_scene(spec: str) -> "Scene":
                            + ", ".join(sorted(BUILTIN)) + ")")
 
 
-def load_file(path) -> "Scene":
-    """Load an existing scene file by its extension; every failure is a SceneError."""
+def load_file(path, folder=None) -> "Scene":
+    """Load an existing scene file by its extension; every failure is a SceneError.
+    ``folder`` is where the files it names (an OBJ's .mtl, a glTF's buffers) are looked
+    for: its own folder when None."""
     path = Path(path)
     ext = path.suffix.lower()
     if ext not in KNOWN_FORMATS:
@@ -80,10 +82,10 @@ def load_file(path) -> "Scene":
         if ext in OBJ_FORMATS:
             from .obj import load_obj
 
-            return load_obj(path).with_labels(up_axis=up, up_reason=reason)
+            return load_obj(path, folder).with_labels(up_axis=up, up_reason=reason)
         from .mesh import load_mesh
 
-        return load_mesh(path).with_labels(up_axis=up, up_reason=reason)
+        return load_mesh(path, folder=folder).with_labels(up_axis=up, up_reason=reason)
     except SceneError:
         raise
     except MemoryError:

@@ -37,7 +37,7 @@ SMALL_MESH = 1 << 16
 _UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
 
 
-def load_mesh(path, own_readers: bool = True) -> "Scene":
+def load_mesh(path, own_readers: bool = True, folder=None) -> "Scene":
     """Read a glTF/glb/PLY/STL/OFF file into a Scene, one part per placed node.
 
     glTF materials map to VRML ones: base colour factor -> diffuse (its alpha -> transparency
@@ -50,7 +50,8 @@ def load_mesh(path, own_readers: bool = True) -> "Scene":
 
     Binary triangle PLY and binary STL are read by our own readers (:mod:`.ply`,
     :mod:`.stl`) unless ``own_readers`` is False (trimesh reads everything then, which the
-    tests compare with).
+    tests compare with). ``folder`` is where a glTF's relative files are (its own folder
+    when None; a scene read from standard input has none of its own).
 
     Raises SceneError for unsafe URIs, truncated or malformed files and empty scenes.
     """
@@ -60,12 +61,13 @@ def load_mesh(path, own_readers: bool = True) -> "Scene":
     source = str(path)
     sources = [str(path)]
     doc = None
+    folder = Path(folder) if folder is not None else path.parent
     if ext == ".glb":
         doc, bin_length = _glb_json(path)
-        sources += _check_gltf(path, doc, bin_length)
+        sources += _check_gltf(path, doc, bin_length, folder)
     elif ext == ".gltf":
         doc = _gltf_json(path)
-        sources += _check_gltf(path, doc, None)
+        sources += _check_gltf(path, doc, None, folder)
     elif ext == ".stl":
         source = _check_stl(path)
     elif ext == ".off":
@@ -93,7 +95,9 @@ def load_mesh(path, own_readers: bool = True) -> "Scene":
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         try:
-            loaded = trimesh.load_scene(source, file_type=ext[1:], process=False)
+            loaded = trimesh.load_scene(source, file_type=ext[1:], process=False,
+                                        resolver=trimesh.resolvers.FilePathResolver(
+                                            str(folder)))
         except SceneError:
             raise
         except Exception as exc:  # trimesh raises anything from KeyError to struct.error
@@ -190,16 +194,17 @@ def _parse_json(path, text: bytes) -> dict:
     return doc
 
 
-def _check_gltf(path: Path, doc: dict, bin_length: int | None) -> list:
-    """Refuse URIs that leave the file's folder and extensions whose data trimesh cannot read,
-    and declared sizes that the data does not have (``bin_length``: the glb's BIN chunk).
-    Returns the external files the glTF refers to (buffers and images beside it)."""
+def _check_gltf(path: Path, doc: dict, bin_length: int | None, folder=None) -> list:
+    """Refuse URIs that leave the file's folder (``folder``, by default the one it is in) and
+    extensions whose data trimesh cannot read, and declared sizes that the data does not have
+    (``bin_length``: the glb's BIN chunk). Returns the external files the glTF refers to
+    (buffers and images beside it)."""
     files = []
     required = doc.get("extensionsRequired") or []
     for ext in _UNSUPPORTED_EXTENSIONS:
         if ext in required:
             raise SceneError(path, f"needs the glTF extension {ext}, which is not supported")
-    folder = path.parent.resolve()
+    folder = Path(folder if folder is not None else path.parent).resolve()
     for kind in ("buffers", "images"):
         items = doc.get(kind) or []
         if not isinstance(items, list):
@@ -231,7 +236,7 @@ def _check_gltf(path: Path, doc: dict, bin_length: int | None) -> list:
                               SceneWarning, stacklevel=4)
             else:
                 files.append(str(target))
-    _check_sizes(path, doc, bin_length)
+    _check_sizes(path, doc, bin_length, folder)
     return files
 
 
@@ -239,7 +244,7 @@ _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 
 _COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
 
 
-def _check_sizes(path: Path, doc: dict, bin_length: int | None) -> None:
+def _check_sizes(path: Path, doc: dict, bin_length: int | None, folder: Path) -> None:
     """Every accessor inside its buffer view, every view inside its buffer, every buffer no
     longer than its data: a file cannot make the reader allocate what it does not hold."""
     def whole(value, what):
@@ -262,7 +267,7 @@ def _check_sizes(path: Path, doc: dict, bin_length: int | None) -> None:
             have = _data_uri_length(uri)
         else:
             rel = urllib.parse.unquote(urllib.parse.urlsplit(uri).path)
-            have = (path.parent / rel).stat().st_size
+            have = (folder / rel).stat().st_size
         if have is not None and have < declared:
             raise SceneError(path, f"truncated glTF: buffer {i} holds {have} bytes, the file "
                                    f"declares {declared}")

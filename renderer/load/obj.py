@@ -27,8 +27,9 @@ _IGNORED = {"s", "l", "p", "vp", "cstype", "deg", "bmat", "step", "curv", "curv2
             "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech", "maplib", "usemap"}
 
 
-def load_obj(path) -> "Scene":
-    """Read an OBJ file (and the MTL files it names) into a Scene.
+def load_obj(path, folder=None) -> "Scene":
+    """Read an OBJ file (and the MTL files it names) into a Scene; ``folder`` is where the
+    material libraries are looked for (the file's own folder when None).
 
     Supports ``v`` (optionally followed by r g b [a] vertex colours), ``vt``, ``vn``, ``f``
     with ``v``, ``v/vt``, ``v//vn``, ``v/vt/vn`` corners and negative (relative) indices,
@@ -102,7 +103,8 @@ def load_obj(path) -> "Scene":
     vertex_colors = colors[vertex_v] if colors is not None else None
 
     # materials and parts per face, from the state lines before each face line
-    materials, face_material, notes, libraries = _face_materials(path, state, face_rows)
+    materials, face_material, notes, libraries = _face_materials(path, state, face_rows,
+                                                                 folder)
     part_of_face, part_names = _face_parts(path, state, face_rows)
 
     poly_start, poly_vert, owner, n_split = make_cells(scene_positions, poly_start, poly_vert)
@@ -474,13 +476,13 @@ def _read_state_lines(path, lines, lineno, heads):
     return {"usemtl": usemtl, "groups": groups, "mtllib": libraries, "notes": notes}
 
 
-def _face_materials(path, state, face_rows):
+def _face_materials(path, state, face_rows, folder=None):
     notes: list[str] = []
     library: dict[str, Material] = {}
     found = False
     files = []
     for _, rest in state["mtllib"]:
-        for mtl_path in _library_files(path, rest):
+        for mtl_path in _library_files(path, rest, folder):
             library.update(_read_mtl(mtl_path))
             files.append(str(mtl_path))
             found = True
@@ -536,10 +538,11 @@ def _face_parts(path, state, face_rows):
     return part_of_label[label_of_face], tuple(names)
 
 
-def _library_files(obj_path: Path, rest: str):
-    """The .mtl files a mtllib line names: the whole rest when it is one file name with
-    spaces, else each word. Missing ones give a warning."""
-    folder = obj_path.parent
+def _library_files(obj_path: Path, rest: str, folder=None):
+    """The .mtl files a mtllib line names (in ``folder``, by default the OBJ's own): the
+    whole rest when it is one file name with spaces, else each word. Missing ones give a
+    warning."""
+    folder = Path(folder) if folder is not None else obj_path.parent
     rest = rest.replace("\\", "/")
     names = [rest] if (folder / rest).is_file() else rest.split()
     found = []
