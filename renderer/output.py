@@ -38,17 +38,28 @@ def refuse_inputs(output, inputs) -> None:
 
 
 def write_atomic(path, data: bytes) -> None:
-    """Replace ``path`` with ``data`` atomically; '-' writes to standard output."""
+    """Replace ``path`` with ``data`` atomically; '-' writes to standard output.
+
+    A symbolic link is written through: the file it points to is replaced, the link stays.
+    A target that is not a regular file (a device such as /dev/null or /dev/stdout, a named
+    pipe) cannot be replaced by one and is written as it is."""
     if str(path) == "-":
-        sys.stdout.buffer.write(data)
-        sys.stdout.buffer.flush()
+        _write_stream(sys.stdout.buffer, data, "standard output")
         return
-    target = Path(path)
+    shown = Path(path)
+    target = Path(os.path.realpath(shown)) if shown.is_symlink() else shown
+    if target.exists() and not target.is_file() and not target.is_dir():
+        try:
+            with open(target, "wb") as fh:
+                _write_stream(fh, data, str(shown))
+        except OSError as e:
+            raise RenderError(f"{shown}: cannot write ({e.strerror})") from None
+        return
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
-        raise RenderError(f"{target}: folder {folder} does not exist")
+        raise RenderError(f"{shown}: folder {folder} does not exist")
     if target.is_dir():
-        raise RenderError(f"{target}: is a folder, not a file")
+        raise RenderError(f"{shown}: is a folder, not a file")
     umask = os.umask(0)
     os.umask(umask)
     try:
@@ -56,7 +67,7 @@ def write_atomic(path, data: bytes) -> None:
             return
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=".part")
     except OSError as e:
-        raise RenderError(f"{target}: cannot write in {folder} ({e.strerror})") from None
+        raise RenderError(f"{shown}: cannot write in {folder} ({e.strerror})") from None
     with _removed_on_failure(tmp, target):
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -65,6 +76,19 @@ def write_atomic(path, data: bytes) -> None:
         # keep the permissions an ordinary new file would get (mkstemp makes it 0600)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
+
+
+def _write_stream(stream, data: bytes, name: str) -> None:
+    """Write and flush ``data`` to an open binary stream; a full disk (ENOSPC) or another
+    failure of the stream is a one-line RenderError naming ``name``. A reader that went away
+    (EPIPE) stays a BrokenPipeError, which the command ends on quietly."""
+    try:
+        stream.write(data)
+        stream.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as e:
+        raise RenderError(f"{name}: cannot write ({e.strerror or e})") from None
 
 
 def _write_unnamed(target: Path, folder: Path, data: bytes, mode: int) -> bool:
