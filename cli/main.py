@@ -24,8 +24,27 @@ class RenderGroup(click.Group):
     def parse_args(self, ctx, args):
         if args and args[0] not in self.commands and args[0] not in ("--help", "-h",
                                                                       "--version"):
+            self._refuse_mistyped_command(args[0])
             args = [self.default_command] + list(args)
         return super().parse_args(ctx, args)
+
+    def _refuse_mistyped_command(self, word: str) -> None:
+        """A first word that is no scene (no file, no built-in name) but close to a command's
+        name is taken for a mistyped command ('render vews'), not a scene to render."""
+        import difflib
+
+        if word.startswith("-") or os.path.sep in word or "." in word:
+            return
+        names = [n for n in self.commands if n != self.default_command]
+        close = difflib.get_close_matches(word, names, n=1, cutoff=0.7)
+        if not close or os.path.exists(word):
+            return
+        from vrender.scenes import BUILTIN
+
+        if word.lower() in BUILTIN:
+            return
+        raise click.UsageError(f"'{word}' is no command, scene file or built-in scene (did "
+                               f"you mean 'render {close[0]}'?)")
 
     def format_help(self, ctx, formatter):
         image = self.commands[self.default_command]

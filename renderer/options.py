@@ -691,6 +691,7 @@ class _RenderOptions:
             value = getattr(self, option.name)
             converted = option.convert(option.default if value is None else value)
             object.__setattr__(self, option.name, converted)
+        _check_alpha(self)
         if self.transparent and self.background[3] == 1.0:
             object.__setattr__(self, "background", self.background[:3] + (0.0,))
         object.__setattr__(self, "transparent", self.background[3] < 1.0)
@@ -816,9 +817,6 @@ def _check_conflicts(o: RenderOptions) -> None:
                               "--up U --fov F)")
     _check_scene_operations(o, custom)
     exporter = o.exporter
-    if o.transparent and not exporter.alpha:
-        raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
-                          "use PNG, WebP or TIFF, or drop --transparent")
     if o.frame_rate is not None and not exporter.multi_frame:
         raise OptionError(f"--frame-rate needs an animation format, not "
                           f"{exporter.name.upper()} (one of: "
@@ -826,6 +824,18 @@ def _check_conflicts(o: RenderOptions) -> None:
     from .vector import check_options
 
     check_options(o)
+
+
+def _check_alpha(o: RenderOptions) -> None:
+    """A transparent background in a format without alpha is refused, naming what asked
+    for it: --transparent, or a --background with alpha (before the two are made one)."""
+    exporter = o.exporter
+    asked = [fix for fix, on in (("drop --transparent", o.transparent),
+                                 ("give --background an opaque colour", o.background[3] < 1.0))
+             if on]
+    if asked and not exporter.alpha:
+        raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
+                          f"use PNG, WebP or TIFF, or {' and '.join(asked)}")
 
 
 def _check_scene_operations(o: RenderOptions, custom: list) -> None:
