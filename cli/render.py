@@ -236,13 +236,14 @@ def show_cells(scene: str, only, exclude, every_cell: bool, as_json: bool):
 
 def warmup(as_list: bool, as_json: bool, workers: int) -> int:
     """`render warmup`: the kernels' list, or the exercises that compile them all."""
-    from vrender.renderer.warmup import kernels, warm
+    from vrender.renderer.warmup import kernels, unreached, warm
 
     if not as_list:
         t = time.perf_counter()
         click.echo("render: warmup: compiling every kernel (a few minutes on a fresh "
                    "installation, seconds when the cache is already full)", err=True)
-        warm(workers, progress=lambda line: click.echo(f"render: warmup: {line}", err=True))
+        _, called = warm(workers, progress=lambda line: click.echo(f"render: warmup: {line}",
+                                                                  err=True))
         click.echo(f"render: warmup: done in {time.perf_counter() - t:.1f} s", err=True)
     table = kernels()
     missing = [k for k in table if k.kind != "inline" and not k.cached]
@@ -258,9 +259,15 @@ def warmup(as_list: bool, as_json: bool, workers: int) -> int:
                    f"({sum(k.kind == 'parallel' for k in table)} parallel), "
                    f"{len(table) - len(compiled)} inlined into their callers; "
                    f"{len(compiled) - len(missing)} in the cache, {len(missing)} not")
-    if not as_list and missing:
-        names = ", ".join(f"{k.module}.{k.name}" for k in missing)
-        count = "1 kernel is" if len(missing) == 1 else f"{len(missing)} kernels are"
-        click.echo(f"render: warmup: {count} not called by any render here and not "
-                   f"compiled: {names}", err=True)
+    if not as_list:
+        # what the warm-up's renders do not reach: a count of this program, not of what the
+        # cache happens to hold (other commands may have compiled some of them)
+        left = unreached(called)
+        if left:
+            names = ", ".join(f"{k.module}.{k.name}" for k in left)
+            count = "1 kernel is" if len(left) == 1 else f"{len(left)} kernels are"
+            cached = sum(bool(k.cached) for k in left)
+            click.echo(f"render: warmup: {count} not called by any render here and not "
+                       f"compiled by it ({cached} of them in the cache from other commands): "
+                       f"{names}", err=True)
     return 0

@@ -6,8 +6,11 @@ A kernel without an explicit signature is compiled for the argument types of its
 call, so the only faithful way to compile what a render will ask for is to render: each
 ``Exercise`` is one small render of a built-in scene (or of a small file of each format
 the loaders read) through one backend, shading or output format, and together they reach
-every stage of the pipeline. What they do not reach is listed by ``render warmup`` as not
-cached, never hidden.
+every stage of the pipeline. What they do not reach is listed by ``render warmup``, never
+hidden: the kernels that no exercise calls, nor any kernel an exercise calls (``reached``),
+which is the same list whether this run compiled the kernels or found them in the cache
+(a cached kernel is loaded whole, without its callees; a compiled one compiles them), and
+whatever else the cache happens to hold.
 """
 from __future__ import annotations
 
@@ -224,6 +227,74 @@ def kernels() -> list[KernelInfo]:
     return out
 
 
+def kernel_name(dispatcher) -> str:
+    """A kernel as ``render warmup`` names it: module (without ``vrender.``) and name."""
+    return (f"{dispatcher.py_func.__module__.removeprefix('vrender.')}."
+            f"{dispatcher.py_func.__qualname__}")
+
+
+def _code_names(code) -> set:
+    names = set(code.co_names) | set(code.co_freevars)
+    for const in code.co_consts:
+        if hasattr(const, "co_names"):
+            names |= _code_names(const)
+    return names
+
+
+def callees(dispatcher) -> set:
+    """The kernels ``dispatcher``'s source calls, by name or as a module's attribute (what
+    numba compiles into it)."""
+    from .jit import KERNELS
+
+    ours = {id(d) for d in KERNELS}
+    f = dispatcher.py_func
+    names = _code_names(f.__code__)
+    scope = dict(f.__globals__)
+    for cell_name, cell in zip(f.__code__.co_freevars, f.__closure__ or ()):
+        scope[cell_name] = cell.cell_contents
+    out = set()
+    for name in names:
+        obj = scope.get(name)
+        if id(obj) in ours:
+            out.add(kernel_name(obj))
+        elif hasattr(obj, "__dict__") and type(obj).__name__ == "module":
+            for attr in names:
+                member = getattr(obj, attr, None)
+                if id(member) in ours:
+                    out.add(kernel_name(member))
+    return out
+
+
+def reached(called) -> set:
+    """The kernels ``called`` (names) and every kernel they call, to the end."""
+    from .jit import KERNELS
+
+    graph = {kernel_name(d): d for d in KERNELS}
+    out, todo = set(), [n for n in called if n in graph]
+    while todo:
+        name = todo.pop()
+        if name in out:
+            continue
+        out.add(name)
+        todo += [c for c in callees(graph[name]) if c not in out]
+    return out
+
+
+def called_here() -> set:
+    """The kernels with code in this process (compiled here, or loaded from the cache)."""
+    from .jit import KERNELS
+
+    return {kernel_name(d) for d in KERNELS if d.signatures}
+
+
+def unreached(called) -> list[KernelInfo]:
+    """The compiled kernels (not the inlined ones) that no exercise reaches, ``called``
+    being the kernels the exercises' processes had code for: the same for a run that
+    compiled everything and one that loaded everything from the cache."""
+    names = reached(called)
+    return [k for k in kernels() if k.kind != "inline" and f"{k.module}.{k.name}" not in names]
+
+
 def run_exercise(ex: Exercise, folder: str) -> float:
     """Run one exercise in this process; its wall seconds."""
     from .load import load_scene
@@ -247,17 +318,20 @@ def run_exercise(ex: Exercise, folder: str) -> float:
     return time.perf_counter() - t
 
 
-def _run_share(exercises: list[Exercise], folder: str) -> list[tuple[str, float]]:
+def _run_share(exercises: list[Exercise], folder: str) -> tuple[list, set]:
     import warnings
 
     warnings.simplefilter("ignore")
-    return [(ex.label, run_exercise(ex, folder)) for ex in exercises]
+    return [(ex.label, run_exercise(ex, folder)) for ex in exercises], called_here()
 
 
-def warm(workers: int = 2, progress: Callable[[str], None] | None = None) -> list[tuple[str, float]]:
+def warm(workers: int = 2, progress: Callable[[str], None] | None = None
+         ) -> tuple[list[tuple[str, float]], set]:
     """Run ``COMMON`` here, then ``EXERCISES`` over ``workers`` processes (each loads the
     shared kernels from the cache ``COMMON`` filled and compiles its own: two cores compile
-    two kernels at once), reporting each exercise to ``progress``. Returns (label, seconds) per exercise, in the order run."""
+    two kernels at once), reporting each exercise to ``progress``. Returns (label, seconds)
+    per exercise, in the order run, and the kernels the exercises' processes had code for
+    (``unreached`` tells the others)."""
     import warnings
 
     say = progress or (lambda _line: None)
@@ -277,12 +351,15 @@ def warm(workers: int = 2, progress: Callable[[str], None] | None = None) -> lis
             for ex in EXERCISES:
                 done.append((ex.label, run_exercise(ex, folder)))
                 say(f"[{len(done)}/{total}] {ex.label}: {done[-1][1]:.1f} s")
-            return done
+            return done, called_here()
+        called = called_here()
         # one exercise per task, so that the progress comes as each one ends
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
             futures = [pool.submit(_run_share, [ex], folder) for ex in EXERCISES]
             for f in futures:
-                for label, seconds in f.result():
+                ran, theirs = f.result()
+                called |= theirs
+                for label, seconds in ran:
                     done.append((label, seconds))
                     say(f"[{len(done)}/{total}] {label}: {seconds:.1f} s")
-    return done
+    return done, called
