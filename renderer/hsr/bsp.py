@@ -281,7 +281,11 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     so the answer is always the vertex test's.
 
     ``work`` counts the polygons scored and classified; the build stops (flag 1) when it
-    passes ``max_work``, or (flag 2) when the tree holds more than ``max_polys`` polygons.
+    passes ``max_work``, or (flag 2) when the tree holds more than ``max_polys`` polygons,
+    or (flag 3) as soon as it is a chain (``CHAIN_STEPS`` nodes in a row whose plane leaves
+    every other polygon of its list on one side, unsplit: the faces of a convex surface)
+    whose remaining steps, at the polygons each node has taken off its list so far, would
+    pass ``max_work``: a count, so the refusal does not depend on the machine.
     """
     nv = X.shape[0]
     npoly = len(S) - 1
@@ -311,6 +315,9 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     max_depth = 0
     work = 0
     over_budget = 0
+    chain = 0        # nodes in a row that split nothing and leave one side empty
+    chain_taken = 0  # the polygons those nodes took off their lists (stored at them)
+    estimate = 0
 
     while wn > 0:
         if work > max_work:
@@ -399,6 +406,20 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
         node_start[node + 1] = io
         n_b = ib - (top + n_a)
         splits += n_span
+        if n_span == 0 and (n_a == 0 or n_b == 0) and n_a + n_b > 0:
+            chain += 1
+            chain_taken += n_on
+            if chain >= CHAIN_STEPS:
+                # the rest of the chain: each node classifies what is left of the list,
+                # which loses chain_taken / chain polygons a node
+                left = n_a + n_b
+                estimate = work + (left * left * chain) // (2 * chain_taken)
+                if estimate > max_work:
+                    over_budget = 3
+                    break
+        else:
+            chain = 0
+            chain_taken = 0
         # the children's lists down over this one
         for k in range(n_a + n_b):
             ids[off + k] = ids[top + k]
@@ -406,7 +427,7 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                 LB[off + k, kk] = LB[top + k, kk]
         pending, wn = _push_children(pending, wn, off, n_a, n_b, node, depth)
 
-    counters = np.array([splits, max_depth, work, over_budget], np.int64)
+    counters = np.array([splits, max_depth, work, over_budget, estimate], np.int64)
     return (Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly],
             node_plane[:nn].copy(), node_child[:2 * nn].reshape(nn, 2).copy(),
             node_start[:nn + 1].copy(), node_poly[:node_start[nn]].copy(), counters)
@@ -506,6 +527,11 @@ def _emit(node_start, start, vert, face, keep, pos_p, pos_v, front_to_back, out_
 
 WORK_BASE = 1_000_000_000
 WORK_PER_POLYGON = 100
+#: nodes in a row of a chain (each leaving all the others on one side of its plane) after
+#: which its remaining work is estimated: enough that 24 candidates a node found no plane
+#: that divides the list, few enough that a convex mesh of a million faces is refused in a
+#: second
+CHAIN_STEPS = 32
 POLYGONS_BASE = 2_000_000
 POLYGONS_PER_POLYGON = 64
 
@@ -592,7 +618,13 @@ class BSPTree:
         X, A, S, PV, F, plane, child, nstart, npoly, counters = _build(
             xyzw, *flat_arrays(polys), keep, float(eps), slack, np.uint64(state),
             int(candidates), float(split_weight), int(max(sample, 1)), max_work, max_polys)
-        splits, depth, work, over = (int(c) for c in counters)
+        splits, depth, work, over, estimate = (int(c) for c in counters)
+        if over == 3:
+            raise WorkLimitError(
+                f"BSP tree of {polys.n_faces:,} polygons stopped after {work:,} steps: its "
+                "polygons lie on one side of one another's planes (a convex surface), so the "
+                f"tree is a chain that needs about {estimate:,} steps (limit {max_work:,}); "
+                "use --hsr zbuffer, or --hsr-budget to allow more work")
         if over:
             what = (f"after {work:,} steps (limit {max_work:,})" if over == 1 else
                     f"at {len(S) - 1:,} polygons, {splits:,} splits (limit {max_polys:,})")
