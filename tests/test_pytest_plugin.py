@@ -219,3 +219,13 @@ def test_plain():
 ''')
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
     result.assert_outcomes(passed=1)
+
+
+def test_the_readme_s_example_runs(pytester):
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = readme.split("The pytest plugin (installed with the package)")[1]
+    example = block.split("```python\n")[1].split("```")[0]
+    assert len(example.strip().splitlines()) == 3
+    pytester.makepyfile(test_readme="import pytest\nimport vrender\n\n\n" + example)
+    pytester.runpytest("--vrender-generate").assert_outcomes(passed=1)
+    pytester.runpytest(*NO_RETURN_WARNING).assert_outcomes(passed=1)
