@@ -63,7 +63,7 @@ def batch(manifest: str, workers: int | None, force: bool, report_path: str | No
                                               default=_plain) + "\n").encode())
     checks = None
     if check and not result.interrupted:
-        golden_dir = Path(check) if os.path.isabs(check) else Path(manifest).parent / check
+        golden_dir = golden_folder(check, manifest)
         checks, more = _check(result, golden_dir, check_report, manifest, tolerance, update)
         lines += more
         if any(not c.passed and not c.failed_job for c in checks) and not update:
@@ -74,6 +74,18 @@ def batch(manifest: str, workers: int | None, force: bool, report_path: str | No
     if result.interrupted:
         return 130
     return code
+
+
+def golden_folder(check: str, manifest: str) -> Path:
+    """The folder of --check: a relative one in the manifest's folder, as the outputs are,
+    unless only the current folder has it (a manifest kept among its goldens:
+    `render batch golden/manifest.toml --check golden`)."""
+    if os.path.isabs(check):
+        return Path(check)
+    beside = Path(manifest).parent / check
+    if beside.is_dir() or not Path(check).is_dir():
+        return beside
+    return Path(check)
 
 
 def _check(result, golden_dir: Path, check_report, manifest, tolerance: dict, update):

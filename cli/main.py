@@ -171,8 +171,9 @@ def _tolerance(given: dict) -> dict:
               help="Write a JSON report: per job its status, reason, timings and stats.")
 @click.option("--check", metavar="GOLDEN_DIR",
               help="Compare every output with its golden counterpart in GOLDEN_DIR (a "
-                   "relative one is in MANIFEST's folder, as the outputs are) and write an "
-                   "HTML report; exit 1 when one differs or is missing.")
+                   "relative one is in MANIFEST's folder, as the outputs are, unless only the "
+                   "current folder has it) and write an HTML report; exit 1 when one differs "
+                   "or is missing.")
 @click.option("--update", is_flag=True, help="With --check: rewrite the goldens that "
                                              "differ or are missing.")
 @click.option("--check-report", metavar="FILE", help="Where --check writes its HTML report "

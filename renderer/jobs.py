@@ -272,9 +272,9 @@ def _scene_source(scene: str, base: Path, dirs: list = ()) -> tuple[str, str]:
     from vrender.scenes import BUILTIN
 
     candidate = base / scene
-    if not candidate.exists():
+    if not candidate.is_file():  # a folder beside the manifest is no scene (golden/house)
         for d in dirs:
-            if (d / scene).exists():
+            if (d / scene).is_file():
                 return str((d / scene).resolve()), Path(scene).stem
         if scene.lower() in BUILTIN:
             return scene.lower(), scene.lower()

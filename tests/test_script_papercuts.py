@@ -79,6 +79,19 @@ def test_a_relative_golden_folder_is_the_manifest_s_and_a_missing_golden_names_i
     assert f"in {folder / 'golden'}" in line and "house/cabinet.png" in line
 
 
+def test_a_manifest_kept_among_its_goldens(tmp_path):
+    """golden/manifest.toml --check golden, from the folder above: the goldens are the
+    current folder's golden/ when the manifest's folder has no golden/ of its own."""
+    (tmp_path / "golden").mkdir()
+    (tmp_path / "golden" / "manifest.toml").write_text(
+        'scenes = ["house"]\nsize = "32x24"\noutput = "../out/{scene}.png"\n')
+    assert render("batch", "golden/manifest.toml", "-j", "1", cwd=tmp_path).returncode == 0
+    shutil.copy(tmp_path / "out" / "house.png", tmp_path / "golden" / "house.png")
+    done = render("batch", "golden/manifest.toml", "-j", "1", "--check", "golden", cwd=tmp_path)
+    assert done.returncode == 0 and "1 of 1 equal" in done.stderr, done.stderr
+    assert not (tmp_path / "golden" / "golden").exists()
+
+
 def test_the_check_report_embeds_the_failures_only(tmp_path):
     views = ("onepoint", "twopoints", "threepoints", "orthox", "orthoy", "orthoz", "isometric",
              "dimetric", "trimetric", "centralCavalier", "leftCavalier", "rightCavalier",
