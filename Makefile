@@ -1,7 +1,7 @@
 # Shortcuts; the README gives the same commands spelled out.
 PY := .venv/bin/python
 
-.PHONY: setup house test golden acceptance bench clean
+.PHONY: setup house test golden golden-check acceptance bench clean
 
 .venv/bin/render: pyproject.toml
 	python3 -m venv .venv
@@ -18,6 +18,10 @@ test: setup
 
 golden: setup
 	$(PY) -m pytest -q tests/test_golden.py --golden-update
+
+golden-check: setup
+	.venv/bin/render batch golden/manifest.toml --check golden --junit build/golden-junit.xml \
+	    --check-report build/golden-report.html
 
 acceptance: setup
 	$(PY) ../shared/acceptance/check.py --render .venv/bin/render
