@@ -282,6 +282,14 @@ def path(value) -> str:
 path.metavar = "FILE"
 
 
+def folder(value) -> str:
+    """A folder's path (checked when it is used)."""
+    return path(value)
+
+
+folder.metavar = "DIR"
+
+
 def flag(value) -> bool:
     if isinstance(value, bool):
         return value
@@ -516,6 +524,20 @@ OPTIONS: tuple[Option, ...] = (
            show_default=False),
     Option("format", "--format", format_name, None, "Output format, overriding the "
            "extension (needed with '-o -').", "output", show_default=False),
+    Option("force", "--force", flag, False, "Write a binary format ('-o -') to a terminal "
+           "all the same.", "output", scope=COMMAND, is_flag=True),
+    Option("depfile", "--depfile", path, None, "Also write a make dependency file (gcc -MD "
+           "format) naming every file the render read: OUT: scene.obj scene.mtl ... (written "
+           "after OUT; in a manifest a template such as \"{output}.d\").", "output",
+           scope=COMMAND),
+    # where the scene comes from when it is '-' (standard input)
+    Option("input_format", "--input-format", choice(("obj", "ply", "stl", "off", "glb",
+                                                       "gltf")), None,
+           "The format of a scene read from standard input (SCENE '-').", "scene",
+           scope=COMMAND, show_default=False),
+    Option("input_dir", "--input-dir", folder, None, "The folder the relative files of a scene "
+           "from standard input come from (an OBJ's .mtl and textures, a glTF's buffers and "
+           "images); without it such a scene is refused.", "scene", scope=COMMAND),
     # the view model (§10.1-10.2)
     Option("view", "--view", view_name, None, "Standard view model of Script 10.2.1 "
            "(see 'render views'); several, separated by commas, are the frames of a movie.",
@@ -691,6 +713,7 @@ class _RenderOptions:
         if self.asked_transparent is None:
             # --transparent as asked, before a transparent background also sets it
             object.__setattr__(self, "asked_transparent", bool(self.transparent))
+        _check_alpha(self)
         if self.transparent and self.background[3] == 1.0:
             object.__setattr__(self, "background", self.background[:3] + (0.0,))
         object.__setattr__(self, "transparent", self.background[3] < 1.0)
@@ -763,6 +786,10 @@ class _RenderOptions:
 
 
 RENDER_OPTIONS = tuple(o for o in OPTIONS if o.scope == RENDER)
+#: the command line's names where they differ from the options' (``--light`` is ``lights``),
+#: taken as well by the Python API and manifests
+ALIASES: dict[str, str] = {o.flag[2:].replace("-", "_"): o.name for o in RENDER_OPTIONS
+                           if o.flag[2:].replace("-", "_") != o.name}
 
 RenderOptions = dataclasses.make_dataclass(
     "RenderOptions",
@@ -779,6 +806,12 @@ RenderOptions.__doc__ = _RenderOptions.__doc__
 def render_options(source: str = "", **values) -> RenderOptions:
     """RenderOptions from keywords, refusing names that are not options; ``source`` (a file,
     a manifest table) prefixes the message of an error."""
+    for alias, name in ALIASES.items():
+        if alias in values:
+            if name in values:
+                raise OptionError(f"{source + ': ' if source else ''}give {alias} or {name}, "
+                                  "not both")
+            values[name] = values.pop(alias)
     unknown = sorted(k for k in values if k not in BY_NAME or BY_NAME[k].scope != RENDER)
     if unknown:
         known = ", ".join(sorted(o.name for o in RENDER_OPTIONS))
@@ -819,9 +852,6 @@ def _check_conflicts(o: RenderOptions) -> None:
                               "--up U --fov F)")
     _check_scene_operations(o, custom)
     exporter = o.exporter
-    if o.transparent and not exporter.alpha:
-        raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
-                          "use PNG, WebP or TIFF, or drop --transparent")
     if o.frame_rate is not None and not exporter.multi_frame:
         raise OptionError(f"--frame-rate needs an animation format, not "
                           f"{exporter.name.upper()} (one of: "
@@ -829,6 +859,18 @@ def _check_conflicts(o: RenderOptions) -> None:
     from .vector import check_options
 
     check_options(o)
+
+
+def _check_alpha(o: RenderOptions) -> None:
+    """A transparent background in a format without alpha is refused, naming what asked
+    for it: --transparent, or a --background with alpha (before the two are made one)."""
+    exporter = o.exporter
+    asked = [fix for fix, on in (("drop --transparent", o.transparent),
+                                 ("give --background an opaque colour", o.background[3] < 1.0))
+             if on]
+    if asked and not exporter.alpha:
+        raise OptionError(f"{exporter.name.upper()} cannot hold a transparent background; "
+                          f"use PNG, WebP or TIFF, or {' and '.join(asked)}")
 
 
 def _check_scene_operations(o: RenderOptions, custom: list) -> None:
