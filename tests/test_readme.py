@@ -20,6 +20,7 @@ Nothing here depends on how the README is worded: only on its fenced code blocks
 """
 from __future__ import annotations
 
+import io
 import os
 import re
 import shlex
@@ -84,6 +85,12 @@ def shell_lines(lines):
 
 def commands(text: str) -> list[list[str]]:
     """The ``render`` commands of the README's shell blocks, as argument lists."""
+    return [args for args, _ in piped_commands(text)]
+
+
+def piped_commands(text: str) -> list[tuple[list[str], str | None]]:
+    """The ``render`` commands of the README's shell blocks, each with the file a ``cat
+    FILE |`` before it pipes into it (or None)."""
     found = []
     for language, lines in code_blocks(text):
         if language not in ("sh", "bash", "shell", "console", ""):
@@ -93,12 +100,13 @@ def commands(text: str) -> list[list[str]]:
             if comment.strip().endswith(NOT_RUN):
                 continue
             words = shlex.split(line, comments=True)
-            segment = []
+            segment, piped = [], None
             for word in words + ["&&"]:
                 if word in ("&&", "||", ";", "|"):
                     program = [w for w in segment if not re.match(r"^\w+=", w)]
                     if program and (program[0] == "render" or program[0].endswith("/render")):
-                        found.append(program[1:])
+                        found.append((program[1:], piped))
+                    piped = program[1] if word == "|" and program[:1] == ["cat"] else None
                     segment = []
                 else:
                     segment.append(word)
@@ -225,10 +233,12 @@ def test_every_render_command_of_the_readme_runs_and_frames_its_object(readme, t
     work.mkdir()
     monkeypatch.chdir(work)
     pictures = 0
-    for args in commands(readme):
+    for args, piped in piped_commands(readme):
         args = prepare_inputs(args, work, readme)
         make_goldens(args, work)
         before = snapshot(work)
+        if piped is not None:
+            monkeypatch.setattr("sys.stdin", io.TextIOWrapper(open(model(piped), "rb")))
         code = main(list(args))
         out, err = capfdbinary.readouterr()
         shown = "render " + shlex.join(args)
