@@ -70,7 +70,8 @@ def bench(spec, size, reps):
     stage_list = pipeline.stages(w)
     pipeline.run(w, stage_list[:-1])  # up to the raster stage
     tri_face = picture.triangle_faces(w)
-    front = (shade.front_facing(w.polys, w.tri) if w.lighting.two_sided
+    front = (shade.front_facing(w.polys, w.tri, tri_face, w.viewing.clip_from_world,
+                                w.lighting.eye) if w.lighting.two_sided
              else np.ones(len(w.tri), np.bool_))
     joints = outline.smooth_joints(w.scene, w.options.crease)
 

@@ -147,7 +147,8 @@ def shade_frame(w) -> np.ndarray:
     see_through = getattr(w, "see_through", None)
     simple_flat = (w.shading is Shading.FLAT and not lighting.textured
                    and see_through is None)
-    front = (shade.front_facing(polys, w.tri) if lighting.two_sided
+    front = (shade.front_facing(polys, w.tri, tri_face, w.viewing.clip_from_world,
+                                lighting.eye) if lighting.two_sided
              else np.ones(len(w.tri), np.bool_))
     joints = (outline.smooth_joints(w.scene, w.options.crease)
               if w.edges and w.options.line_color[3] > 0 else None)

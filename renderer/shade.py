@@ -319,18 +319,35 @@ def carried_vertex_light(polys: Polys) -> VertexLight | None:
 
 
 @parallel_kernel
-def _front(xyzw, tri, out):
+def _front(xyzw, tri, tri_face, normal, world_from_clip, eye, out):
+    m = world_from_clip
     for t in prange(len(tri)):
-        a, b, c = tri[t, 0], tri[t, 1], tri[t, 2]
-        area = ((xyzw[b, 0] - xyzw[a, 0]) * (xyzw[c, 1] - xyzw[a, 1])
-                - (xyzw[c, 0] - xyzw[a, 0]) * (xyzw[b, 1] - xyzw[a, 1]))
-        out[t] = area > 0.0
+        # one point of the face decides: it is planar (a corner of the raster triangle,
+        # which lies in that plane, brought back to world coordinates)
+        v = tri[t, 0]
+        w = xyzw[v, 3]
+        x, y, z = xyzw[v, 0] * w, xyzw[v, 1] * w, xyzw[v, 2] * w
+        h = m[3, 0] * x + m[3, 1] * y + m[3, 2] * z + m[3, 3] * w
+        f = tri_face[t]
+        toward_eye = 0.0
+        for r in range(3):
+            p = (m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3] * w) / h
+            toward_eye += normal[f, r] * (eye[r] - eye[3] * p)
+        out[t] = toward_eye > 0.0
 
 
-def front_facing(polys: Polys, tri: np.ndarray) -> np.ndarray:
-    """(T,) bool: the raster triangle turns its front (counter-clockwise) to the viewer."""
+def front_facing(polys: Polys, tri: np.ndarray, tri_face: np.ndarray,
+                 clip_from_world: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """(T,) bool: the scene face of each raster triangle turns its front (its normal) to the
+    eye (``eye``: the homogeneous eye point, w = 0 for a viewer at infinity). Decided from
+    the face's plane, never from the triangle's own winding: a sliver that a split or the
+    snapping leaves has no orientation to trust."""
     out = np.empty(len(tri), np.bool_)
-    _front(np.ascontiguousarray(polys.xyzw), tri, out)
+    _front(np.ascontiguousarray(polys.xyzw, np.float64), np.ascontiguousarray(tri, np.int64),
+           np.ascontiguousarray(tri_face, np.int64),
+           np.ascontiguousarray(polys.faces.normal, np.float64),
+           np.ascontiguousarray(np.linalg.inv(clip_from_world)),
+           np.ascontiguousarray(eye, np.float64), out)
     return out
 
 

@@ -152,15 +152,19 @@ def test_a_dense_sphere_is_drawn_by_its_silhouette_not_its_tessellation(icospher
 
 def test_the_bunny_is_drawn_without_hatching(models):
     """The Stanford bunny's default picture (flat, outlines on): at most 5 % of its pixels
-    in lines, also at the goldens' 320x240, where a pixel holds two triangles."""
+    in lines; at the goldens' 320x240, where a pixel holds two triangles, its silhouette is
+    a larger share of a smaller picture (3 %), and the lines inside it stay under 5 %."""
     bunny = load_scene(str(models / "stanford-bunny/stanford-bunny.obj"))
-    for options in (RenderOptions(line_color="magenta"),
-                    RenderOptions(view="trimetric", size=(320, 240), line_color="magenta")):
-        r = render(bunny, options)
-        model = r.face_id >= 0
-        on = lines(r.rgba)
-        assert on[model].mean() <= 0.05, options.size
-        assert on[rim_of(model)].mean() > 0.8
+    r = render(bunny, RenderOptions(line_color="magenta"))
+    model = r.face_id >= 0
+    on = lines(r.rgba)
+    assert on[model].mean() <= 0.05
+    assert on[rim_of(model)].mean() > 0.8
+    r = render(bunny, RenderOptions(view="trimetric", size=(320, 240), line_color="magenta"))
+    model = r.face_id >= 0
+    on, rim = lines(r.rgba), rim_of(model)
+    assert on[model & ~rim].mean() <= 0.05
+    assert on[rim].mean() > 0.8
 
 
 def test_a_dense_mesh_keeps_its_creases_and_its_occluding_contours():

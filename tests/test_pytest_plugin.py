@@ -226,6 +226,6 @@ def test_the_readme_s_example_runs(pytester):
     block = readme.split("The pytest plugin (installed with the package)")[1]
     example = block.split("```python\n")[1].split("```")[0]
     assert len(example.strip().splitlines()) == 3
-    pytester.makepyfile(test_readme="import pytest\nimport vrender\n\n\n" + example)
+    pytester.makepyfile(test_readme_example="import pytest\nimport vrender\n\n\n" + example)
     pytester.runpytest("--vrender-generate").assert_outcomes(passed=1)
     pytester.runpytest(*NO_RETURN_WARNING).assert_outcomes(passed=1)

@@ -39,7 +39,9 @@ def assert_the_zbuffer_s_picture(scene, **options):
         shown = picture.rgba.copy()
         shown[other] = z.rgba[other]
         c = compare_pictures(z.rgba, shown)
-        assert c.equal and c.bad == 0, (hsr, options, c.summary())
+        # within the goldens' tolerance; and no wrong side or colour anywhere: a texture's
+        # level of detail, chosen per raster triangle, may move a few pixels by a few levels
+        assert c.equal and c.worst <= 8, (hsr, options, c.summary())
         if hsr == "bsp":
             splits = picture.stats["bsp"]["splits"]
     return splits
