@@ -39,12 +39,28 @@ class TextureTransform:
     matrix: tuple | None = None
 
 
+#: a texture's filters within a level and between mipmap levels (glTF's sampler filters,
+#: OpenGL's names): (texel filter, mipmap filter) of each minification filter
+MIN_FILTERS = {"nearest": ("nearest", None), "linear": ("linear", None),
+               "nearest_mipmap_nearest": ("nearest", "nearest"),
+               "linear_mipmap_nearest": ("linear", "nearest"),
+               "nearest_mipmap_linear": ("nearest", "linear"),
+               "linear_mipmap_linear": ("linear", "linear")}
+MAG_FILTERS = ("nearest", "linear")
+
+
 @dataclass(frozen=True, eq=False)
 class Texture:
-    """VRML97 ImageTexture: the image, its wrap modes and an optional TextureTransform.
+    """VRML97 ImageTexture: the image, its wrap modes and an optional TextureTransform,
+    with what glTF's samplers add.
 
     image : (h, w, 4) uint8 RGBA, top row first. url : the file it was read from (for
     exporters), or None for a generated image. repeat_s, repeat_t : wrap (True) or clamp.
+    mirror_s, mirror_t : a wrapping axis mirrors every other repeat (glTF's
+    MIRRORED_REPEAT). mag_filter : 'nearest' or 'linear' where a texel covers more than a
+    sample; min_filter : one of ``MIN_FILTERS`` where it covers less (VRML's bilinear
+    samples with trilinear mipmaps by default). uv_set : which of the scene's texture
+    coordinate sets the texture reads (glTF's texCoord: TEXCOORD_0, TEXCOORD_1, ...).
     """
 
     image: np.ndarray
@@ -52,6 +68,11 @@ class Texture:
     repeat_s: bool = True
     repeat_t: bool = True
     transform: TextureTransform | None = None
+    mirror_s: bool = False
+    mirror_t: bool = False
+    mag_filter: str = "linear"
+    min_filter: str = "linear_mipmap_linear"
+    uv_set: int = 0
 
     @property
     def size(self) -> tuple:
@@ -59,9 +80,25 @@ class Texture:
         return int(self.image.shape[1]), int(self.image.shape[0])
 
 
+#: how a material's opacity is used: VRML's and glTF's BLEND blend it, glTF's OPAQUE
+#: ignores it, glTF's MASK keeps a fragment where it is at least ``alpha_cutoff``
+ALPHA_MODES = ("BLEND", "OPAQUE", "MASK")
+
+
 @dataclass(frozen=True)
 class Material:
-    """VRML97 Material node fields (§10.7.1) plus an optional diffuse texture."""
+    """VRML97 Material node fields (§10.7.1) plus an optional diffuse texture, and the parts
+    of glTF 2.0's material model that VRML's cannot hold.
+
+    modulate : the texture and the vertex colours multiply the diffuse colour (glTF's base
+    colour = baseColorFactor x baseColorTexture x COLOR_0) instead of replacing it (VRML).
+    alpha_mode, alpha_cutoff : see ``ALPHA_MODES``; the opacity is 1 - transparency times
+    the texture's and the vertex colours' alpha. unlit : the base colour is shown as it is,
+    without lighting (KHR_materials_unlit). emissive_texture : multiplies the emissive
+    colour (glTF's emissiveTexture). single_sided : the material's back faces are culled
+    (glTF's doubleSided false). approximated : what the material's source asked for that
+    this model leaves out or approximates, one phrase each (``render info`` lists them).
+    """
 
     name: str = "default"
     diffuse: tuple = (0.8, 0.8, 0.8)
@@ -71,6 +108,17 @@ class Material:
     shininess: float = 0.2
     transparency: float = 0.0
     texture: Texture | None = None
+    modulate: bool = False
+    alpha_mode: str = "BLEND"
+    alpha_cutoff: float = 0.5
+    unlit: bool = False
+    emissive_texture: Texture | None = None
+    single_sided: bool = False
+    approximated: tuple = ()
+
+    def textures(self) -> tuple:
+        """The material's textures: (base colour or None, emissive or None)."""
+        return self.texture, self.emissive_texture
 
 
 @dataclass(frozen=True)
@@ -131,7 +179,8 @@ class Scene:
         replaces its material's diffuse colour (and its alpha multiplies the opacity), as
         VRML's Color node with colorPerVertex FALSE does.
     vertex_normals : (V, 3) float64 unit normals, or None.
-    uv : (V, 2) float64 texture coordinates, or None.
+    uv : (V, 2k) float64 texture coordinates, or None: k sets side by side, set n in
+        columns 2n and 2n + 1 (glTF's TEXCOORD_n; a texture says which set it reads).
     part_start : (P + 1,) int64, CSR offsets of faces per part (scene-graph node), so that a
         whole part can be culled by its bounding box; a single part when not given.
     part_names : tuple of str, one per part.
@@ -149,6 +198,9 @@ class Scene:
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
         trees), and the box of every position (``point_box``, found by ``make_scene``'s
         checks); a scene made by ``replace`` starts with an empty one.
+    linear : the colours (materials, vertex colours, textures once decoded) are linear
+        light, lit as they are and encoded to sRGB for the picture (glTF 2.0); False for
+        VRML's colours, which are the display's (built-in scenes, OBJ, PLY).
     """
 
     name: str
@@ -171,6 +223,12 @@ class Scene:
     source_face: np.ndarray | None = field(default=None, compare=False, repr=False)
     cache: dict = field(default_factory=dict, compare=False, repr=False)
     face_colors: np.ndarray | None = None
+    linear: bool = False
+
+    @property
+    def n_uv_sets(self) -> int:
+        """How many texture coordinate sets the scene has (columns of ``uv`` / 2)."""
+        return 0 if self.uv is None else int(self.uv.shape[1]) // 2
 
     @property
     def n_faces(self) -> int:
@@ -357,14 +415,16 @@ def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):
     V = len(positions)
     F = len(poly_start) - 1
     for key, widths, rows in (("vertex_colors", (3, 4), V), ("vertex_normals", (3,), V),
-                              ("uv", (2,), V), ("face_colors", (4,), F)):
+                              ("uv", (2, 4, 6, 8, 10, 12, 14, 16), V),
+                              ("face_colors", (4,), F)):
         arr = extra.get(key)
         if arr is None:
             continue
         arr = np.asarray(arr)
         if arr.ndim != 2 or arr.shape[0] != rows or arr.shape[1] not in widths:
             raise SceneError(where, f"{key.replace('_', ' ')} have shape {arr.shape}, "
-                                    f"expected ({rows}, {widths[-1]})")
+                                    f"expected ({rows}, "
+                                    f"{widths[0] if key == 'uv' else widths[-1]})")
         # min and max are NaN when any value is, and infinite when one is: two passes
         # without a temporary, and the rows are looked at only when one is not finite
         if len(arr) == 0 or (np.isfinite(arr.min()) and np.isfinite(arr.max())):
