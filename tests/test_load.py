@@ -368,9 +368,13 @@ def test_negative_scale_test_faces_keep_outward_orientation(models):
 
     path = models / "khronos-negative-scale-test" / "NegativeScaleTest.glb"
     s = load_scene(str(path))
-    placed = trimesh.load(str(path)).dump()
+    loaded = trimesh.load(str(path))
+    # trimesh lists its nodes in its own order; ours go depth first from the scene's roots
+    placed = dict(zip(loaded.graph.nodes_geometry, loaded.dump()))
+    assert sorted(placed) == sorted(s.part_names)
     normals = triangle_normals(s)
-    for k, (name, ref) in enumerate(zip(s.part_names, placed)):
+    for k, name in enumerate(s.part_names):
+        ref = placed[name]
         a, b = s.part_start[k], s.part_start[k + 1]
         ours = normals[a:b] / np.linalg.norm(normals[a:b], axis=1, keepdims=True)
         np.testing.assert_allclose(ours, ref.face_normals, atol=1e-9, err_msg=name)

@@ -33,9 +33,6 @@ FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off":
 #: vertices of a mesh below which numpy checks it (a kernel's start costs more)
 SMALL_MESH = 1 << 16
 
-# decoders trimesh does not have: the geometry would come out as zeros
-_UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
-
 
 def load_mesh(path, own_readers: bool = True) -> "Scene":
     """Read a glTF/glb/PLY/STL/OFF file into a Scene, one part per placed node.
@@ -59,14 +56,17 @@ def load_mesh(path, own_readers: bool = True) -> "Scene":
     fmt = FORMATS[ext]
     source = str(path)
     sources = [str(path)]
-    doc = None
-    if ext == ".glb":
-        doc, bin_length = _glb_json(path)
-        sources += _check_gltf(path, doc, bin_length)
-    elif ext == ".gltf":
-        doc = _gltf_json(path)
-        sources += _check_gltf(path, doc, None)
-    elif ext == ".stl":
+    if ext in (".glb", ".gltf"):
+        from . import gltf
+
+        if ext == ".glb":
+            doc, bin_chunk = _glb_json(path)
+        else:
+            doc, bin_chunk = _gltf_json(path), None
+        gltf.check_required(path, doc)
+        sources += _check_gltf(path, doc, None if bin_chunk is None else len(bin_chunk))
+        return gltf.load(path, doc, bin_chunk).with_labels(sources=tuple(sources))
+    if ext == ".stl":
         source = _check_stl(path)
     elif ext == ".off":
         source = _check_off(path)
@@ -99,7 +99,7 @@ def load_mesh(path, own_readers: bool = True) -> "Scene":
         except Exception as exc:  # trimesh raises anything from KeyError to struct.error
             raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
         try:
-            return _to_scene(path, loaded, trimesh, doc).with_labels(sources=tuple(sources))
+            return _to_scene(path, loaded, trimesh).with_labels(sources=tuple(sources))
         except SceneError:
             raise
         except Exception as exc:
@@ -128,45 +128,45 @@ def from_trimesh(obj, name: str = "trimesh") -> "Scene":
 # ------------------------------------------------------------------------- glTF checks
 
 def _glb_json(path: Path):
-    """The JSON chunk of a .glb and the length of its BIN chunk (None without one), after
-    checking the 12-byte header and that every chunk lies inside the declared length."""
-    size = path.stat().st_size
-    with open(path, "rb") as fh:
-        head = fh.read(20)
-        if len(head) < 12:
-            raise SceneError(path, f"truncated glb: {len(head)} bytes, the header alone needs 12")
-        magic, version, length = struct.unpack("<4sII", head[:12])
-        if magic != b"glTF":
-            raise SceneError(path, f"not a glb file (starts with {magic!r}, not b'glTF')")
-        if version != 2:
-            raise SceneError(path, f"glb version {version} is not supported (only glTF 2.0)")
-        if length > size:
-            raise SceneError(path, f"truncated glb: header says {length} bytes, file has {size}")
-        if len(head) < 20:
-            raise SceneError(path, "truncated glb: no JSON chunk after the header")
-        chunk_len, chunk_type = struct.unpack("<II", head[12:20])
-        if chunk_type != 0x4E4F534A:
-            raise SceneError(path, "malformed glb: the first chunk is not JSON")
-        if 20 + chunk_len > length:
-            raise SceneError(path, f"truncated glb: JSON chunk says {chunk_len} bytes, "
-                                   f"{length - 20} remain")
-        text = fh.read(chunk_len)
-        # the chunks after the JSON: each header must fit, and its length stay in the file
-        bin_length, offset, index = None, 20 + chunk_len, 1
-        while offset < length:
-            fh.seek(offset)
-            head = fh.read(8)
-            if len(head) < 8 or offset + 8 > length:
-                raise SceneError(path, f"truncated glb: chunk {index} has no complete header")
-            chunk_len, chunk_type = struct.unpack("<II", head)
-            if offset + 8 + chunk_len > length:
-                raise SceneError(path, f"truncated glb: chunk {index} says {chunk_len} bytes, "
-                                       f"{length - offset - 8} remain")
-            if chunk_type == 0x004E4942 and bin_length is None:
-                bin_length = chunk_len
-            offset += 8 + chunk_len
-            index += 1
-    return _parse_json(path, text), bin_length
+    """The JSON chunk of a .glb and its BIN chunk (a memoryview of the file's bytes, None
+    without one), after checking the 12-byte header and that every chunk lies inside the
+    declared length."""
+    data = path.read_bytes()
+    size = len(data)
+    head = data[:20]
+    if len(head) < 12:
+        raise SceneError(path, f"truncated glb: {len(head)} bytes, the header alone needs 12")
+    magic, version, length = struct.unpack("<4sII", head[:12])
+    if magic != b"glTF":
+        raise SceneError(path, f"not a glb file (starts with {magic!r}, not b'glTF')")
+    if version != 2:
+        raise SceneError(path, f"glb version {version} is not supported (only glTF 2.0)")
+    if length > size:
+        raise SceneError(path, f"truncated glb: header says {length} bytes, file has {size}")
+    if len(head) < 20:
+        raise SceneError(path, "truncated glb: no JSON chunk after the header")
+    chunk_len, chunk_type = struct.unpack("<II", head[12:20])
+    if chunk_type != 0x4E4F534A:
+        raise SceneError(path, "malformed glb: the first chunk is not JSON")
+    if 20 + chunk_len > length:
+        raise SceneError(path, f"truncated glb: JSON chunk says {chunk_len} bytes, "
+                               f"{length - 20} remain")
+    text = data[20:20 + chunk_len]
+    # the chunks after the JSON: each header must fit, and its length stay in the file
+    view = memoryview(data)
+    bin_chunk, offset, index = None, 20 + chunk_len, 1
+    while offset < length:
+        if offset + 8 > length:
+            raise SceneError(path, f"truncated glb: chunk {index} has no complete header")
+        chunk_len, chunk_type = struct.unpack("<II", data[offset:offset + 8])
+        if offset + 8 + chunk_len > length:
+            raise SceneError(path, f"truncated glb: chunk {index} says {chunk_len} bytes, "
+                                   f"{length - offset - 8} remain")
+        if chunk_type == 0x004E4942 and bin_chunk is None:
+            bin_chunk = view[offset + 8:offset + 8 + chunk_len]
+        offset += 8 + chunk_len
+        index += 1
+    return _parse_json(path, text), bin_chunk
 
 
 def _gltf_json(path: Path) -> dict:
@@ -195,10 +195,6 @@ def _check_gltf(path: Path, doc: dict, bin_length: int | None) -> list:
     and declared sizes that the data does not have (``bin_length``: the glb's BIN chunk).
     Returns the external files the glTF refers to (buffers and images beside it)."""
     files = []
-    required = doc.get("extensionsRequired") or []
-    for ext in _UNSUPPORTED_EXTENSIONS:
-        if ext in required:
-            raise SceneError(path, f"needs the glTF extension {ext}, which is not supported")
     folder = path.parent.resolve()
     for kind in ("buffers", "images"):
         items = doc.get(kind) or []
@@ -448,10 +444,8 @@ def _check_off(path: Path):
 
 # ------------------------------------------------------------------------- conversion
 
-def _to_scene(path: Path, loaded, trimesh, doc=None):
-    from .gltf_material import texture_infos
-
-    infos = texture_infos(doc)
+def _to_scene(path: Path, loaded, trimesh):
+    infos = ()
     graph = loaded.graph
     positions, normals, colors, uvs = [], [], [], []
     verts, face_mat, part_sizes, part_names = [], [], [], []
@@ -655,7 +649,7 @@ def _material(mat, materials, material_index, textures, infos=(), where=""):
     if image is None and not hasattr(mat, "baseColorTexture"):
         image = getattr(mat, "image", None)
     pbr = hasattr(mat, "baseColorTexture")
-    info = gltf_material.match(mat, infos) if pbr else None
+    info = None  # a trimesh material keeps no sampler or texture transform
     texture = _texture(image, textures, rgba if pbr else None, info, where)
     if key not in material_index:
         alpha_mode = getattr(mat, "alphaMode", None)

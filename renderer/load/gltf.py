@@ -1,0 +1,424 @@
+"""glTF 2.0 files (.gltf with external or embedded buffers, .glb) read into a Scene.
+
+The document's default scene (or, without one, every node that is no other's child) is
+walked from its roots; each node with a mesh becomes one part, its primitives' vertices
+moved by the node's world matrix (``matrix``, or translation x rotation x scale). A matrix
+with a negative determinant mirrors the mesh, which turns counter-clockwise faces clockwise
+(glTF 2.0, "Instantiation"): such faces are reversed so that every face stays
+counter-clockwise seen from outside, and normals go through the inverse transpose, which
+mirrors them too. A mesh placed by several nodes is read once.
+
+Primitives: triangles as they are; strips and fans triangulated (glTF 2.0, "Meshes": strip
+triangle i is (v_i, v_i+1+i%2, v_i+2-i%2), fan triangle i is (v_i+1, v_i+2, v_0)), the
+triangles a strip repeats a vertex in (its restarts) left out; points and lines refused
+(the pipeline draws polygons). Attributes: POSITION, NORMAL, COLOR_0 (RGB or RGBA, float or
+normalised integers) and every TEXCOORD_n, read by ``gltf_accessors`` (sparse, normalised,
+quantised, strided), with the mesh's morph targets at their default weights. Skins are drawn
+in their bind pose.
+
+Materials follow ``gltf_material``; the scene's colours are linear light (``Scene.linear``).
+An extension the file requires and this reader does not implement is refused in one line
+naming it.
+"""
+from __future__ import annotations
+
+import base64
+import math
+import urllib.parse
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .. import geometry
+from ..errors import SceneError
+from ..scene import SceneWarning, make_scene
+from . import gltf_material
+from .gltf_accessors import AccessorError, Accessors
+
+#: extensions a file may require that this reader implements
+SUPPORTED_EXTENSIONS = frozenset({
+    "KHR_texture_transform", "KHR_materials_unlit", "KHR_mesh_quantization",
+    "KHR_materials_emissive_strength", "KHR_materials_pbrSpecularGlossiness",
+    "EXT_texture_webp"})
+#: why a required extension cannot be read, for the ones users meet most
+UNSUPPORTED_REASONS = {
+    "KHR_draco_mesh_compression": "Draco-compressed geometry, for which there is no decoder "
+                                  "here",
+    "EXT_meshopt_compression": "meshoptimizer-compressed buffers, for which there is no "
+                               "decoder here",
+    "KHR_meshopt_compression": "meshoptimizer-compressed buffers, for which there is no "
+                               "decoder here",
+    "KHR_texture_basisu": "KTX2 / Basis Universal textures, for which there is no decoder "
+                          "here",
+    "EXT_mesh_gpu_instancing": "GPU instancing of meshes, which is not read",
+    "KHR_materials_variants": "material variants, which are not read",
+}
+MODES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES",
+         5: "TRIANGLE_STRIP", 6: "TRIANGLE_FAN"}
+#: nodes a scene graph may hold before it is taken for a cycle
+MAX_NODE_VISITS = 1 << 20
+
+
+def check_required(path, doc: dict) -> None:
+    """Refuse a file that requires an extension this reader does not implement."""
+    required = doc.get("extensionsRequired") or []
+    if not isinstance(required, list):
+        raise SceneError(path, "malformed glTF: 'extensionsRequired' is not a list")
+    for name in required:
+        if name not in SUPPORTED_EXTENSIONS:
+            reason = UNSUPPORTED_REASONS.get(name, "an extension this renderer does not "
+                                                   "implement")
+            raise SceneError(path, f"requires the glTF extension {name} ({reason}); it "
+                                   "cannot be drawn")
+
+
+def buffers_of(path: Path, doc: dict, bin_chunk) -> list:
+    """The bytes of every buffer: the GLB's binary chunk, a data URI's, a file's."""
+    out = []
+    for i, buf in enumerate(doc.get("buffers") or []):
+        uri = buf.get("uri")
+        if uri is None:
+            out.append(bin_chunk if i == 0 and bin_chunk is not None else b"")
+        elif uri.startswith("data:"):
+            head, _, body = uri.partition(",")
+            try:
+                data = base64.b64decode(body, validate=False) if head.endswith(";base64") \
+                    else urllib.parse.unquote_to_bytes(body)
+            except ValueError as exc:
+                raise SceneError(path, f"malformed glTF: buffer {i}'s data URI: {exc}") \
+                    from None
+            out.append(data)
+        else:
+            rel = urllib.parse.unquote(urllib.parse.urlsplit(uri).path)
+            out.append((path.parent / rel).read_bytes())
+    return out
+
+
+# ---- nodes ---------------------------------------------------------------------------------
+
+def _quaternion_matrix(q) -> np.ndarray:
+    x, y, z, w = q
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if n == 0.0:
+        return np.eye(3)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _numbers(value, n: int, what: str) -> list:
+    if not isinstance(value, list) or len(value) != n or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value):
+        raise ValueError(f"{what} is {str(value)[:60]}, not {n} finite numbers")
+    return [float(v) for v in value]
+
+
+def local_matrix(node: dict, where: str) -> np.ndarray:
+    """(4, 4) a node's matrix: ``matrix`` (column-major) or T x R x S."""
+    if "matrix" in node:
+        return np.array(_numbers(node["matrix"], 16, f"{where} matrix")).reshape(4, 4).T
+    m = np.eye(4)
+    if "scale" in node:
+        m[:3, :3] = np.diag(_numbers(node["scale"], 3, f"{where} scale"))
+    if "rotation" in node:
+        m[:3, :3] = _quaternion_matrix(_numbers(node["rotation"], 4, f"{where} rotation")) \
+            @ m[:3, :3]
+    if "translation" in node:
+        m[:3, 3] = _numbers(node["translation"], 3, f"{where} translation")
+    return m
+
+
+def placed_meshes(doc: dict) -> list:
+    """[(node index, node, mesh index, (4, 4) world matrix)] of the nodes with a mesh in the
+    document's scene, depth first from its roots in order."""
+    nodes = doc.get("nodes") or []
+    if not isinstance(nodes, list):
+        raise ValueError("'nodes' is not a list")
+    scenes = doc.get("scenes") or []
+    if scenes:
+        k = doc.get("scene", 0)
+        if not isinstance(k, int) or isinstance(k, bool) or not 0 <= k < len(scenes) \
+                or not isinstance(scenes[k], dict):
+            raise ValueError(f"scene {k!r} does not exist (there are {len(scenes)})")
+        roots = scenes[k].get("nodes") or []
+    else:
+        children = {c for n in nodes if isinstance(n, dict) for c in (n.get("children") or [])
+                    if isinstance(c, int)}
+        roots = [i for i in range(len(nodes)) if i not in children]
+    out = []
+    stack = [(r, np.eye(4)) for r in reversed(list(roots))]
+    visits = 0
+    while stack:
+        i, parent = stack.pop()
+        visits += 1
+        if visits > MAX_NODE_VISITS:
+            raise ValueError("the node hierarchy has a cycle (or more than a million nodes)")
+        if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < len(nodes) \
+                or not isinstance(nodes[i], dict):
+            raise ValueError(f"node {i!r} does not exist (there are {len(nodes)})")
+        node = nodes[i]
+        world = parent @ local_matrix(node, f"node {i}")
+        if node.get("mesh") is not None:
+            out.append((i, node, node["mesh"], world))
+        children = node.get("children") or []
+        if not isinstance(children, list):
+            raise ValueError(f"node {i} children is not a list")
+        stack.extend((c, world) for c in reversed(children))
+    return out
+
+
+# ---- primitives ----------------------------------------------------------------------------
+
+def triangles(mode: int, index: np.ndarray) -> np.ndarray:
+    """(T, 3) int64 triangles of a primitive of ``mode`` over its vertex ``index`` list."""
+    index = np.asarray(index, np.int64)
+    n = len(index)
+    if mode == 4:
+        return index[:n - n % 3].reshape(-1, 3)
+    if n < 3:
+        return np.zeros((0, 3), np.int64)
+    i = np.arange(n - 2)
+    if mode == 5:
+        odd = i % 2
+        tri = np.column_stack([index[i], index[i + 1 + odd], index[i + 2 - odd]])
+        # a strip restarts by repeating a vertex: those triangles are not drawn
+        keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])
+        return tri if keep.all() else tri[keep]
+    return np.column_stack([index[i + 1], index[i + 2], np.full(n - 2, index[0])])
+
+
+class Primitive:
+    """One primitive's vertices and triangles in the mesh's own coordinates."""
+
+    __slots__ = ("positions", "normals", "colors", "uv", "tri", "material")
+
+    def __init__(self, positions, normals, colors, uv, tri, material):
+        self.positions = positions
+        self.normals = normals
+        self.colors = colors
+        self.uv = uv
+        self.tri = tri
+        self.material = material
+
+
+def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what: str):
+    """A Primitive of a mesh's primitive ``prim``, morphed by ``weights`` (None: none)."""
+    if not isinstance(prim, dict):
+        raise ValueError(f"{what} is not an object")
+    mode = prim.get("mode", 4)
+    if mode not in MODES:
+        raise ValueError(f"{what} has mode {mode!r}")
+    if mode < 4:
+        raise SceneError(None, f"{what} is made of {MODES[mode]} (mode {mode}); points and "
+                               "lines are not drawn, only triangles, strips and fans")
+    attrs = prim.get("attributes")
+    if not isinstance(attrs, dict) or "POSITION" not in attrs:
+        raise ValueError(f"{what} has no POSITION attribute")
+    positions = acc.floats(attrs["POSITION"])
+    if positions.shape[1] != 3:
+        raise ValueError(f"{what}: POSITION is not VEC3")
+    n = len(positions)
+
+    def attribute(name, widths):
+        a = acc.floats(attrs[name])
+        if a.shape[1] not in widths or len(a) != n:
+            raise ValueError(f"{what}: {name} has {len(a)} elements of {a.shape[1]} "
+                             f"components, for {n} positions of {widths[0]}")
+        return a
+
+    normals = attribute("NORMAL", (3,)) if "NORMAL" in attrs else None
+    targets = prim.get("targets") or []
+    if weights is not None and targets:
+        if not isinstance(targets, list) or len(weights) != len(targets):
+            raise ValueError(f"{what}: {len(targets)} morph targets for {len(weights)} "
+                             "weights")
+        positions = positions.astype(np.float64)
+        normals = None if normals is None else normals.astype(np.float64)
+        for w, target in zip(weights, targets):
+            if w == 0.0 or not isinstance(target, dict):
+                continue
+            if "POSITION" in target:
+                d = acc.floats(target["POSITION"])
+                if d.shape != (n, 3):
+                    raise ValueError(f"{what}: a morph target's POSITION has shape {d.shape}")
+                positions = positions + w * d
+            if normals is not None and "NORMAL" in target:
+                d = acc.floats(target["NORMAL"])
+                if d.shape == (n, 3):
+                    normals = normals + w * d
+    colors = None
+    if "COLOR_0" in attrs:
+        c = attribute("COLOR_0", (3, 4))
+        colors = np.ones((n, 4), np.float32)
+        colors[:, :c.shape[1]] = np.clip(c, 0.0, 1.0)
+    uv = {}
+    for key, value in attrs.items():
+        if key.startswith("TEXCOORD_") and key[9:].isdigit():
+            t = attribute(key, (2,))
+            # glTF's v runs down the image, ours up (VRML, OBJ)
+            flipped = np.empty((n, 2))
+            flipped[:, 0] = t[:, 0]
+            np.subtract(1.0, t[:, 1], out=flipped[:, 1])
+            uv[int(key[9:])] = flipped
+    if prim.get("indices") is not None:
+        index = acc.indices(prim["indices"])
+        if len(index) and int(index.max()) >= n:
+            raise ValueError(f"{what}: an index is {int(index.max())}, but there are {n} "
+                             "vertices")
+    else:
+        index = np.arange(n)
+    return Primitive(positions, normals, colors, uv, triangles(mode, index),
+                     prim.get("material"))
+
+
+def mesh_weights(mesh: dict, node: dict):
+    """The morph target weights of a placement: the node's, else the mesh's, else None."""
+    w = node.get("weights", mesh.get("weights"))
+    if w is None:
+        return None
+    if not isinstance(w, list) or not all(isinstance(x, (int, float)) and
+                                          not isinstance(x, bool) for x in w):
+        raise ValueError(f"morph weights {str(w)[:40]} are not numbers")
+    return tuple(float(x) for x in w) if any(w) else None
+
+
+# ---- the scene -----------------------------------------------------------------------------
+
+def load(path: Path, doc: dict, bin_chunk=None):
+    """The Scene of a glTF document read from ``path`` (its JSON already parsed and its
+    URIs and sizes checked), ``bin_chunk`` the GLB's binary chunk."""
+    check_required(path, doc)
+    try:
+        return _load(path, doc, bin_chunk)
+    except SceneError as err:
+        if err.path is None:  # raised below without the file's name
+            raise SceneError(path, err.problem) from None
+        raise
+    except AccessorError as exc:
+        raise SceneError(path, f"malformed glTF: {exc}") from None
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError,
+            OverflowError) as exc:
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        raise SceneError(path, f"malformed glTF: {text[:200]}") from None
+
+
+def _load(path: Path, doc: dict, bin_chunk):
+    acc = Accessors(doc, buffers_of(path, doc, bin_chunk))
+    images = gltf_material.Images(doc, acc.view_bytes, path.parent, path)
+    mats = gltf_material.Materials(doc, images, path)
+    meshes = doc.get("meshes") or []
+    read: dict = {}
+    parts = []
+    for node_index, node, m, world in placed_meshes(doc):
+        if not isinstance(m, int) or isinstance(m, bool) or not 0 <= m < len(meshes) \
+                or not isinstance(meshes[m], dict):
+            raise ValueError(f"node {node_index} refers to mesh {m!r}, but there are "
+                             f"{len(meshes)}")
+        mesh = meshes[m]
+        weights = mesh_weights(mesh, node)
+        prims = mesh.get("primitives")
+        if not isinstance(prims, list) or not prims:
+            raise ValueError(f"mesh {m} has no primitives")
+        placed = []
+        for p, prim in enumerate(prims):
+            key = (m, p, weights)
+            if key not in read:
+                name = mesh.get("name")
+                label = f"mesh {m}" + (f" ({name!r})" if isinstance(name, str) else "")
+                read[key] = read_primitive(acc, mesh, p, prim, weights,
+                                           f"{label} primitive {p}")
+            if len(read[key].tri):
+                placed.append(read[key])
+        if placed:
+            name = node.get("name")
+            parts.append((str(name) if isinstance(name, str) and name else f"node{node_index}",
+                          world, placed))
+    if not parts:
+        raise SceneError(path, "the scene has no triangles (no node of its scene places a "
+                               "mesh with triangles)")
+    return _assemble(path, parts, mats)
+
+
+def _assemble(path: Path, parts: list, mats) -> "Scene":
+    """One scene of the placed primitives: positions, faces, attributes, parts."""
+    materials, material_index = [], {}
+    prims = [(world, prim) for _, world, placed in parts for prim in placed]
+    any_normals = any(p.normals is not None for _, p in prims)
+    any_colors = any(p.colors is not None for _, p in prims)
+    used_sets = set()
+    for _, p in prims:
+        mat = mats.get(p.material)
+        if p.material not in material_index:
+            material_index[p.material] = len(materials)
+            materials.append(mat)
+        for t in mat.textures():
+            if t is not None:
+                used_sets.add(t.uv_set)
+    n_sets = max(used_sets) + 1 if used_sets else 0
+    V = sum(len(p.positions) for _, p in prims)
+    F = sum(len(p.tri) for _, p in prims)
+    positions = np.empty((V, 3))
+    corners = np.empty((F, 3), np.int64)
+    face_material = np.empty(F, np.int32)
+    normals = np.empty((V, 3)) if any_normals else None
+    colors = np.empty((V, 4), np.float32) if any_colors else None
+    uv = np.zeros((V, 2 * n_sets)) if n_sets else None
+    part_sizes = []
+    v0 = f0 = 0
+    for name, world, placed in parts:
+        faces_before = f0
+        linear, shift = world[:3, :3], world[:3, 3]
+        moved = not (np.array_equal(linear, np.eye(3)) and not shift.any())
+        mirrored = np.linalg.det(linear) < 0
+        try:
+            normal_map = np.linalg.inv(linear) if moved else None
+        except np.linalg.LinAlgError:
+            normal_map = False
+        for prim in placed:
+            n, t = len(prim.positions), len(prim.tri)
+            block = positions[v0:v0 + n]
+            if moved:
+                np.matmul(prim.positions, linear.T, out=block)
+                block += shift
+            else:
+                block[:] = prim.positions
+            tri = prim.tri[:, ::-1] if mirrored else prim.tri
+            np.add(tri, v0, out=corners[f0:f0 + t])
+            face_material[f0:f0 + t] = material_index[prim.material]
+            if any_normals:
+                if prim.normals is None or normal_map is False:
+                    normals[v0:v0 + n] = geometry.vertex_normals(
+                        block, np.arange(0, 3 * t + 1, 3), tri.reshape(-1))
+                elif moved:
+                    np.matmul(prim.normals, normal_map, out=normals[v0:v0 + n])
+                else:
+                    normals[v0:v0 + n] = prim.normals
+            if any_colors:
+                colors[v0:v0 + n] = 1.0 if prim.colors is None else prim.colors
+            for s, values in prim.uv.items():
+                if s < n_sets:
+                    uv[v0:v0 + n, 2 * s:2 * s + 2] = values
+            v0 += n
+            f0 += t
+        part_sizes.append(f0 - faces_before)
+    if any_normals:
+        length = np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            normals = np.where(length > 0, normals / length, (0.0, 0.0, 1.0))
+    part_start = np.zeros(len(part_sizes) + 1, np.int64)
+    np.cumsum(part_sizes, out=part_start[1:])
+    message = gltf_material.approximation_warning(path, materials)
+    notes = ()
+    if message:
+        warnings.warn(message, SceneWarning, stacklevel=4)
+        notes = (message,)
+    from .mesh import _unique_names
+
+    return make_scene(path.stem, positions, None, corners.reshape(-1), face_material,
+                      tuple(materials), source=str(path), vertex_colors=colors,
+                      vertex_normals=normals, uv=uv, part_start=part_start,
+                      part_names=_unique_names([name for name, _, _ in parts]),
+                      notes=notes, linear=True)
