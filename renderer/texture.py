@@ -8,10 +8,16 @@ the image undergoes (§10.7.6): its fields transform the texture coordinates, by
     Tc' = -C x S x R x C x T x Tc        (the rightmost first: translate, move by the
                                           centre, rotate, scale, move back)
 
-repeatS / repeatT wrap the coordinates (repeat) or clamp them to [0, 1] (the edge texels).
-Samples are bilinear; where the texture is minified the mipmap level is chosen from the
-derivatives of (s, t) across the pixel and two levels are blended (trilinear), so that a
-distant checkerboard turns grey instead of shimmering.
+repeatS / repeatT wrap the coordinates (repeat) or clamp them to [0, 1] (the edge texels);
+glTF's MIRRORED_REPEAT wraps them with every other repeat mirrored. Samples are bilinear;
+where the texture is minified the mipmap level is chosen from the derivatives of (s, t)
+across the pixel and two levels are blended (trilinear), so that a distant checkerboard turns
+grey instead of shimmering. A glTF sampler may ask for other filters: nearest texels where the
+texture is magnified, and nearest or linear texels within a level, no mipmaps or the nearest
+level where it is minified (``scene.MIN_FILTERS``).
+
+A texture of a scene in linear light (glTF) is sRGB-decoded when it is packed, before its
+mipmaps are made, so that it is filtered and lit in linear light; its alpha stays as it is.
 """
 from __future__ import annotations
 
@@ -20,11 +26,18 @@ import math
 import numpy as np
 
 from .jit import kernel, parallel_kernel, prange
+from .scene import MAG_FILTERS, MIN_FILTERS
+from .srgb import decode as srgb_decode
 
 #: columns of the texture table: first level row, number of levels, repeat s, repeat t,
-#: the six coefficients of the affine map of (s, t): s' = m0 s + m1 t + m2, t' = m3 s + ...
+#: the six coefficients of the affine map of (s, t): s' = m0 s + m1 t + m2, t' = m3 s + ...,
+#: mirror s, mirror t, the magnification filter (``NEAREST`` or ``LINEAR``), the texel filter
+#: and the mipmap filter of minification (``NEAREST``, ``LINEAR``; mipmaps also ``NO_MIPMAP``)
+#: and the texture coordinate set the texture reads
 TEXTURE_COLUMNS = ("level", "levels", "repeat_s", "repeat_t", "m0", "m1", "m2", "m3", "m4",
-                   "m5")
+                   "m5", "mirror_s", "mirror_t", "mag", "min", "mip", "uv_set")
+NO_MIPMAP, NEAREST, LINEAR = -1, 0, 1
+_FILTER_CODES = {None: NO_MIPMAP, "nearest": NEAREST, "linear": LINEAR}
 
 
 def transform_matrix(transform) -> np.ndarray:
@@ -69,10 +82,20 @@ def default_mapping(points: np.ndarray) -> np.ndarray:
                             (p[:, t_axis] - lo[t_axis]) / span])
 
 
-def mip_levels(image: np.ndarray) -> list:
+#: linear light of each 8-bit sRGB level
+_DECODE8 = srgb_decode(np.arange(256) / 255.0).astype(np.float32)
+
+
+def mip_levels(image: np.ndarray, linear: bool = False) -> list:
     """The mipmap pyramid of an (h, w, 4) uint8 image: float32 levels in 0..1, each the 2 x 2
-    box average of the one before, down to 1 x 1."""
-    level = np.ascontiguousarray(image, np.float32) / 255.0
+    box average of the one before, down to 1 x 1; with ``linear`` the colours are
+    sRGB-decoded first (the alpha is not)."""
+    if linear:
+        level = np.empty(image.shape, np.float32)
+        level[..., :3] = _DECODE8[image[..., :3]]
+        level[..., 3] = image[..., 3] / np.float32(255.0)
+    else:
+        level = np.ascontiguousarray(image, np.float32) / 255.0
     out = [level]
     while level.shape[0] > 1 or level.shape[1] > 1:
         h, w = level.shape[:2]
@@ -92,25 +115,38 @@ def mip_levels(image: np.ndarray) -> list:
 class Atlas:
     """Every texture of a scene, packed for the kernels.
 
-    texels : (N, 4) float32 RGBA of every level of every texture; levels : (L, 3) int64
-    offset, width, height of each level; table : (T, 10) float64 per texture, columns
+    texels : (N, 4) float32 RGBA of every level of every image; levels : (L, 3) int64
+    offset, width, height of each level; table : (T, 16) float64 per texture, columns
     ``TEXTURE_COLUMNS``; has_alpha : (T,) bool, the texture is not opaque everywhere.
+    Textures that share an image (the same array: one glTF image under several samplers,
+    sets or transforms) share its levels. ``linear``: the images are sRGB-decoded.
     """
 
-    def __init__(self, textures):
+    def __init__(self, textures, linear: bool = False):
         texels, levels, table, alpha = [], [], [], []
         offset = 0
+        packed: dict = {}
         for tex in textures:
-            pyramid = mip_levels(tex.image)
-            first = len(levels)
-            for lv in pyramid:
-                levels.append((offset, lv.shape[1], lv.shape[0]))
-                texels.append(lv.reshape(-1, 4))
-                offset += lv.shape[0] * lv.shape[1]
+            if id(tex.image) not in packed:
+                pyramid = mip_levels(tex.image, linear)
+                first = len(levels)
+                for lv in pyramid:
+                    levels.append((offset, lv.shape[1], lv.shape[0]))
+                    texels.append(lv.reshape(-1, 4))
+                    offset += lv.shape[0] * lv.shape[1]
+                packed[id(tex.image)] = (first, len(pyramid),
+                                         bool((tex.image[..., 3] < 255).any()))
+            first, n_levels, clear = packed[id(tex.image)]
             m = transform_matrix(tex.transform)
-            table.append([first, len(pyramid), float(tex.repeat_s), float(tex.repeat_t),
-                          *m[0], *m[1]])
-            alpha.append(bool((tex.image[..., 3] < 255).any()))
+            texel_filter, mip_filter = MIN_FILTERS.get(tex.min_filter, ("linear", "linear"))
+            table.append([first, n_levels, float(tex.repeat_s), float(tex.repeat_t),
+                          *m[0], *m[1], float(tex.repeat_s and tex.mirror_s),
+                          float(tex.repeat_t and tex.mirror_t),
+                          _FILTER_CODES[tex.mag_filter if tex.mag_filter in MAG_FILTERS
+                                        else "linear"],
+                          _FILTER_CODES[texel_filter], _FILTER_CODES[mip_filter],
+                          float(tex.uv_set)])
+            alpha.append(clear)
         self.texels = np.concatenate(texels) if texels else np.zeros((1, 4), np.float32)
         self.levels = np.asarray(levels, np.int64).reshape(-1, 3)
         self.table = np.asarray(table, np.float64).reshape(-1, len(TEXTURE_COLUMNS))
@@ -121,25 +157,31 @@ class Atlas:
 
 
 @kernel
-def _texel(texels, levels, lv, i, j, rs, rt, out):
+def _wrap(i, n, repeat, mirror):
+    """Texel index i of a row or column of n texels: repeated, mirrored every other repeat,
+    or clamped to the edge."""
+    if not repeat:
+        return min(max(i, 0), n - 1)
+    if mirror:
+        i = i % (2 * n)
+        return i if i < n else 2 * n - 1 - i
+    return i % n
+
+
+@kernel
+def _texel(texels, levels, lv, i, j, rs, rt, ms, mt, out):
     """Add texel (column i, row j, from the top) of level lv to out with weight out[4]."""
     w = levels[lv, 1]
     h = levels[lv, 2]
-    if rs:
-        i = i % w
-    else:
-        i = min(max(i, 0), w - 1)
-    if rt:
-        j = j % h
-    else:
-        j = min(max(j, 0), h - 1)
+    i = _wrap(i, w, rs, ms)
+    j = _wrap(j, h, rt, mt)
     k = levels[lv, 0] + j * w + i
     for c in range(4):
         out[c] += out[4] * texels[k, c]
 
 
 @kernel
-def _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc):
+def _bilinear(texels, levels, lv, s, t, rs, rt, ms, mt, weight, acc):
     w = levels[lv, 1]
     h = levels[lv, 2]
     x = s * w - 0.5
@@ -151,13 +193,27 @@ def _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc):
     i0 = int(x0)
     j0 = int(y0)
     acc[4] = weight * (1.0 - fx) * (1.0 - fy)
-    _texel(texels, levels, lv, i0, j0, rs, rt, acc)
+    _texel(texels, levels, lv, i0, j0, rs, rt, ms, mt, acc)
     acc[4] = weight * fx * (1.0 - fy)
-    _texel(texels, levels, lv, i0 + 1, j0, rs, rt, acc)
+    _texel(texels, levels, lv, i0 + 1, j0, rs, rt, ms, mt, acc)
     acc[4] = weight * (1.0 - fx) * fy
-    _texel(texels, levels, lv, i0, j0 + 1, rs, rt, acc)
+    _texel(texels, levels, lv, i0, j0 + 1, rs, rt, ms, mt, acc)
     acc[4] = weight * fx * fy
-    _texel(texels, levels, lv, i0 + 1, j0 + 1, rs, rt, acc)
+    _texel(texels, levels, lv, i0 + 1, j0 + 1, rs, rt, ms, mt, acc)
+
+
+@kernel
+def _filtered(texels, levels, lv, s, t, rs, rt, ms, mt, linear, weight, acc):
+    """Add level lv's bilinear sample at (s, t) to acc with ``weight``, or its nearest
+    texel's when not ``linear``."""
+    if linear:
+        _bilinear(texels, levels, lv, s, t, rs, rt, ms, mt, weight, acc)
+    else:
+        w = levels[lv, 1]
+        h = levels[lv, 2]
+        acc[4] = weight
+        _texel(texels, levels, lv, int(math.floor(s * w)), int(math.floor((1.0 - t) * h)),
+               rs, rt, ms, mt, acc)
 
 
 @kernel
@@ -170,12 +226,19 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     tt = m3 * s + m4 * t + m5
     rs = table[tex, 2] != 0.0
     rt = table[tex, 3] != 0.0
+    ms = table[tex, 10] != 0.0
+    mt = table[tex, 11] != 0.0
+    # into one period: [0, 1) repeated, [0, 2) mirrored (the texel index does the rest)
     if not rs:
         ss = min(max(ss, 0.0), 1.0)
+    elif ms:
+        ss = ss - 2.0 * math.floor(0.5 * ss)
     else:
         ss = ss - math.floor(ss)
     if not rt:
         tt = min(max(tt, 0.0), 1.0)
+    elif mt:
+        tt = tt - 2.0 * math.floor(0.5 * tt)
     else:
         tt = tt - math.floor(tt)
     first = int(table[tex, 0])
@@ -189,15 +252,26 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     rho = max(math.sqrt(ax * ax + ay * ay), math.sqrt(bx * bx + by * by))
     for c in range(5):
         acc[c] = 0.0
-    if not rho > 1.0 or n_levels == 1:
-        _bilinear(texels, levels, first, ss, tt, rs, rt, 1.0, acc)
+    if not rho > 1.0:
+        _filtered(texels, levels, first, ss, tt, rs, rt, ms, mt, table[tex, 12] != 0.0,
+                  1.0, acc)
+        return
+    linear = table[tex, 13] != 0.0
+    mip = table[tex, 14]
+    if n_levels == 1 or mip < 0.0:
+        _filtered(texels, levels, first, ss, tt, rs, rt, ms, mt, linear, 1.0, acc)
         return
     lod = min(math.log2(rho), n_levels - 1.0)
+    if mip == 0.0:
+        # the nearest level (OpenGL: the one of lod rounded half down)
+        _filtered(texels, levels, first + int(math.ceil(lod - 0.5)), ss, tt, rs, rt, ms, mt,
+                  linear, 1.0, acc)
+        return
     l0 = int(math.floor(lod))
     frac = lod - l0
-    _bilinear(texels, levels, first + l0, ss, tt, rs, rt, 1.0 - frac, acc)
+    _filtered(texels, levels, first + l0, ss, tt, rs, rt, ms, mt, linear, 1.0 - frac, acc)
     if frac > 0.0 and l0 + 1 < n_levels:
-        _bilinear(texels, levels, first + l0 + 1, ss, tt, rs, rt, frac, acc)
+        _filtered(texels, levels, first + l0 + 1, ss, tt, rs, rt, ms, mt, linear, frac, acc)
 
 
 @parallel_kernel
