@@ -19,30 +19,36 @@ COLOUR_COLUMNS = ("r", "g", "b", "a")
 UV_COLUMNS = ("u", "v")
 
 
+def uv_columns(n_sets: int) -> tuple:
+    """The names of the texture coordinate columns of ``n_sets`` sets: u, v, u1, v1, ..."""
+    return UV_COLUMNS + tuple(f"{a}{k}" for k in range(1, n_sets) for a in UV_COLUMNS)
+
+
 def scene_textures(scene):
-    """The scene's textures packed (``texture.Atlas``, None without any) and the packed
-    index of each material's texture (-1 for none), kept in the scene's cache."""
+    """The scene's textures packed (``texture.Atlas``, sRGB-decoded for a scene in linear
+    light; None without any) and the packed indices of each material's base colour and
+    emissive textures ((M, 2) int64, -1 for none), kept in the scene's cache."""
     if "atlas" not in scene.cache:
-        textures, index = [], []
+        textures = []
+        index = np.full((len(scene.materials), 2), -1, np.int64)
         seen: dict = {}
-        for m in scene.materials:
-            t = m.texture
-            if t is None:
-                index.append(-1)
-                continue
-            if id(t) not in seen:
-                seen[id(t)] = len(textures)
-                textures.append(t)
-            index.append(seen[id(t)])
-        scene.cache["atlas"] = Atlas(textures) if textures else None
+        for k, m in enumerate(scene.materials):
+            for j, t in enumerate(m.textures()):
+                if t is None:
+                    continue
+                if id(t) not in seen:
+                    seen[id(t)] = len(textures)
+                    textures.append(t)
+                index[k, j] = seen[id(t)]
+        scene.cache["atlas"] = Atlas(textures, linear=scene.linear) if textures else None
         scene.cache["texture_index"] = index
     return scene.cache["atlas"], scene.cache["texture_index"]
 
 
 def textured_faces(scene) -> np.ndarray:
-    """(F,) bool: the face's material has a texture."""
+    """(F,) bool: the face's material has a texture (base colour or emissive)."""
     _, index = scene_textures(scene)
-    return np.asarray(index, np.int64)[scene.face_material] >= 0
+    return (index.max(axis=1) >= 0)[scene.face_material]
 
 
 def texture_coordinates(scene) -> np.ndarray:
@@ -89,8 +95,9 @@ def layout(scene, smooth: bool, lit_per_vertex: bool, crease: float | None,
             columns.append(vc)
             names += COLOUR_COLUMNS
     if textured:
-        columns.append(mesh.per_vertex(texture_coordinates(scene)))
-        names += UV_COLUMNS
+        uv = texture_coordinates(scene)
+        columns.append(mesh.per_vertex(uv))
+        names += uv_columns(uv.shape[1] // 2)
     n = len(mesh.positions)
     attr = np.ascontiguousarray(np.column_stack(columns)) if columns else np.zeros((n, 0))
     scene.cache[key] = (mesh, attr, tuple(names))

@@ -36,6 +36,12 @@ def _triangle_area2(xyzw, a, b, c):
 
 
 @inline_kernel
+def _culls(back_faces, one_sided, face, f):
+    """Whether polygon f's back face is culled: all are, or its scene face's is."""
+    return back_faces or (one_sided.shape[0] > 0 and one_sided[face[f]])
+
+
+@inline_kernel
 def _verdict(area, back_faces):
     """1: the polygon of this signed area is kept, 0: dropped, 2: not finite."""
     finite = area * 0.0 == 0.0  # np.isfinite, without the call
@@ -69,12 +75,15 @@ def _signed_area2(xyzw, start, vert, out):
 
 
 @parallel_kernel
-def _decide(xyzw, start, vert, back_faces, keep, counts):
+def _decide(xyzw, start, vert, back_faces, one_sided, face, keep, counts):
     """keep[f]: polygon f is kept (1), dropped (0) or not finite (2); counts[c] = (polygons
-    kept, their vertices, polygons not finite) of chunk c."""
+    kept, their vertices, polygons not finite) of chunk c. Back faces are dropped when
+    ``back_faces``, or when ``one_sided`` (per scene face; empty for none) says so of the
+    polygon's scene face ``face[f]``."""
     F = len(start) - 1
     for f in prange(F):
-        keep[f] = _verdict(_area2(xyzw, vert, start[f], start[f + 1]), back_faces)
+        keep[f] = _verdict(_area2(xyzw, vert, start[f], start[f + 1]),
+                           _culls(back_faces, one_sided, face, f))
     for c in prange(counts.shape[0]):
         n_keep = n_vert = n_bad = 0
         for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
@@ -90,12 +99,13 @@ def _decide(xyzw, start, vert, back_faces, keep, counts):
 
 
 @parallel_kernel
-def _decide_triangles(xyzw, tri, back_faces, keep, counts):
+def _decide_triangles(xyzw, tri, back_faces, one_sided, face, keep, counts):
     """``_decide`` for a batch of triangles only: no offsets to read (half the memory
     traffic of the general pass on a large mesh)."""
     F = tri.shape[0]
     for f in prange(F):
-        keep[f] = _verdict(_triangle_area2(xyzw, tri[f, 0], tri[f, 1], tri[f, 2]), back_faces)
+        keep[f] = _verdict(_triangle_area2(xyzw, tri[f, 0], tri[f, 1], tri[f, 2]),
+                           _culls(back_faces, one_sided, face, f))
     for c in prange(counts.shape[0]):
         n_keep = n_bad = 0
         for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
@@ -152,11 +162,20 @@ def signed_areas(polys: Polys) -> np.ndarray:
     return out
 
 
-def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
-    """Drop back faces (n_z <= 0) when ``back_faces``; always drop polygons seen edge-on,
-    and polygons that cannot be projected: a vertex cut from a huge polygon can land on the
-    eye plane (w = 0) by rounding, and its NPC coordinates are then not finite."""
+def cull(polys: Polys, back_faces: bool, one_sided=None) -> tuple[Polys, dict]:
+    """Drop back faces (n_z <= 0) when ``back_faces``, or those of the scene faces where
+    ``one_sided`` ((F0,) bool, or None) is True (glTF's single-sided materials); always drop
+    polygons seen edge-on, and polygons that cannot be projected: a vertex cut from a huge
+    polygon can land on the eye plane (w = 0) by rounding, and its NPC coordinates are then
+    not finite."""
     assert polys.space == "npc", polys.space
+    one_sided = (np.zeros(0, np.bool_) if one_sided is None or back_faces
+                 else np.ascontiguousarray(one_sided, np.bool_))
+    face = np.ascontiguousarray(polys.face, np.int64)
+    # the decisions read the faces only for one-sided ones (the kernels are compiled for
+    # writable arrays, and the world batch's face ids are the scene's read-only ones)
+    decide_face = (np.zeros(0, np.int64) if not len(one_sided) else
+                   face if face.flags.writeable else face.copy())
     F = polys.n_faces
     start = np.ascontiguousarray(polys.start, np.int64)
     vert = np.ascontiguousarray(polys.vert, np.int64)
@@ -166,9 +185,10 @@ def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
     # every polygon has three vertices or more, so 3 F of them means triangles only
     triangles = len(vert) == 3 * F
     if triangles:
-        _decide_triangles(xyzw, vert.reshape(F, 3), bool(back_faces), keep, counts)
+        _decide_triangles(xyzw, vert.reshape(F, 3), bool(back_faces), one_sided, decide_face,
+                          keep, counts)
     else:
-        _decide(xyzw, start, vert, bool(back_faces), keep, counts)
+        _decide(xyzw, start, vert, bool(back_faces), one_sided, decide_face, keep, counts)
     n_keep = int(counts[:, 0].sum())
     stats = {"polygons_in": F, "culled": F - n_keep, "not_finite": int(counts[:, 2].sum())}
     if n_keep == F:
@@ -178,14 +198,12 @@ def cull(polys: Polys, back_faces: bool) -> tuple[Polys, dict]:
     if triangles:
         out_tri = np.empty((n_keep, 3), np.int64)
         out_face = np.empty(n_keep, np.int64)
-        _write_kept_triangles(vert.reshape(F, 3), np.ascontiguousarray(polys.face, np.int64),
-                              keep, offsets, out_tri, out_face)
+        _write_kept_triangles(vert.reshape(F, 3), face, keep, offsets, out_tri, out_face)
         return polys.replace(start=np.arange(0, 3 * n_keep + 1, 3, dtype=np.int64),
                              vert=out_tri.reshape(-1), face=out_face), stats
     out_start = np.empty(n_keep + 1, np.int64)
     out_start[0] = 0
     out_vert = np.empty(int(counts[:, 1].sum()), np.int64)
     out_face = np.empty(n_keep, np.int64)
-    _write_kept(start, vert, np.ascontiguousarray(polys.face, np.int64), keep, offsets,
-                out_start, out_vert, out_face)
+    _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face)
     return polys.replace(start=out_start, vert=out_vert, face=out_face), stats

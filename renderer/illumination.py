@@ -29,22 +29,36 @@ import numpy as np
 
 from .jit import kernel, parallel_kernel, prange
 
-#: columns of the material table (``material_table``)
+#: columns of the material table (``material_table``): VRML's fields, the packed texture,
+#: then glTF's: unlit (1 or 0), the alpha mode (``ALPHA_CODES``), the alpha cutoff,
+#: modulate (1: the texture and vertex colours multiply the diffuse colour), the packed
+#: emissive texture
 MATERIAL_COLUMNS = ("dr", "dg", "db", "ka", "sr", "sg", "sb", "er", "eg", "eb", "exponent",
-                    "transparency", "texture")
+                    "transparency", "texture", "unlit", "alpha_mode", "cutoff", "modulate",
+                    "emissive_texture")
+UNLIT_COLUMN, ALPHA_COLUMN, CUTOFF_COLUMN, MODULATE_COLUMN, EMISSIVE_TEXTURE_COLUMN = \
+    13, 14, 15, 16, 17
+#: alpha modes as the kernels number them
+BLEND, OPAQUE, MASK = 0, 1, 2
+ALPHA_CODES = {"BLEND": BLEND, "OPAQUE": OPAQUE, "MASK": MASK}
 #: VRML97 maps shininess in 0..1 to the exponent 128 x shininess
 SHININESS_SCALE = 128.0
 HALFWAY, REFLECTION = 0, 1
 
 
 def material_table(materials, texture_index) -> np.ndarray:
-    """(M, 13) float64 of the scene's materials, columns ``MATERIAL_COLUMNS``;
-    ``texture_index[m]`` is the packed texture of material m, or -1. The exponent is -1 for
-    a material without a specular colour (the kernels then skip the term)."""
-    rows = [[*m.diffuse, m.ambient_intensity, *m.specular, *m.emissive,
-             SHININESS_SCALE * m.shininess if any(m.specular) else -1.0, m.transparency,
-             texture_index[k]]
-            for k, m in enumerate(materials)]
+    """(M, 18) float64 of the scene's materials, columns ``MATERIAL_COLUMNS``;
+    ``texture_index[m]`` is the packed texture of material m, or -1, or a pair (its base
+    colour texture, its emissive texture). The exponent is -1 for a material without a
+    specular colour (the kernels then skip the term)."""
+    rows = []
+    for k, m in enumerate(materials):
+        t = texture_index[k]
+        base, emissive = (t, -1) if np.ndim(t) == 0 else (t[0], t[1])
+        rows.append([*m.diffuse, m.ambient_intensity, *m.specular, *m.emissive,
+                     SHININESS_SCALE * m.shininess if any(m.specular) else -1.0,
+                     m.transparency, base, float(m.unlit), ALPHA_CODES[m.alpha_mode],
+                     m.alpha_cutoff, float(m.modulate), emissive])
     return np.asarray(rows, np.float64).reshape(-1, len(MATERIAL_COLUMNS))
 
 
@@ -161,7 +175,14 @@ def _light_points(normals, points, base, material, only, mats, lights, eye, two_
             nx, ny, nz = -nx, -ny, -nz
         d0, d1, d2, s0, s1, s2 = illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3],
                                             mats[m, 10], lights, spec_mode)
-        if have_base:
+        if mats[m, 13] != 0.0:
+            # unlit (KHR_materials_unlit): the base colour as it is
+            if have_base:
+                r, g, b = base[j, 0], base[j, 1], base[j, 2]
+            else:
+                r, g, b = mats[m, 0], mats[m, 1], mats[m, 2]
+            d0 = d1 = d2 = s0 = s1 = s2 = 0.0
+        elif have_base:
             r, g, b = colour_of(base[j, 0], base[j, 1], base[j, 2], mats, m, d0, d1, d2,
                                 s0, s1, s2)
         else:

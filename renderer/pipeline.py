@@ -104,6 +104,7 @@ class Work:
     front_to_back: bool = False
     mesh: object = None
     edges: bool = False
+    one_sided: np.ndarray | None = None
     see_through: np.ndarray | None = None
     polys: Polys | None = None
     codes: np.ndarray | None = None
@@ -140,8 +141,15 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     check_size(width, height, ssaa)
     vm = options.view_model
     cull_back = scene.closed if options.cull is None else bool(options.cull)
+    # glTF's single-sided materials cull their own back faces, unless --no-cull says not to
+    one_sided = None if cull_back or options.cull is False else single_sided_faces(scene)
     shading = choose_shading(scene, options)
-    lights = light_mod.light_table(light_mod.render_lights(scene.lights, options))
+    lights = light_mod.render_lights(scene.lights, options)
+    if scene.linear:
+        from .srgb import linear_lights
+
+        lights = linear_lights(lights)
+    lights = light_mod.light_table(lights)
     # a vector picture fills each path with one colour (``vector``): its textures are never
     # sampled, so they are not packed
     if _draws_vectors(options):
@@ -168,7 +176,8 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     work = Work(scene=scene, options=options, viewing=viewing, shading=shading,
                 cull_back=cull_back, mask=mask, width=width * ssaa, height=height * ssaa,
                 ssaa=ssaa, lighting=lighting, attr=attr, attr_names=attr_names,
-                front_to_back=front_to_back, mesh=mesh, edges=bool(edges))
+                front_to_back=front_to_back, mesh=mesh, edges=bool(edges),
+                one_sided=one_sided)
     work.stats.update(triangles_in=scene.n_triangles(), polygons_in=scene.n_faces,
                       view=vm.name, shading=shading.value)
     if scene is not source:
@@ -383,8 +392,10 @@ def _project(w: Work):
 
 def _cull(w: Work):
     n_in = w.polys.n_faces
-    w.polys, kstats = cull_mod.cull(w.polys, back_faces=w.cull_back)
+    w.polys, kstats = cull_mod.cull(w.polys, back_faces=w.cull_back, one_sided=w.one_sided)
     kstats["back_face_culling"] = w.cull_back
+    if w.one_sided is not None:
+        kstats["single_sided_faces"] = int(w.one_sided.sum())
     w.stats["cull"] = kstats
     if w.cull_back and n_in and kstats["culled"] == n_in and w.options.cull is None:
         warnings.warn("every face in view was culled as a back face, so the picture is "
@@ -456,6 +467,16 @@ def face_table(scene) -> FaceTable:
         scene.cache["face_table"] = FaceTable(normal=scene.unit_normals(),
                                               material=scene.face_material)
     return scene.cache["face_table"]
+
+
+def single_sided_faces(scene) -> np.ndarray | None:
+    """(F,) bool of the faces whose material culls its back faces (glTF's doubleSided
+    false), or None when none does (kept with the scene)."""
+    if "single_sided" not in scene.cache:
+        sided = np.array([m.single_sided for m in scene.materials], bool)
+        faces = sided[scene.face_material] if sided.any() else None
+        scene.cache["single_sided"] = faces if faces is not None and faces.any() else None
+    return scene.cache["single_sided"]
 
 
 def face_ids(scene) -> np.ndarray:

@@ -66,12 +66,13 @@ class Lighting:
     face_centre: np.ndarray
     face_rgb: np.ndarray = None
     coloured: bool = False
+    linear: bool = False
 
     @classmethod
     def of(cls, scene, lights: np.ndarray, eye, two_sided: bool, spec_mode: int = HALFWAY,
            atlas=None, texture_index=None) -> "Lighting":
         """The lighting of a scene under a light table (``light.light_table``), with its
-        packed textures and the texture of each material (``attributes.scene_textures``)."""
+        packed textures and the textures of each material (``attributes.scene_textures``)."""
         tex_index = texture_index if texture_index is not None else [-1] * len(scene.materials)
         coloured = scene.vertex_colors is not None or scene.face_colors is not None
         mats = material_table(scene.materials, tex_index)
@@ -83,7 +84,17 @@ class Lighting:
         return cls(mats=mats, lights=lights, eye=eye, two_sided=bool(two_sided),
                    spec_mode=int(spec_mode), unlit=len(lights) == 0, atlas=atlas,
                    face_base=face_base_colours(scene), face_centre=centres,
-                   face_rgb=face_rgb(scene) if coloured else None, coloured=coloured)
+                   face_rgb=face_rgb(scene) if coloured else None, coloured=coloured,
+                   linear=bool(scene.linear))
+
+    def display(self, colour) -> np.ndarray:
+        """(4,) float32 a colour given as the display's (a background, a line colour) as
+        this lighting's pictures hold it: decoded to linear light for a linear scene."""
+        if self.linear:
+            from .srgb import rgba_decode
+
+            return rgba_decode(colour).astype(np.float32)
+        return np.asarray(colour, np.float32)
 
     @property
     def textured(self) -> bool:
@@ -98,28 +109,33 @@ class Lighting:
 def _face_base(mats, face_material, face_colors, vertex_colors, start, vert, base):
     """Row f of ``base``: face f's material colour and opacity, or its own colour when
     ``face_colors`` has rows; when ``vertex_colors`` has rows, the mean of its vertices'
-    colours in place of the RGB, and their mean alpha times the opacity."""
+    colours in place of the RGB (times it, for a material that modulates: glTF), and their
+    mean alpha times the opacity."""
     per_face = face_colors.shape[0] > 0
     per_vertex = vertex_colors.shape[0] > 0
     with_alpha = vertex_colors.shape[1] == 4
     for f in prange(len(start) - 1):
+        m = face_material[f]
         if per_face:
             r, g, b, a = (np.float64(face_colors[f, 0]), np.float64(face_colors[f, 1]),
                           np.float64(face_colors[f, 2]), np.float64(face_colors[f, 3]))
         else:
-            m = face_material[f]
             r, g, b, a = mats[m, 0], mats[m, 1], mats[m, 2], mats[m, 3]
         if per_vertex:
             s, e = start[f], start[f + 1]
-            r = g = b = alpha = 0.0
+            vr = vg = vb = alpha = 0.0
             for k in range(s, e):
                 v = vert[k]
-                r += np.float64(vertex_colors[v, 0])
-                g += np.float64(vertex_colors[v, 1])
-                b += np.float64(vertex_colors[v, 2])
+                vr += np.float64(vertex_colors[v, 0])
+                vg += np.float64(vertex_colors[v, 1])
+                vb += np.float64(vertex_colors[v, 2])
                 alpha += np.float64(vertex_colors[v, 3]) if with_alpha else 1.0
             n = np.float64(e - s)
-            r, g, b, a = r / n, g / n, b / n, alpha / n * a
+            if mats[m, 4] != 0.0:
+                r, g, b = r * vr / n, g * vg / n, b * vb / n
+            else:
+                r, g, b = vr / n, vg / n, vb / n
+            a = alpha / n * a
         base[f, 0], base[f, 1], base[f, 2], base[f, 3] = r, g, b, a
 
 
@@ -127,7 +143,8 @@ def face_base_colours(scene) -> np.ndarray:
     """(F, 4) RGBA base colour of every face: its material's diffuse colour and opacity, or
     the mean of its vertices' colours (Script 10.6.1: a flat face coloured per vertex)."""
     if "face_base" not in scene.cache:
-        mats = np.array([[*m.diffuse, 1.0 - m.transparency] for m in scene.materials])
+        mats = np.array([[*m.diffuse, 1.0 - m.transparency, float(m.modulate)]
+                         for m in scene.materials])
         none = np.zeros((0, 4), np.float32)
         face_colors = none if scene.face_colors is None else scene.face_colors
         vertex_colors = none if scene.vertex_colors is None else scene.vertex_colors
@@ -222,10 +239,15 @@ def world_positions(polys: Polys, clip_from_world: np.ndarray) -> np.ndarray:
 
 
 def base_colours(polys: Polys, lighting: Lighting, material: np.ndarray) -> np.ndarray:
-    """(V, 4) RGBA base colour of each batch vertex: its colour columns, or its material's."""
+    """(V, 4) RGBA base colour of each batch vertex: its colour columns (times its
+    material's diffuse colour for a material that modulates: glTF), or its material's."""
     if "r" in polys.attr_names:
         rgb = polys.columns("r", "g", "b")
         a = polys.columns("a")[:, 0] if "a" in polys.attr_names else np.ones(len(rgb))
+        modulate = lighting.mats[:, 16] != 0.0
+        if modulate.any():
+            m = np.broadcast_to(material, (len(rgb),)) if len(material) == 1 else material
+            rgb = np.where(modulate[m][:, None], rgb * lighting.mats[m, 0:3], rgb)
         return np.column_stack([rgb, a])
     m = lighting.mats[material]
     return np.column_stack([m[:, 0:3], 1.0 - m[:, 11]])
@@ -256,6 +278,11 @@ def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
         return VertexLight(base_colours(polys, lighting, material)[:, :3], empty3, empty6,
                            empty6)
     base = polys.columns("r", "g", "b") if "r" in polys.attr_names else empty3
+    modulate = lighting.mats[:, 16] != 0.0
+    if len(base) and modulate.any():
+        # glTF: the vertex colours multiply the diffuse colour (VRML: they replace it)
+        m = np.broadcast_to(material, (len(base),)) if len(material) == 1 else material
+        base = np.where(modulate[m][:, None], base * lighting.mats[m, 0:3], base)
     if world is None or not needs_positions(lighting.lights, lighting.mats, lighting.eye):
         world = empty3
     # each vertex's colour is clamped before it is interpolated, as OpenGL does
@@ -330,6 +357,13 @@ def _to8(value):
     return 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
 
 
+@inline_kernel
+def srgb_encode1(value):
+    """The sRGB encoding of one channel of linear light (IEC 61966-2-1), clamped to 0..1."""
+    v = min(max(np.float64(value), 0.0), 1.0)
+    return v * 12.92 if v <= 0.0031308 else 1.055 * v ** (1.0 / 2.4) - 0.055
+
+
 @parallel_kernel
 def _paint_flat8(ids, tri_face, faces, face_rgb, background, face8, face32, out32):
     """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), then each pixel its
@@ -370,11 +404,18 @@ def resolve_flat8(ids, tri_face, face_rgb, background) -> np.ndarray:
 def flat_picture8(ids, tri_face, faces: FaceTable, lighting: Lighting,
                   background) -> np.ndarray:
     """(H, W, 4) uint8 flat picture with only the faces it shows lit: of a million faces a
-    picture shows a few hundred thousand at most (culled, hidden or smaller than a pixel)."""
+    picture shows a few hundred thousand at most (culled, hidden or smaller than a pixel).
+    The faces' colours of a scene in linear light are sRGB-encoded; ``background`` is the
+    display's."""
     tri_face = np.ascontiguousarray(tri_face, dtype=np.int64)
     n = len(faces.material)
     seen = seen_faces(ids, tri_face, n)
-    return _flat8(ids, tri_face, seen, light_faces(faces, lighting, only=seen), n, background)
+    lit = light_faces(faces, lighting, only=seen)
+    if lighting.linear:
+        from .srgb import encode
+
+        lit = encode(lit).astype(np.float32)
+    return _flat8(ids, tri_face, seen, lit, n, background)
 
 
 def resolve_flat(ids, tri_face, face_rgb, background) -> np.ndarray:
@@ -420,9 +461,10 @@ def _resolve_gouraud(ids, bary, tri, lit, back, front, background, out):
 
 
 @parallel_kernel
-def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, out):
+def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, encode, out):
     """``_resolve_gouraud`` and ``_quantise`` of one sample per pixel in one pass: the same
-    float32 colour, rounded to 8 bits as ``_quantise`` rounds it."""
+    float32 colour, rounded to 8 bits as ``_quantise`` rounds it (sRGB-encoded first with
+    ``encode``; the background as it is)."""
     H, W = ids.shape
     two = back.shape[0] > 0
     bg8 = np.empty(4, np.uint8)
@@ -436,20 +478,25 @@ def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, out):
                     out[y, x, c] = bg8[c]
                 continue
             r, g, b = _gouraud_at(bary, tri, lit, back, two, front, t, y, x)
+            if encode:
+                r, g, b = (srgb_encode1(np.float32(r)), srgb_encode1(np.float32(g)),
+                           srgb_encode1(np.float32(b)))
             out[y, x, 0] = _to8(np.float32(r))
             out[y, x, 1] = _to8(np.float32(g))
             out[y, x, 2] = _to8(np.float32(b))
             out[y, x, 3] = 255
 
 
-def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background) -> np.ndarray:
+def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background,
+                     encode: bool = False) -> np.ndarray:
     """(H, W, 4) uint8 picture from lit colours per vertex of the raster triangles, one
-    sample per pixel: ``to_rgba8(resolve_gouraud(...))`` without the float picture."""
+    sample per pixel: ``to_rgba8(resolve_gouraud(...))`` without the float picture (with
+    ``encode``, the colours are linear light and the background the display's)."""
     out = np.empty(ids.shape + (4,), np.uint8)
     _resolve_gouraud8(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
                       np.ascontiguousarray(vlight.lit, np.float32),
                       np.ascontiguousarray(vlight.back, np.float32), front,
-                      np.asarray(background, np.float32), out)
+                      np.asarray(background, np.float32), bool(encode), out)
     return out
 
 
@@ -463,6 +510,78 @@ def resolve_gouraud(ids, bary, tri, vlight: VertexLight, front, background) -> n
     return out
 
 
+@inline_kernel
+def _texture_at(texels, levels, table, tex, uv, dev, i0, i1, i2, b0, b1, b2, x, y, acc):
+    """acc[0:4] = texture ``tex`` at sample (y, x) of a raster triangle (i0, i1, i2) with
+    perspective-correct weights (b0, b1, b2): its texture coordinates (the set the texture
+    reads) interpolated, and their derivatives one sample to the right and one down, from
+    the triangle's perspective-correct barycentrics there, choosing the mipmap level."""
+    c0 = 2 * int(table[tex, 15])
+    c1 = c0 + 1
+    s = b0 * uv[i0, c0] + b1 * uv[i1, c0] + b2 * uv[i2, c0]
+    tt = b0 * uv[i0, c1] + b1 * uv[i1, c1] + b2 * uv[i2, c1]
+    dsdx = dtdx = dsdy = dtdy = 0.0
+    for k in range(2):
+        qx = x + 0.5 + (1.0 if k == 0 else 0.0)
+        qy = y + 0.5 + (0.0 if k == 0 else 1.0)
+        ax, ay = dev[i0, 0], dev[i0, 1]
+        e1x, e1y = dev[i1, 0] - ax, dev[i1, 1] - ay
+        e2x, e2y = dev[i2, 0] - ax, dev[i2, 1] - ay
+        det = e1x * e2y - e2x * e1y
+        if det == 0.0:
+            continue
+        l1 = ((qx - ax) * e2y - e2x * (qy - ay)) / det
+        l2 = (e1x * (qy - ay) - (qx - ax) * e1y) / det
+        l0 = 1.0 - l1 - l2
+        p0, p1, p2 = l0 * dev[i0, 2], l1 * dev[i1, 2], l2 * dev[i2, 2]
+        tot = p0 + p1 + p2
+        if tot == 0.0:
+            continue
+        qs = (p0 * uv[i0, c0] + p1 * uv[i1, c0] + p2 * uv[i2, c0]) / tot
+        qt = (p0 * uv[i0, c1] + p1 * uv[i1, c1] + p2 * uv[i2, c1]) / tot
+        if k == 0:
+            dsdx, dtdx = qs - s, qt - tt
+        else:
+            dsdy, dtdy = qs - s, qt - tt
+    sample(texels, levels, table, tex, s, tt, dsdx, dtdx, dsdy, dtdy, acc)
+
+
+@inline_kernel
+def _base_at(mats, m, colour, uv, dev, texels, levels, textable, i0, i1, i2, b0, b1, b2,
+             x, y, acc):
+    """(OD r, g, b, opacity, textured) at a sample: VRML's (the texel, else the
+    interpolated vertex colour, else the material's diffuse colour: each replaces the
+    others) or, for a material that modulates, glTF's base colour (diffuse x texel x vertex
+    colour); the opacity 1 - transparency times the texel's and the vertex colours' alpha."""
+    alpha = 1.0 - mats[m, 11]
+    tex = int(mats[m, 12])
+    textured = tex >= 0 and uv.shape[0] > 0
+    have_colour = colour.shape[0] > 0
+    if textured:
+        _texture_at(texels, levels, textable, tex, uv, dev, i0, i1, i2, b0, b1, b2, x, y, acc)
+    if mats[m, 16] != 0.0:
+        od_r, od_g, od_b = mats[m, 0], mats[m, 1], mats[m, 2]
+        if textured:
+            od_r, od_g, od_b = od_r * acc[0], od_g * acc[1], od_b * acc[2]
+            alpha *= acc[3]
+        if have_colour:
+            od_r *= b0 * colour[i0, 0] + b1 * colour[i1, 0] + b2 * colour[i2, 0]
+            od_g *= b0 * colour[i0, 1] + b1 * colour[i1, 1] + b2 * colour[i2, 1]
+            od_b *= b0 * colour[i0, 2] + b1 * colour[i1, 2] + b2 * colour[i2, 2]
+            alpha *= b0 * colour[i0, 3] + b1 * colour[i1, 3] + b2 * colour[i2, 3]
+    elif textured:
+        od_r, od_g, od_b = acc[0], acc[1], acc[2]
+        alpha *= acc[3]
+    elif have_colour:
+        od_r = b0 * colour[i0, 0] + b1 * colour[i1, 0] + b2 * colour[i2, 0]
+        od_g = b0 * colour[i0, 1] + b1 * colour[i1, 1] + b2 * colour[i2, 1]
+        od_b = b0 * colour[i0, 2] + b1 * colour[i1, 2] + b2 * colour[i2, 2]
+        alpha *= b0 * colour[i0, 3] + b1 * colour[i1, 3] + b2 * colour[i2, 3]
+    else:
+        od_r, od_g, od_b = mats[m, 0], mats[m, 1], mats[m, 2]
+    return od_r, od_g, od_b, alpha, textured
+
+
 @parallel_kernel
 def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face_fac,
              vlit, vback, vfac, vfac_back, front, normals, world, colour, uv, dev,
@@ -470,10 +589,13 @@ def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face
              alpha_out, out):
     """The general resolve: textures, Phong, colours per vertex, transparency.
 
-    Per sample: the base colour OD (texel, interpolated vertex colour or material diffuse),
-    its opacity, then the colour by ``mode`` (FLAT: the face's factors; GOURAUD: the
-    vertices' colours or factors, interpolated; PHONG: eq. 10.11 with the interpolated
-    normal; UNLIT: OD itself). ``alpha_out`` receives the opacity.
+    Per sample: the base colour OD and its opacity (``_base_at``), then the colour by
+    ``mode`` (FLAT: the face's factors; GOURAUD: the vertices' colours or factors,
+    interpolated; PHONG: eq. 10.11 with the interpolated normal; UNLIT: OD itself), OD as
+    it is for an unlit material (KHR_materials_unlit), and an emissive texture's texel
+    times the emissive colour in place of the emissive colour. ``alpha_out`` receives the
+    opacity: 1 for a material whose alpha mode is not BLEND (OPAQUE ignores the alpha; the
+    samples of a MASK material that reach shading are those its cutoff kept).
     """
     H, W = ids.shape
     have_colour = colour.shape[0] > 0
@@ -496,48 +618,14 @@ def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face
             i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
             f = tri_face[t]
             m = face_material[f]
-            alpha = 1.0 - mats[m, 11]
-            tex = int(mats[m, 12])
-            textured = tex >= 0 and have_uv
-            if textured:
-                s = b0 * uv[i0, 0] + b1 * uv[i1, 0] + b2 * uv[i2, 0]
-                tt = b0 * uv[i0, 1] + b1 * uv[i1, 1] + b2 * uv[i2, 1]
-                # the derivatives of (s, t) one sample to the right and one down, from the
-                # triangle's perspective-correct barycentrics there
-                dsdx = dtdx = dsdy = dtdy = 0.0
-                for k in range(2):
-                    qx = x + 0.5 + (1.0 if k == 0 else 0.0)
-                    qy = y + 0.5 + (0.0 if k == 0 else 1.0)
-                    ax, ay = dev[i0, 0], dev[i0, 1]
-                    e1x, e1y = dev[i1, 0] - ax, dev[i1, 1] - ay
-                    e2x, e2y = dev[i2, 0] - ax, dev[i2, 1] - ay
-                    det = e1x * e2y - e2x * e1y
-                    if det == 0.0:
-                        continue
-                    l1 = ((qx - ax) * e2y - e2x * (qy - ay)) / det
-                    l2 = (e1x * (qy - ay) - (qx - ax) * e1y) / det
-                    l0 = 1.0 - l1 - l2
-                    p0, p1, p2 = l0 * dev[i0, 2], l1 * dev[i1, 2], l2 * dev[i2, 2]
-                    tot = p0 + p1 + p2
-                    if tot == 0.0:
-                        continue
-                    qs = (p0 * uv[i0, 0] + p1 * uv[i1, 0] + p2 * uv[i2, 0]) / tot
-                    qt = (p0 * uv[i0, 1] + p1 * uv[i1, 1] + p2 * uv[i2, 1]) / tot
-                    if k == 0:
-                        dsdx, dtdx = qs - s, qt - tt
-                    else:
-                        dsdy, dtdy = qs - s, qt - tt
-                sample(texels, levels, textable, tex, s, tt, dsdx, dtdx, dsdy, dtdy, acc)
-                od_r, od_g, od_b = acc[0], acc[1], acc[2]
-                alpha *= acc[3]
-            elif have_colour:
-                od_r = b0 * colour[i0, 0] + b1 * colour[i1, 0] + b2 * colour[i2, 0]
-                od_g = b0 * colour[i0, 1] + b1 * colour[i1, 1] + b2 * colour[i2, 1]
-                od_b = b0 * colour[i0, 2] + b1 * colour[i1, 2] + b2 * colour[i2, 2]
-                alpha *= b0 * colour[i0, 3] + b1 * colour[i1, 3] + b2 * colour[i2, 3]
-            else:
-                od_r, od_g, od_b = mats[m, 0], mats[m, 1], mats[m, 2]
-            if mode == 3:
+            od_r, od_g, od_b, alpha, textured = _base_at(
+                mats, m, colour, uv, dev, texels, levels, textable, i0, i1, i2, b0, b1, b2,
+                x, y, acc)
+            if mats[m, 14] != 0.0:
+                alpha = 1.0
+            if mats[m, 13] != 0.0:
+                px[0], px[1], px[2] = od_r, od_g, od_b
+            elif mode == 3:
                 if textured or have_colour:
                     px[0], px[1], px[2] = od_r, od_g, od_b
                 else:
@@ -584,10 +672,89 @@ def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face
                     nx, ny, nz, wx, wy, wz, vx, vy, vz, mats[m, 3], mats[m, 10], lights,
                     spec_mode)
                 shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
+            etex = int(mats[m, 17])
+            if etex >= 0 and have_uv and mode != 3 and mats[m, 13] == 0.0:
+                # emissive = emissiveFactor x emissiveTexture, in place of the factor alone
+                _texture_at(texels, levels, textable, etex, uv, dev, i0, i1, i2, b0, b1, b2,
+                            x, y, acc)
+                for c in range(3):
+                    px[c] += mats[m, 7 + c] * (acc[c] - 1.0)
             for c in range(3):
                 out[y, x, c] = min(max(px[c], 0.0), 1.0)
             out[y, x, 3] = 1.0
             alpha_out[y, x] = alpha
+
+
+@parallel_kernel
+def _mask_kept(ids, bary, tri, tri_face, face_material, mats, colour, uv, dev, texels,
+               levels, textable, kept):
+    """kept[y, x]: the sample's alpha (``_base_at``) reaches its material's cutoff."""
+    H, W = ids.shape
+    for y in prange(H):
+        acc = np.empty(5)
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                kept[y, x] = False
+                continue
+            b1 = float(bary[y, x, 0])
+            b2 = float(bary[y, x, 1])
+            b0 = 1.0 - b1 - b2
+            m = face_material[tri_face[t]]
+            _, _, _, alpha, _ = _base_at(mats, m, colour, uv, dev, texels, levels, textable,
+                                         tri[t, 0], tri[t, 1], tri[t, 2], b0, b1, b2, x, y,
+                                         acc)
+            kept[y, x] = alpha >= mats[m, 15]
+
+
+def _atlas_arrays(atlas):
+    if atlas is None or len(atlas) == 0:
+        return (np.zeros((1, 4), np.float32), np.zeros((1, 3), np.int64),
+                np.zeros((1, 16)))
+    return atlas.texels, atlas.levels, atlas.table
+
+
+def mask_kept(ids, bary, tri, tri_face, polys: Polys, lighting: Lighting, colour, uv,
+              dev) -> np.ndarray:
+    """(H, W) bool: the sample of raster triangle ``ids`` (-1: none) is kept by its alpha
+    mask (glTF's MASK: alpha >= alphaCutoff)."""
+    texels, levels, table = _atlas_arrays(lighting.atlas)
+    kept = np.empty(ids.shape, np.bool_)
+    _mask_kept(ids, bary, np.ascontiguousarray(tri, np.int64),
+               np.ascontiguousarray(tri_face, np.int64),
+               polys.faces.material.astype(np.int64), lighting.mats, colour, uv, dev, texels,
+               levels, table, kept)
+    return kept
+
+
+@parallel_kernel
+def _npc_depth(ids, bary, tri, xyzw, out):
+    H, W = ids.shape
+    for y in prange(H):
+        for x in range(W):
+            t = ids[y, x]
+            if t < 0:
+                out[y, x] = -np.inf
+                continue
+            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            b1 = float(bary[y, x, 0])
+            b2 = float(bary[y, x, 1])
+            b0 = 1.0 - b1 - b2
+            # perspective-correct weights back to the screen's (NPC z is linear there):
+            # l_k is proportional to b_k w_k
+            l0, l1, l2 = b0 * xyzw[i0, 3], b1 * xyzw[i1, 3], b2 * xyzw[i2, 3]
+            total = l0 + l1 + l2
+            out[y, x] = np.float32((l0 * xyzw[i0, 2] + l1 * xyzw[i1, 2] + l2 * xyzw[i2, 2])
+                                   / total) if total != 0.0 else np.float32(xyzw[i0, 2])
+
+
+def npc_depth(ids, bary, tri, xyzw) -> np.ndarray:
+    """(H, W) float32 NPC depth of each sample of raster triangle ``ids`` (-inf for none)
+    from its perspective-correct barycentrics."""
+    out = np.empty(ids.shape, np.float32)
+    _npc_depth(ids, bary, np.ascontiguousarray(tri, np.int64),
+               np.ascontiguousarray(xyzw, np.float64), out)
+    return out
 
 
 @dataclass
@@ -609,12 +776,7 @@ class Surface:
 def resolve(ids, bary, tri, tri_face, front, polys: Polys, lighting: Lighting,
             surface: Surface, background):
     """(H, W, 4) float32 picture and (H, W) float32 opacity of every sample."""
-    atlas = lighting.atlas
-    if atlas is None or len(atlas) == 0:
-        texels, levels, table = (np.zeros((1, 4), np.float32), np.zeros((1, 3), np.int64),
-                                 np.zeros((1, 10)))
-    else:
-        texels, levels, table = atlas.texels, atlas.levels, atlas.table
+    texels, levels, table = _atlas_arrays(lighting.atlas)
     out = np.empty(ids.shape + (4,), np.float32)
     alpha = np.empty(ids.shape, np.float32)
     if bary is None:
@@ -631,8 +793,9 @@ def resolve(ids, bary, tri, tri_face, front, polys: Polys, lighting: Lighting,
 
 
 @parallel_kernel
-def _quantise(picture, ssaa, out):
-    """Average ssaa x ssaa samples per pixel and round to 8 bits."""
+def _quantise(picture, ssaa, encode, out):
+    """Average ssaa x ssaa samples per pixel and round to 8 bits; with ``encode`` the
+    colours (not the alpha) are linear light, sRGB-encoded after the average."""
     H, W = out.shape[0], out.shape[1]
     inv = 1.0 / (ssaa * ssaa)
     for y in prange(H):
@@ -642,15 +805,19 @@ def _quantise(picture, ssaa, out):
                 for j in range(ssaa):
                     for i in range(ssaa):
                         acc += picture[y * ssaa + j, x * ssaa + i, c]
-                v = acc * inv * 255.0 + 0.5
+                acc *= inv
+                if encode and c < 3:
+                    acc = srgb_encode1(acc)
+                v = acc * 255.0 + 0.5
                 out[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
 
 
-def to_rgba8(picture: np.ndarray, ssaa: int = 1) -> np.ndarray:
-    """(H, W, 4) uint8 from a float picture in 0..1, averaging ssaa x ssaa samples."""
+def to_rgba8(picture: np.ndarray, ssaa: int = 1, encode: bool = False) -> np.ndarray:
+    """(H, W, 4) uint8 from a float picture in 0..1, averaging ssaa x ssaa samples; with
+    ``encode`` the picture is linear light (glTF), sRGB-encoded on the way."""
     H, W = picture.shape[0] // ssaa, picture.shape[1] // ssaa
     out = np.empty((H, W, 4), np.uint8)
-    _quantise(picture, ssaa, out)
+    _quantise(picture, ssaa, bool(encode), out)
     return out
 
 
