@@ -57,6 +57,11 @@ def texture_coordinates(scene) -> np.ndarray:
     if "uv" not in scene.cache:
         if scene.uv is not None:
             uv = np.asarray(scene.uv, np.float64)
+            # as many sets as the textures read (the kernels index them without checks)
+            sets = max((t.uv_set for m in scene.materials for t in m.textures()
+                        if t is not None), default=0) + 1
+            if uv.shape[1] < 2 * sets:
+                uv = np.column_stack([uv, np.zeros((len(uv), 2 * sets - uv.shape[1]))])
         else:
             uv = np.zeros((scene.n_vertices, 2))
             textured = textured_faces(scene)
@@ -67,6 +72,10 @@ def texture_coordinates(scene) -> np.ndarray:
                     continue
                 v = np.unique(scene.poly_vert[scene.poly_start[lo]:scene.poly_start[hi]])
                 uv[v] = default_mapping(scene.positions[v])
+            sets = max((t.uv_set for m in scene.materials for t in m.textures()
+                        if t is not None), default=0) + 1
+            if sets > 1:  # every set is the default mapping
+                uv = np.tile(uv, (1, sets))
         scene.cache["uv"] = uv
     return scene.cache["uv"]
 

@@ -65,6 +65,9 @@ class SceneView:
     headlight: bool
     vrml_ortho: bool
     stats: dict = field(default_factory=dict, compare=False)
+    #: single-sided materials (glTF's doubleSided false) have their back faces culled
+    #: (``--no-cull`` says not to)
+    cull_single_sided: bool = True
 
     @classmethod
     def of(cls, work) -> "SceneView":
@@ -76,7 +79,7 @@ class SceneView:
                    width=options.size[0], height=options.size[1], cull_back=work.cull_back,
                    shading=work.shading, background=tuple(options.background),
                    headlight=bool(headlight), vrml_ortho=bool(options.vrml_ortho),
-                   stats=work.stats)
+                   stats=work.stats, cull_single_sided=options.cull is not False)
 
 
 @dataclass(frozen=True)

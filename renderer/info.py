@@ -56,12 +56,21 @@ def scene_info(scene, up_axis: str | None = None) -> dict:
     materials = []
     for k, m in enumerate(scene.materials):
         tex = m.texture
+        etex = m.emissive_texture
         materials.append({
             "name": m.name,
             "diffuse": [round(float(c), 4) for c in m.diffuse],
             "transparency": round(float(m.transparency), 4),
             "texture": None if tex is None else list(tex.size),
             "faces": int(used[k]),
+            "alpha_mode": m.alpha_mode,
+            "gltf": bool(m.modulate),
+            "alpha_cutoff": round(float(m.alpha_cutoff), 4) if m.alpha_mode == "MASK" else None,
+            "unlit": bool(m.unlit),
+            "single_sided": bool(m.single_sided),
+            "emissive_texture": None if etex is None else list(etex.size),
+            "uv_sets": sorted({t.uv_set for t in m.textures() if t is not None}),
+            "approximated": list(m.approximated),
         })
     return {
         "name": scene.name,
@@ -77,6 +86,9 @@ def scene_info(scene, up_axis: str | None = None) -> dict:
         "face_colors": scene.face_colors is not None,
         "vertex_normals": scene.vertex_normals is not None,
         "uv": scene.uv is not None,
+        "uv_sets": scene.n_uv_sets,
+        "colours": "linear light, sRGB-encoded for the picture (glTF)" if scene.linear
+        else "the display's (VRML)",
         "closed": bool(scene.closed),
         "topology": edge_topology(scene),
         "lights": len(scene.lights),
@@ -103,7 +115,9 @@ def format_info(info: dict) -> str:
         f"bounds     min ({', '.join(map(_g, b['min']))})  max ({', '.join(map(_g, b['max']))})",
         f"size       {' x '.join(map(_g, b['size']))}",
         f"per vertex colours {yes[info['vertex_colors']]}, normals {yes[info['vertex_normals']]}, "
-        f"texture coordinates {yes[info['uv']]}",
+        f"texture coordinates {yes[info['uv']]}"
+        + (f" ({info['uv_sets']} sets)" if info.get("uv_sets", 0) > 1 else ""),
+        f"colours    {info['colours']}",
     ]
     if info.get("face_colors"):
         lines.append("per face   colours (one per face, in place of the materials' diffuse)")
@@ -128,10 +142,27 @@ def format_info(info: dict) -> str:
         extra = ""
         if m["texture"]:
             extra += f", texture {m['texture'][0]}x{m['texture'][1]}"
-        if m["transparency"]:
+        if m["transparency"] and m.get("alpha_mode", "BLEND") == "BLEND":
             extra += f", transparency {m['transparency']:g}"
+        if m.get("alpha_mode") == "MASK":
+            extra += f", alpha mask at {m['alpha_cutoff']:g}"
+        elif m.get("alpha_mode") == "OPAQUE" and m["texture"]:
+            extra += ", opaque (alpha ignored)"
+        elif m.get("gltf") and m.get("alpha_mode") == "BLEND":
+            extra += ", alpha blended"
+        if m.get("unlit"):
+            extra += ", unlit"
+        if m.get("emissive_texture"):
+            extra += (f", emissive texture {m['emissive_texture'][0]}x"
+                      f"{m['emissive_texture'][1]}")
+        if [s for s in m.get("uv_sets", []) if s]:
+            extra += ", texture coordinates " + "/".join(f"set {s}" for s in m["uv_sets"])
+        if m.get("single_sided"):
+            extra += ", single-sided"
         lines.append(f"  {m['name']}: diffuse ({', '.join(f'{c:g}' for c in m['diffuse'])})"
                      f"{extra}, {m['faces']:,} faces")
+        for note in m.get("approximated", []):
+            lines.append(f"    beyond VRML's model: {note}")
     if len(info["materials"]) > 20:
         lines.append(f"  ... and {len(info['materials']) - 20} more")
     for note in info["notes"]:

@@ -289,3 +289,41 @@ def sample_points(atlas: Atlas, tex: int, st: np.ndarray) -> np.ndarray:
     out = np.empty((len(st), 4))
     _sample_many(atlas.texels, atlas.levels, atlas.table, int(tex), st, out)
     return out
+
+
+@parallel_kernel
+def _face_means(texels, levels, table, face_tex, uv, start, vert, out):
+    """out[f] = texture face_tex[f]'s mean over face f (``face_means``); untouched where
+    face_tex[f] < 0."""
+    for f in prange(len(start) - 1):
+        tex = face_tex[f]
+        if tex < 0:
+            continue
+        acc = np.empty(5)
+        c0 = 2 * int(table[tex, 15])
+        s0 = t0 = 1e300
+        s1 = t1 = -1e300
+        ss = tt = 0.0
+        for k in range(start[f], start[f + 1]):
+            s, t = uv[vert[k], c0], uv[vert[k], c0 + 1]
+            ss += s
+            tt += t
+            s0, s1 = min(s0, s), max(s1, s)
+            t0, t1 = min(t0, t), max(t1, t)
+        n = start[f + 1] - start[f]
+        sample(texels, levels, table, tex, ss / n, tt / n, s1 - s0, 0.0, 0.0, t1 - t0, acc)
+        for c in range(4):
+            out[f, c] = acc[c]
+
+
+def face_means(atlas: Atlas, face_tex: np.ndarray, uv: np.ndarray, start: np.ndarray,
+               vert: np.ndarray) -> np.ndarray:
+    """(F, 4) RGBA of texture ``face_tex[f]`` (-1: none, a row of ones) averaged over each
+    face: sampled at the centre of its texture coordinates from the mipmap level whose
+    texels are as large as their extent, the colour one fill gives a textured face."""
+    out = np.ones((len(start) - 1, 4))
+    _face_means(atlas.texels, atlas.levels, atlas.table, np.ascontiguousarray(face_tex,
+                                                                               np.int64),
+                np.ascontiguousarray(uv, np.float64), np.ascontiguousarray(start, np.int64),
+                np.ascontiguousarray(vert, np.int64), out)
+    return out

@@ -205,7 +205,8 @@ def painter_needed(scene, options) -> bool:
         translucent = options.fill[3] < 1.0
     else:
         used = np.unique(scene.face_material)
-        translucent = any(scene.materials[m].transparency > 0 for m in used)
+        translucent = any(scene.materials[m].transparency > 0
+                          and scene.materials[m].alpha_mode == "BLEND" for m in used)
     if options.vector is Vector.FRAGMENTS and translucent:
         raise RenderError(f"{scene.name}: translucent materials need --vector painter: the "
                           "visible fragments leave out what would show through them")
@@ -215,9 +216,59 @@ def painter_needed(scene, options) -> bool:
 # ---- the colour stage ---------------------------------------------------------------------
 
 def face_alpha(scene) -> np.ndarray:
-    """(F0,) float64 opacity of every scene face, 1 - its material's transparency."""
-    transparency = np.array([m.transparency for m in scene.materials], np.float64)
+    """(F0,) float64 opacity of every scene face, 1 - its material's transparency (1 for a
+    material whose alpha mode is not BLEND: glTF's OPAQUE and MASK)."""
+    transparency = np.array([m.transparency if m.alpha_mode == "BLEND" else 0.0
+                             for m in scene.materials], np.float64)
     return 1.0 - transparency[scene.face_material]
+
+
+def _glTF_faces(scene, work):
+    """The faces' flat colours where glTF's rules reach past one colour per material: the
+    base colour times the mean of its texture over each textured face, the emissive
+    colour times its texture's mean, sRGB-encoded for a scene in linear light. Returns
+    (F0, 3) colours, lit, or None when nothing of that kind is in the scene."""
+    from dataclasses import replace
+
+    from . import attributes, shade
+    from .srgb import encode
+
+    lighting = work.lighting
+    modulating = [k for k, m in enumerate(scene.materials) if m.modulate]
+    textured = [k for k in modulating if any(t is not None
+                                             for t in scene.materials[k].textures())]
+    if not textured and not scene.linear:
+        return None
+    base = lighting.face_base
+    emissive_mean = None
+    if textured:
+        atlas, index = attributes.scene_textures(scene)
+        uv = attributes.texture_coordinates(scene)
+        on = np.zeros(len(scene.materials), bool)
+        on[textured] = True
+        face_on = on[scene.face_material]
+        tex = np.where(face_on, index[scene.face_material, 0], -1)
+        means = texture_means(atlas, tex, uv, scene)
+        base = base.copy()
+        base[:, :3] *= means[:, :3]
+        etex = np.where(face_on, index[scene.face_material, 1], -1)
+        if (etex >= 0).any():
+            emissive_mean = texture_means(atlas, etex, uv, scene)[:, :3]
+    lit_lighting = replace(lighting, face_rgb=np.ascontiguousarray(base[:, :3]),
+                           coloured=True, face_base=base)
+    rgb = np.asarray(shade.light_faces(work.polys.faces, lit_lighting), np.float64)
+    if emissive_mean is not None and not lighting.unlit:
+        e = lighting.mats[scene.face_material, 7:10]
+        unlit = lighting.mats[scene.face_material, 13] != 0.0
+        rgb = np.where(unlit[:, None], rgb, np.clip(rgb + e * (emissive_mean - 1.0), 0, 1))
+    return encode(rgb) if scene.linear else rgb
+
+
+def texture_means(atlas, face_tex, uv, scene) -> np.ndarray:
+    """(F0, 4) ``texture.face_means`` of the scene's faces."""
+    from .texture import face_means
+
+    return face_means(atlas, face_tex, uv, scene.poly_start, scene.poly_vert)
 
 
 def _smooth_name(options) -> str:
@@ -233,9 +284,22 @@ def _warn_approximations(scene, faces: np.ndarray, gouraud: bool, options, expor
         warnings.warn(f"{name}: {_smooth_name(options)} shading is drawn with one "
                       "colour per path, its face's flat colour (for colours per vertex the "
                       "lit mean of its vertices' colours)", ApproximationWarning, stacklevel=3)
-    textured = [i for i, m in enumerate(scene.materials) if m.texture is not None]
-    if textured and np.isin(scene.face_material[faces], textured).any():
+    used = set(np.unique(scene.face_material[faces]).tolist())
+    mats = [scene.materials[k] for k in sorted(used)]
+    if any(m.texture is not None and not m.modulate for m in mats):
         warnings.warn(f"{name}: textures are drawn as their material's diffuse colour",
+                      ApproximationWarning, stacklevel=3)
+    gltf = []
+    if any(m.modulate and (m.texture is not None or m.emissive_texture is not None)
+           for m in mats):
+        gltf.append("textures as their mean colour over each face")
+    if any(m.alpha_mode == "MASK" for m in mats):
+        gltf.append("alpha-masked (MASK) faces whole, without their cut-outs")
+    if any(m.alpha_mode == "BLEND" and m.modulate and m.texture is not None
+           and (m.texture.image[..., 3] < 255).any() for m in mats):
+        gltf.append("blended textures with their factor's alpha only")
+    if gltf:
+        warnings.warn(f"{name}: one fill per path draws " + "; ".join(gltf),
                       ApproximationWarning, stacklevel=3)
 
 
@@ -380,7 +444,9 @@ def colour(work) -> VectorPicture:
     scene, options = work.scene, work.options
     # any smooth shading is one colour per path in a vector file
     gouraud = work.shading in (Shading.GOURAUD, Shading.PHONG)
-    face_rgb = shade.light_faces(work.polys.faces, work.lighting)
+    face_rgb = _glTF_faces(scene, work)
+    if face_rgb is None:
+        face_rgb = shade.light_faces(work.polys.faces, work.lighting)
     alpha = face_alpha(scene)
     width, height = options.size
     frags = work.fragments

@@ -80,6 +80,12 @@ EXERCISES = (
     Exercise("OFF", "box.off", {"format": "png"}),
     Exercise("GLB", "box.glb", {"format": "png"}),
     Exercise("GLB, info", "box.glb", kind="info"),
+    Exercise("glTF materials: mask, blend, unlit, emissive, sets", "features.gltf",
+             {"format": "png"}),
+    Exercise("glTF materials, Gouraud, painter's mask", "features.gltf",
+             {"format": "png", "shading": "gouraud", "hsr": "bsp"}),
+    Exercise("glTF materials, SVG", "features.gltf", {"format": "svg"}),
+    Exercise("glTF materials, VRML97", "features.gltf", {"format": "vrml"}),
 )
 
 #: small files of every format the loaders read, written into a temporary folder
@@ -136,13 +142,85 @@ f 2 9 10 3
 """
 
 
+def _features_gltf() -> str:
+    """A small glTF of the material features the plain box lacks: an alpha-masked and a
+    blended quad with textures on two coordinate sets (one mirrored), vertex colours as
+    normalised bytes, an emissive texture, an unlit single-sided quad, a strip."""
+    import base64
+    import io
+    import json
+
+    import numpy as np
+    from PIL import Image
+
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    points = np.concatenate([quad, quad + (1.5, 0, 0), quad + (3, 0, 0)]).astype(np.float32)
+    uv = np.tile(np.array([[0, 1], [2, 1], [2, -1], [0, -1]], np.float32), (3, 1))
+    colours = np.tile(np.array([[255, 128, 0, 255], [0, 255, 128, 200]], np.uint8), (6, 1))
+    index = np.array([0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7], np.uint16)
+    strip = np.array([8, 9, 11, 10], np.uint16)
+    blobs = [points.tobytes(), uv.tobytes(), colours.tobytes(), index.tobytes(),
+             strip.tobytes()]
+    views, offset = [], 0
+    for b in blobs:
+        views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(b)})
+        offset += len(b) + (-len(b) % 4)
+    data = b"".join(b + b"\0" * (-len(b) % 4) for b in blobs)
+    ramp = np.zeros((8, 8, 4), np.uint8)
+    ramp[..., 0] = 200
+    ramp[..., 3] = np.linspace(0, 255, 8, dtype=np.uint8)[:, None]
+    png = io.BytesIO()
+    Image.fromarray(ramp).save(png, format="PNG")
+    image = "data:image/png;base64," + base64.b64encode(png.getvalue()).decode()
+
+    def acc(view, ctype, count, kind, **kw):
+        return {"bufferView": view, "componentType": ctype, "count": count, "type": kind,
+                **kw}
+
+    tex = {"index": 0}
+    doc = {
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "buffers": [{"byteLength": len(data), "uri": "data:application/octet-stream;base64,"
+                     + base64.b64encode(data).decode()}],
+        "bufferViews": views,
+        "accessors": [acc(0, 5126, 12, "VEC3", min=[0, 0, 0], max=[4, 1, 0]),
+                      acc(1, 5126, 12, "VEC2"), acc(2, 5121, 12, "VEC4", normalized=True),
+                      acc(3, 5123, 12, "SCALAR"), acc(4, 5123, 4, "SCALAR")],
+        "images": [{"uri": image}], "samplers": [{"wrapS": 33648, "minFilter": 9984}],
+        "textures": [{"source": 0, "sampler": 0}],
+        "materials": [
+            {"alphaMode": "MASK", "doubleSided": True,
+             "pbrMetallicRoughness": {"baseColorTexture": tex}},
+            {"alphaMode": "BLEND", "emissiveFactor": [1, 1, 1],
+             "emissiveTexture": {"index": 0, "texCoord": 1},
+             "pbrMetallicRoughness": {"baseColorTexture": tex, "metallicFactor": 0}},
+            {"extensions": {"KHR_materials_unlit": {}},
+             "pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.5, 1, 1]}}],
+        "extensionsUsed": ["KHR_materials_unlit"],
+        "meshes": [{"primitives": [
+            {"attributes": {"POSITION": 0, "TEXCOORD_0": 1, "TEXCOORD_1": 1, "COLOR_0": 2},
+             "indices": 3, "material": 0},
+            {"attributes": {"POSITION": 0, "TEXCOORD_0": 1, "TEXCOORD_1": 1, "COLOR_0": 2},
+             "indices": 3, "material": 1, "mode": 4},
+            {"attributes": {"POSITION": 0, "COLOR_0": 2}, "indices": 4, "material": 2,
+             "mode": 5}]}]}
+    # the first primitive keeps the first quad, the second the second
+    doc["accessors"].append(acc(3, 5123, 6, "SCALAR"))
+    doc["accessors"].append(acc(3, 5123, 6, "SCALAR", byteOffset=12))
+    doc["meshes"][0]["primitives"][0]["indices"] = 5
+    doc["meshes"][0]["primitives"][1]["indices"] = 6
+    return json.dumps(doc)
+
+
 def _write_files(folder: str) -> None:
     import trimesh
 
     for name, text in (("concave.obj", _CONCAVE_OBJ), ("translucent.obj", _TRANSLUCENT_OBJ),
                        ("crossed.obj", _CROSSED_OBJ),
                        ("translucent.mtl", "newmtl glass\nKd 0.2 0.6 0.9\nd 0.5\n"
-                                          "newmtl solid\nKd 0.8 0.3 0.2\n")):
+                                          "newmtl solid\nKd 0.8 0.3 0.2\n"),
+                       ("features.gltf", _features_gltf())):
         with open(os.path.join(folder, name), "w") as fh:
             fh.write(text)
     box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))

@@ -25,6 +25,7 @@ precision, what browsers keep), the same on every run.
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -123,7 +124,14 @@ def build(view, strict_vrml97: bool) -> list:
                                       ("orientation", nums(cam.orientation)),
                                       ("fieldOfView", num(cam.field_of_view)),
                                       ("description", label)]))
-    children = [_light(light) for light in scene.lights] + _parts(view, used)
+    nearest = Nearest(scene)
+    children = [_light(light) for light in scene.lights] + _parts(view, used, nearest)
+    if nearest.notes:
+        from ..vector import ApproximationWarning
+
+        warnings.warn(f"{'VRML' if strict_vrml97 else 'X3D'}: the nearest of VRML's "
+                      "material model is written for " + "; ".join(nearest.notes),
+                      ApproximationWarning, stacklevel=3)
     if cam.transform is None:
         out += children
     else:
@@ -151,18 +159,16 @@ def _light(light) -> Node:
                                        ("cutOffAngle", num(light.cut_off_angle))])
 
 
-def _parts(view, used: set) -> list:
+def _parts(view, used: set, nearest: "Nearest") -> list:
     from ..options import Shading
 
     scene = view.scene
     shared = {}   # the per-vertex nodes, DEF'd at their first use
-    vertex_nodes = [("coord", "Coordinate", "point", scene.positions)]
+    vertex_nodes = {"coord": ("Coordinate", "point", scene.positions)}
     if scene.vertex_colors is not None:
-        vertex_nodes.append(("color", "Color", "color", scene.vertex_colors[:, :3]))
+        vertex_nodes["color"] = ("Color", "color", nearest.vertex_colours())
     if scene.vertex_normals is not None:
-        vertex_nodes.append(("normal", "Normal", "vector", scene.vertex_normals))
-    if scene.uv is not None:
-        vertex_nodes.append(("texCoord", "TextureCoordinate", "point", scene.uv))
+        vertex_nodes["normal"] = ("Normal", "vector", scene.vertex_normals)
     materials: dict = {}
     ps = scene.part_start
     parts = []
@@ -171,15 +177,26 @@ def _parts(view, used: set) -> list:
         faces = np.arange(ps[p], ps[p + 1])
         shapes = []
         for m in np.unique(scene.face_material[faces]):
+            mat = scene.materials[int(m)]
             mine = faces[scene.face_material[faces] == m]
             geometry = []
-            for fname, kind, inner, data in vertex_nodes:
-                if fname in shared:
-                    geometry.append((fname, Node(kind, use=shared[fname])))
+            names = ["coord"] + [k for k in ("color", "normal") if k in vertex_nodes]
+            tex = mat.texture
+            uv_node = None
+            if scene.uv is not None:
+                uv_node = nearest.texture_coordinates(0 if tex is None else tex.uv_set,
+                                                      None if tex is None else tex.transform)
+            for fname in names + (["texCoord"] if uv_node is not None else []):
+                if fname == "texCoord":
+                    key, (kind, inner, data) = uv_node
                 else:
-                    shared[fname] = identifier(kind, used)
+                    key, (kind, inner, data) = fname, vertex_nodes[fname]
+                if key in shared:
+                    geometry.append((fname, Node(kind, use=shared[key])))
+                else:
+                    shared[key] = identifier(kind, used)
                     geometry.append((fname, Node(kind, [(inner, vec_list(data))],
-                                                 name=shared[fname])))
+                                                 name=shared[key])))
             geometry.append(("coordIndex", int_list(_coord_index(scene, mine))))
             if scene.vertex_colors is not None:
                 geometry.append(("colorPerVertex", "TRUE"))
@@ -187,9 +204,10 @@ def _parts(view, used: set) -> list:
                 geometry.append(("normalPerVertex", "TRUE"))
             elif gouraud:
                 geometry.append(("creaseAngle", num(SMOOTH_CREASE)))
-            geometry.append(("solid", boolean(view.cull_back)))
+            solid = view.cull_back or (mat.single_sided and view.cull_single_sided)
+            geometry.append(("solid", boolean(solid)))
             shapes.append(Node("Shape", [("appearance", _appearance(scene, int(m), materials,
-                                                                    used)),
+                                                                    used, nearest)),
                                          ("geometry", Node("IndexedFaceSet", geometry))]))
         name = scene.part_names[p] if p < len(scene.part_names) else f"part{p}"
         parts.append(Node("Transform", [("children", shapes)], name=identifier(name, used)))
@@ -208,30 +226,145 @@ def _coord_index(scene, faces: np.ndarray) -> np.ndarray:
     return out
 
 
-def _appearance(scene, m: int, materials: dict, used: set) -> Node:
+def _appearance(scene, m: int, materials: dict, used: set, nearest: "Nearest") -> Node:
     if m in materials:
         return Node("Appearance", use=materials[m])
     mat = scene.materials[m]
+    v = nearest.material(mat)
     fields = [("material", Node("Material", [
-        ("diffuseColor", nums(mat.diffuse)), ("ambientIntensity", num(mat.ambient_intensity)),
-        ("specularColor", nums(mat.specular)), ("emissiveColor", nums(mat.emissive)),
-        ("shininess", num(mat.shininess)), ("transparency", num(mat.transparency))]))]
+        ("diffuseColor", nums(v["diffuse"])), ("ambientIntensity", num(mat.ambient_intensity)),
+        ("specularColor", nums(v["specular"])), ("emissiveColor", nums(v["emissive"])),
+        ("shininess", num(mat.shininess)), ("transparency", num(v["transparency"]))]))]
     tex = mat.texture
     if tex is not None:
         wrap = [("repeatS", boolean(tex.repeat_s)), ("repeatT", boolean(tex.repeat_t))]
-        if tex.url:
+        image = nearest.texture_image(mat)
+        if tex.url and image is tex.image:
             fields.append(("texture", Node("ImageTexture", [
                 ("url", f"[ {string(Path(tex.url).resolve().as_uri())} ]")] + wrap)))
         else:
-            fields.append(("texture", Node("PixelTexture", [("image", _sfimage(tex.image))]
+            fields.append(("texture", Node("PixelTexture", [("image", _sfimage(image))]
                                            + wrap)))
-        if tex.transform is not None:
+        if tex.transform is not None and tex.transform.matrix is None:
             tt = tex.transform
             fields.append(("textureTransform", Node("TextureTransform", [
                 ("center", nums(tt.center)), ("rotation", num(tt.rotation)),
                 ("scale", nums(tt.scale)), ("translation", nums(tt.translation))])))
     materials[m] = identifier(mat.name, used)
     return Node("Appearance", fields, name=materials[m])
+
+
+class Nearest:
+    """What the scene's materials become in VRML's model, and what that leaves out.
+
+    VRML's colours are the display's, and its Material has one opacity, no alpha test, no
+    unlit or emissive texture; its texture replaces the diffuse colour and the vertex
+    colours. So for a glTF scene (``modulate`` materials, colours in linear light): colours
+    are sRGB-encoded; the base colour factor is baked into the texture (a PixelTexture) and
+    into the vertex colours; an OPAQUE texture loses its alpha, a MASK one keeps it (VRML
+    blends it); an unlit material is its base colour as the emissive colour (no diffuse, no
+    highlight; a textured one stays lit); an emissive texture's mean colour multiplies the
+    emissive colour; MIRRORED_REPEAT is written as repeat; a texture transform VRML's four
+    fields cannot express is applied to the texture coordinates. ``notes`` collects what was
+    written approximately, for one warning.
+    """
+
+    def __init__(self, scene):
+        self.scene = scene
+        self.notes: list = []
+        self._images: dict = {}
+        self._uv: dict = {}
+
+    def note(self, text: str) -> None:
+        if text not in self.notes:
+            self.notes.append(text)
+
+    def _colour(self, c) -> np.ndarray:
+        c = np.clip(np.asarray(c, np.float64), 0.0, 1.0)
+        if self.scene.linear:
+            from ..srgb import encode
+
+            return encode(c)
+        return c
+
+    def material(self, mat) -> dict:
+        diffuse, specular = self._colour(mat.diffuse), self._colour(mat.specular)
+        emissive = self._colour(mat.emissive)
+        transparency = mat.transparency if mat.alpha_mode == "BLEND" else 0.0
+        if mat.emissive_texture is not None:
+            from ..texture import mip_levels
+
+            mean = mip_levels(mat.emissive_texture.image, self.scene.linear)[-1][0, 0, :3]
+            emissive = self._colour(np.asarray(mat.emissive) * mean)
+            self.note("emissive textures as their mean colour")
+        if mat.unlit:
+            emissive, specular = diffuse, np.zeros(3)
+            diffuse = np.zeros(3) if mat.texture is None else diffuse
+            self.note("unlit materials as emissive colours" + (
+                " (textured ones stay lit)" if mat.texture is not None else ""))
+        if mat.alpha_mode == "MASK":
+            self.note("alpha masks (MASK) as blended transparency")
+        return {"diffuse": diffuse, "specular": specular, "emissive": emissive,
+                "transparency": transparency}
+
+    def texture_image(self, mat) -> np.ndarray:
+        """The image VRML's texture should hold: the texture's own, or with the base colour
+        factor baked in (VRML's texture replaces the diffuse colour) and, for OPAQUE, an
+        opaque alpha."""
+        tex = mat.texture
+        if tex.mirror_s or tex.mirror_t:
+            self.note("MIRRORED_REPEAT as repeat")
+        if not mat.modulate:
+            return tex.image
+        key = (id(tex.image), mat.diffuse, mat.alpha_mode)
+        if key not in self._images:
+            image = tex.image
+            factor = np.asarray(mat.diffuse, np.float64)
+            opaque = mat.alpha_mode == "OPAQUE" and (image[..., 3] < 255).any()
+            if not np.allclose(factor, 1.0) or opaque:
+                from ..srgb import decode, encode
+
+                rgb = image[..., :3] / 255.0
+                rgb = encode(decode(rgb) * factor) if self.scene.linear else rgb * factor
+                image = np.empty_like(tex.image)
+                image[..., :3] = np.clip(np.rint(rgb * 255.0), 0, 255)
+                image[..., 3] = 255 if opaque else tex.image[..., 3]
+            self._images[key] = image
+        if self.scene.vertex_colors is not None:
+            self.note("vertex colours under a texture left out (VRML's texture replaces "
+                      "them)")
+        return self._images[key]
+
+    def vertex_colours(self) -> np.ndarray:
+        """(V, 3) the Color node's colours: the scene's, times the diffuse colour of the
+        vertex's material where it modulates, sRGB-encoded for a scene in linear light."""
+        scene = self.scene
+        rgb = np.asarray(scene.vertex_colors[:, :3], np.float64)
+        modulate = np.array([m.modulate for m in scene.materials], bool)
+        if modulate.any():
+            vm = np.zeros(scene.n_vertices, np.int64)
+            vm[scene.poly_vert] = np.repeat(scene.face_material, scene.face_sizes)
+            diffuse = np.array([m.diffuse for m in scene.materials], np.float64)
+            rgb = np.where(modulate[vm][:, None], rgb * diffuse[vm], rgb)
+        return self._colour(rgb)
+
+    def texture_coordinates(self, uv_set: int, transform):
+        """(DEF key, (node type, field, values)) of the texture coordinates of a set, moved
+        by a texture transform that VRML's fields cannot express."""
+        uv = self.scene.uv
+        n_sets = uv.shape[1] // 2
+        k = min(uv_set, n_sets - 1)
+        matrix = None if transform is None else transform.matrix
+        key = ("texCoord", k, matrix)
+        if key not in self._uv:
+            values = uv[:, 2 * k:2 * k + 2]
+            if matrix is not None:
+                a = np.asarray(matrix, np.float64).reshape(2, 3)
+                values = values @ a[:, :2].T + a[:, 2]
+                self.note("texture transforms beyond VRML's fields applied to the texture "
+                          "coordinates")
+            self._uv[key] = (key, ("TextureCoordinate", "point", values))
+        return self._uv[key]
 
 
 def _sfimage(image: np.ndarray) -> str:

@@ -32,6 +32,7 @@ import numpy as np
 
 from .. import geometry
 from ..errors import SceneError
+from ..jit import parallel_kernel, prange
 from ..scene import SceneWarning, make_scene
 from . import gltf_material
 from .gltf_accessors import AccessorError, Accessors
@@ -58,6 +59,9 @@ MODES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES
          5: "TRIANGLE_STRIP", 6: "TRIANGLE_FAN"}
 #: nodes a scene graph may hold before it is taken for a cycle
 MAX_NODE_VISITS = 1 << 20
+_IDENTITY = np.eye(3)
+_NO_NORMALS = np.zeros((0, 3), np.float32)
+_NO_NORMALS_OUT = np.zeros((0, 3))
 
 
 def check_required(path, doc: dict) -> None:
@@ -173,11 +177,12 @@ def placed_meshes(doc: dict) -> list:
 # ---- primitives ----------------------------------------------------------------------------
 
 def triangles(mode: int, index: np.ndarray) -> np.ndarray:
-    """(T, 3) int64 triangles of a primitive of ``mode`` over its vertex ``index`` list."""
-    index = np.asarray(index, np.int64)
+    """(T, 3) triangles of a primitive of ``mode`` over its vertex ``index`` list (for
+    TRIANGLES a view of the list, in its own integer type)."""
     n = len(index)
     if mode == 4:
         return index[:n - n % 3].reshape(-1, 3)
+    index = np.asarray(index, np.int64)
     if n < 3:
         return np.zeros((0, 3), np.int64)
     i = np.arange(n - 2)
@@ -235,8 +240,6 @@ def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what
         if not isinstance(targets, list) or len(weights) != len(targets):
             raise ValueError(f"{what}: {len(targets)} morph targets for {len(weights)} "
                              "weights")
-        positions = positions.astype(np.float64)
-        normals = None if normals is None else normals.astype(np.float64)
         for w, target in zip(weights, targets):
             if w == 0.0 or not isinstance(target, dict):
                 continue
@@ -244,11 +247,13 @@ def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what
                 d = acc.floats(target["POSITION"])
                 if d.shape != (n, 3):
                     raise ValueError(f"{what}: a morph target's POSITION has shape {d.shape}")
-                positions = positions + w * d
+                positions = positions + np.float32(w) * d
             if normals is not None and "NORMAL" in target:
                 d = acc.floats(target["NORMAL"])
                 if d.shape == (n, 3):
-                    normals = normals + w * d
+                    normals = normals + np.float32(w) * d
+    positions = np.ascontiguousarray(positions, np.float32)
+    normals = None if normals is None else np.ascontiguousarray(normals, np.float32)
     colors = None
     if "COLOR_0" in attrs:
         c = attribute("COLOR_0", (3, 4))
@@ -269,7 +274,7 @@ def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what
             raise ValueError(f"{what}: an index is {int(index.max())}, but there are {n} "
                              "vertices")
     else:
-        index = np.arange(n)
+        index = np.arange(n, dtype=np.uint32 if n < 1 << 32 else np.int64)
     return Primitive(positions, normals, colors, uv, triangles(mode, index),
                      prim.get("material"))
 
@@ -283,6 +288,36 @@ def mesh_weights(mesh: dict, node: dict):
                                           not isinstance(x, bool) for x in w):
         raise ValueError(f"morph weights {str(w)[:40]} are not numbers")
     return tuple(float(x) for x in w) if any(w) else None
+
+
+@parallel_kernel
+def _place(points, normals, linear, shift, normal_map, moved, out_points, out_normals):
+    """A primitive's points (and normals, when ``normals`` has rows) into the scene's rows:
+    p' = L p + t, n' = n L^-1 (the inverse transpose, on row vectors) scaled to unit
+    length, (0, 0, 1) for a zero normal; as they are, converted, when not ``moved``."""
+    have_normals = normals.shape[0] > 0
+    for i in prange(points.shape[0]):
+        x, y, z = np.float64(points[i, 0]), np.float64(points[i, 1]), np.float64(points[i, 2])
+        if moved:
+            for r in range(3):
+                out_points[i, r] = linear[r, 0] * x + linear[r, 1] * y + linear[r, 2] * z \
+                    + shift[r]
+        else:
+            out_points[i, 0], out_points[i, 1], out_points[i, 2] = x, y, z
+        if have_normals:
+            a, b, c = (np.float64(normals[i, 0]), np.float64(normals[i, 1]),
+                       np.float64(normals[i, 2]))
+            if moved:
+                a, b, c = (a * normal_map[0, 0] + b * normal_map[1, 0] + c * normal_map[2, 0],
+                           a * normal_map[0, 1] + b * normal_map[1, 1] + c * normal_map[2, 1],
+                           a * normal_map[0, 2] + b * normal_map[1, 2] + c * normal_map[2, 2])
+            length = math.sqrt(a * a + b * b + c * c)
+            if length > 0.0 and np.isfinite(length):
+                out_normals[i, 0], out_normals[i, 1], out_normals[i, 2] = (a / length,
+                                                                            b / length,
+                                                                            c / length)
+            else:
+                out_normals[i, 0], out_normals[i, 1], out_normals[i, 2] = 0.0, 0.0, 1.0
 
 
 # ---- the scene -----------------------------------------------------------------------------
@@ -370,32 +405,27 @@ def _assemble(path: Path, parts: list, mats) -> "Scene":
     v0 = f0 = 0
     for name, world, placed in parts:
         faces_before = f0
-        linear, shift = world[:3, :3], world[:3, 3]
+        linear = np.ascontiguousarray(world[:3, :3])
+        shift = np.ascontiguousarray(world[:3, 3])
         moved = not (np.array_equal(linear, np.eye(3)) and not shift.any())
         mirrored = np.linalg.det(linear) < 0
         try:
-            normal_map = np.linalg.inv(linear) if moved else None
+            normal_map = np.linalg.inv(linear) if moved else _IDENTITY
         except np.linalg.LinAlgError:
-            normal_map = False
+            normal_map = False  # a flattening node: the normals are made from the faces
         for prim in placed:
             n, t = len(prim.positions), len(prim.tri)
             block = positions[v0:v0 + n]
-            if moved:
-                np.matmul(prim.positions, linear.T, out=block)
-                block += shift
-            else:
-                block[:] = prim.positions
+            given = any_normals and prim.normals is not None and normal_map is not False
+            _place(prim.positions, prim.normals if given else _NO_NORMALS, linear, shift,
+                   normal_map if given and moved else _IDENTITY, moved, block,
+                   normals[v0:v0 + n] if given else _NO_NORMALS_OUT)
             tri = prim.tri[:, ::-1] if mirrored else prim.tri
-            np.add(tri, v0, out=corners[f0:f0 + t])
+            np.add(tri, np.int64(v0), out=corners[f0:f0 + t])
             face_material[f0:f0 + t] = material_index[prim.material]
-            if any_normals:
-                if prim.normals is None or normal_map is False:
-                    normals[v0:v0 + n] = geometry.vertex_normals(
-                        block, np.arange(0, 3 * t + 1, 3), tri.reshape(-1))
-                elif moved:
-                    np.matmul(prim.normals, normal_map, out=normals[v0:v0 + n])
-                else:
-                    normals[v0:v0 + n] = prim.normals
+            if any_normals and not given:
+                normals[v0:v0 + n] = geometry.vertex_normals(
+                    block, np.arange(0, 3 * t + 1, 3), corners[f0:f0 + t].reshape(-1) - v0)
             if any_colors:
                 colors[v0:v0 + n] = 1.0 if prim.colors is None else prim.colors
             for s, values in prim.uv.items():
@@ -404,10 +434,6 @@ def _assemble(path: Path, parts: list, mats) -> "Scene":
             v0 += n
             f0 += t
         part_sizes.append(f0 - faces_before)
-    if any_normals:
-        length = np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            normals = np.where(length > 0, normals / length, (0.0, 0.0, 1.0))
     part_start = np.zeros(len(part_sizes) + 1, np.int64)
     np.cumsum(part_sizes, out=part_start[1:])
     message = gltf_material.approximation_warning(path, materials)

@@ -15,6 +15,7 @@ scene never reaches the network or other folders.
 from __future__ import annotations
 
 import json
+import mmap
 import os
 import re
 import struct
@@ -32,6 +33,8 @@ FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off":
 
 #: vertices of a mesh below which numpy checks it (a kernel's start costs more)
 SMALL_MESH = 1 << 16
+#: a .glb at least this long is mapped into memory rather than read into a copy
+MAP_BYTES = 1 << 22
 
 
 def load_mesh(path, own_readers: bool = True) -> "Scene":
@@ -131,8 +134,13 @@ def _glb_json(path: Path):
     """The JSON chunk of a .glb and its BIN chunk (a memoryview of the file's bytes, None
     without one), after checking the 12-byte header and that every chunk lies inside the
     declared length."""
-    data = path.read_bytes()
-    size = len(data)
+    with open(path, "rb") as fh:
+        size = os.fstat(fh.fileno()).st_size
+        if size >= MAP_BYTES:
+            # the accessors are views of the file's pages, not of a copy of them
+            data = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+        else:
+            data = fh.read()
     head = data[:20]
     if len(head) < 12:
         raise SceneError(path, f"truncated glb: {len(head)} bytes, the header alone needs 12")
