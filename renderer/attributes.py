@@ -94,9 +94,12 @@ def layout(scene, smooth: bool, lit_per_vertex: bool, crease: float | None,
         return scene.cache[key]
     mesh = shading_mesh(scene, normals=smooth, crease=crease, by_material=lit_per_vertex)
     columns, names = [], []
+    # glTF's COLOR_0 multiplies the texture per sample, flat shading or not
+    modulated = textured and any(m.modulate and m.texture is not None for m in scene.materials)
     if smooth:
         columns.append(mesh.normals)
         names += NORMAL_COLUMNS
+    if smooth or modulated:
         if scene.vertex_colors is not None:
             vc = np.asarray(mesh.per_vertex(scene.vertex_colors), np.float64)
             if vc.shape[1] == 3:
