@@ -102,7 +102,9 @@ def print_stats(s: dict):
     lines.append(f"  polygons in {s['polygons_in']}; parts culled {s.get('parts_culled', 0)}; "
                  f"clipping: {clip.get('outside', 0)} outside, {clip.get('clipped', 0)} cut; "
                  f"back faces culled {cull.get('culled', 0)}"
-                 f" (culling {'on' if cull.get('back_face_culling') else 'off'})")
+                 f" (culling {'on' if cull.get('back_face_culling') else 'off'}"
+                 + (f", on for the {cull['single_sided_faces']} faces of single-sided "
+                    "materials" if cull.get("single_sided_faces") else "") + ")")
     for key in ("depthsort", "bsp"):
         if key in s:
             lines.append(f"  {key}: " + ", ".join(f"{k} {_fmt(v)}" for k, v in s[key].items()))

@@ -401,6 +401,11 @@ def _cull(w: Work):
         warnings.warn("every face in view was culled as a back face, so the picture is "
                       "empty: is the eye inside the closed mesh? --no-cull draws the inside",
                       RenderWarning, stacklevel=2)
+    elif w.one_sided is not None and n_in and kstats["culled"] == n_in:
+        warnings.warn("every face in view is the back of a single-sided material (glTF's "
+                      "doubleSided false), culled, so the picture is empty: the view looks "
+                      "at the model from behind; --no-cull draws the backs",
+                      RenderWarning, stacklevel=2)
 
 
 def _depthsort(w: Work):

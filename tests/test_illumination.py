@@ -171,7 +171,11 @@ def test_flat_shading_of_colours_per_vertex_is_the_lit_mean(models):
     assert len(colours) >= 3
     f = int(seen[0])
     corners = scene.vertex_colors[scene.poly_vert[scene.poly_start[f]:scene.poly_start[f + 1]]]
-    expected = np.round(corners[:, :3].mean(axis=0) * 255)
+    # glTF: COLOR_0 times the base colour (here its metal's diffuse share), in linear light
+    from vrender.renderer.srgb import encode
+
+    mean = corners[:, :3].mean(axis=0) * scene.materials[0].diffuse
+    expected = np.round(encode(mean) * 255)
     assert np.abs(r.rgba[r.face_id == f][0, :3] - expected).max() <= 1
 
 
@@ -275,7 +279,8 @@ def test_gouraud_straight_to_8_bits_is_the_float_picture_rounded(monkeypatch, na
 
     def through_floats(*args):
         calls.append(1)
-        return shade.to_rgba8(shade.resolve_gouraud(*args))
+        *args, encode = args
+        return shade.to_rgba8(shade.resolve_gouraud(*args), 1, encode)
 
     monkeypatch.setattr(shade, "resolve_gouraud8", through_floats)
     slow = vrender.render(scene, size=(240, 180), **options)

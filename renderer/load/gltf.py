@@ -268,15 +268,22 @@ def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what
             flipped[:, 0] = t[:, 0]
             np.subtract(1.0, t[:, 1], out=flipped[:, 1])
             uv[int(key[9:])] = flipped
+    if not (np.isfinite(positions.min()) and np.isfinite(positions.max())):
+        k = int(np.argmax(~np.isfinite(positions).all(axis=1)))
+        axis = int(np.argmax(~np.isfinite(positions[k])))
+        raise SceneError(None, f"vertex {k} (counting from 0) of {what} has a non-finite "
+                               f"coordinate ({'xyz'[axis]} = {positions[k, axis]})")
     if prim.get("indices") is not None:
         index = acc.indices(prim["indices"])
-        if len(index) and int(index.max()) >= n:
-            raise ValueError(f"{what}: an index is {int(index.max())}, but there are {n} "
-                             "vertices")
     else:
         index = np.arange(n, dtype=np.uint32 if n < 1 << 32 else np.int64)
-    return Primitive(positions, normals, colors, uv, triangles(mode, index),
-                     prim.get("material"))
+    tri = triangles(mode, index)
+    if len(tri) and int(tri.max()) >= n:
+        f = int(np.argmax((tri >= n).any(axis=1)))
+        v = int(tri[f][tri[f] >= n][0])
+        raise SceneError(None, f"{what}: face {f} (counting from 0) refers to vertex {v}, "
+                               f"but the {n} vertices are numbered 0 to {n - 1}")
+    return Primitive(positions, normals, colors, uv, tri, prim.get("material"))
 
 
 def mesh_weights(mesh: dict, node: dict):
@@ -372,8 +379,8 @@ def _load(path: Path, doc: dict, bin_chunk):
             parts.append((str(name) if isinstance(name, str) and name else f"node{node_index}",
                           world, placed))
     if not parts:
-        raise SceneError(path, "the scene has no triangles (no node of its scene places a "
-                               "mesh with triangles)")
+        raise SceneError(path, "the scene has no triangle meshes (no node of its scene "
+                               "places a mesh with triangles)")
     return _assemble(path, parts, mats)
 
 

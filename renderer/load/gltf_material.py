@@ -297,7 +297,7 @@ class Materials:
             return self._textures[key]
         image, url = self.images.get(source)
         if image is None:
-            notes.append(f"{what} (its image is unreadable: left out)")
+            notes.append(f"{what} (its image is missing or unreadable: left out)")
             self._textures[key] = None
             return None
         wrap = []
