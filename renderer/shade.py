@@ -357,11 +357,37 @@ def _to8(value):
     return 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
 
 
+def _srgb_tables():
+    """(first level of each of ``SRGB_BUCKETS`` equal steps of linear light, the linear
+    light at which each 8-bit sRGB level begins) for ``srgb_level``."""
+    from .srgb import decode
+
+    starts = decode((np.arange(256) - 0.5) / 255.0)
+    starts[0] = -np.inf
+    first = np.searchsorted(starts, np.arange(SRGB_BUCKETS) / SRGB_BUCKETS, side="right") - 1
+    return first.astype(np.int64), starts
+
+
+#: steps of linear light in the table that starts the search of ``srgb_level``: each is at
+#: most one 8-bit level wide (the encoding's steepest slope is 12.92 at black)
+SRGB_BUCKETS = 4096
+_SRGB_FIRST, _SRGB_STARTS = _srgb_tables()
+
+
 @inline_kernel
-def srgb_encode1(value):
-    """The sRGB encoding of one channel of linear light (IEC 61966-2-1), clamped to 0..1."""
-    v = min(max(np.float64(value), 0.0), 1.0)
-    return v * 12.92 if v <= 0.0031308 else 1.055 * v ** (1.0 / 2.4) - 0.055
+def srgb_level(value):
+    """The 8-bit level of one channel of linear light once sRGB-encoded (IEC 61966-2-1),
+    rounded as ``_to8`` rounds: the last level whose start (the decoded midpoint between it
+    and the one below) is at or below the value; a table, not a power per sample."""
+    v = np.float64(value)
+    if not v > 0.0:
+        return np.uint8(0)
+    if v >= 1.0:
+        return np.uint8(255)
+    k = _SRGB_FIRST[int(v * SRGB_BUCKETS)]
+    while k < 255 and v >= _SRGB_STARTS[k + 1]:
+        k += 1
+    return np.uint8(k)
 
 
 @parallel_kernel
@@ -479,11 +505,13 @@ def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, encode, out)
                 continue
             r, g, b = _gouraud_at(bary, tri, lit, back, two, front, t, y, x)
             if encode:
-                r, g, b = (srgb_encode1(np.float32(r)), srgb_encode1(np.float32(g)),
-                           srgb_encode1(np.float32(b)))
-            out[y, x, 0] = _to8(np.float32(r))
-            out[y, x, 1] = _to8(np.float32(g))
-            out[y, x, 2] = _to8(np.float32(b))
+                out[y, x, 0] = srgb_level(np.float32(r))
+                out[y, x, 1] = srgb_level(np.float32(g))
+                out[y, x, 2] = srgb_level(np.float32(b))
+            else:
+                out[y, x, 0] = _to8(np.float32(r))
+                out[y, x, 1] = _to8(np.float32(g))
+                out[y, x, 2] = _to8(np.float32(b))
             out[y, x, 3] = 255
 
 
@@ -807,7 +835,8 @@ def _quantise(picture, ssaa, encode, out):
                         acc += picture[y * ssaa + j, x * ssaa + i, c]
                 acc *= inv
                 if encode and c < 3:
-                    acc = srgb_encode1(acc)
+                    out[y, x, c] = srgb_level(acc)
+                    continue
                 v = acc * 255.0 + 0.5
                 out[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
 

@@ -9,7 +9,9 @@ the image undergoes (§10.7.6): its fields transform the texture coordinates, by
                                           centre, rotate, scale, move back)
 
 repeatS / repeatT wrap the coordinates (repeat) or clamp them to [0, 1] (the edge texels);
-glTF's MIRRORED_REPEAT wraps them with every other repeat mirrored. Samples are bilinear;
+glTF's MIRRORED_REPEAT wraps them with every other repeat mirrored, which is a repeat of the
+image beside its mirror image at half the frequency (``mirrored``: the atlas packs that, so
+the samplers only repeat). Samples are bilinear;
 where the texture is minified the mipmap level is chosen from the derivatives of (s, t)
 across the pixel and two levels are blended (trilinear), so that a distant checkerboard turns
 grey instead of shimmering. A glTF sampler may ask for other filters: nearest texels where the
@@ -25,13 +27,14 @@ import math
 
 import numpy as np
 
-from .jit import kernel, parallel_kernel, prange
+from .jit import inline_kernel, kernel, parallel_kernel, prange
 from .scene import MAG_FILTERS, MIN_FILTERS
 from .srgb import decode as srgb_decode
 
 #: columns of the texture table: first level row, number of levels, repeat s, repeat t,
 #: the six coefficients of the affine map of (s, t): s' = m0 s + m1 t + m2, t' = m3 s + ...,
-#: mirror s, mirror t, the magnification filter (``NEAREST`` or ``LINEAR``), the texel filter
+#: mirror s, mirror t (the image is packed beside its mirror image: ``mirrored``), the
+#: magnification filter (``NEAREST`` or ``LINEAR``), the texel filter
 #: and the mipmap filter of minification (``NEAREST``, ``LINEAR``; mipmaps also ``NO_MIPMAP``)
 #: and the texture coordinate set the texture reads
 TEXTURE_COLUMNS = ("level", "levels", "repeat_s", "repeat_t", "m0", "m1", "m2", "m3", "m4",
@@ -112,6 +115,17 @@ def mip_levels(image: np.ndarray, linear: bool = False) -> list:
     return out
 
 
+def mirrored(image: np.ndarray, s: bool, t: bool) -> np.ndarray:
+    """The image beside its mirror image along s (columns) and/or t (rows; t runs up, so
+    the image stays at the bottom): repeated, it is the image under MIRRORED_REPEAT, so the
+    samplers need only repeat."""
+    if s:
+        image = np.concatenate([image, image[:, ::-1]], axis=1)
+    if t:
+        image = np.concatenate([image[::-1], image], axis=0)
+    return image
+
+
 class Atlas:
     """Every texture of a scene, packed for the kernels.
 
@@ -127,21 +141,24 @@ class Atlas:
         offset = 0
         packed: dict = {}
         for tex in textures:
-            if id(tex.image) not in packed:
-                pyramid = mip_levels(tex.image, linear)
+            ms, mt = bool(tex.repeat_s and tex.mirror_s), bool(tex.repeat_t and tex.mirror_t)
+            key = (id(tex.image), ms, mt)
+            if key not in packed:
+                pyramid = mip_levels(mirrored(tex.image, ms, mt), linear)
                 first = len(levels)
                 for lv in pyramid:
                     levels.append((offset, lv.shape[1], lv.shape[0]))
                     texels.append(lv.reshape(-1, 4))
                     offset += lv.shape[0] * lv.shape[1]
-                packed[id(tex.image)] = (first, len(pyramid),
-                                         bool((tex.image[..., 3] < 255).any()))
-            first, n_levels, clear = packed[id(tex.image)]
+                packed[key] = (first, len(pyramid), bool((tex.image[..., 3] < 255).any()))
+            first, n_levels, clear = packed[key]
             m = transform_matrix(tex.transform)
+            # a mirrored axis is a repeat of the image and its mirror image: half a period
+            m[0] *= 0.5 if ms else 1.0
+            m[1] *= 0.5 if mt else 1.0
             texel_filter, mip_filter = MIN_FILTERS.get(tex.min_filter, ("linear", "linear"))
             table.append([first, n_levels, float(tex.repeat_s), float(tex.repeat_t),
-                          *m[0], *m[1], float(tex.repeat_s and tex.mirror_s),
-                          float(tex.repeat_t and tex.mirror_t),
+                          *m[0], *m[1], float(ms), float(mt),
                           _FILTER_CODES[tex.mag_filter if tex.mag_filter in MAG_FILTERS
                                         else "linear"],
                           _FILTER_CODES[texel_filter], _FILTER_CODES[mip_filter],
@@ -157,31 +174,25 @@ class Atlas:
 
 
 @kernel
-def _wrap(i, n, repeat, mirror):
-    """Texel index i of a row or column of n texels: repeated, mirrored every other repeat,
-    or clamped to the edge."""
-    if not repeat:
-        return min(max(i, 0), n - 1)
-    if mirror:
-        i = i % (2 * n)
-        return i if i < n else 2 * n - 1 - i
-    return i % n
-
-
-@kernel
-def _texel(texels, levels, lv, i, j, rs, rt, ms, mt, out):
+def _texel(texels, levels, lv, i, j, rs, rt, out):
     """Add texel (column i, row j, from the top) of level lv to out with weight out[4]."""
     w = levels[lv, 1]
     h = levels[lv, 2]
-    i = _wrap(i, w, rs, ms)
-    j = _wrap(j, h, rt, mt)
+    if rs:
+        i = i % w
+    else:
+        i = min(max(i, 0), w - 1)
+    if rt:
+        j = j % h
+    else:
+        j = min(max(j, 0), h - 1)
     k = levels[lv, 0] + j * w + i
     for c in range(4):
         out[c] += out[4] * texels[k, c]
 
 
 @kernel
-def _bilinear(texels, levels, lv, s, t, rs, rt, ms, mt, weight, acc):
+def _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc):
     w = levels[lv, 1]
     h = levels[lv, 2]
     x = s * w - 0.5
@@ -193,27 +204,27 @@ def _bilinear(texels, levels, lv, s, t, rs, rt, ms, mt, weight, acc):
     i0 = int(x0)
     j0 = int(y0)
     acc[4] = weight * (1.0 - fx) * (1.0 - fy)
-    _texel(texels, levels, lv, i0, j0, rs, rt, ms, mt, acc)
+    _texel(texels, levels, lv, i0, j0, rs, rt, acc)
     acc[4] = weight * fx * (1.0 - fy)
-    _texel(texels, levels, lv, i0 + 1, j0, rs, rt, ms, mt, acc)
+    _texel(texels, levels, lv, i0 + 1, j0, rs, rt, acc)
     acc[4] = weight * (1.0 - fx) * fy
-    _texel(texels, levels, lv, i0, j0 + 1, rs, rt, ms, mt, acc)
+    _texel(texels, levels, lv, i0, j0 + 1, rs, rt, acc)
     acc[4] = weight * fx * fy
-    _texel(texels, levels, lv, i0 + 1, j0 + 1, rs, rt, ms, mt, acc)
+    _texel(texels, levels, lv, i0 + 1, j0 + 1, rs, rt, acc)
 
 
 @kernel
-def _filtered(texels, levels, lv, s, t, rs, rt, ms, mt, linear, weight, acc):
+def _filtered(texels, levels, lv, s, t, rs, rt, linear, weight, acc):
     """Add level lv's bilinear sample at (s, t) to acc with ``weight``, or its nearest
     texel's when not ``linear``."""
     if linear:
-        _bilinear(texels, levels, lv, s, t, rs, rt, ms, mt, weight, acc)
+        _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc)
     else:
         w = levels[lv, 1]
         h = levels[lv, 2]
         acc[4] = weight
         _texel(texels, levels, lv, int(math.floor(s * w)), int(math.floor((1.0 - t) * h)),
-               rs, rt, ms, mt, acc)
+               rs, rt, acc)
 
 
 @kernel
@@ -226,19 +237,12 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     tt = m3 * s + m4 * t + m5
     rs = table[tex, 2] != 0.0
     rt = table[tex, 3] != 0.0
-    ms = table[tex, 10] != 0.0
-    mt = table[tex, 11] != 0.0
-    # into one period: [0, 1) repeated, [0, 2) mirrored (the texel index does the rest)
     if not rs:
         ss = min(max(ss, 0.0), 1.0)
-    elif ms:
-        ss = ss - 2.0 * math.floor(0.5 * ss)
     else:
         ss = ss - math.floor(ss)
     if not rt:
         tt = min(max(tt, 0.0), 1.0)
-    elif mt:
-        tt = tt - 2.0 * math.floor(0.5 * tt)
     else:
         tt = tt - math.floor(tt)
     first = int(table[tex, 0])
@@ -253,25 +257,25 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     for c in range(5):
         acc[c] = 0.0
     if not rho > 1.0:
-        _filtered(texels, levels, first, ss, tt, rs, rt, ms, mt, table[tex, 12] != 0.0,
+        _filtered(texels, levels, first, ss, tt, rs, rt, table[tex, 12] != 0.0,
                   1.0, acc)
         return
     linear = table[tex, 13] != 0.0
     mip = table[tex, 14]
     if n_levels == 1 or mip < 0.0:
-        _filtered(texels, levels, first, ss, tt, rs, rt, ms, mt, linear, 1.0, acc)
+        _filtered(texels, levels, first, ss, tt, rs, rt, linear, 1.0, acc)
         return
     lod = min(math.log2(rho), n_levels - 1.0)
     if mip == 0.0:
         # the nearest level (OpenGL: the one of lod rounded half down)
-        _filtered(texels, levels, first + int(math.ceil(lod - 0.5)), ss, tt, rs, rt, ms, mt,
+        _filtered(texels, levels, first + int(math.ceil(lod - 0.5)), ss, tt, rs, rt,
                   linear, 1.0, acc)
         return
     l0 = int(math.floor(lod))
     frac = lod - l0
-    _filtered(texels, levels, first + l0, ss, tt, rs, rt, ms, mt, linear, 1.0 - frac, acc)
+    _filtered(texels, levels, first + l0, ss, tt, rs, rt, linear, 1.0 - frac, acc)
     if frac > 0.0 and l0 + 1 < n_levels:
-        _filtered(texels, levels, first + l0 + 1, ss, tt, rs, rt, ms, mt, linear, frac, acc)
+        _filtered(texels, levels, first + l0 + 1, ss, tt, rs, rt, linear, frac, acc)
 
 
 @parallel_kernel

@@ -304,6 +304,11 @@ def test_mirrored_repeat_mirrors_every_other_repeat():
     repeated = sample_points(Atlas([Texture(image=img)]), 0, st)[:, 0] * 255
     np.testing.assert_allclose(mirrored, [0, 240, 240, 0, 0, 0], atol=1e-3)
     np.testing.assert_allclose(repeated, [0, 240, 0, 240, 0, 240], atol=1e-3)
+    # along t, which runs up the image (its bottom row at t = 0)
+    column = np.ascontiguousarray(img.transpose(1, 0, 2)[::-1])
+    ts = np.column_stack([np.full(len(s), 0.5), s])
+    mirrored = sample_points(Atlas([Texture(image=column, mirror_t=True)]), 0, ts)[:, 0]
+    np.testing.assert_allclose(mirrored * 255, [0, 240, 240, 0, 0, 0], atol=1e-3)
 
 
 def test_nearest_magnification_keeps_texels_unblended():

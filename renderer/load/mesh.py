@@ -1,16 +1,20 @@
-"""glTF 2.0 (.gltf, .glb), PLY, STL and OFF through trimesh, placed node by node (binary
-triangle PLY and binary STL, once checked here, by our own readers in ``ply`` and ``stl``).
+"""glTF 2.0 (.gltf, .glb) checked here and read by our own reader (``gltf``); PLY, STL and OFF
+through trimesh, placed node by node (binary triangle PLY and binary STL, once checked here,
+by our own readers in ``ply`` and ``stl``).
 
-trimesh is imported only here and only when such a file is loaded, so the built-in scenes and
-OBJ files do not pay for it. trimesh gives a scene graph; each node that carries geometry
-becomes one part, its vertices moved by the node's world matrix. A matrix with a negative
-determinant mirrors the mesh, which turns counter-clockwise faces clockwise (glTF 2.0,
-"Instantiation"): such faces are reversed here so that every face stays counter-clockwise
-seen from outside, and normals go through the inverse transpose, which mirrors them too.
+trimesh is imported only here and only when such a file is loaded, so the built-in scenes,
+OBJ and glTF files do not pay for it. trimesh gives a scene graph; each node that carries
+geometry becomes one part, its vertices moved by the node's world matrix. A matrix with a
+negative determinant mirrors the mesh, which turns counter-clockwise faces clockwise: such
+faces are reversed here so that every face stays counter-clockwise seen from outside, and
+normals go through the inverse transpose, which mirrors them too. A trimesh object given to
+the Python API (``from_trimesh``) is converted the same way, its PBR materials approximated
+as ``gltf_material.vrml_fields`` says, in VRML's display colours.
 
-Before trimesh sees a glTF file its JSON is read here and every buffer and image URI checked:
+A glTF file's JSON is read here and every buffer and image URI checked before anything else:
 only ``data:`` URIs and relative paths inside the file's folder are allowed, so loading a
-scene never reaches the network or other folders.
+scene never reaches the network or other folders; and every declared size is checked against
+the data it claims.
 """
 from __future__ import annotations
 
@@ -40,12 +44,9 @@ MAP_BYTES = 1 << 22
 def load_mesh(path, own_readers: bool = True) -> "Scene":
     """Read a glTF/glb/PLY/STL/OFF file into a Scene, one part per placed node.
 
-    glTF materials map to VRML ones: base colour factor -> diffuse (its alpha -> transparency
-    for alphaMode BLEND), emissive factor -> emissive, base colour texture -> texture with the
-    primitive's uv (origin at the image's lower left, as trimesh flips glTF's v). COLOR_0
-    becomes per-vertex RGBA (times the base colour factor, since a VRML Color replaces the
-    diffuse colour). Normals are kept only where the file gives them; when some parts have
-    them, the others get the area-weighted normals of their faces
+    glTF is read by :mod:`.gltf` once its JSON, URIs and sizes are checked here. For the
+    formats trimesh reads, normals are kept only where the file gives them; when some parts
+    have them, the others get the area-weighted normals of their faces
     (``geometry.vertex_normals``).
 
     Binary triangle PLY and binary STL are read by our own readers (:mod:`.ply`,
@@ -453,7 +454,6 @@ def _check_off(path: Path):
 # ------------------------------------------------------------------------- conversion
 
 def _to_scene(path: Path, loaded, trimesh):
-    infos = ()
     graph = loaded.graph
     positions, normals, colors, uvs = [], [], [], []
     verts, face_mat, part_sizes, part_names = [], [], [], []
@@ -500,7 +500,7 @@ def _to_scene(path: Path, loaded, trimesh):
                     vn = None
             else:
                 vn = None
-        fm, vc, uv, fc = _visual(geo, materials, material_index, textures, infos, path)
+        fm, vc, uv, fc = _visual(geo, materials, material_index, textures, path)
         any_normals |= vn is not None
         any_colors |= vc is not None
         any_uv |= uv is not None
@@ -596,7 +596,7 @@ def _check_ply_faces(path: Path, geo) -> None:
                                "needs at least 3")
 
 
-def _visual(geo, materials, material_index, textures, infos=(), where=""):
+def _visual(geo, materials, material_index, textures, where=""):
     """(F,) int32 material of each face, (V, 4) colours or None, (V, 2) uv or None, (F, 4)
     colours per face or None.
 
@@ -609,8 +609,7 @@ def _visual(geo, materials, material_index, textures, infos=(), where=""):
     vc = uv = None
     if kind == "texture":
         mat = getattr(visual, "material", None)
-        index, factor, textured = _material(mat, materials, material_index, textures, infos,
-                                            where)
+        index, factor, textured = _material(mat, materials, material_index, textures, where)
         fm = np.full(n_faces, index, np.int32)
         raw_uv = getattr(visual, "uv", None)
         if textured and raw_uv is not None and len(raw_uv) == n_verts:
@@ -640,7 +639,7 @@ def _plain_material(materials, material_index, diffuse, transparency, name):
     return material_index[key]
 
 
-def _material(mat, materials, material_index, textures, infos=(), where=""):
+def _material(mat, materials, material_index, textures, where=""):
     """Index of the VRML material for a trimesh material, its RGBA factor and whether it is
     textured (glTF's model mapped as ``gltf_material`` says)."""
     from . import gltf_material
