@@ -214,17 +214,13 @@ def _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc):
 
 
 @kernel
-def _filtered(texels, levels, lv, s, t, rs, rt, linear, weight, acc):
-    """Add level lv's bilinear sample at (s, t) to acc with ``weight``, or its nearest
-    texel's when not ``linear``."""
-    if linear:
-        _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc)
-    else:
-        w = levels[lv, 1]
-        h = levels[lv, 2]
-        acc[4] = weight
-        _texel(texels, levels, lv, int(math.floor(s * w)), int(math.floor((1.0 - t) * h)),
-               rs, rt, acc)
+def _nearest(texels, levels, lv, s, t, rs, rt, weight, acc):
+    """Add level lv's texel nearest to (s, t) to acc with ``weight``."""
+    w = levels[lv, 1]
+    h = levels[lv, 2]
+    acc[4] = weight
+    _texel(texels, levels, lv, int(math.floor(s * w)), int(math.floor((1.0 - t) * h)),
+           rs, rt, acc)
 
 
 @kernel
@@ -256,26 +252,34 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     rho = max(math.sqrt(ax * ax + ay * ay), math.sqrt(bx * bx + by * by))
     for c in range(5):
         acc[c] = 0.0
+    # the filters VRML's textures always have (bilinear, trilinear) call _bilinear directly
     if not rho > 1.0:
-        _filtered(texels, levels, first, ss, tt, rs, rt, table[tex, 12] != 0.0,
-                  1.0, acc)
+        if table[tex, 12] != 0.0:
+            _bilinear(texels, levels, first, ss, tt, rs, rt, 1.0, acc)
+        else:
+            _nearest(texels, levels, first, ss, tt, rs, rt, 1.0, acc)
         return
     linear = table[tex, 13] != 0.0
     mip = table[tex, 14]
     if n_levels == 1 or mip < 0.0:
-        _filtered(texels, levels, first, ss, tt, rs, rt, linear, 1.0, acc)
-        return
-    lod = min(math.log2(rho), n_levels - 1.0)
-    if mip == 0.0:
-        # the nearest level (OpenGL: the one of lod rounded half down)
-        _filtered(texels, levels, first + int(math.ceil(lod - 0.5)), ss, tt, rs, rt,
-                  linear, 1.0, acc)
-        return
-    l0 = int(math.floor(lod))
-    frac = lod - l0
-    _filtered(texels, levels, first + l0, ss, tt, rs, rt, linear, 1.0 - frac, acc)
+        l0, frac = 0, 0.0
+    else:
+        lod = min(math.log2(rho), n_levels - 1.0)
+        if mip == 0.0:
+            # the nearest level (OpenGL: the one of lod rounded half down)
+            l0, frac = int(math.ceil(lod - 0.5)), 0.0
+        else:
+            l0 = int(math.floor(lod))
+            frac = lod - l0
+    if linear:
+        _bilinear(texels, levels, first + l0, ss, tt, rs, rt, 1.0 - frac, acc)
+    else:
+        _nearest(texels, levels, first + l0, ss, tt, rs, rt, 1.0 - frac, acc)
     if frac > 0.0 and l0 + 1 < n_levels:
-        _filtered(texels, levels, first + l0 + 1, ss, tt, rs, rt, linear, frac, acc)
+        if linear:
+            _bilinear(texels, levels, first + l0 + 1, ss, tt, rs, rt, frac, acc)
+        else:
+            _nearest(texels, levels, first + l0 + 1, ss, tt, rs, rt, frac, acc)
 
 
 @parallel_kernel
