@@ -4,7 +4,7 @@ its colour factors and its lighting linear light (glTF 2.0, "Metallic-Roughness 
 A scene in linear light (``Scene.linear``) is lit as it is and its picture encoded at the
 end; the colours a user gives (a background, a line colour, a light's colour) are the
 display's, as VRML's are, and are decoded for such a scene. Plain numpy, no kernels: the
-shading stage's kernels have their own one-channel encoder (``shade.srgb_encode1``).
+shading stage's kernels look the 8-bit levels up in a table (``shade.srgb_level``).
 """
 from __future__ import annotations
 

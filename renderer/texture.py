@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .jit import inline_kernel, kernel, parallel_kernel, prange
+from .jit import kernel, parallel_kernel, prange
 from .scene import MAG_FILTERS, MIN_FILTERS
 from .srgb import decode as srgb_decode
 

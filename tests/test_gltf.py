@@ -5,7 +5,6 @@ the picture and the other outputs. Small files made here (``gltf_files``), and K
 sample files of tests/models where a real file shows it."""
 from __future__ import annotations
 
-import math
 import re
 import warnings
 
@@ -15,7 +14,7 @@ import pytest
 import vrender
 from gltf_files import Gltf
 from vrender.cli.main import main
-from vrender.renderer.errors import SceneError
+from vrender.renderer.errors import RenderWarning, SceneError
 from vrender.renderer.load import load_scene
 from vrender.renderer.load.gltf_accessors import AccessorError, Accessors, normalised
 from vrender.renderer.options import RenderOptions
@@ -183,8 +182,9 @@ def test_strips_and_fans_are_triangulated_facing_as_their_first_triangle(tmp_pat
     tri = s.poly_vert.reshape(-1, 3)
     p = s.positions[tri]
     n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    # the strip's 7 triangles less its 3 repeating a vertex, and the fan's 3
     assert len(tri) == 4 + 3
-    # strip (1, 0, 3) faces +z: 0-1 is -y, 0-3 is +x... every triangle the same way
+    # every triangle turns the way its primitive's first one does
     assert (np.sign(n[:, 2]) == np.sign(n[0, 2])).all() and np.all(np.abs(n[:, 2]) > 0)
 
 
@@ -284,8 +284,7 @@ def test_a_texture_reads_the_coordinate_set_it_names(tmp_path, how):
         {"index": tex, "texCoord": 0, "extensions": {"KHR_texture_transform": {"texCoord": 1}}}
     mat = g.material(**unlit(baseColorTexture=ref))
     uv1 = np.array([[0.8, 1], [0.9, 1], [0.9, 0], [0.8, 0]], np.float32)
-    prim = g.quad(material=mat, TEXCOORD_1=g.accessor(uv1))
-    g.doc["accessors"][prim["attributes"]["TEXCOORD_0"]]  # set 0 spans the whole image
+    prim = g.quad(material=mat, TEXCOORD_1=g.accessor(uv1))  # set 0: the whole image
     g.node(mesh=g.mesh(prim))
     g.gltf(tmp_path / "sets.gltf")
     s = load(tmp_path / "sets.gltf")
@@ -347,8 +346,13 @@ def test_double_sided_false_culls_the_back_of_an_open_plane(tmp_path, double):
     mat = g.material(doubleSided=double, **unlit(baseColorFactor=[1, 0, 0, 1]))
     g.node(mesh=g.mesh(g.quad(material=mat, flip=True)))  # facing away from the viewer
     g.glb(tmp_path / "plane.glb")
-    assert (len(seen(tmp_path / "plane.glb")) > 0) == double
-    if not double:  # --no-cull draws it anyway
+    if double:
+        assert len(seen(tmp_path / "plane.glb")) > 1000
+    else:
+        # nothing drawn, and the render says why
+        with pytest.warns(RenderWarning, match="back of a single-sided material"):
+            assert len(seen(tmp_path / "plane.glb")) == 0
+        # --no-cull draws it anyway
         assert len(seen(tmp_path / "plane.glb", cull=False)) > 1000
 
 
