@@ -19,30 +19,36 @@ COLOUR_COLUMNS = ("r", "g", "b", "a")
 UV_COLUMNS = ("u", "v")
 
 
+def uv_columns(n_sets: int) -> tuple:
+    """The names of the texture coordinate columns of ``n_sets`` sets: u, v, u1, v1, ..."""
+    return UV_COLUMNS + tuple(f"{a}{k}" for k in range(1, n_sets) for a in UV_COLUMNS)
+
+
 def scene_textures(scene):
-    """The scene's textures packed (``texture.Atlas``, None without any) and the packed
-    index of each material's texture (-1 for none), kept in the scene's cache."""
+    """The scene's textures packed (``texture.Atlas``, sRGB-decoded for a scene in linear
+    light; None without any) and the packed indices of each material's base colour and
+    emissive textures ((M, 2) int64, -1 for none), kept in the scene's cache."""
     if "atlas" not in scene.cache:
-        textures, index = [], []
+        textures = []
+        index = np.full((len(scene.materials), 2), -1, np.int64)
         seen: dict = {}
-        for m in scene.materials:
-            t = m.texture
-            if t is None:
-                index.append(-1)
-                continue
-            if id(t) not in seen:
-                seen[id(t)] = len(textures)
-                textures.append(t)
-            index.append(seen[id(t)])
-        scene.cache["atlas"] = Atlas(textures) if textures else None
+        for k, m in enumerate(scene.materials):
+            for j, t in enumerate(m.textures()):
+                if t is None:
+                    continue
+                if id(t) not in seen:
+                    seen[id(t)] = len(textures)
+                    textures.append(t)
+                index[k, j] = seen[id(t)]
+        scene.cache["atlas"] = Atlas(textures, linear=scene.linear) if textures else None
         scene.cache["texture_index"] = index
     return scene.cache["atlas"], scene.cache["texture_index"]
 
 
 def textured_faces(scene) -> np.ndarray:
-    """(F,) bool: the face's material has a texture."""
+    """(F,) bool: the face's material has a texture (base colour or emissive)."""
     _, index = scene_textures(scene)
-    return np.asarray(index, np.int64)[scene.face_material] >= 0
+    return (index.max(axis=1) >= 0)[scene.face_material]
 
 
 def texture_coordinates(scene) -> np.ndarray:
@@ -51,6 +57,11 @@ def texture_coordinates(scene) -> np.ndarray:
     if "uv" not in scene.cache:
         if scene.uv is not None:
             uv = np.asarray(scene.uv, np.float64)
+            # as many sets as the textures read (the kernels index them without checks)
+            sets = max((t.uv_set for m in scene.materials for t in m.textures()
+                        if t is not None), default=0) + 1
+            if uv.shape[1] < 2 * sets:
+                uv = np.column_stack([uv, np.zeros((len(uv), 2 * sets - uv.shape[1]))])
         else:
             uv = np.zeros((scene.n_vertices, 2))
             textured = textured_faces(scene)
@@ -61,6 +72,10 @@ def texture_coordinates(scene) -> np.ndarray:
                     continue
                 v = np.unique(scene.poly_vert[scene.poly_start[lo]:scene.poly_start[hi]])
                 uv[v] = default_mapping(scene.positions[v])
+            sets = max((t.uv_set for m in scene.materials for t in m.textures()
+                        if t is not None), default=0) + 1
+            if sets > 1:  # every set is the default mapping
+                uv = np.tile(uv, (1, sets))
         scene.cache["uv"] = uv
     return scene.cache["uv"]
 
@@ -79,9 +94,12 @@ def layout(scene, smooth: bool, lit_per_vertex: bool, crease: float | None,
         return scene.cache[key]
     mesh = shading_mesh(scene, normals=smooth, crease=crease, by_material=lit_per_vertex)
     columns, names = [], []
+    # glTF's COLOR_0 multiplies the texture per sample, flat shading or not
+    modulated = textured and any(m.modulate and m.texture is not None for m in scene.materials)
     if smooth:
         columns.append(mesh.normals)
         names += NORMAL_COLUMNS
+    if smooth or modulated:
         if scene.vertex_colors is not None:
             vc = np.asarray(mesh.per_vertex(scene.vertex_colors), np.float64)
             if vc.shape[1] == 3:
@@ -89,8 +107,9 @@ def layout(scene, smooth: bool, lit_per_vertex: bool, crease: float | None,
             columns.append(vc)
             names += COLOUR_COLUMNS
     if textured:
-        columns.append(mesh.per_vertex(texture_coordinates(scene)))
-        names += UV_COLUMNS
+        uv = texture_coordinates(scene)
+        columns.append(mesh.per_vertex(uv))
+        names += uv_columns(uv.shape[1] // 2)
     n = len(mesh.positions)
     attr = np.ascontiguousarray(np.column_stack(columns)) if columns else np.zeros((n, 0))
     scene.cache[key] = (mesh, attr, tuple(names))

@@ -68,6 +68,9 @@ class SceneView:
     vrml_ortho: bool
     stats: dict = field(default_factory=dict, compare=False)
     lights: tuple = ()
+    #: single-sided materials (glTF's doubleSided false) have their back faces culled
+    #: (``--no-cull`` says not to)
+    cull_single_sided: bool = True
 
     @classmethod
     def of(cls, work) -> "SceneView":
@@ -82,7 +85,8 @@ class SceneView:
                    width=options.size[0], height=options.size[1], cull_back=work.cull_back,
                    shading=work.shading, background=tuple(options.background),
                    headlight=bool(headlight), vrml_ortho=bool(options.vrml_ortho),
-                   stats=work.stats, lights=lights)
+                   stats=work.stats, lights=lights,
+                   cull_single_sided=options.cull is not False)
 
 
 @dataclass(frozen=True)

@@ -1,20 +1,25 @@
-"""glTF 2.0 (.gltf, .glb), PLY, STL and OFF through trimesh, placed node by node (binary
-triangle PLY and binary STL, once checked here, by our own readers in ``ply`` and ``stl``).
+"""glTF 2.0 (.gltf, .glb) checked here and read by our own reader (``gltf``); PLY, STL and OFF
+through trimesh, placed node by node (binary triangle PLY and binary STL, once checked here,
+by our own readers in ``ply`` and ``stl``).
 
-trimesh is imported only here and only when such a file is loaded, so the built-in scenes and
-OBJ files do not pay for it. trimesh gives a scene graph; each node that carries geometry
-becomes one part, its vertices moved by the node's world matrix. A matrix with a negative
-determinant mirrors the mesh, which turns counter-clockwise faces clockwise (glTF 2.0,
-"Instantiation"): such faces are reversed here so that every face stays counter-clockwise
-seen from outside, and normals go through the inverse transpose, which mirrors them too.
+trimesh is imported only here and only when such a file is loaded, so the built-in scenes,
+OBJ and glTF files do not pay for it. trimesh gives a scene graph; each node that carries
+geometry becomes one part, its vertices moved by the node's world matrix. A matrix with a
+negative determinant mirrors the mesh, which turns counter-clockwise faces clockwise: such
+faces are reversed here so that every face stays counter-clockwise seen from outside, and
+normals go through the inverse transpose, which mirrors them too. A trimesh object given to
+the Python API (``from_trimesh``) is converted the same way, its PBR materials approximated
+as ``gltf_material.vrml_fields`` says, in VRML's display colours.
 
-Before trimesh sees a glTF file its JSON is read here and every buffer and image URI checked:
+A glTF file's JSON is read here and every buffer and image URI checked before anything else:
 only ``data:`` URIs and relative paths inside the file's folder are allowed, so loading a
-scene never reaches the network or other folders.
+scene never reaches the network or other folders; and every declared size is checked against
+the data it claims.
 """
 from __future__ import annotations
 
 import json
+import mmap
 import os
 import re
 import struct
@@ -32,20 +37,16 @@ FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off":
 
 #: vertices of a mesh below which numpy checks it (a kernel's start costs more)
 SMALL_MESH = 1 << 16
-
-# decoders trimesh does not have: the geometry would come out as zeros
-_UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
+#: a .glb at least this long is mapped into memory rather than read into a copy
+MAP_BYTES = 1 << 22
 
 
 def load_mesh(path, own_readers: bool = True, folder=None) -> "Scene":
     """Read a glTF/glb/PLY/STL/OFF file into a Scene, one part per placed node.
 
-    glTF materials map to VRML ones: base colour factor -> diffuse (its alpha -> transparency
-    for alphaMode BLEND), emissive factor -> emissive, base colour texture -> texture with the
-    primitive's uv (origin at the image's lower left, as trimesh flips glTF's v). COLOR_0
-    becomes per-vertex RGBA (times the base colour factor, since a VRML Color replaces the
-    diffuse colour). Normals are kept only where the file gives them; when some parts have
-    them, the others get the area-weighted normals of their faces
+    glTF is read by :mod:`.gltf` once its JSON, URIs and sizes are checked here. For the
+    formats trimesh reads, normals are kept only where the file gives them; when some parts
+    have them, the others get the area-weighted normals of their faces
     (``geometry.vertex_normals``).
 
     Binary triangle PLY and binary STL are read by our own readers (:mod:`.ply`,
@@ -60,15 +61,19 @@ def load_mesh(path, own_readers: bool = True, folder=None) -> "Scene":
     fmt = FORMATS[ext]
     source = str(path)
     sources = [str(path)]
-    doc = None
     folder = Path(folder) if folder is not None else path.parent
-    if ext == ".glb":
-        doc, bin_length = _glb_json(path)
-        sources += _check_gltf(path, doc, bin_length, folder)
-    elif ext == ".gltf":
-        doc = _gltf_json(path)
-        sources += _check_gltf(path, doc, None, folder)
-    elif ext == ".stl":
+    if ext in (".glb", ".gltf"):
+        from . import gltf
+
+        if ext == ".glb":
+            doc, bin_chunk = _glb_json(path)
+        else:
+            doc, bin_chunk = _gltf_json(path), None
+        gltf.check_required(path, doc)
+        sources += _check_gltf(path, doc, None if bin_chunk is None else len(bin_chunk),
+                               folder)
+        return gltf.load(path, doc, bin_chunk, folder).with_labels(sources=tuple(sources))
+    if ext == ".stl":
         source = _check_stl(path)
     elif ext == ".off":
         source = _check_off(path)
@@ -103,7 +108,7 @@ def load_mesh(path, own_readers: bool = True, folder=None) -> "Scene":
         except Exception as exc:  # trimesh raises anything from KeyError to struct.error
             raise SceneError(path, f"truncated or malformed {fmt}: {_describe(exc)}") from None
         try:
-            return _to_scene(path, loaded, trimesh, doc).with_labels(sources=tuple(sources))
+            return _to_scene(path, loaded, trimesh).with_labels(sources=tuple(sources))
         except SceneError:
             raise
         except Exception as exc:
@@ -132,45 +137,50 @@ def from_trimesh(obj, name: str = "trimesh") -> "Scene":
 # ------------------------------------------------------------------------- glTF checks
 
 def _glb_json(path: Path):
-    """The JSON chunk of a .glb and the length of its BIN chunk (None without one), after
-    checking the 12-byte header and that every chunk lies inside the declared length."""
-    size = path.stat().st_size
+    """The JSON chunk of a .glb and its BIN chunk (a memoryview of the file's bytes, None
+    without one), after checking the 12-byte header and that every chunk lies inside the
+    declared length."""
     with open(path, "rb") as fh:
-        head = fh.read(20)
-        if len(head) < 12:
-            raise SceneError(path, f"truncated glb: {len(head)} bytes, the header alone needs 12")
-        magic, version, length = struct.unpack("<4sII", head[:12])
-        if magic != b"glTF":
-            raise SceneError(path, f"not a glb file (starts with {magic!r}, not b'glTF')")
-        if version != 2:
-            raise SceneError(path, f"glb version {version} is not supported (only glTF 2.0)")
-        if length > size:
-            raise SceneError(path, f"truncated glb: header says {length} bytes, file has {size}")
-        if len(head) < 20:
-            raise SceneError(path, "truncated glb: no JSON chunk after the header")
-        chunk_len, chunk_type = struct.unpack("<II", head[12:20])
-        if chunk_type != 0x4E4F534A:
-            raise SceneError(path, "malformed glb: the first chunk is not JSON")
-        if 20 + chunk_len > length:
-            raise SceneError(path, f"truncated glb: JSON chunk says {chunk_len} bytes, "
-                                   f"{length - 20} remain")
-        text = fh.read(chunk_len)
-        # the chunks after the JSON: each header must fit, and its length stay in the file
-        bin_length, offset, index = None, 20 + chunk_len, 1
-        while offset < length:
-            fh.seek(offset)
-            head = fh.read(8)
-            if len(head) < 8 or offset + 8 > length:
-                raise SceneError(path, f"truncated glb: chunk {index} has no complete header")
-            chunk_len, chunk_type = struct.unpack("<II", head)
-            if offset + 8 + chunk_len > length:
-                raise SceneError(path, f"truncated glb: chunk {index} says {chunk_len} bytes, "
-                                       f"{length - offset - 8} remain")
-            if chunk_type == 0x004E4942 and bin_length is None:
-                bin_length = chunk_len
-            offset += 8 + chunk_len
-            index += 1
-    return _parse_json(path, text), bin_length
+        size = os.fstat(fh.fileno()).st_size
+        if size >= MAP_BYTES:
+            # the accessors are views of the file's pages, not of a copy of them
+            data = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+        else:
+            data = fh.read()
+    head = data[:20]
+    if len(head) < 12:
+        raise SceneError(path, f"truncated glb: {len(head)} bytes, the header alone needs 12")
+    magic, version, length = struct.unpack("<4sII", head[:12])
+    if magic != b"glTF":
+        raise SceneError(path, f"not a glb file (starts with {magic!r}, not b'glTF')")
+    if version != 2:
+        raise SceneError(path, f"glb version {version} is not supported (only glTF 2.0)")
+    if length > size:
+        raise SceneError(path, f"truncated glb: header says {length} bytes, file has {size}")
+    if len(head) < 20:
+        raise SceneError(path, "truncated glb: no JSON chunk after the header")
+    chunk_len, chunk_type = struct.unpack("<II", head[12:20])
+    if chunk_type != 0x4E4F534A:
+        raise SceneError(path, "malformed glb: the first chunk is not JSON")
+    if 20 + chunk_len > length:
+        raise SceneError(path, f"truncated glb: JSON chunk says {chunk_len} bytes, "
+                               f"{length - 20} remain")
+    text = data[20:20 + chunk_len]
+    # the chunks after the JSON: each header must fit, and its length stay in the file
+    view = memoryview(data)
+    bin_chunk, offset, index = None, 20 + chunk_len, 1
+    while offset < length:
+        if offset + 8 > length:
+            raise SceneError(path, f"truncated glb: chunk {index} has no complete header")
+        chunk_len, chunk_type = struct.unpack("<II", data[offset:offset + 8])
+        if offset + 8 + chunk_len > length:
+            raise SceneError(path, f"truncated glb: chunk {index} says {chunk_len} bytes, "
+                                   f"{length - offset - 8} remain")
+        if chunk_type == 0x004E4942 and bin_chunk is None:
+            bin_chunk = view[offset + 8:offset + 8 + chunk_len]
+        offset += 8 + chunk_len
+        index += 1
+    return _parse_json(path, text), bin_chunk
 
 
 def _gltf_json(path: Path) -> dict:
@@ -200,10 +210,6 @@ def _check_gltf(path: Path, doc: dict, bin_length: int | None, folder=None) -> l
     (``bin_length``: the glb's BIN chunk). Returns the external files the glTF refers to
     (buffers and images beside it)."""
     files = []
-    required = doc.get("extensionsRequired") or []
-    for ext in _UNSUPPORTED_EXTENSIONS:
-        if ext in required:
-            raise SceneError(path, f"needs the glTF extension {ext}, which is not supported")
     folder = Path(folder if folder is not None else path.parent).resolve()
     for kind in ("buffers", "images"):
         items = doc.get(kind) or []
@@ -453,10 +459,7 @@ def _check_off(path: Path):
 
 # ------------------------------------------------------------------------- conversion
 
-def _to_scene(path: Path, loaded, trimesh, doc=None):
-    from .gltf_material import texture_infos
-
-    infos = texture_infos(doc)
+def _to_scene(path: Path, loaded, trimesh):
     graph = loaded.graph
     positions, normals, colors, uvs = [], [], [], []
     verts, face_mat, part_sizes, part_names = [], [], [], []
@@ -503,7 +506,7 @@ def _to_scene(path: Path, loaded, trimesh, doc=None):
                     vn = None
             else:
                 vn = None
-        fm, vc, uv, fc = _visual(geo, materials, material_index, textures, infos, path)
+        fm, vc, uv, fc = _visual(geo, materials, material_index, textures, path)
         any_normals |= vn is not None
         any_colors |= vc is not None
         any_uv |= uv is not None
@@ -599,7 +602,7 @@ def _check_ply_faces(path: Path, geo) -> None:
                                "needs at least 3")
 
 
-def _visual(geo, materials, material_index, textures, infos=(), where=""):
+def _visual(geo, materials, material_index, textures, where=""):
     """(F,) int32 material of each face, (V, 4) colours or None, (V, 2) uv or None, (F, 4)
     colours per face or None.
 
@@ -616,7 +619,7 @@ def _visual(geo, materials, material_index, textures, infos=(), where=""):
         # texture given on the command line (--texture)
         stand_in = _stand_in(mat)
         index, factor, textured = _material(None if stand_in else mat, materials,
-                                            material_index, textures, infos, where)
+                                            material_index, textures, where)
         fm = np.full(n_faces, index, np.int32)
         raw_uv = getattr(visual, "uv", None)
         if (textured or stand_in) and raw_uv is not None and len(raw_uv) == n_verts:
@@ -663,7 +666,7 @@ def _plain_material(materials, material_index, diffuse, transparency, name):
     return material_index[key]
 
 
-def _material(mat, materials, material_index, textures, infos=(), where=""):
+def _material(mat, materials, material_index, textures, where=""):
     """Index of the VRML material for a trimesh material, its RGBA factor and whether it is
     textured (glTF's model mapped as ``gltf_material`` says)."""
     from . import gltf_material
@@ -680,7 +683,7 @@ def _material(mat, materials, material_index, textures, infos=(), where=""):
     if image is None and not hasattr(mat, "baseColorTexture"):
         image = getattr(mat, "image", None)
     pbr = hasattr(mat, "baseColorTexture")
-    info = gltf_material.match(mat, infos) if pbr else None
+    info = None  # a trimesh material keeps no sampler or texture transform
     texture = _texture(image, textures, rgba if pbr else None, info, where)
     if key not in material_index:
         alpha_mode = getattr(mat, "alphaMode", None)
