@@ -29,7 +29,7 @@ __all__ = ["load", "render", "export", "options", "Picture", "RenderError", "Sce
 def load(source, name: str | None = None):
     """A Scene from a file path (OBJ, glTF, GLB, PLY, STL, OFF), a built-in scene name
     ('house'), a ``trimesh.Trimesh`` or ``trimesh.Scene``, or a Scene (returned as it is)."""
-    from vrender.renderer.scene import Scene
+    from vrender.renderer.model.scene import Scene
 
     if isinstance(source, Scene):
         return source
@@ -64,7 +64,7 @@ def export(scene, path=None, **values) -> bytes:
     """Render ``scene`` in the format of ``path``'s extension (or ``format=``) and write it
     atomically to ``path`` (not written when None); returns the file's bytes."""
     from vrender.renderer import export as registry
-    from vrender.renderer.output import write_atomic
+    from vrender.renderer.export.output import write_atomic
     from vrender.renderer.pipeline import export as export_scene
 
     if "format" not in values:

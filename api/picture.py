@@ -37,7 +37,7 @@ class Picture(np.ndarray):
         or ``format``); the same bytes as ``render ... -o path``."""
         from vrender.renderer import export as registry
         from vrender.renderer.export import Need
-        from vrender.renderer.output import write_atomic
+        from vrender.renderer.export.output import write_atomic
 
         exporter = registry.get(format) if format else registry.for_path(path)
         if exporter is None or exporter.needs is not Need.RASTER:

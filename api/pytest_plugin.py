@@ -3,7 +3,7 @@
 A test marked ``@pytest.mark.vrender_compare`` returns a picture (what ``vrender.render``
 returns, or any (H, W, 3|4) uint8 array) or the path of a file it wrote; the plugin compares
 it with ``baseline/<test name>.png`` (``.svg`` etc. for a file of that kind) beside the test
-file, as ``render diff`` and ``render batch --check`` compare (``renderer/compare.py``,
+file, as ``render diff`` and ``render batch --check`` compare (``renderer/jobs/compare.py``,
 ``check_file``), and fails the test with one line when they differ::
 
     @pytest.mark.vrender_compare(max_rms=1.5)
@@ -160,14 +160,14 @@ class Comparisons:
         name = args.get("filename") or f"{safe_name(item.name)}{ext}"
         baseline = folder / name
         if self.generate:
-            from vrender.renderer.output import write_atomic
+            from vrender.renderer.export.output import write_atomic
 
             baseline.parent.mkdir(parents=True, exist_ok=True)
             write_atomic(baseline, data)
             self.written.append(baseline)
             return
-        from vrender.renderer.compare import Tolerance, check_file
-        from vrender.renderer.output import write_atomic
+        from vrender.renderer.jobs.compare import Tolerance, check_file
+        from vrender.renderer.export.output import write_atomic
 
         try:
             tol = Tolerance.of({k: args[k] for k in TOLERANCES if k in args})
@@ -192,8 +192,8 @@ class Comparisons:
 
     def pytest_sessionfinish(self, session, exitstatus):
         if self.report and not self.generate:
-            from vrender.renderer.compare import html_report
-            from vrender.renderer.output import write_atomic
+            from vrender.renderer.jobs.compare import html_report
+            from vrender.renderer.export.output import write_atomic
 
             checks = sorted(self.checks, key=lambda c: c.badness, reverse=True)
             page = Path(self.report)
@@ -249,7 +249,7 @@ def _file_of(item, result) -> tuple[bytes, str]:
                         pytrace=False)
     shape = getattr(result, "shape", None)
     if shape is not None and len(shape) == 3 and shape[2] in (3, 4):
-        from vrender.renderer.compare import png_bytes
+        from vrender.renderer.jobs.compare import png_bytes
 
         import numpy as np
 

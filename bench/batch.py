@@ -72,7 +72,7 @@ def makefile(folder: Path, rules: list[tuple[str, list[str]]]) -> Path:
 
 def views() -> list[str]:
     sys.path.insert(0, str(ROOT))
-    from vrender.renderer.view import STANDARD_VIEWS
+    from vrender.renderer.stages.view import STANDARD_VIEWS
 
     return list(STANDARD_VIEWS)
 
@@ -148,7 +148,7 @@ class local_cluster:
 
 def part_orbit(work: Path, frames: int) -> dict:
     sys.path.insert(0, str(ROOT))
-    from vrender.renderer.animation import orbit_frames
+    from vrender.renderer.jobs.animation import orbit_frames
     from vrender.renderer.load import load_scene
     from vrender.renderer.options import render_options
 

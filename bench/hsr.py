@@ -77,14 +77,14 @@ MAX_PAINT_RATIO = 2.0
 
 try:
     import numpy as np
-    from vrender.renderer import batch as batch_mod
+    from vrender.renderer.model import batch as batch_mod
     from vrender.renderer.hsr import bsp as bsp_mod
     from vrender.renderer.hsr import depthsort as depthsort_mod
     from vrender.renderer.hsr.bsp import BSPTree
     from vrender.renderer.load import load_file
     from vrender.renderer.pipeline import RenderOptions, fragments, render
-    from vrender.renderer.scene import make_scene
-    from vrender.renderer.view import ViewModel, standard_view
+    from vrender.renderer.model.scene import make_scene
+    from vrender.renderer.stages.view import ViewModel, standard_view
 except ImportError:
     if os.path.exists(PROJECT_PY) and os.environ.get("BENCH_REEXEC") != "1":
         os.environ["BENCH_REEXEC"] = "1"

@@ -15,7 +15,7 @@ import time
 
 from numba.core import event
 
-from vrender.renderer import jit
+from vrender.renderer.runtime import jit
 
 loads = {}       # kernel -> seconds
 compiles = {}    # kernel -> seconds (exclusive of our other kernels)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of the scene operations (renderer/operations.py) next to a z-buffer frame of the
+"""Benchmark of the scene operations (renderer/model/operations.py) next to a z-buffer frame of the
 same scene and next to trimesh, in the same run.
 
     python bench/operations.py                 # the bunny and torus knots of 100k and 1M
@@ -65,9 +65,9 @@ def main(argv=None):
     import trimesh
 
     import vrender
-    from vrender.renderer import operations
+    from vrender.renderer.model import operations
     from vrender.renderer.options import RenderOptions
-    from vrender.renderer.scene import make_scene
+    from vrender.renderer.model.scene import make_scene
 
     scenes_mod = _module("peer_scenes", os.path.join(SHARED, "bench", "scenes.py"))
     cases = [("bunny", vrender.load(os.path.join(SHARED, "models", "stanford-bunny",

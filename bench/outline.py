@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of the outline pass (renderer/outline.py) next to the raster stage of the same
+"""Benchmark of the outline pass (renderer/shading/outline.py) next to the raster stage of the same
 frame, in the same run.
 
     python bench/outline.py                   # icospheres of 327k and 1.3M, bunny, house
@@ -61,7 +61,9 @@ def scenes(folder):
 def bench(spec, size, reps):
     import numpy as np
 
-    from vrender.renderer import outline, picture, pipeline, raster, shade
+    from vrender.renderer import pipeline
+    from vrender.renderer.shading import outline, stage as picture, shade
+    from vrender.renderer.stages import raster
     from vrender.renderer.load import load_scene
     from vrender.renderer.options import render_options
 

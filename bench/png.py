@@ -47,7 +47,7 @@ def pictures(sizes):
     import scenes as peer_scenes
 
     import vrender
-    from vrender.renderer.scene import make_scene
+    from vrender.renderer.model.scene import make_scene
 
     mesh = peer_scenes.load("mesh", 1000000)
     faces = np.asarray(mesh["faces"], np.int64)

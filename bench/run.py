@@ -63,8 +63,8 @@ COLD_CASES = {10000: (512, 512), 1000000: (1920, 1080)}
 try:
     import numpy as np
     from vrender.renderer.pipeline import RenderOptions, render
-    from vrender.renderer.scene import make_scene
-    from vrender.renderer.view import ViewModel
+    from vrender.renderer.model.scene import make_scene
+    from vrender.renderer.stages.view import ViewModel
 except ImportError:
     if os.path.exists(PROJECT_PY) and os.environ.get("BENCH_REEXEC") != "1":
         os.environ["BENCH_REEXEC"] = "1"
@@ -558,8 +558,8 @@ import importlib.util
 spec = importlib.util.spec_from_file_location("run", sys.argv[1])
 import numpy as np
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.scene import make_scene
-from vrender.renderer.view import ViewModel
+from vrender.renderer.model.scene import make_scene
+from vrender.renderer.stages.view import ViewModel
 d = np.load(sys.argv[2])
 faces = d["faces"]
 scene = make_scene("mesh", d["verts"], np.arange(0, 3 * len(faces) + 1, 3), faces.reshape(-1),

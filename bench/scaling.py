@@ -69,7 +69,7 @@ def mesh_scene(n_target):
 
 
 def soup_scene(n_target):
-    from vrender.renderer.scene import make_scene
+    from vrender.renderer.model.scene import make_scene
 
     d = scenes.load("soup", n_target)
     faces = d["faces"]

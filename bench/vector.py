@@ -96,7 +96,7 @@ print(json.dumps({"seconds": savefig, "whole": whole, "bytes": size,
 
 def load_case(name: str):
     from vrender.renderer.load import load_scene
-    from vrender.renderer.scene import make_scene
+    from vrender.renderer.model.scene import make_scene
 
     if name in KNOTS:
         sys.path.insert(0, str(SHARED / "bench"))
@@ -131,8 +131,9 @@ def ours(scene, vector: str, size, rounds: int) -> dict:
 
 
 def mpl(scene, size, rounds: int) -> dict | None:
-    from vrender.renderer import pipeline, shade
-    from vrender.renderer.geometry import fan_triangles
+    from vrender.renderer import pipeline
+    from vrender.renderer.shading import shade
+    from vrender.renderer.kernels.geometry import fan_triangles
     from vrender.renderer.options import render_options
 
     if not PEERS_PYTHON.exists():

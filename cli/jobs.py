@@ -39,8 +39,8 @@ def batch(manifest: str, workers: int | None, force: bool, report_path: str | No
                                "workers run the jobs")
     if workers is not None and workers < 1:
         raise click.UsageError("-j must be at least 1")
-    from vrender.renderer.jobrun import DONE, FAILED, NOT_RUN, SKIPPED, report, run_batch
-    from vrender.renderer.jobs import read_manifest
+    from vrender.renderer.jobs.run import DONE, FAILED, NOT_RUN, SKIPPED, report, run_batch
+    from vrender.renderer.jobs.manifest import read_manifest
 
     jobs = read_manifest(manifest)
     with progress(len(jobs), "render batch", wanted(quiet)) as bar:
@@ -56,7 +56,7 @@ def batch(manifest: str, workers: int | None, force: bool, report_path: str | No
         lines.append(f"  failed: {_shown(r.job.output)} ({r.job.scene}): {r.error}")
     if result.failed:
         code = 1
-    from vrender.renderer.output import write_atomic
+    from vrender.renderer.export.output import write_atomic
 
     if report_path:
         write_atomic(report_path, (json.dumps(report(result, str(manifest)), indent=1,
@@ -91,8 +91,8 @@ def golden_folder(check: str, manifest: str) -> Path:
 def _check(result, golden_dir: Path, check_report, manifest, tolerance: dict, update):
     """Compare the outputs with their goldens, under the manifest's tolerances and those of
     the command line over them; the checks and the summary's lines."""
-    from vrender.renderer.compare import Tolerance, check_outputs, html_report
-    from vrender.renderer.output import write_atomic
+    from vrender.renderer.jobs.compare import Tolerance, check_outputs, html_report
+    from vrender.renderer.export.output import write_atomic
 
     items = [(r.job.relative, r.job.output, r.error if r.status == "failed" else None,
               Tolerance(**{**r.job.tolerance, **tolerance})) for r in result.records]
@@ -118,9 +118,9 @@ def _check(result, golden_dir: Path, check_report, manifest, tolerance: dict, up
 def _junit(path: str, result, checks, manifest) -> None:
     """The JUnit XML report: a testcase per output, in the manifest's order, named by its
     path relative to the manifest's folder (as its ``output`` template names it)."""
-    from vrender.renderer.depfile import shown
-    from vrender.renderer.junit import Case, junit_xml
-    from vrender.renderer.output import write_atomic
+    from vrender.renderer.export.depfile import shown
+    from vrender.renderer.jobs.junit import Case, junit_xml
+    from vrender.renderer.export.output import write_atomic
 
     base = Path(manifest).resolve().parent
     by_output = {c.actual: c for c in checks or ()}
@@ -150,7 +150,7 @@ def _junit(path: str, result, checks, manifest) -> None:
 
 def _shown(p) -> str:
     """A path in a message: relative to the current folder when inside it, else as it is."""
-    from vrender.renderer.depfile import shown
+    from vrender.renderer.export.depfile import shown
 
     return shown(p)
 
@@ -167,8 +167,15 @@ def _plain(v):
 
 def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
           elevation: float | None, views: str | None) -> None:
-    from .render import (_warn_to_stderr, announce_compiling, check_depfile, command_options,
-                         load_command_scene, print_stats, refuse_binary_to_terminal)
+    from .render import (
+        _warn_to_stderr,
+        announce_compiling,
+        check_depfile,
+        command_options,
+        load_command_scene,
+        print_stats,
+        refuse_binary_to_terminal,
+    )
 
     t0 = time.perf_counter()
     _warn_to_stderr(given["quiet"])
@@ -197,8 +204,9 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
         raise click.UsageError(f"{options.exporter.name.upper()} holds one picture: write "
                                "an animation (.apng, .gif) or numbered pictures "
                                "(-o frames/{frame:04d}.png)")
-    from vrender.renderer import animation, pipeline
-    from vrender.renderer.output import write_atomic
+    from vrender.renderer import pipeline
+    from vrender.renderer.jobs import animation
+    from vrender.renderer.export.output import write_atomic
 
     scene_obj = load_command_scene(scene, given)
     if views:
@@ -229,7 +237,7 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
         write_atomic(output, data)
         targets = [output]
     if depfile:
-        from vrender.renderer import depfile as deps
+        from vrender.renderer.export import depfile as deps
 
         deps.write(depfile, targets, deps.inputs(scene_obj, options))
     t_end = time.perf_counter()
@@ -247,8 +255,8 @@ def orbit(scene: str, given: dict, frames: int | None, turns: float | None,
 
 def diff(expected: str, actual: str, tolerance: dict, diff_image: str | None,
          as_json: bool, quiet: bool) -> int:
-    from vrender.renderer.compare import Tolerance, compare_bytes, png_bytes
-    from vrender.renderer.output import write_atomic
+    from vrender.renderer.jobs.compare import Tolerance, compare_bytes, png_bytes
+    from vrender.renderer.export.output import write_atomic
 
     data = []
     for p in (expected, actual):

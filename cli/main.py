@@ -140,9 +140,9 @@ def cells(scene, only, exclude, every_cell, as_json, debug):
 
 
 def tolerance_options(f):
-    """The tolerances of a picture comparison (``renderer/compare.py``); None when not
+    """The tolerances of a picture comparison (``renderer/jobs/compare.py``); None when not
     given, so that a command can tell."""
-    from vrender.renderer import compare
+    from vrender.renderer.jobs import compare
 
     f = click.option("--max-rms", type=click.FloatRange(0), default=None,
                      help=f"Largest RMS difference, in levels.  [default: {compare.MAX_RMS:g}]"

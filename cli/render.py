@@ -57,7 +57,7 @@ def announce_compiling(quiet: bool, options=None):
     """Say once on stderr when this command compiles kernels numba's cache does not hold
     (the figure of the options' hidden-surface backend; the z-buffer's for a scene output,
     which has none, and for commands that do not render)."""
-    from vrender.renderer import firstrun
+    from vrender.renderer.runtime import firstrun
 
     backend = "zbuffer"
     if options is not None and (options.hsr or options.exporter.default_hsr):
@@ -123,7 +123,7 @@ def run(scene: str, given: dict):
     refuse_binary_to_terminal(output, options, given.get("force", False))
     check_depfile(depfile, output)
     announce_compiling(given["quiet"], options)
-    from vrender.renderer.output import refuse_inputs, write_atomic
+    from vrender.renderer.export.output import refuse_inputs, write_atomic
 
     texture = options.texture and options.texture.path
     refuse_inputs(output, [("the scene file", scene), ("the view file", options.view_file),
@@ -146,7 +146,7 @@ def run(scene: str, given: dict):
     t_encoded = time.perf_counter()
     write_atomic(output, data)
     if depfile:
-        from vrender.renderer import depfile as deps
+        from vrender.renderer.export import depfile as deps
 
         # after the output, so that a depfile is never newer than what it describes
         deps.write(depfile, [output], deps.inputs(scene_obj, options))
@@ -192,7 +192,7 @@ def _fmt(v):
 
 
 def list_views(as_json: bool):
-    from vrender.renderer.view import STANDARD_VIEWS
+    from vrender.renderer.stages.view import STANDARD_VIEWS
 
     if as_json:
         click.echo(json.dumps([vm.describe() for vm in STANDARD_VIEWS.values()], indent=2))
@@ -243,7 +243,7 @@ def show_cells(scene: str, only, exclude, every_cell: bool, as_json: bool):
 
 def warmup(as_list: bool, as_json: bool, workers: int) -> int:
     """`render warmup`: the kernels' list, or the exercises that compile them all."""
-    from vrender.renderer.warmup import kernels, unreached, warm
+    from vrender.renderer.jobs.warmup import kernels, unreached, warm
 
     if not as_list:
         t = time.perf_counter()

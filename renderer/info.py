@@ -11,7 +11,7 @@ def edge_topology(scene) -> dict:
     face), ``non_manifold`` (used by three or more faces) and ``misoriented`` (shared by two
     faces that run it in the same direction).
     """
-    from .geometry import merge_coincident
+    from .kernels.geometry import merge_coincident
 
     vid = merge_coincident(scene.positions)[scene.poly_vert]
     start = scene.poly_start
@@ -47,8 +47,8 @@ def scene_info(scene, up_axis: str | None = None) -> dict:
     and up ({axis, reason}: the up axis a render with ``--up-axis up_axis`` assumes, and
     why).
     """
-    from .operations import resolve_up
-    from .source_faces import polygon_counts, polygon_sizes, runs
+    from .model.operations import resolve_up
+    from .model.source_faces import polygon_counts, polygon_sizes, runs
 
     axis, reason = resolve_up(scene, up_axis)
     polygons = _histogram(polygon_sizes(scene))
@@ -210,7 +210,7 @@ def cells_info(scene, only=None, exclude=None) -> dict:
     as a plain dict: name, faces, cells, bodies, polygons (counts), and parts ([{name, faces,
     cells: [{name, kind 'body' or 'polygon', faces}]}]); of the faces ``--only`` and
     ``--exclude`` keep when they are given."""
-    from .operations import cells, select
+    from .model.operations import cells, select
 
     if only or exclude:
         scene = select(scene, only, exclude)

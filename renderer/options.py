@@ -25,8 +25,8 @@ from typing import Any, Callable
 
 from . import export
 from .errors import InertOption, OptionError, RenderError
-from .memory import check_size
-from .view import CAMERA_KIND, STANDARD_VIEWS, ViewModel
+from .runtime.memory import check_size
+from .stages.view import CAMERA_KIND, STANDARD_VIEWS, ViewModel
 
 class Choice(str, Enum):
     """An enumeration whose members compare equal to their names (``HSR.BSP == 'bsp'``)."""
@@ -305,7 +305,7 @@ flag.metavar = "BOOLEAN"
 
 def light_spec(value):
     """One light: 'KIND field=value ...' (VRML field names) or a scene.Light."""
-    from .light import parse_light
+    from .shading.light import parse_light
 
     return parse_light(value)
 
@@ -315,7 +315,7 @@ light_spec.metavar = "LIGHT"
 
 def light_file(value):
     """A TOML or JSON light file, read and checked now (a LightFile)."""
-    from .light import read_light_file
+    from .shading.light import read_light_file
 
     return read_light_file(path(value))
 
@@ -369,7 +369,7 @@ format_name.choices = _FORMAT_CHOICE.choices
 format_name.metavar = _FORMAT_CHOICE.metavar
 
 
-# ---- parsers of the scene operations (§10.8, renderer/operations.py) ----------------------
+# ---- parsers of the scene operations (§10.8, renderer/model/operations.py) ----------------------
 
 UP_AXES = ("auto", "+x", "-x", "+y", "-y", "+z", "-z")
 
@@ -631,7 +631,7 @@ OPTIONS: tuple[Option, ...] = (
            scope=COMMAND, short="-q", is_flag=True),
     Option("debug", "--debug", flag, False, "Show a traceback on errors.", "run",
            scope=COMMAND, is_flag=True),
-    # operations on the scene before the pipeline (§10.8, renderer/operations.py)
+    # operations on the scene before the pipeline (§10.8, renderer/model/operations.py)
     Option("up_axis", "--up-axis", up_axis, None, "The scene's up direction, turned onto +z "
            "before viewing (a rotation); auto: +y for glTF, OBJ, PLY, OFF, +z for STL and "
            "the built-in scenes (see 'render info').  [default: auto]", "scene",
@@ -654,7 +654,7 @@ OPTIONS: tuple[Option, ...] = (
            "every material that names none (OBJ, PLY, OFF, STL; on their texture "
            "coordinates, or VRML's default mapping without them); never replaces a "
            "texture the file names; not for glTF, whose materials say their own.", "scene"),
-    # vector and 3D outputs (renderer/vector.py, renderer/export/)
+    # vector and 3D outputs (renderer/export/vector.py, renderer/export/)
     Option("vector", "--vector", enum_choice(Vector), None, "SVG, PDF, SWF: 'fragments' "
            "draws only the exact visible fragments (front to back with the apparent "
            "boundary, the smallest file); 'painter' every surviving polygon back to front, "
@@ -856,7 +856,7 @@ def _check_conflicts(o: RenderOptions) -> None:
         raise OptionError(f"--frame-rate needs an animation format, not "
                           f"{exporter.name.upper()} (one of: "
                           f"{', '.join(n for n, e in export.EXPORTERS.items() if e.multi_frame)})")
-    from .vector import check_options
+    from .export.vector import check_options
 
     check_options(o)
 
@@ -899,7 +899,7 @@ def _view_file(path) -> dict:
     """The typed values of a view file: its keys checked against ``VIEW_FILE_KEYS`` and its
     values by the options' own parsers (usage errors naming the file); a file that cannot be
     read or parsed is a RenderError."""
-    from . import view as view_mod
+    from .stages import view as view_mod
 
     raw = view_mod.read_view_file(path)
     data = {str(k).lower().replace("-", "_"): v for k, v in raw.items()}
@@ -932,7 +932,7 @@ def _view_file(path) -> dict:
 def _resolve_view(o: RenderOptions) -> ViewModel:
     """The view model the view options describe (§10.1): the camera form, or a standard
     view or a view file with the septuple's fields given one by one on top."""
-    from . import view as view_mod
+    from .stages import view as view_mod
 
     if o.onto is not None:
         return view_mod.onto_plane(o.onto)

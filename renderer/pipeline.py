@@ -19,7 +19,7 @@ leaving out those that would do nothing (as Mesa's draw module builds its pipe):
 - depthsort: Newell's order in NPC (§10.3.4); device: the workstation transformation;
 - raster: the visibility buffer; shade: colours from it; fragments: the exact visible parts;
   ordered: the polygons back to front in device coordinates; colour: the vector picture of
-  either, coloured by the shading stage (renderer/vector.py).
+  either, coloured by the shading stage (renderer/export/vector.py).
 
 Each stage is a function of the :class:`Work` of one render that replaces its batch (or adds
 the frame, the picture, the fragments); ``run`` threads the work through the list and times
@@ -35,19 +35,21 @@ from typing import Callable
 
 import numpy as np
 
-from . import attributes
-from . import clip as clip_mod
-from . import cull as cull_mod
-from . import light as light_mod
-from . import operations, picture, project, raster, shade, transform
-from . import face_colours
-from .batch import FaceTable, Polys, from_scene
+from .shading import attributes
+from .stages import clip as clip_mod
+from .stages import cull as cull_mod
+from .shading import light as light_mod
+from .model import operations
+from .shading import stage as picture, shade
+from .stages import project, raster, transform
+from .shading import face_colours
+from .model.batch import FaceTable, Polys, from_scene
 from .errors import RenderError, RenderWarning
 from .export import Need
-from .geometry import fan_triangles, used_bounds
-from .memory import check_size, reuse_freed_buffers
+from .kernels.geometry import fan_triangles, used_bounds
+from .runtime.memory import check_size, reuse_freed_buffers
 from .options import HSR, ClipPlanes, Frame, RenderOptions, Shading
-from .view import Viewing, carried, resolve
+from .stages.view import Viewing, carried, resolve
 
 #: how many times each stage has run in this process (for tests and reports)
 STAGE_RUNS: Counter = Counter()
@@ -154,7 +156,7 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     shading = choose_shading(scene, options)
     lights = light_mod.render_lights(scene.lights, options)
     if scene.linear:
-        from .srgb import linear_lights
+        from .kernels.srgb import linear_lights
 
         lights = linear_lights(lights)
     lights = light_mod.light_table(lights)
@@ -296,7 +298,7 @@ def vector_picture(scene, options: RenderOptions):
     """The vector picture of a view (``vector.VectorPicture``): the exact visible fragments,
     or every polygon back to front when ``--vector painter`` or a translucent fill asks
     for it, coloured by the shading stage."""
-    from .vector import painter_needed
+    from .export.vector import painter_needed
 
     if options.backend is HSR.ZBUFFER:
         raise RenderError("a vector picture needs an object-space backend "
@@ -312,7 +314,7 @@ def vector_picture(scene, options: RenderOptions):
 def world_view(scene, options: RenderOptions):
     """The scene with the view framed as the picture of these options would frame it
     (``camera.SceneView``), for 3D outputs."""
-    from .camera import SceneView
+    from .stages.camera import SceneView
 
     t = time.perf_counter()
     work = prepare(scene, options)
@@ -490,7 +492,7 @@ def _ordered(w: Work):
 
 
 def _colour(w: Work):
-    from .vector import colour
+    from .export.vector import colour
 
     w.picture = colour(w)
 
@@ -506,7 +508,7 @@ def face_table(scene) -> FaceTable:
     """The scene's faces as the batch carries them: the unit normals they are lit with
     (their source faces', ``source_faces.lit_normals``) and materials."""
     if "face_table" not in scene.cache:
-        from .source_faces import lit_normals
+        from .model.source_faces import lit_normals
 
         scene.cache["face_table"] = FaceTable(normal=lit_normals(scene),
                                               material=scene.face_material)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from vrender.renderer.scene import make_scene
+from vrender.renderer.model.scene import make_scene
 
 #: the unit cube's vertices in Script 10.5.1's order (x fastest) and its six faces,
 #: counter-clockwise seen from outside

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from vrender.renderer.geometry import convex_hull_2d
-from vrender.renderer.scene import Material, make_scene
+from vrender.renderer.kernels.geometry import convex_hull_2d
+from vrender.renderer.model.scene import Material, make_scene
 
 GOLD = Material(name="gold", diffuse=(0.73, 0.6, 0.1))
 WHITE = Material(name="white", diffuse=(1.0, 1.0, 1.0))

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from vrender.renderer.scene import Material, make_scene
+from vrender.renderer.model.scene import Material, make_scene
 
 from .house import rotation
 

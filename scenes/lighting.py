@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from vrender.renderer.scene import Light, make_scene
+from vrender.renderer.model.scene import Light, make_scene
 
 MAGENTA = (1.0, 0.0, 1.0)
 

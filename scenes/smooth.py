@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from vrender.renderer.normals import crease_normals
-from vrender.renderer.scene import Material, make_scene
+from vrender.renderer.shading.normals import crease_normals
+from vrender.renderer.model.scene import Material, make_scene
 
 SILVER = Material(name="silver", diffuse=(0.7, 0.72, 0.78), specular=(0.4, 0.4, 0.4),
                   shininess=0.25)

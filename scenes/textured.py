@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from vrender.renderer.scene import Material, Texture, TextureTransform, make_scene
-from vrender.renderer.texture import default_mapping
+from vrender.renderer.model.scene import Material, Texture, TextureTransform, make_scene
+from vrender.renderer.shading.texture import default_mapping
 
 #: the portrait's width over its height (Script 10.7.7's aspectRatio of the Mona Lisa)
 ASPECT = 404 / 600
@@ -163,7 +163,7 @@ def textured_house():
     plain = house()
     ground = plain.part_names.index("ground")
     keep = np.arange(plain.part_start[ground])
-    from vrender.renderer.scene import select_faces
+    from vrender.renderer.model.scene import select_faces
 
     start, vert, _ = select_faces(plain.poly_start, plain.poly_vert,
                                   np.isin(np.arange(plain.n_faces), keep))

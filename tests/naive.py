@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vrender.renderer.batch import Polys
+from vrender.renderer.model.batch import Polys
 
 
 def pixel_centres(n: int, lo: float = -1.0, hi: float = 1.0) -> np.ndarray:

@@ -6,7 +6,7 @@ import numpy as np
 from PIL import Image
 
 from scenes_for_tests import box
-from vrender.renderer.scene import Light, Material, Texture, TextureTransform, make_scene
+from vrender.renderer.model.scene import Light, Material, Texture, TextureTransform, make_scene
 
 LIGHTS = (
     Light("directional", intensity=0.8, ambient_intensity=0.1, color=(1.0, 0.9, 0.8),

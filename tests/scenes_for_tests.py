@@ -1,7 +1,7 @@
 """Small scenes built in the tests, independent of the loaders."""
 import numpy as np
 
-from vrender.renderer.scene import Material, make_scene
+from vrender.renderer.model.scene import Material, make_scene
 
 
 def box(lo=(0, 0, 0), hi=(1, 1, 1)):

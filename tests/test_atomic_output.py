@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from vrender.cli.main import main
-from vrender.renderer.output import write_atomic
+from vrender.renderer.export.output import write_atomic
 
 RENDER = Path(sys.executable).with_name("render")
 EARLIER = b"an earlier render that must survive"
@@ -36,7 +36,7 @@ def pause():
     time.sleep(300)
 
 if where == "raster":
-    import vrender.renderer.raster as stage
+    import vrender.renderer.stages.raster as stage
     rasterize = stage.rasterize
     def paused(*args, **kwargs):
         pause()

@@ -15,8 +15,8 @@ import pytest
 from PIL import Image
 
 from vrender.cli.main import main
-from vrender.renderer.jobs import ManifestError, jobs_of
-from vrender.renderer.jobstate import STATE_NAME
+from vrender.renderer.jobs.manifest import ManifestError, jobs_of
+from vrender.renderer.jobs.state import STATE_NAME
 
 VIEWS = ["isometric", "cabinet", "twopoints", "orthox", "trimetric"]
 BACKENDS = ["zbuffer", "depthsort", "bsp"]
@@ -217,7 +217,7 @@ def test_the_report_has_timings_and_stats(tmp_path, capfdbinary):
 
 
 def test_an_interrupt_leaves_whole_files_and_a_resumable_state(tmp_path):
-    from vrender.renderer.view import STANDARD_VIEWS
+    from vrender.renderer.stages.view import STANDARD_VIEWS
 
     # enough jobs that the batch is still running when three outputs exist, however fast
     # each one is: 5 scenes x 15 views x 3 backends
@@ -293,7 +293,7 @@ class _EndsTheWorker:
 
 def test_a_worker_that_dies_in_a_job_fails_that_job_and_the_others_finish():
     from vrender.renderer.options import render_options
-    from vrender.renderer.workers import Task, run_pool
+    from vrender.renderer.jobs.workers import Task, run_pool
 
     good = render_options(format="png", size=(64, 48))
     tasks = [Task(i, "house", _EndsTheWorker() if i % 2 else good) for i in range(6)]

@@ -1,4 +1,4 @@
-"""A view model as a 3D browser's camera (renderer/camera.py): the Transform and viewpoint a
+"""A view model as a 3D browser's camera (renderer/stages/camera.py): the Transform and viewpoint a
 VRML97 / X3D file carries show every vertex where the picture of the same view puts it.
 
 The browser's side is written here from the VRML97 specification, independently of
@@ -18,9 +18,9 @@ from hypothesis.extra.numpy import arrays
 import naive
 from scenes_for_tests import box, scene_from
 from vrender.renderer import pipeline
-from vrender.renderer.camera import axis_angle, camera, polar
+from vrender.renderer.stages.camera import axis_angle, camera, polar
 from vrender.renderer.options import render_options
-from vrender.renderer.view import ViewModel
+from vrender.renderer.stages.view import ViewModel
 
 SETTINGS = settings(max_examples=naive.examples(40), deadline=None)
 

@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import naive
-from vrender.renderer.geometry import newell_normals
+from vrender.renderer.kernels.geometry import newell_normals
 from vrender.renderer.hsr.bsp import BSPTree
 
 SETTINGS = settings(max_examples=naive.examples(20), deadline=None,

@@ -10,7 +10,7 @@ import vrender
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import RenderOptions
 from vrender.renderer.pipeline import render
-from vrender.renderer.view import (HOUSE_BOX, STANDARD_VIEWS, bounding_sphere, carried,
+from vrender.renderer.stages.view import (HOUSE_BOX, STANDARD_VIEWS, bounding_sphere, carried,
                                    resolve)
 
 HOUSE = load_scene("house")

@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from vrender.cli.main import main
-from vrender.renderer.view import STANDARD_VIEWS
+from vrender.renderer.stages.view import STANDARD_VIEWS
 
 ROOT = Path(__file__).resolve().parents[1]
 RENDER = Path(sys.executable).with_name("render")

@@ -9,7 +9,7 @@ error or a warning.
 
 A vector fill is one colour: smooth shading is drawn with each face's flat colour and a
 texture with its material's diffuse colour, the documented approximations of
-renderer/vector.py (each warns). So a vector picture is compared with the PNG in flat
+renderer/export/vector.py (each warns). So a vector picture is compared with the PNG in flat
 shading, and the vector pictures of textured scenes by their silhouettes (intersection over
 union at least 0.95 against the PNG's: the quads are small, so their one-pixel rims weigh). The renders and the client runs are made once per module and shared by
 the tests, one Chromium session for all the movies.
@@ -25,7 +25,7 @@ import client_tools as ct
 import vrender
 from scene_features import feature_scene
 from vrender.cli.main import main
-from vrender.renderer.view import standard_view
+from vrender.renderer.stages.view import standard_view
 from vrender.scenes import build, builtin_names
 
 pytestmark = pytest.mark.client

@@ -5,8 +5,8 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vrender.renderer import clip as clip_mod
-from vrender.renderer.batch import Polys
+from vrender.renderer.stages import clip as clip_mod
+from vrender.renderer.model.batch import Polys
 
 coord = st.floats(-3.0, 3.0, allow_nan=False, width=32)
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.view import STANDARD_VIEWS
+from vrender.renderer.stages.view import STANDARD_VIEWS
 from vrender.scenes import build
 
 NEW = ("rgbcube", "cmycube", "hsvprism", "spheres", "torus", "lights", "lights-directional",
@@ -68,7 +68,7 @@ def test_spots_light_red_green_and_blue_pools():
     """Script 10.7.3: below each spot its colour dominates (no headlight when a scene has
     lights)."""
     from test_illumination import TOP
-    from vrender.renderer.view import ViewModel
+    from vrender.renderer.stages.view import ViewModel
 
     s = build("spots")
     view = ViewModel(name="top", vrp=(15, 15, 0), vpn=(0, 0, 1), vuv=(0, 1, 0),

@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from vrender.cli.main import main
-from vrender.renderer.compare import Tolerance, compare_pictures
+from vrender.renderer.jobs.compare import Tolerance, compare_pictures
 
 
 def picture(colour=(200, 200, 200), size=(40, 30)):

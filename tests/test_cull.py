@@ -4,9 +4,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vrender.renderer import batch, cull, project
-from vrender.renderer import clip as clip_mod
-from vrender.renderer.view import STANDARD_VIEWS, look_at, resolve
+from vrender.renderer.model import batch
+from vrender.renderer.stages import cull, project
+from vrender.renderer.stages import clip as clip_mod
+from vrender.renderer.stages.view import STANDARD_VIEWS, look_at, resolve
 
 from scenes_for_tests import scene_from, uv_sphere
 

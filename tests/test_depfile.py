@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
-from vrender.renderer.depfile import escape, rule
+from vrender.renderer.export.depfile import escape, rule
 
 RENDER = [sys.executable, "-m", "vrender.cli.main"]
 MAKE = shutil.which("make")

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import naive
-from vrender.renderer.batch import Polys
+from vrender.renderer.model.batch import Polys
 from vrender.renderer.hsr.depthsort import depth_sort
 
 SETTINGS = settings(max_examples=naive.examples(20), deadline=None,
@@ -163,9 +163,9 @@ def test_rejects_world_space():
 def test_painter_raster_of_the_order_matches_the_zbuffer(seed):
     """The pipeline's rasteriser, when there is one: painting the order without a depth
     test gives the z-buffer's picture, but for pixels on edges."""
-    raster = pytest.importorskip("vrender.renderer.raster")
-    project = pytest.importorskip("vrender.renderer.project")
-    from vrender.renderer.geometry import fan_triangles
+    raster = pytest.importorskip("vrender.renderer.stages.raster")
+    project = pytest.importorskip("vrender.renderer.stages.project")
+    from vrender.renderer.kernels.geometry import fan_triangles
 
     n = 64
     polys = naive.random_soup(40, 0.3, seed)

@@ -13,12 +13,12 @@ import warnings
 import numpy as np
 import pytest
 
-from vrender.renderer import face_colours, shade
+from vrender.renderer.shading import face_colours, shade
 from vrender.renderer.load import load_scene
 from vrender.renderer.load.mesh import load_mesh
 from vrender.renderer.options import RenderOptions, Shading
 from vrender.renderer.pipeline import render
-from vrender.renderer.scene import Scene
+from vrender.renderer.model.scene import Scene
 from vrender.renderer.info import scene_info
 
 trimesh = pytest.importorskip("trimesh")

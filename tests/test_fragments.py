@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import naive
-from vrender.renderer.batch import Polys
+from vrender.renderer.model.batch import Polys
 from vrender.renderer.hsr.bsp import BSPTree
 from vrender.renderer.hsr.depthsort import depth_sort
 from vrender.renderer.hsr.fragments import visible_fragments

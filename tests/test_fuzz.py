@@ -29,16 +29,16 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import event as hypothesis_event
 from hypothesis import strategies as st
 
-from vrender.renderer import clip as clip_mod
-from vrender.renderer import cull as cull_mod
-from vrender.renderer import raster
-from vrender.renderer.batch import Polys
+from vrender.renderer.stages import clip as clip_mod
+from vrender.renderer.stages import cull as cull_mod
+from vrender.renderer.stages import raster
+from vrender.renderer.model.batch import Polys
 from vrender.renderer.errors import RenderError, SceneError
-from vrender.renderer.geometry import degenerate_faces
+from vrender.renderer.kernels.geometry import degenerate_faces
 from vrender.renderer.load import load_file
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.scene import MAX_COORDINATE, SceneWarning, make_scene
-from vrender.renderer.view import STANDARD_VIEWS, look_at
+from vrender.renderer.model.scene import MAX_COORDINATE, SceneWarning, make_scene
+from vrender.renderer.stages.view import STANDARD_VIEWS, look_at
 
 LONG = os.environ.get("HYPOTHESIS_PROFILE") == "long"
 
@@ -416,7 +416,7 @@ npc_coord = st.one_of(st.floats(-2, 2, allow_nan=False), st.integers(-2, 2).map(
 def npc_polygons(draw):
     """Convex polygons in NPC, as clipping leaves them: the hull of random points, either
     way round, sometimes with a repeated vertex, sometimes collinear (edge-on)."""
-    from vrender.renderer.geometry import convex_hull_2d
+    from vrender.renderer.kernels.geometry import convex_hull_2d
 
     polys = []
     for _ in range(draw(st.integers(1, 8))):
@@ -698,8 +698,9 @@ def test_the_pipeline_draws_adversarial_scenes_from_adversarial_views(data):
 def test_the_geometry_stages_give_finite_npc_for_views_through_the_polygons(data):
     """World -> clip -> clipped -> NPC for adversarial scenes seen from their own vertices,
     faces and middle: every vertex left is finite, with w > 0, inside the depth range."""
-    from vrender.renderer import batch, project, transform
-    from vrender.renderer.view import resolve
+    from vrender.renderer.model import batch
+    from vrender.renderer.stages import project, transform
+    from vrender.renderer.stages.view import resolve
 
     scene = data.draw(adversarial_scenes())
     assume(scene is not None)
@@ -839,7 +840,7 @@ def test_the_perspective_depth_mapping_is_finite_for_a_scene_of_any_thickness(th
     """A scene far thinner than its distance from the eye: 1/d at its near and far sides
     may round to the same number; the depth range is then deepened instead of dividing by
     their difference, zero."""
-    from vrender.renderer.view import resolve
+    from vrender.renderer.stages.view import resolve
 
     bounds = np.array([[0.0, 0.0, 0.0], [thickness] * 3])
     for view in ("onepoint", "twopoints", "threepoints"):
@@ -865,7 +866,7 @@ def test_a_polygon_cut_into_an_unprojectable_vertex_is_dropped_not_drawn():
     later stage (the depth-sort's grid first) meets a NaN."""
     scene = make_scene("far", np.array([[0, 0, 0], [0, 0, 1e140], [1e140, 0, 0]], float),
                        [0, 3], [0, 1, 2])
-    from vrender.renderer.view import STANDARD_VIEWS, with_fields
+    from vrender.renderer.stages.view import STANDARD_VIEWS, with_fields
 
     # onepoint's septuple as the seed gives it, not carried onto this scene's size (SPEC §3)
     seeds = with_fields(STANDARD_VIEWS["onepoint"], name="onepoint as given")

@@ -8,9 +8,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import naive
-from vrender.renderer import arrays as arrays_mod
-from vrender.renderer import geometry as g
-from vrender.renderer import grid
+from vrender.renderer.kernels import arrays as arrays_mod
+from vrender.renderer.kernels import geometry as g
+from vrender.renderer.kernels import grid
 from vrender.renderer.tolerance import TOL, Tolerances
 
 SETTINGS = settings(max_examples=naive.examples(40), deadline=None,

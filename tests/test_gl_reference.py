@@ -26,8 +26,8 @@ import pytest
 from PIL import Image
 
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.scene import Light, Material, make_scene
-from vrender.renderer.view import look_at
+from vrender.renderer.model.scene import Light, Material, make_scene
+from vrender.renderer.stages.view import look_at
 
 from scenes_for_tests import uv_sphere
 

@@ -19,9 +19,9 @@ from vrender.renderer.load import load_scene
 from vrender.renderer.load.gltf_accessors import AccessorError, Accessors, normalised
 from vrender.renderer.options import RenderOptions
 from vrender.renderer.pipeline import render
-from vrender.renderer.scene import SceneWarning, Texture
-from vrender.renderer.srgb import decode, encode
-from vrender.renderer.texture import Atlas, sample_points
+from vrender.renderer.model.scene import SceneWarning, Texture
+from vrender.renderer.kernels.srgb import decode, encode
+from vrender.renderer.shading.texture import Atlas, sample_points
 
 #: the asset's front (+z) in its own coordinates, +y up, fitted
 FRONT = dict(up_axis="+z", vpn=(0.0, 0.0, 1.0), vuv=(0.0, 1.0, 0.0), projection="parallel",
@@ -485,7 +485,7 @@ def test_what_is_left_out_is_said_once_and_listed_per_material(tmp_path, capfdbi
 
 
 def test_an_unlit_svg_fills_with_the_encoded_factors(own_models):
-    from vrender.renderer.vector import ApproximationWarning
+    from vrender.renderer.export.vector import ApproximationWarning
 
     scene = load(own_models / "khronos-unlit-test" / "UnlitTest.glb")
     with warnings.catch_warnings():
@@ -498,7 +498,7 @@ def test_an_unlit_svg_fills_with_the_encoded_factors(own_models):
 
 
 def test_vector_outputs_say_what_one_fill_cannot_hold(own_models):
-    from vrender.renderer.vector import ApproximationWarning
+    from vrender.renderer.export.vector import ApproximationWarning
 
     scene = load(own_models / "khronos-alpha-blend-mode-test" / "AlphaBlendModeTest.glb")
     with warnings.catch_warnings(record=True) as caught:
@@ -513,7 +513,7 @@ def test_vector_outputs_say_what_one_fill_cannot_hold(own_models):
 
 
 def test_vrml_writes_the_nearest_materials_and_says_so(own_models, tmp_path):
-    from vrender.renderer.vector import ApproximationWarning
+    from vrender.renderer.export.vector import ApproximationWarning
 
     scene = load(own_models / "khronos-unlit-test" / "UnlitTest.glb")
     with warnings.catch_warnings(record=True) as caught:
@@ -544,7 +544,7 @@ def test_vrml_bakes_the_base_colour_factor_into_the_texture(tmp_path):
 
 
 def test_every_texture_coordinate_set_survives_the_scene_operations(own_models):
-    from vrender.renderer import operations
+    from vrender.renderer.model import operations
 
     scene = load(own_models / "khronos-multi-uv-test" / "MultiUVTest.glb")
     assert scene.n_uv_sets == 2

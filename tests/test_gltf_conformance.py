@@ -18,7 +18,7 @@ import pytest
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import RenderOptions
 from vrender.renderer.pipeline import render
-from vrender.renderer.srgb import encode
+from vrender.renderer.kernels.srgb import encode
 
 FRONT = dict(up_axis="+z", vpn=(0.0, 0.0, 1.0), vuv=(0.0, 1.0, 0.0), projection="parallel")
 

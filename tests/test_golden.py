@@ -2,7 +2,7 @@
 
 ``golden/manifest.toml`` is a `render batch` manifest: the project's regression check is the
 users' tool, ``render batch golden/manifest.toml --check golden``. Here the same jobs
-(``renderer/jobs.py``) are rendered as the batch renders them (``workers.run_task``) and
+(``renderer/jobs/manifest.py``) are rendered as the batch renders them (``workers.run_task``) and
 compared with the same code (``compare.check_file``, the comparison of ``render diff``), one
 test per picture, under the manifest's ``[check]`` tolerances: with delta the largest
 difference over R, G, B, A of a pixel on the 0..255 scale, at most ``max_bad_fraction`` of
@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vrender.renderer.compare import Tolerance, check_file, compare_pictures
-from vrender.renderer.jobs import read_manifest
-from vrender.renderer.output import write_atomic
-from vrender.renderer.workers import SceneKeeper, Task, run_task
+from vrender.renderer.jobs.compare import Tolerance, check_file, compare_pictures
+from vrender.renderer.jobs.manifest import read_manifest
+from vrender.renderer.export.output import write_atomic
+from vrender.renderer.jobs.workers import SceneKeeper, Task, run_task
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "golden"

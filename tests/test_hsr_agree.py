@@ -8,7 +8,7 @@ import pyclipper
 
 from vrender.renderer.load import load_scene
 from vrender.renderer.pipeline import RenderOptions, fragments, render
-from vrender.renderer.view import STANDARD_VIEWS
+from vrender.renderer.stages.view import STANDARD_VIEWS
 
 SIZE = (160, 120)
 

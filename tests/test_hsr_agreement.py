@@ -20,7 +20,7 @@ import naive
 import ties
 from vrender.renderer.errors import WorkLimitError
 from vrender.renderer.pipeline import RenderOptions, fragments, render
-from vrender.renderer.scene import make_scene
+from vrender.renderer.model.scene import make_scene
 
 RENDER = Path(sys.executable).with_name("render")
 VIEWS = ("isometric", "twopoints", "cabinet")

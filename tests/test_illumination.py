@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.scene import Light, Material, make_scene
-from vrender.renderer.view import ViewModel
+from vrender.renderer.model.scene import Light, Material, make_scene
+from vrender.renderer.stages.view import ViewModel
 
 from scenes_for_tests import box, scene_from
 
@@ -172,7 +172,7 @@ def test_flat_shading_of_colours_per_vertex_is_the_lit_mean(models):
     f = int(seen[0])
     corners = scene.vertex_colors[scene.poly_vert[scene.poly_start[f]:scene.poly_start[f + 1]]]
     # glTF: COLOR_0 times the base colour (here its metal's diffuse share), in linear light
-    from vrender.renderer.srgb import encode
+    from vrender.renderer.kernels.srgb import encode
 
     mean = corners[:, :3].mean(axis=0) * scene.materials[0].diffuse
     expected = np.round(encode(mean) * 255)
@@ -271,7 +271,7 @@ def test_transparency_blends_the_same_with_every_backend():
 def test_gouraud_straight_to_8_bits_is_the_float_picture_rounded(monkeypatch, name, options):
     """One sample per pixel without outlines skips the float picture: the same bytes."""
     import vrender
-    from vrender.renderer import shade
+    from vrender.renderer.shading import shade
 
     scene = vrender.load(name)
     fast = np.asarray(vrender.render(scene, size=(240, 180), **options))

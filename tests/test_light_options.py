@@ -7,10 +7,10 @@ import math
 import pytest
 
 from vrender.renderer.errors import OptionError, RenderError
-from vrender.renderer.light import headlight, parse_light, render_lights
+from vrender.renderer.shading.light import headlight, parse_light, render_lights
 from vrender.renderer.options import render_options
-from vrender.renderer.scene import Light
-from vrender.renderer.view import standard_view
+from vrender.renderer.model.scene import Light
+from vrender.renderer.stages.view import standard_view
 
 
 def test_a_light_from_its_words():

@@ -14,7 +14,7 @@ import pytest
 
 from vrender.renderer.errors import SceneError
 from vrender.renderer.load import load_scene
-from vrender.renderer.scene import SceneWarning
+from vrender.renderer.model.scene import SceneWarning
 
 
 def write(tmp_path, name, text):

@@ -1,4 +1,4 @@
-"""The scene operations of §10.8 (renderer/operations.py): cells (Script 10.8.4), selection,
+"""The scene operations of §10.8 (renderer/model/operations.py): cells (Script 10.8.4), selection,
 exploded views (Script 10.8.6), orthogonal projection onto any plane (§10.8.1), sections."""
 import json
 
@@ -10,11 +10,12 @@ from hypothesis import strategies as st
 
 import vrender
 from vrender.cli.main import main
-from vrender.renderer import operations, pipeline
+from vrender.renderer import pipeline
+from vrender.renderer.model import operations
 from vrender.renderer.errors import OptionError, RenderError
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import RenderOptions
-from vrender.renderer.view import resolve, standard_view
+from vrender.renderer.stages.view import resolve, standard_view
 
 from scenes_for_tests import box, scene_from
 

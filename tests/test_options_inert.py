@@ -238,7 +238,7 @@ def _manifest(tmp_path, text):
 
 def test_a_manifest_key_that_acts_in_some_jobs_of_an_axis_is_kept_for_those(capfdbinary,
                                                                            tmp_path):
-    from vrender.renderer.jobs import read_manifest
+    from vrender.renderer.jobs.manifest import read_manifest
 
     m = _manifest(tmp_path, 'scenes = ["house"]\nhsr = ["zbuffer", "bsp"]\nseed = 7\n'
                             'size = "40x30"\noutput = "out/{hsr}-{seed}.png"\n')
@@ -270,7 +270,7 @@ def test_a_manifest_key_that_does_nothing_in_every_job_is_refused(capfdbinary, t
 def test_a_job_table_inherits_a_key_that_acts_elsewhere(tmp_path):
     """The top level's seed acts in its bsp jobs; a [[jobs]] set of z-buffer jobs that
     inherits it is not refused for that."""
-    from vrender.renderer.jobs import read_manifest
+    from vrender.renderer.jobs.manifest import read_manifest
 
     m = _manifest(tmp_path, 'scenes = ["house"]\nhsr = "bsp"\nseed = 3\nsize = "40x30"\n'
                             'output = "out/{scene}-{hsr}.png"\n'

@@ -14,10 +14,11 @@ from hypothesis import strategies as st
 from PIL import Image
 
 from vrender.cli.main import main
-from vrender.renderer import animation, pipeline
+from vrender.renderer import pipeline
+from vrender.renderer.jobs import animation
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import render_options
-from vrender.renderer.view import STANDARD_VIEWS
+from vrender.renderer.stages.view import STANDARD_VIEWS
 
 HOUSE = load_scene("house")
 
@@ -191,8 +192,8 @@ def test_orbits_of_y_up_models_keep_every_frame_inside_the_image(request, where,
     projected centre of its bounding box is the middle of every frame, and nothing of the
     model touches the border (before, the window came from the bounds as read, and frame 0
     of the bunny was cut off at the top)."""
-    from vrender.renderer import operations
-    from vrender.renderer.view import resolve
+    from vrender.renderer.model import operations
+    from vrender.renderer.stages.view import resolve
 
     scene = load_scene(str(request.getfixturevalue(where) / model))
     assert scene.up_axis == "+y"

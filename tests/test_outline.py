@@ -7,7 +7,7 @@ import pytest
 
 from vrender.renderer.load import load_scene
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.scene import make_scene
+from vrender.renderer.model.scene import make_scene
 from vrender.scenes import build
 
 from scenes_for_tests import (box, icosphere, scene_from, tessellated_box, uv_sphere,

@@ -6,7 +6,7 @@ import pytest
 
 from vrender.renderer.errors import RenderError
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.view import STANDARD_VIEWS, ViewModel, look_at
+from vrender.renderer.stages.view import STANDARD_VIEWS, ViewModel, look_at
 
 from scenes_for_tests import box, cube_scene, scene_from, uv_sphere
 
@@ -143,7 +143,7 @@ def test_transparent_background_has_zero_alpha():
 def test_headlight_shading_is_ambient_plus_lambert():
     # a unit square facing the orthoz viewer, lit by the headlight from 20 degrees above and
     # 15 to the left of the line of sight: I = Kd * (0.2 + 0.8 cos 20 cos 15)
-    from vrender.renderer.light import (HEADLIGHT_AZIMUTH, HEADLIGHT_ELEVATION,
+    from vrender.renderer.shading.light import (HEADLIGHT_AZIMUTH, HEADLIGHT_ELEVATION,
                                         HEADLIGHT_INTENSITY)
 
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
@@ -208,7 +208,7 @@ def test_frames_reuse_the_memory_of_the_frame_before():
     thresholds, ``memory.reuse_freed_buffers``), whatever sizes the stages allocate."""
     import resource
 
-    from vrender.renderer import memory
+    from vrender.renderer.runtime import memory
 
     assert memory.reuse_freed_buffers()  # this machine runs glibc
     v, f = uv_sphere(200, 400)  # 160k triangles: blocks of a few MiB each stage

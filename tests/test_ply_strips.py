@@ -9,7 +9,7 @@ from vrender.renderer.load import load_scene
 from vrender.renderer.load.ply import strip_triangles
 from vrender.renderer.options import RenderOptions
 from vrender.renderer.pipeline import render
-from vrender.renderer.scene import is_closed_oriented
+from vrender.renderer.model.scene import is_closed_oriented
 
 N_AROUND, N_TUBE = 24, 12
 

@@ -4,8 +4,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vrender.renderer.geometry import convex_hull_2d
-from vrender.renderer.raster import rasterize
+from vrender.renderer.kernels.geometry import convex_hull_2d
+from vrender.renderer.stages.raster import rasterize
 
 
 def verts(points, z=0.5, w=1.0):

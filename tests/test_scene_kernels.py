@@ -13,10 +13,10 @@ from hypothesis.extra.numpy import arrays
 
 import naive
 from scenes_for_tests import box, scene_from, uv_sphere
-from vrender.renderer import geometry as g
-from vrender.renderer import outline
-from vrender.renderer.normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
-from vrender.renderer.scene import MIN_EXTENT
+from vrender.renderer.kernels import geometry as g
+from vrender.renderer.shading import outline
+from vrender.renderer.shading.normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
+from vrender.renderer.model.scene import MIN_EXTENT
 from vrender.renderer.tolerance import TOL
 
 SETTINGS = settings(max_examples=naive.examples(40), deadline=None,
@@ -81,7 +81,7 @@ def test_edges_paired_is_the_sorting_test(mesh):
 
 
 def test_closed_surfaces_are_found_closed_and_a_flipped_face_is_not():
-    from vrender.renderer.scene import is_closed_oriented
+    from vrender.renderer.model.scene import is_closed_oriented
 
     for pts, start, vert in closed_meshes():
         assert is_closed_oriented(start, vert, pts)
@@ -224,8 +224,8 @@ def base_colours_by_numpy(mats, face_material, face_colors, vertex_colors, start
        st.integers(0, 2**32 - 1))
 def test_face_base_colours_are_the_material_face_or_mean_vertex_colours(
         mesh, n_materials, per_face, vertex_width, seed):
-    from vrender.renderer.scene import Material, Scene
-    from vrender.renderer.shade import face_base_colours, face_rgb
+    from vrender.renderer.model.scene import Material, Scene
+    from vrender.renderer.shading.shade import face_base_colours, face_rgb
 
     pts, start, vert = mesh
     rng = np.random.default_rng(seed)
@@ -288,7 +288,7 @@ def test_smooth_joints_are_the_pairs_of_corners_definition(mesh, crease):
     import warnings
 
     from vrender.renderer.errors import SceneError
-    from vrender.renderer.scene import make_scene
+    from vrender.renderer.model.scene import make_scene
 
     pts, start, vert = mesh
     try:
@@ -322,7 +322,7 @@ def test_a_scene_too_small_or_too_large_for_areas_is_refused_in_one_line(size, m
     """Its area unit underflows or overflows: the face checks run before make_scene refuses
     the scene, and must not fail on their own first."""
     from vrender.renderer.errors import SceneError
-    from vrender.renderer.scene import make_scene
+    from vrender.renderer.model.scene import make_scene
 
     points = np.array([(0, 0, 0), (0, 0, size), (0, size, 0)], float)
     for faces in ([0, 1, 2], [0]):
@@ -334,7 +334,7 @@ def test_a_scene_too_small_or_too_large_for_areas_is_refused_in_one_line(size, m
 def test_a_face_material_beyond_the_materials_is_refused_in_one_line(material):
     """The base colour kernel reads the material table without bounds checks."""
     from vrender.renderer.errors import SceneError
-    from vrender.renderer.scene import Material, make_scene
+    from vrender.renderer.model.scene import Material, make_scene
 
     points = np.array([(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)], float)
     vert = np.array([0, 1, 2, 0, 1, 3])
@@ -349,7 +349,7 @@ def test_triangles_without_offsets_are_checked_as_with_them(n_tri, seed):
     """make_scene with no offsets (every face a triangle) gives the scene its offsets give,
     degenerate triangles and out-of-range corners included."""
     from vrender.renderer.errors import SceneError
-    from vrender.renderer.scene import make_scene
+    from vrender.renderer.model.scene import make_scene
 
     rng = np.random.default_rng(seed)
     pts = rng.integers(-2, 3, (6, 3)).astype(float)  # coarse: repeats and zero areas

@@ -229,7 +229,7 @@ def test_the_orbit_progress_bar_counts_frames(tmp_path):
 
 
 def test_warmup_counts_what_its_renders_reach_not_what_the_cache_holds(monkeypatch):
-    from vrender.renderer import warmup
+    from vrender.renderer.jobs import warmup
 
     # a kernel compiled into its caller: found whether the caller was compiled here (the
     # callee compiled with it) or loaded from the cache (the callee untouched)

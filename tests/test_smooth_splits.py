@@ -10,13 +10,13 @@ import pytest
 
 import ties
 from scenes_for_tests import uv_sphere
-from vrender.renderer.batch import from_scene
-from vrender.renderer.compare import compare_pictures
+from vrender.renderer.model.batch import from_scene
+from vrender.renderer.jobs.compare import compare_pictures
 from vrender.renderer.hsr.bsp import BSPTree
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import render_options
 from vrender.renderer.pipeline import render
-from vrender.renderer.scene import Material, make_scene
+from vrender.renderer.model.scene import Material, make_scene
 from vrender.scenes import build
 
 MODELS = {"Suzanne": "khronos-suzanne/Suzanne.gltf", "Duck": "khronos-duck/Duck.glb",

@@ -1,7 +1,7 @@
 """A face of the scene as its source gives it (an OBJ face, a glTF triangle, a built-in's
 MKPOL cell): flat shading lights it once, at its area centroid, whatever convex cells a
 loader cut it into and whatever pieces a backend cuts those into (SPEC §6); `render info`
-counts it (renderer/source_faces.py, Scene.face_polygon)."""
+counts it (renderer/model/source_faces.py, Scene.face_polygon)."""
 from __future__ import annotations
 
 import json
@@ -14,13 +14,14 @@ from hypothesis import strategies as st
 
 import naive
 from vrender.cli.main import main
-from vrender.renderer import operations, pipeline, source_faces
+from vrender.renderer import pipeline
+from vrender.renderer.model import operations, source_faces
 from vrender.renderer.errors import SceneError
 from vrender.renderer.load import load_scene
 from vrender.renderer.load.polygons import make_cells
 from vrender.renderer.options import render_options
 from vrender.renderer.pipeline import render, vector_picture
-from vrender.renderer.scene import make_scene
+from vrender.renderer.model.scene import make_scene
 
 #: one planar L-shaped face, concave: the loader cuts it into four triangles
 L_FACE = ("v 0 0 0\nv 2 0 0\nv 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\n"

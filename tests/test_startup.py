@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from vrender.cli.main import main
-from vrender.renderer import firstrun, jit
+from vrender.renderer.runtime import firstrun, jit
 
 RENDER = Path(sys.executable).with_name("render")
 
@@ -44,14 +44,14 @@ def modules_after(tmp_path, *argv):
 def test_commands_that_draw_nothing_load_no_numba(tmp_path, argv):
     status, modules = modules_after(tmp_path, *argv)
     assert status in (0, 2)
-    assert "numba" not in modules and "vrender.renderer.jit" not in modules
+    assert "numba" not in modules and "vrender.renderer.runtime.jit" not in modules
     assert not any(m.startswith("llvmlite") for m in modules)
 
 
 def test_a_png_z_buffer_render_imports_no_other_backend_or_exporter(tmp_path):
     status, modules = modules_after(tmp_path, "house", "-o", "house.png")
     assert status == 0 and (tmp_path / "house.png").stat().st_size > 0
-    assert "vrender.renderer.raster" in modules and "vrender.renderer.export.png" in modules
+    assert "vrender.renderer.stages.raster" in modules and "vrender.renderer.export.png" in modules
     assert sorted(m for m in NOT_FOR_A_PNG if m in modules) == []
 
 
@@ -170,7 +170,7 @@ def test_warmup_writes_the_bytecode_of_every_module():
     import pkgutil
 
     import vrender.renderer
-    from vrender.renderer.warmup import byte_compile
+    from vrender.renderer.jobs.warmup import byte_compile
 
     assert byte_compile() == []
     for info in pkgutil.walk_packages(vrender.renderer.__path__, "vrender.renderer."):
@@ -179,13 +179,13 @@ def test_warmup_writes_the_bytecode_of_every_module():
 
 
 def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
-    """Symbols of loaded code are looked up in the engine when asked (renderer/jit.py):
+    """Symbols of loaded code are looked up in the engine when asked (renderer/runtime/jit.py):
     every symbol a kernel's module defines is found (but its own constants, which nobody
     asks for by name), one it only declares or that nothing defines is not."""
     import llvmlite.binding as ll
     import numpy as np
 
-    from vrender.renderer import geometry
+    from vrender.renderer.kernels import geometry
 
     geometry.point_box(np.zeros((4, 3)))
     library = next(iter(geometry._point_ranges.overloads.values())).library
@@ -270,7 +270,7 @@ def test_a_runtime_file_that_cannot_be_written_leaves_the_render_as_it_is(tmp_pa
 
 def test_cached_kernels_load_without_importing_numba_s_array_implementations(tmp_path):
     """The environments of numba's own functions in cached code are rebuilt without their
-    modules (renderer/jit.py): a whole render imports neither, and draws the same picture as
+    modules (renderer/runtime/jit.py): a whole render imports neither, and draws the same picture as
     when numba rebuilds them by importing."""
     status, modules = modules_after(tmp_path, "house", "--size", "64x48", "-o", "new.png")
     assert status == 0
@@ -278,7 +278,7 @@ def test_cached_kernels_load_without_importing_numba_s_array_implementations(tmp
     code = ("import sys\n"
             "from numba.core import environment\n"
             "rebuild = environment._rebuild_env\n"
-            "import vrender.renderer.jit\n"
+            "import vrender.renderer.runtime.jit\n"
             "environment._rebuild_env = rebuild\n"
             "from vrender.cli.main import main\n"
             "sys.exit(main(['house', '--size', '64x48', '-o', 'old.png']))\n")
@@ -295,9 +295,9 @@ def test_other_environments_are_rebuilt_as_numba_rebuilds_them():
 
     from numba.core import environment
 
-    from vrender.renderer import geometry
+    from vrender.renderer.kernels import geometry
 
-    ours = environment._rebuild_env("vrender.renderer.geometry", [], "test-env-ours")
+    ours = environment._rebuild_env("vrender.renderer.kernels.geometry", [], "test-env-ours")
     assert ours.globals is geometry.__dict__
     held = environment._rebuild_env("numba.tests.no_such_module_x", [], "test-env-numba")
     assert held.globals == {"__name__": "numba.tests.no_such_module_x"}
@@ -310,7 +310,7 @@ def test_other_environments_are_rebuilt_as_numba_rebuilds_them():
 
 LINKED = """
 import numpy as np
-from vrender.renderer.jit import kernel
+from vrender.renderer.runtime.jit import kernel
 
 @kernel
 def step(x):
@@ -319,7 +319,7 @@ def step(x):
 
 
 def test_a_kernel_compiled_after_cached_code_loads_links_against_it(tmp_path):
-    """Cached code is loaded without its bitcode parsed (renderer/jit.py); a compilation
+    """Cached code is loaded without its bitcode parsed (renderer/runtime/jit.py); a compilation
     that calls it afterwards in the same process parses and links it, and runs right."""
     (tmp_path / "linked_steps.py").write_text(LINKED)
     use = ("import sys, numba\n"

@@ -9,9 +9,9 @@ import pytest
 
 from vrender.renderer.load import load_scene
 from vrender.renderer.pipeline import RenderOptions, render
-from vrender.renderer.scene import Light, Material, Texture, TextureTransform, make_scene
-from vrender.renderer.texture import Atlas, default_mapping, sample_points, transform_matrix
-from vrender.renderer.view import look_at
+from vrender.renderer.model.scene import Light, Material, Texture, TextureTransform, make_scene
+from vrender.renderer.shading.texture import Atlas, default_mapping, sample_points, transform_matrix
+from vrender.renderer.stages.view import look_at
 
 from test_illumination import TOP, pixel, top
 

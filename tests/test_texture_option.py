@@ -11,7 +11,7 @@ import vrender
 from vrender.cli.main import main
 from vrender.renderer.errors import OptionError
 from vrender.renderer.load import load_scene
-from vrender.renderer.operations import apply
+from vrender.renderer.model.operations import apply
 from vrender.renderer.options import RenderOptions
 
 

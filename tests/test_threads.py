@@ -18,7 +18,7 @@ SCRIPT = r"""
 import hashlib, json, sys
 import numpy as np
 import vrender
-from vrender.renderer.scene import make_scene
+from vrender.renderer.model.scene import make_scene
 
 out = {}
 house = vrender.load("house")

@@ -9,11 +9,11 @@ import trimesh
 
 import vrender
 from vrender.cli.main import main
-from vrender.renderer import operations
+from vrender.renderer.model import operations
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import RenderOptions
 from vrender.renderer.pipeline import render
-from vrender.renderer.scene import Light
+from vrender.renderer.model.scene import Light
 
 from scenes_for_tests import cube_scene
 

@@ -1,4 +1,4 @@
-"""The vector picture (renderer/vector.py): what SVG, PDF and SWF draw, coloured by the
+"""The vector picture (renderer/export/vector.py): what SVG, PDF and SWF draw, coloured by the
 shading stage (§10.3.4, Script 10.3.7, Script 10.8.7)."""
 import warnings
 
@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from scenes_for_tests import box, scene_from
-from vrender.renderer import pipeline, shade
+from vrender.renderer import pipeline
+from vrender.renderer.shading import shade
 from vrender.renderer.errors import RenderError
 from vrender.renderer.hsr.fragments import Fragments
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import render_options
-from vrender.renderer.scene import Material, Texture, make_scene
-from vrender.renderer.vector import ApproximationWarning, from_fragments
+from vrender.renderer.model.scene import Material, Texture, make_scene
+from vrender.renderer.export.vector import ApproximationWarning, from_fragments
 
 SIZE = (320, 240)
 

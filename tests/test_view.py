@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from vrender.renderer.errors import RenderError
-from vrender.renderer.view import (STANDARD_VIEWS, ViewModel, arc, clip_from_vrc, look_at,
+from vrender.renderer.stages.view import (STANDARD_VIEWS, ViewModel, arc, clip_from_vrc, look_at,
                                    resolve, standard_view, view_from_mapping,
                                    vrc_from_world)
 

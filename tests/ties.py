@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vrender.renderer import project
+from vrender.renderer.stages import project
 from vrender.renderer.pipeline import prepare, render, run, stages
 from vrender.renderer.options import RenderOptions
 

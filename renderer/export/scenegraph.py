@@ -102,7 +102,7 @@ def identifier(text: str, used: set) -> str:
 def build(view, strict_vrml97: bool) -> list:
     """The top-level nodes of the file for ``view`` (a camera.SceneView); with
     ``strict_vrml97`` no X3D-only node is used unless ``view.vrml_ortho`` asks for it."""
-    from ..camera import camera
+    from ..stages.camera import camera
 
     scene = view.scene
     cam = camera(view)
@@ -128,7 +128,7 @@ def build(view, strict_vrml97: bool) -> list:
     nearest = Nearest(scene)
     children = [_light(light) for light in view.lights] + _parts(view, used, nearest)
     if nearest.notes:
-        from ..vector import ApproximationWarning
+        from .vector import ApproximationWarning
 
         warnings.warn(f"{'VRML' if strict_vrml97 else 'X3D'}: the nearest of VRML's "
                       "material model is written for " + "; ".join(nearest.notes),
@@ -283,7 +283,7 @@ class Nearest:
     def _colour(self, c) -> np.ndarray:
         c = np.clip(np.asarray(c, np.float64), 0.0, 1.0)
         if self.scene.linear:
-            from ..srgb import encode
+            from ..kernels.srgb import encode
 
             return encode(c)
         return c
@@ -293,7 +293,7 @@ class Nearest:
         emissive = self._colour(mat.emissive)
         transparency = mat.transparency if mat.alpha_mode == "BLEND" else 0.0
         if mat.emissive_texture is not None:
-            from ..texture import mip_levels
+            from ..shading.texture import mip_levels
 
             mean = mip_levels(mat.emissive_texture.image, self.scene.linear)[-1][0, 0, :3]
             emissive = self._colour(np.asarray(mat.emissive) * mean)
@@ -323,7 +323,7 @@ class Nearest:
             factor = np.asarray(mat.diffuse, np.float64)
             opaque = mat.alpha_mode == "OPAQUE" and (image[..., 3] < 255).any()
             if not np.allclose(factor, 1.0) or opaque:
-                from ..srgb import decode, encode
+                from ..kernels.srgb import decode, encode
 
                 rgb = image[..., :3] / 255.0
                 rgb = encode(decode(rgb) * factor) if self.scene.linear else rgb * factor

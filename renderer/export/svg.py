@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..jit import inline_kernel, kernel
+from ..runtime.jit import inline_kernel, kernel
 from .paths import fixed, hex_colour, opacity, seam_width
 
 #: viewBox units per pixel

@@ -29,7 +29,7 @@ import zlib
 import numpy as np
 
 from ..errors import RenderError
-from ..jit import kernel
+from ..runtime.jit import kernel
 from .paths import fixed, seam_width
 
 VERSION = 10

@@ -47,14 +47,32 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..arrays import (batch_with_room, grow_floats, grow_int_rows, grow_ints, grow_rows,
-                      room_for_pieces)
-from ..batch import Polys, flat_arrays, grown_batch
+from ..kernels.arrays import (
+    batch_with_room,
+    grow_floats,
+    grow_int_rows,
+    grow_ints,
+    grow_rows,
+    room_for_pieces,
+)
+from ..model.batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
-from ..geometry import (PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN, edge_cut,
-                        newell_normals, normalised_points, plane_box, power_of_two_extent,
-                        split_by_plane)
-from ..jit import inline_kernel, kernel, parallel_kernel, prange
+from ..kernels.geometry import (
+    PLANE_BOX_WIDTH,
+    XMAX,
+    XMIN,
+    YMAX,
+    YMIN,
+    ZMAX,
+    ZMIN,
+    edge_cut,
+    newell_normals,
+    normalised_points,
+    plane_box,
+    power_of_two_extent,
+    split_by_plane,
+)
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 from .seams import close_t_junctions
 

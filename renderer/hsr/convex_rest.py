@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..arrays import grow_ints, grow_rows
-from ..jit import inline_kernel, kernel, parallel_kernel, prange
+from ..kernels.arrays import grow_ints, grow_rows
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 
 #: outcome of ``convex_rests`` for a polygon: nothing left, one convex piece, more pieces
 HIDDEN, ONE_PIECE, PIECES = 0, 1, 2

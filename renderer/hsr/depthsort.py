@@ -60,14 +60,28 @@ import time
 
 import numpy as np
 
-from ..arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
-from ..batch import Polys, flat_arrays, grown_batch, select_csr
+from ..kernels.arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
+from ..model.batch import Polys, flat_arrays, grown_batch, select_csr
 from ..errors import RenderError, WorkLimitError
-from ..geometry import (PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D, XMAX, XMIN, YMAX,
-                        YMIN, ZMAX, ZMIN, overlap_xy, plane_box, power_of_two_extent,
-                        split_by_plane)
-from ..grid import cell_range, grid_insert, grid_over, grid_shape, xy_boxes
-from ..jit import inline_kernel, kernel
+from ..kernels.geometry import (
+    PLANE_A,
+    PLANE_B,
+    PLANE_BOX_WIDTH,
+    PLANE_C,
+    PLANE_D,
+    XMAX,
+    XMIN,
+    YMAX,
+    YMIN,
+    ZMAX,
+    ZMIN,
+    overlap_xy,
+    plane_box,
+    power_of_two_extent,
+    split_by_plane,
+)
+from ..kernels.grid import cell_range, grid_insert, grid_over, grid_shape, xy_boxes
+from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 from .seams import close_t_junctions
 

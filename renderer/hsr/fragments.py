@@ -49,11 +49,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyclipper
 
-from ..arrays import grow_ints
-from ..batch import Polys, contiguous_attr
+from ..kernels.arrays import grow_ints
+from ..model.batch import Polys, contiguous_attr
 from ..errors import WorkLimitError
-from ..grid import cell_range, grid_insert, grid_over, xy_boxes
-from ..jit import kernel
+from ..kernels.grid import cell_range, grid_insert, grid_over, xy_boxes
+from ..runtime.jit import kernel
 from ..tolerance import TOL
 from .convex_rest import ONE_PIECE, PIECES, convex_apart, convex_pieces, convex_rests
 

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..arrays import grow_floats, grow_ints
-from ..jit import inline_kernel, kernel
+from ..kernels.arrays import grow_floats, grow_ints
+from ..runtime.jit import inline_kernel, kernel
 
 # an edge whose box covers more grid cells than this is walked cell block by cell block
 _BOX_CELLS = 64

@@ -30,10 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import geometry
+from ..kernels import geometry
 from ..errors import SceneError
-from ..jit import parallel_kernel, prange
-from ..scene import SceneWarning, make_scene
+from ..runtime.jit import parallel_kernel, prange
+from ..model.scene import SceneWarning, make_scene
 from . import gltf_material
 from .gltf_accessors import AccessorError, Accessors
 

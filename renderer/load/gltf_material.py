@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scene import Material, SceneWarning, Texture, TextureTransform
+from ..model.scene import Material, SceneWarning, Texture, TextureTransform
 
 REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
 MAG_FILTERS = {9728: "nearest", 9729: "linear"}

@@ -29,9 +29,9 @@ from pathlib import Path, PureWindowsPath
 
 import numpy as np
 
-from .. import geometry
+from ..kernels import geometry
 from ..errors import SceneError
-from ..scene import Material, SceneWarning, Texture, make_scene
+from ..model.scene import Material, SceneWarning, Texture, make_scene
 
 FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off": "OFF"}
 

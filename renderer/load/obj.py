@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..batch import select_csr
+from ..model.batch import select_csr
 from ..errors import SceneError
-from ..scene import MAX_COORDINATE, Material, SceneWarning, Texture, make_scene
-from ..source_faces import renumbered
+from ..model.scene import MAX_COORDINATE, Material, SceneWarning, Texture, make_scene
+from ..model.source_faces import renumbered
 from .polygons import make_cells
 
 _V, _VT, _VN, _F = 1, 2, 3, 4
@@ -428,7 +428,7 @@ def _split_vertices(v, vt, vn, n_v, n_vt, n_vn):
 def _complete_normals(points, start, vert, normals):
     """Give vertices without a usable file normal (none, zero or not finite) the sum of
     their faces' normals; unit length."""
-    from ..geometry import normalised_points, unit_vectors, vertex_normal_sums
+    from ..kernels.geometry import normalised_points, unit_vectors, vertex_normal_sums
 
     normals = np.where(np.isfinite(normals).all(axis=1, keepdims=True), normals, 0.0)
     missing = ~normals.any(axis=1)

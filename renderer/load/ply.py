@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..jit import inline_kernel, kernel, parallel_kernel, prange
-from ..scene import Material, make_scene
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..model.scene import Material, make_scene
 
 #: PLY's scalar types as numpy's (without the byte order)
 TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2",

@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from ..geometry import newell_normal, vertex_sum_and_box
-from ..jit import inline_kernel, kernel
+from ..kernels.geometry import newell_normal, vertex_sum_and_box
+from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 
 

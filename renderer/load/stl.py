@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scene import Material, make_scene
+from ..model.scene import Material, make_scene
 
 HEADER_BYTES = 84
 RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import RenderError
-from ..scene import Texture
+from ..model.scene import Texture
 
 #: decoded textures by the sha256 of their file: the jobs of a batch share one decoding
 _DECODED: dict = {}

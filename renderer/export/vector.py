@@ -1,0 +1,460 @@
+"""The vector picture: what SVG, PDF and SWF files draw (§10.3.4, Script 10.3.7, Script 10.8.7).
+
+The ``colour`` stage turns the pipeline's object-space result into a :class:`VectorPicture`:
+filled paths in device pixels, in drawing order, each with one RGBA colour from the shading
+stage, plus the outline style. Exporters write it and never reach back to the scene.
+
+Two kinds of picture (``--vector``):
+
+- ``fragments``: the exact visible fragments, front to back with the apparent boundary
+  (Script 10.3.7). Fragments are disjoint, so the order they are drawn in does not matter;
+  the fragments of one scene face with one colour (the pieces a BSP split or an occluder cut
+  it into) are merged into one path, their union when outlines are drawn, so that an
+  outline follows the face's visible boundary and not the cuts. The file holds only what is seen: far smaller than all the polygons.
+- ``painter``: every polygon that survives clipping and culling, back to front, drawn over
+  each other: what a translucent fill needs (Figure 10.55), and a hidden-line picture when
+  outlines are drawn over opaque fills.
+
+Colours: flat shading gives each scene face one colour (``shade.light_faces``), alpha
+``1 - transparency`` of its material; ``--fill`` (FILLCOLOR of Script 10.8.7) replaces them
+all. A vector fill is one colour, so two things are approximated, and each says so with a
+warning when it happens: Gouraud and Phong shading fill each path with its face's flat colour
+(for colours per vertex the lit mean of its vertices' colours, as flat shading gives it),
+and a textured material fills with its diffuse colour. Outlines
+(``--line-color``, ``--line-width``, LINECOLOR and LINESIZE of Script 10.8.7) are drawn when
+a line option is given (or ``--edges`` is on, where the options have it); a translucent fill
+of exact fragments would show the background where the hidden polygons are, so fragments
+refuse it (``--vector painter`` draws it).
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import OptionError, RenderError
+
+#: quanta per device pixel when the fragments of one face are merged (integer booleans): far
+#: below what any file keeps (SVG and PDF a tenth of a pixel, SWF a twip, 1/20)
+MERGE_QUANTA = 4096.0
+#: merged rings thinner than this many quanta (twice the area over the perimeter) are
+#: rounding slivers along shared edges
+MERGE_SLIVER = 2.0
+
+
+class ApproximationWarning(UserWarning):
+    """A vector output draws something as a documented approximation of the picture."""
+
+
+@dataclass(frozen=True)
+class VectorPicture:
+    """Filled paths in device pixels (x right, y down), in drawing order.
+
+    xy : (N, 2) float64 ring vertices. ring_start : (R + 1,) int64 CSR offsets of the rings
+    into ``xy``. path_start : (P + 1,) int64 CSR offsets of each path's rings into
+    ``ring_start``; a path is filled with the non-zero rule (outer rings have a positive
+    signed area in device coordinates, x_i y_(i+1) - x_(i+1) y_i summed, holes a negative
+    one). rgba : (P, 4) float64 fill colour of each path in 0..1. face : (P,) int64 the scene
+    face of each path. width, height : the picture's size in pixels. background : (4,) RGBA,
+    alpha 0 for none. stroke : (4,) RGBA of the outlines, or None for no outlines;
+    stroke_width : in pixels. painter : True when the paths overlap and are drawn back to
+    front, False for disjoint visible fragments.
+    """
+
+    xy: np.ndarray
+    ring_start: np.ndarray
+    path_start: np.ndarray
+    rgba: np.ndarray
+    face: np.ndarray
+    width: int
+    height: int
+    background: tuple
+    stroke: tuple | None
+    stroke_width: float
+    painter: bool
+    stats: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def n_paths(self) -> int:
+        return len(self.path_start) - 1
+
+    def rings(self, p: int) -> list:
+        """The rings of path p as (m, 2) arrays (for tests and debugging)."""
+        return [self.xy[self.ring_start[r]:self.ring_start[r + 1]]
+                for r in range(self.path_start[p], self.path_start[p + 1])]
+
+    def rgba8(self) -> np.ndarray:
+        """(P, 4) uint8 fill colours as files store them."""
+        return to8(self.rgba)
+
+    def ring_areas(self) -> np.ndarray:
+        """(R,) signed area of each ring (positive for outer rings)."""
+        return ring_areas(self.xy, self.ring_start)
+
+
+def to8(rgba) -> np.ndarray:
+    """Colours in 0..1 to 8-bit levels (rounded)."""
+    return np.clip(np.rint(np.asarray(rgba, np.float64) * 255.0), 0, 255).astype(np.uint8)
+
+
+def ring_areas(xy: np.ndarray, ring_start: np.ndarray) -> np.ndarray:
+    """(R,) signed areas of CSR rings, x_i y_(i+1) - x_(i+1) y_i summed over each ring / 2."""
+    n = len(ring_start) - 1
+    if n == 0:
+        return np.zeros(0)
+    nxt = np.arange(1, len(xy) + 1)
+    nxt[ring_start[1:] - 1] = ring_start[:-1]
+    cross = xy[:, 0] * xy[nxt, 1] - xy[nxt, 0] * xy[:, 1]
+    return np.add.reduceat(cross, ring_start[:-1]) / 2.0
+
+
+# ---- options ----------------------------------------------------------------------------
+
+def is_vector(exporter) -> bool:
+    from . import Need
+
+    return exporter.needs in (Need.FRAGMENTS, Need.ORDERED)
+
+
+def _a(name: str) -> str:
+    """'a' or 'an' before a format's name as it is spoken letter by letter (an SVG, a PDF)."""
+    return f"{'an' if name[0] in 'AEFHILMNORSX' else 'a'} {name}"
+
+
+def check_options(o) -> None:
+    """Options that a vector or 3D output cannot honour, or that only they take, refused
+    with the line the command prints (called when a RenderOptions is made)."""
+    from . import EXPORTERS, Need
+    from ..options import HSR, Vector
+
+    exporter = o.exporter
+    name = exporter.name.upper()
+    if isinstance(o.view, tuple):
+        if not exporter.multi_frame:
+            movies = ", ".join(n.upper() for n, e in EXPORTERS.items() if e.multi_frame)
+            raise OptionError(f"{name} holds one picture; several views "
+                              f"(--view {','.join(map(str, o.view))}) are the frames of a "
+                              f"movie: write {movies}")
+        if o.eye is not None or o.view_file:
+            raise OptionError("several --view names cannot be combined with --eye or "
+                              "--view-file")
+    outlines = [f"--{n.replace('_', '-')}" for n in ("line_color", "line_width")
+                if o.given(n)]
+    only_vector = [flag for flag, on in (("--vector", o.vector is not None),
+                                         ("--fill", o.fill is not None)) if on]
+    if exporter.needs is Need.RASTER:
+        wrong = only_vector + (["--vrml-ortho"] if o.vrml_ortho else []) \
+            + (["--swf-compress"] if o.given("swf_compress") else [])
+        # raster outlines are drawn where the options have --edges
+        if not hasattr(o, "edges"):
+            wrong += outlines
+        if wrong:
+            raise OptionError(f"{' and '.join(wrong)} cannot apply to {_a(name)} picture "
+                              "(they shape vector or 3D outputs: SVG, PDF, SWF, VRML, X3D)")
+        return
+    if o.ssaa > 1:
+        raise OptionError(f"--ssaa cannot apply to {_a(name)} file: it has no samples to "
+                          "average")
+    if o.given("swf_compress") and exporter.name != "swf":
+        raise OptionError(f"--swf-compress / --no-swf-compress apply to SWF files only, not "
+                          f"to {_a(name)} file")
+    if o.vrml_ortho and exporter.name != "vrml":
+        raise OptionError(f"--vrml-ortho applies to .wrl files only ({_a(name)} file "
+                          + ("always holds the exact OrthoViewpoint)" if exporter.name in
+                             ("x3d", "x3dv") else "has no viewpoint)"))
+    if exporter.needs is Need.WORLD:
+        wrong = only_vector + outlines + [
+            f"--{n.replace('_', '-')}" for n in ("hsr", "hsr_budget", "seed", "depth_bits")
+            if (getattr(o, n) is not None if n == "hsr" else o.given(n))]
+        if wrong:
+            raise OptionError(f"{' and '.join(wrong)} cannot apply to {_a(name)} file, which "
+                              "holds the scene itself, not a picture")
+        if o.clip.value != "none":
+            raise OptionError(f"--clip cannot be expressed in {_a(name)} file (its viewpoints "
+                              "have no front and back planes)")
+        return
+    if o.hsr is HSR.ZBUFFER:
+        raise OptionError(f"--hsr zbuffer draws pixels; {_a(name)} file is drawn from an "
+                          "object-space backend: --hsr bsp or --hsr depthsort")
+    if o.given("depth_bits"):
+        raise OptionError(f"--depth-bits cannot apply to {_a(name)} file (there is no "
+                          "z-buffer)")
+    if o.vector is Vector.FRAGMENTS and o.fill is not None and o.fill[3] < 1.0:
+        raise OptionError("a translucent --fill needs --vector painter: the visible "
+                          "fragments leave out what would show through it")
+
+
+def outline(options) -> tuple | None:
+    """The outline colour, or None when no outlines are drawn: they are drawn when a line
+    option is given, or when the options have ``edges`` and it is on."""
+    edges = getattr(options, "edges", None)
+    if edges or options.given("line_color") or options.given("line_width"):
+        return tuple(options.line_color)
+    return None
+
+
+def painter_needed(scene, options) -> bool:
+    """Whether the picture is the painter's (``--vector``, or by default when some fill is
+    translucent); a translucent material with ``--vector fragments`` is refused."""
+    from ..options import Vector
+
+    if options.vector is Vector.PAINTER:
+        return True
+    if options.fill is not None:
+        translucent = options.fill[3] < 1.0
+    else:
+        used = np.unique(scene.face_material)
+        translucent = any(scene.materials[m].transparency > 0
+                          and scene.materials[m].alpha_mode == "BLEND" for m in used)
+    if options.vector is Vector.FRAGMENTS and translucent:
+        raise RenderError(f"{scene.name}: translucent materials need --vector painter: the "
+                          "visible fragments leave out what would show through them")
+    return translucent
+
+
+# ---- the colour stage ---------------------------------------------------------------------
+
+def face_alpha(scene) -> np.ndarray:
+    """(F0,) float64 opacity of every scene face, 1 - its material's transparency (1 for a
+    material whose alpha mode is not BLEND: glTF's OPAQUE and MASK)."""
+    transparency = np.array([m.transparency if m.alpha_mode == "BLEND" else 0.0
+                             for m in scene.materials], np.float64)
+    return 1.0 - transparency[scene.face_material]
+
+
+def _glTF_faces(scene, work):
+    """The faces' flat colours where glTF's rules reach past one colour per material: the
+    base colour times the mean of its texture over each textured face, the emissive
+    colour times its texture's mean, sRGB-encoded for a scene in linear light. Returns
+    (F0, 3) colours, lit, or None when nothing of that kind is in the scene."""
+    from dataclasses import replace
+
+    from ..shading import attributes, shade
+    from ..kernels.srgb import encode
+
+    lighting = work.lighting
+    modulating = [k for k, m in enumerate(scene.materials) if m.modulate]
+    textured = [k for k in modulating if any(t is not None
+                                             for t in scene.materials[k].textures())]
+    if not textured and not scene.linear:
+        return None
+    base = lighting.face_base
+    emissive_mean = None
+    if textured:
+        atlas, index = attributes.scene_textures(scene)
+        uv = attributes.texture_coordinates(scene)
+        on = np.zeros(len(scene.materials), bool)
+        on[textured] = True
+        face_on = on[scene.face_material]
+        tex = np.where(face_on, index[scene.face_material, 0], -1)
+        means = texture_means(atlas, tex, uv, scene)
+        base = base.copy()
+        base[:, :3] *= means[:, :3]
+        etex = np.where(face_on, index[scene.face_material, 1], -1)
+        if (etex >= 0).any():
+            emissive_mean = texture_means(atlas, etex, uv, scene)[:, :3]
+    lit_lighting = replace(lighting, face_rgb=np.ascontiguousarray(base[:, :3]),
+                           coloured=True, face_base=base)
+    rgb = np.asarray(shade.light_faces(work.polys.faces, lit_lighting), np.float64)
+    if emissive_mean is not None and not lighting.unlit:
+        e = lighting.mats[scene.face_material, 7:10]
+        unlit = lighting.mats[scene.face_material, 13] != 0.0
+        rgb = np.where(unlit[:, None], rgb, np.clip(rgb + e * (emissive_mean - 1.0), 0, 1))
+    return encode(rgb) if scene.linear else rgb
+
+
+def texture_means(atlas, face_tex, uv, scene) -> np.ndarray:
+    """(F0, 4) ``texture.face_means`` of the scene's faces."""
+    from ..shading.texture import face_means
+
+    return face_means(atlas, face_tex, uv, scene.poly_start, scene.poly_vert)
+
+
+def _smooth_name(options) -> str:
+    """The smooth shading's name for a warning ('Gouraud' or 'Phong')."""
+    return "Phong" if str(options.shading) == "phong" else "Gouraud"
+
+
+def _warn_approximations(scene, faces: np.ndarray, gouraud: bool, options, exporter_name):
+    if options.fill is not None:
+        return
+    name = exporter_name.upper()
+    if gouraud:
+        warnings.warn(f"{name}: {_smooth_name(options)} shading is drawn with one "
+                      "colour per path, its face's flat colour (for colours per vertex the "
+                      "lit mean of its vertices' colours)", ApproximationWarning, stacklevel=3)
+    used = set(np.unique(scene.face_material[faces]).tolist())
+    mats = [scene.materials[k] for k in sorted(used)]
+    if any(m.texture is not None and not m.modulate for m in mats):
+        warnings.warn(f"{name}: textures are drawn as their material's diffuse colour",
+                      ApproximationWarning, stacklevel=3)
+    gltf = []
+    if any(m.modulate and (m.texture is not None or m.emissive_texture is not None)
+           for m in mats):
+        gltf.append("textures as their mean colour over each face")
+    if any(m.alpha_mode == "MASK" for m in mats):
+        gltf.append("alpha-masked (MASK) faces whole, without their cut-outs")
+    if any(m.alpha_mode == "BLEND" and m.modulate and m.texture is not None
+           and (m.texture.image[..., 3] < 255).any() for m in mats):
+        gltf.append("blended textures with their factor's alpha only")
+    if gltf:
+        warnings.warn(f"{name}: one fill per path draws " + "; ".join(gltf),
+                      ApproximationWarning, stacklevel=3)
+
+
+def path_colours(face: np.ndarray, face_rgb: np.ndarray, alpha: np.ndarray, fill) -> np.ndarray:
+    """(P, 4) float64 fill of each path: the flat colour of its face (``face_rgb``, lit: for
+    colours per vertex the lit mean of its vertices' colours, as flat shading gives it), with
+    the face's opacity; ``fill`` replaces them all."""
+    n = len(face)
+    if fill is not None:
+        return np.tile(np.asarray(fill, np.float64), (n, 1))
+    out = np.empty((n, 4))
+    out[:, :3] = face_rgb[face]
+    out[:, 3] = alpha[face]
+    return out
+
+
+def from_polygons(polys, rgba: np.ndarray, width: int, height: int, options,
+                  stats: dict) -> VectorPicture:
+    """A painter's picture: each device polygon of ``polys`` one path, in the batch's order
+    (back to front), turned to a positive area."""
+    sizes = np.diff(polys.start)
+    xy = polys.xyzw[polys.vert, :2]
+    area = ring_areas(xy, polys.start)
+    # reverse the vertex order of negative polygons, so that every ring fills on one side
+    pos = np.arange(len(xy)) - np.repeat(polys.start[:-1], sizes)
+    rev = np.repeat(area < 0, sizes)
+    take = np.where(rev, np.repeat(polys.start[1:], sizes) - 1 - pos, np.arange(len(xy)))
+    keep = area != 0
+    xy = xy[take]
+    if not keep.all():
+        from ..model.batch import compact_csr
+
+        start, vert = compact_csr(polys.start, np.arange(len(xy), dtype=np.int64), keep)
+        xy, ring_start, rgba, face = xy[vert], start, rgba[keep], polys.face[keep]
+    else:
+        ring_start, face = polys.start.copy(), polys.face.copy()
+    return _picture(xy, ring_start, np.arange(len(ring_start), dtype=np.int64), rgba, face,
+                    width, height, options, True, stats)
+
+
+def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
+                   stats: dict) -> VectorPicture:
+    """A picture of the visible fragments: the fragments of one face and one 8-bit colour
+    merged into one path; with outlines, their union, so that no outline follows the cuts
+    (without, the rings of the pieces filled together look the same)."""
+    import pyclipper
+
+    n = frags.n_fragments
+    key8 = to8(rgba).astype(np.int64)
+    key = np.column_stack([frags.face, key8])
+    if n:
+        order = np.lexsort(key.T[::-1])
+        new_group = np.ones(n, bool)
+        new_group[1:] = np.any(key[order][1:] != key[order][:-1], axis=1)
+    else:
+        order, new_group = np.zeros(0, np.int64), np.zeros(0, bool)
+    outlined = outline(options) is not None
+    group_start = np.flatnonzero(new_group)
+    if not outlined:
+        return _grouped(frags, order, group_start, rgba, width, height, options, stats)
+    bounds = np.append(group_start, n)
+    rings, path_rings, path_rgba, path_face = [], [], [], []
+    merged = 0
+    for g in range(len(group_start)):
+        members = order[bounds[g]:bounds[g + 1]]
+        first = members[0]
+        if len(members) == 1:
+            own = [frags.xy[frags.ring_start[r]:frags.ring_start[r + 1]]
+                   for r in range(frags.frag_start[first], frags.frag_start[first + 1])]
+        else:
+            merged += len(members) - 1
+            paths = [np.rint(frags.xy[frags.ring_start[r]:frags.ring_start[r + 1]]
+                             * MERGE_QUANTA).astype(np.int64).tolist()
+                     for f in members for r in range(frags.frag_start[f],
+                                                     frags.frag_start[f + 1])]
+            pc = pyclipper.Pyclipper()
+            pc.AddPaths(paths, pyclipper.PT_SUBJECT, True)
+            union = pc.Execute(pyclipper.CT_UNION, pyclipper.PFT_NONZERO,
+                               pyclipper.PFT_NONZERO)
+            union = [r for r in pyclipper.CleanPolygons(union, 1.415) if not _thin(r)]
+            own = [np.asarray(r, np.float64) / MERGE_QUANTA for r in union]
+        if not own:
+            continue
+        rings += own
+        path_rings.append(len(own))
+        path_rgba.append(rgba[first])
+        path_face.append(frags.face[first])
+    stats["merged"] = merged
+    ring_len = np.array([len(r) for r in rings], np.int64)
+    ring_start = np.zeros(len(rings) + 1, np.int64)
+    np.cumsum(ring_len, out=ring_start[1:])
+    path_start = np.zeros(len(path_rings) + 1, np.int64)
+    np.cumsum(path_rings, out=path_start[1:])
+    xy = np.concatenate(rings) if rings else np.zeros((0, 2))
+    return _picture(xy, ring_start, path_start, np.asarray(path_rgba).reshape(-1, 4),
+                    np.asarray(path_face, np.int64), width, height, options, False, stats)
+
+
+def _grouped(frags, order, group_start, rgba, width, height, options, stats):
+    """The fragments of each group as the rings of one path, without a union: filled
+    together, the cuts between them are not seen."""
+    from ..model.batch import select_csr
+
+    stats["merged"] = len(order) - len(group_start)
+    # rings of the fragments in group order, then their points
+    ring_of_frag_start, ring_idx = select_csr(frags.frag_start,
+                                              np.arange(frags.frag_start[-1]), order)
+    ring_start, point_idx = select_csr(frags.ring_start, np.arange(len(frags.xy)), ring_idx)
+    path_start = ring_of_frag_start[np.append(group_start, len(order))]
+    firsts = order[group_start]
+    return _picture(frags.xy[point_idx], ring_start, path_start, rgba[firsts],
+                    frags.face[firsts], width, height, options, False, stats)
+
+
+def _thin(ring) -> bool:
+    import pyclipper
+
+    if len(ring) < 3:
+        return True
+    r = np.asarray(ring, np.float64)
+    perimeter = np.sum(np.hypot(*(np.roll(r, -1, axis=0) - r).T))
+    return 2.0 * abs(pyclipper.Area(ring)) < MERGE_SLIVER * perimeter
+
+
+def _picture(xy, ring_start, path_start, rgba, face, width, height, options, painter,
+             stats) -> VectorPicture:
+    stroke = outline(options)
+    background = tuple(options.background)
+    stats.update(paths=len(path_start) - 1, rings=len(ring_start) - 1, points=len(xy))
+    return VectorPicture(xy=np.ascontiguousarray(xy, np.float64), ring_start=ring_start,
+                         path_start=path_start, rgba=rgba, face=face, width=width,
+                         height=height, background=background, stroke=stroke,
+                         stroke_width=float(options.line_width), painter=painter, stats=stats)
+
+
+def colour(work) -> VectorPicture:
+    """The ``colour`` stage: the vector picture of a render whose last stage left the
+    visible fragments (``work.fragments``) or the ordered device polygons (``work.polys``)."""
+    from ..shading import shade
+    from ..options import Shading
+
+    scene, options = work.scene, work.options
+    # any smooth shading is one colour per path in a vector file
+    gouraud = work.shading in (Shading.GOURAUD, Shading.PHONG)
+    face_rgb = _glTF_faces(scene, work)
+    if face_rgb is None:
+        face_rgb = shade.light_faces(work.polys.faces, work.lighting)
+    alpha = face_alpha(scene)
+    width, height = options.size
+    frags = work.fragments
+    if frags is not None:
+        rgba = path_colours(frags.face, face_rgb, alpha, options.fill)
+        _warn_approximations(scene, frags.face, gouraud, options, options.exporter.name)
+        return from_fragments(frags, rgba, width, height, options, work.stats)
+    polys = work.polys
+    rgba = path_colours(polys.face, face_rgb, alpha, options.fill)
+    _warn_approximations(scene, polys.face, gouraud, options, options.exporter.name)
+    return from_polygons(polys, rgba, width, height, options, work.stats)

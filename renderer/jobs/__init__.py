@@ -1,0 +1,1 @@
+"""Batches of renders: manifests, job state, workers, animations, comparison, warm-up."""

@@ -1,0 +1,1 @@
+"""Array kernels shared by the stages: geometry, grids, growable buffers, sRGB."""

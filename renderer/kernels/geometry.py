@@ -1,0 +1,773 @@
+"""Polygon geometry shared by several stages, as kernels over flat CSR arrays.
+
+Polygons are CSR-style: polygon f has the vertices ``vert[start[f]:start[f + 1]]`` of a
+(V, >= 3) float64 array of points, in order. Here: Newell normals (of one polygon, of all,
+and summed at the vertices), the unit plane and box of a polygon, its split by a plane, the
+overlap of two convex xy projections, degeneracy, triangle fans, edge pairing, coincident
+vertices and bounds.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..tolerance import TOL
+
+# ---- Newell normals -------------------------------------------------------------------------
+
+@inline_kernel
+def newell_normal(points, vert, s, e):
+    """Newell's normal (nx, ny, nz) of the polygon ``vert[s:e]``: robust for any planar or
+    nearly planar polygon, length twice its area, counter-clockwise turning about it."""
+    nx = ny = nz = 0.0
+    for k in range(s, e):
+        a = vert[k]
+        b = vert[k + 1] if k + 1 < e else vert[s]
+        nx += (points[a, 1] - points[b, 1]) * (points[a, 2] + points[b, 2])
+        ny += (points[a, 2] - points[b, 2]) * (points[a, 0] + points[b, 0])
+        nz += (points[a, 0] - points[b, 0]) * (points[a, 1] + points[b, 1])
+    return nx, ny, nz
+
+
+@inline_kernel
+def newell_normal_about(points, vert, s, e, centre, scale):
+    """``newell_normal`` of the polygon ``vert[s:e]`` on its points moved by -centre and
+    divided by ``scale`` (where Newell's sums lose least, and neither underflow nor
+    overflow), each point moved once as it is read."""
+    nx = ny = nz = 0.0
+    v = vert[s]
+    x0 = (points[v, 0] - centre[0]) / scale
+    y0 = (points[v, 1] - centre[1]) / scale
+    z0 = (points[v, 2] - centre[2]) / scale
+    ax, ay, az = x0, y0, z0
+    for k in range(s, e):
+        if k + 1 < e:
+            v = vert[k + 1]
+            bx = (points[v, 0] - centre[0]) / scale
+            by = (points[v, 1] - centre[1]) / scale
+            bz = (points[v, 2] - centre[2]) / scale
+        else:
+            bx, by, bz = x0, y0, z0
+        nx += (ay - by) * (az + bz)
+        ny += (az - bz) * (ax + bx)
+        nz += (ax - bx) * (ay + by)
+        ax, ay, az = bx, by, bz
+    return nx, ny, nz
+
+
+@inline_kernel
+def vertex_sum_and_box(points, vert, s, e):
+    """Sum (cx, cy, cz) and bounding box (x0, x1, y0, y1, z0, z1) of the vertices
+    ``vert[s:e]``: the centroid is the sum over e - s."""
+    cx = cy = cz = 0.0
+    x0 = y0 = z0 = np.inf
+    x1 = y1 = z1 = -np.inf
+    for k in range(s, e):
+        v = vert[k]
+        x, y, z = points[v, 0], points[v, 1], points[v, 2]
+        cx += x
+        cy += y
+        cz += z
+        x0 = min(x0, x)
+        x1 = max(x1, x)
+        y0 = min(y0, y)
+        y1 = max(y1, y)
+        z0 = min(z0, z)
+        z1 = max(z1, z)
+    return cx, cy, cz, x0, x1, y0, y1, z0, z1
+
+
+@kernel
+def _newell(points, start, vert, out):
+    for f in range(len(start) - 1):
+        out[f, 0], out[f, 1], out[f, 2] = newell_normal(points, vert, start[f], start[f + 1])
+
+
+def newell_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 Newell normals of CSR polygons; the length is twice the area."""
+    out = np.empty((len(start) - 1, 3))
+    _newell(np.ascontiguousarray(points[:, :3], dtype=np.float64), start, vert, out)
+    return out
+
+
+@kernel
+def _vertex_normal_sums(points, start, vert, out):
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        nx, ny, nz = newell_normal(points, vert, s, e)
+        for k in range(s, e):
+            v = vert[k]
+            out[v, 0] += nx
+            out[v, 1] += ny
+            out[v, 2] += nz
+
+
+def vertex_normal_sums(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(V, 3) float64: at each vertex the sum of the Newell normals of the faces around it,
+    each twice its face's area (an area-weighted sum); zero for a vertex no face uses.
+
+    points : (V, >= 3) float64, taken as they are (``normalised_points`` first keeps huge or
+    tiny scenes from overflowing or underflowing); start : (F + 1,) int64; vert : (N,) int64.
+    """
+    pts = np.ascontiguousarray(np.asarray(points)[:, :3], dtype=np.float64)
+    out = np.zeros((len(pts), 3))
+    _vertex_normal_sums(pts, np.ascontiguousarray(start, dtype=np.int64),
+                        np.ascontiguousarray(vert, dtype=np.int64), out)
+    return out
+
+
+def vertex_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(V, 3) float64 unit vertex normals for smooth shading: the area-weighted average of the
+    Newell normals of the faces around each vertex, computed on ``normalised_points`` (the
+    same directions, whatever the scene's scale); zero where there is none."""
+    return unit_vectors(vertex_normal_sums(normalised_points(points), start, vert))
+
+
+# ---- points and vectors ---------------------------------------------------------------------
+
+def normalised_points(points: np.ndarray) -> np.ndarray:
+    """(V, 3) points moved and scaled uniformly into [-1, 1]^3 (centre of the bounding box
+    to the origin, largest extent to 2).
+
+    Newell normals of these are those of the originals times a positive constant, and
+    their products neither overflow for coordinates near 1e150 nor underflow for tiny ones.
+    """
+    pts = np.asarray(points, dtype=np.float64)[:, :3]
+    if len(pts) == 0:
+        return np.zeros((0, 3))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    half = float(np.max(hi - lo)) / 2.0
+    return (pts - (lo + hi) / 2.0) / (half if half > 0 else 1.0)
+
+
+def unit_vectors(v: np.ndarray) -> np.ndarray:
+    """(n, 3) rows scaled to unit length, zero rows left zero; no overflow or underflow
+    whatever the rows' magnitude (each row is first divided by its largest component)."""
+    v = np.asarray(v, dtype=np.float64)
+    big = np.abs(v).max(axis=1, keepdims=True) if len(v) else np.zeros((0, 1))
+    v = v / np.where(big > 0, big, 1.0)
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
+    return v / np.where(length > 0, length, 1.0)
+
+
+def power_of_two_extent(values: np.ndarray) -> float:
+    """The power of two at or above the largest |value| (1 for an empty or all-zero set, or
+    one with a value that is not finite). Dividing by it is exact, so a kernel can work at
+    unit scale and its results be scaled back bit for bit."""
+    m = float(np.abs(values).max()) if values.size else 0.0
+    if not (m > 0.0 and np.isfinite(m)):
+        return 1.0
+    return float(2.0 ** np.ceil(np.log2(m)))
+
+
+# ---- faces ----------------------------------------------------------------------------------
+
+def degenerate_faces(points, start, vert) -> np.ndarray:
+    """(F,) bool: faces with zero area (relative to the size of the whole point set) or a
+    vertex repeated consecutively."""
+    # twice the area over half the extent squared: a dimensionless number of order 1 for a
+    # face as big as the scene
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, :3])
+    if len(pts) == 0:
+        return np.ones(len(start) - 1, bool)
+    return check_faces(pts, start, vert, pts.min(axis=0), pts.max(axis=0))[3]
+
+
+def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Indices of the convex hull of (n, 2) points, counter-clockwise (Andrew's monotone chain)."""
+    pts = np.asarray(points, dtype=np.float64)
+    order = np.lexsort((pts[:, 1], pts[:, 0]))
+
+    def cross(o, a, b):
+        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - \
+               (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
+
+    lower, upper = [], []
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= 0:
+            lower.pop()
+        lower.append(i)
+    for i in order[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= 0:
+            upper.pop()
+        upper.append(i)
+    return np.array(lower[:-1] + upper[:-1], dtype=np.int64)
+
+
+@parallel_kernel
+def _fan(start, vert, tri, poly):
+    # polygon f's triangles start at start[f] - 2 f: no prefix sums needed
+    for f in prange(len(start) - 1):
+        s = start[f]
+        t = s - start[0] - 2 * f
+        for k in range(s + 1, start[f + 1] - 1):
+            tri[t, 0] = vert[s]
+            tri[t, 1] = vert[k]
+            tri[t, 2] = vert[k + 1]
+            poly[t] = f
+            t += 1
+
+
+def fan_triangles(start: np.ndarray, vert: np.ndarray):
+    """Fan every convex polygon from its first vertex.
+
+    Returns (T, 3) int64 vertex indices and (T,) int64 index of the polygon of each triangle.
+    """
+    n_tri = int(len(vert) - 2 * (len(start) - 1))
+    if n_tri == len(start) - 1:
+        # triangles only: the vertex list already is the triangle list
+        return vert.reshape(-1, 3), np.arange(n_tri, dtype=np.int64)
+    tri = np.empty((max(n_tri, 0), 3), np.int64)
+    poly = np.empty(max(n_tri, 0), np.int64)
+    _fan(start, vert, tri, poly)
+    return tri, poly
+
+
+@kernel
+def _runs(order, q, out):
+    cur = -1
+    for i in range(len(order)):
+        j = order[i]
+        if i == 0 or q[j, 0] != q[order[i - 1], 0] or q[j, 1] != q[order[i - 1], 1] \
+                or q[j, 2] != q[order[i - 1], 2]:
+            cur += 1
+        out[j] = cur
+
+
+def merge_coincident(positions: np.ndarray,
+                     decimals: int = TOL.coincident_decimals) -> np.ndarray:
+    """(V,) int64 id per vertex, equal for vertices at the same position rounded to
+    ``decimals`` decimals."""
+    q = np.round(np.asarray(positions, np.float64), decimals) + 0.0  # -0.0 == 0.0
+    order = np.lexsort((q[:, 2], q[:, 1], q[:, 0]))
+    out = np.empty(len(q), np.int64)
+    _runs(order, q, out)
+    return out
+
+
+@parallel_kernel
+def _used_bounds(points, vert, lo, hi):
+    """Row c of lo and hi: the bounds of chunk c of ``vert`` (the caller combines them)."""
+    n_chunks = lo.shape[0]
+    step = (len(vert) + n_chunks - 1) // n_chunks
+    for c in prange(n_chunks):
+        x0 = y0 = z0 = np.inf
+        x1 = y1 = z1 = -np.inf
+        for k in range(c * step, min((c + 1) * step, len(vert))):
+            v = vert[k]
+            x, y, z = points[v, 0], points[v, 1], points[v, 2]
+            # comparisons, so that a NaN is passed over
+            if x < x0:
+                x0 = x
+            if x > x1:
+                x1 = x
+            if y < y0:
+                y0 = y
+            if y > y1:
+                y1 = y
+            if z < z0:
+                z0 = z
+            if z > z1:
+                z1 = z
+        lo[c, 0], lo[c, 1], lo[c, 2] = x0, y0, z0
+        hi[c, 0], hi[c, 1], hi[c, 2] = x1, y1, z1
+
+
+def used_bounds(points: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(2, 3) min and max over the vertices that polygons use (the first 3 columns)."""
+    if len(vert) == 0:
+        return np.zeros((2, 3))
+    n_chunks = 8
+    lo = np.empty((n_chunks, 3))
+    hi = np.empty((n_chunks, 3))
+    _used_bounds(np.ascontiguousarray(points), np.ascontiguousarray(vert), lo, hi)
+    return np.array([lo.min(axis=0), hi.max(axis=0)])
+
+
+# ---- planes, boxes and splits in a flat batch (the hidden-surface kernels) ------------------
+#
+# The hidden-surface kernels keep a batch as X (V, 4) positions (x, y, z, w), A (V, K)
+# attributes, S (P + 1,) CSR offsets, PV (N,) vertex indices and F (P,) face ids, and one
+# row of a (P, PLANE_BOX_WIDTH) float64 table per polygon: its unit plane, then its box.
+
+PLANE_A, PLANE_B, PLANE_C, PLANE_D, XMIN, XMAX, YMIN, YMAX, ZMIN, ZMAX = range(10)
+PLANE_BOX_WIDTH = 10
+
+
+@kernel
+def plane_box(X, S, PV, f, out):
+    """Unit Newell plane a x + b y + c z + d = 0 through the centroid of polygon f's vertices,
+    and its bounding box, into ``out[:PLANE_BOX_WIDTH]``; returns twice the polygon's area
+    (0: no plane, the normal is left zero)."""
+    s, e = S[f], S[f + 1]
+    nx, ny, nz = newell_normal(X, PV, s, e)
+    cx, cy, cz, x0, x1, y0, y1, z0, z1 = vertex_sum_and_box(X, PV, s, e)
+    out[XMIN], out[XMAX], out[YMIN], out[YMAX], out[ZMIN], out[ZMAX] = x0, x1, y0, y1, z0, z1
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if length > 0.0:
+        nx, ny, nz = nx / length, ny / length, nz / length
+    out[PLANE_A], out[PLANE_B], out[PLANE_C] = nx, ny, nz
+    out[PLANE_D] = -(nx * cx + ny * cy + nz * cz) / max(e - s, 1)
+    return length
+
+
+@inline_kernel
+def edge_cut(X, va, vb, di, dj):
+    """Where a plane crosses the edge from vertex va to vb, at signed distances di and dj
+    of opposite signs: (t, u, w), t the parameter of the position, u that of the
+    attributes (the projective weight of the last column, clip w, so that they stay
+    perspective-correct; u = t in world space, where w = 1) and w the new vertex's w."""
+    t = di / (di - dj)
+    wa, wb = X[va, 3], X[vb, 3]
+    if wa > 0.0 and wb > 0.0:
+        inv_w = (1.0 - t) / wa + t / wb
+        return t, (t / wb) / inv_w, 1.0 / inv_w
+    return t, t, wa + t * (wb - wa)
+
+
+@kernel
+def split_by_plane(X, A, S, PV, F, f, a, b, c, d, eps, nv, npoly, dist, cut):
+    """Cut convex polygon f by the plane (a, b, c, d) (Fig. 10.25).
+
+    Appends the piece above the plane as polygon ``npoly`` and the piece below it as
+    ``npoly + 1``, each keeping f's orientation and face id; vertices within eps of the plane
+    belong to both pieces, and a crossing edge (ends farther than eps on opposite sides) gets
+    one new vertex, row ``nv`` on, shared by both. Capacity for 2 more vertices, 2 polygons
+    and 2 m + 4 indices must be there (``arrays.room_for_pieces``), and (m,) scratch arrays
+    ``dist`` (float64) and ``cut`` (int64). Returns the new vertex count. Positions are
+    interpolated linearly in the batch's space, attributes with the projective weight of the
+    last column (clip w), which is 1 in world space.
+    """
+    s, e = S[f], S[f + 1]
+    m = e - s
+    K = A.shape[1]
+    for i in range(m):
+        v = PV[s + i]
+        dist[i] = a * X[v, 0] + b * X[v, 1] + c * X[v, 2] + d
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        di, dj = dist[i], dist[j]
+        cut[i] = -1
+        if (di > eps and dj < -eps) or (di < -eps and dj > eps):
+            va, vb = PV[s + i], PV[s + j]
+            t, u, w = edge_cut(X, va, vb, di, dj)
+            for k in range(3):
+                X[nv, k] = X[va, k] + t * (X[vb, k] - X[va, k])
+            X[nv, 3] = w
+            for k in range(K):
+                A[nv, k] = A[va, k] + u * (A[vb, k] - A[va, k])
+            cut[i] = nv
+            nv += 1
+    out = S[npoly]
+    for piece in range(2):
+        # above: the vertices at >= -eps; below (side -1): those at <= eps
+        side = 1.0 if piece == 0 else -1.0
+        for i in range(m):
+            if side * dist[i] >= -eps:
+                PV[out] = PV[s + i]
+                out += 1
+            if cut[i] >= 0:
+                PV[out] = cut[i]
+                out += 1
+        S[npoly + piece + 1] = out
+    F[npoly] = F[f]
+    F[npoly + 1] = F[f]
+    return nv
+
+
+@kernel
+def overlap_xy(X, S, PV, p, q, eps):
+    """Whether the xy projections of convex polygons p and q overlap (separating axes).
+
+    Projections that only touch, or whose common part is no wider than eps, do not overlap;
+    a polygon seen edge-on projects to a segment and overlaps nothing.
+    """
+    for r in range(2):
+        f = p if r == 0 else q
+        s, e = S[f], S[f + 1]
+        for k in range(s, e):
+            v0 = PV[k]
+            v1 = PV[k + 1] if k + 1 < e else PV[s]
+            ex = X[v1, 0] - X[v0, 0]
+            ey = X[v1, 1] - X[v0, 1]
+            length = np.sqrt(ex * ex + ey * ey)
+            # a zero (or subnormal) edge has no direction to test along: 0 / 0
+            if length <= 1e-300:
+                continue
+            ax, ay = -ey / length, ex / length
+            lo1 = lo2 = np.inf
+            hi1 = hi2 = -np.inf
+            for kk in range(S[p], S[p + 1]):
+                v = PV[kk]
+                t = ax * X[v, 0] + ay * X[v, 1]
+                lo1 = min(lo1, t)
+                hi1 = max(hi1, t)
+            for kk in range(S[q], S[q + 1]):
+                v = PV[kk]
+                t = ax * X[v, 0] + ay * X[v, 1]
+                lo2 = min(lo2, t)
+                hi2 = max(hi2, t)
+            if hi1 <= lo2 + eps or hi2 <= lo1 + eps:
+                return False
+    return True
+
+
+# ---- whole-scene checks (``scene.make_scene``), one pass each over flat arrays -------------
+
+@parallel_kernel
+def _point_ranges(points, lo, hi, bad):
+    """Row c of lo, hi: the box of chunk c of the (V, 3) points; bad[c]: the first point of
+    the chunk with a coordinate that is not finite, or -1 (the caller combines the chunks)."""
+    n_chunks = lo.shape[0]
+    step = (points.shape[0] + n_chunks - 1) // n_chunks
+    for c in prange(n_chunks):
+        bad[c] = -1
+        for j in range(3):
+            lo[c, j] = np.inf
+            hi[c, j] = -np.inf
+        for v in range(c * step, min((c + 1) * step, points.shape[0])):
+            for j in range(3):
+                x = points[v, j]
+                if not np.isfinite(x):
+                    if bad[c] < 0:
+                        bad[c] = v
+                    continue
+                lo[c, j] = min(lo[c, j], x)
+                hi[c, j] = max(hi[c, j], x)
+
+
+def point_box(points: np.ndarray):
+    """((3,) min, (3,) max, first non-finite point or -1) of (V, 3) float64 points, in one
+    pass (the box of the finite coordinates)."""
+    n_chunks = 8
+    lo, hi = np.empty((n_chunks, 3)), np.empty((n_chunks, 3))
+    bad = np.empty(n_chunks, np.int64)
+    _point_ranges(points, lo, hi, bad)
+    found = bad[bad >= 0]
+    return lo.min(axis=0), hi.max(axis=0), int(found.min()) if len(found) else -1
+
+
+@parallel_kernel
+def _check_faces(points, centre, per_area_unit, min_area2, triangles, start, vert, low, high,
+                 small, bad):
+    """One pass over CSR faces. Per chunk c: ``low[c]``, ``high[c]`` the smallest and largest
+    vertex index and ``small[c]`` the smallest face size. ``bad[f]``: face f is degenerate,
+    twice its area (Newell, on the points moved by -centre) times ``per_area_unit`` at most
+    ``min_area2`` or a vertex repeated next to itself; False for a face whose offsets leave
+    ``vert`` or whose indices leave the points (the caller refuses those first). Triangles
+    take the cross product of two sides for Newell's sum: the same vector, fewer roundings.
+    ``triangles``: every face is a triangle, face f at ``vert[3f:3f + 3]`` (``start`` is not
+    read)."""
+    n_chunks = low.shape[0]
+    n_faces = len(start) - 1
+    step = (n_faces + n_chunks - 1) // n_chunks
+    n_points = points.shape[0]
+    n_unsigned = np.uint64(n_points)
+    for c in prange(n_chunks):
+        lo_index = np.iinfo(np.int64).max
+        hi_index = np.iinfo(np.int64).min
+        smallest = np.iinfo(np.int64).max
+        for f in range(c * step, min((c + 1) * step, n_faces)):
+            if triangles:
+                s, e = 3 * f, 3 * f + 3
+            else:
+                s, e = start[f], start[f + 1]
+            smallest = min(smallest, e - s)
+            bad[f] = False
+            if s < 0 or e > len(vert) or e <= s:
+                continue
+            if e - s == 3:
+                # a triangle: twice its area is the cross product of two sides, which needs
+                # no centre (differences of points) and a third of Newell's products
+                a, b, d = vert[s], vert[s + 1], vert[s + 2]
+                lo_index = min(lo_index, a, b, d)
+                hi_index = max(hi_index, a, b, d)
+                # one unsigned comparison each: a negative index is a huge unsigned one
+                if not ((np.uint64(a) < n_unsigned) & (np.uint64(b) < n_unsigned)
+                        & (np.uint64(d) < n_unsigned)):
+                    continue
+                ux, uy, uz = (points[b, 0] - points[a, 0], points[b, 1] - points[a, 1],
+                              points[b, 2] - points[a, 2])
+                wx, wy, wz = (points[d, 0] - points[a, 0], points[d, 1] - points[a, 1],
+                              points[d, 2] - points[a, 2])
+                nx = (uy * wz - uz * wy) * per_area_unit
+                ny = (uz * wx - ux * wz) * per_area_unit
+                nz = (ux * wy - uy * wx) * per_area_unit
+                bad[f] = (a == b) | (b == d) | (d == a) | (
+                    nx * nx + ny * ny + nz * nz <= min_area2 * min_area2)
+                continue
+            inside = True
+            for k in range(s, e):
+                v = vert[k]
+                lo_index = min(lo_index, v)
+                hi_index = max(hi_index, v)
+                inside &= (v >= 0) & (v < n_points)
+            if not inside:
+                continue
+            repeated = False
+            for k in range(s, e):
+                repeated |= vert[k] == (vert[k + 1] if k + 1 < e else vert[s])
+            nx, ny, nz = newell_normal_about(points, vert, s, e, centre, 1.0)
+            # in area units before squaring: the square of a tiny scene's area would underflow
+            nx, ny, nz = nx * per_area_unit, ny * per_area_unit, nz * per_area_unit
+            bad[f] = repeated or nx * nx + ny * ny + nz * nz <= min_area2 * min_area2
+        low[c], high[c], small[c] = lo_index, hi_index, smallest
+
+
+def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.ndarray,
+                hi: np.ndarray, triangles: bool = False):
+    """(smallest vertex index, largest vertex index, smallest face size, (F,) bool
+    degenerate faces) of CSR polygons over (V, 3) float64 points whose box ``lo``, ``hi`` is
+    known (``point_box``), in one pass over the faces and no copy of the points.
+
+    The faces' areas are taken about the box's centre (where Newell's sums lose least) in
+    units of half the extent squared, which is the test on ``normalised_points`` up to
+    rounding; coordinates within +-MAX_COORDINATE and extents above MIN_EXTENT
+    (``scene.make_scene``) keep the products in range. The degenerate flags hold only for
+    faces whose offsets and indices are in range: a caller refuses the others first.
+    ``triangles``: the faces are the triangles ``vert[3f:3f + 3]``, whatever ``start`` says
+    (it is not read).
+    """
+    n_chunks = 8
+    half = float(np.max(hi - lo)) / 2.0 if len(points) else 0.0
+    half = half if half > 0 else 1.0
+    # a scene too small or too large for areas (make_scene refuses it after these checks)
+    # has its square underflow or overflow: its flags are then meaningless, not an error
+    area_unit = half * half
+    low, high, small = (np.empty(n_chunks, np.int64) for _ in range(3))
+    bad = np.empty(len(start) - 1, np.bool_)
+    _check_faces(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3),
+                 np.asarray((lo + hi) / 2.0, np.float64),
+                 1.0 / area_unit if area_unit > 0 else np.inf, TOL.degenerate_area,
+                 bool(triangles),
+                 np.ascontiguousarray(start, dtype=np.int64),
+                 np.ascontiguousarray(vert, dtype=np.int64), low, high, small, bad)
+    return int(low.min()), int(high.max()), int(small.min()), bad
+
+
+@parallel_kernel
+def _unit_newell(points, centre, half, start, vert, unit):
+    """Unit Newell normal of each face (zero for a degenerate one) of the points moved by
+    -centre and divided by ``half`` (``normalised_points`` without its copy), scaled as
+    ``unit_vectors`` scales: by the largest component first, so that nothing underflows."""
+    for f in prange(len(start) - 1):
+        nx, ny, nz = newell_normal_about(points, vert, start[f], start[f + 1], centre, half)
+        big = max(abs(nx), abs(ny), abs(nz))
+        if big > 0.0:
+            nx, ny, nz = nx / big, ny / big, nz / big
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if length > 0.0:
+            nx, ny, nz = nx / length, ny / length, nz / length
+        unit[f, 0], unit[f, 1], unit[f, 2] = nx, ny, nz
+
+
+def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
+                      box=None) -> np.ndarray:
+    """(F, 3) float64 unit Newell normals of CSR polygons (zero for a degenerate one),
+    computed on ``normalised_points``: the numbers of ``unit_vectors(newell_normals(...))``
+    in one kernel, which normalises each point as it reads it. ``box``: the (lo, hi) of
+    ``point_box(points)`` when it is known."""
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, :3])
+    unit = np.empty((len(start) - 1, 3))
+    if len(pts) == 0:
+        unit[:] = 0.0
+        return unit
+    lo, hi = box if box is not None else point_box(pts)[:2]
+    half = float(np.max(hi - lo)) / 2.0
+    _unit_newell(pts, (lo + hi) / 2.0, half if half > 0 else 1.0,
+                 np.ascontiguousarray(start, dtype=np.int64),
+                 np.ascontiguousarray(vert, dtype=np.int64), unit)
+    return unit
+
+
+# ---- closed and oriented (``scene.is_closed_oriented``) ------------------------------------
+
+#: a vertex with more edges than this has them sorted, and the way back binary-searched;
+#: below it a scan of the few edges is quicker than either
+SCAN_DEGREE = 16
+
+
+@kernel
+def _out_edges(start, vert, ids, n_ids, offset, target):
+    """The directed edges a -> b of every polygon (vertices mapped through ``ids``, or taken
+    as they are when ``ids`` is empty), grouped by a: ``target[offset[a]:offset[a + 1]]``
+    (a counting sort). False, before grouping, when an edge is a loop (a == b) or a vertex
+    starts as many edges as it ends, neither of which a closed oriented surface allows, or
+    when an id is outside 0..n_ids-1 (a caller's bound that was wrong)."""
+    identity = len(ids) == 0
+    ends = np.zeros(n_ids, np.int64)
+    for k in range(n_ids + 1):
+        offset[k] = 0
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for k in range(s, e):
+            j = k + 1 if k + 1 < e else s
+            a = vert[k] if identity else ids[vert[k]]
+            b = vert[j] if identity else ids[vert[j]]
+            if a == b or a < 0 or b < 0 or a >= n_ids or b >= n_ids:
+                return False  # a loop, or an id beyond the bound it was given
+            offset[a + 1] += 1
+            ends[b] += 1
+    for a in range(n_ids):
+        if offset[a + 1] != ends[a]:
+            return False
+        offset[a + 1] += offset[a]
+    fill = offset[:-1].copy()
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for k in range(s, e):
+            j = k + 1 if k + 1 < e else s
+            a = vert[k] if identity else ids[vert[k]]
+            target[fill[a]] = vert[j] if identity else ids[vert[j]]
+            fill[a] += 1
+    return True
+
+
+@inline_kernel
+def _count_in(target, s, e, value):
+    """How often ``value`` is among ``target[s:e]`` (sorted when longer than SCAN_DEGREE)."""
+    if e - s <= SCAN_DEGREE:
+        n = 0
+        for j in range(s, e):
+            n += target[j] == value
+        return n
+    lo = s + np.searchsorted(target[s:e], value)
+    hi = lo
+    while hi < e and target[hi] == value:
+        hi += 1
+    return hi - lo
+
+
+@parallel_kernel
+def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
+    """ok[c]: every edge a -> b from the vertices of chunk c has exactly one edge b -> a.
+
+    That every edge appears once is implied, so it is not counted: an edge a -> b listed k
+    times leaves its way back b -> a, if there is one, with k edges a -> b to count."""
+    step = (n_ids + chunks - 1) // chunks
+    for c in prange(chunks):
+        good = True
+        for a in range(c * step, min((c + 1) * step, n_ids)):
+            s, e = offset[a], offset[a + 1]
+            if e - s > SCAN_DEGREE:
+                target[s:e].sort()
+        # every vertex of a high degree must be sorted before any chunk reads it
+        ok[c] = good
+    for c in prange(chunks):
+        good = True
+        for a in range(c * step, min((c + 1) * step, n_ids)):
+            s, e = offset[a], offset[a + 1]
+            for i in range(s, e):
+                b = target[i]
+                if _count_in(target, offset[b], offset[b + 1], a) != 1:
+                    good = False
+                    break
+            if not good:
+                break
+        ok[c] = good
+
+
+def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray | None = None,
+                 n_ids: int | None = None) -> bool:
+    """Every edge (after mapping vertices through ``ids``, (V,) int64 in 0..n-1; the vertices
+    themselves when None) used exactly once in each direction, the closed-mesh test, in
+    linear time (the edges grouped by their first vertex rather than sorted). ``n_ids``: a
+    bound on the ids (the number of vertices), found when not given."""
+    ids = np.zeros(0, np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64)
+    if n_ids is None:
+        named = ids if len(ids) else vert
+        n_ids = int(named.max()) + 1 if len(named) else 0
+    offset = np.empty(n_ids + 1, np.int64)
+    # the grouped ends are vertex ids: four bytes each while they fit, half the traffic
+    target = np.empty(len(vert), np.int32 if n_ids < 2 ** 31 else np.int64)
+    if not _out_edges(start, vert, ids, n_ids, offset, target):
+        return False
+    chunks = 64
+    ok = np.empty(chunks, np.bool_)
+    _each_edge_once_each_way(offset, target, n_ids, chunks, ok)
+    return bool(ok.all())
+
+
+@kernel
+def _hash_points(bits, table, out):
+    """Id of every row of ``bits`` (V, 3) int64 (the coordinates' bit patterns), equal for
+    equal rows, numbered in order of first appearance (open addressing, linear probing)."""
+    mask = len(table) - 1
+    table[:] = -1
+    n = 0
+    for v in range(bits.shape[0]):
+        h = np.uint64(14695981039346656037)
+        for j in range(3):
+            h = (h ^ np.uint64(bits[v, j])) * np.uint64(1099511628211)
+        h ^= h >> np.uint64(29)
+        slot = np.int64(h & np.uint64(mask))
+        while True:
+            u = table[slot]
+            if u < 0:
+                table[slot] = v
+                out[v] = n
+                n += 1
+                break
+            if bits[u, 0] == bits[v, 0] and bits[u, 1] == bits[v, 1] and \
+                    bits[u, 2] == bits[v, 2]:
+                out[v] = out[u]
+                break
+            slot = (slot + 1) & mask
+    return n
+
+
+def coincident_ids(positions: np.ndarray,
+                   decimals: int = TOL.coincident_decimals) -> tuple[np.ndarray, int]:
+    """((V,) int64 id per vertex, number of ids): vertices at the same position rounded to
+    ``decimals`` decimals share one id, as with ``merge_coincident``, found by hashing in
+    linear time (ids in order of first appearance, not of position)."""
+    q = np.round(np.asarray(positions, np.float64).reshape(-1, 3), decimals)
+    np.add(q, 0.0, out=q)  # -0.0 == 0.0
+    bits = np.ascontiguousarray(q).view(np.int64).reshape(-1, 3)
+    size = 1 << max(4, int(2 * len(bits)).bit_length())
+    out = np.empty(len(bits), np.int64)
+    # the table holds vertex numbers: four bytes each while they fit, half the cache lines
+    table = np.empty(size, np.int32 if len(bits) < 2 ** 31 else np.int64)
+    n = _hash_points(bits, table, out)
+    return out, int(n)
+
+
+# ---- per-face and per-corner tables of a scene ---------------------------------------------
+
+@parallel_kernel
+def _centroids(points, start, vert, out):
+    for f in prange(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        for j in range(3):
+            # summed in order, then divided: the same numbers on every machine and thread count
+            c = points[vert[s], j]
+            for k in range(s + 1, e):
+                c += points[vert[k], j]
+            out[f, j] = c / (e - s)
+
+
+def face_centroids(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 mean of each polygon's vertices."""
+    out = np.empty((len(start) - 1, 3))
+    _centroids(np.ascontiguousarray(np.asarray(points)[:, :3], dtype=np.float64),
+               np.ascontiguousarray(start, dtype=np.int64),
+               np.ascontiguousarray(vert, dtype=np.int64), out)
+    return out
+
+
+@parallel_kernel
+def _corner_faces(start, out):
+    for f in prange(len(start) - 1):
+        for k in range(start[f], start[f + 1]):
+            out[k] = f
+
+
+def corner_faces(start: np.ndarray) -> np.ndarray:
+    """(N,) int64 polygon of each corner (each entry of the vertex list) of CSR polygons."""
+    start = np.ascontiguousarray(start, dtype=np.int64)
+    out = np.empty(int(start[-1] - start[0]) if len(start) else 0, np.int64)
+    if len(start) > 1 and start[0] == 0:
+        _corner_faces(start, out)
+    else:
+        out[:] = np.repeat(np.arange(len(start) - 1), np.diff(start))
+    return out

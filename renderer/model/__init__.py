@@ -1,0 +1,1 @@
+"""The scene model: scenes, polygon batches, operations on them, cells, source faces."""

@@ -1,0 +1,1 @@
+"""How the kernels are compiled and run: jit decorators, first-run notice, memory."""

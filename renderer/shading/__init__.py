@@ -1,0 +1,1 @@
+"""The shade stage and what it uses: lights, illumination, textures, normals, attributes, outlines."""

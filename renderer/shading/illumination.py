@@ -1,0 +1,224 @@
+"""The illumination model (§10.4, eq. 10.11) with VRML97's light semantics (§10.7.1).
+
+At a point p with unit normal N, unit vector V towards the eye, and a material with diffuse
+colour OD, ambientIntensity Oa, specular colour OS, emissive colour OE and exponent
+n = 128 x shininess, the colour is
+
+    I = OE + sum_i on_i att_i spot_i [ IAi OD Oa + ILi OD max(N.L_i, 0) + ILi OS spec_i ]
+
+with, for light i: ILi its colour times its intensity, IAi its colour times its
+ambientIntensity, L_i the unit vector towards it (minus its direction for a directional
+light), att_i = 1 / max(a0 + a1 d + a2 d^2, 1) at distance d (1 for directional lights; 0
+beyond the radius), spot_i = 1 inside beamWidth, 0 outside cutOffAngle, the linear ramp
+(angle - cutOffAngle) / (beamWidth - cutOffAngle) between (1 for the other kinds), and
+
+    spec_i = (N.H)^n, H the unit half vector of L_i and V     (VRML97's form), or
+    spec_i = (R.V)^n, R = 2 (N.L_i) N - L_i                   (the reflection vector, eq. 10.10),
+
+zero where N.L_i <= 0. The kernels return the two factors ``D`` (what multiplies OD) and ``S``
+(what multiplies OS), so that a texture can replace OD per pixel after the lighting was
+interpolated (Gouraud) or computed once per face (flat). Two-sided surfaces turn N towards the
+viewer first. Everything is in world coordinates: lighting never sees NPC, where the
+perspective transformation has bent the angles.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..runtime.jit import kernel, parallel_kernel, prange
+
+#: columns of the material table (``material_table``): VRML's fields, the packed texture,
+#: then glTF's: unlit (1 or 0), the alpha mode (``ALPHA_CODES``), the alpha cutoff,
+#: modulate (1: the texture and vertex colours multiply the diffuse colour), the packed
+#: emissive texture
+MATERIAL_COLUMNS = ("dr", "dg", "db", "ka", "sr", "sg", "sb", "er", "eg", "eb", "exponent",
+                    "transparency", "texture", "unlit", "alpha_mode", "cutoff", "modulate",
+                    "emissive_texture")
+UNLIT_COLUMN, ALPHA_COLUMN, CUTOFF_COLUMN, MODULATE_COLUMN, EMISSIVE_TEXTURE_COLUMN = \
+    13, 14, 15, 16, 17
+#: alpha modes as the kernels number them
+BLEND, OPAQUE, MASK = 0, 1, 2
+ALPHA_CODES = {"BLEND": BLEND, "OPAQUE": OPAQUE, "MASK": MASK}
+#: VRML97 maps shininess in 0..1 to the exponent 128 x shininess
+SHININESS_SCALE = 128.0
+HALFWAY, REFLECTION = 0, 1
+
+
+def material_table(materials, texture_index) -> np.ndarray:
+    """(M, 18) float64 of the scene's materials, columns ``MATERIAL_COLUMNS``;
+    ``texture_index[m]`` is the packed texture of material m, or -1, or a pair (its base
+    colour texture, its emissive texture). The exponent is -1 for a material without a
+    specular colour (the kernels then skip the term)."""
+    rows = []
+    for k, m in enumerate(materials):
+        t = texture_index[k]
+        base, emissive = (t, -1) if np.ndim(t) == 0 else (t[0], t[1])
+        rows.append([*m.diffuse, m.ambient_intensity, *m.specular, *m.emissive,
+                     SHININESS_SCALE * m.shininess if any(m.specular) else -1.0,
+                     m.transparency, base, float(m.unlit), ALPHA_CODES[m.alpha_mode],
+                     m.alpha_cutoff, float(m.modulate), emissive])
+    return np.asarray(rows, np.float64).reshape(-1, len(MATERIAL_COLUMNS))
+
+
+@kernel
+def illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, ka, exponent, lights, spec_mode):
+    """The factors of eq. 10.11 at one point: (D_r, D_g, D_b, S_r, S_g, S_b), D multiplying
+    OD and S multiplying OS. N and V are unit vectors; p is the point (world)."""
+    d0 = d1 = d2 = s0 = s1 = s2 = 0.0
+    for i in range(lights.shape[0]):
+        kind = int(lights[i, 0])
+        if kind == 0:
+            lx, ly, lz = -lights[i, 10], -lights[i, 11], -lights[i, 12]
+            att = 1.0
+        else:
+            lx = lights[i, 7] - px
+            ly = lights[i, 8] - py
+            lz = lights[i, 9] - pz
+            d = math.sqrt(lx * lx + ly * ly + lz * lz)
+            if d > lights[i, 13]:
+                continue  # beyond the light's radius: not lit by it at all
+            if d > 0.0:
+                lx /= d
+                ly /= d
+                lz /= d
+            att = 1.0 / max(lights[i, 14] + lights[i, 15] * d + lights[i, 16] * d * d, 1.0)
+            if kind == 2:
+                cos_s = -(lx * lights[i, 10] + ly * lights[i, 11] + lz * lights[i, 12])
+                angle = math.acos(min(max(cos_s, -1.0), 1.0))
+                beam, cutoff = lights[i, 17], lights[i, 18]
+                if angle >= cutoff:
+                    continue
+                if angle > beam:
+                    att *= (angle - cutoff) / (beam - cutoff)
+        ndl = nx * lx + ny * ly + nz * lz
+        lam = ndl if ndl > 0.0 else 0.0
+        d0 += att * (lights[i, 4] * ka + lights[i, 1] * lam)
+        d1 += att * (lights[i, 5] * ka + lights[i, 2] * lam)
+        d2 += att * (lights[i, 6] * ka + lights[i, 3] * lam)
+        if ndl > 0.0 and exponent >= 0.0:
+            if spec_mode == 0:
+                hx, hy, hz = lx + vx, ly + vy, lz + vz
+                hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+                cs = (nx * hx + ny * hy + nz * hz) / hl if hl > 0.0 else 0.0
+            else:
+                rx = 2.0 * ndl * nx - lx
+                ry = 2.0 * ndl * ny - ly
+                rz = 2.0 * ndl * nz - lz
+                cs = rx * vx + ry * vy + rz * vz
+            if cs > 0.0:
+                sp = att * cs ** exponent
+                s0 += sp * lights[i, 1]
+                s1 += sp * lights[i, 2]
+                s2 += sp * lights[i, 3]
+    return d0, d1, d2, s0, s1, s2
+
+
+@kernel
+def view_vector(eye, px, py, pz):
+    """Unit vector from p towards the eye (a homogeneous point: w = 0 is a direction)."""
+    if eye[3] == 0.0:
+        vx, vy, vz = eye[0], eye[1], eye[2]
+    else:
+        vx, vy, vz = eye[0] - px, eye[1] - py, eye[2] - pz
+    n = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if n > 0.0:
+        return vx / n, vy / n, vz / n
+    return 0.0, 0.0, 1.0
+
+
+@kernel
+def shade_colour(od_r, od_g, od_b, mat, m, f, out, c0):
+    """out[c0:c0+3] = OE + OD D + OS S from the factors f[0:6] of ``illuminate``."""
+    out[c0] = mat[m, 7] + od_r * f[0] + mat[m, 4] * f[3]
+    out[c0 + 1] = mat[m, 8] + od_g * f[1] + mat[m, 5] * f[4]
+    out[c0 + 2] = mat[m, 9] + od_b * f[2] + mat[m, 6] * f[5]
+
+
+@kernel
+def colour_of(od_r, od_g, od_b, mat, m, d0, d1, d2, s0, s1, s2):
+    """OE + OD D + OS S from the factors of ``illuminate``, as three numbers."""
+    return (mat[m, 7] + od_r * d0 + mat[m, 4] * s0, mat[m, 8] + od_g * d1 + mat[m, 5] * s1,
+            mat[m, 9] + od_b * d2 + mat[m, 6] * s2)
+
+
+@parallel_kernel
+def _light_points(normals, points, base, material, only, mats, lights, eye, two_sided,
+                  facing, spec_mode, side, clamp, lit, factors):
+    """Light every point: ``lit`` (n, 3) the colour (clamped to 0..1 with ``clamp``),
+    ``factors`` (n, 6) D and S (when it has rows); ``clamp``: lit is clamped. side: +1 the front, -1 the back; 0
+    towards the viewer when two-sided. Without ``points`` rows the lighting does not depend
+    on the position (directional lights, a viewer at infinity); without ``base`` rows the
+    base colour is the material's diffuse colour. With ``only`` rows, output i is point
+    only[i]."""
+    have_points = points.shape[0] > 0
+    have_base = base.shape[0] > 0
+    want = factors.shape[0] > 0
+    some = only.shape[0] > 0
+    for i in prange(lit.shape[0]):
+        j = only[i] if some else np.int64(i)
+        m = material[j] if material.shape[0] > 1 else material[0]
+        nx, ny, nz = normals[j, 0], normals[j, 1], normals[j, 2]
+        ln = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if ln > 0.0:
+            nx, ny, nz = nx / ln, ny / ln, nz / ln
+        px = py = pz = 0.0
+        if have_points:
+            px, py, pz = points[j, 0], points[j, 1], points[j, 2]
+        vx, vy, vz = view_vector(eye, px, py, pz)
+        flip = side < 0
+        if side == 0 and two_sided:
+            flip = (nx * vx + ny * vy + nz * vz) < 0.0
+            facing[i] = not flip
+        if flip:
+            nx, ny, nz = -nx, -ny, -nz
+        d0, d1, d2, s0, s1, s2 = illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3],
+                                            mats[m, 10], lights, spec_mode)
+        if mats[m, 13] != 0.0:
+            # unlit (KHR_materials_unlit): the base colour as it is
+            if have_base:
+                r, g, b = base[j, 0], base[j, 1], base[j, 2]
+            else:
+                r, g, b = mats[m, 0], mats[m, 1], mats[m, 2]
+            d0 = d1 = d2 = s0 = s1 = s2 = 0.0
+        elif have_base:
+            r, g, b = colour_of(base[j, 0], base[j, 1], base[j, 2], mats, m, d0, d1, d2,
+                                s0, s1, s2)
+        else:
+            r, g, b = colour_of(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, d0, d1, d2,
+                                s0, s1, s2)
+        if clamp:
+            r, g, b = min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
+        lit[i, 0], lit[i, 1], lit[i, 2] = r, g, b
+        if want:
+            factors[i, 0], factors[i, 1], factors[i, 2] = d0, d1, d2
+            factors[i, 3], factors[i, 4], factors[i, 5] = s0, s1, s2
+
+
+def needs_positions(lights: np.ndarray, mats: np.ndarray, eye, two_sided=False) -> bool:
+    """Whether lighting depends on where a point is: point and spot lights, or a specular
+    term or the side a two-sided surface turns to the viewer, seen from a viewer at a finite
+    distance."""
+    near_viewer = eye[3] != 0 and (two_sided or (mats[:, 10] >= 0).any())
+    return bool((lights[:, 0] != 0).any() or near_viewer)
+
+
+def light_points(normals, points, base, material, mats, lights, eye, *, two_sided, side,
+                 spec_mode, want_factors=False, clamp32=False, only=None):
+    """Eq. 10.11 at n points: returns (lit (n, 3), factors (n, 6) or empty, facing (n,) bool:
+    the front was lit, for ``side`` 0). ``points`` and ``base`` may have no rows (see
+    ``_light_points``); ``material`` is int32 (other types are converted), one row per
+    point or one row for all; ``clamp32``: lit is float32 in 0..1. ``only``: (n,) int64
+    indices of the points to light, in that order (all of them when None)."""
+    n = len(normals) if only is None else len(only)
+    only = np.zeros(0, np.int64) if only is None else np.ascontiguousarray(only, np.int64)
+    lit = np.empty((n, 3), np.float32 if clamp32 else np.float64)
+    factors = np.empty((n if want_factors else 0, 6))
+    facing = np.ones(n, np.bool_)
+    if n:
+        _light_points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
+                      np.asarray(base, np.float64), np.asarray(material, np.int32), only, mats,
+                      lights, np.asarray(eye, np.float64), bool(two_sided), facing,
+                      int(spec_mode), int(side), bool(clamp32), lit, factors)
+    return lit, factors, facing

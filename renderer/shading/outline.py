@@ -1,0 +1,354 @@
+"""Outlines (--edges): the visible edges of a drawing, from the visibility buffer.
+
+The rule, for an edge between two faces f and g of the scene (and for a boundary edge, which
+has one face): it is drawn where it is seen and
+
+- it is a boundary (the surface ends there: against the background or what lies behind);
+- it is a crease: f and g meet at more than the crease angle (``--crease``, 45 degrees);
+- it is a contour: f turns its front to the viewer and g its back (two-sided surfaces);
+- it is an occluding contour: f and g are not neighbours on the surface but one is seen
+  beside the other, and a gap separates them at the pixel scale: the point seen of either
+  lies farther than ``TOL.outline_depth_gap`` pixel footprints (the width of a pixel at
+  that depth, in world units) from the other's plane.
+
+Faces that touch (share a vertex) and meet within the crease angle with the same side
+towards the viewer, the pieces of one face (clipping, BSP and depth-sort splits) and the
+triangles of one polygon are not separated by a line. Faces that do not touch but are seen
+side by side without a depth gap are one surface sampled more coarsely than it is
+tessellated (a dense mesh: several of its edges inside one pixel); they are separated only
+where their normals differ by more than the crease angle (a crease at the pixel scale), so a
+smooth curve of a million triangles is drawn by its silhouette and its real creases, not by
+the sub-pixel edges of its tessellation. (Faces that share only a vertex count as
+neighbours, within sqrt(2) times the crease angle, because the four neighbours of a sample
+at a corner of a grid of squares lie in squares that touch only there.)
+
+Samples are compared with their four neighbours in the visibility buffer, which every
+hidden-surface backend fills the same way; the nearer sample of a separated pair is marked,
+and the marks are widened to ``--line-width`` (in pixels, times the supersampling factor) by
+a disc, so that ``--ssaa`` averages them into antialiased lines. The gap is measured from the
+faces' own planes and the samples' lines of sight (their world points found from the view's
+matrices, not from the quantised depth buffer), so it is the same for every backend and
+depth format; the footprint is the distance between neighbouring samples' lines of sight
+at that depth, times the supersampling factor.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kernels.geometry import coincident_ids, face_centroids
+from ..runtime.jit import inline_kernel, parallel_kernel, prange
+from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
+from ..tolerance import TOL
+
+
+@dataclass(frozen=True)
+class Joints:
+    """What tells whether two faces continue each other smoothly (``continues``), kept per
+    scene: the faces' corners as merged vertex ids (CSR ``start``, ``vid``: vertices matched
+    by position), their planes (``plane[f, :3]`` the unit normal, ``plane[f, :3] . x =
+    plane[f, 3]`` in world coordinates, one row of four numbers for the kernels to read)
+    and the two angles' cosines. Nothing is listed per pair: the
+    visibility buffer asks only about the faces it shows side by side."""
+
+    start: np.ndarray
+    vid: np.ndarray
+    plane: np.ndarray
+    cos_vertex: float
+    cos_edge: float
+
+
+def smooth_joints(scene, crease_degrees: float | None) -> Joints:
+    """The scene's ``Joints`` for a crease angle: a face continues another when they share an
+    edge and meet at most at the crease angle, or share only a vertex and meet within sqrt(2)
+    times that angle (faces that share only a vertex are diagonal neighbours in a grid,
+    whose normals differ by the two angles of the edges between them, about sqrt(2) times
+    one). Kept in the scene's cache."""
+    crease = DEFAULT_CREASE_DEGREES if crease_degrees is None else float(crease_degrees)
+    key = ("smooth_joints", crease)
+    if key in scene.cache:
+        return scene.cache[key]
+    ids, n_ids = coincident_ids(scene.positions)
+    # no two vertices at one place (an indexed mesh): the corners' vertices are their ids
+    # (a read-only array would be another signature of the kernels: gathered then too)
+    same = n_ids == scene.n_vertices and scene.poly_vert.flags.writeable
+    vid = scene.poly_vert if same else ids[scene.poly_vert]
+    angle = math.radians(crease) + ANGLE_TOLERANCE
+    plane = np.empty((scene.n_faces, 4))
+    _planes(np.ascontiguousarray(scene.unit_normals(), np.float64),
+            face_centroids(scene.positions, scene.poly_start, scene.poly_vert), plane)
+    scene.cache[key] = Joints(
+        start=np.ascontiguousarray(scene.poly_start, np.int64),
+        vid=np.ascontiguousarray(vid, np.int64), plane=plane,
+        cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
+    return scene.cache[key]
+
+
+@parallel_kernel
+def _planes(unit, centre, out):
+    """Each face's plane through its centre."""
+    for f in prange(len(out)):
+        for c in range(3):
+            out[f, c] = unit[f, c]
+        out[f, 3] = (unit[f, 0] * centre[f, 0] + unit[f, 1] * centre[f, 1]
+                     + unit[f, 2] * centre[f, 2])
+
+
+@inline_kernel
+def _shared_corners(f, g, start, vid):
+    """The pairs of corners (one of f, one of g) at a common vertex."""
+    shared = 0
+    for a in range(start[f], start[f + 1]):
+        for b in range(start[g], start[g + 1]):
+            if vid[a] == vid[b]:
+                shared += 1
+    return shared
+
+
+@inline_kernel
+def _cosine(f, g, plane):
+    """The cosine of the angle between faces f and g's normals."""
+    return plane[f, 0] * plane[g, 0] + plane[f, 1] * plane[g, 1] + plane[f, 2] * plane[g, 2]
+
+
+@inline_kernel
+def _joined(shared, d, cos_vertex, cos_edge):
+    """Whether faces with ``shared`` pairs of corners at common vertices and normals at
+    cosine d continue each other: one (a shared vertex) within ``cos_vertex``, more (an
+    edge) within ``cos_edge``."""
+    return shared > 0 and d >= cos_vertex and (shared == 1 or d >= cos_edge)
+
+
+@parallel_kernel
+def _continues_pairs(f, g, start, vid, plane, cos_vertex, cos_edge, out):
+    for k in prange(len(f)):
+        out[k] = _joined(_shared_corners(f[k], g[k], start, vid), _cosine(f[k], g[k], plane),
+                         cos_vertex, cos_edge)
+
+
+def continues(joints: Joints, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """(n,) bool: face g[k] continues face f[k] smoothly (for tests and tools)."""
+    f = np.ascontiguousarray(f, np.int64)
+    out = np.empty(len(f), np.bool_)
+    _continues_pairs(f, np.ascontiguousarray(g, np.int64), joints.start, joints.vid,
+                     joints.plane, joints.cos_vertex, joints.cos_edge, out)
+    return out
+
+
+def sample_rays(clip_from_world: np.ndarray, workstation) -> np.ndarray:
+    """(2, 3, 4) float64: the line of sight through sample (x, y) runs from the world point
+    ``R[0, 0] + x R[0, 1] + y R[0, 2]`` (homogeneous; on the near plane, NPC z = 1) to
+    ``R[1, 0] + x R[1, 1] + y R[1, 2]`` (on the far plane, NPC z = 0), the sample's centre
+    being at device (x + 1/2, y + 1/2): the inverse of the viewing and workstation
+    transformations, which is linear in x and y before the homogeneous divide."""
+    world_from_clip = np.linalg.inv(np.asarray(clip_from_world, np.float64))
+    ws = workstation
+    rays = np.empty((2, 3, 4))
+    for k, z in enumerate((1.0, 0.0)):
+        rays[k, 0] = world_from_clip @ [(0.5 - ws.offset_x) / ws.scale_x,
+                                        (ws.offset_y - 0.5) / ws.scale_y, z, 1.0]
+        rays[k, 1] = world_from_clip @ [1.0 / ws.scale_x, 0.0, 0.0, 0.0]
+        rays[k, 2] = world_from_clip @ [0.0, -1.0 / ws.scale_y, 0.0, 0.0]
+    return rays
+
+
+@inline_kernel
+def _ray_point(rays, k, x, y, c):
+    """Coordinate c of the world point ``rays[k]`` gives for sample (x, y), before its
+    homogeneous divide."""
+    return rays[k, 0, c] + x * rays[k, 1, c] + y * rays[k, 2, c]
+
+
+@inline_kernel
+def _ray(rays, x, y, out):
+    """out[0:3] the near point and out[3:6] the direction (far minus near) of sample
+    (x, y)'s line of sight, in world coordinates."""
+    wn = _ray_point(rays, 0, x, y, 3)
+    wf = _ray_point(rays, 1, x, y, 3)
+    for c in range(3):
+        near = _ray_point(rays, 0, x, y, c) / wn
+        out[c] = near
+        out[3 + c] = _ray_point(rays, 1, x, y, c) / wf - near
+
+
+@inline_kernel
+def _along(ray, plane, f):
+    """The parameter at which a line of sight meets face f's plane (inf when it runs
+    along it)."""
+    den = plane[f, 0] * ray[3] + plane[f, 1] * ray[4] + plane[f, 2] * ray[5]
+    if den == 0.0:
+        return np.inf
+    return (plane[f, 3] - (plane[f, 0] * ray[0] + plane[f, 1] * ray[1]
+                           + plane[f, 2] * ray[2])) / den
+
+
+@inline_kernel
+def _apart(rp, rq, f, g, plane, reach):
+    """Whether the surfaces of faces f (seen along line of sight rp) and g (along rq) are
+    apart at the pixel scale: the point of either farther than ``reach`` footprints from the
+    other's plane, the footprint being the distance from f's point to line rq at its depth."""
+    tpf = _along(rp, plane, f)
+    tqg = _along(rq, plane, g)
+    if not (abs(tpf) < np.inf and abs(tqg) < np.inf):
+        return True  # a face seen edge-on: the surface turns away there
+    # points at one parameter of two lines of sight lie at one depth (both run from the
+    # near plane to the far one): the footprint is from f's point to rq at tpf
+    s2 = 0.0
+    hp = hq = 0.0
+    for c in range(3):
+        p = rp[c] + tpf * rp[3 + c]
+        q = rq[c] + tqg * rq[3 + c]
+        d = (rq[c] + tpf * rq[3 + c]) - p
+        s2 += d * d
+        hp += plane[g, c] * p
+        hq += plane[f, c] * q
+    limit = reach * math.sqrt(s2)
+    return abs(hp - plane[g, 3]) > limit or abs(hq - plane[f, 3]) > limit
+
+
+@inline_kernel
+def _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane, cos_vertex, cos_edge,
+               reach):
+    """Whether a line separates the samples of raster triangles tp and tq (-1: the
+    background), seen along lines of sight rp and rq (the rule of the module's docstring)."""
+    if tq < 0:
+        return True
+    fp, fq = tri_face[tp], tri_face[tq]
+    if fp == fq:
+        return False
+    d = _cosine(fp, fq, plane)
+    turned = front[tp] != front[tq]
+    apart = _apart(rp, rq, fp, fq, plane, reach)
+    if not turned and not apart and d >= cos_edge:
+        # one smooth surface here, whether the faces are neighbours or not (the vertex
+        # test, which reads both faces' corners, is left out: the common case)
+        return False
+    shared = _shared_corners(fp, fq, start, vid)
+    if shared > 0:
+        # neighbours on the surface: a contour, or a crease of the edge or vertex they share
+        return turned or not _joined(shared, d, cos_vertex, cos_edge)
+    # not neighbours: an occluding contour, or one surface finer than the samples, whose
+    # creases are where its normals turn by more than the crease angle between samples
+    return apart or d < cos_edge
+
+
+@parallel_kernel
+def _mark(ids, depth, tri_face, front, start, vid, plane, rays, cos_vertex, cos_edge, reach,
+          mark):
+    H, W = ids.shape
+    for y in prange(H):
+        rp = np.empty(6)
+        rq = np.empty(6)
+        for x in range(W):
+            tp = ids[y, x]
+            mark[y, x] = 0
+            if tp < 0:
+                continue
+            zp = depth[y, x]
+            fp = tri_face[tp]
+            have_ray = False
+            for k in range(4):
+                qx = x + (1 if k == 0 else (-1 if k == 1 else 0))
+                qy = y + (1 if k == 2 else (-1 if k == 3 else 0))
+                if qx < 0 or qy < 0 or qx >= W or qy >= H:
+                    continue
+                tq = ids[qy, qx]
+                if tq >= 0:
+                    fq = tri_face[tq]
+                    if fq == fp:
+                        continue
+                    zq = depth[qy, qx]
+                    # the nearer side of the pair carries the line (larger z is nearer)
+                    if zq > zp or (zq == zp and fq > fp):
+                        continue
+                    if not have_ray:
+                        _ray(rays, np.float64(x), np.float64(y), rp)
+                        have_ray = True
+                    _ray(rays, np.float64(qx), np.float64(qy), rq)
+                if not _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane,
+                                  cos_vertex, cos_edge, reach):
+                    continue
+                mark[y, x] = 1
+                break
+
+
+@parallel_kernel
+def _widen(mark, radius, out):
+    H, W = mark.shape
+    r = int(math.ceil(radius))
+    r2 = radius * radius + 1e-9
+    for y in prange(H):
+        for x in range(W):
+            hit = 0.0
+            for dy in range(-r, r + 1):
+                yy = y + dy
+                if yy < 0 or yy >= H:
+                    continue
+                for dx in range(-r, r + 1):
+                    xx = x + dx
+                    if xx < 0 or xx >= W or dx * dx + dy * dy > r2:
+                        continue
+                    if mark[yy, xx]:
+                        hit = 1.0
+                        break
+                if hit > 0.0:
+                    break
+            out[y, x] = hit
+
+
+def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
+             rays: np.ndarray, samples_per_pixel: int = 1) -> np.ndarray:
+    """(H, W) float32 line coverage of every sample (0 or 1). ``rays``: the samples' lines
+    of sight (``sample_rays``); ``samples_per_pixel``: the supersampling factor, so that
+    depth gaps are measured at the scale of a pixel, not of a sample."""
+    mark = np.empty(ids.shape, np.uint8)
+    _mark(ids, depth, np.ascontiguousarray(tri_face, np.int64), front, joints.start,
+          joints.vid, joints.plane, np.ascontiguousarray(rays, np.float64),
+          joints.cos_vertex, joints.cos_edge,
+          float(TOL.outline_depth_gap * samples_per_pixel), mark)
+    out = np.empty(ids.shape, np.float32)
+    radius = (float(width_samples) - 1.0) / 2.0
+    if radius < 0.5:
+        out[:] = mark
+    else:
+        _widen(mark, radius, out)
+    return out
+
+
+@parallel_kernel
+def _draw(picture, cov, colour):
+    H, W = cov.shape
+    a = colour[3]
+    for y in prange(H):
+        for x in range(W):
+            k = cov[y, x] * a
+            if k > 0.0:
+                for c in range(3):
+                    picture[y, x, c] = picture[y, x, c] * (1.0 - k) + colour[c] * k
+                picture[y, x, 3] = picture[y, x, 3] * (1.0 - k) + k
+
+
+def draw(picture: np.ndarray, cov: np.ndarray, colour) -> None:
+    """Lay lines of ``colour`` (RGBA) over a float picture where ``cov`` says."""
+    _draw(picture, cov, np.asarray(colour, np.float64))
+
+
+@parallel_kernel
+def _draw8(picture, cov, colour):
+    H, W = cov.shape
+    a = colour[3]
+    for y in prange(H):
+        for x in range(W):
+            k = cov[y, x] * a
+            if k > 0.0:
+                for c in range(4):
+                    target = colour[c] * 255.0 if c < 3 else 255.0
+                    v = picture[y, x, c] * (1.0 - k) + target * k + 0.5
+                    picture[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+
+
+def draw8(picture: np.ndarray, cov: np.ndarray, colour) -> None:
+    """Lay lines of ``colour`` (RGBA) over an 8-bit picture where ``cov`` says."""
+    _draw8(picture, cov, np.asarray(colour, np.float64))

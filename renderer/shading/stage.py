@@ -1,0 +1,354 @@
+"""The shade stage of a render: from the visibility buffer to the RGBA8 picture.
+
+In order: the opaque surfaces are shaded (``shade``); transparent surfaces, which the raster
+stage left out of the visibility buffer, are peeled one layer at a time from the front and
+composited over them; outlines are laid on top (``outline``); the supersamples are averaged.
+
+Transparency (VRML's Material.transparency, a texture's alpha, a vertex colour's alpha) is
+blended in the order the backend gives:
+
+- object-space backends (depth-sort, BSP) paint back to front, so a transparent polygon is
+  blended over whatever was painted before it: at each pixel the transparent polygons drawn
+  after the last opaque one, in drawing order;
+- the z-buffer has no order, so its rule is depth peeling: at each pixel the transparent
+  surfaces in front of the nearest opaque one, sorted by their depth at that pixel (exact for
+  any arrangement, interpenetrating surfaces included).
+
+Both composite the same way (front to back: C += (1 - A) a c, A += (1 - A) a), and stop with
+an error past ``MAX_LAYERS`` overlapping transparent surfaces at one pixel.
+
+glTF's alpha modes: an OPAQUE material is opaque whatever its alpha; a MASK material keeps a
+sample where its alpha (factor x texel x vertex colour) is at least its cutoff and drops it
+otherwise, in the depth test too. Its triangles are peeled after the opaque ones in the same
+way (front to back in the backend's order, each layer only where nothing nearer was kept),
+and a sample that passes the cutoff joins the visibility buffer as an opaque one: the
+picture, the outlines, the depth and what the transparent surfaces blend over are then those
+of an alpha-tested depth buffer, exact per sample.
+
+A scene in linear light (glTF) is shaded in linear light, the background and line colours
+decoded to it, and the picture sRGB-encoded as it is rounded to 8 bits.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import outline, shade
+from ..stages import raster
+from ..errors import RenderError
+from .illumination import ALPHA_COLUMN, BLEND, MASK
+from ..runtime.jit import parallel_kernel, prange
+from ..options import HSR, Shading
+
+#: transparent surfaces that may overlap at one pixel
+MAX_LAYERS = 64
+#: samples of alpha-masked surfaces (glTF's MASK) dropped in front of one another at a pixel
+MAX_MASK_LAYERS = 256
+
+
+def wants_barycentrics(w) -> bool:
+    """Whether shading interpolates anything inside the triangles."""
+    return w.shading is not Shading.FLAT or w.lighting.textured
+
+
+def triangle_faces(w) -> np.ndarray:
+    """(T,) the scene face of each raster triangle (a writable array: the kernels are
+    compiled for those, and a read-only one would be another signature to compile)."""
+    face = w.polys.face
+    if len(w.tri_poly) == w.polys.n_faces:
+        # every polygon is one triangle, in order: no gather, unless the batch still holds
+        # the scene's read-only face ids (nothing was culled)
+        return face if face.flags.writeable else face.copy()
+    return face[w.tri_poly]
+
+
+def transparent_faces(w) -> np.ndarray | None:
+    """(F0,) bool of the scene faces that may be seen through, or None when none may (the
+    faces of a material whose alpha mode is not BLEND never are)."""
+    scene, lighting = w.scene, w.lighting
+    key = ("transparent_faces", lighting.atlas is not None)
+    if key not in scene.cache:
+        alpha = lighting.face_base[:, 3]
+        maybe = alpha < shade.OPAQUE_ALPHA
+        if scene.vertex_colors is not None and np.asarray(scene.vertex_colors).shape[1] == 4:
+            low = np.asarray(scene.vertex_colors)[:, 3] < shade.OPAQUE_ALPHA
+            if low.any():
+                maybe |= np.maximum.reduceat(low[scene.poly_vert], scene.poly_start[:-1]) > 0
+        if lighting.atlas is not None:
+            tex = lighting.mats[:, 12].astype(np.int64)
+            clear = np.array([t >= 0 and lighting.atlas.has_alpha[t] for t in tex], bool)
+            maybe |= clear[scene.face_material]
+        maybe &= (lighting.mats[:, ALPHA_COLUMN] == BLEND)[scene.face_material]
+        scene.cache[key] = maybe if maybe.any() else None
+    return scene.cache[key]
+
+
+def masked_faces(w) -> np.ndarray | None:
+    """(F0,) bool of the scene faces of alpha-masked materials (glTF's MASK), or None."""
+    scene, mats = w.scene, w.lighting.mats
+    if "masked_faces" not in scene.cache:
+        mask = mats[:, ALPHA_COLUMN] == MASK
+        faces = mask[scene.face_material] if mask.any() else None
+        scene.cache["masked_faces"] = faces if faces is not None and faces.any() else None
+    return scene.cache["masked_faces"]
+
+
+def rasterize(w) -> raster.Frame:
+    """The raster stage: the opaque triangles into the visibility buffer (all of them when
+    nothing is transparent or masked), then the masked ones where their cutoff keeps them;
+    ``w.see_through`` keeps the indices of the transparent ones."""
+    maybe, cut = transparent_faces(w), masked_faces(w)
+    w.see_through = None
+    if maybe is None and cut is None:
+        return _raster(w, w.polys.xyzw, w.tri, depth_test=w.hsr is HSR.ZBUFFER)
+    tri_face = triangle_faces(w)
+    see = np.zeros(len(w.tri), bool) if maybe is None else maybe[tri_face]
+    masked = np.zeros(len(w.tri), bool) if cut is None else cut[tri_face]
+    if not (see.any() or masked.any()):
+        return _raster(w, w.polys.xyzw, w.tri, depth_test=w.hsr is HSR.ZBUFFER)
+    opaque = np.flatnonzero(~(see | masked))
+    frame = _raster(w, w.polys.xyzw, w.tri[opaque], depth_test=w.hsr is HSR.ZBUFFER)
+    # with no opaque triangle at all the buffer stays background, for the peeling
+    if len(opaque):
+        ids = frame.tri_id
+        frame.tri_id = np.where(ids >= 0, opaque[np.maximum(ids, 0)], -1).astype(np.int32)
+    if masked.any():
+        _merge_masked(w, frame, np.flatnonzero(masked), tri_face)
+    if see.any():
+        w.see_through = np.flatnonzero(see)
+    return frame
+
+
+def _raster(w, xyzw, tri, depth_test, **kw):
+    return raster.rasterize(xyzw, tri, w.width, w.height, depth_test=depth_test,
+                            depth_bits=w.options.depth_bits if depth_test and not kw else 32,
+                            want_bary=wants_barycentrics(w) or bool(kw),
+                            workstation=w.workstation, **kw)
+
+
+def _peel_setup(w, frame, idx):
+    """What peeling the raster triangles ``idx`` over ``frame`` starts from: the vertices
+    and triangles to raster with the depth test, and (H, W) float32 the depth of what is
+    drawn already (-inf for the background). The z-buffer peels by depth; the painter's
+    backends by the drawing order, each triangle its own vertices all at the depth of its
+    rank (later is nearer). Returns (xyzw, triangles, depth floor, rank keys or None)."""
+    polys = w.polys
+    tri = w.tri[idx]
+    if w.hsr is HSR.ZBUFFER:
+        if frame.depth.dtype == np.float32:
+            init = frame.depth
+        else:
+            init = np.where(frame.depth >= 0, frame.depth / raster.DEPTH24, -np.inf)
+        return polys.xyzw, tri, np.ascontiguousarray(init, np.float32), None
+    n_all = len(w.tri)
+    key = ((np.arange(n_all) + 1.0) / (n_all + 1.0)).astype(np.float64)
+    xyzw = polys.xyzw[tri.reshape(-1)].copy()
+    xyzw[:, 2] = np.repeat(key[idx], 3)
+    tri_r = np.arange(3 * len(idx), dtype=np.int64).reshape(-1, 3)
+    ids = frame.tri_id
+    init = np.where(ids >= 0, key[np.maximum(ids, 0)], -np.inf)
+    return xyzw, tri_r, np.ascontiguousarray(init, np.float32), key
+
+
+def _merge_masked(w, frame, idx, tri_face):
+    """The alpha-masked raster triangles ``idx`` into ``frame``: peeled front to back in
+    the backend's order, each sample kept (written into the visibility buffer, its depth
+    and barycentrics) where its alpha reaches its material's cutoff, and the next layer
+    looked for behind it where it is dropped."""
+    xyzw, tri_r, init, key = _peel_setup(w, frame, idx)
+    init = init.copy()
+    ceiling = np.full(init.shape, np.inf, np.float32)
+    colour, uv, dev = vertex_columns(w)
+    float_depth = frame.depth.dtype == np.float32
+    for layer in range(MAX_MASK_LAYERS + 1):
+        fr = _raster(w, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
+        hit = fr.tri_id >= 0
+        if not hit.any():
+            break
+        if layer == MAX_MASK_LAYERS:
+            raise RenderError(f"more than {MAX_MASK_LAYERS} alpha-masked surfaces are cut away "
+                              "in front of one another at one pixel")
+        ids = np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
+        kept = shade.mask_kept(ids, fr.bary, w.tri, tri_face, w.polys, w.lighting, colour,
+                               uv, dev)
+        won = hit & kept
+        if won.any():
+            frame.tri_id[won] = ids[won]
+            if frame.bary is not None:
+                frame.bary[won] = fr.bary[won]
+            depth = fr.depth if key is None else shade.npc_depth(ids, fr.bary, w.tri,
+                                                                  w.polys.xyzw)
+            if float_depth:
+                frame.depth[won] = depth[won]
+            else:
+                frame.depth[won] = np.round(np.clip(depth[won], 0.0, 1.0)
+                                            * raster.DEPTH24).astype(np.int32)
+            # nothing behind a kept sample is looked for again
+            init = np.where(won, fr.depth, init).astype(np.float32)
+        ceiling = np.where(hit, fr.depth, ceiling).astype(np.float32)
+
+
+def vertex_columns(w):
+    """(colour (V, 4) or no rows, uv (V, 2k) or no rows, device x, y and 1/w (V, 3) or no
+    rows) of the batch's vertices, as the resolve kernels read them."""
+    polys = w.polys
+    colour = (np.column_stack([polys.columns("r", "g", "b"), polys.columns("a")])
+              if "r" in polys.attr_names else np.zeros((0, 4)))
+    uv = np.zeros((0, 2))
+    if "u" in polys.attr_names:
+        names = [n for n in polys.attr_names if n[:1] in "uv" and n[1:].isdigit() or
+                 n in ("u", "v")]
+        uv = np.ascontiguousarray(polys.columns(*names))
+    dev = np.zeros((0, 3))
+    if len(uv):
+        ws, x = w.workstation, polys.xyzw
+        with np.errstate(all="ignore"):  # vertices of no raster triangle may not be finite
+            dev = np.column_stack([ws.offset_x + ws.scale_x * x[:, 0],
+                                   ws.offset_y - ws.scale_y * x[:, 1], 1.0 / x[:, 3]])
+    return colour, uv, dev
+
+
+def surface(w, front) -> shade.Surface:
+    """What ``shade.resolve`` needs for this render's batch."""
+    polys, lighting = w.polys, w.lighting
+    empty3, empty6 = np.zeros((0, 3)), np.zeros((0, 6))
+    none = shade.VertexLight(empty3, empty3, empty6, empty6)
+    colour, uv, dev = vertex_columns(w)
+    face_lit, face_fac = np.zeros((0, 3), np.float32), empty6
+    normals = world = empty3
+    vlight = none
+    if lighting.unlit:
+        # colours as given: texels, interpolated vertex colours, or the face's own
+        mode = shade.UNLIT
+        face_lit = shade.light_faces(polys.faces, lighting)
+    elif w.shading is Shading.FLAT:
+        mode = shade.FLAT
+        face_lit, face_fac = shade.light_faces(polys.faces, lighting, factors=True)
+    else:
+        if w.shading is Shading.GOURAUD:
+            mode = shade.GOURAUD
+            vlight = vertex_light(w)
+        else:
+            mode = shade.UNLIT if lighting.unlit else shade.PHONG
+            normals = polys.columns("nx", "ny", "nz")
+            world = shade.world_positions(polys, w.viewing.clip_from_world)
+    return shade.Surface(mode, face_lit, face_fac, vlight, normals, world, colour, uv, dev)
+
+
+def vertex_light(w) -> shade.VertexLight:
+    """Gouraud's lit vertices of the render ``w``: those its batch carries (lit before
+    anything was cut, pipeline stage ``light``), or, with no light at all, the vertices'
+    colours as they are."""
+    carried = shade.carried_vertex_light(w.polys)
+    if carried is not None:
+        return carried
+    polys, lighting = w.polys, w.lighting
+    world = (shade.world_positions(polys, w.viewing.clip_from_world)
+             if shade.needs_positions(lighting.lights, lighting.mats, lighting.eye)
+             else None)
+    return shade.light_vertices(polys, lighting, world, shade.vertex_materials(polys))
+
+
+def shade_frame(w) -> np.ndarray:
+    """(H, W, 4) uint8 picture of the render ``w`` after its raster stage."""
+    frame, polys, lighting = w.frame, w.polys, w.lighting
+    # the display's colours as they are for the 8-bit paths, in the picture's light else
+    background8 = np.asarray(w.options.background, np.float32)
+    background = lighting.display(w.options.background)
+    encode = lighting.linear
+    tri_face = triangle_faces(w)
+    see_through = getattr(w, "see_through", None)
+    simple_flat = (w.shading is Shading.FLAT and not lighting.textured
+                   and see_through is None)
+    front = (shade.front_facing(polys, w.tri, tri_face, w.viewing.clip_from_world,
+                                lighting.eye) if lighting.two_sided
+             else np.ones(len(w.tri), np.bool_))
+    joints = (outline.smooth_joints(w.scene, w.options.crease)
+              if w.edges and w.options.line_color[3] > 0 else None)
+    if simple_flat and w.ssaa == 1:
+        # the common case straight to 8 bits
+        rgba = shade.flat_picture8(frame.tri_id, tri_face, polys.faces, lighting, background8)
+        if joints is not None:
+            outline.draw8(rgba, outlines(w, tri_face, front, joints), w.options.line_color)
+        return rgba
+    if simple_flat:
+        face_rgb = shade.light_faces(polys.faces, lighting)
+        pic = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
+    elif (w.shading is Shading.GOURAUD and not lighting.textured and see_through is None
+          and "a" not in polys.attr_names):
+        vlight = vertex_light(w)
+        if w.ssaa == 1 and joints is None:
+            # the common case straight to 8 bits
+            return shade.resolve_gouraud8(frame.tri_id, frame.bary, w.tri, vlight, front,
+                                          background8, encode)
+        pic = shade.resolve_gouraud(frame.tri_id, frame.bary, w.tri, vlight, front,
+                                    background)
+    else:
+        surf = surface(w, front)
+        pic, _ = shade.resolve(frame.tri_id, frame.bary, w.tri, tri_face, front, polys,
+                               lighting, surf, background)
+        if see_through is not None:
+            pic = _blend_layers(w, pic, surf, front, tri_face, background)
+    if joints is not None:
+        outline.draw(pic, outlines(w, tri_face, front, joints),
+                     lighting.display(w.options.line_color))
+    return shade.to_rgba8(pic, w.ssaa, encode)
+
+
+def outlines(w, tri_face, front, joints) -> np.ndarray:
+    """(H, W) float32 outline coverage of the render ``w`` after its raster stage."""
+    rays = outline.sample_rays(w.viewing.clip_from_world, w.workstation)
+    return outline.coverage(w.frame.tri_id, w.frame.depth, tri_face, front, joints,
+                            w.options.line_width * w.ssaa, rays, w.ssaa)
+
+
+def _blend_layers(w, opaque: np.ndarray, surf, front, tri_face, background) -> np.ndarray:
+    """The transparent triangles ``w.see_through`` peeled front to back over ``opaque``."""
+    frame, polys = w.frame, w.polys
+    idx = w.see_through
+    xyzw, tri_r, init, _ = _peel_setup(w, frame, idx)
+    ceiling = np.full(init.shape, np.inf, np.float32)
+    acc = np.zeros(opaque.shape, np.float32)
+    for layer in range(MAX_LAYERS + 1):
+        fr = _raster(w, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
+        hit = fr.tri_id >= 0
+        if not hit.any():
+            break
+        if layer == MAX_LAYERS:
+            raise RenderError(f"more than {MAX_LAYERS} transparent surfaces overlap at one "
+                              "pixel; make some of them opaque")
+        ids = np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
+        pic, alpha = shade.resolve(ids, fr.bary, w.tri, tri_face, front, polys, w.lighting,
+                                   surf, background)
+        _under(acc, pic, alpha, hit)
+        ceiling = np.where(hit, fr.depth, ceiling).astype(np.float32)
+    out = np.empty_like(opaque)
+    _over(acc, opaque, out)
+    return out
+
+
+@parallel_kernel
+def _under(acc, pic, alpha, hit):
+    """Composite a layer behind what is accumulated (front to back, premultiplied)."""
+    H, W = hit.shape
+    for y in prange(H):
+        for x in range(W):
+            if hit[y, x]:
+                k = (1.0 - acc[y, x, 3]) * alpha[y, x]
+                for c in range(3):
+                    acc[y, x, c] += k * pic[y, x, c]
+                acc[y, x, 3] += k
+
+
+@parallel_kernel
+def _over(acc, opaque, out):
+    """The accumulated transparent layers over the opaque picture (straight alpha out)."""
+    H, W = acc.shape[0], acc.shape[1]
+    for y in prange(H):
+        for x in range(W):
+            a = acc[y, x, 3]
+            oa = opaque[y, x, 3]
+            total = a + (1.0 - a) * oa
+            for c in range(3):
+                premult = acc[y, x, c] + (1.0 - a) * opaque[y, x, c] * oa
+                out[y, x, c] = premult / total if total > 0.0 else opaque[y, x, c]
+            out[y, x, 3] = total
