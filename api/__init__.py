@@ -22,8 +22,18 @@ from __future__ import annotations
 from vrender.renderer import __version__
 from vrender.renderer.errors import OptionError, RenderError, SceneError
 
-__all__ = ["load", "render", "export", "options", "Picture", "RenderError", "SceneError",
-           "OptionError", "__version__"]
+__all__ = ["load", "render", "export", "options", "tune_process", "Picture", "RenderError",
+           "SceneError", "OptionError", "__version__"]
+
+
+def tune_process() -> None:
+    """Tune this process for rendering many frames, as the ``render`` command does: idle
+    OpenMP workers sleep, glibc's malloc keeps frame-sized blocks for the next frame, numba
+    loads cached kernels faster (process-wide replacements of some numba internals).
+    Importing vrender or rendering does none of this by itself."""
+    from vrender.renderer.runtime.tune import tune_process as tune
+
+    tune()
 
 
 def load(source, name: str | None = None):
@@ -68,11 +78,7 @@ def export(scene, path=None, **values) -> bytes:
     from vrender.renderer.pipeline import export as export_scene
 
     if "format" not in values:
-        exporter = registry.for_path(path) if path is not None else None
-        if exporter is None:
-            raise OptionError(f"cannot tell the format of '{path}' from its extension; "
-                              "give format=")
-        values["format"] = exporter.name
+        values["format"] = registry.format_for(path, hint="give format=").name
     data, _ = export_scene(load(scene), options(**values))
     if path is not None:
         write_atomic(path, data)

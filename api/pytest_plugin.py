@@ -138,6 +138,9 @@ class Comparisons:
         if marker is None or not hasattr(item, "obj"):
             return (yield)
         original = item.obj
+        from vrender.renderer.runtime.tune import tune_process
+
+        tune_process()
 
         @functools.wraps(original)
         def compared(*a, **kw):

@@ -37,6 +37,7 @@ import json, sys, time, warnings
 warnings.simplefilter("ignore")
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import RenderOptions
+import vrender; getattr(vrender, "tune_process", lambda: None)()
 from vrender.renderer.pipeline import render
 scene = load_scene(sys.argv[1])
 opts = RenderOptions(**json.loads(sys.argv[2]))
@@ -103,4 +104,7 @@ def main():
 
 
 if __name__ == "__main__":
+    import vrender
+
+    vrender.tune_process()  # as the render command does
     main()

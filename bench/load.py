@@ -148,6 +148,7 @@ import json, sys, time, warnings
 warnings.simplefilter("ignore")
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import RenderOptions
+import vrender; getattr(vrender, "tune_process", lambda: None)()
 from vrender.renderer.pipeline import render
 t = time.perf_counter(); scene = load_scene(sys.argv[1]); load = time.perf_counter() - t
 opts = RenderOptions(size=(1920, 1080))
@@ -278,4 +279,7 @@ def side_by_side(a):
 
 
 if __name__ == "__main__":
+    import vrender
+
+    vrender.tune_process()  # as the render command does
     main()

@@ -124,6 +124,9 @@ def _render(scene, options):
 
 
 if __name__ == "__main__":
+    import vrender
+
+    vrender.tune_process()  # as the render command does
     if not sys.prefix.startswith(os.path.join(ROOT, ".venv")) and os.path.exists(
             os.path.join(ROOT, ".venv", "bin", "python")):
         os.execv(os.path.join(ROOT, ".venv", "bin", "python"),

@@ -63,34 +63,29 @@ def bench(spec, size, reps):
 
     from vrender.renderer import pipeline
     from vrender.renderer.shading import outline, stage as picture, shade
-    from vrender.renderer.stages import raster
     from vrender.renderer.load import load_scene
     from vrender.renderer.options import render_options
 
     scene = load_scene(spec)
     w = pipeline.prepare(scene, render_options(size=size))
     stage_list = pipeline.stages(w)
-    pipeline.run(w, stage_list[:-1])  # up to the raster stage
-    tri_face = picture.triangle_faces(w)
-    front = (shade.front_facing(w.polys, w.tri, tri_face, w.viewing.clip_from_world,
-                                w.lighting.eye) if w.lighting.two_sided
-             else np.ones(len(w.tri), np.bool_))
-    joints = outline.smooth_joints(w.scene, w.options.crease)
+    w = pipeline.run(w, stage_list[:-1])  # up to the raster stage
+    s, r = w.setup, w.raster
+    tri_face = picture.triangle_faces(r)
+    front = (shade.front_facing(r.polys, r.tri, tri_face, s.viewing.clip_from_world,
+                                s.lighting.eye) if s.lighting.two_sided
+             else np.ones(len(r.tri), np.bool_))
+    joints = outline.smooth_joints(s.scene, s.crease)
 
-    if hasattr(picture, "outlines"):
-        def outline_pass():
-            return picture.outlines(w, tri_face, front, joints)
-    else:  # the pass before it measured gaps at the pixel scale
-        def outline_pass():
-            return outline.coverage(w.frame.tri_id, w.frame.depth, tri_face, front, joints,
-                                    w.options.line_width * w.ssaa)
+    def outline_pass():
+        return picture.outlines(s, r, tri_face, front, joints)
 
     def raster_stage():
-        return picture.rasterize(w)
+        return picture.rasterize(s, r.polys, r.workstation)
 
     t_out = timed(outline_pass, reps)
     t_raster = timed(raster_stage, reps)
-    model = w.frame.tri_id >= 0
+    model = r.frame.tri_id >= 0
     share = float((outline_pass() > 0)[model].mean())
     return t_out, t_raster, share, w.stats["triangles_raster"]
 
@@ -114,4 +109,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
+    import vrender
+
+    vrender.tune_process()  # as the render command does
     main()

@@ -557,6 +557,7 @@ sys.path.insert(0, os.path.dirname(sys.argv[1]))
 import importlib.util
 spec = importlib.util.spec_from_file_location("run", sys.argv[1])
 import numpy as np
+import vrender; getattr(vrender, "tune_process", lambda: None)()
 from vrender.renderer.pipeline import RenderOptions, render
 from vrender.renderer.model.scene import make_scene
 from vrender.renderer.stages.view import ViewModel
@@ -905,4 +906,7 @@ def main():
 
 
 if __name__ == "__main__":
+    import vrender
+
+    vrender.tune_process()  # as the render command does
     main()

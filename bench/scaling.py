@@ -192,6 +192,7 @@ FIRST_FRAME_SCRIPT = r"""
 import json, sys, time
 sys.path.insert(0, sys.argv[1])
 import scaling
+import vrender; getattr(vrender, "tune_process", lambda: None)()
 from vrender.renderer.pipeline import RenderOptions, render
 scene = scaling.soup_scene(int(sys.argv[2]))
 opts = RenderOptions(view=scaling.bench_run.ortho_view(1920, 1080, "window"),
@@ -239,6 +240,7 @@ THREAD_SCRIPT = r"""
 import json, statistics, sys, time
 sys.path.insert(0, sys.argv[1])
 import run as bench_run
+import vrender; getattr(vrender, "tune_process", lambda: None)()
 from vrender.renderer.pipeline import RenderOptions, render
 import numba
 scene = bench_run.our_scene(bench_run.scenes.load("mesh", int(sys.argv[2])))
@@ -295,6 +297,7 @@ def peak_kib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 sys.path.insert(0, sys.argv[1])
 import run as bench_run
+import vrender; getattr(vrender, "tune_process", lambda: None)()
 from vrender.renderer.pipeline import RenderOptions, render
 scene = bench_run.our_scene(bench_run.scenes.load("mesh", int(sys.argv[2])))
 before = peak_kib()
@@ -329,6 +332,7 @@ BEFORE_SCRIPT = r"""
 import json, statistics, sys, time
 sys.path.insert(0, sys.argv[1])
 import run as bench_run
+import vrender; getattr(vrender, "tune_process", lambda: None)()
 from vrender.renderer.pipeline import RenderOptions, render
 scene = bench_run.our_scene(bench_run.scenes.load("mesh", int(sys.argv[2])))
 more = {} if sys.argv[4] == "outlines" else {"edges": False}
@@ -455,4 +459,7 @@ def main():
 
 
 if __name__ == "__main__":
+    import vrender
+
+    vrender.tune_process()  # as the render command does
     main()

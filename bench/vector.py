@@ -211,4 +211,7 @@ def report(rows, size) -> str:
 
 
 if __name__ == "__main__":
+    import vrender
+
+    vrender.tune_process()  # as the render command does
     main()

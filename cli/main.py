@@ -259,6 +259,9 @@ def _help_command(ctx) -> str:
 
 
 def main(argv=None):
+    from vrender.renderer.runtime.tune import tune_process
+
+    tune_process()
     signal.signal(signal.SIGTERM, _terminate)
     debug = "--debug" in (argv if argv is not None else sys.argv[1:])
     try:

@@ -32,12 +32,12 @@ def output_format(output: str, fmt: str | None) -> str | None:
     if output == "-":
         raise click.UsageError("writing to standard output ('-o -') needs --format")
     from vrender.renderer import export
+    from vrender.renderer.errors import OptionError
 
-    exporter = export.for_path(output)
-    if exporter is None:
-        known = ", ".join(sorted(export.extensions()))
-        raise click.UsageError(f"cannot tell the format of '{output}' from its extension "
-                               f"(known: {known}); use --format")
+    try:
+        exporter = export.format_for(output)
+    except OptionError as e:
+        raise click.UsageError(str(e)) from None
     return exporter.name
 
 
@@ -60,7 +60,7 @@ def announce_compiling(quiet: bool, options=None):
     from vrender.renderer.runtime import firstrun
 
     backend = "zbuffer"
-    if options is not None and (options.hsr or options.exporter.default_hsr):
+    if options is not None and options.backend is not None:
         backend = options.backend.value
     if not quiet:
         firstrun.notify(lambda _kernel: click.echo(f"render: {firstrun.message(backend)}",

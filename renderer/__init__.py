@@ -7,8 +7,9 @@ render from its options):
           -> device -> raster -> shade | fragments -> export
 
 Each stage is a function from one struct-of-arrays batch to the next; the hot loops are
-numba kernels over flat arrays (see ``renderer.jit``). ``options`` declares what a render
-can be asked to do; ``export`` registers the output formats.
+numba kernels over flat arrays (see ``runtime/jit.py``). ``options`` declares what a render
+can be asked to do; ``export`` registers the output formats. ARCHITECTURE.md maps the
+wings: runtime, kernels, model, stages, hsr, shading, load, export, jobs.
 """
 
 __version__ = "0.2.0"

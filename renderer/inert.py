@@ -21,7 +21,8 @@ from dataclasses import dataclass
 from typing import Callable
 
 from .errors import InertOption
-from .export import Need
+from .enums import Need
+from .export import spoken
 
 
 @dataclass(frozen=True)
@@ -31,14 +32,6 @@ class Rule:
     target: str
     holds: Callable
     why: Callable
-
-
-def _flag(name: str) -> str:
-    """The command line's flag of option ``name`` (with its negative, if it has one)."""
-    from .options import BY_NAME
-
-    o = BY_NAME[name]
-    return f"{o.flag}/{o.negative}" if o.negative else o.flag
 
 
 def _raster(o) -> bool:
@@ -56,8 +49,8 @@ def _world(o) -> bool:
     return o.exporter.needs is Need.WORLD
 
 
-def _backend(o):
-    return o.backend.value
+def _backend(o) -> str:
+    return o.backend.value if o.backend is not None else "none"
 
 
 def _framing(o) -> str:
@@ -75,9 +68,7 @@ def _clips(o, plane: str) -> bool:
 def _camera_keys_of_view_file(o) -> set:
     if not o.view_file:
         return set()
-    from .options import _view_file
-
-    return set(_view_file(o.view_file)) & {"fov", "fov_axis"}
+    return set(o.view_file_values()) & {"fov", "fov_axis"}
 
 
 def _fov_given(o, name: str) -> bool:
@@ -183,7 +174,7 @@ RULES: tuple[Rule, ...] = (
                    f"{o.view_model.name} is a perspective, so it would do nothing"),
     # one fill colour for every polygon of a vector output (Script 10.8.7's FILLCOLOR)
     *(Rule(name, (lambda n: lambda o: o.fill is not None and _set(o, n))(name),
-           (lambda n: lambda o: f"--fill gives every polygon one colour, so {_flag(n)} "
+           (lambda n: lambda o: f"--fill gives every polygon one colour, so {o.flag_text(n)} "
                                 "(which shapes the shaded colours) would do nothing: give "
                                 "one of them")(name))
       for name in ("shading", "lights", "light_file", "headlight", "specular", "texture")),
@@ -201,8 +192,7 @@ def _set(o, name: str) -> bool:
 
 
 def _a(o) -> str:
-    name = o.exporter.name.upper()
-    return ("an " if name[0] in "AEFHILMNORSX" else "a ") + name
+    return spoken(o.exporter.name)
 
 
 def inert(o) -> list:

@@ -15,293 +15,20 @@ This module imports neither numba nor the pipeline: ``render --help`` reads it.
 """
 from __future__ import annotations
 
-import colorsys
 import dataclasses
 import math
-import re
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any, Callable
 
 from . import export
+from .enums import (ClipPlanes, FovAxis, Frame, HSR, Projection, Shading,  # noqa: F401
+                    Specular, Vector)
 from .errors import InertOption, OptionError, RenderError
+from .parse import (COLOUR_NAMES, choice, colour, enum_choice, flag, folder,  # noqa: F401
+                    number, number_list, path, size, text, vector)
 from .runtime.memory import check_size
 from .stages.view import CAMERA_KIND, STANDARD_VIEWS, ViewModel
-
-class Choice(str, Enum):
-    """An enumeration whose members compare equal to their names (``HSR.BSP == 'bsp'``)."""
-
-    def __str__(self) -> str:
-        return self.value
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        return tuple(m.value for m in cls)
-
-
-class HSR(Choice):
-    """Hidden-surface removal backends (§10.3.3-10.3.6)."""
-
-    ZBUFFER = "zbuffer"
-    DEPTHSORT = "depthsort"
-    BSP = "bsp"
-
-
-class Shading(Choice):
-    AUTO = "auto"
-    FLAT = "flat"
-    GOURAUD = "gouraud"
-    PHONG = "phong"
-
-
-class Specular(Choice):
-    """The specular term: VRML's half vector, or the reflection vector of eq. 10.10."""
-
-    HALFWAY = "halfway"
-    REFLECTION = "reflection"
-
-
-class Frame(Choice):
-    """fit: the projected scene fills the image; window: the view model's window is mapped
-    onto the viewport literally (PHIGS)."""
-
-    FIT = "fit"
-    WINDOW = "window"
-
-
-class FovAxis(Choice):
-    """The image axis a camera's field of view spans."""
-
-    VERTICAL = "vertical"
-    HORIZONTAL = "horizontal"
-
-
-class ClipPlanes(Choice):
-    """Which of the view model's front and back planes clip."""
-
-    NONE = "none"
-    FRONT = "front"
-    BACK = "back"
-    BOTH = "both"
-
-
-class Projection(Choice):
-    PARALLEL = "parallel"
-    PERSPECTIVE = "perspective"
-
-
-class Vector(Choice):
-    """What a vector output draws: the exact visible fragments, or every polygon back to
-    front (a painter's picture)."""
-
-    FRAGMENTS = "fragments"
-    PAINTER = "painter"
-
-
-# ---- parsers: text from a command line, or a TOML / JSON / Python value ------------------
-# Each takes the raw value and returns the typed one, or raises ValueError with the problem
-# in the words the user will read.
-
-_NUMBER_SPLIT = re.compile(r"[,\s]+")
-
-
-def _numbers(value) -> list:
-    if isinstance(value, str):
-        parts = [p for p in _NUMBER_SPLIT.split(value.strip()) if p]
-        try:
-            return [float(p) for p in parts]
-        except ValueError:
-            raise ValueError(f"'{value}' is not numbers separated by commas") from None
-    if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
-        seq = value.tolist() if hasattr(value, "tolist") else list(value)
-        out = []
-        for x in seq:
-            if isinstance(x, bool) or not isinstance(x, (int, float)):
-                raise ValueError(f"{value!r} is not a list of numbers")
-            out.append(float(x))
-        return out
-    raise ValueError(f"{value!r} is not a list of numbers")
-
-
-def vector(n: int) -> Callable:
-    """n finite numbers: 'x,y,z' or [x, y, z]."""
-    def parse(value) -> tuple:
-        try:
-            numbers = _numbers(value)
-        except ValueError as e:
-            if isinstance(value, str):
-                raise ValueError(f"'{value}' is not {n} numbers separated by commas") from None
-            raise e
-        if len(numbers) != n:
-            shown = value if isinstance(value, str) else ",".join(f"{x:g}" for x in numbers)
-            raise ValueError(f"'{shown}' has {len(numbers)} numbers, expected {n}")
-        if not all(math.isfinite(x) for x in numbers):
-            raise ValueError(f"'{value}': numbers must be finite")
-        return tuple(numbers)
-    parse.metavar = ",".join(["N"] * n)
-    return parse
-
-
-def size(value) -> tuple:
-    """WIDTHxHEIGHT in pixels: '800x600' or [800, 600]."""
-    if isinstance(value, str):
-        m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", value)
-        if not m:
-            raise ValueError(f"'{value}' is not WIDTHxHEIGHT, e.g. 800x600")
-        w, h = int(m.group(1)), int(m.group(2))
-    else:
-        try:
-            w, h = (int(v) for v in value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{value!r} is not WIDTHxHEIGHT, e.g. 800x600") from None
-    if w <= 0 or h <= 0:
-        raise ValueError(f"'{value}': width and height must be positive")
-    return w, h
-
-
-size.metavar = "WxH"
-
-COLOUR_NAMES = {
-    "white": (1.0, 1.0, 1.0), "black": (0.0, 0.0, 0.0), "red": (1.0, 0.0, 0.0),
-    "green": (0.0, 1.0, 0.0), "blue": (0.0, 0.0, 1.0), "cyan": (0.0, 1.0, 1.0),
-    "magenta": (1.0, 0.0, 1.0), "yellow": (1.0, 1.0, 0.0), "gold": (0.73, 0.6, 0.1),
-    "gray": (0.5, 0.5, 0.5), "grey": (0.5, 0.5, 0.5),
-}
-
-
-def colour(value) -> tuple:
-    """(r, g, b, a) in 0..1 from a name, #rrggbb[aa], 'r,g,b[,a]' in 0..1, rgb(...),
-    cmy(c,m,y) or hsv(h,s,v) (§10.5), 'transparent', or a list of 3 or 4 numbers."""
-    if not isinstance(value, str):
-        try:
-            numbers = _numbers(value)
-        except ValueError:
-            numbers = []
-        return _rgba(value, "rgb", numbers)
-    text = value.strip().lower()
-    if text in ("transparent", "none"):
-        return (1.0, 1.0, 1.0, 0.0)
-    if text in COLOUR_NAMES:
-        return COLOUR_NAMES[text] + (1.0,)
-    m = re.fullmatch(r"#([0-9a-f]{6})([0-9a-f]{2})?", text)
-    if m:
-        h = m.group(1) + (m.group(2) or "ff")
-        return tuple(int(h[i:i + 2], 16) / 255.0 for i in range(0, 8, 2))
-    m = re.fullmatch(r"(rgb|cmy|hsv)\((.*)\)", text)
-    model = m.group(1) if m else "rgb"
-    try:
-        numbers = _numbers(m.group(2) if m else text)
-    except ValueError:
-        numbers = []
-    return _rgba(value, model, numbers)
-
-
-colour.metavar = "COLOUR"
-
-
-def _rgba(value, model: str, numbers: list) -> tuple:
-    in_range = all(0.0 <= x <= (360.0 if model == "hsv" and i == 0 else 1.0)
-                   for i, x in enumerate(numbers))
-    if len(numbers) not in (3, 4) or not in_range:
-        raise ValueError(f"'{value}' is not a colour (a name, #rrggbb, r,g,b in 0..1, "
-                         "cmy(c,m,y) or hsv(h,s,v))")
-    alpha = numbers[3] if len(numbers) == 4 else 1.0
-    c = numbers[:3]
-    if model == "cmy":
-        c = [1.0 - x for x in c]
-    elif model == "hsv":
-        c = list(colorsys.hsv_to_rgb((c[0] % 360.0) / 360.0, c[1], c[2]))
-    return (float(c[0]), float(c[1]), float(c[2]), float(alpha))
-
-
-def number(lo=None, hi=None, lo_open=False, hi_open=False, integer=False) -> Callable:
-    """A float (or int) in a range, each end open or closed."""
-    def parse(value):
-        if isinstance(value, bool):
-            raise ValueError(f"{value!r} is not a number")
-        try:
-            x = (int(value) if not isinstance(value, float) or value == int(value) else None) \
-                if integer else float(value)
-        except (TypeError, ValueError, OverflowError):
-            x = None
-        if x is None or (not integer and not math.isfinite(x)):
-            raise ValueError(f"'{value}' is not {'an integer' if integer else 'a number'}")
-        below = lo is not None and (x <= lo if lo_open else x < lo)
-        above = hi is not None and (x >= hi if hi_open else x > hi)
-        if below or above:
-            raise ValueError(f"{x:g} is not in the range {_range_text(lo, hi, lo_open, hi_open)}")
-        return x
-    parse.metavar = "INTEGER" if integer else "FLOAT"
-    parse.range_text = _range_text(lo, hi, lo_open, hi_open) if (lo, hi) != (None, None) \
-        else ""
-    return parse
-
-
-def _range_text(lo, hi, lo_open, hi_open) -> str:
-    if hi is None:
-        return f"x{'>' if lo_open else '>='}{lo:g}"
-    if lo is None:
-        return f"x{'<' if hi_open else '<='}{hi:g}"
-    return f"{lo:g}{'<' if lo_open else '<='}x{'<' if hi_open else '<='}{hi:g}"
-
-
-def choice(names: tuple, enum=None, case_sensitive: bool = True) -> Callable:
-    """One of ``names`` (an enumeration member when ``enum`` is given); the names may be
-    numbers, matched by their text ('24' is 24)."""
-    def parse(value):
-        text = str(value.value if isinstance(value, Enum) else value)
-        for name in names:
-            if text == str(name) or (not case_sensitive and text.lower() == str(name).lower()):
-                return enum(name) if enum else name
-        shown = ", ".join(f"'{n}'" for n in names)
-        raise ValueError(f"'{text}' is not one of {shown}")
-    parse.choices = tuple(str(n) for n in names)
-    parse.metavar = "[" + "|".join(parse.choices) + "]"
-    return parse
-
-
-def enum_choice(enum) -> Callable:
-    return choice(enum.names(), enum)
-
-
-def text(value) -> str:
-    if not isinstance(value, str) or not value:
-        raise ValueError(f"{value!r} is not a non-empty text")
-    return value
-
-
-text.metavar = "TEXT"
-
-
-def path(value) -> str:
-    if hasattr(value, "__fspath__"):
-        value = str(value)
-    return text(value)
-
-
-path.metavar = "FILE"
-
-
-def folder(value) -> str:
-    """A folder's path (checked when it is used)."""
-    return path(value)
-
-
-folder.metavar = "DIR"
-
-
-def flag(value) -> bool:
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, str) and value.lower() in ("true", "yes", "on", "1"):
-        return True
-    if isinstance(value, str) and value.lower() in ("false", "no", "off", "0"):
-        return False
-    raise ValueError(f"{value!r} is not true or false")
-
-
-flag.metavar = "BOOLEAN"
-
 
 def light_spec(value):
     """One light: 'KIND field=value ...' (VRML field names) or a scene.Light."""
@@ -361,7 +88,8 @@ view_name.metavar = _VIEW_CHOICE.metavar
 
 
 def format_name(value):
-    return _FORMAT_CHOICE(value.lower() if isinstance(value, str) else value)
+    """A format of the exporter registry, as it is when the value is read."""
+    return choice(export.names())(value.lower() if isinstance(value, str) else value)
 
 
 _FORMAT_CHOICE = choice(export.names())
@@ -392,7 +120,7 @@ def explode_factors(value) -> tuple:
     """Script 10.8.6's scaling coefficients sx,sy,sz, each >= 1 (one number for all three)."""
     single = isinstance(value, (int, float)) and not isinstance(value, bool)
     try:
-        numbers = [float(value)] if single else _numbers(value)
+        numbers = [float(value)] if single else number_list(value)
     except ValueError:
         raise ValueError(f"'{value}' is not sx,sy,sz (numbers separated by commas)") from None
     if len(numbers) == 1:
@@ -415,7 +143,7 @@ def _shown(value) -> str:
     if isinstance(value, str):
         return value
     try:
-        return ",".join(f"{x:g}" for x in _numbers(value))
+        return ",".join(f"{x:g}" for x in number_list(value))
     except ValueError:
         return repr(value)
 
@@ -726,6 +454,15 @@ class _RenderOptions:
 
         inert.check(self)
 
+    def flag_text(self, name: str) -> str:
+        """The command line's flag of option ``name`` (with its negative, if it has one)."""
+        option = BY_NAME[name]
+        return f"{option.flag}/{option.negative}" if option.negative else option.flag
+
+    def view_file_values(self) -> dict:
+        """The typed values of ``--view-file`` (empty without one)."""
+        return _view_file(self.view_file) if self.view_file else {}
+
     @property
     def exporter(self) -> "export.Exporter":
         """The output format's exporter (PNG when no format was named)."""
@@ -747,9 +484,10 @@ class _RenderOptions:
         return Frame.WINDOW if self.is_camera else Frame.FIT
 
     @property
-    def backend(self) -> HSR:
-        """The hidden-surface backend: as asked, or the output format's default (SPEC §8)."""
-        return self.hsr or HSR(self.exporter.default_hsr)
+    def backend(self) -> HSR | None:
+        """The hidden-surface backend: as asked, or the output format's default (SPEC §8);
+        None for a 3D file, which holds the scene itself."""
+        return self.hsr or self.exporter.default_hsr
 
     def replace(self, **changes) -> "RenderOptions":
         """A copy with some options changed (checked again; the view model is derived again
@@ -856,9 +594,32 @@ def _check_conflicts(o: RenderOptions) -> None:
         raise OptionError(f"--frame-rate needs an animation format, not "
                           f"{exporter.name.upper()} (one of: "
                           f"{', '.join(n for n, e in export.EXPORTERS.items() if e.multi_frame)})")
-    from .export.vector import check_options
+    check_format(o)
 
-    check_options(o)
+
+def check_format(o: RenderOptions) -> None:
+    """Options the output format cannot honour (its exporter's ``refuses``), refused with
+    the line the command prints; several views only in a movie."""
+    exporter = o.exporter
+    name = exporter.name.upper()
+    if isinstance(o.view, tuple):
+        if not exporter.multi_frame:
+            movies = ", ".join(n.upper() for n, e in export.EXPORTERS.items() if e.multi_frame)
+            raise OptionError(f"{name} holds one picture; several views "
+                              f"(--view {','.join(map(str, o.view))}) are the frames of a "
+                              f"movie: write {movies}")
+        if o.eye is not None or o.view_file:
+            raise OptionError("several --view names cannot be combined with --eye or "
+                              "--view-file")
+    for refusal in exporter.refuses:
+        wrong = [f"--{n.replace('_', '-')}" for n in refusal.options if refusal.when(o, n)]
+        if wrong:
+            raise OptionError(refusal.message.format(flags=" and ".join(wrong),
+                                                     a=export.spoken(name)))
+    if (exporter.needs in (export.Need.FRAGMENTS, export.Need.ORDERED)
+            and o.vector is Vector.FRAGMENTS and o.fill is not None and o.fill[3] < 1.0):
+        raise OptionError("a translucent --fill needs --vector painter: the visible "
+                          "fragments leave out what would show through it")
 
 
 def _check_alpha(o: RenderOptions) -> None:

@@ -21,15 +21,19 @@ leaving out those that would do nothing (as Mesa's draw module builds its pipe):
   ordered: the polygons back to front in device coordinates; colour: the vector picture of
   either, coloured by the shading stage (renderer/export/vector.py).
 
-Each stage is a function of the :class:`Work` of one render that replaces its batch (or adds
-the frame, the picture, the fragments); ``run`` threads the work through the list and times
-every stage (``--stats`` prints the list it ran).
+``prepare`` decides everything once, into a frozen :class:`Setup` (the derived scene, the
+view resolved against it, the backend, shading and lighting, and every option value a stage
+reads). Each :class:`Stage` is a function ``run(setup, *inputs) -> {product: value}`` that
+names the products it takes and gives; ``run`` hands each stage what it takes from the
+:class:`Flow` of the products so far, adds what it gives, and times every stage (``--stats``
+prints the list it ran). No stage reads the options.
 """
 from __future__ import annotations
 
 import time
 import warnings
 from collections import Counter
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -41,23 +45,23 @@ from .stages import cull as cull_mod
 from .shading import light as light_mod
 from .model import operations
 from .shading import stage as picture, shade
-from .stages import project, raster, transform
+from .stages import project, transform
 from .shading import face_colours
+from .shading.choice import choose_shading
 from .model.batch import FaceTable, Polys, from_scene
+from .model.derived import derived
 from .errors import RenderError, RenderWarning
-from .export import Need
+from .enums import Need
 from .kernels.geometry import fan_triangles, used_bounds
-from .runtime.memory import check_size, reuse_freed_buffers
-from .options import HSR, ClipPlanes, Frame, RenderOptions, Shading
+from .runtime.memory import check_size
+from .enums import HSR, ClipPlanes, Frame, Shading
+from .options import RenderOptions
 from .stages.view import Viewing, carried, resolve
 
 #: how many times each stage has run in this process (for tests and reports)
 STAGE_RUNS: Counter = Counter()
 #: called as hook(work, stage) after each stage has run (progress bars)
 STAGE_HOOKS: list = []
-
-# frames of one process reuse each other's freed buffers instead of faulting in new pages
-reuse_freed_buffers()
 
 
 @dataclass
@@ -80,61 +84,100 @@ class Result:
         return np.where(self.tri_id >= 0, self.tri_face[np.maximum(self.tri_id, 0)], -1)
 
 
-@dataclass
-class Work:
-    """One render on its way through the stages.
-
-    Set up by ``prepare``: the scene, the options, the view model resolved against the
-    scene (``viewing``), the shading, culling and clipping choices, the image size in
-    samples (``width`` x ``height`` = size x ssaa), the lighting and the per-vertex
-    attribute columns. Filled in by the stages: ``polys`` (the batch, in the space the last
-    stage left it), ``codes`` (outcodes after ``view``), ``visible`` (faces not culled by
-    their part's box), ``workstation``, ``tri``/``tri_poly``/``frame`` (raster), ``rgba``
-    (shade), ``fragments``.
-    """
+@dataclass(frozen=True)
+class Setup:
+    """What ``prepare`` decided for one render: the derived scene, the view model carried
+    onto it and resolved against its bounds (``viewing``), the backend, shading, culling and
+    clipping choices, the image size in samples (``width`` x ``height`` = size x ssaa), the
+    lighting, the per-vertex attribute columns, and every option value a stage reads. No
+    stage reads the options; none changes this."""
 
     scene: object
-    options: RenderOptions
     viewing: Viewing
+    view_model: object
+    backend: HSR | None
     shading: Shading
     cull_back: bool
+    #: --cull / --no-cull as given (None: decided by the scene's closedness)
+    cull_asked: bool | None
+    one_sided: np.ndarray | None
     mask: int
     width: int
     height: int
     ssaa: int
+    size: tuple
+    framing: Frame
+    margin: float
     lighting: shade.Lighting
     attr: np.ndarray
     attr_names: tuple
-    front_to_back: bool = False
-    mesh: object = None
-    edges: bool = False
-    one_sided: np.ndarray | None = None
-    see_through: np.ndarray | None = None
+    mesh: object
+    edges: bool
+    front_to_back: bool
+    seed: int
+    hsr_budget: float
+    depth_bits: int
+    background: tuple
+    line_color: tuple
+    line_width: float
+    crease: float | None
+    fill: tuple | None
+    #: the lights a 3D file holds (the scene's and the options'), and whether it asks for
+    #: a headlight
+    lights: tuple
+    headlight: bool
+    vrml_ortho: bool
+    #: the output format's name, and how a vector picture is drawn (None for the others)
+    format_name: str = "png"
+    vector_style: object = None
+
+
+@dataclass(frozen=True)
+class Flow:
+    """The products of the stages run so far for one render (``run`` adds each stage's),
+    with its set-up: an attribute that is no product is the set-up's."""
+
+    setup: Setup
+    stats: dict
+    visible: np.ndarray | None = None
     polys: Polys | None = None
     codes: np.ndarray | None = None
-    visible: np.ndarray | None = None
+    tree: object = None
     workstation: project.Workstation | None = None
-    tri: np.ndarray | None = None
-    tri_poly: np.ndarray | None = None
-    frame: raster.Frame | None = None
+    raster: object = None
     rgba: np.ndarray | None = None
     fragments: object = None
     picture: object = None
-    tree: object = None
-    stats: dict = field(default_factory=lambda: {"seconds": {}})
+
+    def __getattr__(self, name):
+        if name == "setup":  # not made yet (a copy being built)
+            raise AttributeError(name)
+        return getattr(self.setup, name)
 
     @property
-    def hsr(self) -> HSR:
-        return self.options.backend
+    def frame(self):
+        """The raster stage's visibility buffer (``raster.Frame``), None before it."""
+        return None if self.raster is None else self.raster.frame
+
+
+#: the set-up of one render on its way through the stages (what ``prepare`` returns is a
+#: Flow with no products yet, so that ``run`` can take either)
+Work = Flow
 
 
 @dataclass(frozen=True)
 class Stage:
+    """A named stage: ``run(setup, *inputs) -> {product: value}``, its inputs the products
+    named by ``takes``, its products those named by ``gives`` (``stats`` adds entries to the
+    render's stats)."""
+
     name: str
-    run: Callable[[Work], None]
+    run: Callable
+    takes: tuple = ()
+    gives: tuple = ()
 
 
-def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool = False) -> Work:
+def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool = False) -> Flow:
     """The set-up of one render: sizes checked, the view model carried onto the scene and
     resolved against its bounds, the shading, culling and clipping planes chosen, the
     lighting described. The scene operations the options ask for (texture, up axis,
@@ -145,8 +188,7 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     width, height = options.size
     ssaa = options.ssaa
     check_size(width, height, ssaa)
-    # a standard perspective is the house's, carried onto this scene (SPEC §3); the work's
-    # options hold the carried model, which every stage after this one reads
+    # a standard perspective is the house's, carried onto this scene (SPEC §3)
     vm = carried(options.view_model, scene.bounds())
     if vm is not options.view_model:
         options = options.replace(view_model=vm)
@@ -160,16 +202,18 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
 
         lights = linear_lights(lights)
     lights = light_mod.light_table(lights)
+    vector = _draws_vectors(options)
     # a vector picture fills each path with one colour (``vector``): its textures are never
     # sampled, so they are not packed
-    if _draws_vectors(options):
+    if vector:
         atlas, texture_index, textured = None, None, False
     else:
         atlas, texture_index = attributes.scene_textures(scene)
         textured = atlas is not None and bool(attributes.textured_faces(scene).any())
+    # smooth, lit per vertex, crease, textured (by position: what the layout is kept by)
     mesh, attr, attr_names = attributes.layout(
-        scene, smooth=shading is not Shading.FLAT, lit_per_vertex=shading is Shading.GOURAUD,
-        crease=options.crease, textured=textured)
+        scene, shading is not Shading.FLAT, shading is Shading.GOURAUD, options.crease,
+        textured)
     clip_front = options.clip in (ClipPlanes.FRONT, ClipPlanes.BOTH)
     clip_back = options.clip in (ClipPlanes.BACK, ClipPlanes.BOTH)
     viewing = resolve(vm, scene.bounds(), clip_front=clip_front, clip_back=clip_back)
@@ -183,114 +227,134 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     lighting = shade.Lighting.of(scene, lights, vm.eye_world(), two_sided, spec,
                                  atlas if textured else None, texture_index)
     edges = options.edges if options.edges is not None else shading is Shading.FLAT
-    work = Work(scene=scene, options=options, viewing=viewing, shading=shading,
-                cull_back=cull_back, mask=mask, width=width * ssaa, height=height * ssaa,
-                ssaa=ssaa, lighting=lighting, attr=attr, attr_names=attr_names,
-                front_to_back=front_to_back, mesh=mesh, edges=bool(edges),
-                one_sided=one_sided)
-    work.stats.update(triangles_in=scene.n_triangles(), polygons_in=scene.n_faces,
-                      view=vm.name, shading=shading.value)
+    file_lights = tuple(scene.lights) + tuple(options.lights or ()) + (
+        tuple(options.light_file.lights) if options.light_file is not None else ())
+    style = None
+    if vector:
+        from .export.vector import VectorStyle
+
+        style = VectorStyle.of(options)
+    setup = Setup(
+        scene=scene, viewing=viewing, view_model=vm, backend=options.backend,
+        shading=shading, cull_back=cull_back, cull_asked=options.cull, one_sided=one_sided,
+        mask=mask, width=width * ssaa, height=height * ssaa, ssaa=ssaa, size=(width, height),
+        framing=options.framing, margin=options.margin, lighting=lighting, attr=attr,
+        attr_names=attr_names, mesh=mesh, edges=bool(edges), front_to_back=front_to_back,
+        seed=options.seed, hsr_budget=options.hsr_budget, depth_bits=options.depth_bits,
+        background=tuple(options.background), line_color=tuple(options.line_color),
+        line_width=options.line_width, crease=options.crease, fill=options.fill,
+        lights=file_lights,
+        headlight=bool(options.headlight if options.headlight is not None
+                       else not file_lights),
+        vrml_ortho=bool(options.vrml_ortho), format_name=options.exporter.name,
+        vector_style=style)
+    stats = {"seconds": {}, "triangles_in": scene.n_triangles(),
+             "polygons_in": scene.n_faces, "view": vm.name, "shading": shading.value}
     if scene is not source:
-        work.stats["operations"] = operations.summary(source, options)
-    return work
+        stats["operations"] = operations.summary(source, options)
+    return Flow(setup=setup, stats=stats)
 
 
-def choose_shading(scene, options: RenderOptions) -> Shading:
-    """The shading asked for, or for ``auto`` the one VRML implies (§10.7.3, SPEC §8): flat
-    for plain polygons, Gouraud where the scene gives normals or colours per vertex or a
-    crease angle is given."""
-    if options.shading is not Shading.AUTO:
-        return options.shading
-    smooth = (scene.vertex_colors is not None or scene.vertex_normals is not None
-              or options.crease is not None)
-    return Shading.GOURAUD if smooth else Shading.FLAT
-
-
-def stages(work: Work, need: Need = Need.RASTER) -> list[Stage]:
+def stages(work: Flow, need: Need = Need.RASTER) -> list[Stage]:
     """The stages of one render, in order, without those that would do nothing."""
+    s = work.setup
     # a 3D output keeps the scene itself: its stages only frame the view (no backend)
-    hsr = None if need is Need.WORLD else work.hsr
-    ps = work.scene.part_start
+    hsr = None if need is Need.WORLD else s.backend
+    ps = s.scene.part_start
     out = []
     if ps is not None and len(ps) > 2:
-        out.append(Stage("parts", _parts))
-    out.append(Stage("bsp", _bsp) if hsr is HSR.BSP else Stage("world", _world))
-    if (need is Need.RASTER and work.shading is Shading.GOURAUD
-            and not work.lighting.unlit):
-        out.append(Stage("light", _light))
-    out += [Stage("view", _view), Stage("clip", _clip), Stage("project", _project),
-            Stage("cull", _cull)]
+        out.append(Stage("parts", _parts, (), ("visible", "stats")))
+    if hsr is HSR.BSP:
+        out.append(Stage("bsp", _bsp, ("visible",), ("polys", "tree", "stats")))
+    else:
+        out.append(Stage("world", _world, ("visible",), ("polys",)))
+    if need is Need.RASTER and s.shading is Shading.GOURAUD and not s.lighting.unlit:
+        out.append(Stage("light", _light, ("polys", "tree"), ("polys",)))
+    out += [Stage("view", _view, ("polys",), ("polys", "codes")),
+            Stage("clip", _clip, ("polys", "codes"), ("polys", "stats")),
+            Stage("project", _project, ("polys",), ("polys",)),
+            Stage("cull", _cull, ("polys",), ("polys", "stats"))]
     if hsr is HSR.DEPTHSORT:
-        out.append(Stage("depthsort", _depthsort))
-    out.append(Stage("device", _device))
+        out.append(Stage("depthsort", _depthsort, ("polys",), ("polys", "stats")))
+    out.append(Stage("device", _device, ("polys",), ("workstation",)))
     if need is Need.RASTER:
-        out += [Stage("raster", _raster), Stage("shade", _shade)]
+        out += [Stage("raster", _raster, ("polys", "workstation"), ("raster", "stats")),
+                Stage("shade", _shade, ("raster",), ("rgba",))]
     elif need is Need.FRAGMENTS:
-        out.append(Stage("fragments", _fragments))
+        out.append(Stage("fragments", _fragments, ("polys", "workstation"), ("fragments",)))
     elif need is Need.ORDERED:
-        out.append(Stage("ordered", _ordered))
-    if need in (Need.FRAGMENTS, Need.ORDERED) and _draws_vectors(work.options):
-        out.append(Stage("colour", _colour))
+        out.append(Stage("ordered", _ordered, ("polys", "workstation"), ("polys",)))
+    if need in (Need.FRAGMENTS, Need.ORDERED) and s.vector_style is not None:
+        out.append(Stage("colour", _colour, ("polys", "fragments", "stats"), ("picture",)))
     return out
 
 
-def run(work: Work, stage_list: list[Stage]) -> Work:
-    """Thread ``work`` through the stages, timing each one."""
-    seconds = work.stats["seconds"]
-    work.stats["stages"] = [s.name for s in stage_list]
+def run(work: Flow, stage_list: list[Stage]) -> Flow:
+    """The stages run in turn, each on the products it takes, timing each one; the flow
+    with every stage's products."""
+    flow = work
+    seconds = flow.stats["seconds"]
+    flow.stats["stages"] = [s.name for s in stage_list]
     t = time.perf_counter()
     for stage in stage_list:
-        stage.run(work)
+        products = stage.run(flow.setup, *(getattr(flow, k) for k in stage.takes))
+        products = dict(products or {})
+        flow.stats.update(products.pop("stats", {}))
+        assert set(products) <= set(stage.gives), (stage.name, sorted(products))
+        flow = dataclasses.replace(flow, **products)
         STAGE_RUNS[stage.name] += 1
         for hook in STAGE_HOOKS:
-            hook(work, stage)
+            hook(flow, stage)
         now = time.perf_counter()
         seconds[stage.name] = seconds.get(stage.name, 0.0) + now - t
         t = now
     seconds["total"] = sum(v for k, v in seconds.items() if k != "total")
+    return flow
+
+
+def _prepared(scene, options: RenderOptions, front_to_back: bool = False) -> Flow:
+    t = time.perf_counter()
+    work = prepare(scene, options, front_to_back)
+    work.stats["seconds"]["setup"] = time.perf_counter() - t
     return work
 
 
 def render(scene, options: RenderOptions = RenderOptions()) -> Result:
     """Render one view of a scene into an RGBA picture."""
-    t = time.perf_counter()
-    work = prepare(scene, options)
-    work.stats["seconds"]["setup"] = time.perf_counter() - t
-    run(work, stages(work, Need.RASTER))
-    work.stats["pixels"] = work.width * work.height
+    work = _prepared(scene, options)
+    flow = run(work, stages(work, Need.RASTER))
+    flow.stats["pixels"] = flow.width * flow.height
     # the stages' own array (a read-only one of the scene is copied): no gather to hand out
-    tri_face = picture.triangle_faces(work)
-    if work.scene.source_face is not None:
+    tri_face = picture.triangle_faces(flow.raster)
+    if flow.scene.source_face is not None:
         # the faces of the scene the caller gave, not of the one the operations derived
-        tri_face = work.scene.source_face[tri_face]
-    return Result(rgba=work.rgba, tri_id=work.frame.tri_id, tri_face=tri_face,
-                  depth=work.frame.depth, stats=work.stats)
+        tri_face = flow.scene.source_face[tri_face]
+    return Result(rgba=flow.rgba, tri_id=flow.frame.tri_id, tri_face=tri_face,
+                  depth=flow.frame.depth, stats=flow.stats)
+
+
+def _object_space(options, what: str) -> None:
+    if options.backend is HSR.ZBUFFER:
+        raise RenderError(f"{what} need{'s' if what.startswith('a ') else ''} an "
+                          "object-space backend (--hsr bsp or --hsr depthsort)")
 
 
 def fragments(scene, options: RenderOptions = RenderOptions()):
     """The exact visible fragments of a view in device coordinates (Script 10.3.7): the
     polygons front to back, each minus the apparent boundary of those before it."""
-    if options.backend is HSR.ZBUFFER:
-        raise RenderError("visible fragments need an object-space backend "
-                          "(--hsr bsp or --hsr depthsort)")
-    t = time.perf_counter()
-    work = prepare(scene, options, front_to_back=True)
-    work.stats["seconds"]["setup"] = time.perf_counter() - t
-    run(work, stages(work, Need.FRAGMENTS))
-    frags = work.fragments
-    frags.stats.update(work.stats)
+    _object_space(options, "visible fragments")
+    work = _prepared(scene, options, front_to_back=True)
+    flow = run(work, stages(work, Need.FRAGMENTS))
+    frags = flow.fragments
+    frags.stats.update(flow.stats)
     return frags
 
 
-def ordered(scene, options: RenderOptions = RenderOptions()) -> Work:
+def ordered(scene, options: RenderOptions = RenderOptions()) -> Flow:
     """The visible-side polygons of a view in device coordinates, back to front (what a
-    painter draws), with the work that made them (its lighting and stats)."""
-    if options.backend is HSR.ZBUFFER:
-        raise RenderError("polygons in order need an object-space backend "
-                          "(--hsr bsp or --hsr depthsort)")
-    t = time.perf_counter()
-    work = prepare(scene, options)
-    work.stats["seconds"]["setup"] = time.perf_counter() - t
+    painter draws), with the flow that made them (its lighting and stats)."""
+    _object_space(options, "polygons in order")
+    work = _prepared(scene, options)
     return run(work, stages(work, Need.ORDERED))
 
 
@@ -300,15 +364,10 @@ def vector_picture(scene, options: RenderOptions):
     for it, coloured by the shading stage."""
     from .export.vector import painter_needed
 
-    if options.backend is HSR.ZBUFFER:
-        raise RenderError("a vector picture needs an object-space backend "
-                          "(--hsr bsp or --hsr depthsort)")
+    _object_space(options, "a vector picture")
     painter = painter_needed(scene, options)
-    t = time.perf_counter()
-    work = prepare(scene, options, front_to_back=not painter)
-    work.stats["seconds"]["setup"] = time.perf_counter() - t
-    run(work, stages(work, Need.ORDERED if painter else Need.FRAGMENTS))
-    return work.picture
+    work = _prepared(scene, options, front_to_back=not painter)
+    return run(work, stages(work, Need.ORDERED if painter else Need.FRAGMENTS)).picture
 
 
 def world_view(scene, options: RenderOptions):
@@ -316,11 +375,9 @@ def world_view(scene, options: RenderOptions):
     (``camera.SceneView``), for 3D outputs."""
     from .stages.camera import SceneView
 
-    t = time.perf_counter()
-    work = prepare(scene, options)
-    work.stats["seconds"]["setup"] = time.perf_counter() - t
-    run(work, stages(work, Need.WORLD))
-    return SceneView.of(work)
+    work = _prepared(scene, options)
+    flow = run(work, stages(work, Need.WORLD))
+    return SceneView.of(flow.setup, flow.workstation, flow.stats)
 
 
 def produce(scene, options: RenderOptions):
@@ -359,142 +416,142 @@ def export_frames(scene, frames: list) -> tuple[bytes, dict]:
     return data, stats
 
 
-# ---- the stages ----------------------------------------------------------------------------
+# ---- the stages: each run(setup, *what it takes) -> {what it gives} -----------------------
 
-def _parts(w: Work):
-    w.visible = _parts_in_view(w.scene, w.viewing.clip_from_world, w.mask, w.stats)
-
-
-def _world(w: Work):
-    scene, mesh = w.scene, w.mesh
-    start, vert, face = batch_polygons(scene, mesh, w.attr_names)
-    polys = Polys(xyzw=mesh.positions, attr=w.attr, start=start, vert=vert, face=face,
-                  space="world", attr_names=w.attr_names, faces=face_table(scene))
-    w.polys = polys if w.visible is None else polys.select(w.visible[face])
+def _parts(s: Setup):
+    stats = {}
+    visible = _parts_in_view(s.scene, s.viewing.clip_from_world, s.mask, stats)
+    return {"visible": visible, "stats": stats}
 
 
-def _bsp(w: Work):
+def _world(s: Setup, visible):
+    scene, mesh = s.scene, s.mesh
+    start, vert, face = batch_polygons(scene, mesh, s.attr_names)
+    polys = Polys(xyzw=mesh.positions, attr=s.attr, start=start, vert=vert, face=face,
+                  space="world", attr_names=s.attr_names, faces=face_table(scene))
+    return {"polys": polys if visible is None else polys.select(visible[face])}
+
+
+def _bsp(s: Setup, visible):
     # the tree is built once per scene in world space and traversed from the eye; back
     # faces of a closed mesh are left out by the traversal already (the cull stage still
     # decides those too close to call); the order survives clipping and culling, which keep
     # the polygons' sequence
-    o = w.options
-    tree = bsp_tree(w.scene, w.attr, w.attr_names, o.seed, o.hsr_budget, mesh=w.mesh)
-    ordered = tree.order(o.view_model.eye_world(), front_to_back=w.front_to_back,
-                         cull_back=w.cull_back)
-    w.tree = tree
-    w.stats["bsp"] = dict(tree.stats)
-    ordered = ordered.replace(faces=face_table(w.scene))
-    w.polys = ordered if w.visible is None else ordered.select(w.visible[ordered.face])
+    tree = bsp_tree(s.scene, s.attr, s.attr_names, s.seed, s.hsr_budget, mesh=s.mesh)
+    ordered = tree.order(s.view_model.eye_world(), front_to_back=s.front_to_back,
+                         cull_back=s.cull_back)
+    ordered = ordered.replace(faces=face_table(s.scene))
+    polys = ordered if visible is None else ordered.select(visible[ordered.face])
+    return {"polys": polys, "tree": tree, "stats": {"bsp": dict(tree.stats)}}
 
 
-def _light(w: Work):
+def _light(s: Setup, polys, tree):
     # Gouraud's vertex colours (eq. 10.13), lit in world space before clipping or a backend
     # cuts a polygon: a vertex made on an edge takes the colours of the edge's ends,
     # interpolated as the polygon's pixels are (§10.6), and is never lit on its own; the
     # colours replace the normals, which nothing after needs
-    polys, lighting = w.polys, w.lighting
-    if w.tree is not None:
+    lighting = s.lighting
+    if tree is not None:
         # the tree's vertices come from the scene's: light those, and carry them through
         # the splits and seams that made the others
-        mesh = Polys(xyzw=w.mesh.positions, attr=w.attr, start=w.scene.poly_start,
-                     vert=w.mesh.poly_vert, face=face_ids(w.scene), space="world",
-                     attr_names=w.attr_names, faces=face_table(w.scene))
+        mesh = Polys(xyzw=s.mesh.positions, attr=s.attr, start=s.scene.poly_start,
+                     vert=s.mesh.poly_vert, face=face_ids(s.scene), space="world",
+                     attr_names=s.attr_names, faces=face_table(s.scene))
         lit = shade.light_vertices(mesh, lighting, mesh.xyzw, shade.vertex_materials(mesh))
         columns, names = shade.vertex_light_columns(lit)
-        columns = w.tree.carry(columns)
+        columns = tree.carry(columns)
     else:
         lit = shade.light_vertices(polys, lighting, np.asarray(polys.xyzw)[:, :3],
                                    shade.vertex_materials(polys))
         columns, names = shade.vertex_light_columns(lit)
     keep = [k for k, n in enumerate(polys.attr_names) if n not in attributes.NORMAL_COLUMNS]
-    w.polys = polys.replace(attr=np.column_stack([polys.attr[:, keep], columns]),
-                            attr_names=tuple(polys.attr_names[k] for k in keep) + names)
+    return {"polys": polys.replace(attr=np.column_stack([polys.attr[:, keep], columns]),
+                                   attr_names=tuple(polys.attr_names[k] for k in keep) + names)}
 
 
-def _view(w: Work):
-    w.polys, w.codes = transform.to_clip(w.polys, w.viewing.clip_from_world, w.mask)
+def _view(s: Setup, polys):
+    polys, codes = transform.to_clip(polys, s.viewing.clip_from_world, s.mask)
+    return {"polys": polys, "codes": codes}
 
 
-def _clip(w: Work):
-    w.polys, cstats = clip_mod.clip(w.polys, w.mask, w.codes)
-    cstats["triangles_out"] = w.polys.n_triangles()
-    w.stats["clip"] = cstats
+def _clip(s: Setup, polys, codes):
+    polys, cstats = clip_mod.clip(polys, s.mask, codes)
+    cstats["triangles_out"] = polys.n_triangles()
+    return {"polys": polys, "stats": {"clip": cstats}}
 
 
-def _project(w: Work):
+def _project(s: Setup, polys):
     # the clip-space positions are the view stage's (or the clipper's) own new array
-    affine = bool(np.array_equal(w.viewing.clip_from_world[3], [0.0, 0.0, 0.0, 1.0]))
-    w.polys = project.to_npc(w.polys, in_place=True, unit_w=affine)
+    affine = bool(np.array_equal(s.viewing.clip_from_world[3], [0.0, 0.0, 0.0, 1.0]))
+    return {"polys": project.to_npc(polys, in_place=True, unit_w=affine)}
 
 
-def _cull(w: Work):
-    n_in = w.polys.n_faces
-    w.polys, kstats = cull_mod.cull(w.polys, back_faces=w.cull_back, one_sided=w.one_sided)
-    kstats["back_face_culling"] = w.cull_back
-    if w.one_sided is not None:
-        kstats["single_sided_faces"] = int(w.one_sided.sum())
-    w.stats["cull"] = kstats
-    if w.cull_back and n_in and kstats["culled"] == n_in and w.options.cull is None:
+def _cull(s: Setup, polys):
+    n_in = polys.n_faces
+    polys, kstats = cull_mod.cull(polys, back_faces=s.cull_back, one_sided=s.one_sided)
+    kstats["back_face_culling"] = s.cull_back
+    if s.one_sided is not None:
+        kstats["single_sided_faces"] = int(s.one_sided.sum())
+    if s.cull_back and n_in and kstats["culled"] == n_in and s.cull_asked is None:
         warnings.warn("every face in view was culled as a back face, so the picture is "
                       "empty: is the eye inside the closed mesh? --no-cull draws the inside",
                       RenderWarning, stacklevel=2)
-    elif w.one_sided is not None and n_in and kstats["culled"] == n_in:
+    elif s.one_sided is not None and n_in and kstats["culled"] == n_in:
         warnings.warn("every face in view is the back of a single-sided material (glTF's "
                       "doubleSided false), culled, so the picture is empty: the view looks "
                       "at the model from behind; --no-cull draws the backs",
                       RenderWarning, stacklevel=2)
+    return {"polys": polys, "stats": {"cull": kstats}}
 
 
-def _depthsort(w: Work):
+def _depthsort(s: Setup, polys):
     from .hsr import depthsort
 
-    polys, w.stats["depthsort"] = depthsort.depth_sort(
-        w.polys, max_work=depthsort.work_limit(w.polys.n_faces, w.options.hsr_budget),
-        max_splits=depthsort.split_limit(w.polys.n_faces, w.options.hsr_budget))
-    if w.front_to_back:
-        polys = polys.select(np.arange(polys.n_faces - 1, -1, -1))
-    w.polys = polys
+    sorted_polys, dstats = depthsort.depth_sort(
+        polys, max_work=depthsort.work_limit(polys.n_faces, s.hsr_budget),
+        max_splits=depthsort.split_limit(polys.n_faces, s.hsr_budget))
+    if s.front_to_back:
+        sorted_polys = sorted_polys.select(np.arange(sorted_polys.n_faces - 1, -1, -1))
+    return {"polys": sorted_polys, "stats": {"depthsort": dstats}}
 
 
-def _device(w: Work):
-    if w.options.framing is Frame.WINDOW:
-        umin, vmin, umax, vmax = w.options.view_model.window
-        w.workstation = project.window_workstation(w.width, w.height,
-                                                   (umax - umin) / (vmax - vmin))
+def _device(s: Setup, polys):
+    if s.framing is Frame.WINDOW:
+        umin, vmin, umax, vmax = s.view_model.window
+        ws = project.window_workstation(s.width, s.height, (umax - umin) / (vmax - vmin))
     else:
-        box = used_bounds(w.polys.xyzw, w.polys.vert)[:, :2]
-        w.workstation = project.fit_workstation(box, w.width, w.height, w.options.margin)
+        box = used_bounds(polys.xyzw, polys.vert)[:, :2]
+        ws = project.fit_workstation(box, s.width, s.height, s.margin)
+    return {"workstation": ws}
 
 
-def _raster(w: Work):
-    w.tri, w.tri_poly = fan_triangles(w.polys.start, w.polys.vert)
-    w.stats["triangles_raster"] = len(w.tri)
+def _raster(s: Setup, polys, workstation):
     # the workstation transformation is applied while snapping vertices to the pixel grid;
     # transparent triangles are kept for the shade stage, which peels them
-    w.frame = picture.rasterize(w)
+    r = picture.rasterize(s, polys, workstation)
+    return {"raster": r, "stats": {"triangles_raster": len(r.tri)}}
 
 
-def _shade(w: Work):
-    w.rgba = picture.shade_frame(w)
+def _shade(s: Setup, r):
+    return {"rgba": picture.shade_frame(s, r)}
 
 
-def _fragments(w: Work):
+def _fragments(s: Setup, polys, workstation):
     from .hsr.fragments import pair_limit, visible_fragments
 
-    device = project.to_device(w.polys, w.workstation)
-    w.fragments = visible_fragments(device, max_pairs=pair_limit(device.n_faces,
-                                                                 w.options.hsr_budget))
+    device = project.to_device(polys, workstation)
+    return {"fragments": visible_fragments(device, max_pairs=pair_limit(device.n_faces,
+                                                                        s.hsr_budget))}
 
 
-def _ordered(w: Work):
-    w.polys = project.to_device(w.polys, w.workstation)
+def _ordered(s: Setup, polys, workstation):
+    return {"polys": project.to_device(polys, workstation)}
 
 
-def _colour(w: Work):
+def _colour(s: Setup, polys, fragments, stats):
     from .export.vector import colour
 
-    w.picture = colour(w)
+    return {"picture": colour(s, polys, fragments, stats)}
 
 
 def _draws_vectors(options) -> bool:
@@ -504,15 +561,13 @@ def _draws_vectors(options) -> bool:
 
 # ---- per-scene data, computed once and kept with the scene ---------------------------------
 
+@derived
 def face_table(scene) -> FaceTable:
     """The scene's faces as the batch carries them: the unit normals they are lit with
     (their source faces', ``source_faces.lit_normals``) and materials."""
-    if "face_table" not in scene.cache:
-        from .model.source_faces import lit_normals
+    from .model.source_faces import lit_normals
 
-        scene.cache["face_table"] = FaceTable(normal=lit_normals(scene),
-                                              material=scene.face_material)
-    return scene.cache["face_table"]
+    return FaceTable(normal=lit_normals(scene), material=scene.face_material)
 
 
 def batch_polygons(scene, mesh, attr_names: tuple) -> tuple:
@@ -526,60 +581,67 @@ def batch_polygons(scene, mesh, attr_names: tuple) -> tuple:
     their own would bend its Gouraud colours and Phong normals along other diagonals)."""
     if not fans_cells(scene, attr_names):
         return scene.poly_start, mesh.poly_vert, face_ids(scene)
-    key = ("fanned", id(mesh))
-    if key not in scene.cache:
-        tri, poly = fan_triangles(np.ascontiguousarray(scene.poly_start, np.int64),
-                                  np.ascontiguousarray(mesh.poly_vert, np.int64))
-        start = np.arange(0, 3 * len(tri) + 1, 3, dtype=np.int64)
-        scene.cache[key] = (start, np.ascontiguousarray(tri.reshape(-1)), poly, mesh)
-    start, vert, face, _ = scene.cache[key]
+    start, vert, face, _ = fanned_cells(scene, id(mesh), mesh=mesh)
     return start, vert, face
+
+
+@derived
+def fanned_cells(scene, mesh_id: int, mesh) -> tuple:
+    """The fan triangles of the scene's cells over the vertices of ``mesh`` (named by its
+    id, and kept with them so that the id stays its): CSR offsets, vertex indices, scene
+    face ids, the mesh."""
+    tri, poly = fan_triangles(np.ascontiguousarray(scene.poly_start, np.int64),
+                              np.ascontiguousarray(mesh.poly_vert, np.int64))
+    start = np.arange(0, 3 * len(tri) + 1, 3, dtype=np.int64)
+    return start, np.ascontiguousarray(tri.reshape(-1)), poly, mesh
 
 
 def fans_cells(scene, attr_names: tuple) -> bool:
     """Whether the world batch of a layout with columns ``attr_names`` holds the fan
     triangles of the scene's cells (``batch_polygons``)."""
     return bool(attr_names) and scene.n_triangles() != scene.n_faces
+@derived
 def single_sided_faces(scene) -> np.ndarray | None:
     """(F,) bool of the faces whose material culls its back faces (glTF's doubleSided
-    false), or None when none does (kept with the scene)."""
-    if "single_sided" not in scene.cache:
-        sided = np.array([m.single_sided for m in scene.materials], bool)
-        faces = sided[scene.face_material] if sided.any() else None
-        scene.cache["single_sided"] = faces if faces is not None and faces.any() else None
-    return scene.cache["single_sided"]
+    false), or None when none does."""
+    sided = np.array([m.single_sided for m in scene.materials], bool)
+    faces = sided[scene.face_material] if sided.any() else None
+    return faces if faces is not None and faces.any() else None
 
 
+@derived
 def face_ids(scene) -> np.ndarray:
-    """(F,) int64 0, 1, ..., F - 1, read-only, kept with the scene (the world batch's
-    ``face``: a new 8 MB array per frame of a million faces otherwise)."""
-    if "face_ids" not in scene.cache:
-        ids = np.arange(scene.n_faces, dtype=np.int64)
-        ids.setflags(write=False)
-        scene.cache["face_ids"] = ids
-    return scene.cache["face_ids"]
+    """(F,) int64 0, 1, ..., F - 1, read-only (the world batch's ``face``, kept: a new 8 MB
+    array per frame of a million faces otherwise)."""
+    ids = np.arange(scene.n_faces, dtype=np.int64)
+    ids.setflags(write=False)
+    return ids
 
 
 def bsp_tree(scene, attr, attr_names: tuple, seed: int, budget: float = 1.0, mesh=None):
     """The scene's BSP tree for this attribute layout (``attr`` per vertex of ``mesh``, a
     ``normals.ShadingMesh``, or of the scene), built on first use (within ``budget`` times the
     default work limits) and kept."""
+    split = mesh is not None and mesh.source is not None
+    return scene_tree(scene, seed, tuple(attr_names), id(mesh) if split else None, attr=attr,
+                     budget=budget, mesh=mesh)
+
+
+@derived
+def scene_tree(scene, seed: int, attr_names: tuple, split_mesh_id, attr, budget, mesh):
+    """``bsp_tree``'s tree, kept per seed, layout and split shading mesh (by its id)."""
     from .hsr.bsp import BSPTree
 
-    split = mesh is not None and mesh.source is not None
-    key = ("bsp", seed, tuple(attr_names)) + ((id(mesh),) if split else ())
-    if key not in scene.cache:
-        world = from_scene(scene, attr, attr_names)
-        if split:
-            xyzw = np.ones((len(mesh.positions), 4))
-            xyzw[:, :3] = mesh.positions
-            world = world.replace(xyzw=xyzw, vert=mesh.poly_vert)
-        if mesh is not None and fans_cells(scene, tuple(attr_names)):
-            start, vert, face = batch_polygons(scene, mesh, tuple(attr_names))
-            world = world.replace(start=start, vert=vert, face=face)
-        scene.cache[key] = BSPTree.build(world, seed=seed, budget=budget)
-        STAGE_RUNS["bsp build"] += 1
-    return scene.cache[key]
+    world = from_scene(scene, attr, attr_names)
+    if split_mesh_id is not None:
+        xyzw = np.ones((len(mesh.positions), 4))
+        xyzw[:, :3] = mesh.positions
+        world = world.replace(xyzw=xyzw, vert=mesh.poly_vert)
+    if mesh is not None and fans_cells(scene, attr_names):
+        start, vert, face = batch_polygons(scene, mesh, attr_names)
+        world = world.replace(start=start, vert=vert, face=face)
+    STAGE_RUNS["bsp build"] += 1
+    return BSPTree.build(world, seed=seed, budget=budget)
 
 
 def _parts_in_view(scene, clip_from_world, mask, stats):
@@ -603,13 +665,12 @@ def _parts_in_view(scene, clip_from_world, mask, stats):
     return np.repeat(~out, np.diff(ps))
 
 
+@derived
 def part_boxes(scene) -> np.ndarray:
-    """(P, 2, 3) bounding box of each part's vertices (kept with the scene)."""
-    if "part_boxes" not in scene.cache:
-        ps = scene.part_start
-        boxes = np.zeros((len(ps) - 1, 2, 3))
-        for p in range(len(ps) - 1):  # one step per scene-graph node, not per polygon
-            v = scene.poly_vert[scene.poly_start[ps[p]]:scene.poly_start[ps[p + 1]]]
-            boxes[p] = used_bounds(scene.positions, v)
-        scene.cache["part_boxes"] = boxes
-    return scene.cache["part_boxes"]
+    """(P, 2, 3) bounding box of each part's vertices."""
+    ps = scene.part_start
+    boxes = np.zeros((len(ps) - 1, 2, 3))
+    for p in range(len(ps) - 1):  # one step per scene-graph node, not per polygon
+        v = scene.poly_vert[scene.poly_start[ps[p]]:scene.poly_start[ps[p + 1]]]
+        boxes[p] = used_bounds(scene.positions, v)
+    return boxes

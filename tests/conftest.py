@@ -16,6 +16,12 @@ settings.register_profile("long", deadline=None, max_examples=5000)
 settings.register_profile("ci", deadline=None, derandomize=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
+# the suite renders as the render command does: tuned for many frames (the process-wide
+# settings that importing vrender leaves alone; tests/test_quiet_library.py checks that)
+import vrender  # noqa: E402
+
+vrender.tune_process()
+
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_MODELS = ROOT.parent / "shared" / "models"
 

@@ -58,7 +58,7 @@ def browser_image(cam, points, size, ortho: bool):
 def picture_positions(scene, options):
     """Device positions of the scene's vertices in the picture of ``options``."""
     work = pipeline.prepare(scene, options)
-    pipeline.run(work, pipeline.stages(work, pipeline.Need.WORLD))
+    work = pipeline.run(work, pipeline.stages(work, pipeline.Need.WORLD))
     clip = np.column_stack([scene.positions, np.ones(scene.n_vertices)]) \
         @ work.viewing.clip_from_world.T
     npc = clip[:, :2] / clip[:, 3:]

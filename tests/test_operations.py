@@ -158,9 +158,10 @@ def test_the_derived_scene_and_its_bsp_tree_are_built_once_for_many_views():
     for view in ("isometric", "trimetric", "cabinet"):
         vrender.render(scene, view=view, explode="1.5", hsr="bsp", size="40x30")
     derived = [v for k, v in scene.cache.items() if isinstance(k, tuple) and
-               k[0] == "operations"]
+               k[0] is operations.derived_scene]
     assert len(derived) == 1 and pipeline.STAGE_RUNS["bsp"] == runs + 3
-    assert len([k for k in derived[0].cache if isinstance(k, tuple) and k[0] == "bsp"]) == 1
+    assert len([k for k in derived[0].cache if isinstance(k, tuple)
+                and k[0] is pipeline.scene_tree]) == 1
 
 
 def test_an_explosion_beyond_the_coordinate_limit_is_an_error(capfdbinary, tmp_path):

@@ -207,7 +207,7 @@ def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
 #: compiling the runtime fails the process, so that only a load from the file can succeed
 RUNTIME_FROM = """
 import sys
-from vrender.renderer import jit
+from vrender.renderer.runtime import patches as jit
 jit._runtime_file = lambda codegen: sys.argv[1]
 if sys.argv[2] == "must-load":
     def refuse(ctx):
@@ -278,6 +278,7 @@ def test_cached_kernels_load_without_importing_numba_s_array_implementations(tmp
     code = ("import sys\n"
             "from numba.core import environment\n"
             "rebuild = environment._rebuild_env\n"
+            "import vrender; vrender.tune_process()\n"
             "import vrender.renderer.runtime.jit\n"
             "environment._rebuild_env = rebuild\n"
             "from vrender.cli.main import main\n"

@@ -27,7 +27,7 @@ def device_polygons(scene, options: RenderOptions):
     """The z-buffer path's device-space batch (unsnapped) and its polygons' source faces."""
     work = prepare(scene, options)
     stage_list = stages(work)
-    run(work, stage_list[:[s.name for s in stage_list].index("device") + 1])
+    work = run(work, stage_list[:[s.name for s in stage_list].index("device") + 1])
     device = project.to_device(work.polys, work.workstation)
     face = device.face if work.scene.source_face is None else work.scene.source_face[device.face]
     return device, face

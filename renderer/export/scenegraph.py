@@ -161,7 +161,7 @@ def _light(light) -> Node:
 
 
 def _parts(view, used: set, nearest: "Nearest") -> list:
-    from ..options import Shading
+    from ..enums import Shading
 
     scene = view.scene
     shared = {}   # the per-vertex nodes, DEF'd at their first use

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import OptionError, RenderError
+from ..errors import RenderError
 
 #: quanta per device pixel when the fragments of one face are merged (integer booleans): far
 #: below what any file keeps (SVG and PDF a tenth of a pixel, SWF a twip, 1/20)
@@ -117,72 +117,23 @@ def is_vector(exporter) -> bool:
     return exporter.needs in (Need.FRAGMENTS, Need.ORDERED)
 
 
-def _a(name: str) -> str:
-    """'a' or 'an' before a format's name as it is spoken letter by letter (an SVG, a PDF)."""
-    return f"{'an' if name[0] in 'AEFHILMNORSX' else 'a'} {name}"
+@dataclass(frozen=True)
+class VectorStyle:
+    """How a vector picture is drawn, as the options decided it: the background, and the
+    outline stroke (its colour, None for none) and width."""
+
+    background: tuple
+    stroke: tuple | None
+    stroke_width: float
+
+    @classmethod
+    def of(cls, options) -> "VectorStyle":
+        return cls(tuple(options.background), outline(options), float(options.line_width))
 
 
-def check_options(o) -> None:
-    """Options that a vector or 3D output cannot honour, or that only they take, refused
-    with the line the command prints (called when a RenderOptions is made)."""
-    from . import EXPORTERS, Need
-    from ..options import HSR, Vector
-
-    exporter = o.exporter
-    name = exporter.name.upper()
-    if isinstance(o.view, tuple):
-        if not exporter.multi_frame:
-            movies = ", ".join(n.upper() for n, e in EXPORTERS.items() if e.multi_frame)
-            raise OptionError(f"{name} holds one picture; several views "
-                              f"(--view {','.join(map(str, o.view))}) are the frames of a "
-                              f"movie: write {movies}")
-        if o.eye is not None or o.view_file:
-            raise OptionError("several --view names cannot be combined with --eye or "
-                              "--view-file")
-    outlines = [f"--{n.replace('_', '-')}" for n in ("line_color", "line_width")
-                if o.given(n)]
-    only_vector = [flag for flag, on in (("--vector", o.vector is not None),
-                                         ("--fill", o.fill is not None)) if on]
-    if exporter.needs is Need.RASTER:
-        wrong = only_vector + (["--vrml-ortho"] if o.vrml_ortho else []) \
-            + (["--swf-compress"] if o.given("swf_compress") else [])
-        # raster outlines are drawn where the options have --edges
-        if not hasattr(o, "edges"):
-            wrong += outlines
-        if wrong:
-            raise OptionError(f"{' and '.join(wrong)} cannot apply to {_a(name)} picture "
-                              "(they shape vector or 3D outputs: SVG, PDF, SWF, VRML, X3D)")
-        return
-    if o.ssaa > 1:
-        raise OptionError(f"--ssaa cannot apply to {_a(name)} file: it has no samples to "
-                          "average")
-    if o.given("swf_compress") and exporter.name != "swf":
-        raise OptionError(f"--swf-compress / --no-swf-compress apply to SWF files only, not "
-                          f"to {_a(name)} file")
-    if o.vrml_ortho and exporter.name != "vrml":
-        raise OptionError(f"--vrml-ortho applies to .wrl files only ({_a(name)} file "
-                          + ("always holds the exact OrthoViewpoint)" if exporter.name in
-                             ("x3d", "x3dv") else "has no viewpoint)"))
-    if exporter.needs is Need.WORLD:
-        wrong = only_vector + outlines + [
-            f"--{n.replace('_', '-')}" for n in ("hsr", "hsr_budget", "seed", "depth_bits")
-            if (getattr(o, n) is not None if n == "hsr" else o.given(n))]
-        if wrong:
-            raise OptionError(f"{' and '.join(wrong)} cannot apply to {_a(name)} file, which "
-                              "holds the scene itself, not a picture")
-        if o.clip.value != "none":
-            raise OptionError(f"--clip cannot be expressed in {_a(name)} file (its viewpoints "
-                              "have no front and back planes)")
-        return
-    if o.hsr is HSR.ZBUFFER:
-        raise OptionError(f"--hsr zbuffer draws pixels; {_a(name)} file is drawn from an "
-                          "object-space backend: --hsr bsp or --hsr depthsort")
-    if o.given("depth_bits"):
-        raise OptionError(f"--depth-bits cannot apply to {_a(name)} file (there is no "
-                          "z-buffer)")
-    if o.vector is Vector.FRAGMENTS and o.fill is not None and o.fill[3] < 1.0:
-        raise OptionError("a translucent --fill needs --vector painter: the visible "
-                          "fragments leave out what would show through it")
+def _style(options) -> VectorStyle:
+    """The style of a picture drawn for ``options`` (RenderOptions, or a VectorStyle)."""
+    return options if isinstance(options, VectorStyle) else VectorStyle.of(options)
 
 
 def outline(options) -> tuple | None:
@@ -197,7 +148,7 @@ def outline(options) -> tuple | None:
 def painter_needed(scene, options) -> bool:
     """Whether the picture is the painter's (``--vector``, or by default when some fill is
     translucent); a translucent material with ``--vector fragments`` is refused."""
-    from ..options import Vector
+    from ..enums import Vector
 
     if options.vector is Vector.PAINTER:
         return True
@@ -223,7 +174,7 @@ def face_alpha(scene) -> np.ndarray:
     return 1.0 - transparency[scene.face_material]
 
 
-def _glTF_faces(scene, work):
+def _glTF_faces(scene, lighting, polys):
     """The faces' flat colours where glTF's rules reach past one colour per material: the
     base colour times the mean of its texture over each textured face, the emissive
     colour times its texture's mean, sRGB-encoded for a scene in linear light. Returns
@@ -233,7 +184,6 @@ def _glTF_faces(scene, work):
     from ..shading import attributes, shade
     from ..kernels.srgb import encode
 
-    lighting = work.lighting
     modulating = [k for k, m in enumerate(scene.materials) if m.modulate]
     textured = [k for k in modulating if any(t is not None
                                              for t in scene.materials[k].textures())]
@@ -256,7 +206,7 @@ def _glTF_faces(scene, work):
             emissive_mean = texture_means(atlas, etex, uv, scene)[:, :3]
     lit_lighting = replace(lighting, face_rgb=np.ascontiguousarray(base[:, :3]),
                            coloured=True, face_base=base)
-    rgb = np.asarray(shade.light_faces(work.polys.faces, lit_lighting), np.float64)
+    rgb = np.asarray(shade.light_faces(polys.faces, lit_lighting), np.float64)
     if emissive_mean is not None and not lighting.unlit:
         e = lighting.mats[scene.face_material, 7:10]
         unlit = lighting.mats[scene.face_material, 13] != 0.0
@@ -330,7 +280,7 @@ def from_polygons(polys, rgba: np.ndarray, width: int, height: int, options,
     keep = area != 0
     xy = xy[take]
     if not keep.all():
-        from ..model.batch import compact_csr
+        from ..kernels.csr import compact_csr
 
         start, vert = compact_csr(polys.start, np.arange(len(xy), dtype=np.int64), keep)
         xy, ring_start, rgba, face = xy[vert], start, rgba[keep], polys.face[keep]
@@ -356,7 +306,7 @@ def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
         new_group[1:] = np.any(key[order][1:] != key[order][:-1], axis=1)
     else:
         order, new_group = np.zeros(0, np.int64), np.zeros(0, bool)
-    outlined = outline(options) is not None
+    outlined = _style(options).stroke is not None
     group_start = np.flatnonzero(new_group)
     if not outlined:
         return _grouped(frags, order, group_start, rgba, width, height, options, stats)
@@ -426,35 +376,33 @@ def _thin(ring) -> bool:
 
 def _picture(xy, ring_start, path_start, rgba, face, width, height, options, painter,
              stats) -> VectorPicture:
-    stroke = outline(options)
-    background = tuple(options.background)
+    style = _style(options)
     stats.update(paths=len(path_start) - 1, rings=len(ring_start) - 1, points=len(xy))
     return VectorPicture(xy=np.ascontiguousarray(xy, np.float64), ring_start=ring_start,
                          path_start=path_start, rgba=rgba, face=face, width=width,
-                         height=height, background=background, stroke=stroke,
-                         stroke_width=float(options.line_width), painter=painter, stats=stats)
+                         height=height, background=style.background, stroke=style.stroke,
+                         stroke_width=style.stroke_width, painter=painter, stats=stats)
 
 
-def colour(work) -> VectorPicture:
-    """The ``colour`` stage: the vector picture of a render whose last stage left the
-    visible fragments (``work.fragments``) or the ordered device polygons (``work.polys``)."""
+def colour(setup, polys, frags, stats: dict) -> VectorPicture:
+    """The ``colour`` stage: the vector picture of a render (``pipeline.Setup``) whose last
+    stage left the visible fragments ``frags``, or else the ordered device ``polys``."""
     from ..shading import shade
-    from ..options import Shading
+    from ..enums import Shading
 
-    scene, options = work.scene, work.options
+    scene = setup.scene
     # any smooth shading is one colour per path in a vector file
-    gouraud = work.shading in (Shading.GOURAUD, Shading.PHONG)
-    face_rgb = _glTF_faces(scene, work)
+    gouraud = setup.shading in (Shading.GOURAUD, Shading.PHONG)
+    face_rgb = _glTF_faces(scene, setup.lighting, polys)
     if face_rgb is None:
-        face_rgb = shade.light_faces(work.polys.faces, work.lighting)
+        face_rgb = shade.light_faces(polys.faces, setup.lighting)
     alpha = face_alpha(scene)
-    width, height = options.size
-    frags = work.fragments
+    width, height = setup.size
+    style, name = setup.vector_style, setup.format_name
     if frags is not None:
-        rgba = path_colours(frags.face, face_rgb, alpha, options.fill)
-        _warn_approximations(scene, frags.face, gouraud, options, options.exporter.name)
-        return from_fragments(frags, rgba, width, height, options, work.stats)
-    polys = work.polys
-    rgba = path_colours(polys.face, face_rgb, alpha, options.fill)
-    _warn_approximations(scene, polys.face, gouraud, options, options.exporter.name)
-    return from_polygons(polys, rgba, width, height, options, work.stats)
+        rgba = path_colours(frags.face, face_rgb, alpha, setup.fill)
+        _warn_approximations(scene, frags.face, gouraud, setup, name)
+        return from_fragments(frags, rgba, width, height, style, stats)
+    rgba = path_colours(polys.face, face_rgb, alpha, setup.fill)
+    _warn_approximations(scene, polys.face, gouraud, setup, name)
+    return from_polygons(polys, rgba, width, height, style, stats)

@@ -38,7 +38,6 @@ import difflib
 import itertools
 import os
 import string
-import tomllib
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -46,6 +45,7 @@ from pathlib import Path
 from .. import export
 from ..errors import InertOption, OptionError
 from .state import job_key
+from ..parse import read_table
 from ..options import ALIASES, BY_NAME, RENDER, RENDER_OPTIONS, RenderOptions, path, render_options
 from ..stages.view import ViewModel
 
@@ -105,14 +105,7 @@ def read_manifest(manifest) -> list[Job]:
     """The jobs of a manifest file, checked: every key known, every value valid, no two jobs
     writing one file, no output over an input. Raises ManifestError with one line."""
     manifest = Path(manifest)
-    try:
-        raw = manifest.read_bytes()
-    except OSError as e:
-        raise ManifestError(f"{manifest}: cannot read ({e.strerror})") from None
-    try:
-        table = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise ManifestError(f"{manifest}: not valid TOML ({str(e).splitlines()[0]})") from None
+    table = read_table(manifest, error=ManifestError, toml_only=True)
     return jobs_of(table, manifest.resolve().parent, str(manifest))
 
 
@@ -291,12 +284,11 @@ def _job(index, scene, source, label, given, template, fields, base, where) -> J
     fmt = given.get("format")
     if fmt is None:
         # the format from the template's extension, whatever its fields become
-        exporter = export.for_path(_fill(template, {f: "_" for f in fields}))
-        if exporter is None:
-            known = ", ".join(sorted(export.extensions()))
-            raise ManifestError(f"{where}: cannot tell the format of '{template}' from its "
-                                f"extension (known: {known}); give format")
-        fmt = exporter.name
+        try:
+            fmt = export.format_for(_fill(template, {f: "_" for f in fields}),
+                                    hint="give format", shown=template).name
+        except OptionError as e:
+            raise ManifestError(f"{where}: {e}") from None
     given = dict(given, format=fmt)
     dropped = {}
     while True:
@@ -356,9 +348,9 @@ def _check_inert(jobs: list[Job]) -> None:
 
 def field_text(options: RenderOptions, name: str) -> str:
     """An option's value as a template field shows it: names, WxH, numbers joined by
-    commas; the backend actually used for ``hsr``."""
+    commas; the backend actually used for ``hsr`` ("none" for a 3D file, which has none)."""
     if name == "hsr":
-        return options.backend.value
+        return options.backend.value if options.backend is not None else "none"
     return value_text(name, getattr(options, name))
 
 

@@ -140,6 +140,9 @@ def _worker_main(conn, threads: int) -> None:
     """A worker process: jobs in, outcomes out, until it is sent None."""
     # the batch's process decides what an interrupt stops; a worker just gets ended
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from ..runtime.tune import tune_process
+
+    tune_process()
     import numba
 
     numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
@@ -261,6 +264,9 @@ def scene_from_bytes(payload: bytes):
 def render_remote(scene, options, scene_key: str) -> Outcome:
     """A job on a Dask worker: the scene (the result of ``scene_from_bytes``, computed
     once per worker or copied from another), the encoded output back to the client."""
+    from ..runtime.tune import tune_process
+
+    tune_process()
     def held(_source):
         # a tree built under one budget is not reused by a job with a smaller one
         return (scene if options.hsr_budget == 1.0 else scene.replace()), {}

@@ -33,7 +33,7 @@ import numpy as np
 from ..kernels import geometry
 from ..errors import SceneError
 from ..runtime.jit import parallel_kernel, prange
-from ..model.scene import SceneWarning, make_scene
+from ..model.scene import SceneWarning, make_scene, unique_part_names
 from . import gltf_material
 from .gltf_accessors import AccessorError, Accessors
 
@@ -451,10 +451,9 @@ def _assemble(path: Path, parts: list, mats) -> "Scene":
     if message:
         warnings.warn(message, SceneWarning, stacklevel=4)
         notes = (message,)
-    from .mesh import _unique_names
 
     return make_scene(path.stem, positions, None, corners.reshape(-1), face_material,
                       tuple(materials), source=str(path), vertex_colors=colors,
                       vertex_normals=normals, uv=uv, part_start=part_start,
-                      part_names=_unique_names([name for name, _, _ in parts]),
+                      part_names=unique_part_names([name for name, _, _ in parts]),
                       notes=notes, linear=True)

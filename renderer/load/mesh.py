@@ -31,7 +31,7 @@ import numpy as np
 
 from ..kernels import geometry
 from ..errors import SceneError
-from ..model.scene import Material, SceneWarning, Texture, make_scene
+from ..model.scene import Material, SceneWarning, Texture, make_scene, unique_part_names
 
 FORMATS = {".gltf": "glTF", ".glb": "glb", ".ply": "PLY", ".stl": "STL", ".off": "OFF"}
 
@@ -561,7 +561,7 @@ def _to_scene(path: Path, loaded, trimesh):
                       vertex_normals=vertex_normals,
                       uv=np.concatenate(uvs) if any_uv else None,
                       face_colors=np.concatenate(face_colors) if any_face_colors else None,
-                      part_start=part_start, part_names=_unique_names(part_names),
+                      part_start=part_start, part_names=unique_part_names(part_names),
                       notes=tuple(notes))
 
 
@@ -742,19 +742,6 @@ def _unit_colors(colors) -> np.ndarray:
     if out.shape[1] == 3:
         out = np.concatenate([out, np.ones((len(out), 1), np.float32)], axis=1)
     return np.clip(out[:, :4], 0.0, 1.0)
-
-
-def _unique_names(names):
-    seen: dict[str, int] = {}
-    out = []
-    for n in names:
-        if n in seen:
-            seen[n] += 1
-            out.append(f"{n}#{seen[n]}")
-        else:
-            seen[n] = 0
-            out.append(n)
-    return tuple(out)
 
 
 def _describe(exc: BaseException) -> str:

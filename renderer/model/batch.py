@@ -23,8 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..runtime.jit import kernel, parallel_kernel, prange
-from .scene import fan_triangle_count
+from ..kernels.csr import compact_csr, fan_triangle_count, select_csr  # noqa: F401
 
 
 @dataclass(frozen=True)
@@ -101,60 +100,6 @@ def from_scene(scene, attr: np.ndarray | None = None, attr_names: tuple = (),
                  start=scene.poly_start, vert=scene.poly_vert,
                  face=np.arange(scene.n_faces, dtype=np.int64), space="world",
                  attr_names=tuple(attr_names), faces=faces)
-
-
-@parallel_kernel
-def _gather(start, vert, idx, out_start, out_vert):
-    for i in prange(len(idx)):
-        f = idx[i]
-        o = out_start[i] - start[f]
-        for k in range(start[f], start[f + 1]):
-            out_vert[o + k] = vert[k]
-
-
-def select_csr(start: np.ndarray, vert: np.ndarray, idx: np.ndarray):
-    """CSR arrays of the polygons ``idx`` (in that order)."""
-    idx = np.ascontiguousarray(idx, dtype=np.int64)
-    out_start = np.zeros(len(idx) + 1, np.int64)
-    np.cumsum(start[idx + 1] - start[idx], out=out_start[1:])
-    out_vert = np.empty(int(out_start[-1]), np.int64)
-    _gather(start, vert, idx, out_start, out_vert)
-    return out_start, out_vert
-
-
-@kernel
-def _compact_offsets(start, keep, new_index, out_start):
-    """Prefix sums of the kept polygons' sizes, and each kept polygon's new index."""
-    j = 0
-    o = 0
-    out_start[0] = 0
-    for f in range(len(keep)):
-        if keep[f]:
-            new_index[f] = j
-            o += start[f + 1] - start[f]
-            j += 1
-            out_start[j] = o
-    return j
-
-
-@parallel_kernel
-def _compact(start, vert, keep, new_index, out_start, out_vert):
-    for f in prange(len(keep)):
-        if keep[f]:
-            o = out_start[new_index[f]]
-            for k in range(start[f], start[f + 1]):
-                out_vert[o + k - start[f]] = vert[k]
-
-
-def compact_csr(start: np.ndarray, vert: np.ndarray, keep: np.ndarray):
-    """CSR arrays of the polygons where ``keep`` is True, order kept."""
-    n_keep = int(np.count_nonzero(keep))
-    out_start = np.empty(n_keep + 1, np.int64)
-    new_index = np.empty(len(keep), np.int64)
-    _compact_offsets(start, keep, new_index, out_start)
-    out_vert = np.empty(int(out_start[-1]), np.int64)
-    _compact(start, vert, keep, new_index, out_start, out_vert)
-    return out_start, out_vert
 
 
 

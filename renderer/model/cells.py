@@ -19,6 +19,7 @@ import numpy as np
 
 from ..kernels.geometry import merge_coincident
 from ..runtime.jit import kernel
+from .derived import derived
 from .scene import Scene
 
 #: how far a vertex may stand in front of a neighbouring face's plane, relative to the size
@@ -143,10 +144,9 @@ def group_boxes(scene: Scene, group: np.ndarray, n_groups: int) -> np.ndarray:
     return np.stack([lo, hi], axis=1)
 
 
+@derived
 def cells(scene: Scene) -> Cells:
-    """The scene's convex cells (see the module's docstring), kept with the scene."""
-    if "cells" in scene.cache:
-        return scene.cache["cells"]
+    """The scene's convex cells (see the module's docstring)."""
     F = scene.n_faces
     start, vert = scene.poly_start, scene.poly_vert
     sizes = np.diff(start)
@@ -176,11 +176,9 @@ def cells(scene: Scene) -> Cells:
     # k counts the cells of each part from 0
     part_first_cell = np.searchsorted(cell_part, np.arange(len(scene.part_names)))
     k = np.arange(len(cell_first)) - part_first_cell[cell_part]
-    result = Cells(face_cell=face_cell.astype(np.int64), cell_part=cell_part,
-                   cell_body=cell_body, cell_faces=cell_faces, cell_index=k.astype(np.int64),
-                   part_names=tuple(scene.part_names))
-    scene.cache["cells"] = result
-    return result
+    return Cells(face_cell=face_cell.astype(np.int64), cell_part=cell_part,
+                 cell_body=cell_body, cell_faces=cell_faces, cell_index=k.astype(np.int64),
+                 part_names=tuple(scene.part_names))
 
 
 @kernel

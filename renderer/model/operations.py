@@ -31,6 +31,7 @@ from ..stages import clip as clip_mod
 from .batch import from_scene
 from ..errors import InertOption, OptionError, RenderError
 from .cells import cells, group_boxes
+from .derived import derived as derived_data, seed
 from ..kernels.geometry import degenerate_faces, unit_vectors
 from .scene import MAX_COORDINATE, Light, Scene, is_closed_oriented, select_faces
 from .source_faces import renumbered
@@ -354,16 +355,28 @@ def summary(scene: Scene, options) -> str:
 
 def apply(scene: Scene, options) -> Scene:
     """The scene the options' operations make of ``scene`` (``scene`` itself when they ask
-    none), built once per scene and parameters and kept in ``scene.cache``."""
-    if scene.cache.get("operations") == asked(options):
+    none), built once per scene and parameters and kept with the scene."""
+    if made_by(scene) == asked(options):
         # made by these very operations: applying them again would turn or move it twice
         return scene
     key = operations_key(scene, options)
     if key is None:
         return scene
-    cached = scene.cache.get(("operations", key))
-    if cached is not None:
-        return cached
+    derived = derived_scene(scene, key)
+    if derived is not scene:
+        seed(derived, made_by, asked(options))
+    return derived
+
+
+@derived_data
+def made_by(scene) -> tuple | None:
+    """The operations (``asked``) a derived scene was made by, None for a source scene."""
+    return None
+
+
+@derived_data
+def derived_scene(scene: Scene, key: tuple) -> Scene:
+    """The scene the operations ``key`` (``operations_key``) make of ``scene``."""
     up, only, exclude, factors, parts, plane, texture = key
     derived = scene if texture is None else textured(scene, texture)
     derived = turn_up(derived, up)
@@ -372,8 +385,4 @@ def apply(scene: Scene, options) -> Scene:
         derived = explode(derived, factors, parts)
     if plane is not None:
         derived = section(derived, plane)
-    if derived is scene:
-        return scene
-    derived.cache["operations"] = asked(options)
-    scene.cache[("operations", key)] = derived
     return derived

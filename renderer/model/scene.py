@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SceneError
+from ..kernels.csr import fan_triangle_count
+from .derived import derived
 
 #: the largest coordinate accepted: products of two coordinates (areas, plane equations)
 #: must stay far from float64 overflow
@@ -203,7 +205,7 @@ class Scene:
     sources : tuple of str, the files the scene was read from (the scene file, its material
         libraries, buffers and images), so that no output replaces one of them.
     cache : per-scene results computed on first use (bounds, normals, part boxes, BSP
-        trees), and the box of every position (``point_box``, found by ``make_scene``'s
+        trees), and the box of every position (``point_range``, found by ``make_scene``'s
         checks); a scene made by ``replace`` starts with an empty one.
     linear : the colours (materials, vertex colours, textures once decoded) are linear
         light, lit as they are and encoded to sRGB for the picture (glTF 2.0); False for
@@ -261,23 +263,11 @@ class Scene:
 
     def bounds(self) -> np.ndarray:
         """(2, 3) min and max corner of the vertices that faces use."""
-        if "bounds" not in self.cache:
-            from ..kernels.geometry import used_bounds
-
-            self.cache["bounds"] = used_bounds(self.positions, self.poly_vert)
-        return self.cache["bounds"]
+        return _bounds(self)
 
     def unit_normals(self) -> np.ndarray:
         """(F, 3) unit external normals of the faces (Newell; zero for a degenerate face)."""
-        if "unit_normals" not in self.cache:
-            from ..kernels.geometry import unit_face_normals
-
-            # on normalised points: the directions are the same, and tiny or huge scenes
-            # do not underflow or overflow
-            self.cache["unit_normals"] = unit_face_normals(self.positions, self.poly_start,
-                                                           self.poly_vert,
-                                                           self.cache.get("point_box"))
-        return self.cache["unit_normals"]
+        return _unit_normals(self)
 
     @property
     def closed_if_known(self) -> bool | None:
@@ -304,11 +294,44 @@ class Scene:
         return dataclasses.replace(self, **changes)
 
 
-def fan_triangle_count(start: np.ndarray) -> int:
-    """Triangles after fanning the convex polygons of CSR offsets ``start``: an m-gon gives
-    m - 2, and the sum telescopes, so no pass over the offsets is needed."""
-    n = len(start) - 1
-    return int(start[-1] - start[0]) - 2 * n if n > 0 else 0
+def unique_part_names(names) -> tuple:
+    """Names made distinct as a Scene's parts need them: a repeated name gains #1, #2..."""
+    seen: dict[str, int] = {}
+    out = []
+    for n in names:
+        if n in seen:
+            seen[n] += 1
+            out.append(f"{n}#{seen[n]}")
+        else:
+            seen[n] = 0
+            out.append(n)
+    return tuple(out)
+
+
+@derived
+def _bounds(scene: Scene) -> np.ndarray:
+    from ..kernels.geometry import used_bounds
+
+    return used_bounds(scene.positions, scene.poly_vert)
+
+
+@derived
+def _unit_normals(scene: Scene) -> np.ndarray:
+    from ..kernels.geometry import unit_face_normals
+
+    # on normalised points: the directions are the same, and tiny or huge scenes do not
+    # underflow or overflow
+    return unit_face_normals(scene.positions, scene.poly_start, scene.poly_vert,
+                             point_range(scene))
+
+
+@derived
+def point_range(scene: Scene) -> tuple:
+    """(lo, hi) (3,) corners of the box of every vertex, used by faces or not (what
+    ``make_scene`` measured on the way)."""
+    from ..kernels.geometry import point_box
+
+    return tuple(point_box(np.ascontiguousarray(scene.positions, np.float64))[:2])
 
 
 def make_scene(name, positions, poly_start, poly_vert, face_material=None, materials=None,
@@ -431,7 +454,7 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     return Scene(name=name, positions=positions, poly_start=poly_start, poly_vert=poly_vert,
                  face_material=face_material, materials=materials,
                  part_start=np.asarray(part_start, np.int64), part_names=part_names,
-                 closed=closed, notes=tuple(notes), cache={"point_box": (lo, hi)}, **extra)
+                 closed=closed, notes=tuple(notes), cache={point_range: (lo, hi)}, **extra)
 
 
 def _check_attributes(where, positions, poly_start, poly_vert, extra, notes):
@@ -478,7 +501,7 @@ class SceneWarning(UserWarning):
 
 def select_faces(poly_start, poly_vert, keep):
     """CSR arrays of the faces where ``keep`` is True, and their old indices."""
-    from .batch import compact_csr
+    from ..kernels.csr import compact_csr
 
     keep = np.ascontiguousarray(keep, dtype=bool)
     new_start, new_vert = compact_csr(np.ascontiguousarray(poly_start, dtype=np.int64),

@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..runtime.jit import kernel, parallel_kernel, prange
+from .derived import derived
+from .scene import point_range
 
 
 def runs(face_polygon: np.ndarray) -> np.ndarray:
@@ -134,34 +136,29 @@ def _centroids_and_normals(points, centre, half, start, vert, run, out_point, ou
         out_normal[i, 0], out_normal[i, 1], out_normal[i, 2] = ax, ay, az
 
 
+@derived
 def _per_polygon(scene):
     """(P, 3) area centroids and (P, 3) unit normals of the source faces, and the runs of
-    their cells (kept in the scene's cache)."""
-    if "polygon_geometry" not in scene.cache:
-        from ..kernels.geometry import point_box
-
-        start = np.ascontiguousarray(scene.poly_start, np.int64)
-        run = (runs(scene.face_polygon) if scene.face_polygon is not None
-               else np.arange(scene.n_faces + 1, dtype=np.int64))
-        pts = np.ascontiguousarray(scene.positions, np.float64)
-        lo, hi = scene.cache.get("point_box") or point_box(pts)[:2]
-        half = float(np.max(hi - lo)) / 2.0
-        point = np.empty((len(run) - 1, 3))
-        normal = np.empty((len(run) - 1, 3))
-        _centroids_and_normals(pts, (lo + hi) / 2.0, half if half > 0 else 1.0, start,
-                               np.ascontiguousarray(scene.poly_vert, np.int64), run, point,
-                               normal)
-        scene.cache["polygon_geometry"] = (point, normal, run)
-    return scene.cache["polygon_geometry"]
+    their cells."""
+    start = np.ascontiguousarray(scene.poly_start, np.int64)
+    run = (runs(scene.face_polygon) if scene.face_polygon is not None
+           else np.arange(scene.n_faces + 1, dtype=np.int64))
+    pts = np.ascontiguousarray(scene.positions, np.float64)
+    lo, hi = point_range(scene)
+    half = float(np.max(hi - lo)) / 2.0
+    point = np.empty((len(run) - 1, 3))
+    normal = np.empty((len(run) - 1, 3))
+    _centroids_and_normals(pts, (lo + hi) / 2.0, half if half > 0 else 1.0, start,
+                           np.ascontiguousarray(scene.poly_vert, np.int64), run, point,
+                           normal)
+    return (point, normal, run)
 
 
+@derived
 def lit_points(scene) -> np.ndarray:
     """(F, 3) where flat shading lights each cell: its source face's area centroid."""
-    if "lit_points" not in scene.cache:
-        point, _, run = _per_polygon(scene)
-        scene.cache["lit_points"] = (point if scene.face_polygon is None
-                                     else point[scene.face_polygon])
-    return scene.cache["lit_points"]
+    point, _, run = _per_polygon(scene)
+    return point if scene.face_polygon is None else point[scene.face_polygon]
 
 
 def lit_normals(scene) -> np.ndarray:
@@ -169,10 +166,13 @@ def lit_normals(scene) -> np.ndarray:
     cell that is a source face, else its source face's."""
     if scene.face_polygon is None:
         return scene.unit_normals()
-    if "lit_normals" not in scene.cache:
-        _, normal, _ = _per_polygon(scene)
-        scene.cache["lit_normals"] = normal[scene.face_polygon]
-    return scene.cache["lit_normals"]
+    return _cell_normals(scene)
+
+
+@derived
+def _cell_normals(scene) -> np.ndarray:
+    _, normal, _ = _per_polygon(scene)
+    return normal[scene.face_polygon]
 
 
 @kernel

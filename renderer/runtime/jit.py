@@ -9,20 +9,18 @@ to the bit, and depth tests must see IEEE comparisons.
 Every kernel made here is listed in ``KERNELS`` (``render warmup --list`` shows them), and a
 compilation of one of them (a kernel the cache did not hold) is reported to
 ``renderer/runtime/firstrun.py``, which says so once on the command line.
+
+Importing this module changes nothing for other code in the process: the loading shortcuts
+here apply to vrender's own dispatchers only, and the process-wide ones (``patches.py``)
+wait for ``vrender.tune_process()``.
 """
 import contextlib
-import os
-import threading
 
-# Idle OpenMP workers sleep instead of spinning: renders often run many at once (make -j),
-# and a spinning worker steals the core another render needs. Read when the pool starts.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+import numba
+from numba.core import event
+from numba.core.runtime import rtsys
 
-import numba  # noqa: E402
-from numba.core import event  # noqa: E402
-from numba.core.runtime import rtsys  # noqa: E402
-
-from . import firstrun  # noqa: E402
+from . import firstrun
 
 #: every dispatcher made by the decorators below, in the order their modules were imported
 KERNELS: list = []
@@ -75,205 +73,6 @@ def _without_llvm_lock_events():
         callbacks[:] = held + [c for c in callbacks if c not in held]
 
 
-def _cached_code_loaded_as_machine_code() -> None:
-    """Load cached code as machine code only: its LLVM bitcode is parsed when a compilation
-    links against it, and the JIT engine is asked for its symbols instead of listing them.
-
-    numba caches each kernel as its machine code plus its LLVM bitcode, which a later
-    compilation needs to link (inline) it into new code. Loading parses the bitcode at once
-    and lists every symbol it defines, one foreign call at a time, to answer one question
-    later, "is this name defined?" (a kernel's entry point, its recursion stubs): 3 to 4 ms
-    of each kernel's load, 60 ms of a `render house`, for code that is only run. Here a
-    loaded library keeps its bitcode unparsed until numba asks for the module to link, and
-    a name that is not among the symbols of the modules numba compiled in this process is
-    looked up in the engine, which knows the symbols of the machine code it loaded (functions
-    and the globals other modules can see; a module's own constants are never asked for by
-    name). Where numba lacks these methods it is left as it is."""
-    import llvmlite.binding as ll
-    from numba.core.codegen import CPUCodeLibrary, JitEngine
-
-    if not all(hasattr(CPUCodeLibrary, name) for name in (
-            "_unserialize", "_get_module_for_linking", "_set_compiled_object",
-            "enable_object_caching", "_finalize_final_module")) or \
-            not all(hasattr(JitEngine, name) for name in (
-                "is_symbol_defined", "get_global_value_address")):
-        return
-    unserialize = CPUCodeLibrary._unserialize.__func__
-    module_for_linking = CPUCodeLibrary._get_module_for_linking
-
-    def load_machine_code(cls, codegen, state):
-        name, kind, data = state
-        if kind != "object":
-            return unserialize(cls, codegen, state)
-        object_code, shared_bitcode = data
-        library = codegen.create_library(name)
-        assert isinstance(library, cls)
-        library.enable_object_caching()
-        library._set_compiled_object(object_code)
-        library._bitcode_to_link = shared_bitcode
-        library._finalize_final_module()
-        return library
-
-    def parsed_for_linking(self):
-        bitcode = self.__dict__.pop("_bitcode_to_link", None)
-        if bitcode is not None and self._shared_module is None:
-            self._shared_module = ll.parse_bitcode(bitcode)
-        return module_for_linking(self)
-
-    def is_symbol_defined(self, name):
-        return name in self._defined_symbols or self.get_global_value_address(name) != 0
-
-    CPUCodeLibrary._unserialize = classmethod(load_machine_code)
-    CPUCodeLibrary._get_module_for_linking = parsed_for_linking
-    JitEngine.is_symbol_defined = is_symbol_defined
-
-
-_cached_code_loaded_as_machine_code()
-
-
-def _runtime_file(codegen) -> str:
-    """Where the runtime's machine code for ``codegen`` is kept: the folder numba caches this
-    module's kernels in, under a name keyed by what the code depends on (numba's and
-    llvmlite's versions, the target machine's triple, CPU and features, numba's NRT debugging
-    settings)."""
-    import hashlib
-
-    import llvmlite
-    from numba.core import caching, config
-
-    key = repr((numba.__version__, llvmlite.__version__, codegen.magic_tuple(),
-                config.DEBUG_NRT, config.DEBUG_NRT_STACK_LIMIT, config.MACHINE_BITS))
-    folder = caching.CompileResultCacheImpl(_runtime_file).locator.get_cache_path()
-    return os.path.join(folder, f"nrt-{hashlib.sha256(key.encode()).hexdigest()[:16]}.bin")
-
-
-def _load_runtime(path: str, codegen):
-    """The runtime's library kept at ``path``, or None when its digest does not match."""
-    import hashlib
-    import pickle
-
-    with open(path, "rb") as f:
-        digest, payload = f.read(32), f.read()
-    if hashlib.sha256(payload).digest() != digest:
-        return None
-    return codegen.unserialize_library(pickle.loads(payload))
-
-
-def _store_runtime(path: str, library) -> None:
-    """Keep ``library`` at ``path``, whole or not at all (a render started beside this one
-    reads either no file or a complete one)."""
-    import hashlib
-    import pickle
-
-    payload = pickle.dumps(library.serialize_using_object_code(), protocol=4)
-    temp = f"{path}.{os.getpid()}-{threading.get_ident()}.tmp"
-    try:
-        with open(temp, "xb") as f:
-            f.write(hashlib.sha256(payload).digest() + payload)
-        os.replace(temp, path)
-    except BaseException:
-        if os.path.exists(temp):
-            os.unlink(temp)
-        raise
-
-
-def _compile_runtime(ctx):
-    """The runtime's library compiled as numba compiles it, its machine code kept for
-    storing."""
-    from numba.core.runtime import nrtdynmod
-
-    ir_module, library = nrtdynmod.create_nrt_module(ctx)
-    library.enable_object_caching()
-    library.add_ir_module(ir_module)
-    library.finalize()
-    return library
-
-
-def _runtime_library(ctx):
-    """numba's runtime (NRT) functions for ``ctx``: loaded from the kernel cache, or compiled
-    and kept there. A file that is missing, of another key or damaged is compiled again."""
-    try:
-        codegen = ctx.codegen()
-        path = _runtime_file(codegen)
-    except Exception:       # no cache folder numba could use: compile, as numba does
-        return _compile_runtime(ctx)
-    try:
-        library = _load_runtime(path, codegen)
-        if library is not None:
-            return library
-    except Exception:       # missing, cut short, or pickled by another numba
-        pass
-    library = _compile_runtime(ctx)
-    try:
-        _store_runtime(path, library)
-    except OSError:         # a read-only cache folder: the next process compiles again
-        pass
-    return library
-
-
-def _runtime_from_cache() -> None:
-    """Let numba's runtime load its few functions as machine code kept in the kernel cache,
-    instead of compiling them from LLVM IR in every process (20-30 ms of each command, a
-    twentieth of a `render house`). numba makes them the same way each time from its own
-    source, so the code depends only on what ``_runtime_file`` keys it by. Where numba lacks
-    the functions used here, the runtime is left as numba makes it."""
-    try:
-        from numba.core import caching
-        from numba.core.runtime import nrtdynmod
-    except ImportError:
-        return
-    if not all((hasattr(nrtdynmod, "compile_nrt_functions"),
-                hasattr(nrtdynmod, "create_nrt_module"),
-                hasattr(caching, "CompileResultCacheImpl"))):
-        return
-    nrtdynmod.compile_nrt_functions = _runtime_library
-
-
-_runtime_from_cache()
-
-
-def _environments_without_numba_s_modules() -> None:
-    """Rebuild the environment of cached code from one of numba's own modules without
-    importing that module.
-
-    Each function of a kernel's cached code comes with an environment: the globals of the
-    module it was written in and a list of constants. Loading rebuilds it by importing the
-    module for its dictionary. A parallel kernel's code holds numba's implementations of
-    array allocation and reductions, so the first one loaded imports ``numba.np.arrayobj``
-    and ``numba.np.arraymath`` with their typing registrations (30 to 45 ms of every
-    command). The globals are read only by code numba compiled in object mode, which numba's
-    implementations never are; so an environment of a numba module not imported yet gets a
-    dictionary that holds the module's name only (what numba checks to pickle it again).
-    Environments with constants, and those of any other module, are rebuilt as numba does.
-    Where numba lacks the functions used here, it is left as it is."""
-    import sys
-
-    from numba.core import environment
-
-    rebuild = getattr(environment, "_rebuild_env", None)
-    Environment = getattr(environment, "Environment", None)
-    if rebuild is None or getattr(Environment, "_memo", None) is None:
-        return
-
-    def rebuild_env(modname, consts, env_name):
-        if (consts or not isinstance(modname, str) or not modname.startswith("numba.")
-                or modname in sys.modules
-                or environment.lookup_environment(env_name) is not None):
-            return rebuild(modname, consts, env_name)
-        env = Environment({"__name__": modname})
-        env.env_name = env_name
-        Environment._memo[env_name] = env
-        return env
-
-    # pickled environments name numba's function, as numba writes them, so that a cache
-    # written here reads the same in a process without this change
-    rebuild_env.__module__, rebuild_env.__qualname__ = rebuild.__module__, rebuild.__qualname__
-    environment._rebuild_env = rebuild_env
-
-
-_environments_without_numba_s_modules()
-
-
 def _listed(decorator):
     """``decorator``, which also lists the dispatcher it makes in ``KERNELS``."""
     def make(f):
@@ -310,3 +109,8 @@ class _Compiles(event.Listener):
 
 
 event.register("numba:compile", _Compiles())
+
+
+from . import tune  # noqa: E402  (applies the process-wide patches if they were asked for)
+
+tune.numba_imported()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.derived import derived
 from ..model.scene import Scene
 
 #: colours equal to this many decimals are one material in ``as_materials``
@@ -25,18 +26,21 @@ def readable(scene: Scene, options) -> Scene:
     vector drawing), else ``as_materials(scene)``."""
     if scene.face_colors is None:
         return scene
-    from ..export import Need
-    from ..options import Shading
-    from ..pipeline import choose_shading
+    from ..enums import Need, Shading
+    from .choice import choose_shading
     from .shade import OPAQUE_ALPHA
 
-    if "face_colours_opaque" not in scene.cache:
-        scene.cache["face_colours_opaque"] = bool(scene.face_colors[:, 3].min() >= OPAQUE_ALPHA)
     native = (choose_shading(scene, options) is Shading.FLAT
-              and scene.cache["face_colours_opaque"]
+              and _opaque(scene, OPAQUE_ALPHA)
               and options.exporter.needs is not Need.WORLD
               and all(m.texture is None for m in scene.materials))
     return scene if native else as_materials(scene)
+
+
+@derived
+def _opaque(scene: Scene, opaque_alpha: float) -> bool:
+    """Whether every colour per face is opaque."""
+    return bool(scene.face_colors[:, 3].min() >= opaque_alpha)
 
 
 def as_materials(scene: Scene) -> Scene:
@@ -45,19 +49,21 @@ def as_materials(scene: Scene) -> Scene:
     no colours per face."""
     if scene.face_colors is None:
         return scene
-    if "face_colours_as_materials" not in scene.cache:
-        from dataclasses import replace
+    return _as_materials(scene)
 
-        # rounded as float32, as the colours are, so that equal colours of the file stay equal
-        rounded = np.round(np.asarray(scene.face_colors, np.float32), COLOUR_DECIMALS)
-        keys = np.column_stack([rounded, scene.face_material.astype(np.float32)])
-        table, inverse = np.unique(keys, axis=0, return_inverse=True)
-        materials = tuple(
-            replace(scene.materials[int(row[4])], name=f"color{k}",
-                    diffuse=tuple(round(float(c), COLOUR_DECIMALS) for c in row[:3]),
-                    transparency=round(float(np.float32(1.0) - row[3]), COLOUR_DECIMALS))
-            for k, row in enumerate(table))
-        derived = scene.replace(materials=materials, face_colors=None,
-                                face_material=inverse.reshape(-1).astype(np.int32))
-        scene.cache["face_colours_as_materials"] = derived
-    return scene.cache["face_colours_as_materials"]
+
+@derived
+def _as_materials(scene: Scene) -> Scene:
+    from dataclasses import replace
+
+    # rounded as float32, as the colours are, so that equal colours of the file stay equal
+    rounded = np.round(np.asarray(scene.face_colors, np.float32), COLOUR_DECIMALS)
+    keys = np.column_stack([rounded, scene.face_material.astype(np.float32)])
+    table, inverse = np.unique(keys, axis=0, return_inverse=True)
+    materials = tuple(
+        replace(scene.materials[int(row[4])], name=f"color{k}",
+                diffuse=tuple(round(float(c), COLOUR_DECIMALS) for c in row[:3]),
+                transparency=round(float(np.float32(1.0) - row[3]), COLOUR_DECIMALS))
+        for k, row in enumerate(table))
+    return scene.replace(materials=materials, face_colors=None,
+                         face_material=inverse.reshape(-1).astype(np.int32))

@@ -27,7 +27,6 @@ This module does not import numba: the command line's option parsers use it.
 """
 from __future__ import annotations
 
-import json
 import math
 import re
 from dataclasses import dataclass
@@ -134,7 +133,7 @@ def _vrml_name(attr: str) -> str:
 
 
 def _field_value(name: str, raw):
-    from ..options import colour, flag, number, vector
+    from ..parse import colour, flag, number, vector
 
     label = _vrml_name(name)
     try:
@@ -188,20 +187,10 @@ def _check(light: Light) -> None:
 
 def read_light_file(path) -> LightFile:
     """Read and check a TOML or JSON light file; RenderError naming the file otherwise."""
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as e:
-        raise RenderError(f"{p}: cannot read light file ({e.strerror})") from None
-    try:
-        if p.suffix.lower() == ".json":
-            data = json.loads(raw.decode("utf-8"))
-        else:
-            import tomllib
+    from ..parse import read_table
 
-            data = tomllib.loads(raw.decode("utf-8"))
-    except (ValueError, UnicodeDecodeError) as e:
-        raise RenderError(f"{p}: not a valid light file ({str(e).splitlines()[0]})") from None
+    p = Path(path)
+    data = read_table(p, "light file")
     items = data.get("light", data.get("lights")) if isinstance(data, dict) else data
     if isinstance(items, dict):
         items = [items]

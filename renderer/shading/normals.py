@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.geometry import merge_coincident, newell_normals, normalised_points
+from ..model.derived import derived
 from ..runtime.jit import kernel, parallel_kernel, prange
 
 #: the crease angle of normals made here (and of outlines) when none is given: smooth
@@ -143,7 +144,7 @@ class ShadingMesh:
 
 
 def shading_mesh(scene, *, normals: bool, crease: float | None, by_material: bool):
-    """The scene's ShadingMesh (kept in its cache).
+    """The scene's ShadingMesh.
 
     normals : whether normals are needed; they come from the file unless ``crease`` (degrees)
     is given or the file has none (then the creaseAngle rule with ``crease`` or
@@ -151,9 +152,12 @@ def shading_mesh(scene, *, normals: bool, crease: float | None, by_material: boo
     lit before the face they belong to is known: Gouraud).
     """
     use_file = normals and crease is None and scene.vertex_normals is not None
-    key = ("shading_mesh", normals, None if use_file else crease, by_material)
-    if key in scene.cache:
-        return scene.cache[key]
+    return _shading_mesh(scene, normals, None if use_file else crease, by_material, use_file)
+
+
+@derived
+def _shading_mesh(scene, normals: bool, crease: float | None, by_material: bool,
+                  use_file: bool):
     columns = []
     corner_n = None
     if normals:
@@ -173,5 +177,4 @@ def shading_mesh(scene, *, normals: bool, crease: float | None, by_material: boo
         new_vert, source, rep = split_corners(scene.poly_vert, np.column_stack(columns))
         mesh = ShadingMesh(scene.positions[source], new_vert, source,
                            None if corner_n is None else corner_n[rep])
-    scene.cache[key] = mesh
     return mesh

@@ -30,14 +30,34 @@ decoded to it, and the picture sRGB-encoded as it is rounded to 8 bits.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
+
 import numpy as np
 
 from . import outline, shade
+from ..kernels.geometry import fan_triangles
+from ..model.derived import derived
 from ..stages import raster
 from ..errors import RenderError
 from .illumination import ALPHA_COLUMN, BLEND, MASK
 from ..runtime.jit import parallel_kernel, prange
-from ..options import HSR, Shading
+from ..enums import HSR, Shading
+
+@dataclass(frozen=True)
+class Raster:
+    """The raster stage's products, which the shade stage reads: the device batch
+    (``polys``), its fan triangles (``tri``, (T, 3) vertex indices) and the polygon of each
+    (``tri_poly``), the workstation transformation, the visibility buffer (``frame``) and
+    the raster triangles left for peeling (``see_through``, None when none is
+    transparent)."""
+
+    polys: object
+    tri: np.ndarray
+    tri_poly: np.ndarray
+    workstation: object
+    frame: raster.Frame
+    see_through: np.ndarray | None = None
+
 
 #: transparent surfaces that may overlap at one pixel
 MAX_LAYERS = 64
@@ -45,101 +65,105 @@ MAX_LAYERS = 64
 MAX_MASK_LAYERS = 256
 
 
-def wants_barycentrics(w) -> bool:
+def wants_barycentrics(s) -> bool:
     """Whether shading interpolates anything inside the triangles."""
-    return w.shading is not Shading.FLAT or w.lighting.textured
+    return s.shading is not Shading.FLAT or s.lighting.textured
 
 
-def triangle_faces(w) -> np.ndarray:
+def triangle_faces(r) -> np.ndarray:
     """(T,) the scene face of each raster triangle (a writable array: the kernels are
     compiled for those, and a read-only one would be another signature to compile)."""
-    face = w.polys.face
-    if len(w.tri_poly) == w.polys.n_faces:
+    face = r.polys.face
+    if len(r.tri_poly) == r.polys.n_faces:
         # every polygon is one triangle, in order: no gather, unless the batch still holds
         # the scene's read-only face ids (nothing was culled)
         return face if face.flags.writeable else face.copy()
-    return face[w.tri_poly]
+    return face[r.tri_poly]
 
 
-def transparent_faces(w) -> np.ndarray | None:
+def transparent_faces(s) -> np.ndarray | None:
     """(F0,) bool of the scene faces that may be seen through, or None when none may (the
     faces of a material whose alpha mode is not BLEND never are)."""
-    scene, lighting = w.scene, w.lighting
-    key = ("transparent_faces", lighting.atlas is not None)
-    if key not in scene.cache:
-        alpha = lighting.face_base[:, 3]
-        maybe = alpha < shade.OPAQUE_ALPHA
-        if scene.vertex_colors is not None and np.asarray(scene.vertex_colors).shape[1] == 4:
-            low = np.asarray(scene.vertex_colors)[:, 3] < shade.OPAQUE_ALPHA
-            if low.any():
-                maybe |= np.maximum.reduceat(low[scene.poly_vert], scene.poly_start[:-1]) > 0
-        if lighting.atlas is not None:
-            tex = lighting.mats[:, 12].astype(np.int64)
-            clear = np.array([t >= 0 and lighting.atlas.has_alpha[t] for t in tex], bool)
-            maybe |= clear[scene.face_material]
-        maybe &= (lighting.mats[:, ALPHA_COLUMN] == BLEND)[scene.face_material]
-        scene.cache[key] = maybe if maybe.any() else None
-    return scene.cache[key]
+    return _transparent_faces(s.scene, s.lighting.atlas is not None, lighting=s.lighting)
 
 
-def masked_faces(w) -> np.ndarray | None:
+@derived
+def _transparent_faces(scene, textured: bool, lighting) -> np.ndarray | None:
+    alpha = lighting.face_base[:, 3]
+    maybe = alpha < shade.OPAQUE_ALPHA
+    if scene.vertex_colors is not None and np.asarray(scene.vertex_colors).shape[1] == 4:
+        low = np.asarray(scene.vertex_colors)[:, 3] < shade.OPAQUE_ALPHA
+        if low.any():
+            maybe |= np.maximum.reduceat(low[scene.poly_vert], scene.poly_start[:-1]) > 0
+    if textured:
+        tex = lighting.mats[:, 12].astype(np.int64)
+        clear = np.array([t >= 0 and lighting.atlas.has_alpha[t] for t in tex], bool)
+        maybe |= clear[scene.face_material]
+    maybe &= (lighting.mats[:, ALPHA_COLUMN] == BLEND)[scene.face_material]
+    return maybe if maybe.any() else None
+
+
+def masked_faces(s) -> np.ndarray | None:
     """(F0,) bool of the scene faces of alpha-masked materials (glTF's MASK), or None."""
-    scene, mats = w.scene, w.lighting.mats
-    if "masked_faces" not in scene.cache:
-        mask = mats[:, ALPHA_COLUMN] == MASK
-        faces = mask[scene.face_material] if mask.any() else None
-        scene.cache["masked_faces"] = faces if faces is not None and faces.any() else None
-    return scene.cache["masked_faces"]
+    return _masked_faces(s.scene, mats=s.lighting.mats)
 
 
-def rasterize(w) -> raster.Frame:
-    """The raster stage: the opaque triangles into the visibility buffer (all of them when
-    nothing is transparent or masked), then the masked ones where their cutoff keeps them;
-    ``w.see_through`` keeps the indices of the transparent ones."""
-    maybe, cut = transparent_faces(w), masked_faces(w)
-    w.see_through = None
+@derived
+def _masked_faces(scene, mats) -> np.ndarray | None:
+    mask = mats[:, ALPHA_COLUMN] == MASK
+    faces = mask[scene.face_material] if mask.any() else None
+    return faces if faces is not None and faces.any() else None
+
+
+def rasterize(s, polys, workstation) -> Raster:
+    """The raster stage: the device batch's fan triangles, the opaque ones into the
+    visibility buffer (all of them when nothing is transparent or masked), then the masked
+    ones where their cutoff keeps them; the transparent ones are kept for peeling."""
+    tri, tri_poly = fan_triangles(polys.start, polys.vert)
+    r = Raster(polys, tri, tri_poly, workstation, None)
+    depth_test = s.backend is HSR.ZBUFFER
+    maybe, cut = transparent_faces(s), masked_faces(s)
     if maybe is None and cut is None:
-        return _raster(w, w.polys.xyzw, w.tri, depth_test=w.hsr is HSR.ZBUFFER)
-    tri_face = triangle_faces(w)
-    see = np.zeros(len(w.tri), bool) if maybe is None else maybe[tri_face]
-    masked = np.zeros(len(w.tri), bool) if cut is None else cut[tri_face]
+        return replace(r, frame=_raster(s, r, polys.xyzw, tri, depth_test=depth_test))
+    tri_face = triangle_faces(r)
+    see = np.zeros(len(tri), bool) if maybe is None else maybe[tri_face]
+    masked = np.zeros(len(tri), bool) if cut is None else cut[tri_face]
     if not (see.any() or masked.any()):
-        return _raster(w, w.polys.xyzw, w.tri, depth_test=w.hsr is HSR.ZBUFFER)
+        return replace(r, frame=_raster(s, r, polys.xyzw, tri, depth_test=depth_test))
     opaque = np.flatnonzero(~(see | masked))
-    frame = _raster(w, w.polys.xyzw, w.tri[opaque], depth_test=w.hsr is HSR.ZBUFFER)
+    frame = _raster(s, r, polys.xyzw, tri[opaque], depth_test=depth_test)
     # with no opaque triangle at all the buffer stays background, for the peeling
     if len(opaque):
         ids = frame.tri_id
         frame.tri_id = np.where(ids >= 0, opaque[np.maximum(ids, 0)], -1).astype(np.int32)
+    r = replace(r, frame=frame)
     if masked.any():
-        _merge_masked(w, frame, np.flatnonzero(masked), tri_face)
-    if see.any():
-        w.see_through = np.flatnonzero(see)
-    return frame
+        _merge_masked(s, r, np.flatnonzero(masked), tri_face)
+    return replace(r, see_through=np.flatnonzero(see)) if see.any() else r
 
 
-def _raster(w, xyzw, tri, depth_test, **kw):
-    return raster.rasterize(xyzw, tri, w.width, w.height, depth_test=depth_test,
-                            depth_bits=w.options.depth_bits if depth_test and not kw else 32,
-                            want_bary=wants_barycentrics(w) or bool(kw),
-                            workstation=w.workstation, **kw)
+def _raster(s, r, xyzw, tri, depth_test, **kw):
+    return raster.rasterize(xyzw, tri, s.width, s.height, depth_test=depth_test,
+                            depth_bits=s.depth_bits if depth_test and not kw else 32,
+                            want_bary=wants_barycentrics(s) or bool(kw),
+                            workstation=r.workstation, **kw)
 
 
-def _peel_setup(w, frame, idx):
+def _peel_setup(s, r, frame, idx):
     """What peeling the raster triangles ``idx`` over ``frame`` starts from: the vertices
     and triangles to raster with the depth test, and (H, W) float32 the depth of what is
     drawn already (-inf for the background). The z-buffer peels by depth; the painter's
     backends by the drawing order, each triangle its own vertices all at the depth of its
     rank (later is nearer). Returns (xyzw, triangles, depth floor, rank keys or None)."""
-    polys = w.polys
-    tri = w.tri[idx]
-    if w.hsr is HSR.ZBUFFER:
+    polys = r.polys
+    tri = r.tri[idx]
+    if s.backend is HSR.ZBUFFER:
         if frame.depth.dtype == np.float32:
             init = frame.depth
         else:
             init = np.where(frame.depth >= 0, frame.depth / raster.DEPTH24, -np.inf)
         return polys.xyzw, tri, np.ascontiguousarray(init, np.float32), None
-    n_all = len(w.tri)
+    n_all = len(r.tri)
     key = ((np.arange(n_all) + 1.0) / (n_all + 1.0)).astype(np.float64)
     xyzw = polys.xyzw[tri.reshape(-1)].copy()
     xyzw[:, 2] = np.repeat(key[idx], 3)
@@ -149,18 +173,19 @@ def _peel_setup(w, frame, idx):
     return xyzw, tri_r, np.ascontiguousarray(init, np.float32), key
 
 
-def _merge_masked(w, frame, idx, tri_face):
+def _merge_masked(s, r, idx, tri_face):
     """The alpha-masked raster triangles ``idx`` into ``frame``: peeled front to back in
     the backend's order, each sample kept (written into the visibility buffer, its depth
     and barycentrics) where its alpha reaches its material's cutoff, and the next layer
     looked for behind it where it is dropped."""
-    xyzw, tri_r, init, key = _peel_setup(w, frame, idx)
+    frame = r.frame
+    xyzw, tri_r, init, key = _peel_setup(s, r, frame, idx)
     init = init.copy()
     ceiling = np.full(init.shape, np.inf, np.float32)
-    colour, uv, dev = vertex_columns(w)
+    colour, uv, dev = vertex_columns(r)
     float_depth = frame.depth.dtype == np.float32
     for layer in range(MAX_MASK_LAYERS + 1):
-        fr = _raster(w, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
+        fr = _raster(s, r, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
         hit = fr.tri_id >= 0
         if not hit.any():
             break
@@ -168,15 +193,15 @@ def _merge_masked(w, frame, idx, tri_face):
             raise RenderError(f"more than {MAX_MASK_LAYERS} alpha-masked surfaces are cut away "
                               "in front of one another at one pixel")
         ids = np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
-        kept = shade.mask_kept(ids, fr.bary, w.tri, tri_face, w.polys, w.lighting, colour,
+        kept = shade.mask_kept(ids, fr.bary, r.tri, tri_face, r.polys, s.lighting, colour,
                                uv, dev)
         won = hit & kept
         if won.any():
             frame.tri_id[won] = ids[won]
             if frame.bary is not None:
                 frame.bary[won] = fr.bary[won]
-            depth = fr.depth if key is None else shade.npc_depth(ids, fr.bary, w.tri,
-                                                                  w.polys.xyzw)
+            depth = fr.depth if key is None else shade.npc_depth(ids, fr.bary, r.tri,
+                                                                  r.polys.xyzw)
             if float_depth:
                 frame.depth[won] = depth[won]
             else:
@@ -187,10 +212,10 @@ def _merge_masked(w, frame, idx, tri_face):
         ceiling = np.where(hit, fr.depth, ceiling).astype(np.float32)
 
 
-def vertex_columns(w):
+def vertex_columns(r):
     """(colour (V, 4) or no rows, uv (V, 2k) or no rows, device x, y and 1/w (V, 3) or no
     rows) of the batch's vertices, as the resolve kernels read them."""
-    polys = w.polys
+    polys = r.polys
     colour = (np.column_stack([polys.columns("r", "g", "b"), polys.columns("a")])
               if "r" in polys.attr_names else np.zeros((0, 4)))
     uv = np.zeros((0, 2))
@@ -200,19 +225,19 @@ def vertex_columns(w):
         uv = np.ascontiguousarray(polys.columns(*names))
     dev = np.zeros((0, 3))
     if len(uv):
-        ws, x = w.workstation, polys.xyzw
+        ws, x = r.workstation, polys.xyzw
         with np.errstate(all="ignore"):  # vertices of no raster triangle may not be finite
             dev = np.column_stack([ws.offset_x + ws.scale_x * x[:, 0],
                                    ws.offset_y - ws.scale_y * x[:, 1], 1.0 / x[:, 3]])
     return colour, uv, dev
 
 
-def surface(w, front) -> shade.Surface:
+def surface(s, r, front) -> shade.Surface:
     """What ``shade.resolve`` needs for this render's batch."""
-    polys, lighting = w.polys, w.lighting
+    polys, lighting = r.polys, s.lighting
     empty3, empty6 = np.zeros((0, 3)), np.zeros((0, 6))
     none = shade.VertexLight(empty3, empty3, empty6, empty6)
-    colour, uv, dev = vertex_columns(w)
+    colour, uv, dev = vertex_columns(r)
     face_lit, face_fac = np.zeros((0, 3), np.float32), empty6
     normals = world = empty3
     vlight = none
@@ -220,96 +245,146 @@ def surface(w, front) -> shade.Surface:
         # colours as given: texels, interpolated vertex colours, or the face's own
         mode = shade.UNLIT
         face_lit = shade.light_faces(polys.faces, lighting)
-    elif w.shading is Shading.FLAT:
+    elif s.shading is Shading.FLAT:
         mode = shade.FLAT
         face_lit, face_fac = shade.light_faces(polys.faces, lighting, factors=True)
     else:
-        if w.shading is Shading.GOURAUD:
+        if s.shading is Shading.GOURAUD:
             mode = shade.GOURAUD
-            vlight = vertex_light(w)
+            vlight = vertex_light(s, r)
         else:
             mode = shade.UNLIT if lighting.unlit else shade.PHONG
             normals = polys.columns("nx", "ny", "nz")
-            world = shade.world_positions(polys, w.viewing.clip_from_world)
+            world = shade.world_positions(polys, s.viewing.clip_from_world)
     return shade.Surface(mode, face_lit, face_fac, vlight, normals, world, colour, uv, dev)
 
 
-def vertex_light(w) -> shade.VertexLight:
-    """Gouraud's lit vertices of the render ``w``: those its batch carries (lit before
+def vertex_light(s, r) -> shade.VertexLight:
+    """Gouraud's lit vertices of the raster batch ``r.polys``: those its batch carries (lit before
     anything was cut, pipeline stage ``light``), or, with no light at all, the vertices'
     colours as they are."""
-    carried = shade.carried_vertex_light(w.polys)
+    carried = shade.carried_vertex_light(r.polys)
     if carried is not None:
         return carried
-    polys, lighting = w.polys, w.lighting
-    world = (shade.world_positions(polys, w.viewing.clip_from_world)
+    polys, lighting = r.polys, s.lighting
+    world = (shade.world_positions(polys, s.viewing.clip_from_world)
              if shade.needs_positions(lighting.lights, lighting.mats, lighting.eye)
              else None)
     return shade.light_vertices(polys, lighting, world, shade.vertex_materials(polys))
 
 
-def shade_frame(w) -> np.ndarray:
-    """(H, W, 4) uint8 picture of the render ``w`` after its raster stage."""
-    frame, polys, lighting = w.frame, w.polys, w.lighting
-    # the display's colours as they are for the 8-bit paths, in the picture's light else
-    background8 = np.asarray(w.options.background, np.float32)
-    background = lighting.display(w.options.background)
-    encode = lighting.linear
-    tri_face = triangle_faces(w)
-    see_through = getattr(w, "see_through", None)
-    simple_flat = (w.shading is Shading.FLAT and not lighting.textured
-                   and see_through is None)
-    front = (shade.front_facing(polys, w.tri, tri_face, w.viewing.clip_from_world,
+def shade_path(s, r) -> str:
+    """Which of the shade stage's paths draws this picture:
+
+    - ``flat8``: flat, untextured, opaque, one sample a pixel: each face's colour straight
+      to 8 bits (twin of ``flat``, for the common case);
+    - ``flat``: the same with supersamples, averaged in floats;
+    - ``gouraud8``: Gouraud, untextured, opaque, no vertex alpha, one sample, no outlines:
+      interpolated vertex colours straight to 8 bits (twin of ``gouraud``);
+    - ``gouraud``: the same in floats (supersamples, outlines);
+    - ``general``: any shading with textures, vertex alpha, masks or Phong
+      (``shade.resolve``);
+    - ``peeled``: the general path, then the transparent surfaces peeled front to back
+      over it."""
+    lighting = s.lighting
+    opaque = r.see_through is None
+    if s.shading is Shading.FLAT and not lighting.textured and opaque:
+        return "flat8" if s.ssaa == 1 else "flat"
+    if (s.shading is Shading.GOURAUD and not lighting.textured and opaque
+            and "a" not in r.polys.attr_names):
+        return "gouraud8" if s.ssaa == 1 and not _outlined(s) else "gouraud"
+    return "general" if opaque else "peeled"
+
+
+def _outlined(s) -> bool:
+    return bool(s.edges and s.line_color[3] > 0)
+
+
+def shade_frame(s, r) -> np.ndarray:
+    """The shade stage: (H, W, 4) uint8 picture of the raster stage's products ``r``, by
+    the path ``shade_path`` names, with the outlines laid on top."""
+    path = shade_path(s, r)
+    lighting = s.lighting
+    tri_face = triangle_faces(r)
+    front = (shade.front_facing(r.polys, r.tri, tri_face, s.viewing.clip_from_world,
                                 lighting.eye) if lighting.two_sided
-             else np.ones(len(w.tri), np.bool_))
-    joints = (outline.smooth_joints(w.scene, w.options.crease)
-              if w.edges and w.options.line_color[3] > 0 else None)
-    if simple_flat and w.ssaa == 1:
-        # the common case straight to 8 bits
-        rgba = shade.flat_picture8(frame.tri_id, tri_face, polys.faces, lighting, background8)
+             else np.ones(len(r.tri), np.bool_))
+    joints = outline.smooth_joints(s.scene, s.crease) if _outlined(s) else None
+    # the display's colours as they are for the 8-bit paths, in the picture's light else
+    if path == "flat8":
+        rgba = _flat8(s, r, tri_face)
         if joints is not None:
-            outline.draw8(rgba, outlines(w, tri_face, front, joints), w.options.line_color)
+            outline.draw8(rgba, outlines(s, r, tri_face, front, joints), s.line_color)
         return rgba
-    if simple_flat:
-        face_rgb = shade.light_faces(polys.faces, lighting)
-        pic = shade.resolve_flat(frame.tri_id, tri_face, face_rgb, background)
-    elif (w.shading is Shading.GOURAUD and not lighting.textured and see_through is None
-          and "a" not in polys.attr_names):
-        vlight = vertex_light(w)
-        if w.ssaa == 1 and joints is None:
-            # the common case straight to 8 bits
-            return shade.resolve_gouraud8(frame.tri_id, frame.bary, w.tri, vlight, front,
-                                          background8, encode)
-        pic = shade.resolve_gouraud(frame.tri_id, frame.bary, w.tri, vlight, front,
-                                    background)
+    if path == "gouraud8":
+        return _gouraud8(s, r, front)
+    background = lighting.display(s.background)
+    if path == "flat":
+        pic = _flat(s, r, tri_face, background)
+    elif path == "gouraud":
+        pic = _gouraud(s, r, front, background)
     else:
-        surf = surface(w, front)
-        pic, _ = shade.resolve(frame.tri_id, frame.bary, w.tri, tri_face, front, polys,
-                               lighting, surf, background)
-        if see_through is not None:
-            pic = _blend_layers(w, pic, surf, front, tri_face, background)
+        pic = _general(s, r, tri_face, front, background, peel=path == "peeled")
     if joints is not None:
-        outline.draw(pic, outlines(w, tri_face, front, joints),
-                     lighting.display(w.options.line_color))
-    return shade.to_rgba8(pic, w.ssaa, encode)
+        outline.draw(pic, outlines(s, r, tri_face, front, joints),
+                     lighting.display(s.line_color))
+    return shade.to_rgba8(pic, s.ssaa, lighting.linear)
 
 
-def outlines(w, tri_face, front, joints) -> np.ndarray:
-    """(H, W) float32 outline coverage of the render ``w`` after its raster stage."""
-    rays = outline.sample_rays(w.viewing.clip_from_world, w.workstation)
-    return outline.coverage(w.frame.tri_id, w.frame.depth, tri_face, front, joints,
-                            w.options.line_width * w.ssaa, rays, w.ssaa)
+def _flat8(s, r, tri_face) -> np.ndarray:
+    """Path ``flat8`` (twin of ``_flat``): each face's lit colour straight to 8 bits."""
+    return shade.flat_picture8(r.frame.tri_id, tri_face, r.polys.faces, s.lighting,
+                               np.asarray(s.background, np.float32))
 
 
-def _blend_layers(w, opaque: np.ndarray, surf, front, tri_face, background) -> np.ndarray:
-    """The transparent triangles ``w.see_through`` peeled front to back over ``opaque``."""
-    frame, polys = w.frame, w.polys
-    idx = w.see_through
-    xyzw, tri_r, init, _ = _peel_setup(w, frame, idx)
+def _flat(s, r, tri_face, background) -> np.ndarray:
+    """Path ``flat`` (twin of ``_flat8``): each face's lit colour, in floats."""
+    face_rgb = shade.light_faces(r.polys.faces, s.lighting)
+    return shade.resolve_flat(r.frame.tri_id, tri_face, face_rgb, background)
+
+
+def _gouraud8(s, r, front) -> np.ndarray:
+    """Path ``gouraud8`` (twin of ``_gouraud``): lit vertex colours interpolated straight
+    to 8 bits."""
+    return shade.resolve_gouraud8(r.frame.tri_id, r.frame.bary, r.tri, vertex_light(s, r),
+                                  front, np.asarray(s.background, np.float32),
+                                  s.lighting.linear)
+
+
+def _gouraud(s, r, front, background) -> np.ndarray:
+    """Path ``gouraud`` (twin of ``_gouraud8``): lit vertex colours interpolated in
+    floats."""
+    return shade.resolve_gouraud(r.frame.tri_id, r.frame.bary, r.tri, vertex_light(s, r),
+                                 front, background)
+
+
+def _general(s, r, tri_face, front, background, peel: bool) -> np.ndarray:
+    """Paths ``general`` and ``peeled``: ``shade.resolve`` of every sample (textures, vertex
+    alpha, Phong, masks), and with ``peel`` the transparent surfaces blended over it."""
+    surf = surface(s, r, front)
+    pic, _ = shade.resolve(r.frame.tri_id, r.frame.bary, r.tri, tri_face, front, r.polys,
+                           s.lighting, surf, background)
+    if peel:
+        pic = _blend_layers(s, r, pic, surf, front, tri_face, background)
+    return pic
+
+
+def outlines(s, r, tri_face, front, joints) -> np.ndarray:
+    """(H, W) float32 outline coverage of the raster stage's products ``r``."""
+    rays = outline.sample_rays(s.viewing.clip_from_world, r.workstation)
+    return outline.coverage(r.frame.tri_id, r.frame.depth, tri_face, front, joints,
+                            s.line_width * s.ssaa, rays, s.ssaa)
+
+
+def _blend_layers(s, r, opaque: np.ndarray, surf, front, tri_face, background) -> np.ndarray:
+    """The transparent triangles ``r.see_through`` peeled front to back over ``opaque``."""
+    frame, polys = r.frame, r.polys
+    idx = r.see_through
+    xyzw, tri_r, init, _ = _peel_setup(s, r, frame, idx)
     ceiling = np.full(init.shape, np.inf, np.float32)
     acc = np.zeros(opaque.shape, np.float32)
     for layer in range(MAX_LAYERS + 1):
-        fr = _raster(w, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
+        fr = _raster(s, r, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
         hit = fr.tri_id >= 0
         if not hit.any():
             break
@@ -317,7 +392,7 @@ def _blend_layers(w, opaque: np.ndarray, surf, front, tri_face, background) -> n
             raise RenderError(f"more than {MAX_LAYERS} transparent surfaces overlap at one "
                               "pixel; make some of them opaque")
         ids = np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
-        pic, alpha = shade.resolve(ids, fr.bary, w.tri, tri_face, front, polys, w.lighting,
+        pic, alpha = shade.resolve(ids, fr.bary, r.tri, tri_face, front, polys, s.lighting,
                                    surf, background)
         _under(acc, pic, alpha, hit)
         ceiling = np.where(hit, fr.depth, ceiling).astype(np.float32)

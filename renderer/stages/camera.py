@@ -73,20 +73,13 @@ class SceneView:
     cull_single_sided: bool = True
 
     @classmethod
-    def of(cls, work) -> "SceneView":
-        options = work.options
-        lights = tuple(work.scene.lights) + tuple(getattr(options, "lights", None) or ())
-        if getattr(options, "light_file", None) is not None:
-            lights += tuple(options.light_file.lights)
-        headlight = getattr(options, "headlight", None)
-        if headlight is None:
-            headlight = not lights
-        return cls(scene=work.scene, viewing=work.viewing, workstation=work.workstation,
-                   width=options.size[0], height=options.size[1], cull_back=work.cull_back,
-                   shading=work.shading, background=tuple(options.background),
-                   headlight=bool(headlight), vrml_ortho=bool(options.vrml_ortho),
-                   stats=work.stats, lights=lights,
-                   cull_single_sided=options.cull is not False)
+    def of(cls, setup, workstation, stats: dict) -> "SceneView":
+        """The view of a render's set-up (``pipeline.Setup``) framed by its device stage."""
+        return cls(scene=setup.scene, viewing=setup.viewing, workstation=workstation,
+                   width=setup.size[0], height=setup.size[1], cull_back=setup.cull_back,
+                   shading=setup.shading, background=tuple(setup.background),
+                   headlight=setup.headlight, vrml_ortho=setup.vrml_ortho, stats=stats,
+                   lights=setup.lights, cull_single_sided=setup.cull_asked is not False)
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,6 @@ larger z is nearer the viewer. Clip space is the homogeneous form of NPC: -w <= 
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -396,20 +395,10 @@ def read_view_file(path) -> dict:
     RenderError naming the file when it cannot be read or parsed."""
     import pathlib
 
-    p = pathlib.Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as e:
-        raise RenderError(f"{p}: cannot read view file ({e.strerror})") from None
-    try:
-        if p.suffix.lower() == ".json":
-            data = json.loads(raw.decode("utf-8"))
-        else:
-            import tomllib
+    from ..parse import read_table
 
-            data = tomllib.loads(raw.decode("utf-8"))
-    except (ValueError, UnicodeDecodeError) as e:
-        raise RenderError(f"{p}: not a valid view file ({str(e).splitlines()[0]})") from None
+    p = pathlib.Path(path)
+    data = read_table(p, "view file")
     if not isinstance(data, dict):
         raise RenderError(f"{p}: a view file holds a table of view parameters")
     if "view" in data and isinstance(data["view"], dict):

@@ -1,0 +1,68 @@
+"""Polygons as CSR arrays (offsets ``start`` of F + 1, corner indices ``vert``): counting
+their fan triangles, keeping some of them, gathering others in a given order."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..runtime.jit import kernel, parallel_kernel, prange
+
+
+def fan_triangle_count(start: np.ndarray) -> int:
+    """Triangles after fanning the convex polygons of CSR offsets ``start``: an m-gon gives
+    m - 2, and the sum telescopes, so no pass over the offsets is needed."""
+    n = len(start) - 1
+    return int(start[-1] - start[0]) - 2 * n if n > 0 else 0
+
+
+@parallel_kernel
+def _gather(start, vert, idx, out_start, out_vert):
+    for i in prange(len(idx)):
+        f = idx[i]
+        o = out_start[i] - start[f]
+        for k in range(start[f], start[f + 1]):
+            out_vert[o + k] = vert[k]
+
+
+def select_csr(start: np.ndarray, vert: np.ndarray, idx: np.ndarray):
+    """CSR arrays of the polygons ``idx`` (in that order)."""
+    idx = np.ascontiguousarray(idx, dtype=np.int64)
+    out_start = np.zeros(len(idx) + 1, np.int64)
+    np.cumsum(start[idx + 1] - start[idx], out=out_start[1:])
+    out_vert = np.empty(int(out_start[-1]), np.int64)
+    _gather(start, vert, idx, out_start, out_vert)
+    return out_start, out_vert
+
+
+@kernel
+def _compact_offsets(start, keep, new_index, out_start):
+    """Prefix sums of the kept polygons' sizes, and each kept polygon's new index."""
+    j = 0
+    o = 0
+    out_start[0] = 0
+    for f in range(len(keep)):
+        if keep[f]:
+            new_index[f] = j
+            o += start[f + 1] - start[f]
+            j += 1
+            out_start[j] = o
+    return j
+
+
+@parallel_kernel
+def _compact(start, vert, keep, new_index, out_start, out_vert):
+    for f in prange(len(keep)):
+        if keep[f]:
+            o = out_start[new_index[f]]
+            for k in range(start[f], start[f + 1]):
+                out_vert[o + k - start[f]] = vert[k]
+
+
+def compact_csr(start: np.ndarray, vert: np.ndarray, keep: np.ndarray):
+    """CSR arrays of the polygons where ``keep`` is True, order kept."""
+    n_keep = int(np.count_nonzero(keep))
+    out_start = np.empty(n_keep + 1, np.int64)
+    new_index = np.empty(len(keep), np.int64)
+    _compact_offsets(start, keep, new_index, out_start)
+    out_vert = np.empty(int(out_start[-1]), np.int64)
+    _compact(start, vert, keep, new_index, out_start, out_vert)
+    return out_start, out_vert
