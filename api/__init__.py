@@ -62,9 +62,11 @@ def render(scene, **values) -> "Picture":
 
 def export(scene, path=None, **values) -> bytes:
     """Render ``scene`` in the format of ``path``'s extension (or ``format=``) and write it
-    atomically to ``path`` (not written when None); returns the file's bytes."""
+    atomically to ``path`` (not written when None); returns the file's bytes. A VRML or X3D
+    file's textures go into a folder beside ``path`` (without a path they are held in the
+    bytes returned)."""
     from vrender.renderer import export as registry
-    from vrender.renderer.export.output import write_atomic
+    from vrender.renderer.export.output import file_bytes, write_atomic
     from vrender.renderer.pipeline import export as export_scene
 
     if "format" not in values:
@@ -75,8 +77,8 @@ def export(scene, path=None, **values) -> bytes:
         values["format"] = exporter.name
     data, _ = export_scene(load(scene), options(**values))
     if path is not None:
-        write_atomic(path, data)
-    return data
+        return write_atomic(path, data)
+    return file_bytes(data)
 
 
 def __getattr__(name: str):

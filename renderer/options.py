@@ -674,6 +674,10 @@ OPTIONS: tuple[Option, ...] = (
            "a parallel view to a .wrl file: Castle-based browsers honour it, strict VRML97 "
            "readers (Coin3D) reject the file; without it the parallel view is approximated "
            "by a distant Viewpoint with a narrow field of view.", "vector", is_flag=True),
+    Option("embed_textures", "--embed-textures", flag, False, "VRML, X3D: hold the textures "
+           "in the file as PixelTextures (one self-contained file) instead of writing their "
+           "images into a folder beside it (OUT_textures/; with '-o -' they are always "
+           "held in the file).", "vector", is_flag=True),
 )
 
 BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}

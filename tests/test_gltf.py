@@ -514,12 +514,13 @@ def test_vector_outputs_say_what_one_fill_cannot_hold(own_models):
 
 def test_vrml_writes_the_nearest_materials_and_says_so(own_models, tmp_path):
     from vrender.renderer.export.vector import ApproximationWarning
+    from vrender.renderer.export.output import file_bytes
 
     scene = load(own_models / "khronos-unlit-test" / "UnlitTest.glb")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         data, _ = vrender.renderer.pipeline.export(scene, RenderOptions(format="vrml"))
-    text = data.decode()
+    text = file_bytes(data).decode()
     said = [str(w.message) for w in caught if w.category is ApproximationWarning]
     assert len(said) == 1 and "unlit materials as emissive colours" in said[0]
     assert "emissiveColor 1 0.5038672 0" in text and "diffuseColor 0 0 0" in text
@@ -528,6 +529,8 @@ def test_vrml_writes_the_nearest_materials_and_says_so(own_models, tmp_path):
 
 
 def test_vrml_bakes_the_base_colour_factor_into_the_texture(tmp_path):
+    from vrender.renderer.export.output import file_bytes
+
     g = Gltf()
     tex = g.texture(g.image(texel_image((255, 255, 255, 255))))
     mat = g.material(doubleSided=True, pbrMetallicRoughness={
@@ -537,7 +540,7 @@ def test_vrml_bakes_the_base_colour_factor_into_the_texture(tmp_path):
     g.glb(tmp_path / "tinted.glb")
     data, _ = vrender.renderer.pipeline.export(load(tmp_path / "tinted.glb"),
                                                RenderOptions(format="vrml"))
-    text = data.decode()
+    text = file_bytes(data).decode()
     # the white texture times the factor, encoded: 0.2176 -> 128
     assert "PixelTexture" in text and "0x80FFFFFF" in text
     assert "diffuseColor 0.5038265 1 1" in text and "solid FALSE" in text

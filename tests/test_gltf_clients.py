@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import client_tools as ct
+from vrender.renderer.export.output import write_atomic
 from vrender.renderer.load import load_scene
 from vrender.renderer.options import RenderOptions
 from vrender.renderer.pipeline import export, render
@@ -34,7 +35,7 @@ def write(scene, path, **options):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the nearest-value notes are tested elsewhere
         data, _ = export(scene, RenderOptions(**{**FRONT, **options}))
-    path.write_bytes(data)
+    write_atomic(path, data)  # a 3D file's textures beside it
     return path
 
 

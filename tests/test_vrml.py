@@ -80,14 +80,17 @@ def test_materials_textures_and_texture_transforms_are_the_scenes(features):
     m = features.materials[0]
     assert "diffuseColor 0.7 0.5 0.3" in text and "transparency 0.1" in text
     assert "emissiveColor 0.05 0 0" in text and "shininess 0.4" in text
-    assert re.search(r'ImageTexture \{\s+url \[ "file:///[^"]*checker.png" \]\s+repeatS TRUE'
-                     r"\s+repeatT FALSE", text)
+    # without a file to write beside, every texture is held in the file
+    assert text.count("PixelTexture {") == 2 and "ImageTexture" not in text
     # the node's fields are the stored inverse parameters, written as they are (§10.7.6)
     t = TRANSFORM
     assert (f"center {t.center[0]:g} {t.center[1]:g}\n          rotation 0.7853982\n"
             f"          scale 2 2\n          translation 0.25 0") in text
-    # a generated texture travels in the file: 4 x 4 RGBA pixels, bottom row first
-    image = re.search(r"image (\d+) (\d+) 4\n((?:\s*0x[0-9A-F]{8})+)", text)
+    # a texture in the file: RGBA pixels, bottom row first (the generated one is 4 x 4)
+    image = re.findall(r"image (\d+) (\d+) 4\n((?:\s*0x[0-9A-F]{8})+)", text)
+    assert [i[:2] for i in image] == [("8", "8"), ("4", "4")]
+    image = re.search(r"image (\d+) (\d+) 4\n((?:\s*0x[0-9A-F]{8})+)",
+                      text[text.index("image 4 4 4") - 6:])
     assert image.group(1, 2) == ("4", "4")
     pixels = image.group(3).split()
     # the checker's top-left pixel is red, its bottom-left one white
@@ -118,8 +121,38 @@ def test_shading_culling_and_background_become_fields():
     assert "Background" not in wrl(scene, transparent=True)
 
 
-def test_x3d_xml_is_the_same_scene_with_the_exact_orthoviewpoint(features):
-    data = vrender.export(features, None, format="x3d", view="cabinet")
+def test_texture_images_are_files_in_a_folder_beside_the_scene_file(features, tmp_path):
+    vrender.export(features, tmp_path / "boxes.wrl")
+    text = (tmp_path / "boxes.wrl").read_text()
+    assert re.search(r'DEF checker_texture ImageTexture \{\s+url \[ "boxes_textures/checker.png" \]'
+                     r"\s+repeatS TRUE\s+repeatT FALSE", text)
+    assert re.search(r'ImageTexture \{\s+url \[ "boxes_textures/2_generated.png" \]'
+                     r"\s+repeatS FALSE\s+repeatT TRUE", text)
+    assert "PixelTexture" not in text
+    folder = tmp_path / "boxes_textures"
+    assert sorted(p.name for p in folder.iterdir()) == [".vrender-files.json",
+                                                        "2_generated.png", "checker.png"]
+    # the images are the scene's, pixel for pixel
+    from PIL import Image
+
+    for name, mat in zip(("checker.png", "2_generated.png"), features.materials):
+        assert np.array_equal(np.asarray(Image.open(folder / name).convert("RGBA")),
+                              mat.texture.image)
+    # nothing else is left in the folder the file was written to
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["boxes.wrl", "boxes_textures"]
+
+
+def test_embed_textures_keeps_one_self_contained_file(features, tmp_path):
+    vrender.export(features, tmp_path / "boxes.wrl", embed_textures=True)
+    text = (tmp_path / "boxes.wrl").read_text()
+    assert text.count("PixelTexture {") == 2 and "ImageTexture" not in text
+    assert [p.name for p in tmp_path.iterdir()] == ["boxes.wrl"]
+    with pytest.raises(vrender.OptionError, match="VRML and X3D files only"):
+        vrender.export(features, tmp_path / "boxes.svg", embed_textures=True)
+
+
+def test_x3d_xml_is_the_same_scene_with_the_exact_orthoviewpoint(features, tmp_path):
+    data = vrender.export(features, tmp_path / "boxes.x3d", view="cabinet")
     root = ET.fromstring(data)
     assert root.tag == "X3D" and root.get("profile") == "Immersive"
     scene = root.find("Scene")
@@ -131,9 +164,10 @@ def test_x3d_xml_is_the_same_scene_with_the_exact_orthoviewpoint(features):
     ifs = shapes[0].find("IndexedFaceSet")
     assert ifs.find("Coordinate").get("DEF") == "Coordinate"
     assert shapes[1].find("IndexedFaceSet/Coordinate").get("USE") == "Coordinate"
-    assert shapes[0].find("Appearance/ImageTexture").get("url").startswith('"file:///')
+    assert shapes[0].find("Appearance/ImageTexture").get("url") == \
+        '"boxes_textures/checker.png"'
     assert {e.tag for e in scene.iter()} >= {"DirectionalLight", "PointLight", "SpotLight",
-                                            "TextureTransform", "PixelTexture", "Transform"}
+                                            "TextureTransform", "ImageTexture", "Transform"}
 
 
 def test_x3d_classic_encoding_has_its_header_and_the_orthoviewpoint():

@@ -17,11 +17,13 @@ order), which ``classic`` writes in the VRML97 / X3D classic encoding and x3d.py
 
 Colours, normals and texture coordinates are per vertex of the one Coordinate, so the
 faces' coordIndex indexes them too (no colorIndex / normalIndex needed: VRML97 uses coordIndex
-when they are empty). A texture read from a file is an ImageTexture with the file's absolute
-path as a file: URL (browsers warn about bare absolute paths); a generated one is a
-PixelTexture holding the image. The TextureTransform's fields are the scene's, which already
-hold the inverse map (§10.7.6). Numbers are written with 7 significant digits (single
-precision, what browsers keep), the same on every run.
+when they are empty). Every texture image is one :class:`TextureImages` entry, its
+ImageTexture DEF'd at its first use and USE'd after: ``resolve`` makes it a relative URL into
+the folder of image files written beside the scene file (the image's own encoded bytes, a
+JPEG staying a JPEG; a PNG of the image where the base colour factor was baked in), or,
+for one self-contained file, a PixelTexture holding the image. The TextureTransform's fields
+are the scene's, which already hold the inverse map (§10.7.6). Numbers are written with 7
+significant digits (single precision, what browsers keep; normals 4), the same on every run.
 """
 from __future__ import annotations
 
@@ -61,10 +63,15 @@ def nums(values) -> str:
     return " ".join(num(v) for v in np.asarray(values, float).ravel())
 
 
-def vec_list(rows: np.ndarray) -> str:
+#: significant digits of unit normals: a direction to about 1e-4 radians, whose light differs
+#: by under 0.03 of an 8-bit level (and a quarter fewer characters than 7 digits)
+NORMAL_DIGITS = 4
+
+
+def vec_list(rows: np.ndarray, digits: int = 7) -> str:
     """An MF field of vectors: '[ x y z, x y z, ... ]'."""
     rows = np.asarray(rows, float)
-    text = np.char.mod("%.7g", rows)
+    text = np.char.mod(f"%.{digits}g", rows)
     lines = [" ".join(r) for r in text.tolist()]
     return "[ " + ",\n".join(lines) + " ]"
 
@@ -99,11 +106,14 @@ def identifier(text: str, used: set) -> str:
 
 # ---- the tree -----------------------------------------------------------------------------
 
-def build(view, strict_vrml97: bool) -> list:
+def build(view, strict_vrml97: bool, images: "TextureImages | None" = None) -> list:
     """The top-level nodes of the file for ``view`` (a camera.SceneView); with
-    ``strict_vrml97`` no X3D-only node is used unless ``view.vrml_ortho`` asks for it."""
+    ``strict_vrml97`` no X3D-only node is used unless ``view.vrml_ortho`` asks for it.
+    The texture images are entered in ``images`` (the tree refers to them until
+    ``resolve``)."""
     from ..stages.camera import camera
 
+    images = TextureImages() if images is None else images
     scene = view.scene
     cam = camera(view)
     used: set = set()
@@ -125,7 +135,7 @@ def build(view, strict_vrml97: bool) -> list:
                                       ("orientation", nums(cam.orientation)),
                                       ("fieldOfView", num(cam.field_of_view)),
                                       ("description", label)]))
-    nearest = Nearest(scene)
+    nearest = Nearest(scene, images)
     children = [_light(light) for light in view.lights] + _parts(view, used, nearest)
     if nearest.notes:
         from .vector import ApproximationWarning
@@ -196,7 +206,8 @@ def _parts(view, used: set, nearest: "Nearest") -> list:
                     geometry.append((fname, Node(kind, use=shared[key])))
                 else:
                     shared[key] = identifier(kind, used)
-                    geometry.append((fname, Node(kind, [(inner, vec_list(data))],
+                    digits = NORMAL_DIGITS if kind == "Normal" else 7
+                    geometry.append((fname, Node(kind, [(inner, vec_list(data, digits))],
                                                  name=shared[key])))
             geometry.append(("coordIndex", int_list(_coord_index(scene, mine))))
             if scene.vertex_colors is not None:
@@ -238,14 +249,7 @@ def _appearance(scene, m: int, materials: dict, used: set, nearest: "Nearest") -
         ("shininess", num(mat.shininess)), ("transparency", num(v["transparency"]))]))]
     tex = mat.texture
     if tex is not None:
-        wrap = [("repeatS", boolean(tex.repeat_s)), ("repeatT", boolean(tex.repeat_t))]
-        image = nearest.texture_image(mat)
-        if tex.url and image is tex.image:
-            fields.append(("texture", Node("ImageTexture", [
-                ("url", f"[ {string(Path(tex.url).resolve().as_uri())} ]")] + wrap)))
-        else:
-            fields.append(("texture", Node("PixelTexture", [("image", _sfimage(image))]
-                                           + wrap)))
+        fields.append(("texture", nearest.texture_node(mat, used)))
         if tex.transform is not None and tex.transform.matrix is None:
             tt = tex.transform
             fields.append(("textureTransform", Node("TextureTransform", [
@@ -261,7 +265,7 @@ class Nearest:
     VRML's colours are the display's, and its Material has one opacity, no alpha test, no
     unlit or emissive texture; its texture replaces the diffuse colour and the vertex
     colours. So for a glTF scene (``modulate`` materials, colours in linear light): colours
-    are sRGB-encoded; the base colour factor is baked into the texture (a PixelTexture) and
+    are sRGB-encoded; the base colour factor is baked into the texture (a PNG of its own) and
     into the vertex colours; an OPAQUE texture loses its alpha, a MASK one keeps it (VRML
     blends it); an unlit material is its base colour as the emissive colour (no diffuse, no
     highlight; a textured one stays lit); an emissive texture's mean colour multiplies the
@@ -270,8 +274,10 @@ class Nearest:
     written approximately, for one warning.
     """
 
-    def __init__(self, scene):
+    def __init__(self, scene, images: "TextureImages"):
         self.scene = scene
+        self.images = images
+        self._texture_nodes: dict = {}
         self.notes: list = []
         self._images: dict = {}
         self._uv: dict = {}
@@ -336,6 +342,21 @@ class Nearest:
                       "them)")
         return self._images[key]
 
+    def texture_node(self, mat, used: set) -> Node:
+        """The ImageTexture of a material's texture: DEF'd at the first use of its image
+        with its wrap modes, USE'd after."""
+        tex = mat.texture
+        image = self.texture_image(mat)
+        wrap = [("repeatS", boolean(tex.repeat_s)), ("repeatT", boolean(tex.repeat_t))]
+        key = (id(image), tex.repeat_s, tex.repeat_t)
+        if key in self._texture_nodes:
+            return Node("ImageTexture", use=self._texture_nodes[key])
+        entry = self.images.add(image, tex.encoded if image is tex.image else None, tex.url,
+                                mat.name)
+        name = identifier(Path(entry.name).stem + "_texture", used)
+        self._texture_nodes[key] = name
+        return Node("ImageTexture", [("url", entry)] + wrap, name=name)
+
     def vertex_colours(self) -> np.ndarray:
         """(V, 3) the Color node's colours: the scene's, times the diffuse colour of the
         vertex's material where it modulates, sRGB-encoded for a scene in linear light."""
@@ -366,6 +387,102 @@ class Nearest:
                           "coordinates")
             self._uv[key] = (key, ("TextureCoordinate", "point", values))
         return self._uv[key]
+
+
+#: what an encoded image's first bytes say it is: its file extension
+_SIGNATURES = ((b"\xff\xd8\xff", ".jpg"), (b"\x89PNG\r\n\x1a\n", ".png"), (b"GIF8", ".gif"),
+               (b"BM", ".bmp"))
+
+
+def _extension(data: bytes) -> str | None:
+    for head, ext in _SIGNATURES:
+        if data.startswith(head):
+            return ext
+    if data[:4] == b"RIFF" and data[8:12] == b"WEBP":
+        return ".webp"
+    return None
+
+
+@dataclass(eq=False)
+class ImageFile:
+    """One texture image of the file: ``name`` its file name in the texture folder,
+    ``data`` the file's bytes, ``image`` the decoded (h, w, 4) RGBA (for a PixelTexture)."""
+
+    name: str
+    data: bytes
+    image: np.ndarray = field(repr=False)
+
+
+class TextureImages:
+    """The texture images of a scene file, each once: the same encoded bytes (or, for an
+    image made here, the same array) are one file."""
+
+    def __init__(self):
+        self.entries: list = []
+        self._by_key: dict = {}
+        self._names: set = set()
+
+    def add(self, image: np.ndarray, encoded: bytes | None, url: str | None,
+            material: str) -> ImageFile:
+        """The entry of an image: its original bytes when it has them and a browser reads
+        their format, else a PNG of the image."""
+        ext = _extension(encoded) if encoded else None
+        if ext is None:
+            encoded = None
+        import hashlib
+
+        key = hashlib.sha256(encoded).hexdigest() if encoded is not None else id(image)
+        if key in self._by_key:
+            return self._by_key[key]
+        if encoded is None:
+            import io
+
+            from PIL import Image
+
+            buf = io.BytesIO()
+            Image.fromarray(np.ascontiguousarray(image, np.uint8), "RGBA").save(buf, "PNG")
+            encoded, ext = buf.getvalue(), ".png"
+        stem = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(url).stem if url else material) or "texture"
+        name, n = stem + ext, 1
+        while name.lower() in self._names:
+            n += 1
+            name = f"{stem}_{n}{ext}"
+        self._names.add(name.lower())
+        entry = ImageFile(name, encoded, image)
+        self.entries.append(entry)
+        self._by_key[key] = entry
+        return entry
+
+    def files(self) -> dict:
+        """{file name: bytes} of the texture folder."""
+        return {e.name: e.data for e in self.entries}
+
+
+def resolve(nodes: list, folder: str | None) -> list:
+    """The tree with its texture images placed: each ImageTexture's url names its file
+    in ``folder`` (a URL relative to the scene file), or with ``folder`` None each becomes
+    a PixelTexture holding its image (one self-contained file)."""
+    from urllib.parse import quote
+
+    def place(n: Node) -> Node:
+        if n.kind == "ImageTexture" and n.use and folder is None:
+            return Node("PixelTexture", use=n.use)
+        fields = []
+        kind = n.kind
+        for fname, value in n.fields:
+            if isinstance(value, ImageFile):
+                if folder is None:
+                    kind, fname, value = "PixelTexture", "image", _sfimage(value.image)
+                else:
+                    value = f"[ {string(quote(folder) + '/' + quote(value.name))} ]"
+            elif isinstance(value, Node):
+                value = place(value)
+            elif isinstance(value, list):
+                value = [place(v) for v in value]
+            fields.append((fname, value))
+        return Node(kind, fields, name=n.name, use=n.use)
+
+    return [place(n) for n in nodes]
 
 
 def _sfimage(image: np.ndarray) -> str:

@@ -143,6 +143,9 @@ def check_options(o) -> None:
                 if o.given(n)]
     only_vector = [flag for flag, on in (("--vector", o.vector is not None),
                                          ("--fill", o.fill is not None)) if on]
+    if o.embed_textures and exporter.needs is not Need.WORLD:
+        raise OptionError(f"--embed-textures applies to VRML and X3D files only, not to "
+                          f"{_a(name)} file")
     if exporter.needs is Need.RASTER:
         wrong = only_vector + (["--vrml-ortho"] if o.vrml_ortho else []) \
             + (["--swf-compress"] if o.given("swf_compress") else [])

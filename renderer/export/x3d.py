@@ -6,28 +6,40 @@ The profile is Immersive (OrthoViewpoint is Navigation component level 3, part o
 X3D 3.2). In XML, a node's field that holds a node is a child element whose default
 containerField is that field's name (coord, color, material, texture, ...), so the tree of
 scenegraph.py maps one to one: simple fields become attributes (MF values without their
-brackets), nodes children, USE an element with only the USE attribute.
+brackets), nodes children, USE an element with only the USE attribute. Texture images are
+placed as in vrml.py: files in a folder beside the file, or PixelTextures in it.
 """
 from __future__ import annotations
 
+from functools import partial
 from xml.sax.saxutils import quoteattr
 
-from .scenegraph import Node, build, classic
+from .output import WithFolder
+from .scenegraph import Node, TextureImages, build, classic, resolve
 
 VERSION = "3.3"
 PROFILE = "Immersive"
 
 
-def write(products, options, exporter) -> bytes:
+def write(products, options, exporter):
     """The registry's entry point: the scene of the one product (a camera.SceneView) in
-    the exporter's encoding (x3d: XML, x3dv: classic)."""
+    the exporter's encoding (x3d: XML, x3dv: classic); the bytes of the file, or a
+    WithFolder when texture images go beside it."""
     (view,) = products
-    nodes = build(view, strict_vrml97=False)
-    if exporter.name == "x3dv":
-        text = f"#X3D V{VERSION} utf8\nPROFILE {PROFILE}\n\n" + classic(nodes)
-    else:
-        text = xml(nodes, view.scene.name)
-    return text.encode("utf-8")
+    images = TextureImages()
+    nodes = build(view, strict_vrml97=False, images=images)
+    encode = partial(text, nodes, exporter.name == "x3dv", view.scene.name)
+    if not images.entries or options.embed_textures:
+        return encode(None)
+    return WithFolder(encode, images.files())
+
+
+def text(nodes: list, classic_encoding: bool, title: str, folder: str | None) -> bytes:
+    """The file of the tree, its textures in ``folder`` (None: in the file)."""
+    nodes = resolve(nodes, folder)
+    if classic_encoding:
+        return (f"#X3D V{VERSION} utf8\nPROFILE {PROFILE}\n\n" + classic(nodes)).encode()
+    return xml(nodes, title).encode("utf-8")
 
 
 def xml(nodes: list, title: str) -> str:

@@ -7,6 +7,7 @@ is reported with its reason and the others go on.
 """
 from __future__ import annotations
 
+import hashlib
 import time
 import warnings
 from contextlib import closing
@@ -124,6 +125,18 @@ def _nothing():
     yield from ()
 
 
+def beside(output, data) -> dict:
+    """{path relative to the output's folder: sha256} of the files written beside an
+    output (a 3D scene's texture folder), for the batch's state."""
+    from ..export.output import WithFolder, folder_beside
+
+    if not isinstance(data, WithFolder):
+        return {}
+    folder = folder_beside(output).name
+    return {f"{folder}/{name}": hashlib.sha256(content).hexdigest()
+            for name, content in sorted(data.files.items())}
+
+
 def _settle(record: JobRecord, outcome: Outcome, state: BatchState) -> None:
     from ..export.output import write_atomic
 
@@ -136,12 +149,12 @@ def _settle(record: JobRecord, outcome: Outcome, state: BatchState) -> None:
     job = record.job
     try:
         Path(job.output).parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(job.output, outcome.data)
+        written = write_atomic(job.output, outcome.data)
     except (RenderError, OSError) as e:
         record.status, record.error = FAILED, str(e) if isinstance(e, RenderError) else \
             f"{job.output}: cannot write ({e.strerror})"
         return
-    state.record(job, outcome.inputs, outcome.data)
+    state.record(job, outcome.inputs, written, beside(job.output, outcome.data))
     if job.depfile is not None:
         try:
             _write_depfile(job, outcome.inputs)

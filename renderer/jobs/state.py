@@ -4,7 +4,9 @@ A job is done when its output exists with the bytes the batch last wrote there a
 was made from has changed: the contents of the files its scene was read from (found by
 watching what the loader opens, so an OBJ's .mtl and textures and a glTF's buffers count), its
 options, the renderer's version and code, and the versions of the libraries that shape the
-bytes. ``BatchState`` keeps those facts in one small JSON file beside the outputs.
+bytes. ``BatchState`` keeps those facts in one small JSON file beside the outputs, with
+the files written beside an output (a VRML or X3D scene's texture folder), each with its
+digest: a job whose texture files are gone or changed is not up to date.
 """
 from __future__ import annotations
 
@@ -190,6 +192,13 @@ class BatchState:
             return False
         if any(self._digest(p) != d for p, d in inputs.items()):
             return False
+        folder = Path(job.output).parent
+        for rel, d in entry.get("beside", {}).items():
+            try:
+                if file_digest(folder / rel) != d:
+                    return False
+            except OSError:
+                return False
         return file_digest(job.output) == entry.get("output")
 
     def inputs(self, job) -> list:
@@ -198,10 +207,14 @@ class BatchState:
         files = list(self.entries.get(self._name(job), {}).get("inputs", {}))
         return sorted(files, key=lambda f: f != job.source)
 
-    def record(self, job, inputs: dict, data: bytes) -> None:
-        self.entries[self._name(job)] = {"key": job.key, "scene": job.scene,
-                                         "inputs": inputs,
-                                         "output": hashlib.sha256(data).hexdigest()}
+    def record(self, job, inputs: dict, data: bytes, beside: dict | None = None) -> None:
+        """The job's output as written: its bytes, and ``beside`` {path relative to the
+        output's folder: sha256} of the files written with it (a 3D scene's textures)."""
+        entry = {"key": job.key, "scene": job.scene, "inputs": inputs,
+                 "output": hashlib.sha256(data).hexdigest()}
+        if beside:
+            entry["beside"] = dict(beside)
+        self.entries[self._name(job)] = entry
 
     def save(self) -> None:
         from ..export.output import write_atomic

@@ -178,11 +178,11 @@ class Images:
         self._decoded: dict = {}
 
     def get(self, i):
-        """(RGBA array, url) of image i, or (None, None) when it cannot be read (with a
-        warning, once)."""
+        """(RGBA array, url, the encoded bytes) of image i, or (None, None, None) when it
+        cannot be read (with a warning, once)."""
         if i in self._decoded:
             return self._decoded[i]
-        out = (None, None)
+        out = (None, None, None)
         try:
             if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < len(self.images):
                 raise ValueError(f"image {i!r} does not exist")
@@ -206,7 +206,7 @@ class Images:
 
             with Image.open(io.BytesIO(data)) as im:
                 rgba = np.ascontiguousarray(np.asarray(im.convert("RGBA"), np.uint8))
-            out = (rgba, url)
+            out = (rgba, url, data)
         except Exception as exc:
             text = " ".join(str(exc).split()) or type(exc).__name__
             warnings.warn(f"{self.where}: image {i} unreadable ({text[:160]}); rendering "
@@ -295,7 +295,7 @@ class Materials:
         key = (source, sampler, set_, json.dumps(khr, sort_keys=True, default=str))
         if key in self._textures:
             return self._textures[key]
-        image, url = self.images.get(source)
+        image, url, encoded = self.images.get(source)
         if image is None:
             notes.append(f"{what} (its image is missing or unreadable: left out)")
             self._textures[key] = None
@@ -316,7 +316,8 @@ class Materials:
                           mirror_t=wrap[1] == MIRRORED_REPEAT,
                           mag_filter=MAG_FILTERS.get(mag, "linear"),
                           min_filter=MIN_FILTERS.get(mini, "linear_mipmap_linear"),
-                          transform=khr_texture_transform(khr), uv_set=set_)
+                          transform=khr_texture_transform(khr), uv_set=set_,
+                          encoded=encoded)
         self._textures[key] = texture
         return texture
 

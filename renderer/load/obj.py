@@ -666,10 +666,13 @@ def load_texture(image_path: Path, referrer) -> Texture | None:
     be read."""
     from PIL import Image
 
+    import io
+
     try:
-        with Image.open(image_path) as im:
+        encoded = Path(image_path).read_bytes()
+        with Image.open(io.BytesIO(encoded)) as im:
             image = np.ascontiguousarray(np.asarray(im.convert("RGBA"), dtype=np.uint8))
-        return Texture(image=image, url=str(image_path))
+        return Texture(image=image, url=str(image_path), encoded=encoded)
     except (OSError, ValueError, Image.DecompressionBombError) as exc:
         reason = "not found" if isinstance(exc, FileNotFoundError) else f"unreadable ({exc})"
         warnings.warn(f"{referrer}: texture '{image_path}' {reason}; rendering without it",

@@ -43,7 +43,7 @@ def read_texture_file(path) -> TextureFile:
     digest = hashlib.sha256(raw).hexdigest()
     texture = _DECODED.get(digest)
     if texture is None:
-        texture = Texture(image=_decoded(p, raw), url=str(p.resolve()))
+        texture = Texture(image=_decoded(p, raw), url=str(p.resolve()), encoded=raw)
         _DECODED[digest] = texture
     return TextureFile(str(path), digest, texture)
 

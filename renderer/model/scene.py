@@ -61,6 +61,8 @@ class Texture:
     sample; min_filter : one of ``MIN_FILTERS`` where it covers less (VRML's bilinear
     samples with trilinear mipmaps by default). uv_set : which of the scene's texture
     coordinate sets the texture reads (glTF's texCoord: TEXCOORD_0, TEXCOORD_1, ...).
+    encoded : the image file's own bytes (a JPEG, a PNG, ...) as read, which ``image``
+    decodes, for exporters that write the image as a file (None when it was made here).
     """
 
     image: np.ndarray
@@ -73,6 +75,7 @@ class Texture:
     mag_filter: str = "linear"
     min_filter: str = "linear_mipmap_linear"
     uv_set: int = 0
+    encoded: bytes | None = field(default=None, repr=False)
 
     @property
     def size(self) -> tuple:
