@@ -172,9 +172,12 @@ RULES: tuple[Rule, ...] = (
          lambda o: o.given("crease") and _shading(o) == "flat" and o.edges is False,
          lambda o: "--crease makes smooth normals and the creases --edges draws; flat "
                    "shading without edges uses neither, so it would do nothing"),
-    Rule("edges", lambda o: o.edges is not None and _world(o),
-         lambda o: f"--edges/--no-edges cannot apply to {_a(o)} file, which holds the scene "
-                   "itself (a 3D browser draws no outlines)"),
+    Rule("edges", lambda o: o.edges is False and _world(o),
+         lambda o: f"{_a(o)[0].upper() + _a(o)[1:]} file has no edge lines unless --edges asks for "
+                   "them, so --no-edges would do nothing"),
+    Rule("line_color", lambda o: o.given("line_color") and o.edges is None and _world(o),
+         lambda o: f"{_a(o)[0].upper() + _a(o)[1:]} file has no edge lines unless --edges asks for "
+                   "them, so --line-color would do nothing: add --edges, or drop it"),
     Rule("specular", lambda o: o.given("specular") and _world(o),
          lambda o: f"--specular cannot apply to {_a(o)} file: a 3D browser lights it with "
                    "VRML's own specular term"),

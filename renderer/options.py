@@ -618,7 +618,8 @@ OPTIONS: tuple[Option, ...] = (
            "Specular highlight: halfway (VRML's (N.H)^n) or reflection (eq. 10.10's "
            "(R.V)^n).", "shading"),
     Option("edges", "--edges", flag, None, "Outline visible edges: creases, silhouettes and "
-           "boundaries [default: on with flat shading].", "shading", negative="--no-edges",
+           "boundaries [default: on with flat shading; in VRML and X3D off, and on adds the "
+           "crease and boundary edges as lines].", "shading", negative="--no-edges",
            show_default=False),
     Option("line_color", "--line-color", colour, (0.0, 0.0, 0.0, 1.0),
            "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),

@@ -47,8 +47,8 @@ PAIRS = [
     (("--shading", "gouraud", "--line-color", "red"), "outlines are off by default"),
     (("--shading", "phong", "--line-width", "3"), "outlines are off by default"),
     (("--shading", "flat", "--no-edges", "--crease", "30"), "--crease makes smooth normals"),
-    (("--edges", "--format", "vrml"), "--edges/--no-edges cannot apply to a VRML file"),
-    (("--no-edges", "--format", "x3d"), "--edges/--no-edges cannot apply to an X3D file"),
+    (("--no-edges", "--format", "vrml"), "no edge lines unless --edges asks for them"),
+    (("--no-edges", "--format", "x3d"), "An X3D file has no edge lines unless --edges"),
     (("--specular", "reflection", "--format", "vrml"), "--specular cannot apply"),
     (("--vrml-ortho", "--view", "twopoints", "--format", "vrml"), "is a perspective"),
     (CAMERA + ("--vrml-ortho", "--format", "vrml"), "is a perspective"),
@@ -78,7 +78,7 @@ PAIRS = [
     (("--depth-bits", "24", "--format", "svg"), "--depth-bits cannot apply"),
     (("--hsr", "bsp", "--format", "vrml"), "holds the scene itself"),
     (("--seed", "2", "--format", "vrml"), "holds the scene itself"),
-    (("--line-color", "red", "--format", "vrml"), "holds the scene itself"),
+    (("--line-color", "red", "--format", "vrml"), "so --line-color would do nothing: add"),
     (("--clip", "front", "--format", "vrml"), "--clip cannot be expressed"),
     (("--transparent", "--format", "jpeg"), "cannot hold a transparent background"),
     (("--fill", "0,0,1,0.5", "--vector", "fragments", "--format", "svg"), "needs --vector painter"),
@@ -114,6 +114,7 @@ ACTS = {
     "fill": "one colour for every polygon (in a raster output: refused above)",
     "frame_rate": "the movie's pace (in a one-picture format: refused above)",
     "swf_compress": "CWS or FWS (in another format: refused above)",
+    "embed_textures": "PixelTextures or a texture folder (in another format: refused above)",
     # the targets of PAIRS act in every other case: listed by inert.RULES
 }
 #: targets of the rules, found from PAIRS' first flags, and of the checks made before

@@ -181,3 +181,24 @@ def test_an_oblique_view_is_baked_into_one_top_level_transform():
     text = wrl(scene, view="cabinet")
     assert text.count("DEF View Transform") == 1
     assert "DEF View Transform" not in wrl(scene, view="isometric")
+
+
+def test_edges_are_the_creases_and_boundaries_as_one_indexed_line_set():
+    from vrender.renderer.export.scenegraph import edge_lines
+
+    v, f = box()
+    cube = scene_from(v, f)
+    lines = {tuple(sorted(e)) for e in edge_lines(cube, 45.0).tolist()}
+    assert lines == {tuple(sorted((a, b))) for q in f.tolist() for a, b in zip(q, q[1:] + q[:1])}
+    # the box split into triangles: the diagonals lie in flat faces, not drawn
+    tris = [t for q in f.tolist() for t in ((q[0], q[1], q[2]), (q[0], q[2], q[3]))]
+    assert {tuple(sorted(e)) for e in edge_lines(scene_from(v, tris), 45.0).tolist()} == lines
+    # without its top, the top's edges are boundaries; beyond 90 degrees nothing is a crease
+    open_box = scene_from(v, f[[0, 2, 3, 4, 5]])
+    assert len(edge_lines(open_box, 45.0)) == 12 and len(edge_lines(open_box, 95.0)) == 4
+    text = wrl(cube, edges=True, line_color="red")
+    line_set = text[text.index("IndexedLineSet"):]
+    assert "coord USE Coordinate" in line_set and line_set.count("-1") == 12
+    assert re.search(r"Material \{\s+diffuseColor 0 0 0\s+emissiveColor 1 0 0", text)
+    # off by default in a 3D file
+    assert "IndexedLineSet" not in wrl(cube)

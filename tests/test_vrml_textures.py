@@ -1,6 +1,7 @@
 """VRML and X3D textures as image files beside the scene file (SPEC §7): each image once with
 its own bytes, the folder written whole or not at all, never over a folder this renderer did
-not write, listed in a batch's state; view3dscene shows the milk truck textured."""
+not write, listed in a batch's state; view3dscene shows the milk truck textured. And the
+edge lines of --edges, which every client reads and view3dscene draws."""
 from __future__ import annotations
 
 import json
@@ -164,3 +165,15 @@ def test_a_batch_lists_the_texture_files_and_redoes_a_job_whose_textures_changed
     (folder / images[0]).unlink()
     assert "1 done" in batch()
     assert (folder / images[0]).is_file()
+
+
+def test_the_edge_lines_load_everywhere_and_view3dscene_draws_them(tmp_path):
+    wrl = tmp_path / "house.wrl"
+    vrender.export("house", wrl, edges=True, line_color="red", size=(400, 300))
+    assert ct.tovrmlx3d(wrl) == []
+    problems, _ = ct.coin(wrl)
+    assert problems == []
+    assert ct.view3dscene(wrl, tmp_path / "house.png") == []
+    shot = ct.load_rgb(tmp_path / "house.png").astype(int)
+    red = (shot[..., 0] > 180) & (shot[..., 1] < 80) & (shot[..., 2] < 80)
+    assert red.sum() > 500

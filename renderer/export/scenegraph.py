@@ -106,11 +106,13 @@ def identifier(text: str, used: set) -> str:
 
 # ---- the tree -----------------------------------------------------------------------------
 
-def build(view, strict_vrml97: bool, images: "TextureImages | None" = None) -> list:
+def build(view, strict_vrml97: bool, images: "TextureImages | None" = None,
+          edges: tuple | None = None) -> list:
     """The top-level nodes of the file for ``view`` (a camera.SceneView); with
     ``strict_vrml97`` no X3D-only node is used unless ``view.vrml_ortho`` asks for it.
     The texture images are entered in ``images`` (the tree refers to them until
-    ``resolve``)."""
+    ``resolve``). ``edges`` (RGB line colour, crease angle in degrees) adds the scene's
+    crease and boundary edges as one IndexedLineSet (``edge_lines``)."""
     from ..stages.camera import camera
 
     images = TextureImages() if images is None else images
@@ -137,6 +139,8 @@ def build(view, strict_vrml97: bool, images: "TextureImages | None" = None) -> l
                                       ("description", label)]))
     nearest = Nearest(scene, images)
     children = [_light(light) for light in view.lights] + _parts(view, used, nearest)
+    if edges is not None:
+        children += _edge_shape(scene, *edges, used)
     if nearest.notes:
         from .vector import ApproximationWarning
 
@@ -224,6 +228,73 @@ def _parts(view, used: set, nearest: "Nearest") -> list:
         name = scene.part_names[p] if p < len(scene.part_names) else f"part{p}"
         parts.append(Node("Transform", [("children", shapes)], name=identifier(name, used)))
     return parts
+
+
+def edge_options(options) -> tuple | None:
+    """(line colour, crease angle) when the options ask for edge lines (``--edges``; off
+    by default in a 3D file, whose browser shades the surfaces itself)."""
+    if getattr(options, "edges", None) is not True:
+        return None
+    from ..shading.normals import DEFAULT_CREASE_DEGREES
+
+    crease = options.crease if options.crease is not None else DEFAULT_CREASE_DEGREES
+    return tuple(options.line_color[:3]), float(crease)
+
+
+def edge_lines(scene, crease_degrees: float) -> np.ndarray:
+    """(E, 2) vertex indices of the scene's crease and boundary edges: an edge (its ends
+    matched by position) of one face only (a boundary), of two faces whose normals differ
+    by more than ``crease_degrees`` (a crease), or of more than two; in the order of their
+    first corner. A 3D browser hides them itself, so they are the lines an outline of the
+    PNG draws from every side."""
+    from ..kernels.geometry import coincident_ids
+    from ..shading.normals import ANGLE_TOLERANCE
+
+    ps, pv = scene.poly_start, scene.poly_vert
+    if len(pv) == 0:
+        return np.zeros((0, 2), np.int64)
+    ids, _ = coincident_ids(scene.positions)
+    sizes = np.diff(ps)
+    face = np.repeat(np.arange(len(sizes)), sizes)
+    nxt = np.arange(len(pv)) + 1
+    nxt[ps[1:] - 1] = ps[:-1]          # each face's last corner joins its first
+    a, b = ids[pv], ids[pv[nxt]]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keep = lo != hi
+    corner = np.flatnonzero(keep)
+    order = corner[np.lexsort((corner, hi[corner], lo[corner]))]
+    key_lo, key_hi = lo[order], hi[order]
+    first = np.ones(len(order), bool)
+    first[1:] = (key_lo[1:] != key_lo[:-1]) | (key_hi[1:] != key_hi[:-1])
+    group = np.cumsum(first) - 1
+    count = np.bincount(group)
+    head = order[first]
+    draw = count != 2
+    pairs = np.flatnonzero(count == 2)
+    if len(pairs):
+        starts = np.flatnonzero(first)[pairs]
+        unit = scene.unit_normals()
+        f, g = face[order[starts]], face[order[starts + 1]]
+        cos = np.einsum("ij,ij->i", unit[f], unit[g])
+        limit = np.cos(np.radians(crease_degrees) + ANGLE_TOLERANCE)
+        draw[pairs] = cos < limit
+    head = np.sort(head[draw])
+    return np.column_stack([pv[head], pv[nxt[head]]]).astype(np.int64)
+
+
+def _edge_shape(scene, rgb, crease_degrees: float, used: set) -> list:
+    """A Transform holding the Shape of the edge lines (unlit: the line colour is the
+    Material's emissiveColor, as VRML draws lines), or nothing when there are none."""
+    lines = edge_lines(scene, crease_degrees)
+    if not len(lines):
+        return []
+    index = np.column_stack([lines, np.full(len(lines), -1)]).ravel()
+    appearance = Node("Appearance", [("material", Node("Material", [
+        ("diffuseColor", "0 0 0"), ("emissiveColor", nums(rgb))]))])
+    shape = Node("Shape", [("appearance", appearance), ("geometry", Node("IndexedLineSet", [
+        ("coord", Node("Coordinate", use="Coordinate")),
+        ("coordIndex", int_list(index))]))])
+    return [Node("Transform", [("children", [shape])], name=identifier("Edges", used))]
 
 
 def _coord_index(scene, faces: np.ndarray) -> np.ndarray:

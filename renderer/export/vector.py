@@ -167,7 +167,8 @@ def check_options(o) -> None:
                           + ("always holds the exact OrthoViewpoint)" if exporter.name in
                              ("x3d", "x3dv") else "has no viewpoint)"))
     if exporter.needs is Need.WORLD:
-        wrong = only_vector + outlines + [
+        # VRML's lines have no width (the edges' colour is --line-color's)
+        wrong = only_vector + (["--line-width"] if o.given("line_width") else []) + [
             f"--{n.replace('_', '-')}" for n in ("hsr", "hsr_budget", "seed", "depth_bits")
             if (getattr(o, n) is not None if n == "hsr" else o.given(n))]
         if wrong:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from functools import partial
 
 from .output import WithFolder
-from .scenegraph import TextureImages, build, classic, resolve
+from .scenegraph import TextureImages, build, classic, edge_options, resolve
 
 HEADER = "#VRML V2.0 utf8\n"
 
@@ -24,7 +24,8 @@ def write(products, options, exporter):
     bytes of the file, or a WithFolder when texture images go beside it."""
     (view,) = products
     images = TextureImages()
-    nodes = build(view, strict_vrml97=True, images=images)
+    nodes = build(view, strict_vrml97=True, images=images,
+                  edges=edge_options(options))
     if not images.entries or options.embed_textures:
         return text(nodes, None)
     return WithFolder(partial(text, nodes), images.files())

@@ -15,7 +15,7 @@ from functools import partial
 from xml.sax.saxutils import quoteattr
 
 from .output import WithFolder
-from .scenegraph import Node, TextureImages, build, classic, resolve
+from .scenegraph import Node, TextureImages, build, classic, edge_options, resolve
 
 VERSION = "3.3"
 PROFILE = "Immersive"
@@ -27,7 +27,8 @@ def write(products, options, exporter):
     WithFolder when texture images go beside it."""
     (view,) = products
     images = TextureImages()
-    nodes = build(view, strict_vrml97=False, images=images)
+    nodes = build(view, strict_vrml97=False, images=images,
+                  edges=edge_options(options))
     encode = partial(text, nodes, exporter.name == "x3dv", view.scene.name)
     if not images.entries or options.embed_textures:
         return encode(None)
