@@ -346,7 +346,8 @@ OPTIONS: tuple[Option, ...] = (
            "Specular highlight: halfway (VRML's (N.H)^n) or reflection (eq. 10.10's "
            "(R.V)^n).", "shading"),
     Option("edges", "--edges", flag, None, "Outline visible edges: creases, silhouettes and "
-           "boundaries [default: on with flat shading].", "shading", negative="--no-edges",
+           "boundaries [default: on with flat shading; in VRML and X3D off, and on adds the "
+           "crease and boundary edges as lines].", "shading", negative="--no-edges",
            show_default=False),
     Option("line_color", "--line-color", colour, (0.0, 0.0, 0.0, 1.0),
            "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),
@@ -402,6 +403,10 @@ OPTIONS: tuple[Option, ...] = (
            "a parallel view to a .wrl file: Castle-based browsers honour it, strict VRML97 "
            "readers (Coin3D) reject the file; without it the parallel view is approximated "
            "by a distant Viewpoint with a narrow field of view.", "vector", is_flag=True),
+    Option("embed_textures", "--embed-textures", flag, False, "VRML, X3D: hold the textures "
+           "in the file as PixelTextures (one self-contained file) instead of writing their "
+           "images into a folder beside it (OUT_textures/; with '-o -' they are always "
+           "held in the file).", "vector", is_flag=True),
 )
 
 BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}

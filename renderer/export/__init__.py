@@ -45,8 +45,11 @@ def _set(o, name) -> bool:
         bool(o.vrml_ortho) if name == "vrml_ortho" else o.given(name))
 
 
+_3D_ONLY = Refusal(("embed_textures",), "--embed-textures applies to VRML and X3D files only, "
+                  "not to {a} file", lambda o, name: bool(o.embed_textures))
 #: a picture of pixels: the options that shape vector or 3D outputs
 PICTURE_REFUSES = (
+    _3D_ONLY,
     Refusal(("vector", "fill", "vrml_ortho", "swf_compress"),
             "{flags} cannot apply to {a} picture (they shape vector or 3D outputs: SVG, PDF, "
             "SWF, VRML, X3D)", _set),
@@ -63,8 +66,8 @@ _OBJECT_SPACE = (
     Refusal(("depth_bits",), "--depth-bits cannot apply to {a} file (there is no z-buffer)"),
 )
 #: a vector drawing: no samples, no z-buffer; SWF takes --swf-compress
-VECTOR_REFUSES = (_NO_SAMPLES, _SWF_ONLY, _WRL_ONLY) + _OBJECT_SPACE
-SWF_REFUSES = (_NO_SAMPLES, _WRL_ONLY) + _OBJECT_SPACE
+VECTOR_REFUSES = (_3D_ONLY, _NO_SAMPLES, _SWF_ONLY, _WRL_ONLY) + _OBJECT_SPACE
+SWF_REFUSES = (_3D_ONLY, _NO_SAMPLES, _WRL_ONLY) + _OBJECT_SPACE
 
 
 def _world_refuses(viewpoint: str) -> tuple:
@@ -72,8 +75,8 @@ def _world_refuses(viewpoint: str) -> tuple:
     return (_NO_SAMPLES, _SWF_ONLY) + ((Refusal(
         ("vrml_ortho",), "--vrml-ortho applies to .wrl files only ({a} file " + viewpoint + ")",
         _set),) if viewpoint else ()) + (
-        Refusal(("vector", "fill", "line_color", "line_width", "hsr", "hsr_budget", "seed",
-                 "depth_bits"),
+        # VRML's lines have no width (the edges' colour is --line-color's)
+        Refusal(("vector", "fill", "line_width", "hsr", "hsr_budget", "seed", "depth_bits"),
                 "{flags} cannot apply to {a} file, which holds the scene itself, not a picture",
                 _set),
         Refusal(("clip",), "--clip cannot be expressed in {a} file (its viewpoints have no "
