@@ -10,6 +10,8 @@ from hypothesis.extra.numpy import arrays
 import naive
 from vrender.renderer.model.batch import Polys
 from vrender.renderer.hsr.depthsort import depth_sort
+from vrender.renderer.kernels.geometry import fan_triangles
+from vrender.renderer.stages import project, raster
 
 SETTINGS = settings(max_examples=naive.examples(20), deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -161,12 +163,8 @@ def test_rejects_world_space():
 
 @pytest.mark.parametrize("seed", range(3))
 def test_painter_raster_of_the_order_matches_the_zbuffer(seed):
-    """The pipeline's rasteriser, when there is one: painting the order without a depth
-    test gives the z-buffer's picture, but for pixels on edges."""
-    raster = pytest.importorskip("vrender.renderer.stages.raster")
-    project = pytest.importorskip("vrender.renderer.stages.project")
-    from vrender.renderer.kernels.geometry import fan_triangles
-
+    """The pipeline's rasteriser: painting the order without a depth test gives the
+    z-buffer's picture, but for pixels on edges."""
     n = 64
     polys = naive.random_soup(40, 0.3, seed)
     ws = project.window_workstation(n, n, 1.0)

@@ -12,6 +12,7 @@ import warnings
 
 import numpy as np
 import pytest
+import trimesh
 
 from vrender.renderer.shading import face_colours, shade
 from vrender.renderer.load import load_scene
@@ -20,8 +21,6 @@ from vrender.renderer.options import RenderOptions, Shading
 from vrender.renderer.pipeline import render
 from vrender.renderer.model.scene import Scene
 from vrender.renderer.info import scene_info
-
-trimesh = pytest.importorskip("trimesh")
 
 FIELDS = ("positions", "poly_start", "poly_vert", "face_material", "vertex_colors",
           "vertex_normals", "uv", "part_start")
