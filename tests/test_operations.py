@@ -37,34 +37,7 @@ def corners(scene, f):
     return scene.positions[scene.poly_vert[scene.poly_start[f]:scene.poly_start[f + 1]]]
 
 
-# ---- cells (Script 10.8.4) -----------------------------------------------------------------
-
-def test_the_cells_of_an_mkpol_surface_are_its_polygons():
-    c = operations.cells(HOUSE)
-    assert c.n_cells == HOUSE.n_faces == 161 and not c.cell_body.any()
-    assert c.names[:2] == ["front/0", "front/1"] and c.names[-1] == "ground/139"
-
-
-def test_the_cells_of_convex_solids_are_bodies():
-    c = operations.cells(JEWEL)
-    assert c.names == ["convex1/0", "convex2/0", "convex3/0"] and c.cell_body.all()
-    assert c.cell_faces.tolist() == [6, 18, 42]
-
-
-def test_a_part_of_two_boxes_has_two_bodies_and_a_dented_box_only_polygons():
-    v1, f1 = box((0, 0, 0), (1, 1, 1))
-    v2, f2 = box((3, 0, 0), (4, 2, 1))
-    two = scene_from(np.vstack([v1, v2]), list(f1) + [list(np.add(f, 8)) for f in f2])
-    c = operations.cells(two)
-    assert c.n_cells == 2 and c.cell_body.all() and c.cell_faces.tolist() == [6, 6]
-    dented = trimesh.creation.box()
-    dented.vertices[0] *= 0.2  # a corner pushed in: closed, but concave along its edges
-    c = operations.cells(vrender.load(dented))
-    assert c.n_cells == 12 and not c.cell_body.any()
-    # a box made of triangles split per face, as glTF writers do, is still one body
-    c = operations.cells(vrender.load(trimesh.creation.box().subdivide()))
-    assert c.n_cells == 1 and c.cell_body.all()
-
+# ---- cells (Script 10.8.4): the cells themselves in tests/test_cells.py -----------------
 
 def test_render_cells_lists_parts_and_cells_with_their_counts(capfdbinary):
     code, out, _ = run(capfdbinary, "cells", "house")
@@ -339,26 +312,3 @@ def test_operations_reach_every_output_path():
     assert set(np.unique(frags.face)) <= set(range(140))
     with pytest.raises(OptionError):
         RenderOptions(explode_parts="nodes")
-
-
-@given(st.lists(st.tuples(st.floats(0.1, 2.0), st.floats(0.1, 2.0), st.floats(0.1, 2.0)),
-                min_size=1, max_size=6), st.integers(0, 5))
-def test_separate_boxes_in_one_part_are_one_body_each_until_one_is_dented(sizes, dent):
-    verts, faces = [], []
-    for i, size in enumerate(sizes):
-        v, f = box((3.0 * i, 0, 0), (3.0 * i + size[0], size[1], size[2]))
-        faces += [list(np.add(q, len(verts))) for q in f]
-        verts += list(v)
-    verts = np.array(verts)
-    c = operations.cells(scene_from(verts, faces))
-    assert c.n_cells == len(sizes) and c.cell_body.all()
-    assert c.cell_faces.tolist() == [6] * len(sizes)
-    # push one corner of one box inwards: its faces are no longer planar quads, so as
-    # triangles the box is closed but concave, and its cells are its 12 triangles
-    k = dent % len(sizes)
-    tri = [t for q in faces for t in ([q[0], q[1], q[2]], [q[0], q[2], q[3]])]
-    moved = verts.copy()
-    lo, hi = moved[8 * k], moved[8 * k + 6]
-    moved[8 * k] = lo + 0.4 * (hi - lo)
-    c = operations.cells(scene_from(moved, tri))
-    assert c.n_cells == 12 + (len(sizes) - 1) and c.cell_body.sum() == len(sizes) - 1
