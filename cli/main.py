@@ -318,7 +318,8 @@ def entry() -> None:
     """The `render` command's process: ``main``, then an exit without the interpreter's
     teardown, once the exit handlers have run, other threads have ended and the output
     streams are flushed. Freeing every module and the compiled kernels' code one by one
-    costs a render about 80 ms, and releases nothing the system does not release itself."""
+    costs a render a noticeable time (bench/README.md, 2026-12-22), and releases nothing
+    the system does not release itself."""
     import atexit
     import threading
 

@@ -11,8 +11,9 @@ import numpy as np
 #: width in pixels of the stroke in its own colour that closes the seams between adjacent
 #: opaque paths (visible fragments, or a painter's polygons of one surface): antialiasing renderers blend each path's partial cover of a pixel on a
 #: shared edge over what is there, so the background shows through (a light line between two
-#: faces of one colour: 6 % of it still with a half-pixel stroke in resvg); a one-pixel stroke
-#: leaves under 1 %, and grows the silhouette by half a pixel
+#: faces of one colour, still there with a half-pixel stroke in resvg); a one-pixel stroke
+#: closes it, and grows the silhouette by half a pixel (bench/README.md "Figures behind the
+#: code's choices")
 SEAM_WIDTH = 1.0
 
 

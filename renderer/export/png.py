@@ -3,13 +3,13 @@ WebP, TIFF, BMP through Pillow. Encoded in memory; ``output.write_atomic`` puts 
 place. No time stamp is written, so the same picture always gives the same bytes.
 
 PNG is written here rather than by Pillow because Pillow's encoder tries every filter on
-every row and deflates at zlib's level 6: 0.15-0.3 s for a 1920x1080 picture, a tenth of a
-whole `render mesh.ply -o out.png` of a million triangles. Every row here takes the Up
+every row and deflates at zlib's level 6, a large part of a whole render of a big mesh at
+full HD. Every row here takes the Up
 filter (PNG spec §9.2, type 2: the byte above subtracted), one numpy subtraction for the
 picture, and zlib deflates at level 1; flat-shaded pictures are runs of equal rows and
-colours, which Up and a fast deflate keep small. Measured in bench/png.py (figures in
-bench/README.md "PNG encoding"): 3-4x faster than Pillow's default, files 1.3x (a shaded
-mesh) to 2.4x (a line drawing on a white background) larger. Importing Pillow is saved too.
+colours, which Up and a fast deflate keep small: much faster than Pillow's default, for
+somewhat larger files (bench/png.py; figures in bench/README.md "PNG encoding"). Importing
+Pillow is saved too.
 """
 from __future__ import annotations
 

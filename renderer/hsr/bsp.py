@@ -419,7 +419,7 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
             ids = grow_ints(ids, top + cnt + n_span)
             LB = grow_rows(LB, top + cnt + n_span)
         # the list to the node, the above list then the below list past its end (written out:
-        # as a step run once per node, counting its dozen arrays cost 5 % of the build)
+        # as a step run once per node, counting its dozen arrays slowed the build)
         pa, pb, pc, pd = PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3]
         n_a = n_above + n_span
         io = node_start[node]
@@ -601,11 +601,11 @@ POLYGONS_PER_POLYGON = 64
 def limits(n: int, budget: float = 1.0) -> tuple[int, int]:
     """The work (polygons scored and classified) and the tree size allowed for n polygons.
 
-    Meshes need about 80 steps per n log2 n (the Stanford bunny 48, torus knots of 1k-100k
-    triangles 74-81), random soups 150-320; the base, about 10 s of building, lets through
-    the chain of a convex polyhedron (n^2 / 2 steps: 1.1e8 for 10k faces) up to about 30k
-    faces. The size limit stops scenes whose polygons all cut each other (trees thousands of
-    times the input) at about a gigabyte.
+    Meshes need fewer than WORK_PER_POLYGON steps per n log2 n, random soups a few times
+    more (bench/README.md "Figures behind the code's choices"); the base lets through the
+    chain of a convex polyhedron (n^2 / 2 steps) up to about 30k faces. The size limit stops
+    scenes whose polygons all cut each other (trees thousands of times the input) at about a
+    gigabyte.
     """
     work = budget * (WORK_BASE + WORK_PER_POLYGON * n * np.log2(n + 2))
     polys = budget * (POLYGONS_BASE + POLYGONS_PER_POLYGON * n)

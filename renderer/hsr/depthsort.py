@@ -497,8 +497,8 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     n_degenerate = n_out
     query = 0
     # the steps taken for every head are written out in the loop: as sub-kernels, counting
-    # references to the arrays they take cost a few percent of the sort, and so did walking
-    # the grid's cells apart from the tests that filter the candidates
+    # references to the arrays they take slowed the sort, and so did walking the grid's
+    # cells apart from the tests that filter the candidates
     regrid_at = 2 * n0
     while True:
         if work > max_work:
@@ -696,10 +696,9 @@ def _grid(xy: np.ndarray, start: np.ndarray):
 
 def work_limit(n: int, budget: float = 1.0) -> int:
     """The default work allowed for sorting n polygons: grid entries visited or made, plus
-    candidates and pairs tested. Scenes of bounded depth complexity need a few per n log2 n
-    (torus knots of 1k-100k triangles about 4, the Stanford bunny 5); soups of intersecting
-    triangles far more, growing faster than n^2 (400 of them 5,500, 1,000 about 58,000).
-    The base is several seconds of sorting."""
+    candidates and pairs tested. Scenes of bounded depth complexity need a few per n log2 n;
+    soups of intersecting triangles far more, growing faster than n^2 (bench/README.md
+    "Figures behind the code's choices"). The base lets small scenes of any kind through."""
     return int(min(budget * (WORK_BASE + WORK_PER_POLYGON * n * np.log2(n + 2)), 2 ** 62))
 
 
@@ -709,11 +708,9 @@ WORK_PER_POLYGON = 200
 
 def split_limit(n: int, budget: float = 1.0) -> int:
     """The default number of splits allowed for sorting n polygons. Meshes need few or none
-    (the Utah teapot 152 for 6,320 faces, the Stanford bunny and torus knots of 1k-100k faces
-    none); every split adds a polygon to sort, so a scene whose polygons all cut each other
-    needs splits growing far faster than n (soups of intersecting triangles: 400 about 9,000,
-    1,000 about 90,000-106,000, ``--hsr-budget`` 3 and 16), and the limit stops it at about
-    8 per polygon."""
+    (bench/README.md "Figures behind the code's choices"); every split adds a polygon to
+    sort, so a scene whose polygons all cut each other needs splits growing far faster than
+    n, and the limit stops it at about 8 per polygon."""
     return int(min(budget * (SPLITS_BASE + SPLITS_PER_POLYGON * n), 2 ** 62))
 
 

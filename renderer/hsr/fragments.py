@@ -18,18 +18,15 @@ The others are all convex, and so are their occluders: ``convex_rest`` cuts each
 occluders' edges in a kernel. Most of them vanish (hidden) or keep one convex piece (a
 corner cut off), which is their fragment, in exact coordinates. Only a rest of several
 pieces, a polygon torn by occluders into a non-convex or holed shape, goes to the boolean
-library, whose union of the pieces joins them into rings (on the 10k torus knot in isometric
-view, 130 of 1,500 overlapped polygons; in a 1,000-triangle soup cut into 93k BSP pieces,
-1,500 with up to 32 pieces each, against hundreds of occluders each in a difference): the
-one loop over polygons in Python is the sequence of those Clipper calls, which has no
-vectorised interface.
+library, whose union of the pieces joins them into rings (a small share of the overlapped
+polygons of a mesh, more in a soup of intersecting triangles; bench/README.md "Figures behind
+the code's choices"): the one loop over polygons in Python is the sequence of those Clipper
+calls, which has no vectorised interface.
 
-The boolean library: pyclipper (Clipper 1, Vatti's algorithm on integer coordinates).
-Measured against shapely 2 (GEOS OverlayNG) on 10k random NPC triangles in front-to-back
-order (14.5k after depth-sort splits, 98k overlapping pairs), subtracting the earlier
-overlapping polygons from each: pyclipper 0.90 s; shapely 3.3 s with vectorised
-``difference`` rounds and 3.9 s with a vectorised union (``buffer(0)``) of each polygon's
-occluders; both gave the union's area to 1e-9. Clipper works on integers, so it never fails
+The boolean library: pyclipper (Clipper 1, Vatti's algorithm on integer coordinates),
+chosen over shapely 2 (GEOS OverlayNG), which was slower on the same subtractions and gave
+the same areas (bench/README.md "Figures behind the code's choices"). Clipper works on
+integers, so it never fails
 on nearly degenerate input and its error is a known quantum (about 1e-9 of the picture).
 Coordinates are mapped to integers of magnitude at most 2**29, inside Clipper's fast range
 and small enough for exact int64 areas. Intersections rounded to that grid can leave rings
@@ -244,9 +241,9 @@ PAIRS_PER_POLYGON = 2
 
 def pair_limit(n: int, budget: float = 1.0) -> int:
     """The overlapping pairs allowed among n polygons, which is the work of the boolean
-    operations: meshes have a fraction of n log2 n (the Stanford bunny's BSP pieces 0.3),
-    random soups 3.5, or 2.0M pairs and 35 s for 1k triangles cut into 37k pieces; the 10k
-    soup's 10.5M pairs (212 s) are past the limit."""
+    operations: meshes have a fraction of n log2 n, random soups a few times n log2 n; the
+    base lets a soup of a thousand triangles through and stops the ten-thousand one
+    (bench/README.md "Figures behind the code's choices")."""
     return int(min(budget * (PAIRS_BASE + PAIRS_PER_POLYGON * n * np.log2(n + 2)), 2 ** 62))
 
 

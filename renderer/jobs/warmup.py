@@ -280,7 +280,7 @@ def kernel_modules() -> list[str]:
 def byte_compile() -> list[str]:
     """Write the bytecode of every module of the product beside its source, as installing
     from a wheel does, so that a command reads it instead of compiling each module from
-    source on every run (60 ms for `render house`): imports do not write it where
+    source on every run (bench/README.md, 2026-12-22): imports do not write it where
     PYTHONDONTWRITEBYTECODE is set or the folder was not writable then. Returns the
     folders that could not be written."""
     import compileall

@@ -58,8 +58,8 @@ def _without_llvm_lock_events():
     """No numba events around each foreign call into LLVM while cached code loads.
 
     numba broadcasts an event each time a thread takes LLVM's lock, for the timings it
-    reports of a compilation; loading a kernel takes the lock some sixty times, and the
-    events cost more than the calls (10 ms of a `render house`). A load runs under numba's
+    reports of a compilation; loading a kernel takes the lock many times, and the events
+    cost more than the calls (bench/README.md "Run of 2026-12-23"). A load runs under numba's
     compiler lock, so no compilation, whose timings they are, runs meanwhile."""
     from llvmlite.binding import ffi
 
@@ -82,8 +82,9 @@ def _cached_code_loaded_as_machine_code() -> None:
     numba caches each kernel as its machine code plus its LLVM bitcode, which a later
     compilation needs to link (inline) it into new code. Loading parses the bitcode at once
     and lists every symbol it defines, one foreign call at a time, to answer one question
-    later, "is this name defined?" (a kernel's entry point, its recursion stubs): 3 to 4 ms
-    of each kernel's load, 60 ms of a `render house`, for code that is only run. Here a
+    later, "is this name defined?" (a kernel's entry point, its recursion stubs): a large
+    part of a kernel's load, for code that is only run (bench/README.md "Run of
+    2026-12-23"). Here a
     loaded library keeps its bitcode unparsed until numba asks for the module to link, and
     a name that is not among the symbols of the modules numba compiled in this process is
     looked up in the engine, which knows the symbols of the machine code it loaded (functions
@@ -213,8 +214,8 @@ def _runtime_library(ctx):
 
 def _runtime_from_cache() -> None:
     """Let numba's runtime load its few functions as machine code kept in the kernel cache,
-    instead of compiling them from LLVM IR in every process (20-30 ms of each command, a
-    twentieth of a `render house`). numba makes them the same way each time from its own
+    instead of compiling them from LLVM IR in every process (a cost every command paid;
+    bench/README.md "Run of 2026-12-23"). numba makes them the same way each time from its own
     source, so the code depends only on what ``_runtime_file`` keys it by. Where numba lacks
     the functions used here, the runtime is left as numba makes it."""
     try:
@@ -240,8 +241,8 @@ def _environments_without_numba_s_modules() -> None:
     module it was written in and a list of constants. Loading rebuilds it by importing the
     module for its dictionary. A parallel kernel's code holds numba's implementations of
     array allocation and reductions, so the first one loaded imports ``numba.np.arrayobj``
-    and ``numba.np.arraymath`` with their typing registrations (30 to 45 ms of every
-    command). The globals are read only by code numba compiled in object mode, which numba's
+    and ``numba.np.arraymath`` with their typing registrations, in every command. The
+    globals are read only by code numba compiled in object mode, which numba's
     implementations never are; so an environment of a numba module not imported yet gets a
     dictionary that holds the module's name only (what numba checks to pickle it again).
     Environments with constants, and those of any other module, are rebuilt as numba does.
@@ -290,8 +291,8 @@ parallel_kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False, par
 # The named steps of a long kernel: numba inlines them into their caller before compiling
 # it, which saves the call. The arrays a step takes are still reference-counted each time it
 # runs, so a step that runs very often must take few arrays or stay written out in its
-# caller's loop: as a step, the BSP build's partition of a list (a dozen arrays, once per
-# node) cost 5 % of the build.
+# caller's loop, as the BSP build's partition of a list (a dozen arrays, once per node) is
+# (bench/README.md "Figures behind the code's choices").
 inline_kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False,
                                    error_model="numpy", inline="always"))
 prange = numba.prange

@@ -75,8 +75,8 @@ def reuse_freed_buffers() -> bool:
 
     By default glibc returns a freed block of some megabytes to the system and maps fresh
     pages for the next allocation of that size, depending on its history of earlier frees:
-    one frame in two of a 1M-triangle mesh at 1080p then pays about 3,400 page faults
-    (4 ms, a tenth of the frame). Fixed thresholds make every frame reuse the last one's
+    one frame in two of a large mesh then pays thousands of page faults (bench/README.md
+    "Page faults"). Fixed thresholds make every frame reuse the last one's
     memory. Nothing is done off glibc, or where the user set glibc's own MALLOC_MMAP_THRESHOLD_
     or MALLOC_TRIM_THRESHOLD_. Returns whether the thresholds were set."""
     try:
