@@ -57,9 +57,9 @@ class Exporter:
     def default_hsr(self) -> str | None:
         """A picture defaults to the z-buffer; a vector file to an object-space backend,
         which can give it polygons in order or exact fragments (SPEC §8): depth-sort, which
-        splits polygons only in cycles (a BSP tree cuts a mesh along its planes: on a 10k
-        mesh, twice the boolean work and a third more bytes, bench/vector.py); a 3D file
-        needs none."""
+        splits polygons only in cycles (a BSP tree cuts a mesh along its planes, which costs
+        the fragments more work and the file more bytes: bench/README.md "Vector outputs");
+        a 3D file needs none."""
         if self.needs is Need.RASTER:
             return "zbuffer"
         if self.needs in (Need.FRAGMENTS, Need.ORDERED):

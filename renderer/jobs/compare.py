@@ -367,7 +367,7 @@ def _thumbnail(path: Path, folder) -> str:
     small = Image.fromarray(frames[0])
     small.thumbnail((THUMBNAIL, THUMBNAIL))
     buf = io.BytesIO()
-    # a preview: 128 colours are plenty, and a third of the bytes of the full colours
+    # a preview: 128 colours are plenty, and far fewer bytes than the full colours
     small.convert("RGB").quantize(128).save(buf, format="PNG", optimize=True)
     return (f'<td><a href="{_href(path, folder)}"><img alt="actual" src="data:image/png;base64,'
             f'{base64.b64encode(buf.getvalue()).decode()}"></a><br>{link}</td>')

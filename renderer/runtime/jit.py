@@ -33,10 +33,10 @@ def _load_without_refresh(dispatcher) -> None:
 
     numba's cache refreshes the target context before every load: on the first load in a
     process that imports and installs every typing and lowering registry numba has (linear
-    algebra, random generators, typed containers...), a tenth of a second or more, and
-    loading machine code needs none of it. numba refreshes the context itself before
-    anything it compiles or lowers, so only the runtime (NRT), which the loaded code
-    allocates through, is started here. Where numba's cache lacks these methods the load is
+    algebra, random generators, typed containers...; bench/README.md "Figures behind the
+    code's choices"), and loading machine code needs none of it. numba refreshes the
+    context itself before anything it compiles or lowers, so only the runtime (NRT), which
+    the loaded code allocates through, is started here. Where numba's cache lacks these methods the load is
     left as numba does it."""
     cache = getattr(dispatcher, "_cache", None)
     guard = getattr(cache, "_guard_against_spurious_io_errors", None)
