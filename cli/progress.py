@@ -68,8 +68,6 @@ def stage_progress(enabled: bool, frames: int = 1, label: str = "rendering",
                    delay: float = SINGLE_RENDER_DELAY):
     """A bar over the pipeline's stages of ``frames`` renders, fed by the pipeline's stage
     hook; it appears only when the work lasts longer than ``delay``."""
-    from vrender.renderer import pipeline
-
     bar = Progress(0, label, enabled, delay)
 
     def on_stage(work, stage):
@@ -78,22 +76,14 @@ def stage_progress(enabled: bool, frames: int = 1, label: str = "rendering",
             bar.total = len(names) * frames
         bar.advance(1, stage.name)
 
-    if enabled:
-        pipeline.STAGE_HOOKS.append(on_stage)
-    try:
+    with _fed_by_stages(bar, enabled, on_stage):
         yield bar
-    finally:
-        if enabled:
-            pipeline.STAGE_HOOKS.remove(on_stage)
-        bar.close()
 
 
 @contextmanager
 def frame_progress(enabled: bool, frames: int, label: str):
     """A bar of ``frames`` steps, one per frame the pipeline finishes (its last stage),
     however many stages each frame runs."""
-    from vrender.renderer import pipeline
-
     bar = Progress(frames, label, enabled)
     done = [0]
 
@@ -103,10 +93,20 @@ def frame_progress(enabled: bool, frames: int, label: str):
             done[0] += 1
             bar.advance(1, f"frame {done[0]}")
 
+    with _fed_by_stages(bar, enabled, on_stage):
+        yield bar
+
+
+@contextmanager
+def _fed_by_stages(bar: Progress, enabled: bool, on_stage):
+    """``bar`` fed by ``on_stage(work, stage)`` from the pipeline's stage hook while the
+    block runs (when ``enabled``), and closed at its end."""
+    from vrender.renderer import pipeline
+
     if enabled:
         pipeline.STAGE_HOOKS.append(on_stage)
     try:
-        yield bar
+        yield
     finally:
         if enabled:
             pipeline.STAGE_HOOKS.remove(on_stage)
