@@ -34,6 +34,24 @@ class AccessorError(ValueError):
     """An accessor the data cannot hold; the message names it."""
 
 
+def is_index(i, items) -> bool:
+    """Whether ``i`` is an index of the JSON list ``items`` (a whole number, not a boolean)."""
+    return isinstance(i, int) and not isinstance(i, bool) and 0 <= i < len(items)
+
+
+def element(items: list, i, kind: str, missing: str, error=None) -> dict:
+    """``items[i]``, a JSON object of the kind ``kind`` ("accessor", "material"), raising
+    ``error`` (AccessorError by default) with ``missing`` when ``i`` is not an index of
+    ``items``, or saying that it is not an object."""
+    error = error or AccessorError
+    if not is_index(i, items):
+        raise error(missing)
+    item = items[i]
+    if not isinstance(item, dict):
+        raise error(f"{kind} {i} is not an object")
+    return item
+
+
 def _whole(value, what) -> int:
     if not isinstance(value, int) or isinstance(value, bool) or value < 0:
         raise AccessorError(f"{what} is {value!r}, not a whole number")
@@ -62,24 +80,15 @@ class Accessors:
     # ---- the pieces of an accessor ----------------------------------------------------
 
     def accessor(self, i) -> dict:
-        if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < len(self.accessors):
-            raise AccessorError(f"accessor {i!r} does not exist (there are "
-                                f"{len(self.accessors)})")
-        acc = self.accessors[i]
-        if not isinstance(acc, dict):
-            raise AccessorError(f"accessor {i} is not an object")
-        return acc
+        return element(self.accessors, i, "accessor",
+                       f"accessor {i!r} does not exist (there are {len(self.accessors)})")
 
     def view_bytes(self, v, what: str = "an image"):
         """(bytes of buffer view v, its byteStride or None)."""
-        if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v < len(self.views):
-            raise AccessorError(f"{what} refers to buffer view {v!r}, but there are "
-                                f"{len(self.views)}")
-        view = self.views[v]
-        if not isinstance(view, dict):
-            raise AccessorError(f"buffer view {v} is not an object")
+        view = element(self.views, v, "buffer view",
+                       f"{what} refers to buffer view {v!r}, but there are {len(self.views)}")
         b = view.get("buffer")
-        if not isinstance(b, int) or isinstance(b, bool) or not 0 <= b < len(self.buffers):
+        if not is_index(b, self.buffers):
             raise AccessorError(f"buffer view {v} refers to buffer {b!r}, but there are "
                                 f"{len(self.buffers)}")
         offset = _whole(view.get("byteOffset", 0), f"buffer view {v} byteOffset")

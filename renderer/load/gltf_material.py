@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.scene import Material, SceneWarning, Texture, TextureTransform
+from .gltf_accessors import element, is_index
 
 REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
 MAG_FILTERS = {9728: "nearest", 9729: "linear"}
@@ -184,11 +185,7 @@ class Images:
             return self._decoded[i]
         out = (None, None)
         try:
-            if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < len(self.images):
-                raise ValueError(f"image {i!r} does not exist")
-            image = self.images[i]
-            if not isinstance(image, dict):
-                raise ValueError(f"image {i} is not an object")
+            image = element(self.images, i, "image", f"image {i!r} does not exist", ValueError)
             uri, url = image.get("uri"), None
             if isinstance(uri, str) and uri.startswith("data:"):
                 head, _, body = uri.partition(",")
@@ -235,13 +232,9 @@ class Materials:
             if index is None:
                 self._made[index] = self._material({}, "default")
             else:
-                if not isinstance(index, int) or isinstance(index, bool) \
-                        or not 0 <= index < len(self.materials):
-                    raise ValueError(f"material {index!r} does not exist (there are "
-                                     f"{len(self.materials)})")
-                m = self.materials[index]
-                if not isinstance(m, dict):
-                    raise ValueError(f"material {index} is not an object")
+                m = element(self.materials, index, "material",
+                            f"material {index!r} does not exist (there are "
+                            f"{len(self.materials)})", ValueError)
                 name = m.get("name")
                 self._made[index] = self._material(
                     m, str(name) if isinstance(name, str) and name else f"material{index}")
@@ -257,13 +250,9 @@ class Materials:
         if not isinstance(ref, dict):
             raise ValueError(f"{what} is not an object")
         index = ref.get("index")
-        if not isinstance(index, int) or isinstance(index, bool) \
-                or not 0 <= index < len(self.textures):
-            raise ValueError(f"{what} refers to texture {index!r}, but there are "
-                             f"{len(self.textures)}")
-        tex = self.textures[index]
-        if not isinstance(tex, dict):
-            raise ValueError(f"texture {index} is not an object")
+        tex = element(self.textures, index, "texture",
+                      f"{what} refers to texture {index!r}, but there are "
+                      f"{len(self.textures)}", ValueError)
         source = tex.get("source")
         for name in IMAGE_EXTENSIONS:
             ext = (tex.get("extensions") or {}).get(name)
@@ -286,8 +275,7 @@ class Materials:
         sampler = tex.get("sampler")
         s = {}
         if sampler is not None:
-            if not isinstance(sampler, int) or isinstance(sampler, bool) \
-                    or not 0 <= sampler < len(self.samplers) \
+            if not is_index(sampler, self.samplers) \
                     or not isinstance(self.samplers[sampler], dict):
                 raise ValueError(f"texture {index} refers to sampler {sampler!r}, but there "
                                  f"are {len(self.samplers)}")
