@@ -44,20 +44,30 @@ def safe_name(name: str) -> str:
     return _UNSAFE.sub("_", name).strip("_") or "test"
 
 
+#: the plugin's command-line options: (flag, metavar or None for a switch, help)
+OPTIONS = (
+    ("--vrender-generate", None,
+     "Write the baselines of the tests marked vrender_compare instead of comparing with "
+     "them (the tests pass)."),
+    ("--vrender-results", "DIR",
+     "Keep the expected, actual and difference pictures here [default: a folder in "
+     "pytest's temporary directory]."),
+    ("--vrender-report", "FILE.html",
+     "Write an HTML report of the comparisons, worst first, the pictures of those that "
+     "differ in the page (as render batch --check)."),
+    ("--vrender-fail-unused", None,
+     "Fail the run when a file in a baseline folder was compared by no test (run it with "
+     "the whole suite)."),
+)
+
+
 def pytest_addoption(parser):
     group = parser.getgroup("vrender", "golden-image tests of vrender pictures")
-    group.addoption("--vrender-generate", action="store_true",
-                    help="Write the baselines of the tests marked vrender_compare instead of "
-                         "comparing with them (the tests pass).")
-    group.addoption("--vrender-results", metavar="DIR",
-                    help="Keep the expected, actual and difference pictures here [default: a "
-                         "folder in pytest's temporary directory].")
-    group.addoption("--vrender-report", metavar="FILE.html",
-                    help="Write an HTML report of the comparisons, worst first, the pictures "
-                         "of those that differ in the page (as render batch --check).")
-    group.addoption("--vrender-fail-unused", action="store_true",
-                    help="Fail the run when a file in a baseline folder was compared by no "
-                         "test (run it with the whole suite).")
+    for flag, metavar, text in OPTIONS:
+        if metavar is None:
+            group.addoption(flag, action="store_true", help=text)
+        else:
+            group.addoption(flag, metavar=metavar, help=text)
 
 
 def pytest_configure(config):
