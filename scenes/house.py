@@ -76,6 +76,27 @@ def _place(points3d, *steps):
     return p
 
 
+def gather_parts(parts):
+    """The arrays ``make_scene`` takes for parts [(name, (V, 3) points, faces as index
+    arrays into the points, material index of every face or of all)], in order:
+    (positions, poly_start, poly_vert, face_material, part_start, part_names)."""
+    positions, verts, sizes, face_mat, part_sizes, names = [], [], [], [], [], []
+    offset = 0
+    for name, pts, faces, mat in parts:
+        mats = [mat] * len(faces) if np.isscalar(mat) else list(mat)
+        positions.append(pts)
+        for f, m in zip(faces, mats):
+            verts.append(np.asarray(f) + offset)
+            sizes.append(len(f))
+            face_mat.append(m)
+        offset += len(pts)
+        part_sizes.append(len(faces))
+        names.append(name)
+    return (np.concatenate(positions), np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
+            np.concatenate(verts), np.asarray(face_mat, np.int32),
+            np.concatenate([[0], np.cumsum(part_sizes)]).astype(np.int64), tuple(names))
+
+
 def _checkerboard():
     """Script 10.8.1's ground: 14 x 10 unit squares, white where floor(x) + floor(y) is even.
 
@@ -116,30 +137,10 @@ def house():
         ("back", _place(embed(back_pts), r12, r23), back_faces, 0),
         ("side0", _place(embed(side_pts), r23), side_faces, 0),
         ("side1", _place(embed(side_pts), translation(2, 10), r23), side_faces, 0),
+        # ground: white squares then blue ones, as the two STRUCTs of Script 10.8.1
+        ("ground", embed(ground_pts), white_cells + blue_cells,
+         [1] * len(white_cells) + [2] * len(blue_cells)),
     ]
-    positions, verts, sizes, face_mat, part_sizes, names = [], [], [], [], [], []
-    offset = 0
-    for name, pts, faces, mat in parts:
-        positions.append(pts)
-        for f in faces:
-            verts.append(f + offset)
-            sizes.append(len(f))
-            face_mat.append(mat)
-        offset += len(pts)
-        part_sizes.append(len(faces))
-        names.append(name)
-    # ground: white squares then blue ones, as the two STRUCTs of Script 10.8.1
-    positions.append(embed(ground_pts))
-    for cells, mat in ((white_cells, 1), (blue_cells, 2)):
-        for q in cells:
-            verts.append(np.asarray(q) + offset)
-            sizes.append(4)
-            face_mat.append(mat)
-    part_sizes.append(len(white_cells) + len(blue_cells))
-    names.append("ground")
-
-    poly_start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-    part_start = np.concatenate([[0], np.cumsum(part_sizes)]).astype(np.int64)
-    return make_scene("house", np.concatenate(positions), poly_start, np.concatenate(verts),
-                      np.asarray(face_mat, np.int32), (GOLD, WHITE, BLUE),
-                      part_start=part_start, part_names=tuple(names), closed=False)
+    positions, poly_start, verts, face_mat, part_start, names = gather_parts(parts)
+    return make_scene("house", positions, poly_start, verts, face_mat, (GOLD, WHITE, BLUE),
+                      part_start=part_start, part_names=names, closed=False)

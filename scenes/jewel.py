@@ -19,7 +19,7 @@ import numpy as np
 
 from vrender.renderer.model.scene import Material, make_scene
 
-from .house import rotation
+from .house import gather_parts, rotation
 
 # relative to the solid's size (about 1): well above rounding, well below any real feature
 _TOL = 1e-9
@@ -121,23 +121,11 @@ def convex_halfspaces(level: int):
 
 def _scene(name, solids):
     """Scene of solids [(part name, vertices, faces, material)], one part each."""
-    positions, verts, sizes, face_mat, part_sizes, names, materials = [], [], [], [], [], [], []
-    offset = 0
-    for part, pts, faces, mat in solids:
-        positions.append(pts)
-        for f in faces:
-            verts.append(f + offset)
-            sizes.append(len(f))
-            face_mat.append(len(materials))
-        materials.append(mat)
-        offset += len(pts)
-        part_sizes.append(len(faces))
-        names.append(part)
-    return make_scene(name, np.concatenate(positions),
-                      np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
-                      np.concatenate(verts), np.asarray(face_mat, np.int32), tuple(materials),
-                      part_start=np.concatenate([[0], np.cumsum(part_sizes)]).astype(np.int64),
-                      part_names=tuple(names))
+    positions, poly_start, verts, face_mat, part_start, names = gather_parts(
+        [(part, pts, faces, k) for k, (part, pts, faces, _) in enumerate(solids)])
+    return make_scene(name, positions, poly_start, verts, face_mat,
+                      tuple(mat for *_, mat in solids), part_start=part_start,
+                      part_names=names)
 
 
 def convex_solid(level: int):
