@@ -121,8 +121,8 @@ class Exporter:
 
 
 # a picture defaults to the z-buffer; a vector file to depth-sort, which splits polygons only
-# in cycles (a BSP tree cuts a mesh along its planes: twice the boolean work and a third more
-# bytes on a 10k mesh, bench/vector.py)
+# in cycles (a BSP tree cuts a mesh along its planes, which costs the fragments more work and
+# the file more bytes: bench/README.md "Vector outputs")
 _PICTURE = dict(default_hsr=HSR.ZBUFFER, refuses=PICTURE_REFUSES)
 _VECTOR = dict(default_hsr=HSR.DEPTHSORT, refuses=VECTOR_REFUSES)
 

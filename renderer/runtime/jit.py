@@ -31,10 +31,11 @@ def _load_without_refresh(dispatcher) -> None:
 
     numba's cache refreshes the target context before every load: on the first load in a
     process that imports and installs every typing and lowering registry numba has (linear
-    algebra, random generators, typed containers...), a tenth of a second or more, and
-    loading machine code needs none of it. numba refreshes the context itself before
-    anything it compiles or lowers, so only the runtime (NRT), which the loaded code
-    allocates through, is started here. Where numba's cache lacks these methods the load is
+    algebra, random generators, typed containers...; bench/README.md "Figures behind the
+    code's choices"), and loading machine code needs none of it. numba refreshes the
+    context itself before anything it compiles or lowers, so only the runtime (NRT), which
+    the loaded code allocates through, is started here. Where numba's cache lacks these
+    methods the load is
     left as numba does it."""
     cache = getattr(dispatcher, "_cache", None)
     guard = getattr(cache, "_guard_against_spurious_io_errors", None)
@@ -56,8 +57,8 @@ def _without_llvm_lock_events():
     """No numba events around each foreign call into LLVM while cached code loads.
 
     numba broadcasts an event each time a thread takes LLVM's lock, for the timings it
-    reports of a compilation; loading a kernel takes the lock some sixty times, and the
-    events cost more than the calls (10 ms of a `render house`). A load runs under numba's
+    reports of a compilation; loading a kernel takes the lock many times, and the events
+    cost more than the calls (bench/README.md "Run of 2026-12-23"). A load runs under numba's
     compiler lock, so no compilation, whose timings they are, runs meanwhile."""
     from llvmlite.binding import ffi
 
@@ -89,8 +90,8 @@ parallel_kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False, par
 # The named steps of a long kernel: numba inlines them into their caller before compiling
 # it, which saves the call. The arrays a step takes are still reference-counted each time it
 # runs, so a step that runs very often must take few arrays or stay written out in its
-# caller's loop: as a step, the BSP build's partition of a list (a dozen arrays, once per
-# node) cost 5 % of the build.
+# caller's loop, as the BSP build's partition of a list (a dozen arrays, once per node) is
+# (bench/README.md "Figures behind the code's choices").
 inline_kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False,
                                    error_model="numpy", inline="always"))
 prange = numba.prange
