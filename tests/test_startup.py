@@ -125,8 +125,8 @@ def test_warmup_list_shows_every_kernel_with_its_kind(capfd):
     table = json.loads(capfd.readouterr().out)
     assert len(table) == len(jit.KERNELS) and len(table) > 50
     names = {f"{k['module']}.{k['name']}" for k in table}
-    assert "renderer.raster._raster" in names
-    assert {"renderer.hsr.bsp", "renderer.hsr.depthsort", "renderer.texture",
+    assert "renderer.stages.raster._raster" in names
+    assert {"renderer.hsr.bsp", "renderer.hsr.depthsort", "renderer.shading.texture",
             "renderer.load.polygons"} <= {k["module"] for k in table}
     assert {k["kind"] for k in table} == {"serial", "parallel", "inline"}
     for k in table:
