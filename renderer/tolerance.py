@@ -130,5 +130,24 @@ class Tolerances:
     #: (tens of degrees between neighbours) stays below it except at grazing angles.
     outline_depth_gap: float = 2.0
 
+    # ---- edges of a drawing (hsr/edges.py), device pixels and NPC depth ---------------------
+
+    #: A point of an edge within this many pixels of a polygon's edge line is on its boundary,
+    #: not inside it: the faces beside an edge, whose boundary it is (to the rounding of
+    #: the projection, ~1e-12 pixels), never hide it; far below what a file keeps (a tenth
+    #: of a pixel).
+    edge_on_line: float = 1e-6
+
+    #: A polygon hides a point of an edge when its plane is nearer there by more than this
+    #: (NPC depth): faces meeting the edge at one of its ends are at its depth there, and
+    #: coplanar faces at its depth along it.
+    edge_depth: float = 1e-9
+
+    #: Pieces of an edge shorter than this many pixels are dropped: the rounding where an
+    #: edge enters a face that hides it at one of its ends (a piece of about
+    #: ``edge_on_line`` over the sine of their angle), a thousandth of a pixel at most,
+    #: below every file's grid.
+    edge_piece: float = 1e-3
+
 
 TOL = Tolerances()

@@ -1,0 +1,374 @@
+"""The edges of a drawing, visible and hidden, exactly, in object space (hidden-line removal).
+
+The edges drawn are those the picture's outlines draw (``shading/outline.py``), taken from
+the scene's own edges: an edge of the scene (two faces' corners at the same two vertices,
+matched by position) is a line of the drawing when
+
+- it is a boundary: one face has it (the surface ends there), or more than two do;
+- it is a crease: its two faces meet at more than the crease angle (``--crease``, 45 deg);
+- it is a contour: one face turns its front to the viewer and the other its back.
+
+So a dense mesh's drawing carries its contour and its creases, not the edges of its
+tessellation, which meet within the crease angle with one side towards the viewer.
+
+Each such edge is clipped to the view volume in clip coordinates (the planes the view
+clips at), then, in device coordinates (pixels in x and y, NPC depth in z, larger nearer),
+split where the polygons of the view hide it: a point of the edge is hidden where it lies
+strictly inside a polygon's projection (by more than ``TOL.edge_on_line`` pixels) and that
+polygon's plane is nearer there (by more than ``TOL.edge_depth``). Along a segment both are
+linear in its parameter, so a convex polygon hides one interval of it (Cyrus-Beck), and
+the hidden part is the union of those intervals: exact, and independent of the order the
+backend gives (the polygons are the batch after culling, the pieces of the depth-sort's
+or the BSP tree's splits tiling the same faces). The faces the edge belongs to have it on
+their boundary and never hide it. Polygons are found through a uniform grid over their
+boxes, each segment looking up the cells along its length.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kernels.arrays import grow_ints, grow_rows
+from ..kernels.grid import cell_range, grid_insert, grid_over, xy_boxes
+from ..runtime.jit import kernel
+from ..tolerance import TOL
+
+
+@dataclass(frozen=True)
+class SceneEdges:
+    """The scene's edges: ends ``a``, ``b`` (vertex indices into its positions), the faces
+    ``f0`` and ``f1`` beside it (``f1`` is -1 for a boundary, -2 where more than two faces
+    meet)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    f0: np.ndarray
+    f1: np.ndarray
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.a)
+
+
+@dataclass(frozen=True)
+class EdgeSegments:
+    """Pieces of the drawing's edges in device coordinates: ``xy`` (S, 2, 2) the two ends of
+    each piece (pixels, y down), ``hidden`` (S,) bool, ``edge`` (S,) the scene edge each
+    piece is part of."""
+
+    xy: np.ndarray
+    hidden: np.ndarray
+    edge: np.ndarray
+
+    def visible(self) -> np.ndarray:
+        return self.xy[~self.hidden]
+
+    def hidden_pieces(self) -> np.ndarray:
+        return self.xy[self.hidden]
+
+
+def scene_edges(scene, vid: np.ndarray) -> SceneEdges:
+    """The scene's edges over its corners' merged vertex ids ``vid`` (``outline.Joints``),
+    kept in the scene's cache."""
+    key = ("scene_edges", id(vid))
+    if key in scene.cache:
+        return scene.cache[key][0]
+    start = np.asarray(scene.poly_start, np.int64)
+    sizes = np.diff(start)
+    n = len(vid)
+    nxt = np.arange(1, n + 1)
+    nxt[start[1:] - 1] = start[:-1]
+    face = np.repeat(np.arange(len(sizes), dtype=np.int64), sizes)
+    i, j = np.asarray(vid, np.int64), np.asarray(vid, np.int64)[nxt]
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    keep = lo != hi
+    corner = np.flatnonzero(keep)
+    order = corner[np.lexsort((face[corner], hi[corner], lo[corner]))]
+    k_lo, k_hi = lo[order], hi[order]
+    first = np.ones(len(order), bool)
+    first[1:] = (k_lo[1:] != k_lo[:-1]) | (k_hi[1:] != k_hi[:-1])
+    group = np.flatnonzero(first)
+    count = np.diff(np.append(group, len(order)))
+    c0 = order[group]
+    f0 = face[c0]
+    f1 = np.where(count == 2, face[order[np.minimum(group + 1, len(order) - 1)]], -1)
+    f1 = np.where(count > 2, -2, f1)
+    # a face that has one edge twice (a fold back onto itself) is beside it once
+    f1 = np.where((count == 2) & (f1 == f0), -1, f1)
+    pv = np.asarray(scene.poly_vert, np.int64)
+    out = SceneEdges(a=pv[c0], b=pv[nxt[c0]], f0=f0, f1=f1)
+    scene.cache[key] = (out, vid)  # the ids kept alive with the key made of them
+    return out
+
+
+def front_faces(scene, clip_from_world: np.ndarray) -> np.ndarray:
+    """(F,) bool: the faces whose projection turns counter-clockwise in NPC (their front
+    towards the viewer, as the cull stage decides it); faces with a corner behind the eye
+    count as front."""
+    h = np.column_stack([scene.positions, np.ones(len(scene.positions))]) @ np.asarray(
+        clip_from_world, np.float64).T
+    out = np.empty(scene.n_faces, np.bool_)
+    _front(np.ascontiguousarray(h), np.asarray(scene.poly_start, np.int64),
+           np.ascontiguousarray(scene.poly_vert, np.int64), out)
+    return out
+
+
+@kernel
+def _front(h, start, vert, out):
+    for f in range(len(start) - 1):
+        s, e = start[f], start[f + 1]
+        behind = False
+        area = 0.0
+        for k in range(s, e):
+            p, q = vert[k], vert[k + 1 if k + 1 < e else s]
+            if h[p, 3] <= 0.0:
+                behind = True
+                break
+            area += (h[p, 0] / h[p, 3]) * (h[q, 1] / h[q, 3]) \
+                - (h[q, 0] / h[q, 3]) * (h[p, 1] / h[p, 3])
+        out[f] = behind or area > 0.0
+
+
+def drawn_edges(edges: SceneEdges, plane: np.ndarray, cos_edge: float,
+                front: np.ndarray) -> np.ndarray:
+    """(E,) bool: the edges that are lines of the drawing (boundaries, creases, contours).
+    ``plane``: the faces' unit normals in its first three columns (``outline.Joints``)."""
+    two = edges.f1 >= 0
+    g = np.where(two, edges.f1, 0)
+    cosine = np.einsum("ij,ij->i", plane[edges.f0, :3], plane[g, :3])
+    crease = cosine < cos_edge
+    contour = front[edges.f0] != front[g]
+    return ~two | crease | contour
+
+
+def clipped_segments(positions, a, b, clip_from_world, planes, workstation):
+    """The segments from positions[a] to positions[b] clipped to the view volume's
+    ``planes`` (rows p, inside where p . (x, y, z, w) >= 0) in clip coordinates, then in
+    device coordinates: ((S, 2, 3) x, y, NPC z of both ends; (S,) index into a and b)."""
+    m = np.asarray(clip_from_world, np.float64)
+    ha = np.column_stack([positions[a], np.ones(len(a))]) @ m.T
+    hb = np.column_stack([positions[b], np.ones(len(b))]) @ m.T
+    d0 = ha @ planes.T
+    d1 = hb @ planes.T
+    t0 = np.zeros(len(a))
+    t1 = np.ones(len(a))
+    gone = np.zeros(len(a), bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for p in range(len(planes)):
+            u, v = d0[:, p], d1[:, p]
+            gone |= (u < 0) & (v < 0)
+            t = u / (u - v)
+            t0 = np.where((u < 0) & (v >= 0), np.maximum(t0, t), t0)
+            t1 = np.where((v < 0) & (u >= 0), np.minimum(t1, t), t1)
+    keep = np.flatnonzero(~gone & (t0 < t1))
+    ends = np.empty((len(keep), 2, 3))
+    for k, t in enumerate((t0[keep], t1[keep])):
+        h = ha[keep] + t[:, None] * (hb[keep] - ha[keep])
+        xyz = h[:, :3] / h[:, 3:4]
+        ends[:, k, :2] = workstation.apply(xyz[:, :2])
+        ends[:, k, 2] = xyz[:, 2]
+    return ends, keep
+
+
+def hide(seg: np.ndarray, dev_xyz: np.ndarray, start: np.ndarray, vert: np.ndarray):
+    """The pieces of segments ``seg`` ((S, 2, 3) device ends) that the convex device
+    polygons (``dev_xyz[vert[start[f]:start[f + 1]]]``) hide or leave visible: (P,) segment
+    of each piece, (P, 2) its parameters t0 < t1 along it, (P,) bool hidden."""
+    n = len(start) - 1
+    xyz = np.ascontiguousarray(dev_xyz[vert] if len(vert) else np.zeros((0, 3)), np.float64)
+    start = np.ascontiguousarray(start, np.int64)
+    box = xy_boxes(xyz[:, :2], start) if n else np.zeros((0, 4))
+    ok = np.isfinite(box).all(axis=1) if n else np.zeros(0, bool)
+    gx0, gy0, cell, nx, ny = grid_over(box[ok], 1.0)
+    return _hide(np.ascontiguousarray(seg, np.float64), xyz, start, box, ok, gx0, gy0, cell,
+                 nx, ny, float(TOL.edge_on_line), float(TOL.edge_depth))
+
+
+@kernel
+def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
+    n = S.shape[0] - 1
+    head = -np.ones(nx * ny, np.int64)
+    e_next = np.empty(4 * n + 16, np.int64)
+    e_poly = np.empty(4 * n + 16, np.int64)
+    ne = 0
+    # each polygon's plane (z = pa x + pb y + pc) and orientation
+    pa = np.zeros(n)
+    pb = np.zeros(n)
+    pc = np.zeros(n)
+    orient = np.zeros(n)
+    for f in range(n):
+        if not ok[f]:
+            continue
+        s, e = S[f], S[f + 1]
+        nxx = 0.0
+        nyy = 0.0
+        nzz = 0.0
+        cx = 0.0
+        cy = 0.0
+        cz = 0.0
+        for k in range(s, e):
+            q = k + 1 if k + 1 < e else s
+            nxx += (P[k, 1] - P[q, 1]) * (P[k, 2] + P[q, 2])
+            nyy += (P[k, 2] - P[q, 2]) * (P[k, 0] + P[q, 0])
+            nzz += (P[k, 0] - P[q, 0]) * (P[k, 1] + P[q, 1])
+            cx += P[k, 0]
+            cy += P[k, 1]
+            cz += P[k, 2]
+        m = e - s
+        if nzz == 0.0 or m < 3:
+            ok[f] = False  # seen edge-on: it covers nothing
+            continue
+        cx /= m
+        cy /= m
+        cz /= m
+        pa[f] = -nxx / nzz
+        pb[f] = -nyy / nzz
+        pc[f] = cz - pa[f] * cx - pb[f] * cy
+        orient[f] = 1.0 if nzz > 0.0 else -1.0  # nzz: twice the signed area
+        i0, i1, j0, j1 = cell_range(box[f, 0], box[f, 1], box[f, 2], box[f, 3], gx0, gy0,
+                                    cell, nx, ny)
+        e_next, e_poly, ne = grid_insert(head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
+    stamp = -np.ones(n, np.int64)
+    lo = np.empty(64)
+    hi = np.empty(64)
+    out_seg = np.empty(seg.shape[0] + 16, np.int64)
+    out_t = np.empty((seg.shape[0] + 16, 2))
+    out_h = np.empty(seg.shape[0] + 16, np.int64)
+    npieces = 0
+    for s_ in range(seg.shape[0]):
+        ax, ay, az = seg[s_, 0, 0], seg[s_, 0, 1], seg[s_, 0, 2]
+        bx, by, bz = seg[s_, 1, 0], seg[s_, 1, 1], seg[s_, 1, 2]
+        length = np.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
+        steps = int(length / cell) + 1
+        nh = 0
+        for st in range(steps):
+            u0 = st / steps
+            u1 = (st + 1) / steps
+            x0 = ax + u0 * (bx - ax)
+            x1 = ax + u1 * (bx - ax)
+            y0 = ay + u0 * (by - ay)
+            y1 = ay + u1 * (by - ay)
+            i0, i1, j0, j1 = cell_range(min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1),
+                                        gx0, gy0, cell, nx, ny)
+            for cy_ in range(j0, j1 + 1):
+                for cx_ in range(i0, i1 + 1):
+                    en = head[cy_ * nx + cx_]
+                    while en >= 0:
+                        f = e_poly[en]
+                        en = e_next[en]
+                        if stamp[f] == s_:
+                            continue
+                        stamp[f] = s_
+                        if (box[f, 1] < min(ax, bx) or box[f, 0] > max(ax, bx)
+                                or box[f, 3] < min(ay, by) or box[f, 2] > max(ay, by)):
+                            continue
+                        # Cyrus-Beck: the parameters inside every edge's half-plane
+                        t0 = 0.0
+                        t1 = 1.0
+                        s, e = S[f], S[f + 1]
+                        for k in range(s, e):
+                            q = k + 1 if k + 1 < e else s
+                            ex = P[q, 0] - P[k, 0]
+                            ey = P[q, 1] - P[k, 1]
+                            el = np.sqrt(ex * ex + ey * ey)
+                            if el == 0.0:
+                                continue
+                            # distance inside (left of the edge for orient 1)
+                            da = orient[f] * (ex * (ay - P[k, 1]) - ey * (ax - P[k, 0])) / el
+                            db = orient[f] * (ex * (by - P[k, 1]) - ey * (bx - P[k, 0])) / el
+                            da -= eps_xy
+                            db -= eps_xy
+                            if da <= 0.0 and db <= 0.0:
+                                t0 = 1.0
+                                t1 = 0.0
+                                break
+                            if da < 0.0:
+                                t0 = max(t0, da / (da - db))
+                            elif db < 0.0:
+                                t1 = min(t1, da / (da - db))
+                            if t0 >= t1:
+                                break
+                        if t0 >= t1:
+                            continue
+                        # the polygon is nearer (larger z) than the segment where g > 0
+                        ga = pa[f] * ax + pb[f] * ay + pc[f] - az - eps_z
+                        gb = pa[f] * bx + pb[f] * by + pc[f] - bz - eps_z
+                        if ga <= 0.0 and gb <= 0.0:
+                            continue
+                        if ga < 0.0:
+                            t0 = max(t0, ga / (ga - gb))
+                        elif gb < 0.0:
+                            t1 = min(t1, ga / (ga - gb))
+                        if t0 >= t1:
+                            continue
+                        if nh == lo.shape[0]:
+                            lo2 = np.empty(2 * nh)
+                            hi2 = np.empty(2 * nh)
+                            lo2[:nh] = lo
+                            hi2[:nh] = hi
+                            lo = lo2
+                            hi = hi2
+                        lo[nh] = t0
+                        hi[nh] = t1
+                        nh += 1
+        # the union of the hidden intervals, and the visible rest
+        need = npieces + 2 * nh + 1
+        if need > out_seg.shape[0]:
+            out_seg = grow_ints(out_seg, need)
+            out_h = grow_ints(out_h, need)
+            out_t = grow_rows(out_t, need)
+        order = np.argsort(lo[:nh])
+        t = 0.0
+        k = 0
+        while k < nh:
+            a = lo[order[k]]
+            b = hi[order[k]]
+            k += 1
+            while k < nh and lo[order[k]] <= b:
+                b = max(b, hi[order[k]])
+                k += 1
+            if a > t:
+                out_seg[npieces] = s_
+                out_t[npieces, 0] = t
+                out_t[npieces, 1] = a
+                out_h[npieces] = 0
+                npieces += 1
+            out_seg[npieces] = s_
+            out_t[npieces, 0] = a
+            out_t[npieces, 1] = b
+            out_h[npieces] = 1
+            npieces += 1
+            t = b
+        if t < 1.0:
+            out_seg[npieces] = s_
+            out_t[npieces, 0] = t
+            out_t[npieces, 1] = 1.0
+            out_h[npieces] = 0
+            npieces += 1
+    return out_seg[:npieces], out_t[:npieces], out_h[:npieces] == 1
+
+
+def view_edges(scene, joints, clip_from_world, planes, workstation, polys) -> EdgeSegments:
+    """The drawing's edges of one view, visible and hidden, in device coordinates.
+
+    ``joints``: the scene's ``outline.Joints`` (merged vertex ids, face planes, the crease
+    angle); ``planes``: the clipping planes of the view (rows of ``clip.PLANES``);
+    ``polys``: the view's polygons after culling, in NPC or device coordinates.
+    """
+    from ..stages.project import to_device
+
+    edges = scene_edges(scene, joints.vid)
+    front = front_faces(scene, clip_from_world)
+    drawn = np.flatnonzero(drawn_edges(edges, joints.plane, joints.cos_edge, front))
+    seg, keep = clipped_segments(scene.positions, edges.a[drawn], edges.b[drawn],
+                                 clip_from_world, planes, workstation)
+    device = to_device(polys, workstation) if polys.space == "npc" else polys
+    which, t, hidden = hide(seg, device.xyzw[:, :3], device.start, device.vert)
+    a, b = seg[which, 0, :2], seg[which, 1, :2]
+    d = b - a
+    xy = np.stack([a + t[:, :1] * d, a + t[:, 1:] * d], axis=1)
+    # pieces shorter than a thousandth of a pixel are rounding, not a drawing
+    long_enough = np.hypot(*(xy[:, 1] - xy[:, 0]).T) > TOL.edge_piece
+    return EdgeSegments(xy=xy[long_enough], hidden=hidden[long_enough],
+                        edge=drawn[keep][which][long_enough])
