@@ -6,7 +6,8 @@ ExtGState per fill or stroke opacity that is not 1. The content maps device pixe
 page once (``0.1 0 0 -0.1 0 H cm``: tenths of a pixel, y down) so that every coordinate is
 an integer, then fills each path with the non-zero rule (``f``) or fills and strokes it
 (``B``, round joins); opaque paths without outlines get a thin stroke in their
-own colour (``paths.SEAM_WIDTH``), so that no background shows between adjacent ones. No dates, and the file ID is a digest of the content: the same picture
+own colour (``paths.SEAM_WIDTH``), so that no background shows between adjacent ones. The drawing's edges (``picture.lines``) follow, one stroked path
+(``S``) per line style, hidden lines with a dash pattern (``d``). No dates, and the file ID is a digest of the content: the same picture
 gives the same bytes.
 """
 from __future__ import annotations
@@ -77,6 +78,10 @@ def encode(picture) -> bytes:
             fill += f"{_rgb(rgba8)} RG "
             op = "B"
         ops.append(fill + " ".join(rings[ps[p]:ps[p + 1]]) + f" {op}")
+    for line_set in picture.lines:
+        if line_set.n_lines:
+            level = np.clip(np.rint(np.asarray(line_set.rgba) * 255), 0, 255).astype(int)
+            ops.append(_lines(line_set, level, "/" + state(255, int(level[3]))))
     content = zlib.compress("\n".join(ops).encode("ascii"), 9)
     gstates = " ".join(f"/{name} << /ca {fa / 255:.4f} /CA {sa / 255:.4f} >>"
                        for (fa, sa), name in states.items())
@@ -102,3 +107,18 @@ def encode(picture) -> bytes:
     trailer = (f"trailer\n<< /Size {len(objects) + 1} /Root 1 0 R /ID [<{digest}> <{digest}>] "
                f">>\nstartxref\n{size}\n%%EOF\n")
     return b"".join(out) + "".join(xref).encode("ascii") + trailer.encode("ascii")
+
+
+def _lines(line_set, level, gs: str) -> str:
+    """The operators stroking a ``lines.LineSet`` (in a q ... Q of its own)."""
+    dash = (f"[{line_set.dash[0] * PER_PIXEL:g} {line_set.dash[1] * PER_PIXEL:g}] 0 d"
+            if line_set.dash else "[] 0 d")
+    ints = fixed(line_set.xy, PER_PIXEL)
+    points = [f"{x} {y}" for x, y in zip(ints[:, 0].tolist(), ints[:, 1].tolist())]
+    st = line_set.start.tolist()
+    paths = []
+    for a, b in zip(st[:-1], st[1:]):
+        rest = points[a + 1:b] or [points[a]]
+        paths.append(f"{points[a]} m {' l '.join(rest)} l")
+    return (f"q {gs} gs {_rgb(level)} RG {line_set.width * PER_PIXEL:g} w 1 J 1 j {dash}\n"
+            + "\n".join(paths) + " S Q")

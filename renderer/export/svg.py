@@ -51,7 +51,9 @@ def encode(picture) -> bytes:
     else:
         out.append("<g>\n")
     out.append(_paths(picture))
-    out.append("</g>\n</svg>\n")
+    out.append("</g>\n")
+    out += [_lines(line_set) for line_set in picture.lines if line_set.n_lines]
+    out.append("</svg>\n")
     return b"".join(o if isinstance(o, bytes) else o.encode("ascii") for o in out)
 
 
@@ -158,4 +160,66 @@ def _path_text(rgba8, seams, opacities, opacity_start, step, ring_start, path_st
         for c in (34, 47, 62, 10):  # '"/>' and a newline
             out[n] = c
             n += 1
+    return out[:n]
+
+
+def _number(value: float) -> str:
+    return f"{value:.2f}".rstrip("0").rstrip(".")
+
+
+def _lines(line_set) -> bytes:
+    """One unfilled ``<path>`` of a ``lines.LineSet``: its style, then its polylines."""
+    level = np.clip(np.rint(np.asarray(line_set.rgba) * 255), 0, 255).astype(int)
+    alpha = f' stroke-opacity="{opacity(level[3])}"' if level[3] < 255 else ""
+    dash = (f' stroke-dasharray="{_number(line_set.dash[0] * PER_PIXEL)} '
+            f'{_number(line_set.dash[1] * PER_PIXEL)}"' if line_set.dash else "")
+    head = (f'<path fill="none" stroke="{hex_colour(level)}"{alpha} stroke-width='
+            f'"{_number(line_set.width * PER_PIXEL)}" stroke-linejoin="round" '
+            f'stroke-linecap="round"{dash} d="').encode("ascii")
+    ints = fixed(line_set.xy, PER_PIXEL)
+    st = line_set.start
+    step = np.empty_like(ints)
+    step[1:] = ints[1:] - ints[:-1]
+    step[st[:-1]] = ints[st[:-1]]
+    return head + _polyline_text(step, np.ascontiguousarray(st, np.int64)).tobytes() \
+        + b'"/>\n'
+
+
+@kernel
+def _polyline_text(step, start):
+    """(B,) uint8 ASCII path data of polylines: each ``M x y l dx dy ...`` from the (N, 2)
+    int64 steps (absolute at a polyline's first point); steps of zero are left out."""
+    out = np.empty(21 * 2 * step.shape[0] + 4 * start.shape[0] + 8, np.uint8)
+    n = 0
+    for k in range(start.shape[0] - 1):
+        a, b = start[k], start[k + 1]
+        if k > 0:
+            out[n] = 32
+            n += 1
+        out[n] = 77  # 'M'
+        n += 1
+        n = _put_int(out, n, step[a, 0])
+        out[n] = 32
+        n += 1
+        n = _put_int(out, n, step[a, 1])
+        out[n] = 108  # 'l'
+        n += 1
+        wrote = False
+        for v in range(a + 1, b):
+            if step[v, 0] == 0 and step[v, 1] == 0:
+                continue
+            if wrote:
+                out[n] = 32
+                n += 1
+            n = _put_int(out, n, step[v, 0])
+            out[n] = 32
+            n += 1
+            n = _put_int(out, n, step[v, 1])
+            wrote = True
+        if not wrote:
+            # a line shorter than the grid: a dot, which the round cap draws
+            out[n] = 48
+            out[n + 1] = 32
+            out[n + 2] = 48
+            n += 3
     return out[:n]

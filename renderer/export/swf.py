@@ -16,6 +16,10 @@ each ring fills with FillStyle1 and leaves FillStyle0 empty, holes included. Edg
 StraightEdgeRecords with the fewest bits for their deltas (general, horizontal or vertical),
 encoded by a numba kernel into one bit stream.
 
+The drawing's edges (``picture.lines``) are one more shape per line style over the fills,
+with one LINESTYLE and no fill; a dashed style is written as its dashes (SWF has no dash
+patterns).
+
 Visible fragments are disjoint: a frame is one shape of all of them (several when there are
 more than 65,535 colours, the size of a FILLSTYLEARRAY). A painter's polygons overlap and
 Flash does not draw one shape's fills in order, so each polygon is a shape of its own, placed
@@ -171,6 +175,69 @@ def _shapes(picture):
         bounds = rect(int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
         records = _records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits)
         yield bounds + fills + lines + bytes([(fill_bits << 4) | line_bits]) + records
+    for line_set in picture.lines:
+        if line_set.n_lines:
+            yield _line_shape(line_set)
+
+
+def _line_shape(line_set) -> bytes:
+    """The SHAPEWITHSTYLE body of a ``lines.LineSet``: no fill, one line style, each
+    polyline a move and its edges, left open; SWF has no dash patterns, so a dashed set is
+    written as its dashes."""
+    from ..kernels.polylines import dashes
+
+    xy, start = line_set.xy, line_set.start
+    if line_set.dash:
+        xy, start = dashes(xy, start, *line_set.dash)
+    pts = fixed(xy, TWIPS)
+    level = np.clip(np.rint(np.asarray(line_set.rgba) * 255), 0, 255).astype(np.uint8)
+    width = max(1, min(65535, int(round(line_set.width * TWIPS))))
+    half = (width + 1) // 2
+    lo, hi = pts.min(axis=0) - half, pts.max(axis=0) + half
+    bounds = rect(int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
+    styles = _style_array(0) + _style_array(1) + struct.pack("<H", width) + level.tobytes()
+    span = int(np.abs(pts).max())
+    pieces = 2 + 2 * span // MAX_DELTA
+    out = np.zeros((len(start) * 110 + len(pts) * pieces * 41 + 64) // 8 + 8, np.uint8)
+    nbytes = _encode_lines(np.ascontiguousarray(pts), np.ascontiguousarray(start, np.int64),
+                           out)
+    return bounds + styles + bytes([0x01]) + out[:nbytes].tobytes()
+
+
+@kernel
+def _encode_lines(pts, start, out):
+    """SHAPERECORDs of open polylines in line style 1 (no fill bits, one line bit): per
+    polyline a StyleChangeRecord moving to its first point (the line style set on the
+    first), its edges; then the EndShapeRecord. Returns the byte count."""
+    pos = 0
+    for k in range(len(start) - 1):
+        a, b = start[k], start[k + 1]
+        x0, y0 = pts[a, 0], pts[a, 1]
+        pos = _put(out, pos, 0, 2)                          # TypeFlag, StateNewStyles
+        pos = _put(out, pos, 1 if k == 0 else 0, 1)         # StateLineStyle
+        pos = _put(out, pos, 0, 2)                          # StateFillStyle1, 0
+        pos = _put(out, pos, 1, 1)                          # StateMoveTo
+        mb = max(2, _sbits(x0), _sbits(y0))
+        pos = _put(out, pos, mb, 5)
+        pos = _put(out, pos, x0, mb)
+        pos = _put(out, pos, y0, mb)
+        if k == 0:
+            pos = _put(out, pos, 1, 1)                      # LineStyle 1
+        for v in range(a, b - 1):
+            dx = pts[v + 1, 0] - pts[v, 0]
+            dy = pts[v + 1, 1] - pts[v, 1]
+            longest = max(abs(dx), abs(dy))
+            n = (longest + 65534) // 65535 if longest > 65535 else 1
+            sx = 0
+            sy = 0
+            for i in range(1, n + 1):
+                tx = (dx * i) // n
+                ty = (dy * i) // n
+                pos = _edge(out, pos, tx - sx, ty - sy)
+                sx = tx
+                sy = ty
+    pos = _put(out, pos, 0, 6)                              # EndShapeRecord
+    return (pos + 7) >> 3
 
 
 def _records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits) -> bytes:

@@ -35,12 +35,6 @@ import numpy as np
 
 from ..errors import OptionError, RenderError
 
-#: quanta per device pixel when the fragments of one face are merged (integer booleans): far
-#: below what any file keeps (SVG and PDF a tenth of a pixel, SWF a twip, 1/20)
-MERGE_QUANTA = 4096.0
-#: merged rings thinner than this many quanta (twice the area over the perimeter) are
-#: rounding slivers along shared edges
-MERGE_SLIVER = 2.0
 
 
 class ApproximationWarning(UserWarning):
@@ -74,6 +68,7 @@ class VectorPicture:
     stroke_width: float
     painter: bool
     stats: dict = field(default_factory=dict, compare=False)
+    lines: tuple = ()
 
     @property
     def n_paths(self) -> int:
@@ -163,8 +158,10 @@ def check_options(o) -> None:
         raise OptionError(f"--vrml-ortho applies to .wrl files only ({_a(name)} file "
                           + ("always holds the exact OrthoViewpoint)" if exporter.name in
                              ("x3d", "x3dv") else "has no viewpoint)"))
+    drawing = [flag for flag, on in (("--hidden-lines", o.hidden_lines != "none"),
+                                     ("--lines-only", o.lines_only)) if on]
     if exporter.needs is Need.WORLD:
-        wrong = only_vector + outlines + [
+        wrong = only_vector + outlines + drawing + [
             f"--{n.replace('_', '-')}" for n in ("hsr", "hsr_budget", "seed", "depth_bits")
             if (getattr(o, n) is not None if n == "hsr" else o.given(n))]
         if wrong:
@@ -174,6 +171,10 @@ def check_options(o) -> None:
             raise OptionError(f"--clip cannot be expressed in {_a(name)} file (its viewpoints "
                               "have no front and back planes)")
         return
+    if o.vector is Vector.PAINTER and drawing:
+        raise OptionError(f"{' and '.join(drawing)} draw the exact edges of the visible "
+                          "fragments; --vector painter strokes every polygon instead: drop "
+                          "one of them")
     if o.hsr is HSR.ZBUFFER:
         raise OptionError(f"--hsr zbuffer draws pixels; {_a(name)} file is drawn from an "
                           "object-space backend: --hsr bsp or --hsr depthsort")
@@ -343,10 +344,8 @@ def from_polygons(polys, rgba: np.ndarray, width: int, height: int, options,
 def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
                    stats: dict) -> VectorPicture:
     """A picture of the visible fragments: the fragments of one face and one 8-bit colour
-    merged into one path; with outlines, their union, so that no outline follows the cuts
-    (without, the rings of the pieces filled together look the same)."""
-    import pyclipper
-
+    filled together as one path (their cuts are not seen); its lines are the drawing's
+    edges (``lines``), not the paths' strokes."""
     n = frags.n_fragments
     key8 = to8(rgba).astype(np.int64)
     key = np.column_stack([frags.face, key8])
@@ -356,46 +355,8 @@ def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
         new_group[1:] = np.any(key[order][1:] != key[order][:-1], axis=1)
     else:
         order, new_group = np.zeros(0, np.int64), np.zeros(0, bool)
-    outlined = outline(options) is not None
     group_start = np.flatnonzero(new_group)
-    if not outlined:
-        return _grouped(frags, order, group_start, rgba, width, height, options, stats)
-    bounds = np.append(group_start, n)
-    rings, path_rings, path_rgba, path_face = [], [], [], []
-    merged = 0
-    for g in range(len(group_start)):
-        members = order[bounds[g]:bounds[g + 1]]
-        first = members[0]
-        if len(members) == 1:
-            own = [frags.xy[frags.ring_start[r]:frags.ring_start[r + 1]]
-                   for r in range(frags.frag_start[first], frags.frag_start[first + 1])]
-        else:
-            merged += len(members) - 1
-            paths = [np.rint(frags.xy[frags.ring_start[r]:frags.ring_start[r + 1]]
-                             * MERGE_QUANTA).astype(np.int64).tolist()
-                     for f in members for r in range(frags.frag_start[f],
-                                                     frags.frag_start[f + 1])]
-            pc = pyclipper.Pyclipper()
-            pc.AddPaths(paths, pyclipper.PT_SUBJECT, True)
-            union = pc.Execute(pyclipper.CT_UNION, pyclipper.PFT_NONZERO,
-                               pyclipper.PFT_NONZERO)
-            union = [r for r in pyclipper.CleanPolygons(union, 1.415) if not _thin(r)]
-            own = [np.asarray(r, np.float64) / MERGE_QUANTA for r in union]
-        if not own:
-            continue
-        rings += own
-        path_rings.append(len(own))
-        path_rgba.append(rgba[first])
-        path_face.append(frags.face[first])
-    stats["merged"] = merged
-    ring_len = np.array([len(r) for r in rings], np.int64)
-    ring_start = np.zeros(len(rings) + 1, np.int64)
-    np.cumsum(ring_len, out=ring_start[1:])
-    path_start = np.zeros(len(path_rings) + 1, np.int64)
-    np.cumsum(path_rings, out=path_start[1:])
-    xy = np.concatenate(rings) if rings else np.zeros((0, 2))
-    return _picture(xy, ring_start, path_start, np.asarray(path_rgba).reshape(-1, 4),
-                    np.asarray(path_face, np.int64), width, height, options, False, stats)
+    return _grouped(frags, order, group_start, rgba, width, height, options, stats)
 
 
 def _grouped(frags, order, group_start, rgba, width, height, options, stats):
@@ -414,19 +375,11 @@ def _grouped(frags, order, group_start, rgba, width, height, options, stats):
                     frags.face[firsts], width, height, options, False, stats)
 
 
-def _thin(ring) -> bool:
-    import pyclipper
-
-    if len(ring) < 3:
-        return True
-    r = np.asarray(ring, np.float64)
-    perimeter = np.sum(np.hypot(*(np.roll(r, -1, axis=0) - r).T))
-    return 2.0 * abs(pyclipper.Area(ring)) < MERGE_SLIVER * perimeter
-
-
 def _picture(xy, ring_start, path_start, rgba, face, width, height, options, painter,
              stats) -> VectorPicture:
-    stroke = outline(options)
+    # a painter's polygons are stroked by the line options (Script 10.8.7); the visible
+    # fragments are drawn with the drawing's edges instead (``lines``)
+    stroke = outline(options) if painter else None
     background = tuple(options.background)
     stats.update(paths=len(path_start) - 1, rings=len(ring_start) - 1, points=len(xy))
     return VectorPicture(xy=np.ascontiguousarray(xy, np.float64), ring_start=ring_start,
@@ -453,8 +406,40 @@ def colour(work) -> VectorPicture:
     if frags is not None:
         rgba = path_colours(frags.face, face_rgb, alpha, options.fill)
         _warn_approximations(scene, frags.face, gouraud, options, options.exporter.name)
-        return from_fragments(frags, rgba, width, height, options, work.stats)
+        if getattr(options, "lines_only", False):
+            frags = _no_fragments(frags)
+        picture = from_fragments(frags, rgba, width, height, options, work.stats)
+        return drawn_lines(work, picture)
     polys = work.polys
     rgba = path_colours(polys.face, face_rgb, alpha, options.fill)
     _warn_approximations(scene, polys.face, gouraud, options, options.exporter.name)
     return from_polygons(polys, rgba, width, height, options, work.stats)
+
+
+def _no_fragments(frags):
+    """The fragments of a drawing of lines only: none (the faces hide, but are not drawn)."""
+    from dataclasses import replace
+
+    return replace(frags, xy=frags.xy[:0], z=frags.z[:0], attr=frags.attr[:0],
+                   ring_start=frags.ring_start[:1], frag_start=frags.frag_start[:1],
+                   face=frags.face[:0], source=frags.source[:0])
+
+
+def drawn_lines(work, picture: VectorPicture) -> VectorPicture:
+    """``picture`` with the drawing's edges (``hsr.edges``) as its lines: the visible ones
+    when outlines are on (``work.edges``), the hidden ones as ``--hidden-lines`` says."""
+    from dataclasses import replace
+
+    from . import lines
+    from ..shading import hidden_lines
+
+    options = work.options
+    hidden = hidden_lines.mode(options) != "none"
+    visible = bool(work.edges) and options.line_color[3] > 0
+    if not (hidden or visible):
+        return picture
+    segments = hidden_lines.segments(work)
+    sets = lines.line_sets(segments, options, visible)
+    work.stats["lines"] = {"pieces": len(segments.xy), "hidden": int(segments.hidden.sum()),
+                           "polylines": [s.n_lines for s in sets]}
+    return replace(picture, lines=sets)

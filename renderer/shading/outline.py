@@ -298,6 +298,11 @@ def _widen(mark, radius, out):
             out[y, x] = hit
 
 
+def widen(mark: np.ndarray, radius: float, out: np.ndarray) -> None:
+    """Marks (H, W) uint8 widened by a disc of ``radius`` samples into ``out`` (0 or 1)."""
+    _widen(mark, float(radius), out)
+
+
 def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
              rays: np.ndarray, samples_per_pixel: int = 1) -> np.ndarray:
     """(H, W) float32 line coverage of every sample (0 or 1). ``rays``: the samples' lines

@@ -2,7 +2,9 @@
 
 In order: the opaque surfaces are shaded (``shade``); transparent surfaces, which the raster
 stage left out of the visibility buffer, are peeled one layer at a time from the front and
-composited over them; outlines are laid on top (``outline``); the supersamples are averaged.
+composited over them; outlines are laid on top (``outline``), over the hidden lines when
+they are asked for (``hidden_lines``; with ``--lines-only`` over the background alone); the
+supersamples are averaged.
 
 Transparency (VRML's Material.transparency, a texture's alpha, a vertex colour's alpha) is
 blended in the order the backend gives:
@@ -32,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import outline, shade
+from . import hidden_lines, outline, shade
 from ..stages import raster
 from ..errors import RenderError
 from .illumination import ALPHA_COLUMN, BLEND, MASK
@@ -264,7 +266,8 @@ def shade_frame(w) -> np.ndarray:
              else np.ones(len(w.tri), np.bool_))
     joints = (outline.smooth_joints(w.scene, w.options.crease)
               if w.edges and w.options.line_color[3] > 0 else None)
-    if simple_flat and w.ssaa == 1:
+    drawing = hidden_lines.mode(w.options) != "none" or w.options.lines_only
+    if simple_flat and w.ssaa == 1 and not drawing:
         # the common case straight to 8 bits
         rgba = shade.flat_picture8(frame.tri_id, tri_face, polys.faces, lighting, background8)
         if joints is not None:
@@ -276,7 +279,7 @@ def shade_frame(w) -> np.ndarray:
     elif (w.shading is Shading.GOURAUD and not lighting.textured and see_through is None
           and "a" not in polys.attr_names):
         vlight = vertex_light(w)
-        if w.ssaa == 1 and joints is None:
+        if w.ssaa == 1 and joints is None and not drawing:
             # the common case straight to 8 bits
             return shade.resolve_gouraud8(frame.tri_id, frame.bary, w.tri, vlight, front,
                                           background8, encode)
@@ -288,6 +291,12 @@ def shade_frame(w) -> np.ndarray:
                                lighting, surf, background)
         if see_through is not None:
             pic = _blend_layers(w, pic, surf, front, tri_face, background)
+    if w.options.lines_only:
+        # a drawing of lines only: the faces hid what is behind them, and are not drawn
+        pic[:] = background
+    if hidden_lines.mode(w.options) != "none":
+        outline.draw(pic, hidden_lines.coverage(w),
+                     lighting.display(w.options.hidden_line_color))
     if joints is not None:
         outline.draw(pic, outlines(w, tri_face, front, joints),
                      lighting.display(w.options.line_color))
