@@ -168,6 +168,17 @@ RULES: tuple[Rule, ...] = (
          and _shading(o) in ("gouraud", "phong"),
          lambda o: f"outlines are off by default with {_shading(o)} shading, so --line-width "
                    "would do nothing: add --edges, or drop it"),
+    Rule("hidden_line_color",
+         lambda o: o.given("hidden_line_color") and o.hidden_lines == "none",
+         lambda o: "--hidden-line-color colours the hidden lines, which are drawn only with "
+                   "--hidden-lines dashed or solid: add that, or drop it"),
+    Rule("lines_only",
+         lambda o: o.lines_only and o.edges is False and o.hidden_lines == "none",
+         lambda o: "--lines-only with --no-edges and no --hidden-lines would draw nothing: "
+                   "drop --no-edges, or add --hidden-lines"),
+    Rule("fill", lambda o: o.lines_only and o.fill is not None,
+         lambda o: "--lines-only draws no fills, so --fill would do nothing: give one of "
+                   "them"),
     Rule("crease",
          lambda o: o.given("crease") and _shading(o) == "flat" and o.edges is False,
          lambda o: "--crease makes smooth normals and the creases --edges draws; flat "

@@ -624,6 +624,14 @@ OPTIONS: tuple[Option, ...] = (
            "Colour of outlines (--edges; the vector outputs' strokes).", "shading"),
     Option("line_width", "--line-width", number(0, None, lo_open=True), 1.0,
            "Width of outlines in pixels.", "shading"),
+    Option("hidden_lines", "--hidden-lines", choice(("none", "dashed", "solid")), "none",
+           "Draw the hidden parts of the outlined edges too: dashed (the engineering "
+           "drawing's convention) or solid.", "shading"),
+    Option("hidden_line_color", "--hidden-line-color", colour, (0.6, 0.6, 0.6, 1.0),
+           "Colour of hidden lines (--hidden-lines).", "shading", show_default=False),
+    Option("lines_only", "--lines-only", flag, False, "Draw only the lines: the faces still "
+           "hide what is behind them but are not drawn (a hidden-line drawing).", "shading",
+           is_flag=True),
     # what the command prints
     Option("stats", "--stats", flag, False, "Print the stages run, timings per stage and "
            "counts on stderr.", "run", scope=COMMAND, is_flag=True),

@@ -182,7 +182,9 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     spec = shade.REFLECTION if options.specular == "reflection" else shade.HALFWAY
     lighting = shade.Lighting.of(scene, lights, vm.eye_world(), two_sided, spec,
                                  atlas if textured else None, texture_index)
-    edges = options.edges if options.edges is not None else shading is Shading.FLAT
+    # outlines by default with flat shading, and in a drawing of lines only
+    edges = (options.edges if options.edges is not None
+             else shading is Shading.FLAT or options.lines_only)
     work = Work(scene=scene, options=options, viewing=viewing, shading=shading,
                 cull_back=cull_back, mask=mask, width=width * ssaa, height=height * ssaa,
                 ssaa=ssaa, lighting=lighting, attr=attr, attr_names=attr_names,
