@@ -20,6 +20,10 @@ is from the scene); it runs in the peers'
 venv (``bash bench/setup-peers.sh``), in a subprocess per mesh, one round for meshes over
 50k triangles (tens of seconds each).
 
+``--lines``: each case's SVG with the drawing's edges against the one without (the fills
+alone, as the SVG was before it had lines), time and bytes, and the house's ``render`` as a
+whole process with and without.
+
 Output: a markdown table on stdout and bench/results/vector-<time>.json.
 """
 from __future__ import annotations
@@ -111,11 +115,11 @@ def load_case(name: str):
     return load_scene(name)
 
 
-def ours(scene, vector: str, size, rounds: int) -> dict:
+def ours(scene, vector: str, size, rounds: int, **more) -> dict:
     from vrender.renderer import pipeline
     from vrender.renderer.options import render_options
 
-    options = render_options(format="svg", view="isometric", size=size, vector=vector)
+    options = render_options(format="svg", view="isometric", size=size, vector=vector, **more)
     pipeline.export(scene.replace(), options)          # compile and warm up
     runs = []
     for _ in range(rounds):
@@ -161,8 +165,14 @@ def main():
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--size", default="512x512")
     ap.add_argument("--skip-mpl", action="store_true")
+    ap.add_argument("--lines", action="store_true",
+                    help="the drawing's edges: each case's SVG with lines (--edges) against "
+                         "the one without (--no-edges, the fills alone as before), and the "
+                         "house as whole processes")
     args = ap.parse_args()
     size = tuple(int(v) for v in args.size.split("x"))
+    if args.lines:
+        return lines_bench(args.cases.split(","), size, args.rounds)
     rows = []
     for name in args.cases.split(","):
         scene = load_case(name)
@@ -181,6 +191,47 @@ def main():
     path.write_text(json.dumps({"size": size, "rows": rows, "cpus": os.cpu_count(),
                                 "load": os.getloadavg()}, indent=2, default=str))
     print(f"\n(written {path.relative_to(ROOT)})", file=sys.stderr)
+
+
+def lines_bench(cases, size, rounds):
+    """SVG with the drawing's edges against the same SVG without (what the fills alone were),
+    in one run: the export's time and bytes, and the house's ``render`` as a process."""
+    rows = []
+    for name in cases:
+        scene = load_case(name)
+        n = scene.n_triangles()
+        print(f"{name}: {n:,} triangles", file=sys.stderr, flush=True)
+        rows.append({"case": name, "triangles": n,
+                     "lines": ours(scene, "fragments", size, rounds, edges=True),
+                     "fills": ours(scene, "fragments", size, rounds, edges=False),
+                     "hidden": ours(scene, "fragments", size, rounds, edges=True,
+                                    hidden_lines="dashed")})
+    render = str(ROOT / ".venv" / "bin" / "render")
+    proc = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, extra in (("lines", []), ("fills", ["--no-edges"])):
+            runs = []
+            for _ in range(rounds + 1):
+                t = time.perf_counter()
+                subprocess.run([render, "house", "--size", f"{size[0]}x{size[1]}", *extra,
+                                "-o", str(Path(tmp) / "h.svg")], check=True)
+                runs.append(time.perf_counter() - t)
+            proc[label] = statistics.median(runs[1:])
+    lines = [f"SVG at {size[0]}x{size[1]}, isometric, flat: with the drawing's edges against "
+             "without (the fills alone, as before); seconds (median), bytes\n",
+             "| scene | triangles | without s | with s | ratio | with hidden dashed s | "
+             "without bytes | with bytes | ratio | hidden dashed bytes |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        f, ln, h = r["fills"], r["lines"], r["hidden"]
+        lines.append(f"| {r['case']} | {r['triangles']:,} | {f['seconds']:.3f} | "
+                     f"{ln['seconds']:.3f} | {ln['seconds'] / f['seconds']:.2f}x | "
+                     f"{h['seconds']:.3f} | {f['bytes']:,} | {ln['bytes']:,} | "
+                     f"{ln['bytes'] / f['bytes']:.2f}x | {h['bytes']:,} |")
+    lines.append(f"\nhouse as a whole process (render house -o h.svg): with {proc['lines']:.3f} s,"
+                 f" without (--no-edges) {proc['fills']:.3f} s, "
+                 f"{proc['lines'] / proc['fills']:.2f}x")
+    print("\n".join(lines))
 
 
 def report(rows, size) -> str:
