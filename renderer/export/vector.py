@@ -407,7 +407,7 @@ def colour(work) -> VectorPicture:
         rgba = path_colours(frags.face, face_rgb, alpha, options.fill)
         _warn_approximations(scene, frags.face, gouraud, options, options.exporter.name)
         if getattr(options, "lines_only", False):
-            frags = _no_fragments(frags)
+            frags, rgba = _no_fragments(frags), rgba[:0]
         picture = from_fragments(frags, rgba, width, height, options, work.stats)
         return drawn_lines(work, picture)
     polys = work.polys
