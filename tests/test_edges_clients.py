@@ -14,7 +14,7 @@ from vrender.cli.main import main
 MODELS = Path("/work/shared/models")
 SCENES = {"house": ["house"], "jewel": ["jewel"],
           "teapot": [str(MODELS / "utah-teapot" / "teapot.obj"), "--edges"]}
-VIEWS = ["isometric", "front", "dimetric"]
+VIEWS = ["isometric", "cabinet", "dimetric"]
 SIZE = "400x300"
 #: a pixel is a line pixel when its channels are this far from the white background (of 765)
 INK = 120

@@ -82,10 +82,17 @@ PAIRS = [
     (("--clip", "front", "--format", "vrml"), "--clip cannot be expressed"),
     (("--transparent", "--format", "jpeg"), "cannot hold a transparent background"),
     (("--fill", "0,0,1,0.5", "--vector", "fragments", "--format", "svg"), "needs --vector painter"),
+    # the drawing's lines
+    (("--hidden-line-color", "red"), "--hidden-line-color colours the hidden lines"),
+    (("--lines-only", "--no-edges"), "would draw nothing"),
+    (("--lines-only", "--fill", "red", "--format", "svg"), "--lines-only draws no fills"),
+    (("--hidden-lines", "dashed", "--format", "vrml"), "holds the scene itself"),
+    (("--lines-only", "--vector", "painter", "--format", "svg"), "--vector painter strokes"),
 ]
 
 #: the options that act whatever else is given, and why (the rest are targets of PAIRS)
 ACTS = {
+    "hidden_lines": "draws the hidden lines (with a 3D output or the painter: refused above)",
     "format": "chooses the output's format",
     "view": "the view model (with --eye, --view-file or --onto: refused above)",
     "view_file": "the view model (with --view or --eye: refused above)",

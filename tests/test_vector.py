@@ -44,24 +44,20 @@ def test_fragment_paths_are_the_visible_fragments_one_path_per_face_and_colour(h
 
 
 def test_adjacent_fragments_of_one_face_and_colour_merge_without_their_cut():
-    """Two squares side by side from one face: one path; outlined, one ring, the four outer
-    corners (no outline along the cut); filled only, the two rings filled together."""
+    """Two squares side by side from one face: one path, the two rings filled together (the
+    cut is not seen); with a line option too, since the lines are the drawing's edges, not
+    the paths' strokes."""
     sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float) * 50 + 10
     xy = np.concatenate([sq, sq + [50, 0], sq + [0, 120]])
     frags = Fragments(xy=xy, z=np.zeros(12), attr=np.zeros((12, 0)),
                       ring_start=np.array([0, 4, 8, 12]), frag_start=np.array([0, 1, 2, 3]),
                       face=np.array([7, 7, 7]), source=np.arange(3), space="device")
     red, blue = [1.0, 0, 0, 1], [0, 0, 1.0, 1]
-    filled = from_fragments(frags, np.array([red, red, blue]), 200, 200,
-                            render_options(format="svg"), {})
-    assert filled.n_paths == 2 and len(filled.rings(int(np.argmax(filled.rgba[:, 0])))) == 2
-    options = render_options(format="svg", line_width=2)
-    pic = from_fragments(frags, np.array([red, red, blue]), 200, 200, options, {})
-    assert pic.n_paths == 2
-    merged = pic.rings(int(np.argmax(pic.rgba[:, 0])))
-    assert len(merged) == 1 and len(merged[0]) == 4
-    assert sorted(map(tuple, merged[0].tolist())) == [(10, 10), (10, 60), (110, 10), (110, 60)]
-    assert sorted(pic.ring_areas().tolist()) == pytest.approx([2500.0, 5000.0])
+    for options in (render_options(format="svg"), render_options(format="svg", line_width=2)):
+        pic = from_fragments(frags, np.array([red, red, blue]), 200, 200, options, {})
+        assert pic.n_paths == 2 and len(pic.rings(int(np.argmax(pic.rgba[:, 0])))) == 2
+        assert pic.stroke is None
+        assert sorted(pic.ring_areas().tolist()) == pytest.approx([2500.0] * 3)
 
 
 def test_flat_colours_are_the_shading_stages_colours_of_each_face(house):
@@ -98,11 +94,19 @@ def test_material_transparency_is_the_fill_alpha_and_asks_for_the_painter():
         picture(glass, vector="fragments")
 
 
-def test_outlines_are_drawn_when_a_line_option_is_given(house):
+def test_fragments_draw_the_edges_as_the_picture_does_and_the_painter_strokes(house):
+    # flat shading: the visible edges by default, in the line options' style
+    (lines,) = picture(house).lines
+    assert lines.rgba == (0.0, 0.0, 0.0, 1.0) and lines.width == 1.0 and lines.n_lines > 20
+    assert picture(house, edges=False).lines == ()
+    (red,) = picture(house, line_color="red", line_width=3).lines
+    assert red.rgba == (1.0, 0.0, 0.0, 1.0) and red.width == 3.0
     assert picture(house).stroke is None
-    assert picture(house, line_width=3).stroke == (0.0, 0.0, 0.0, 1.0)
-    red = picture(house, line_color="red")
-    assert red.stroke == (1.0, 0.0, 0.0, 1.0) and red.stroke_width == 1.0
+    # the painter strokes every polygon when a line option is given (Script 10.8.7)
+    assert picture(house, vector="painter").stroke is None
+    assert picture(house, vector="painter", line_width=3).stroke == (0.0, 0.0, 0.0, 1.0)
+    red = picture(house, vector="painter", line_color="red")
+    assert red.stroke == (1.0, 0.0, 0.0, 1.0) and red.stroke_width == 1.0 and not red.lines
 
 
 def test_gouraud_is_one_colour_per_path_the_mean_of_its_vertices_and_says_so():

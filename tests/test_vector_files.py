@@ -34,17 +34,27 @@ def test_svg_is_the_size_asked_for_with_a_viewbox_and_integer_coordinates(tmp_pa
     assert (root.get("width"), root.get("height")) == ("400", "300")
     assert root.get("viewBox") == "0 0 4000 3000"
     paths = list(root.iter(f"{SVG_NS}path"))
-    assert len(paths) >= 10
-    for p in paths:
+    fills = [p for p in paths if p.get("fill") != "none"]
+    assert len(fills) >= 10
+    for p in fills:
         assert re.fullmatch(r"(M-?\d+ -?\d+l(-?\d+ -?\d+ ?)+z)+", p.get("d")), p.get("d")[:80]
         assert re.fullmatch(r"#[0-9a-f]{6}", p.get("fill"))
+    # the drawing's visible edges: one unfilled path of open polylines
+    (lines,) = [p for p in paths if p.get("fill") == "none"]
+    assert re.fullmatch(r"M-?\d+ -?\d+l-?\d+ -?\d+( -?\d+ -?\d+)*"
+                        r"( M-?\d+ -?\d+l-?\d+ -?\d+( -?\d+ -?\d+)*)*", lines.get("d"))
 
 
 def test_svg_outlines_are_the_line_options(tmp_path, capfdbinary):
     ok(capfdbinary, "house", "--line-color", "red", "--line-width", "2.5", "-o",
        tmp_path / "h.svg")
     root = ET.parse(tmp_path / "h.svg").getroot()
-    group = root.find(f"{SVG_NS}g")
+    (lines,) = [p for p in root.iter(f"{SVG_NS}path") if p.get("fill") == "none"]
+    assert (lines.get("stroke"), lines.get("stroke-width")) == ("#ff0000", "25")
+    # the painter strokes every polygon instead (Script 10.8.7)
+    ok(capfdbinary, "house", "--vector", "painter", "--line-color", "red", "--line-width",
+       "2.5", "-o", tmp_path / "p.svg")
+    group = ET.parse(tmp_path / "p.svg").getroot().find(f"{SVG_NS}g")
     assert (group.get("stroke"), group.get("stroke-width")) == ("#ff0000", "25")
 
 
@@ -99,8 +109,10 @@ def test_swf_header_frame_in_twips_and_tags_in_order(tmp_path, capfdbinary):
     assert swf.header.FrameSize == (0, 8000, 0, 6000)
     assert swf.header.FrameRate == 12 * 256 and swf.header.FrameCount == 1
     # yaswfp does not list the End tag
+    # the fills, then the drawing's lines over them
     assert tags(tmp_path / "h.swf") == ["FileAttributes", "SetBackgroundColor",
-                                        "DefineShape3", "PlaceObject2", "ShowFrame"]
+                                        "DefineShape3", "PlaceObject2", "DefineShape3",
+                                        "PlaceObject2", "ShowFrame"]
 
 
 def test_no_swf_compress_writes_the_plain_movie_of_the_same_tags(tmp_path, capfdbinary):
@@ -139,9 +151,10 @@ def test_several_views_make_one_frame_each(tmp_path, capfdbinary):
     swf = parsefile(str(path))
     assert swf.header.FrameCount == 3 and swf.header.FrameRate == int(2.5 * 256)
     names = tags(path)
-    assert names.count("ShowFrame") == 3 and names.count("DefineShape3") == 3
-    # each later frame takes the last one's shape away before placing its own
-    assert names.count("RemoveObject2") == 2
+    # a shape of fills and one of lines a frame
+    assert names.count("ShowFrame") == 3 and names.count("DefineShape3") == 6
+    # each later frame takes the last one's shapes away before placing its own
+    assert names.count("RemoveObject2") == 4
 
 
 def test_api_frames_are_one_options_object_per_view():
