@@ -19,6 +19,7 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import client_tools as ct
@@ -108,13 +109,29 @@ def browsed(out) -> dict:
     return {name: future.result() for name, future in shots.items()}
 
 
+def _grown(mask: np.ndarray) -> np.ndarray:
+    """``mask`` grown by one pixel (its 8 neighbours)."""
+    out = mask.copy()
+    h, w = mask.shape
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            out[max(dy, 0):h + min(dy, 0), max(dx, 0):w + min(dx, 0)] |= \
+                mask[max(-dy, 0):h + min(-dy, 0), max(-dx, 0):w + min(-dx, 0)]
+    return out
+
+
 def matches_the_png(drawn, out, case) -> bool:
     """The vector picture ``drawn`` agrees with our flat PNG of the case on all but edge
     pixels, or for a textured scene has its silhouette."""
     ref = ct.load_rgb(out / f"{ids(case)}-flat.png")
     if case[0] in TEXTURED:
-        return ct.iou(ct.silhouette(drawn, (1.0, 1.0, 1.0)),
-                      ct.silhouette(ref, (1.0, 1.0, 1.0))) >= 0.95
+        # the drawing's lines are strokes centred on the outline, half a line width beyond
+        # the silhouette the PNG draws its outlines inside: the ring of drawn pixels within
+        # one pixel outside the PNG's silhouette is left out (farther ones count against)
+        mine = ct.silhouette(drawn, (1.0, 1.0, 1.0))
+        theirs = ct.silhouette(ref, (1.0, 1.0, 1.0))
+        beyond = mine & ~_grown(theirs)
+        return ct.iou((mine & theirs) | beyond, theirs) >= 0.95
     return ct.mismatch(drawn, ref) < ct.INTERIOR_TOLERANCE
 
 
