@@ -122,6 +122,10 @@ class Setup:
     line_width: float
     crease: float | None
     fill: tuple | None
+    #: --hidden-lines ('none', 'dashed', 'solid'), their colour, and --lines-only
+    hidden_lines: str
+    hidden_line_color: tuple
+    lines_only: bool
     #: the lights a 3D file holds (the scene's and the options'), and whether it asks for
     #: a headlight
     lights: tuple
@@ -226,7 +230,9 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     spec = shade.REFLECTION if options.specular == "reflection" else shade.HALFWAY
     lighting = shade.Lighting.of(scene, lights, vm.eye_world(), two_sided, spec,
                                  atlas if textured else None, texture_index)
-    edges = options.edges if options.edges is not None else shading is Shading.FLAT
+    # outlines by default with flat shading, and in a drawing of lines only
+    edges = (options.edges if options.edges is not None
+             else shading is Shading.FLAT or options.lines_only)
     file_lights = tuple(scene.lights) + tuple(options.lights or ()) + (
         tuple(options.light_file.lights) if options.light_file is not None else ())
     style = None
@@ -243,6 +249,8 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
         seed=options.seed, hsr_budget=options.hsr_budget, depth_bits=options.depth_bits,
         background=tuple(options.background), line_color=tuple(options.line_color),
         line_width=options.line_width, crease=options.crease, fill=options.fill,
+        hidden_lines=str(options.hidden_lines or "none"),
+        hidden_line_color=tuple(options.hidden_line_color), lines_only=bool(options.lines_only),
         lights=file_lights,
         headlight=bool(options.headlight if options.headlight is not None
                        else not file_lights),
@@ -285,7 +293,8 @@ def stages(work: Flow, need: Need = Need.RASTER) -> list[Stage]:
     elif need is Need.ORDERED:
         out.append(Stage("ordered", _ordered, ("polys", "workstation"), ("polys",)))
     if need in (Need.FRAGMENTS, Need.ORDERED) and s.vector_style is not None:
-        out.append(Stage("colour", _colour, ("polys", "fragments", "stats"), ("picture",)))
+        out.append(Stage("colour", _colour, ("polys", "fragments", "workstation", "stats"),
+                         ("picture",)))
     return out
 
 
@@ -548,10 +557,10 @@ def _ordered(s: Setup, polys, workstation):
     return {"polys": project.to_device(polys, workstation)}
 
 
-def _colour(s: Setup, polys, fragments, stats):
+def _colour(s: Setup, polys, fragments, workstation, stats):
     from .export.vector import colour
 
-    return {"picture": colour(s, polys, fragments, stats)}
+    return {"picture": colour(s, polys, fragments, workstation, stats)}
 
 
 def _draws_vectors(options) -> bool:

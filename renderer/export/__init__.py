@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from ..enums import HSR, Need  # noqa: F401  (Need: the exporters' needs, named here too)
+from ..enums import HSR, Need, Vector  # noqa: F401  (Need: the exporters' needs, named here too)
 from ..errors import OptionError
 
 
@@ -41,8 +41,14 @@ class Refusal:
 
 
 def _set(o, name) -> bool:
-    return getattr(o, name) is not None if name in ("vector", "fill", "hsr") else (
-        bool(o.vrml_ortho) if name == "vrml_ortho" else o.given(name))
+    """Whether option ``name`` asks for something (given, or on)."""
+    if name in ("vector", "fill", "hsr"):
+        return getattr(o, name) is not None
+    if name == "hidden_lines":
+        return str(o.hidden_lines) != "none"
+    if name in ("vrml_ortho", "lines_only"):
+        return bool(getattr(o, name))
+    return o.given(name)
 
 
 _3D_ONLY = Refusal(("embed_textures",), "--embed-textures applies to VRML and X3D files only, "
@@ -60,14 +66,19 @@ _SWF_ONLY = Refusal(("swf_compress",), "--swf-compress / --no-swf-compress apply
                     "only, not to {a} file")
 _WRL_ONLY = Refusal(("vrml_ortho",), "--vrml-ortho applies to .wrl files only ({a} file has "
                     "no viewpoint)", _set)
+#: the drawing's edges are the visible fragments'; a painter strokes every polygon instead
+_FRAGMENTS_ONLY = Refusal(
+    ("hidden_lines", "lines_only"), "{flags} draw the exact edges of the visible fragments; "
+    "--vector painter strokes every polygon instead: drop one of them",
+    lambda o, name: o.vector is Vector.PAINTER and _set(o, name))
 _OBJECT_SPACE = (
     Refusal(("hsr",), "--hsr zbuffer draws pixels; {a} file is drawn from an object-space "
             "backend: --hsr bsp or --hsr depthsort", lambda o, name: o.hsr is HSR.ZBUFFER),
     Refusal(("depth_bits",), "--depth-bits cannot apply to {a} file (there is no z-buffer)"),
 )
 #: a vector drawing: no samples, no z-buffer; SWF takes --swf-compress
-VECTOR_REFUSES = (_3D_ONLY, _NO_SAMPLES, _SWF_ONLY, _WRL_ONLY) + _OBJECT_SPACE
-SWF_REFUSES = (_3D_ONLY, _NO_SAMPLES, _WRL_ONLY) + _OBJECT_SPACE
+VECTOR_REFUSES = (_3D_ONLY, _NO_SAMPLES, _SWF_ONLY, _WRL_ONLY, _FRAGMENTS_ONLY) + _OBJECT_SPACE
+SWF_REFUSES = (_3D_ONLY, _NO_SAMPLES, _WRL_ONLY, _FRAGMENTS_ONLY) + _OBJECT_SPACE
 
 
 def _world_refuses(viewpoint: str) -> tuple:
@@ -76,7 +87,8 @@ def _world_refuses(viewpoint: str) -> tuple:
         ("vrml_ortho",), "--vrml-ortho applies to .wrl files only ({a} file " + viewpoint + ")",
         _set),) if viewpoint else ()) + (
         # VRML's lines have no width (the edges' colour is --line-color's)
-        Refusal(("vector", "fill", "line_width", "hsr", "hsr_budget", "seed", "depth_bits"),
+        Refusal(("vector", "fill", "line_width", "hidden_lines", "lines_only", "hsr",
+                 "hsr_budget", "seed", "depth_bits"),
                 "{flags} cannot apply to {a} file, which holds the scene itself, not a picture",
                 _set),
         Refusal(("clip",), "--clip cannot be expressed in {a} file (its viewpoints have no "

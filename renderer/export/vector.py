@@ -35,12 +35,6 @@ import numpy as np
 
 from ..errors import RenderError
 
-#: quanta per device pixel when the fragments of one face are merged (integer booleans): far
-#: below what any file keeps (SVG and PDF a tenth of a pixel, SWF a twip, 1/20)
-MERGE_QUANTA = 4096.0
-#: merged rings thinner than this many quanta (twice the area over the perimeter) are
-#: rounding slivers along shared edges
-MERGE_SLIVER = 2.0
 
 
 class ApproximationWarning(UserWarning):
@@ -74,6 +68,7 @@ class VectorPicture:
     stroke_width: float
     painter: bool
     stats: dict = field(default_factory=dict, compare=False)
+    lines: tuple = ()
 
     @property
     def n_paths(self) -> int:
@@ -293,10 +288,8 @@ def from_polygons(polys, rgba: np.ndarray, width: int, height: int, options,
 def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
                    stats: dict) -> VectorPicture:
     """A picture of the visible fragments: the fragments of one face and one 8-bit colour
-    merged into one path; with outlines, their union, so that no outline follows the cuts
-    (without, the rings of the pieces filled together look the same)."""
-    import pyclipper
-
+    filled together as one path (their cuts are not seen); its lines are the drawing's
+    edges (``lines``), not the paths' strokes."""
     n = frags.n_fragments
     key8 = to8(rgba).astype(np.int64)
     key = np.column_stack([frags.face, key8])
@@ -306,46 +299,8 @@ def from_fragments(frags, rgba: np.ndarray, width: int, height: int, options,
         new_group[1:] = np.any(key[order][1:] != key[order][:-1], axis=1)
     else:
         order, new_group = np.zeros(0, np.int64), np.zeros(0, bool)
-    outlined = _style(options).stroke is not None
     group_start = np.flatnonzero(new_group)
-    if not outlined:
-        return _grouped(frags, order, group_start, rgba, width, height, options, stats)
-    bounds = np.append(group_start, n)
-    rings, path_rings, path_rgba, path_face = [], [], [], []
-    merged = 0
-    for g in range(len(group_start)):
-        members = order[bounds[g]:bounds[g + 1]]
-        first = members[0]
-        if len(members) == 1:
-            own = [frags.xy[frags.ring_start[r]:frags.ring_start[r + 1]]
-                   for r in range(frags.frag_start[first], frags.frag_start[first + 1])]
-        else:
-            merged += len(members) - 1
-            paths = [np.rint(frags.xy[frags.ring_start[r]:frags.ring_start[r + 1]]
-                             * MERGE_QUANTA).astype(np.int64).tolist()
-                     for f in members for r in range(frags.frag_start[f],
-                                                     frags.frag_start[f + 1])]
-            pc = pyclipper.Pyclipper()
-            pc.AddPaths(paths, pyclipper.PT_SUBJECT, True)
-            union = pc.Execute(pyclipper.CT_UNION, pyclipper.PFT_NONZERO,
-                               pyclipper.PFT_NONZERO)
-            union = [r for r in pyclipper.CleanPolygons(union, 1.415) if not _thin(r)]
-            own = [np.asarray(r, np.float64) / MERGE_QUANTA for r in union]
-        if not own:
-            continue
-        rings += own
-        path_rings.append(len(own))
-        path_rgba.append(rgba[first])
-        path_face.append(frags.face[first])
-    stats["merged"] = merged
-    ring_len = np.array([len(r) for r in rings], np.int64)
-    ring_start = np.zeros(len(rings) + 1, np.int64)
-    np.cumsum(ring_len, out=ring_start[1:])
-    path_start = np.zeros(len(path_rings) + 1, np.int64)
-    np.cumsum(path_rings, out=path_start[1:])
-    xy = np.concatenate(rings) if rings else np.zeros((0, 2))
-    return _picture(xy, ring_start, path_start, np.asarray(path_rgba).reshape(-1, 4),
-                    np.asarray(path_face, np.int64), width, height, options, False, stats)
+    return _grouped(frags, order, group_start, rgba, width, height, options, stats)
 
 
 def _grouped(frags, order, group_start, rgba, width, height, options, stats):
@@ -364,29 +319,23 @@ def _grouped(frags, order, group_start, rgba, width, height, options, stats):
                     frags.face[firsts], width, height, options, False, stats)
 
 
-def _thin(ring) -> bool:
-    import pyclipper
-
-    if len(ring) < 3:
-        return True
-    r = np.asarray(ring, np.float64)
-    perimeter = np.sum(np.hypot(*(np.roll(r, -1, axis=0) - r).T))
-    return 2.0 * abs(pyclipper.Area(ring)) < MERGE_SLIVER * perimeter
-
-
 def _picture(xy, ring_start, path_start, rgba, face, width, height, options, painter,
              stats) -> VectorPicture:
     style = _style(options)
+    # a painter's polygons are stroked by the line options (Script 10.8.7); the visible
+    # fragments are drawn with the drawing's edges instead (``lines``)
+    stroke = style.stroke if painter else None
     stats.update(paths=len(path_start) - 1, rings=len(ring_start) - 1, points=len(xy))
     return VectorPicture(xy=np.ascontiguousarray(xy, np.float64), ring_start=ring_start,
                          path_start=path_start, rgba=rgba, face=face, width=width,
-                         height=height, background=style.background, stroke=style.stroke,
+                         height=height, background=style.background, stroke=stroke,
                          stroke_width=style.stroke_width, painter=painter, stats=stats)
 
 
-def colour(setup, polys, frags, stats: dict) -> VectorPicture:
+def colour(setup, polys, frags, workstation, stats: dict) -> VectorPicture:
     """The ``colour`` stage: the vector picture of a render (``pipeline.Setup``) whose last
-    stage left the visible fragments ``frags``, or else the ordered device ``polys``."""
+    stage left the visible fragments ``frags`` (with the drawing's edges as its lines), or
+    else the ordered device ``polys``."""
     from ..shading import shade
     from ..enums import Shading
 
@@ -402,7 +351,40 @@ def colour(setup, polys, frags, stats: dict) -> VectorPicture:
     if frags is not None:
         rgba = path_colours(frags.face, face_rgb, alpha, setup.fill)
         _warn_approximations(scene, frags.face, gouraud, setup, name)
-        return from_fragments(frags, rgba, width, height, style, stats)
+        if setup.lines_only:
+            frags, rgba = _no_fragments(frags), rgba[:0]
+        picture = from_fragments(frags, rgba, width, height, style, stats)
+        return drawn_lines(setup, polys, workstation, picture, stats)
     rgba = path_colours(polys.face, face_rgb, alpha, setup.fill)
     _warn_approximations(scene, polys.face, gouraud, setup, name)
     return from_polygons(polys, rgba, width, height, style, stats)
+
+
+def _no_fragments(frags):
+    """The fragments of a drawing of lines only: none (the faces hide, but are not drawn)."""
+    from dataclasses import replace
+
+    return replace(frags, xy=frags.xy[:0], z=frags.z[:0], attr=frags.attr[:0],
+                   ring_start=frags.ring_start[:1], frag_start=frags.frag_start[:1],
+                   face=frags.face[:0], source=frags.source[:0])
+
+
+def drawn_lines(setup, polys, workstation, picture: VectorPicture,
+                stats: dict) -> VectorPicture:
+    """``picture`` with the drawing's edges (``hsr.edges``) of the NPC batch ``polys`` as
+    its lines: the visible ones when outlines are on (``setup.edges``), the hidden ones as
+    ``--hidden-lines`` says."""
+    from dataclasses import replace
+
+    from . import lines
+    from ..shading import hidden_lines
+
+    hidden = hidden_lines.mode(setup) != "none"
+    visible = bool(setup.edges) and setup.line_color[3] > 0
+    if not (hidden or visible):
+        return picture
+    segments = hidden_lines.segments(setup, polys, workstation)
+    sets = lines.line_sets(segments, setup, visible)
+    stats["lines"] = {"pieces": len(segments.xy), "hidden": int(segments.hidden.sum()),
+                           "polylines": [s.n_lines for s in sets]}
+    return replace(picture, lines=sets)

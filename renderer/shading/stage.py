@@ -2,7 +2,9 @@
 
 In order: the opaque surfaces are shaded (``shade``); transparent surfaces, which the raster
 stage left out of the visibility buffer, are peeled one layer at a time from the front and
-composited over them; outlines are laid on top (``outline``); the supersamples are averaged.
+composited over them; outlines are laid on top (``outline``), over the hidden lines when
+they are asked for (``hidden_lines``; with ``--lines-only`` over the background alone); the
+supersamples are averaged.
 
 Transparency (VRML's Material.transparency, a texture's alpha, a vertex colour's alpha) is
 blended in the order the backend gives:
@@ -34,7 +36,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import outline, shade
+from . import hidden_lines, outline, shade
 from ..kernels.geometry import fan_triangles
 from ..model.derived import derived
 from ..stages import raster
@@ -285,19 +287,27 @@ def shade_path(s, r) -> str:
     - ``general``: any shading with textures, vertex alpha, masks or Phong
       (``shade.resolve``);
     - ``peeled``: the general path, then the transparent surfaces peeled front to back
-      over it."""
+      over it.
+
+    A drawing with hidden lines or of lines only takes a float path."""
     lighting = s.lighting
     opaque = r.see_through is None
+    direct = s.ssaa == 1 and not _drawing(s)
     if s.shading is Shading.FLAT and not lighting.textured and opaque:
-        return "flat8" if s.ssaa == 1 else "flat"
+        return "flat8" if direct else "flat"
     if (s.shading is Shading.GOURAUD and not lighting.textured and opaque
             and "a" not in r.polys.attr_names):
-        return "gouraud8" if s.ssaa == 1 and not _outlined(s) else "gouraud"
+        return "gouraud8" if direct and not _outlined(s) else "gouraud"
     return "general" if opaque else "peeled"
 
 
 def _outlined(s) -> bool:
     return bool(s.edges and s.line_color[3] > 0)
+
+
+def _drawing(s) -> bool:
+    """Hidden lines are drawn, or lines only."""
+    return hidden_lines.mode(s) != "none" or s.lines_only
 
 
 def shade_frame(s, r) -> np.ndarray:
@@ -325,6 +335,11 @@ def shade_frame(s, r) -> np.ndarray:
         pic = _gouraud(s, r, front, background)
     else:
         pic = _general(s, r, tri_face, front, background, peel=path == "peeled")
+    if s.lines_only:
+        # a drawing of lines only: the faces hid what is behind them, and are not drawn
+        pic[:] = background
+    if hidden_lines.mode(s) != "none":
+        outline.draw(pic, hidden_lines.coverage(s, r), lighting.display(s.hidden_line_color))
     if joints is not None:
         outline.draw(pic, outlines(s, r, tri_face, front, joints),
                      lighting.display(s.line_color))
