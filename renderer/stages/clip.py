@@ -16,7 +16,7 @@ import numpy as np
 
 from ..kernels.arrays import grow_floats, grow_rows
 from ..model.batch import Polys
-from ..runtime.jit import kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 
 LEFT, RIGHT, BOTTOM, TOP, FAR, NEAR = 1, 2, 4, 8, 16, 32
 SIDES = LEFT | RIGHT | BOTTOM | TOP
@@ -32,18 +32,24 @@ PLANES = np.array([
 ])
 
 
+@inline_kernel
+def outcode(planes, mask, x, y, z, w):
+    """The outcode of clip-space point (x, y, z, w): bit p set where it is outside plane p
+    (only the planes in mask)."""
+    code = 0
+    for p in range(6):
+        if mask & (1 << p):
+            d = planes[p, 0] * x + planes[p, 1] * y + planes[p, 2] * z + planes[p, 3] * w
+            if d < 0.0:
+                code |= 1 << p
+    return code
+
+
 @parallel_kernel
 def _outcodes(xyzw, planes, mask, out):
-    """Bit p set where the vertex is outside plane p (only the planes in mask)."""
+    """The outcode of every vertex (``outcode``)."""
     for i in prange(len(xyzw)):
-        code = 0
-        for p in range(6):
-            if mask & (1 << p):
-                d = (planes[p, 0] * xyzw[i, 0] + planes[p, 1] * xyzw[i, 1]
-                     + planes[p, 2] * xyzw[i, 2] + planes[p, 3] * xyzw[i, 3])
-                if d < 0.0:
-                    code |= 1 << p
-        out[i] = code
+        out[i] = outcode(planes, mask, xyzw[i, 0], xyzw[i, 1], xyzw[i, 2], xyzw[i, 3])
 
 
 @parallel_kernel

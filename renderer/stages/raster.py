@@ -19,12 +19,13 @@ the pixel centre in that triangle. Shading is a later, separate pass over these 
 """
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from ..runtime.jit import parallel_kernel, prange
+from ..runtime.jit import inline_kernel, parallel_kernel, prange
 
 SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
@@ -84,36 +85,148 @@ def _rows(fx, fy, tri, width, height, rows):
             rows[t, 1] = 0
 
 
+#: the triangles on the fixed-point grid: fx, fy (V,) int32 snapped device coordinates,
+#: xyzw (V, 4) the vertices (z: NPC depth, w: clip w), tri (T, 3) vertex indices, rows (T, 2)
+#: the rows of pixel centres each bounding box spans (``_rows``)
+Snapped = namedtuple("Snapped", "fx fy xyzw tri rows")
+#: what a render asks of the kernel: the viewport, the depth test and its 24-bit form, the
+#: barycentrics, the ceiling of depth peeling, and whether the buffers start cleared
+RasterMode = namedtuple("RasterMode",
+                        "width height depth_test int_depth want_bary use_ceiling clear")
+#: the threads: how many, and the thread that owns each block of rows
+Parts = namedtuple("Parts", "n block_owner")
+
+
+@inline_kernel
+def _clear_owned_rows(part, block_owner, width, height, int_depth, ids, zbuf_f, zbuf_i):
+    """The rows thread ``part`` owns to the background id and the farthest depth."""
+    # each thread clears the rows it owns: the buffers are cleared by both cores, and its
+    # rows are in its cache when its triangles reach them
+    for iy in range(height):
+        if block_owner[iy >> BLOCK_SHIFT] == part:
+            ids[iy, :width] = -1
+            if int_depth:
+                zbuf_i[iy, :width] = -1
+            else:
+                zbuf_f[iy, :width] = -np.inf
+
+
+@inline_kernel
+def _owns_a_row(part, ymin, ymax, nparts, block_owner):
+    """Whether thread ``part`` owns one of the rows ymin..ymax (checked block by block only
+    when the rows span fewer blocks than there are threads)."""
+    b0 = ymin >> BLOCK_SHIFT
+    b1 = ymax >> BLOCK_SHIFT
+    if b1 - b0 + 1 >= nparts:
+        return True
+    for b in range(b0, b1 + 1):
+        if block_owner[b] == part:
+            return True
+    return False
+
+
+@inline_kernel
+def _edge_function(xa, ya, xb, yb):
+    """The edge function E(p) = a px + b py + c of the edge from a to b, positive inside
+    the triangle once its winding is made positive, and its tie-break on the inward normal
+    (a, b): 0 (the centres on the edge are the triangle's) or 1 (they are the neighbour's),
+    so that exactly one of two triangles sharing an edge owns them."""
+    a, b = ya - yb, xb - xa
+    c = -(a * xa + b * ya)
+    tie = 0 if (a > 0 or (a == 0 and b > 0)) else 1
+    return a, b, c, tie
+
+
+@inline_kernel
+def _depth_plane(x0, y0, x1, y1, x2, y2, z0, z1, z2):
+    """The triangle's depth plane in pixel units: (its first vertex x, y, dz/dx, dz/dy),
+    for eq. (10.4)'s step z_{k+1} = z_k + dz/dx along a span."""
+    fx0, fy0 = x0 / ONE, y0 / ONE
+    ex1, ey1 = (x1 - x0) / ONE, (y1 - y0) / ONE
+    ex2, ey2 = (x2 - x0) / ONE, (y2 - y0) / ONE
+    dz1 = z1 - z0
+    dz2 = z2 - z0
+    det = ex1 * ey2 - ex2 * ey1
+    return fx0, fy0, (dz1 * ey2 - dz2 * ey1) / det, (dz2 * ex1 - dz1 * ex2) / det
+
+
+@inline_kernel
+def _inside(e, s, tie, j):
+    """Whether pixel centre j of the row is inside all three edges (E_k >= tie-break)."""
+    return (e[0] + s[0] * j >= tie[0] and e[1] + s[1] * j >= tie[1]
+            and e[2] + s[2] * j >= tie[2])
+
+
+@inline_kernel
+def _span_by_centres(e, s, tie, hi):
+    """The span lo..hi of a narrow box's row, found by testing its few pixel centres:
+    cheaper than three integer divisions and the same exact interval (lo > hi: none)."""
+    lo = 0
+    while lo <= hi and not _inside(e, s, tie, lo):
+        lo += 1
+    if lo > hi:
+        return lo, hi
+    while not _inside(e, s, tie, hi):
+        hi -= 1
+    return lo, hi
+
+
+@inline_kernel
+def _edge_bounds(e, s, tie, lo, hi):
+    """lo..hi narrowed to the centres j inside one edge, e + s j >= tie, s = a ONE
+    (lo > hi: none, also when the edge is horizontal with the row outside it)."""
+    if s > 0:
+        lo = max(lo, -((e - tie) // s))
+    elif s < 0:
+        hi = min(hi, (e - tie) // (-s))
+    elif e < tie:
+        hi = lo - 1
+    return lo, hi
+
+
+@inline_kernel
+def _span_exact(e, s, tie, hi):
+    """The exact span lo..hi of a row from its three edge functions (lo > hi: none)."""
+    lo, hi = _edge_bounds(e[0], s[0], tie[0], 0, hi)
+    if lo > hi:
+        return lo, hi
+    lo, hi = _edge_bounds(e[1], s[1], tie[1], lo, hi)
+    if lo > hi:
+        return lo, hi
+    return _edge_bounds(e[2], s[2], tie[2], lo, hi)
+
+
+@inline_kernel
+def _perspective_bary(e, s, q, j, swapped):
+    """Perspective-correct barycentrics of vertices 1 and 2 at centre j of the span: the
+    screen-space weights (the edge functions) over w, normalised (§10.6)."""
+    l0 = (e[0] + s[0] * j) * q[0]
+    l1 = (e[1] + s[1] * j) * q[1]
+    l2 = (e[2] + s[2] * j) * q[2]
+    total = l0 + l1 + l2
+    if swapped:
+        return np.float32(l2 / total), np.float32(l1 / total)
+    return np.float32(l1 / total), np.float32(l2 / total)
+
+
 @parallel_kernel
-def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
-            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling, clear):
+def _raster(snapped, ids, zbuf_f, zbuf_i, bary, ceiling, mode, parts):
+    """Every triangle into the rows its thread owns: edge functions, spans, the depth test
+    and the perspective-correct barycentrics (the module's docstring)."""
+    fx, fy, xyzw, tri, rows = snapped
+    width, height, depth_test, int_depth, want_bary, use_ceiling, clear = mode
+    nparts, block_owner = parts
     for part in prange(nparts):
         if clear:
-            # each thread clears the rows it owns: the buffers are cleared by both cores,
-            # and its rows are in its cache when its triangles reach them
-            for iy in range(height):
-                if block_owner[iy >> BLOCK_SHIFT] == part:
-                    ids[iy, :width] = -1
-                    if int_depth:
-                        zbuf_i[iy, :width] = -1
-                    else:
-                        zbuf_f[iy, :width] = -np.inf
+            _clear_owned_rows(part, block_owner, width, height, int_depth, ids, zbuf_f,
+                              zbuf_i)
         for t in range(len(tri)):
             # rows first, from the compact per-triangle array: most triangles are skipped by
             # the threads that do not own their rows without touching their vertices
             ymin = np.int64(rows[t, 0])
             ymax = np.int64(rows[t, 1])
-            if ymin > ymax:
+            if ymin > ymax or not _owns_a_row(part, ymin, ymax, nparts, block_owner):
                 continue
-            b0 = ymin >> BLOCK_SHIFT
-            b1 = ymax >> BLOCK_SHIFT
-            if b1 - b0 + 1 < nparts:
-                mine = False
-                for b in range(b0, b1 + 1):
-                    if block_owner[b] == part:
-                        mine = True
-                if not mine:
-                    continue
             i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
             x0, y0 = np.int64(fx[i0]), np.int64(fy[i0])
             x1, y1 = np.int64(fx[i1]), np.int64(fy[i1])
@@ -121,88 +234,39 @@ def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_
             area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
             if area2 == 0:
                 continue
-            swapped = False
-            if area2 < 0:
+            swapped = area2 < 0
+            if swapped:
                 # make the edge functions positive inside whatever the winding on screen
                 i1, i2 = i2, i1
                 x1, y1, x2, y2 = x2, y2, x1, y1
-                area2 = -area2
-                swapped = True
             # pixels whose centres (px + 1/2) fall in the bounding box
-            xmin = (min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS
-            xmax = (max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS
-            xmin = max(xmin, 0)
-            xmax = min(xmax, width - 1)
+            xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
+            xmax = min((max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
             if xmin > xmax:
                 continue
-            # edge k goes from vertex k+1 to k+2 and is opposite vertex k:
-            # E_k(p) = a_k px + b_k py + c_k, positive inside
-            a_0, b_0 = y1 - y2, x2 - x1
-            a_1, b_1 = y2 - y0, x0 - x2
-            a_2, b_2 = y0 - y1, x1 - x0
-            c_0 = -(a_0 * x1 + b_0 * y1)
-            c_1 = -(a_1 * x2 + b_1 * y2)
-            c_2 = -(a_2 * x0 + b_2 * y0)
-            # tie-break on the inward normal: exactly one of two triangles sharing an edge
-            # owns the pixel centres on it
-            t_0 = 0 if (a_0 > 0 or (a_0 == 0 and b_0 > 0)) else 1
-            t_1 = 0 if (a_1 > 0 or (a_1 == 0 and b_1 > 0)) else 1
-            t_2 = 0 if (a_2 > 0 or (a_2 == 0 and b_2 > 0)) else 1
-            # depth plane of the triangle in pixel units
-            fx0, fy0 = x0 / ONE, y0 / ONE
-            ex1, ey1 = (x1 - x0) / ONE, (y1 - y0) / ONE
-            ex2, ey2 = (x2 - x0) / ONE, (y2 - y0) / ONE
+            # edge k goes from vertex k+1 to k+2 and is opposite vertex k
+            a_0, b_0, c_0, t_0 = _edge_function(x1, y1, x2, y2)
+            a_1, b_1, c_1, t_1 = _edge_function(x2, y2, x0, y0)
+            a_2, b_2, c_2, t_2 = _edge_function(x0, y0, x1, y1)
+            tie = (t_0, t_1, t_2)
+            s = (a_0 * ONE, a_1 * ONE, a_2 * ONE)
             z0 = xyzw[i0, 2]
-            dz1 = xyzw[i1, 2] - z0
-            dz2 = xyzw[i2, 2] - z0
-            det = ex1 * ey2 - ex2 * ey1
-            dzdx = (dz1 * ey2 - dz2 * ey1) / det
-            dzdy = (dz2 * ex1 - dz1 * ex2) / det
+            fx0, fy0, dzdx, dzdy = _depth_plane(x0, y0, x1, y1, x2, y2, z0, xyzw[i1, 2],
+                                                xyzw[i2, 2])
+            q = (1.0, 1.0, 1.0)
             if want_bary:
-                q0, q1, q2 = 1.0 / xyzw[i0, 3], 1.0 / xyzw[i1, 3], 1.0 / xyzw[i2, 3]
+                q = (1.0 / xyzw[i0, 3], 1.0 / xyzw[i1, 3], 1.0 / xyzw[i2, 3])
             px0 = (xmin << SUBPIXEL_BITS) + HALF
-            s_0, s_1, s_2 = a_0 * ONE, a_1 * ONE, a_2 * ONE
             for iy in range(ymin, ymax + 1):
                 if block_owner[iy >> BLOCK_SHIFT] != part:
                     continue
                 py = (iy << SUBPIXEL_BITS) + HALF
-                e_0 = a_0 * px0 + b_0 * py + c_0
-                e_1 = a_1 * px0 + b_1 * py + c_1
-                e_2 = a_2 * px0 + b_2 * py + c_2
-                hi = xmax - xmin
-                if hi < NARROW:
-                    # a narrow box: find the span by testing its few pixel centres, cheaper
-                    # than three integer divisions and giving the same exact interval
-                    lo = 0
-                    while lo <= hi and not (e_0 + s_0 * lo >= t_0 and e_1 + s_1 * lo >= t_1
-                                            and e_2 + s_2 * lo >= t_2):
-                        lo += 1
-                    if lo > hi:
-                        continue
-                    while not (e_0 + s_0 * hi >= t_0 and e_1 + s_1 * hi >= t_1
-                               and e_2 + s_2 * hi >= t_2):
-                        hi -= 1
+                e = (a_0 * px0 + b_0 * py + c_0, a_1 * px0 + b_1 * py + c_1,
+                     a_2 * px0 + b_2 * py + c_2)
+                if xmax - xmin < NARROW:
+                    lo, hi = _span_by_centres(e, s, tie, xmax - xmin)
                 else:
-                    lo = 0
-                    # exact span: e_k + s_k j >= t_k for j in [lo, hi], s_k = a_k ONE
-                    if s_0 > 0:
-                        lo = max(lo, -((e_0 - t_0) // s_0))
-                    elif s_0 < 0:
-                        hi = min(hi, (e_0 - t_0) // (-s_0))
-                    elif e_0 < t_0:
-                        continue
-                    if s_1 > 0:
-                        lo = max(lo, -((e_1 - t_1) // s_1))
-                    elif s_1 < 0:
-                        hi = min(hi, (e_1 - t_1) // (-s_1))
-                    elif e_1 < t_1:
-                        continue
-                    if s_2 > 0:
-                        lo = max(lo, -((e_2 - t_2) // s_2))
-                    elif s_2 < 0:
-                        hi = min(hi, (e_2 - t_2) // (-s_2))
-                    elif e_2 < t_2:
-                        continue
+                    lo, hi = _span_exact(e, s, tie, xmax - xmin)
                 if lo > hi:
                     continue
                 zz = z0 + dzdx * (xmin + lo + 0.5 - fx0) + dzdy * (iy + 0.5 - fy0)
@@ -229,16 +293,8 @@ def _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_
                         zbuf_f[iy, ix] = np.float32(zz)
                     ids[iy, ix] = t
                     if want_bary:
-                        l0 = (e_0 + s_0 * j) * q0
-                        l1 = (e_1 + s_1 * j) * q1
-                        l2 = (e_2 + s_2 * j) * q2
-                        total = l0 + l1 + l2
-                        if swapped:
-                            bary[iy, ix, 0] = np.float32(l2 / total)
-                            bary[iy, ix, 1] = np.float32(l1 / total)
-                        else:
-                            bary[iy, ix, 0] = np.float32(l1 / total)
-                            bary[iy, ix, 1] = np.float32(l2 / total)
+                        bary[iy, ix, 0], bary[iy, ix, 1] = _perspective_bary(e, s, q, j,
+                                                                             swapped)
                     zz += dzdx
 
 
@@ -303,7 +359,9 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     _rows(fx, fy, tri, width, height, rows)
     # the thread that owns each block of rows (a table: no division per row)
     block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)
-    _raster(fx, fy, xyzw, tri, rows, width, height, depth_test, int_depth, zbuf_f, zbuf_i,
-            ids, want_bary, bary, nparts, block_owner, use_ceiling, ceiling, clear)
+    _raster(Snapped(fx, fy, xyzw, tri, rows), ids, zbuf_f, zbuf_i, bary, ceiling,
+            RasterMode(int(width), int(height), bool(depth_test), int_depth,
+                       bool(want_bary), use_ceiling, clear),
+            Parts(nparts, block_owner))
     return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,
                  bary=bary if want_bary else None)

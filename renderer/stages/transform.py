@@ -5,24 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.batch import Polys
-from .clip import PLANES
+from .clip import PLANES, outcode
 from ..runtime.jit import parallel_kernel, prange
 
 
 @parallel_kernel
 def _to_clip(positions, m, planes, mask, out, codes):
+    """Each vertex times the clip-from-world matrix m, and its outcode (``clip.outcode``)."""
     for i in prange(len(positions)):
         x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
         for r in range(4):
             out[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
-        code = 0
-        for p in range(6):
-            if mask & (1 << p):
-                d = (planes[p, 0] * out[i, 0] + planes[p, 1] * out[i, 1]
-                     + planes[p, 2] * out[i, 2] + planes[p, 3] * out[i, 3])
-                if d < 0.0:
-                    code |= 1 << p
-        codes[i] = code
+        codes[i] = outcode(planes, mask, out[i, 0], out[i, 1], out[i, 2], out[i, 3])
 
 
 def to_clip(polys: Polys, clip_from_world: np.ndarray, mask: int) -> tuple[Polys, np.ndarray]:
