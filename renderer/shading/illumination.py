@@ -24,10 +24,11 @@ perspective transformation has bent the angles.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
-from ..runtime.jit import kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 
 #: columns of the material table (``material_table``): VRML's fields, the packed texture,
 #: then glTF's: unlit (1 or 0), the alpha mode (``ALPHA_CODES``), the alpha cutoff,
@@ -62,57 +63,83 @@ def material_table(materials, texture_index) -> np.ndarray:
     return np.asarray(rows, np.float64).reshape(-1, len(MATERIAL_COLUMNS))
 
 
+@inline_kernel
+def _towards_light(lights, i, px, py, pz):
+    """(reaches, L, att) of light i at point p: whether it lights p at all (within its
+    radius, inside a spot's cutOffAngle), the unit vector L towards it, and att_i spot_i."""
+    kind = int(lights[i, 0])
+    if kind == 0:
+        return True, -lights[i, 10], -lights[i, 11], -lights[i, 12], 1.0
+    lx = lights[i, 7] - px
+    ly = lights[i, 8] - py
+    lz = lights[i, 9] - pz
+    d = math.sqrt(lx * lx + ly * ly + lz * lz)
+    if d > lights[i, 13]:
+        return False, lx, ly, lz, 0.0  # beyond the light's radius: not lit by it at all
+    if d > 0.0:
+        lx /= d
+        ly /= d
+        lz /= d
+    att = 1.0 / max(lights[i, 14] + lights[i, 15] * d + lights[i, 16] * d * d, 1.0)
+    if kind == 2:
+        cos_s = -(lx * lights[i, 10] + ly * lights[i, 11] + lz * lights[i, 12])
+        angle = math.acos(min(max(cos_s, -1.0), 1.0))
+        beam, cutoff = lights[i, 17], lights[i, 18]
+        if angle >= cutoff:
+            return False, lx, ly, lz, att
+        if angle > beam:
+            att *= (angle - cutoff) / (beam - cutoff)
+    return True, lx, ly, lz, att
+
+
+@inline_kernel
+def _specular_cosine(n, lx, ly, lz, v, ndl, spec_mode):
+    """N.H with H the unit half vector of L and V (HALFWAY, VRML97), or R.V with R the
+    reflection of L about N (REFLECTION, eq. 10.10)."""
+    nx, ny, nz = n
+    vx, vy, vz = v
+    if spec_mode == 0:
+        hx, hy, hz = lx + vx, ly + vy, lz + vz
+        hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+        return (nx * hx + ny * hy + nz * hz) / hl if hl > 0.0 else 0.0
+    rx = 2.0 * ndl * nx - lx
+    ry = 2.0 * ndl * ny - ly
+    rz = 2.0 * ndl * nz - lz
+    return rx * vx + ry * vy + rz * vz
+
+
 @kernel
-def illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, ka, exponent, lights, spec_mode):
+def illuminate(n, p, v, ka, exponent, lights, spec_mode):
     """The factors of eq. 10.11 at one point: (D_r, D_g, D_b, S_r, S_g, S_b), D multiplying
-    OD and S multiplying OS. N and V are unit vectors; p is the point (world)."""
+    OD and S multiplying OS. n and v are (x, y, z) unit vectors; p the point (world)."""
+    nx, ny, nz = n
     d0 = d1 = d2 = s0 = s1 = s2 = 0.0
     for i in range(lights.shape[0]):
-        kind = int(lights[i, 0])
-        if kind == 0:
-            lx, ly, lz = -lights[i, 10], -lights[i, 11], -lights[i, 12]
-            att = 1.0
-        else:
-            lx = lights[i, 7] - px
-            ly = lights[i, 8] - py
-            lz = lights[i, 9] - pz
-            d = math.sqrt(lx * lx + ly * ly + lz * lz)
-            if d > lights[i, 13]:
-                continue  # beyond the light's radius: not lit by it at all
-            if d > 0.0:
-                lx /= d
-                ly /= d
-                lz /= d
-            att = 1.0 / max(lights[i, 14] + lights[i, 15] * d + lights[i, 16] * d * d, 1.0)
-            if kind == 2:
-                cos_s = -(lx * lights[i, 10] + ly * lights[i, 11] + lz * lights[i, 12])
-                angle = math.acos(min(max(cos_s, -1.0), 1.0))
-                beam, cutoff = lights[i, 17], lights[i, 18]
-                if angle >= cutoff:
-                    continue
-                if angle > beam:
-                    att *= (angle - cutoff) / (beam - cutoff)
+        reaches, lx, ly, lz, att = _towards_light(lights, i, p[0], p[1], p[2])
+        if not reaches:
+            continue
         ndl = nx * lx + ny * ly + nz * lz
         lam = ndl if ndl > 0.0 else 0.0
         d0 += att * (lights[i, 4] * ka + lights[i, 1] * lam)
         d1 += att * (lights[i, 5] * ka + lights[i, 2] * lam)
         d2 += att * (lights[i, 6] * ka + lights[i, 3] * lam)
         if ndl > 0.0 and exponent >= 0.0:
-            if spec_mode == 0:
-                hx, hy, hz = lx + vx, ly + vy, lz + vz
-                hl = math.sqrt(hx * hx + hy * hy + hz * hz)
-                cs = (nx * hx + ny * hy + nz * hz) / hl if hl > 0.0 else 0.0
-            else:
-                rx = 2.0 * ndl * nx - lx
-                ry = 2.0 * ndl * ny - ly
-                rz = 2.0 * ndl * nz - lz
-                cs = rx * vx + ry * vy + rz * vz
+            cs = _specular_cosine(n, lx, ly, lz, v, ndl, spec_mode)
             if cs > 0.0:
                 sp = att * cs ** exponent
                 s0 += sp * lights[i, 1]
                 s1 += sp * lights[i, 2]
                 s2 += sp * lights[i, 3]
     return d0, d1, d2, s0, s1, s2
+
+
+@inline_kernel
+def unit(x, y, z):
+    """(x, y, z) over its length (as it is when the length is 0)."""
+    ln = math.sqrt(x * x + y * y + z * z)
+    if ln > 0.0:
+        return x / ln, y / ln, z / ln
+    return x, y, z
 
 
 @kernel
@@ -143,57 +170,74 @@ def colour_of(od_r, od_g, od_b, mat, m, d0, d1, d2, s0, s1, s2):
             mat[m, 9] + od_b * d2 + mat[m, 6] * s2)
 
 
+#: the points ``_light_points`` lights: normals (n, 3), points (n, 3) or none, base (n, 3)
+#: colours or none, material (n,) or (1,) int32, only (S,) int64 or none
+Points = namedtuple("Points", "normals points base material only")
+#: the lights as the kernels read them: table (L, 19) (``light.COLUMNS``), eye (4,) the
+#: homogeneous eye point, spec_mode HALFWAY or REFLECTION
+Lights = namedtuple("Lights", "table eye spec_mode")
+#: what ``_light_points`` writes: lit (n, 3), factors (n, 6) or none, facing (n,) bool
+LitPoints = namedtuple("LitPoints", "lit factors facing")
+
+
+@inline_kernel
+def _lit_colour(pts, j, mats, m, f):
+    """OE + OD D + OS S at point j from the factors f of ``illuminate``, OD its base colour
+    (its material's diffuse colour without one); the base colour as it is for an unlit
+    material (KHR_materials_unlit), whose factors are then zero."""
+    have_base = pts.base.shape[0] > 0
+    if mats[m, 13] != 0.0:
+        if have_base:
+            r, g, b = pts.base[j, 0], pts.base[j, 1], pts.base[j, 2]
+        else:
+            r, g, b = mats[m, 0], mats[m, 1], mats[m, 2]
+        return r, g, b, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    d0, d1, d2, s0, s1, s2 = f
+    if have_base:
+        r, g, b = colour_of(pts.base[j, 0], pts.base[j, 1], pts.base[j, 2], mats, m, d0, d1,
+                            d2, s0, s1, s2)
+    else:
+        r, g, b = colour_of(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, d0, d1, d2, s0, s1,
+                            s2)
+    return r, g, b, f
+
+
 @parallel_kernel
-def _light_points(normals, points, base, material, only, mats, lights, eye, two_sided,
-                  facing, spec_mode, side, clamp, lit, factors):
-    """Light every point: ``lit`` (n, 3) the colour (clamped to 0..1 with ``clamp``),
-    ``factors`` (n, 6) D and S (when it has rows); ``clamp``: lit is clamped. side: +1 the front, -1 the back; 0
-    towards the viewer when two-sided. Without ``points`` rows the lighting does not depend
-    on the position (directional lights, a viewer at infinity); without ``base`` rows the
-    base colour is the material's diffuse colour. With ``only`` rows, output i is point
-    only[i]."""
+def _light_points(pts, mats, lights, side, clamp, out):
+    """Light every point: ``out.lit`` (n, 3) the colour (clamped to 0..1 with ``clamp``),
+    ``out.factors`` (n, 6) D and S (when it has rows). side: +1 the front, -1 the back, 0
+    the side towards the viewer (``out.facing``: the front). Without ``pts.points`` rows the
+    lighting does not depend on the position (directional lights, a viewer at infinity);
+    without ``pts.base`` rows the base colour is the material's diffuse colour. With
+    ``pts.only`` rows, output i is point only[i]."""
+    normals, points, _, material, only = pts
+    lit, factors, facing = out
     have_points = points.shape[0] > 0
-    have_base = base.shape[0] > 0
     want = factors.shape[0] > 0
     some = only.shape[0] > 0
     for i in prange(lit.shape[0]):
         j = only[i] if some else np.int64(i)
         m = material[j] if material.shape[0] > 1 else material[0]
-        nx, ny, nz = normals[j, 0], normals[j, 1], normals[j, 2]
-        ln = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if ln > 0.0:
-            nx, ny, nz = nx / ln, ny / ln, nz / ln
+        nx, ny, nz = unit(normals[j, 0], normals[j, 1], normals[j, 2])
         px = py = pz = 0.0
         if have_points:
             px, py, pz = points[j, 0], points[j, 1], points[j, 2]
-        vx, vy, vz = view_vector(eye, px, py, pz)
+        v = view_vector(lights.eye, px, py, pz)
         flip = side < 0
-        if side == 0 and two_sided:
-            flip = (nx * vx + ny * vy + nz * vz) < 0.0
+        if side == 0:
+            flip = (nx * v[0] + ny * v[1] + nz * v[2]) < 0.0
             facing[i] = not flip
         if flip:
             nx, ny, nz = -nx, -ny, -nz
-        d0, d1, d2, s0, s1, s2 = illuminate(nx, ny, nz, px, py, pz, vx, vy, vz, mats[m, 3],
-                                            mats[m, 10], lights, spec_mode)
-        if mats[m, 13] != 0.0:
-            # unlit (KHR_materials_unlit): the base colour as it is
-            if have_base:
-                r, g, b = base[j, 0], base[j, 1], base[j, 2]
-            else:
-                r, g, b = mats[m, 0], mats[m, 1], mats[m, 2]
-            d0 = d1 = d2 = s0 = s1 = s2 = 0.0
-        elif have_base:
-            r, g, b = colour_of(base[j, 0], base[j, 1], base[j, 2], mats, m, d0, d1, d2,
-                                s0, s1, s2)
-        else:
-            r, g, b = colour_of(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, d0, d1, d2,
-                                s0, s1, s2)
+        f = illuminate((nx, ny, nz), (px, py, pz), v, mats[m, 3], mats[m, 10], lights.table,
+                       lights.spec_mode)
+        r, g, b, f = _lit_colour(pts, j, mats, m, f)
         if clamp:
             r, g, b = min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
         lit[i, 0], lit[i, 1], lit[i, 2] = r, g, b
         if want:
-            factors[i, 0], factors[i, 1], factors[i, 2] = d0, d1, d2
-            factors[i, 3], factors[i, 4], factors[i, 5] = s0, s1, s2
+            for c in range(6):
+                factors[i, c] = f[c]
 
 
 def needs_positions(lights: np.ndarray, mats: np.ndarray, eye, two_sided=False) -> bool:
@@ -204,21 +248,23 @@ def needs_positions(lights: np.ndarray, mats: np.ndarray, eye, two_sided=False) 
     return bool((lights[:, 0] != 0).any() or near_viewer)
 
 
-def light_points(normals, points, base, material, mats, lights, eye, *, two_sided, side,
-                 spec_mode, want_factors=False, clamp32=False, only=None):
+def light_points(normals, points, base, material, mats, lights, eye, *, side, spec_mode,
+                 want_factors=False, clamp32=False, only=None):
     """Eq. 10.11 at n points: returns (lit (n, 3), factors (n, 6) or empty, facing (n,) bool:
-    the front was lit, for ``side`` 0). ``points`` and ``base`` may have no rows (see
-    ``_light_points``); ``material`` is int32 (other types are converted), one row per
-    point or one row for all; ``clamp32``: lit is float32 in 0..1. ``only``: (n,) int64
-    indices of the points to light, in that order (all of them when None)."""
+    the front was lit, for ``side`` 0: the side towards the viewer). ``points`` and ``base``
+    may have no rows (see ``_light_points``); ``material`` is int32 (other types are
+    converted), one row per point or one row for all; ``clamp32``: lit is float32 in 0..1.
+    ``only``: (n,) int64 indices of the points to light, in that order (all of them when
+    None)."""
     n = len(normals) if only is None else len(only)
     only = np.zeros(0, np.int64) if only is None else np.ascontiguousarray(only, np.int64)
     lit = np.empty((n, 3), np.float32 if clamp32 else np.float64)
     factors = np.empty((n if want_factors else 0, 6))
     facing = np.ones(n, np.bool_)
     if n:
-        _light_points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
-                      np.asarray(base, np.float64), np.asarray(material, np.int32), only, mats,
-                      lights, np.asarray(eye, np.float64), bool(two_sided), facing,
-                      int(spec_mode), int(side), bool(clamp32), lit, factors)
+        _light_points(Points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
+                             np.asarray(base, np.float64), np.asarray(material, np.int32),
+                             only),
+                      mats, Lights(lights, np.asarray(eye, np.float64), int(spec_mode)),
+                      int(side), bool(clamp32), LitPoints(lit, factors, facing))
     return lit, factors, facing

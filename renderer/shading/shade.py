@@ -22,7 +22,7 @@ face table and its named vertex columns) and a :class:`Lighting`, never the scen
 """
 from __future__ import annotations
 
-import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,10 +32,12 @@ from ..model.batch import FaceTable, Polys
 from .illumination import (
     HALFWAY,
     REFLECTION,
+    Lights,
     illuminate,
     light_points,
     material_table,
     shade_colour,
+    unit,
     view_vector,
 )
 from .illumination import needs_positions
@@ -213,7 +215,7 @@ def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False,
                   else np.zeros((0, 3)))
         lit, fac, _ = light_points(faces.normal, points, base, faces.material,
                                    lighting.mats, lighting.lights, lighting.eye,
-                                   two_sided=lighting.two_sided, side=0,
+                                   side=0 if lighting.two_sided else 1,
                                    spec_mode=lighting.spec_mode, want_factors=factors,
                                    clamp32=True, only=only)
     return (lit, fac) if factors else lit
@@ -221,6 +223,7 @@ def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False,
 
 @parallel_kernel
 def _vertex_material(start, vert, face, face_material, out):
+    """out[v]: the material of the face of each vertex v of the batch."""
     for f in prange(len(start) - 1):
         m = face_material[face[f]]
         for k in range(start[f], start[f + 1]):
@@ -240,6 +243,7 @@ def vertex_materials(polys: Polys) -> np.ndarray:
 
 @parallel_kernel
 def _unproject(xyzw, m, out):
+    """World coordinates of NPC vertices: back to clip space (times w), then through m."""
     for i in prange(xyzw.shape[0]):
         w = xyzw[i, 3]
         x, y, z = xyzw[i, 0] * w, xyzw[i, 1] * w, xyzw[i, 2] * w
@@ -306,14 +310,14 @@ def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
         world = empty3
     # each vertex's colour is clamped before it is interpolated, as OpenGL does
     lit, fac, _ = light_points(normals, world, base, material, lighting.mats, lighting.lights,
-                               lighting.eye, two_sided=False, side=1,
-                               spec_mode=lighting.spec_mode, want_factors=want, clamp32=True)
+                               lighting.eye, side=1, spec_mode=lighting.spec_mode,
+                               want_factors=want, clamp32=True)
     back, fac_b = np.zeros((0, 3), np.float32), empty6
     if lighting.two_sided:
         back, fac_b, _ = light_points(normals, world, base, material, lighting.mats,
-                                      lighting.lights, lighting.eye, two_sided=False,
-                                      side=-1, spec_mode=lighting.spec_mode,
-                                      want_factors=want, clamp32=True)
+                                      lighting.lights, lighting.eye, side=-1,
+                                      spec_mode=lighting.spec_mode, want_factors=want,
+                                      clamp32=True)
     return VertexLight(lit, back, fac if want else empty6, fac_b if want else empty6)
 
 
@@ -358,6 +362,7 @@ def carried_vertex_light(polys: Polys) -> VertexLight | None:
 
 @parallel_kernel
 def _front(xyzw, tri, tri_face, normal, world_from_clip, eye, out):
+    """out[t]: the face of raster triangle t turns its normal towards the eye."""
     m = world_from_clip
     for t in prange(len(tri)):
         # one point of the face decides: it is planar (a corner of the raster triangle,
@@ -391,15 +396,23 @@ def front_facing(polys: Polys, tri: np.ndarray, tri_face: np.ndarray,
 
 # ---- resolving the visibility buffer -------------------------------------------------------
 
+@inline_kernel
+def _background(out, y, x, colour):
+    """Sample (y, x), which no triangle covers, shows the background."""
+    for c in range(4):
+        out[y, x, c] = colour[c]
+
+
 @parallel_kernel
 def _resolve_flat(ids, tri_face, face_rgb, background, out):
+    """Each sample its face's colour (a row of ``face_rgb``), or the background's: twin of
+    ``_paint_flat8``: same rule, for a float picture (supersampled, outlined, blended)."""
     H, W = ids.shape
     for y in prange(H):
         for x in range(W):
             t = ids[y, x]
             if t < 0:
-                for c in range(4):
-                    out[y, x, c] = background[c]
+                _background(out, y, x, background)
             else:
                 f = tri_face[t]
                 for c in range(3):
@@ -409,6 +422,7 @@ def _resolve_flat(ids, tri_face, face_rgb, background, out):
 
 @parallel_kernel
 def _mark_seen(ids, tri_face, seen):
+    """seen[f]: face f is seen at some sample of the visibility buffer."""
     H, W = ids.shape
     for y in prange(H):
         for x in range(W):
@@ -469,7 +483,9 @@ def srgb_level(value):
 def _paint_flat8(ids, tri_face, faces, face_rgb, background, face8, face32, out32):
     """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), then each pixel its
     face's four bytes or the background's, four bytes at a time (``face32`` and ``out32``
-    are views of ``face8`` and of the picture as one uint32 per pixel)."""
+    are views of ``face8`` and of the picture as one uint32 per pixel): twin of
+    ``_resolve_flat`` and ``_quantise``: the same rule and rounding, for an 8-bit picture of
+    one sample per pixel."""
     for i in prange(len(faces)):
         for c in range(4):
             face8[faces[i], c] = _to8(face_rgb[i, c] if c < 3 else 1.0)
@@ -544,50 +560,39 @@ def _gouraud_at(bary, tri, lit, back, two, front, t, y, x):
     return min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
 
 
-@parallel_kernel
-def _resolve_gouraud(ids, bary, tri, lit, back, front, background, out):
-    """The float picture of vertex colours interpolated (``_gouraud_at``)."""
-    H, W = ids.shape
-    two = back.shape[0] > 0
-    for y in prange(H):
-        for x in range(W):
-            t = ids[y, x]
-            if t < 0:
-                for c in range(4):
-                    out[y, x, c] = background[c]
-                continue
-            out[y, x, 0], out[y, x, 1], out[y, x, 2] = _gouraud_at(bary, tri, lit, back, two,
-                                                                   front, t, y, x)
-            out[y, x, 3] = 1.0
+@inline_kernel
+def _rgb8(r, g, b, encode):
+    """An interpolated colour to 8 bits as ``_quantise`` rounds one float32 sample of it
+    (sRGB-encoded first with ``encode``)."""
+    if encode:
+        return srgb_level(np.float32(r)), srgb_level(np.float32(g)), srgb_level(np.float32(b))
+    return _to8(np.float32(r)), _to8(np.float32(g)), _to8(np.float32(b))
 
 
 @parallel_kernel
-def _resolve_gouraud8(ids, bary, tri, lit, back, front, background, encode, out):
-    """``_resolve_gouraud`` and ``_quantise`` of one sample per pixel in one pass: the same
-    float32 colour, rounded to 8 bits as ``_quantise`` rounds it (sRGB-encoded first with
+def _resolve_gouraud(ids, bary, tri, lit, back, front, background, eight_bit, encode, out):
+    """The picture of vertex colours interpolated (``_gouraud_at``): a float picture, or
+    with ``eight_bit`` an 8-bit picture of one sample per pixel in one pass, each sample
+    the same float32 colour rounded as ``_quantise`` rounds it (sRGB-encoded first with
     ``encode``; the background as it is)."""
     H, W = ids.shape
     two = back.shape[0] > 0
-    bg8 = np.empty(4, np.uint8)
+    bg = np.empty(4, out.dtype)
     for c in range(4):
-        bg8[c] = _to8(background[c])
+        bg[c] = _to8(background[c]) if eight_bit else background[c]
     for y in prange(H):
         for x in range(W):
             t = ids[y, x]
             if t < 0:
-                for c in range(4):
-                    out[y, x, c] = bg8[c]
+                _background(out, y, x, bg)
                 continue
             r, g, b = _gouraud_at(bary, tri, lit, back, two, front, t, y, x)
-            if encode:
-                out[y, x, 0] = srgb_level(np.float32(r))
-                out[y, x, 1] = srgb_level(np.float32(g))
-                out[y, x, 2] = srgb_level(np.float32(b))
+            if eight_bit:
+                out[y, x, 0], out[y, x, 1], out[y, x, 2] = _rgb8(r, g, b, encode)
+                out[y, x, 3] = 255
             else:
-                out[y, x, 0] = _to8(np.float32(r))
-                out[y, x, 1] = _to8(np.float32(g))
-                out[y, x, 2] = _to8(np.float32(b))
-            out[y, x, 3] = 255
+                out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
+                out[y, x, 3] = 1.0
 
 
 def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background,
@@ -596,10 +601,10 @@ def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background,
     sample per pixel: ``to_rgba8(resolve_gouraud(...))`` without the float picture (with
     ``encode``, the colours are linear light and the background the display's)."""
     out = np.empty(ids.shape + (4,), np.uint8)
-    _resolve_gouraud8(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
-                      np.ascontiguousarray(vlight.lit, np.float32),
-                      np.ascontiguousarray(vlight.back, np.float32), front,
-                      np.asarray(background, np.float32), bool(encode), out)
+    _resolve_gouraud(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
+                     np.ascontiguousarray(vlight.lit, np.float32),
+                     np.ascontiguousarray(vlight.back, np.float32), front,
+                     np.asarray(background, np.float32), True, bool(encode), out)
     return out
 
 
@@ -609,20 +614,55 @@ def resolve_gouraud(ids, bary, tri, vlight: VertexLight, front, background) -> n
     _resolve_gouraud(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
                      np.ascontiguousarray(vlight.lit, np.float32),
                      np.ascontiguousarray(vlight.back, np.float32), front,
-                     np.asarray(background, np.float32), out)
+                     np.asarray(background, np.float32), False, False, out)
     return out
 
 
+#: the visibility buffer as the resolve kernels read it: ids (H, W) int32 raster triangle
+#: of each sample (-1: none), bary (H, W, 2) float32 its perspective-correct barycentrics,
+#: tri (T, 3) int64 the raster triangles, tri_face (T,) int64 their faces, front (T,) bool
+#: their faces turn their fronts to the eye (or no rows)
+Samples = namedtuple("Samples", "ids bary tri tri_face front")
+#: the scene's textures as the kernels read them (``texture.Atlas``; one dummy row without)
+AtlasArrays = namedtuple("AtlasArrays", "texels levels table")
+#: the vertex columns interpolated per sample: colour (V, 4) RGBA or no rows, uv (V, 2k)
+#: texture coordinates or no rows, dev (V, 3) device x, y and 1/w (texture derivatives),
+#: normals (V, 3) and world (V, 3) positions (Phong)
+Columns = namedtuple("Columns", "colour uv dev normals world")
+#: the lighting ``resolve`` combines: face_lit (F0, 3), face_fac (F0, 6) per face; vlit,
+#: vback (V, 3) and vfac, vfac_back (V, 6) per vertex (``VertexLight``)
+LitSurface = namedtuple("LitSurface", "face_lit face_fac vlit vback vfac vfac_back")
+
+
 @inline_kernel
-def _texture_at(texels, levels, table, tex, uv, dev, i0, i1, i2, b0, b1, b2, x, y, acc):
-    """acc[0:4] = texture ``tex`` at sample (y, x) of a raster triangle (i0, i1, i2) with
-    perspective-correct weights (b0, b1, b2): its texture coordinates (the set the texture
-    reads) interpolated, and their derivatives one sample to the right and one down, from
-    the triangle's perspective-correct barycentrics there, choosing the mipmap level."""
+def sample_weights(bary, tri, t, y, x):
+    """The corners i0, i1, i2 of raster triangle t and the perspective-correct weights
+    b0, b1, b2 of sample (y, x) in it."""
+    b1 = float(bary[y, x, 0])
+    b2 = float(bary[y, x, 1])
+    return tri[t, 0], tri[t, 1], tri[t, 2], 1.0 - b1 - b2, b1, b2
+
+
+@inline_kernel
+def interpolate(column, corners, weights, c):
+    """Column c of a vertex array at a sample: b0 v0 + b1 v1 + b2 v2 (barycentric)."""
+    return (weights[0] * column[corners[0], c] + weights[1] * column[corners[1], c]
+            + weights[2] * column[corners[2], c])
+
+
+@inline_kernel
+def _texture_at(atlas, tex, uv, dev, corners, weights, x, y, acc):
+    """acc[0:4] = texture ``tex`` at sample (y, x) of a raster triangle with corners
+    (i0, i1, i2) and perspective-correct weights (b0, b1, b2): its texture coordinates (the
+    set the texture reads) interpolated, and their derivatives one sample to the right and
+    one down, from the triangle's perspective-correct barycentrics there, choosing the
+    mipmap level."""
+    texels, levels, table = atlas
+    i0, i1, i2 = corners
     c0 = 2 * int(table[tex, 15])
     c1 = c0 + 1
-    s = b0 * uv[i0, c0] + b1 * uv[i1, c0] + b2 * uv[i2, c0]
-    tt = b0 * uv[i0, c1] + b1 * uv[i1, c1] + b2 * uv[i2, c1]
+    s = interpolate(uv, corners, weights, c0)
+    tt = interpolate(uv, corners, weights, c1)
     dsdx = dtdx = dsdy = dtdy = 0.0
     for k in range(2):
         qx = x + 0.5 + (1.0 if k == 0 else 0.0)
@@ -650,60 +690,128 @@ def _texture_at(texels, levels, table, tex, uv, dev, i0, i1, i2, b0, b1, b2, x, 
 
 
 @inline_kernel
-def _base_at(mats, m, colour, uv, dev, texels, levels, textable, i0, i1, i2, b0, b1, b2,
-             x, y, acc):
+def _base_at(mats, m, cols, atlas, corners, weights, x, y, acc):
     """(OD r, g, b, opacity, textured) at a sample: VRML's (the texel, else the
     interpolated vertex colour, else the material's diffuse colour: each replaces the
     others) or, for a material that modulates, glTF's base colour (diffuse x texel x vertex
     colour); the opacity 1 - transparency times the texel's and the vertex colours' alpha."""
+    colour = cols.colour
     alpha = 1.0 - mats[m, 11]
     tex = int(mats[m, 12])
-    textured = tex >= 0 and uv.shape[0] > 0
+    textured = tex >= 0 and cols.uv.shape[0] > 0
     have_colour = colour.shape[0] > 0
     if textured:
-        _texture_at(texels, levels, textable, tex, uv, dev, i0, i1, i2, b0, b1, b2, x, y, acc)
+        _texture_at(atlas, tex, cols.uv, cols.dev, corners, weights, x, y, acc)
     if mats[m, 16] != 0.0:
         od_r, od_g, od_b = mats[m, 0], mats[m, 1], mats[m, 2]
         if textured:
             od_r, od_g, od_b = od_r * acc[0], od_g * acc[1], od_b * acc[2]
             alpha *= acc[3]
         if have_colour:
-            od_r *= b0 * colour[i0, 0] + b1 * colour[i1, 0] + b2 * colour[i2, 0]
-            od_g *= b0 * colour[i0, 1] + b1 * colour[i1, 1] + b2 * colour[i2, 1]
-            od_b *= b0 * colour[i0, 2] + b1 * colour[i1, 2] + b2 * colour[i2, 2]
-            alpha *= b0 * colour[i0, 3] + b1 * colour[i1, 3] + b2 * colour[i2, 3]
+            od_r *= interpolate(colour, corners, weights, 0)
+            od_g *= interpolate(colour, corners, weights, 1)
+            od_b *= interpolate(colour, corners, weights, 2)
+            alpha *= interpolate(colour, corners, weights, 3)
     elif textured:
         od_r, od_g, od_b = acc[0], acc[1], acc[2]
         alpha *= acc[3]
     elif have_colour:
-        od_r = b0 * colour[i0, 0] + b1 * colour[i1, 0] + b2 * colour[i2, 0]
-        od_g = b0 * colour[i0, 1] + b1 * colour[i1, 1] + b2 * colour[i2, 1]
-        od_b = b0 * colour[i0, 2] + b1 * colour[i1, 2] + b2 * colour[i2, 2]
-        alpha *= b0 * colour[i0, 3] + b1 * colour[i1, 3] + b2 * colour[i2, 3]
+        od_r = interpolate(colour, corners, weights, 0)
+        od_g = interpolate(colour, corners, weights, 1)
+        od_b = interpolate(colour, corners, weights, 2)
+        alpha *= interpolate(colour, corners, weights, 3)
     else:
         od_r, od_g, od_b = mats[m, 0], mats[m, 1], mats[m, 2]
     return od_r, od_g, od_b, alpha, textured
 
 
+@inline_kernel
+def _factors_lit(od, mats, m, factors, px):
+    """px = OE + OD D + OS S from the factors D and S (``illumination.shade_colour``)."""
+    shade_colour(od[0], od[1], od[2], mats, m, factors, px, 0)
+
+
+@inline_kernel
+def _flat_at(od, textured, mats, m, lit, f, f6, px):
+    """px: flat shading, the face's colour, or its factors lighting the texel OD."""
+    if textured:
+        for c in range(6):
+            f6[c] = lit.face_fac[f, c]
+        _factors_lit(od, mats, m, f6, px)
+    else:
+        for c in range(3):
+            px[c] = lit.face_lit[f, c]
+
+
+@inline_kernel
+def _gouraud_at_sample(od, textured, back, mats, m, lit, corners, weights, f6, px):
+    """px: Gouraud shading (eqs. 10.13-10.15), the vertices' colours interpolated, or their
+    factors interpolated and lighting the texel OD (the back's when the back shows)."""
+    if textured:
+        for c in range(6):
+            if back:
+                f6[c] = interpolate(lit.vfac_back, corners, weights, c)
+            else:
+                f6[c] = interpolate(lit.vfac, corners, weights, c)
+        _factors_lit(od, mats, m, f6, px)
+    else:
+        for c in range(3):
+            if back:
+                px[c] = interpolate(lit.vback, corners, weights, c)
+            else:
+                px[c] = interpolate(lit.vlit, corners, weights, c)
+
+
+@inline_kernel
+def _phong_at(od, turn, mats, m, cols, corners, weights, lights, f6, px):
+    """px: Phong shading (eqs. 10.16-10.18), eq. 10.11 with the normal and the world point
+    interpolated (the normal turned round when ``turn``: a two-sided back)."""
+    nx, ny, nz = unit(interpolate(cols.normals, corners, weights, 0),
+                      interpolate(cols.normals, corners, weights, 1),
+                      interpolate(cols.normals, corners, weights, 2))
+    if turn:
+        nx, ny, nz = -nx, -ny, -nz
+    wx = interpolate(cols.world, corners, weights, 0)
+    wy = interpolate(cols.world, corners, weights, 1)
+    wz = interpolate(cols.world, corners, weights, 2)
+    v = view_vector(lights.eye, wx, wy, wz)
+    f6[0], f6[1], f6[2], f6[3], f6[4], f6[5] = illuminate(
+        (nx, ny, nz), (wx, wy, wz), v, mats[m, 3], mats[m, 10], lights.table,
+        lights.spec_mode)
+    _factors_lit(od, mats, m, f6, px)
+
+
+@inline_kernel
+def _emissive_texel(mats, m, cols, atlas, corners, weights, x, y, acc, px):
+    """An emissive texture: emissive = emissiveFactor x emissiveTexture, in place of the
+    factor alone (glTF)."""
+    _texture_at(atlas, int(mats[m, 17]), cols.uv, cols.dev, corners, weights, x, y, acc)
+    for c in range(3):
+        px[c] += mats[m, 7 + c] * (acc[c] - 1.0)
+
+
 @parallel_kernel
-def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face_fac,
-             vlit, vback, vfac, vfac_back, front, normals, world, colour, uv, dev,
-             texels, levels, textable, lights, eye, two_sided, spec_mode, background,
-             alpha_out, out):
-    """The general resolve: textures, Phong, colours per vertex, transparency.
+def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_sided,
+             background, out):
+    """The general resolve: textures, Phong, colours per vertex, transparency (twin of the
+    fast paths ``_resolve_flat``, ``_paint_flat8`` and ``_resolve_gouraud``: the same
+    rules, for what they do not draw).
 
     Per sample: the base colour OD and its opacity (``_base_at``), then the colour by
     ``mode`` (FLAT: the face's factors; GOURAUD: the vertices' colours or factors,
     interpolated; PHONG: eq. 10.11 with the interpolated normal; UNLIT: OD itself), OD as
     it is for an unlit material (KHR_materials_unlit), and an emissive texture's texel
-    times the emissive colour in place of the emissive colour. ``alpha_out`` receives the
-    opacity: 1 for a material whose alpha mode is not BLEND (OPAQUE ignores the alpha; the
-    samples of a MASK material that reach shading are those its cutoff kept).
+    times the emissive colour in place of the emissive colour. ``out``: the picture (H, W,
+    4) and the opacity (H, W): 1 for a material whose alpha mode is not BLEND (OPAQUE
+    ignores the alpha; the samples of a MASK material that reach shading are those its
+    cutoff kept).
     """
+    ids, bary, tri, tri_face, front = samples
+    picture, alpha_out = out
     H, W = ids.shape
-    have_colour = colour.shape[0] > 0
-    have_uv = uv.shape[0] > 0
-    two = vback.shape[0] > 0
+    have_colour = cols.colour.shape[0] > 0
+    have_uv = cols.uv.shape[0] > 0
+    two = lit.vback.shape[0] > 0
     for y in prange(H):
         f6 = np.empty(6)
         acc = np.empty(5)
@@ -711,87 +819,40 @@ def _resolve(ids, bary, tri, tri_face, face_material, mats, mode, face_lit, face
         for x in range(W):
             t = ids[y, x]
             if t < 0:
-                for c in range(4):
-                    out[y, x, c] = background[c]
+                _background(picture, y, x, background)
                 alpha_out[y, x] = 0.0
                 continue
-            b1 = float(bary[y, x, 0])
-            b2 = float(bary[y, x, 1])
-            b0 = 1.0 - b1 - b2
-            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+            i0, i1, i2, b0, b1, b2 = sample_weights(bary, tri, t, y, x)
+            corners, weights = (i0, i1, i2), (b0, b1, b2)
             f = tri_face[t]
             m = face_material[f]
-            od_r, od_g, od_b, alpha, textured = _base_at(
-                mats, m, colour, uv, dev, texels, levels, textable, i0, i1, i2, b0, b1, b2,
-                x, y, acc)
+            od_r, od_g, od_b, alpha, textured = _base_at(mats, m, cols, atlas, corners,
+                                                         weights, x, y, acc)
+            od = (od_r, od_g, od_b)
             if mats[m, 14] != 0.0:
                 alpha = 1.0
-            if mats[m, 13] != 0.0:
+            if mats[m, 13] != 0.0 or (mode == 3 and (textured or have_colour)):
                 px[0], px[1], px[2] = od_r, od_g, od_b
-            elif mode == 3:
-                if textured or have_colour:
-                    px[0], px[1], px[2] = od_r, od_g, od_b
-                else:
-                    for c in range(3):
-                        px[c] = face_lit[f, c]
-            elif mode == 0:
-                if textured:
-                    for c in range(6):
-                        f6[c] = face_fac[f, c]
-                    shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
-                else:
-                    for c in range(3):
-                        px[c] = face_lit[f, c]
+            elif mode == 0 or mode == 3:
+                _flat_at(od, textured and mode == 0, mats, m, lit, f, f6, px)
             elif mode == 1:
-                back = two and not front[t]
-                if textured:
-                    for c in range(6):
-                        if back:
-                            f6[c] = (b0 * vfac_back[i0, c] + b1 * vfac_back[i1, c]
-                                     + b2 * vfac_back[i2, c])
-                        else:
-                            f6[c] = b0 * vfac[i0, c] + b1 * vfac[i1, c] + b2 * vfac[i2, c]
-                    shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
-                else:
-                    for c in range(3):
-                        if back:
-                            px[c] = b0 * vback[i0, c] + b1 * vback[i1, c] + b2 * vback[i2, c]
-                        else:
-                            px[c] = b0 * vlit[i0, c] + b1 * vlit[i1, c] + b2 * vlit[i2, c]
+                _gouraud_at_sample(od, textured, two and not front[t], mats, m, lit, corners,
+                                   weights, f6, px)
             else:
-                nx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
-                ny = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
-                nz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
-                ln = math.sqrt(nx * nx + ny * ny + nz * nz)
-                if ln > 0.0:
-                    nx, ny, nz = nx / ln, ny / ln, nz / ln
-                if two_sided and not front[t]:
-                    nx, ny, nz = -nx, -ny, -nz
-                wx = b0 * world[i0, 0] + b1 * world[i1, 0] + b2 * world[i2, 0]
-                wy = b0 * world[i0, 1] + b1 * world[i1, 1] + b2 * world[i2, 1]
-                wz = b0 * world[i0, 2] + b1 * world[i1, 2] + b2 * world[i2, 2]
-                vx, vy, vz = view_vector(eye, wx, wy, wz)
-                f6[0], f6[1], f6[2], f6[3], f6[4], f6[5] = illuminate(
-                    nx, ny, nz, wx, wy, wz, vx, vy, vz, mats[m, 3], mats[m, 10], lights,
-                    spec_mode)
-                shade_colour(od_r, od_g, od_b, mats, m, f6, px, 0)
-            etex = int(mats[m, 17])
-            if etex >= 0 and have_uv and mode != 3 and mats[m, 13] == 0.0:
-                # emissive = emissiveFactor x emissiveTexture, in place of the factor alone
-                _texture_at(texels, levels, textable, etex, uv, dev, i0, i1, i2, b0, b1, b2,
-                            x, y, acc)
-                for c in range(3):
-                    px[c] += mats[m, 7 + c] * (acc[c] - 1.0)
+                _phong_at(od, two_sided and not front[t], mats, m, cols, corners, weights,
+                          lights, f6, px)
+            if int(mats[m, 17]) >= 0 and have_uv and mode != 3 and mats[m, 13] == 0.0:
+                _emissive_texel(mats, m, cols, atlas, corners, weights, x, y, acc, px)
             for c in range(3):
-                out[y, x, c] = min(max(px[c], 0.0), 1.0)
-            out[y, x, 3] = 1.0
+                picture[y, x, c] = min(max(px[c], 0.0), 1.0)
+            picture[y, x, 3] = 1.0
             alpha_out[y, x] = alpha
 
 
 @parallel_kernel
-def _mask_kept(ids, bary, tri, tri_face, face_material, mats, colour, uv, dev, texels,
-               levels, textable, kept):
+def _mask_kept(samples, face_material, mats, cols, atlas, kept):
     """kept[y, x]: the sample's alpha (``_base_at``) reaches its material's cutoff."""
+    ids, bary, tri, tri_face, _ = samples
     H, W = ids.shape
     for y in prange(H):
         acc = np.empty(5)
@@ -800,55 +861,53 @@ def _mask_kept(ids, bary, tri, tri_face, face_material, mats, colour, uv, dev, t
             if t < 0:
                 kept[y, x] = False
                 continue
-            b1 = float(bary[y, x, 0])
-            b2 = float(bary[y, x, 1])
-            b0 = 1.0 - b1 - b2
+            i0, i1, i2, b0, b1, b2 = sample_weights(bary, tri, t, y, x)
+            corners, weights = (i0, i1, i2), (b0, b1, b2)
             m = face_material[tri_face[t]]
-            _, _, _, alpha, _ = _base_at(mats, m, colour, uv, dev, texels, levels, textable,
-                                         tri[t, 0], tri[t, 1], tri[t, 2], b0, b1, b2, x, y,
-                                         acc)
+            _, _, _, alpha, _ = _base_at(mats, m, cols, atlas, corners, weights, x, y, acc)
             kept[y, x] = alpha >= mats[m, 15]
 
 
-def _atlas_arrays(atlas):
+def _atlas_arrays(atlas) -> AtlasArrays:
     if atlas is None or len(atlas) == 0:
-        return (np.zeros((1, 4), np.float32), np.zeros((1, 3), np.int64),
-                np.zeros((1, 16)))
-    return atlas.texels, atlas.levels, atlas.table
+        return AtlasArrays(np.zeros((1, 4), np.float32), np.zeros((1, 3), np.int64),
+                           np.zeros((1, 16)))
+    return AtlasArrays(atlas.texels, atlas.levels, atlas.table)
 
 
 def mask_kept(ids, bary, tri, tri_face, polys: Polys, lighting: Lighting, colour, uv,
               dev) -> np.ndarray:
     """(H, W) bool: the sample of raster triangle ``ids`` (-1: none) is kept by its alpha
     mask (glTF's MASK: alpha >= alphaCutoff)."""
-    texels, levels, table = _atlas_arrays(lighting.atlas)
     kept = np.empty(ids.shape, np.bool_)
-    _mask_kept(ids, bary, np.ascontiguousarray(tri, np.int64),
-               np.ascontiguousarray(tri_face, np.int64),
-               polys.faces.material.astype(np.int64), lighting.mats, colour, uv, dev, texels,
-               levels, table, kept)
+    none = np.zeros((0, 3))
+    _mask_kept(Samples(ids, bary, np.ascontiguousarray(tri, np.int64),
+                       np.ascontiguousarray(tri_face, np.int64), np.zeros(0, np.bool_)),
+               polys.faces.material.astype(np.int64), lighting.mats,
+               Columns(colour, uv, dev, none, none), _atlas_arrays(lighting.atlas), kept)
     return kept
+
+
+@inline_kernel
+def _screen_depth(bary, tri, xyzw, t, y, x):
+    """NPC depth of sample (y, x) of raster triangle t: its perspective-correct weights
+    back to the screen's, where NPC z is linear (l_k proportional to b_k w_k)."""
+    i0, i1, i2, b0, b1, b2 = sample_weights(bary, tri, t, y, x)
+    l0, l1, l2 = b0 * xyzw[i0, 3], b1 * xyzw[i1, 3], b2 * xyzw[i2, 3]
+    total = l0 + l1 + l2
+    return np.float32((l0 * xyzw[i0, 2] + l1 * xyzw[i1, 2] + l2 * xyzw[i2, 2])
+                      / total) if total != 0.0 else np.float32(xyzw[i0, 2])
 
 
 @parallel_kernel
 def _npc_depth(ids, bary, tri, xyzw, out):
+    """The NPC depth of every sample (``_screen_depth``), -inf where there is none."""
     H, W = ids.shape
     for y in prange(H):
         for x in range(W):
             t = ids[y, x]
-            if t < 0:
-                out[y, x] = -np.inf
-                continue
-            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-            b1 = float(bary[y, x, 0])
-            b2 = float(bary[y, x, 1])
-            b0 = 1.0 - b1 - b2
-            # perspective-correct weights back to the screen's (NPC z is linear there):
-            # l_k is proportional to b_k w_k
-            l0, l1, l2 = b0 * xyzw[i0, 3], b1 * xyzw[i1, 3], b2 * xyzw[i2, 3]
-            total = l0 + l1 + l2
-            out[y, x] = np.float32((l0 * xyzw[i0, 2] + l1 * xyzw[i1, 2] + l2 * xyzw[i2, 2])
-                                   / total) if total != 0.0 else np.float32(xyzw[i0, 2])
+            out[y, x] = np.float32(-np.inf) if t < 0 else _screen_depth(bary, tri, xyzw, t,
+                                                                        y, x)
 
 
 def npc_depth(ids, bary, tri, xyzw) -> np.ndarray:
@@ -879,19 +938,20 @@ class Surface:
 def resolve(ids, bary, tri, tri_face, front, polys: Polys, lighting: Lighting,
             surface: Surface, background):
     """(H, W, 4) float32 picture and (H, W) float32 opacity of every sample."""
-    texels, levels, table = _atlas_arrays(lighting.atlas)
     out = np.empty(ids.shape + (4,), np.float32)
     alpha = np.empty(ids.shape, np.float32)
     if bary is None:
         bary = np.zeros(ids.shape + (2,), np.float32)
     v = surface.vlight
-    _resolve(ids, bary, np.ascontiguousarray(tri, np.int64),
-             np.ascontiguousarray(tri_face, np.int64), polys.faces.material.astype(np.int64),
-             lighting.mats, surface.mode, surface.face_lit, surface.face_fac,
-             v.lit, v.back, v.factors, v.factors_back, front, surface.normals, surface.world,
-             surface.colour, surface.uv, surface.dev, texels, levels, table, lighting.lights,
-             lighting.eye, lighting.two_sided, lighting.spec_mode,
-             np.asarray(background, np.float64), alpha, out)
+    _resolve(Samples(ids, bary, np.ascontiguousarray(tri, np.int64),
+                     np.ascontiguousarray(tri_face, np.int64), front),
+             polys.faces.material.astype(np.int64), lighting.mats, surface.mode,
+             LitSurface(surface.face_lit, surface.face_fac, v.lit, v.back, v.factors,
+                        v.factors_back),
+             Columns(surface.colour, surface.uv, surface.dev, surface.normals, surface.world),
+             _atlas_arrays(lighting.atlas),
+             Lights(lighting.lights, lighting.eye, lighting.spec_mode), lighting.two_sided,
+             np.asarray(background, np.float64), (out, alpha))
     return out, alpha
 
 
