@@ -318,25 +318,10 @@ def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
 
 
 @parallel_kernel
-def _draw(picture, cov, colour):
-    H, W = cov.shape
-    a = colour[3]
-    for y in prange(H):
-        for x in range(W):
-            k = cov[y, x] * a
-            if k > 0.0:
-                for c in range(3):
-                    picture[y, x, c] = picture[y, x, c] * (1.0 - k) + colour[c] * k
-                picture[y, x, 3] = picture[y, x, 3] * (1.0 - k) + k
-
-
-def draw(picture: np.ndarray, cov: np.ndarray, colour) -> None:
-    """Lay lines of ``colour`` (RGBA) over a float picture where ``cov`` says."""
-    _draw(picture, cov, np.asarray(colour, np.float64))
-
-
-@parallel_kernel
-def _draw8(picture, cov, colour):
+def _draw(picture, cov, colour, scale, eight_bit):
+    """Each sample over ``colour`` by its coverage times the colour's alpha k: c (1 - k) +
+    target k, the target the colour (the alpha: full) in the picture's units ``scale`` (1
+    for a float picture; 255 for an 8-bit one, rounded and clamped with ``eight_bit``)."""
     H, W = cov.shape
     a = colour[3]
     for y in prange(H):
@@ -344,11 +329,21 @@ def _draw8(picture, cov, colour):
             k = cov[y, x] * a
             if k > 0.0:
                 for c in range(4):
-                    target = colour[c] * 255.0 if c < 3 else 255.0
-                    v = picture[y, x, c] * (1.0 - k) + target * k + 0.5
-                    picture[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else np.uint8(v))
+                    target = colour[c] * scale if c < 3 else scale
+                    v = picture[y, x, c] * (1.0 - k) + target * k
+                    if eight_bit:
+                        v += 0.5
+                        picture[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else
+                                                              np.uint8(v))
+                    else:
+                        picture[y, x, c] = v
+
+
+def draw(picture: np.ndarray, cov: np.ndarray, colour) -> None:
+    """Lay lines of ``colour`` (RGBA) over a float picture where ``cov`` says."""
+    _draw(picture, cov, np.asarray(colour, np.float64), 1.0, False)
 
 
 def draw8(picture: np.ndarray, cov: np.ndarray, colour) -> None:
     """Lay lines of ``colour`` (RGBA) over an 8-bit picture where ``cov`` says."""
-    _draw8(picture, cov, np.asarray(colour, np.float64))
+    _draw(picture, cov, np.asarray(colour, np.float64), 255.0, True)
