@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.arrays import grow_ints, grow_rows
+from ..model.derived import derived
 from ..kernels.grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..runtime.jit import kernel
 from ..tolerance import TOL
@@ -69,11 +70,14 @@ class EdgeSegments:
 
 
 def scene_edges(scene, vid: np.ndarray) -> SceneEdges:
-    """The scene's edges over its corners' merged vertex ids ``vid`` (``outline.Joints``),
-    kept in the scene's cache."""
-    key = ("scene_edges", id(vid))
-    if key in scene.cache:
-        return scene.cache[key][0]
+    """The scene's edges over its corners' merged vertex ids ``vid`` (``outline.Joints``)."""
+    return _scene_edges(scene, id(vid), vid=vid)[0]
+
+
+@derived
+def _scene_edges(scene, vid_id: int, vid: np.ndarray) -> tuple:
+    """``scene_edges`` of the ids named by their id, kept with them (so that the id stays
+    theirs while the edges are kept)."""
     start = np.asarray(scene.poly_start, np.int64)
     sizes = np.diff(start)
     n = len(vid)
@@ -98,8 +102,7 @@ def scene_edges(scene, vid: np.ndarray) -> SceneEdges:
     f1 = np.where((count == 2) & (f1 == f0), -1, f1)
     pv = np.asarray(scene.poly_vert, np.int64)
     out = SceneEdges(a=pv[c0], b=pv[nxt[c0]], f0=f0, f1=f1)
-    scene.cache[key] = (out, vid)  # the ids kept alive with the key made of them
-    return out
+    return out, vid
 
 
 def front_faces(scene, clip_from_world: np.ndarray) -> np.ndarray:

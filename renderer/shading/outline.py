@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.geometry import coincident_ids, face_centroids
+from ..model.derived import derived
 from ..runtime.jit import inline_kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 from ..tolerance import TOL
@@ -65,11 +66,13 @@ def smooth_joints(scene, crease_degrees: float | None) -> Joints:
     edge and meet at most at the crease angle, or share only a vertex and meet within sqrt(2)
     times that angle (faces that share only a vertex are diagonal neighbours in a grid,
     whose normals differ by the two angles of the edges between them, about sqrt(2) times
-    one). Kept in the scene's cache."""
+    one)."""
     crease = DEFAULT_CREASE_DEGREES if crease_degrees is None else float(crease_degrees)
-    key = ("smooth_joints", crease)
-    if key in scene.cache:
-        return scene.cache[key]
+    return _joints(scene, crease)
+
+
+@derived
+def _joints(scene, crease: float) -> Joints:
     ids, n_ids = coincident_ids(scene.positions)
     # no two vertices at one place (an indexed mesh): the corners' vertices are their ids
     # (a read-only array would be another signature of the kernels: gathered then too)
@@ -79,11 +82,10 @@ def smooth_joints(scene, crease_degrees: float | None) -> Joints:
     plane = np.empty((scene.n_faces, 4))
     _planes(np.ascontiguousarray(scene.unit_normals(), np.float64),
             face_centroids(scene.positions, scene.poly_start, scene.poly_vert), plane)
-    scene.cache[key] = Joints(
+    return Joints(
         start=np.ascontiguousarray(scene.poly_start, np.int64),
         vid=np.ascontiguousarray(vid, np.int64), plane=plane,
         cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
-    return scene.cache[key]
 
 
 @parallel_kernel

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import source_faces
+from ..model.derived import derived
 from ..model.batch import FaceTable, Polys
 from .illumination import (
     HALFWAY,
@@ -160,34 +161,32 @@ def _face_base(mats, face_material, face_colors, vertex_colors, vertex_means, st
         base[f, 0], base[f, 1], base[f, 2], base[f, 3] = r, g, b, a
 
 
+@derived
 def face_base_colours(scene) -> np.ndarray:
     """(F, 4) RGBA base colour of every face: its material's diffuse colour and opacity, or
     the mean of its vertices' colours (Script 10.6.1: a flat face coloured per vertex; of
     its source face's vertices for a cell of a face cut into several)."""
-    if "face_base" not in scene.cache:
-        mats = np.array([[*m.diffuse, 1.0 - m.transparency, float(m.modulate)]
-                         for m in scene.materials])
-        none = np.zeros((0, 4), np.float32)
-        face_colors = none if scene.face_colors is None else scene.face_colors
-        vertex_colors = none if scene.vertex_colors is None else scene.vertex_colors
-        means = (source_faces.vertex_colour_means(scene, vertex_colors)
-                 if len(vertex_colors) else None)
-        base = np.empty((scene.n_faces, 4))
-        _face_base(mats, np.ascontiguousarray(scene.face_material, np.int32),
-                   np.ascontiguousarray(face_colors, np.float32),
-                   np.ascontiguousarray(vertex_colors, np.float32),
-                   np.zeros((0, 4)) if means is None else means,
-                   np.ascontiguousarray(scene.poly_start, np.int64),
-                   np.ascontiguousarray(scene.poly_vert, np.int64), base)
-        scene.cache["face_base"] = base
-    return scene.cache["face_base"]
+    mats = np.array([[*m.diffuse, 1.0 - m.transparency, float(m.modulate)]
+                     for m in scene.materials])
+    none = np.zeros((0, 4), np.float32)
+    face_colors = none if scene.face_colors is None else scene.face_colors
+    vertex_colors = none if scene.vertex_colors is None else scene.vertex_colors
+    means = (source_faces.vertex_colour_means(scene, vertex_colors)
+             if len(vertex_colors) else None)
+    base = np.empty((scene.n_faces, 4))
+    _face_base(mats, np.ascontiguousarray(scene.face_material, np.int32),
+               np.ascontiguousarray(face_colors, np.float32),
+               np.ascontiguousarray(vertex_colors, np.float32),
+               np.zeros((0, 4)) if means is None else means,
+               np.ascontiguousarray(scene.poly_start, np.int64),
+               np.ascontiguousarray(scene.poly_vert, np.int64), base)
+    return base
 
 
+@derived
 def face_rgb(scene) -> np.ndarray:
     """(F, 3) contiguous RGB of ``face_base_colours``."""
-    if "face_rgb" not in scene.cache:
-        scene.cache["face_rgb"] = np.ascontiguousarray(face_base_colours(scene)[:, :3])
-    return scene.cache["face_rgb"]
+    return np.ascontiguousarray(face_base_colours(scene)[:, :3])
 
 
 def face_centres(scene) -> np.ndarray:
