@@ -127,10 +127,15 @@ def _scratch():
 
 
 @inline_kernel
-def _rest_of(P, S, i, occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur, nxt, dist):
-    """Polygon i minus its occluders: (outcome, the piece left when one is, the number of
-    pieces left (-1: more than ``max_pieces`` at some step), the scratch arrays, grown; the
-    pieces are ``cur[:count]``, their points ``buf[pstart[k]:pstart[k] + plen[k]]``)."""
+def _rest_of(P, S, i, occluders, limits, scratch):
+    """Polygon i minus its occluders ``occ[occ_start[i]:occ_start[i + 1]]`` (``occluders``
+    = (occ_start, occ); ``limits`` = (eps, thin, max_pieces)): (outcome, the piece left when
+    one is, the number of pieces left (-1: more than ``max_pieces`` at some step), the
+    scratch arrays of ``_scratch``, grown; the pieces are ``cur[:count]``, their points
+    ``buf[pstart[k]:pstart[k] + plen[k]]``)."""
+    occ_start, occ = occluders
+    eps, thin, max_pieces = limits
+    buf, pstart, plen, cur, nxt, dist = scratch
     nb = 0
     npc = 0
     buf, nb, pstart, plen, npc = _append_piece(buf, nb, pstart, plen, npc, P, S[i],
@@ -218,13 +223,14 @@ def _rest_of(P, S, i, occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, 
         if n_cur == 0:
             break
     # the pieces left are cur[:n_cur] (-1 pieces: more than max_pieces at some step)
+    scratch = (buf, pstart, plen, cur, nxt, dist)
     if over:
-        return PIECES, -1, -1, buf, pstart, plen, cur, nxt, dist
+        return PIECES, -1, -1, scratch
     if n_cur > 1:
-        return PIECES, -1, n_cur, buf, pstart, plen, cur, nxt, dist
+        return PIECES, -1, n_cur, scratch
     if n_cur == 0:
-        return HIDDEN, -1, 0, buf, pstart, plen, cur, nxt, dist
-    return ONE_PIECE, cur[0], 1, buf, pstart, plen, cur, nxt, dist
+        return HIDDEN, -1, 0, scratch
+    return ONE_PIECE, cur[0], 1, scratch
 
 
 #: a one-piece rest of an m-gon keeps at most 2 m + this many points (more, which cuts
@@ -258,11 +264,11 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
     slots = np.empty((slot[T], 2))
     n_runs = min(T, 64)
     for r in prange(n_runs):
-        buf, pstart, plen, cur, nxt, dist = _scratch()
+        scratch = _scratch()
         for t in range(r * T // n_runs, (r + 1) * T // n_runs):
-            kind, piece, _, buf, pstart, plen, cur, nxt, dist = _rest_of(
-                P, S, todo[t], occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur,
-                nxt, dist)
+            kind, piece, _, scratch = _rest_of(P, S, todo[t], (occ_start, occ),
+                                               (eps, thin, max_pieces), scratch)
+            buf, pstart, plen = scratch[0], scratch[1], scratch[2]
             if kind == ONE_PIECE and plen[piece] > slot[t + 1] - slot[t]:
                 kind = PIECES
             outcome[t] = kind
@@ -296,11 +302,11 @@ def convex_pieces(P, S, todo, occ_start, occ, eps, thin, max_pieces):
     owner = np.empty(64, np.int64)
     n_out = 0
     k_out = 0
-    buf, pstart, plen, cur, nxt, dist = _scratch()
+    scratch = _scratch()
     for t in range(T):
-        _, _, n, buf, pstart, plen, cur, nxt, dist = _rest_of(
-            P, S, todo[t], occ_start, occ, eps, thin, max_pieces, buf, pstart, plen, cur, nxt,
-            dist)
+        _, _, n, scratch = _rest_of(P, S, todo[t], (occ_start, occ), (eps, thin, max_pieces),
+                                    scratch)
+        buf, pstart, plen, cur = scratch[0], scratch[1], scratch[2], scratch[3]
         count[t] = n
         for c in range(max(n, 0)):
             piece = cur[c]
