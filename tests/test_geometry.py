@@ -157,8 +157,8 @@ def test_split_by_plane_keeps_area_orientation_faces_and_sides(poly, normal, off
     assume(dist.max() > eps + noise and dist.min() < -eps - noise)
     X, A, S, PV, F = batch_of([poly])
     m = len(poly)
-    nv = g.split_by_plane(X, A, S, PV, F, 0, a, b, c, d, eps, m, 1, np.empty(m),
-                          np.empty(m, np.int64))
+    nv = g.split_by_plane((X, A, S, PV, F), 0, (a, b, c, d), eps, m, 1,
+                          (np.empty(m), np.empty(m, np.int64)))
     assert m <= nv <= m + 2
     assert F[1] == F[2] == F[0]
     above, below = (X[PV[S[k]:S[k + 1]], :3] for k in (1, 2))

@@ -47,14 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..kernels.arrays import (
-    batch_with_room,
-    grow_floats,
-    grow_int_rows,
-    grow_ints,
-    grow_rows,
-    room_for_pieces,
-)
+from ..kernels.arrays import batch_with_room, grow, room_for_pieces
 from ..model.batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
 from ..kernels.geometry import (
@@ -112,6 +105,37 @@ def _put_box(PB, f, LB, i):
 # ---- the steps of the construction ----------------------------------------------------------
 
 @inline_kernel
+def _side_of(plane, LB, i, X, S, PV, q, tol):
+    """Where polygon q, row i of the list, lies against ``plane`` (a, b, c, d, |a|, |b|,
+    |c|): _ABOVE or _BELOW when its box clears the plane by more than eps + slack
+    (``tol``), else from its vertices, bit 0 for one above (> eps), bit 1 for one below
+    (_ON, _ABOVE, _BELOW or _SPAN)."""
+    pa, pb, pc, pd, aa, ab, ac = plane
+    eps, slack = tol
+    dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
+    rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
+    if dc - rad > eps:
+        return np.int64(_ABOVE)
+    if dc + rad < -eps:
+        return np.int64(_BELOW)
+    hi = -np.inf
+    lo = np.inf
+    for kv in range(S[q], S[q + 1]):
+        v = PV[kv]
+        sd = pa * X[v, 0] + pb * X[v, 1] + pc * X[v, 2] + pd
+        hi = max(hi, sd)
+        lo = min(lo, sd)
+    return np.int64(hi > eps) + 2 * np.int64(lo < -eps)
+
+
+@inline_kernel
+def _root_plane(PB, r):
+    """Polygon r's plane as ``_side_of`` takes it: (a, b, c, d, |a|, |b|, |c|)."""
+    pa, pb, pc, pd = PB[r, 0], PB[r, 1], PB[r, 2], PB[r, 3]
+    return pa, pb, pc, pd, abs(pa), abs(pb), abs(pc)
+
+
+@inline_kernel
 def _first_list(PB, keep):
     """The root's list: the kept polygons in order, with their boxes (room for 2 n + 16
     entries). Returns ids, the boxes LB and the list's length."""
@@ -155,15 +179,18 @@ def _draw_sample(sample, off, cnt, rng):
 
 
 @inline_kernel
-def _choose_root(PB, X, S, PV, ids, LB, off, cnt, rng, sample, n_cand, split_weight, eps,
-                 slack):
-    """§10.3.5, "Tree construction": the position in the list of the root polygon, the best
-    of n_cand random candidates, and the polygons scored.
+def _choose_root(PB, polys, lists, off, cnt, rng, sample, choice, tol):
+    """§10.3.5, "Tree construction": the position in the list (ids, LB) at ``off`` of the
+    root polygon, the best of n_cand random candidates (``choice`` = n_cand, split_weight),
+    and the polygons scored. ``polys`` = (X, S, PV), ``tol`` = (eps, slack).
 
     A candidate's cost is split_weight * splits + |above - below| of its plane over the
     sample. Scoring stops early when the cost cannot beat the best any more (the imbalance
     changes by at most one per polygon left, splits only grow).
     """
+    X, S, PV = polys
+    ids, LB = lists
+    n_cand, split_weight = choice
     nc = _draw_candidates(ids, LB, off, cnt, n_cand, rng)
     n_sample = _draw_sample(sample, off, cnt, rng)
     best = 0
@@ -171,8 +198,7 @@ def _choose_root(PB, X, S, PV, ids, LB, off, cnt, rng, sample, n_cand, split_wei
     scored = 0
     for c in range(nc if nc > 1 else 0):
         r = ids[off + c]
-        pa, pb, pc, pd = PB[r, 0], PB[r, 1], PB[r, 2], PB[r, 3]
-        aa, ab, ac = abs(pa), abs(pb), abs(pc)
+        plane = _root_plane(PB, r)
         above = below = spans = 0
         for k in range(n_sample):
             scored += 1
@@ -184,27 +210,10 @@ def _choose_root(PB, X, S, PV, ids, LB, off, cnt, rng, sample, n_cand, split_wei
             q = ids[i]
             if q == r:
                 continue
-            # the box, then the vertices: the same test as ``_classify``'s, written out (a
-            # call per polygon would count references to its arrays)
-            dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
-            rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
-            if dc - rad > eps or dc + rad < -eps:
-                up = np.int64(dc > 0.0)
-                above += up
-                below += 1 - up
-                continue
-            hi = -np.inf
-            lo = np.inf
-            for kv in range(S[q], S[q + 1]):
-                v = PV[kv]
-                sd = pa * X[v, 0] + pb * X[v, 1] + pc * X[v, 2] + pd
-                hi = max(hi, sd)
-                lo = min(lo, sd)
-            pos = np.int64(hi > eps)
-            neg = np.int64(lo < -eps)
-            above += pos
-            below += neg
-            spans += pos & neg
+            cls = _side_of(plane, LB, i, X, S, PV, q, tol)
+            above += cls & _ABOVE
+            below += cls >> 1
+            spans += np.int64(cls == _SPAN)
         cost = split_weight * spans + abs(above - below)
         if cost < best_cost:
             best_cost = cost
@@ -217,9 +226,9 @@ def _add_node(node_plane, node_child, node_start, node, PB, root, parent, side):
     """Node ``node``: the root polygon's plane, no children yet, the child of ``parent`` on
     ``side`` (0 below, 1 above). Returns the (grown) node arrays."""
     if node + 1 > node_plane.shape[0]:
-        node_plane = grow_rows(node_plane, node + 1)
-        node_child = grow_ints(node_child, 2 * node_plane.shape[0])
-        node_start = grow_ints(node_start, node_plane.shape[0] + 1)
+        node_plane = grow(node_plane, node + 1)
+        node_child = grow(node_child, 2 * node_plane.shape[0])
+        node_start = grow(node_start, node_plane.shape[0] + 1)
     for k in range(4):
         node_plane[node, k] = PB[root, k]
     node_child[2 * node] = -1
@@ -230,35 +239,19 @@ def _add_node(node_plane, node_child, node_start, node, PB, root, parent, side):
 
 
 @inline_kernel
-def _classify(PB, root, X, S, PV, ids, LB, off, cnt, eps, slack, code):
-    """Every polygon of the list against the root's plane into ``code``. Returns how many
-    lie on it, above it and across it, and the vertices of those across."""
-    pa, pb, pc, pd = PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3]
-    aa, ab, ac = abs(pa), abs(pb), abs(pc)
+def _classify(PB, root, polys, lists, off, cnt, tol, code):
+    """Every polygon of the list (ids, LB) at ``off`` against the root's plane into
+    ``code``. Returns how many lie on it, above it and across it, and the vertices of those
+    across."""
+    X, S, PV = polys
+    ids, LB = lists
+    plane = _root_plane(PB, root)
     n_on = n_above = n_span = 0
     span_verts = 0
     for k in range(cnt):
         i = off + k
         q = ids[i]
-        if q == root:
-            cls = _ON
-        else:
-            # its box when clear of the plane by more than eps + slack, else its vertices
-            dc = pa * LB[i, 0] + pb * LB[i, 1] + pc * LB[i, 2] + pd
-            rad = aa * LB[i, 3] + ab * LB[i, 4] + ac * LB[i, 5] + slack
-            if dc - rad > eps:
-                cls = _ABOVE
-            elif dc + rad < -eps:
-                cls = _BELOW
-            else:
-                hi = -np.inf
-                lo = np.inf
-                for kv in range(S[q], S[q + 1]):
-                    v = PV[kv]
-                    sd = pa * X[v, 0] + pb * X[v, 1] + pc * X[v, 2] + pd
-                    hi = max(hi, sd)
-                    lo = min(lo, sd)
-                cls = np.int64(hi > eps) + 2 * np.int64(lo < -eps)
+        cls = np.int64(_ON) if q == root else _side_of(plane, LB, i, X, S, PV, q, tol)
         code[k] = cls
         if cls == _ON:
             n_on += 1
@@ -276,7 +269,7 @@ def _push_children(pending, wn, off, n_a, n_b, node, depth):
     above one first); the below one is pushed last, so it is popped (and its list, the last
     in the buffer, overwritten) first. Returns the (grown) pending table and its size."""
     if wn + 2 > pending.shape[0]:
-        pending = grow_int_rows(pending, wn + 2)
+        pending = grow(pending, wn + 2)
     for child_side in (1, 0):
         c_off = off if child_side == 1 else off + n_a
         c_cnt = n_a if child_side == 1 else n_b
@@ -304,8 +297,8 @@ def _record_cuts(X, S, PV, q, m, dist, cut, nv0, org, org_w):
         j = i + 1 if i + 1 < m else 0
         va, vb = PV[s + i], PV[s + j]
         _, u, _ = edge_cut(X, va, vb, dist[i], dist[j])
-        org = grow_int_rows(org, r - nv0 + 1)
-        org_w = grow_floats(org_w, r - nv0 + 1)
+        org = grow(org, r - nv0 + 1)
+        org_w = grow(org_w, r - nv0 + 1)
         org[r - nv0, 0], org[r - nv0, 1] = va, vb
         org_w[r - nv0] = u
     return org, org_w
@@ -325,10 +318,62 @@ def _carry(values, first, parent, weight):
 
 # ---- the construction -----------------------------------------------------------------------
 
+@inline_kernel
+def _first_pending(m):
+    """The table of pending subtrees, holding the root's list of m polygons when there is
+    one. Returns the table and its size."""
+    pending = np.empty((64, 5), np.int64)
+    if m == 0:
+        return pending, 0
+    pending[0, _OFF], pending[0, _CNT], pending[0, _PARENT] = 0, m, -1
+    pending[0, _SIDE], pending[0, _DEPTH] = 0, 1
+    return pending, 1
+
+
+@inline_kernel
+def _split_spanning(batch, PB, q, plane, eps, nv, npoly, cutting, nv0, origins):
+    """Fig. 10.25: polygon q across the root's ``plane`` cut into polygons npoly (above)
+    and npoly + 1 (below), which inherit q's plane; where each cut vertex came from goes to
+    ``origins`` (org, org_w, its rows from vertex nv0 on). Returns the vertex count and the
+    (grown) scratch arrays and origins."""
+    X, A, S, PV, F = batch
+    dist, cut = cutting
+    msz = S[q + 1] - S[q]
+    if dist.shape[0] < msz:
+        dist = np.empty(msz)
+        cut = np.empty(msz, np.int64)
+    nv = split_by_plane(batch, q, plane, eps, nv, npoly, (dist, cut))
+    # where each cut vertex came from, for values the tree does not carry
+    org, org_w = _record_cuts(X, S, PV, q, msz, dist, cut, nv0, origins[0], origins[1])
+    for piece in range(npoly, npoly + 2):
+        # a piece lies in its parent's plane: inherit it rather than refit a sliver
+        plane_box(X, S, PV, piece, PB[piece])
+        for kk in range(4):
+            PB[piece, kk] = PB[q, kk]
+    return nv, (dist, cut), (org, org_w)
+
+
+@inline_kernel
+def _chain_goes_on(chain, n_on, n_span, n_a, n_b, work):
+    """The chain of nodes that split nothing and leave one side empty (the faces of a convex
+    surface), ``chain`` = (its length, the polygons its nodes took off their lists), after
+    this node (n_on polygons on its plane, n_span across it, lists n_a above and n_b below)
+    and the work its remaining steps are estimated at (0 before ``CHAIN_STEPS`` nodes): each
+    node classifies what is left of the list, which loses taken / length polygons a node."""
+    if not (n_span == 0 and (n_a == 0 or n_b == 0) and n_a + n_b > 0):
+        return (0, 0), 0
+    length, taken = chain[0] + 1, chain[1] + n_on
+    if length < CHAIN_STEPS:
+        return (length, taken), 0
+    left = n_a + n_b
+    return (length, taken), work + (left * left * length) // (2 * taken)
+
+
 @kernel
-def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, sample_cap,
-           max_work, max_polys):
-    """Build the tree; returns the grown polygon arrays, the node arrays and the counters.
+def _build(batch, keep, tol, seed, choice, limits):
+    """Build the tree of the batch (X, A, S, PV, FACE); returns the grown polygon arrays,
+    the node arrays and the counters. ``tol`` = (eps, slack), ``choice`` = (n_cand,
+    split_weight, sample_cap), ``limits`` = (max_work, max_polys).
 
     The lists of the pending subtrees live in ``ids`` (polygon indices) and, row for row, in
     ``LB`` (the centre and half extents of each polygon's box), so that classifying a list
@@ -343,12 +388,12 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     whose remaining steps, at the polygons each node has taken off its list so far, would
     pass ``max_work``: a count, so the refusal does not depend on the machine.
     """
-    nv = X.shape[0]
-    nv0 = nv
-    npoly = len(S) - 1
-    Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
-    org = np.empty((16, 2), np.int64)
-    org_w = np.empty(16)
+    eps = tol[0]
+    max_work, max_polys = limits
+    nv = nv0 = batch[0].shape[0]
+    npoly = len(batch[2]) - 1
+    Xg, Ag, Sg, PVg, Fg = batch_with_room(batch[0], batch[1], batch[2], batch[3], batch[4])
+    origins = (np.empty((16, 2), np.int64), np.empty(16))
     PB = np.empty((Fg.shape[0], PLANE_BOX_WIDTH))
     for f in range(npoly):
         plane_box(Xg, Sg, PVg, f, PB[f])
@@ -356,42 +401,26 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
     rng[0] = np.uint64(seed)
     ids, LB, m = _first_list(PB, keep)
     code = np.empty(m + 16, np.int64)
-    sample = np.empty(sample_cap, np.int64)
-    dist = np.empty(8)
-    cut = np.empty(8, np.int64)
-    pending = np.empty((64, 5), np.int64)
-    wn = 0
-    if m > 0:
-        pending[0, _OFF], pending[0, _CNT], pending[0, _PARENT] = 0, m, -1
-        pending[0, _SIDE], pending[0, _DEPTH] = 0, 1
-        wn = 1
+    sample = np.empty(choice[2], np.int64)
+    cutting = (np.empty(8), np.empty(8, np.int64))
+    pending, wn = _first_pending(m)
     node_plane = np.empty((64, 4))
     node_child = np.empty(128, np.int64)
     node_start = np.zeros(65, np.int64)
     node_poly = np.empty(m + 16, np.int64)
-    nn = 0
-    splits = 0
-    max_depth = 0
-    work = 0
-    over_budget = 0
-    chain = 0        # nodes in a row that split nothing and leave one side empty
-    chain_taken = 0  # the polygons those nodes took off their lists (stored at them)
-    estimate = 0
-
+    nn = splits = max_depth = work = over_budget = estimate = 0
+    chain = (0, 0)
     while wn > 0:
-        if work > max_work:
-            over_budget = 1
-            break
-        if npoly > max_polys:
-            over_budget = 2
+        if work > max_work or npoly > max_polys:
+            over_budget = 1 if work > max_work else 2
             break
         wn -= 1
         off, cnt = pending[wn, _OFF], pending[wn, _CNT]
         depth = pending[wn, _DEPTH]
         best = 0
         if cnt > 1:
-            best, scored = _choose_root(PB, Xg, Sg, PVg, ids, LB, off, cnt, rng, sample,
-                                        n_cand, split_weight, eps, slack)
+            best, scored = _choose_root(PB, (Xg, Sg, PVg), (ids, LB), off, cnt, rng, sample,
+                                        (choice[0], choice[1]), tol)
             work += scored
         root = ids[off + best]
         node = nn
@@ -400,27 +429,26 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                                                        PB, root, pending[wn, _PARENT],
                                                        pending[wn, _SIDE])
         max_depth = max(max_depth, depth)
-
         if cnt > code.shape[0]:
-            code = grow_ints(code, cnt)
+            code = grow(code, cnt)
         work += cnt
-        n_on, n_above, n_span, span_verts = _classify(PB, root, Xg, Sg, PVg, ids, LB, off, cnt,
-                                                      eps, slack, code)
+        n_on, n_above, n_span, span_verts = _classify(PB, root, (Xg, Sg, PVg), (ids, LB), off,
+                                                      cnt, tol, code)
         # room for the pieces of the spanning polygons, and for the children's lists past
         # the end of the buffer (the checks save calls; ids and LB always grow together)
         if n_span > 0:
-            Xg, Ag, Sg, PVg, Fg = room_for_pieces(Xg, Ag, Sg, PVg, Fg, nv, npoly, n_span,
+            Xg, Ag, Sg, PVg, Fg = room_for_pieces((Xg, Ag, Sg, PVg, Fg), nv, npoly, n_span,
                                                   span_verts)
-            PB = grow_rows(PB, npoly + 2 * n_span)
+            PB = grow(PB, npoly + 2 * n_span)
         if node_start[node] + n_on > node_poly.shape[0]:
-            node_poly = grow_ints(node_poly, node_start[node] + n_on)
+            node_poly = grow(node_poly, node_start[node] + n_on)
         top = off + cnt
         if top + cnt + n_span > ids.shape[0]:
-            ids = grow_ints(ids, top + cnt + n_span)
-            LB = grow_rows(LB, top + cnt + n_span)
+            ids = grow(ids, top + cnt + n_span)
+            LB = grow(LB, top + cnt + n_span)
         # the list to the node, the above list then the below list past its end (written out:
         # as a step run once per node, counting its dozen arrays cost 5 % of the build)
-        pa, pb, pc, pd = PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3]
+        plane = (PB[root, 0], PB[root, 1], PB[root, 2], PB[root, 3])
         n_a = n_above + n_span
         io = node_start[node]
         ia = top
@@ -443,20 +471,9 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
                     LB[ib, kk] = LB[i, kk]
                 ib += 1
             else:
-                # across the plane: split (Fig. 10.25), the piece above to the above list
-                msz = Sg[q + 1] - Sg[q]
-                if dist.shape[0] < msz:
-                    dist = np.empty(msz)
-                    cut = np.empty(msz, np.int64)
-                nv = split_by_plane(Xg, Ag, Sg, PVg, Fg, q, pa, pb, pc, pd, eps, nv, npoly, dist,
-                                    cut)
-                # where each cut vertex came from, for values the tree does not carry
-                org, org_w = _record_cuts(Xg, Sg, PVg, q, msz, dist, cut, nv0, org, org_w)
-                for piece in range(npoly, npoly + 2):
-                    # a piece lies in its parent's plane: inherit it rather than refit a sliver
-                    plane_box(Xg, Sg, PVg, piece, PB[piece])
-                    for kk in range(4):
-                        PB[piece, kk] = PB[q, kk]
+                # across the plane: split, the piece above to the above list
+                nv, cutting, origins = _split_spanning((Xg, Ag, Sg, PVg, Fg), PB, q, plane, eps,
+                                                       nv, npoly, cutting, nv0, origins)
                 ids[ia] = npoly
                 _put_box(PB, npoly, LB, ia)
                 ia += 1
@@ -467,20 +484,12 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
         node_start[node + 1] = io
         n_b = ib - (top + n_a)
         splits += n_span
-        if n_span == 0 and (n_a == 0 or n_b == 0) and n_a + n_b > 0:
-            chain += 1
-            chain_taken += n_on
-            if chain >= CHAIN_STEPS:
-                # the rest of the chain: each node classifies what is left of the list,
-                # which loses chain_taken / chain polygons a node
-                left = n_a + n_b
-                estimate = work + (left * left * chain) // (2 * chain_taken)
-                if estimate > max_work:
-                    over_budget = 3
-                    break
-        else:
-            chain = 0
-            chain_taken = 0
+        chain, chain_estimate = _chain_goes_on(chain, n_on, n_span, n_a, n_b, work)
+        if chain_estimate > 0:
+            estimate = chain_estimate
+            if estimate > max_work:
+                over_budget = 3
+                break
         # the children's lists down over this one
         for k in range(n_a + n_b):
             ids[off + k] = ids[top + k]
@@ -489,6 +498,7 @@ def _build(X, A, S, PV, FACE, keep, eps, slack, seed, n_cand, split_weight, samp
         pending, wn = _push_children(pending, wn, off, n_a, n_b, node, depth)
 
     counters = np.array([splits, max_depth, work, over_budget, estimate], np.int64)
+    org, org_w = origins
     return (Xg[:nv], Ag[:nv], Sg[:npoly + 1], PVg[:Sg[npoly]], Fg[:npoly],
             node_plane[:nn].copy(), node_child[:2 * nn].reshape(nn, 2).copy(),
             node_start[:nn + 1].copy(), node_poly[:node_start[nn]].copy(), counters,
@@ -693,8 +703,8 @@ class BSPTree:
         state = np.random.default_rng(seed).integers(0, 2 ** 63, dtype=np.uint64)
         max_work, max_polys = limits(int(keep.sum()), budget)
         X, A, S, PV, F, plane, child, nstart, npoly, counters, cut_from, cut_weight = _build(
-            xyzw, *flat_arrays(polys), keep, float(eps), slack, np.uint64(state),
-            int(candidates), float(split_weight), int(max(sample, 1)), max_work, max_polys)
+            (xyzw, *flat_arrays(polys)), keep, (float(eps), float(slack)), np.uint64(state),
+            (int(candidates), float(split_weight), int(max(sample, 1))), (max_work, max_polys))
         splits, depth, work, over, estimate = (int(c) for c in counters)
         if over == 3:
             raise WorkLimitError(

@@ -60,7 +60,7 @@ import time
 
 import numpy as np
 
-from ..kernels.arrays import batch_with_room, grow_floats, grow_ints, grow_rows, room_for_pieces
+from ..kernels.arrays import batch_with_room, grow, room_for_pieces
 from ..model.batch import Polys, flat_arrays, grown_batch, select_csr
 from ..errors import RenderError, WorkLimitError
 from ..kernels.geometry import (
@@ -226,7 +226,16 @@ def _depth_test(X, S, PV, PB, p, q, eps, vtol, ring, spare):
 
 @kernel
 def _before(hk, hi, i, j):
+    """Whether entry i of the heap comes before entry j: a smaller min z, or the same and a
+    smaller index."""
     return hk[i] < hk[j] or (hk[i] == hk[j] and hi[i] < hi[j])
+
+
+@kernel
+def _swap(hk, hi, i, j):
+    """Entries i and j of the heap change places."""
+    hk[i], hk[j] = hk[j], hk[i]
+    hi[i], hi[j] = hi[j], hi[i]
 
 
 @kernel
@@ -237,8 +246,7 @@ def _heap_push(hk, hi, n, key, idx):
     while i > 0:
         parent = (i - 1) // 2
         if _before(hk, hi, i, parent):
-            hk[i], hk[parent] = hk[parent], hk[i]
-            hi[i], hi[parent] = hi[parent], hi[i]
+            _swap(hk, hi, i, parent)
             i = parent
         else:
             break
@@ -259,8 +267,7 @@ def _heap_pop(hk, hi, n):
         if left + 1 < n and _before(hk, hi, left + 1, left):
             best = left + 1
         if _before(hk, hi, best, i):
-            hk[i], hk[best] = hk[best], hk[i]
-            hi[i], hi[best] = hi[best], hi[i]
+            _swap(hk, hi, i, best)
             i = best
         else:
             break
@@ -270,26 +277,28 @@ def _heap_pop(hk, hi, n):
 # ---- the steps of the sort ------------------------------------------------------------------
 
 @inline_kernel
-def _enlist(PB, f, state, hk, hi, hn, cell_head, e_next, e_poly, ne, gx0, gy0, cell, nx, ny):
-    """Polygon f joins the list: into the heap on its min z, and into the grid's cells.
-    Returns the heap size and the grown grid entries."""
+def _enlist(PB, f, state, heap, grid):
+    """Polygon f joins the list: into the heap (keys, indices, size) on its min z, and into
+    the cells of the grid (origin, cell, shape, cell heads, entries and their count).
+    Returns both, grown."""
+    hk, hi, hn = heap
+    gx0, gy0, cell, nx, ny, cell_head, e_next, e_poly, ne = grid
     state[f] = _HEAP
     hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
     i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX], gx0, gy0,
                                 cell, nx, ny)
     e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
-    return hn, e_next, e_poly, ne
+    return (hk, hi, hn), (gx0, gy0, cell, nx, ny, cell_head, e_next, e_poly, ne)
 
 
 @inline_kernel
-def _presort(X, S, PV, n, PB, state, hk, hi, order, cell_head, e_next, e_poly, gx0, gy0, cell,
-             nx, ny):
+def _presort(polys, n, PB, state, order, heap, grid):
     """Script 10.3.4, the pre-sort: the plane (turned to c >= 0) and box of each of the n
-    input polygons, then the heap on min z and the grid. Degenerate polygons cover nothing
-    and are output first. Returns the heap size, the number output, and the grid entries."""
-    hn = 0
+    input polygons (``polys`` = X, S, PV), then the heap on min z and the grid. Degenerate
+    polygons cover nothing and are output first. Returns the heap, the number output, and
+    the grid."""
+    X, S, PV = polys
     n_out = 0
-    ne = 0
     for f in range(n):
         area2 = plane_box(X, S, PV, f, PB[f])
         if PB[f, PLANE_C] < 0.0:
@@ -300,14 +309,182 @@ def _presort(X, S, PV, n, PB, state, hk, hi, order, cell_head, e_next, e_poly, g
             order[n_out] = f
             n_out += 1
             continue
-        # into the heap and the grid (``_enlist``, written out: a step per polygon counts its
-        # arrays)
-        state[f] = _HEAP
-        hn = _heap_push(hk, hi, hn, PB[f, ZMIN], f)
-        i0, i1, j0, j1 = cell_range(PB[f, XMIN], PB[f, XMAX], PB[f, YMIN], PB[f, YMAX], gx0,
-                                    gy0, cell, nx, ny)
-        e_next, e_poly, ne = grid_insert(cell_head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
-    return hn, n_out, e_next, e_poly, ne
+        heap, grid = _enlist(PB, f, state, heap, grid)
+    return heap, n_out, grid
+
+
+@inline_kernel
+def _head(state, stack, sp, hk, hi, hn):
+    """The head of the list: the top of the stack of moved polygons, else the heap's
+    minimum (-1 when the list is empty); whether it is stacked; the stack's and the heap's
+    sizes once the polygons split or painted since they were put there are dropped."""
+    while sp > 0 and state[stack[sp - 1]] != _STACK:
+        sp -= 1
+    if sp > 0:
+        return stack[sp - 1], True, sp, hn
+    while hn > 0 and state[hi[0]] != _HEAP:
+        hn = _heap_pop(hk, hi, hn)
+    if hn == 0:
+        return -1, False, sp, hn
+    return hi[0], False, sp, hn
+
+
+@inline_kernel
+def _candidates(PB, state, stamp, query, p, grid, cand, eps):
+    """A new head p's candidates into ``cand``: the polygons in the list sharing a grid cell
+    with p, their boxes overlapping p's and not wholly nearer (eq. 10.3); ``stamp`` marks
+    those seen for this query. Returns cand (grown), their number and the grid entries
+    visited."""
+    gx0, gy0, cell, nx, ny, cell_head, e_next, e_poly, _ = grid
+    nc = 0
+    visited = 0
+    i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0, gy0,
+                                cell, nx, ny)
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            c = j * nx + i
+            prev = -1
+            en = cell_head[c]
+            while en >= 0:
+                q = e_poly[en]
+                nxt = e_next[en]
+                visited += 1
+                if state[q] == _DEAD or state[q] == _OUT:
+                    # a split or painted polygon never comes back: unlink its entry, so that
+                    # a query costs the cell's live polygons, not all it ever held
+                    if prev < 0:
+                        cell_head[c] = nxt
+                    else:
+                        e_next[prev] = nxt
+                    en = nxt
+                    continue
+                prev = en
+                en = nxt
+                if q == p or stamp[q] == query:
+                    continue
+                stamp[q] = query
+                if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
+                    continue
+                if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
+                    continue
+                if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
+                    continue
+                cand = grow(cand, nc + 1)
+                cand[nc] = q
+                nc += 1
+    return cand, nc, visited
+
+
+@inline_kernel
+def _stacked_conflict(pair, p, cand, nc, zkey, state, stack, sp, tol):
+    """Script 10.3.2 between head p and its stacked candidates, at once: a conflict closes a
+    cycle, and of those the highest on the stack (the shortest cycle) is kept. The heap's
+    candidates move, in their order, to the front of ``cand``, their min z to ``zkey``.
+    ``pair`` = (X, S, PV, PB, ring, spare), the pair test's arrays; ``tol`` = (eps, vtol).
+    Returns (q or -1, its outcome, the heap's candidates, zkey (grown), pairs tested, stack
+    entries walked)."""
+    X, S, PV, PB, ring, spare = pair
+    eps, vtol = tol
+    q = -1
+    code = _OK
+    q_level = -1
+    n_heap = 0
+    tests = 0
+    walked = 0
+    zkey = grow(zkey, nc)
+    for k in range(nc):
+        r = cand[k]
+        if state[r] != _STACK:
+            cand[n_heap] = r
+            zkey[n_heap] = PB[r, ZMIN]
+            n_heap += 1
+            continue
+        tests += 1
+        r_code = _depth_test(X, S, PV, PB, p, r, eps, vtol, ring, spare)
+        if r_code == _OK:
+            continue
+        r_level = sp - 1
+        while stack[r_level] != r:
+            r_level -= 1
+        walked += sp - r_level
+        if r_level > q_level:
+            q, code, q_level = r, r_code, r_level
+    return q, code, n_heap, zkey, tests, walked
+
+
+@inline_kernel
+def _open_list(pool, levels, level, p, q, cand, zkey, n_heap):
+    """Head p's list at stack level ``level``: its n_heap heap candidates in list order
+    (min z), pool[lvl_cur:lvl_hi] past the list of the level below (``levels`` = lvl_poly,
+    lvl_cur, lvl_hi); none when a stacked candidate q already conflicts. Returns the pool,
+    grown."""
+    lvl_poly, lvl_cur, lvl_hi = levels
+    lo = lvl_hi[level - 1] if level > 0 else 0
+    pool = grow(pool, lo + n_heap)
+    if q >= 0:
+        lvl_poly[level] = -1
+        return pool
+    by_z = np.argsort(zkey[:n_heap])
+    for k in range(n_heap):
+        pool[lo + k] = cand[by_z[k]]
+    lvl_poly[level] = p
+    lvl_cur[level] = lo
+    lvl_hi[level] = lo + n_heap
+    return pool
+
+
+@inline_kernel
+def _first_conflict(pair, p, pool, levels, level, state, child, tol):
+    """The first of head p's list that it conflicts with (Script 10.3.2), or -1. Those
+    before it leave the list: p does not cover them, nor ever will, nor their pieces; when p
+    is the head again (what was moved above it painted) the list goes on from there.
+    Nothing stacked below p has changed meanwhile, and a split polygon stands for its two
+    pieces (``child``). Returns (q, its outcome, the pool (grown), pairs tested, entries
+    walked)."""
+    X, S, PV, PB, ring, spare = pair
+    eps, vtol = tol
+    lvl_poly, lvl_cur, lvl_hi = levels
+    cur = lvl_cur[level]
+    top = lvl_hi[level]
+    q = -1
+    code = _OK
+    tests = 0
+    walked = 0
+    while cur < top:
+        r = pool[cur]
+        walked += 1
+        if state[r] == _DEAD:
+            pool = grow(pool, top + 1)
+            pool[cur] = child[r]
+            pool[top] = child[r] + 1
+            top += 1
+            continue
+        if state[r] == _OUT:
+            cur += 1
+            continue
+        tests += 1
+        r_code = _depth_test(X, S, PV, PB, p, r, eps, vtol, ring, spare)
+        if r_code != _OK:
+            q, code = r, r_code
+            break
+        cur += 1
+    lvl_cur[level] = cur
+    lvl_hi[level] = top
+    return q, code, pool, tests, walked
+
+
+@inline_kernel
+def _move_above(state, stack, lvl_poly, sp, p, on_stack, q):
+    """Script 10.3.5: q must be painted before p, so it goes on the stack above p (p itself
+    first when it is the heap's head). Returns the stack's size."""
+    if not on_stack:
+        state[p] = _STACK
+        stack[sp] = p
+        sp += 1
+    state[q] = _STACK
+    stack[sp] = q
+    lvl_poly[sp] = -1
+    return sp + 1
 
 
 @inline_kernel
@@ -359,8 +536,8 @@ def _unstack_above(victim, state, stack, sp, PB, hk, hi, hn):
     k = sp - 1
     while stack[k] != victim:
         k -= 1
-    hk = grow_floats(hk, hn + sp - k + 2)
-    hi = grow_ints(hi, hn + sp - k + 2)
+    hk = grow(hk, hn + sp - k + 2)
+    hi = grow(hi, hn + sp - k + 2)
     for kk in range(k + 1, sp):
         r = stack[kk]
         if state[r] == _STACK:
@@ -370,39 +547,56 @@ def _unstack_above(victim, state, stack, sp, PB, hk, hi, hn):
 
 
 @kernel
-def _split_victim(X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, cut, cell_head,
-                  e_next, e_poly, victim, knife, p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell,
-                  nx, ny):
-    """Fig. 10.25: polygon ``victim`` cut by the plane of ``knife`` (head p's pair) into
-    polygons npoly (above) and npoly + 1 (below), which take its place in the heap and the
-    grid; a stacked victim first unstacks the polygons above it. Returns every array (grown)
-    and the vertex, heap, stack and grid entry counts."""
-    m = S[victim + 1] - S[victim]
-    X, A, S, PV, F = room_for_pieces(X, A, S, PV, F, nv, npoly, 1, m)
-    PB = grow_rows(PB, npoly + 2)
-    state = grow_ints(state, npoly + 2)
-    stamp = grow_ints(stamp, npoly + 2)
-    stack = grow_ints(stack, npoly + 2)
-    order = grow_ints(order, npoly + 2)
-    hk = grow_floats(hk, hn + 2)
-    hi = grow_ints(hi, hn + 2)
-    dist = grow_floats(dist, m)
-    cut = grow_ints(cut, m)
-    nv = split_by_plane(X, A, S, PV, F, victim, PB[knife, PLANE_A], PB[knife, PLANE_B],
-                        PB[knife, PLANE_C], PB[knife, PLANE_D], eps, nv, npoly, dist, cut)
+def _split_victim(batch, PB, lists, heap, grid, cutting, victim, knife, p, counts, eps):
+    """Fig. 10.25: polygon ``victim`` of the batch (X, A, S, PV, F) cut by the plane of
+    ``knife`` (head p's pair) into polygons npoly (above) and npoly + 1 (below), which take
+    its place in the heap and the grid; a stacked victim first unstacks the polygons above
+    it. ``lists`` = (state, stamp, stack, order), ``cutting`` = (dist, cut) scratch,
+    ``counts`` = (vertices, polygons, stack size). Returns the batch, PB, lists, heap, grid
+    and cutting, grown, and the vertex count and stack size."""
+    state, stamp, stack, order = lists
+    nv, npoly, sp = counts
+    m = batch[2][victim + 1] - batch[2][victim]
+    batch = room_for_pieces(batch, nv, npoly, 1, m)
+    X, S, PV = batch[0], batch[2], batch[3]
+    PB = grow(PB, npoly + 2)
+    state = grow(state, npoly + 2)
+    stamp = grow(stamp, npoly + 2)
+    stack = grow(stack, npoly + 2)
+    order = grow(order, npoly + 2)
+    hk, hi, hn = heap
+    hk = grow(hk, hn + 2)
+    hi = grow(hi, hn + 2)
+    cutting = (grow(cutting[0], m), grow(cutting[1], m))
+    knife_plane = (PB[knife, PLANE_A], PB[knife, PLANE_B], PB[knife, PLANE_C], PB[knife, PLANE_D])
+    nv = split_by_plane(batch, victim, knife_plane, eps, nv, npoly, cutting)
     if state[victim] == _STACK and victim != p:
         hk, hi, hn, sp = _unstack_above(victim, state, stack, sp, PB, hk, hi, hn)
     state[victim] = _DEAD
+    heap = (hk, hi, hn)
     for piece in range(npoly, npoly + 2):
         # a piece lies in its parent's plane: inherit it rather than refit a sliver
         plane_box(X, S, PV, piece, PB[piece])
         for k in range(4):
             PB[piece, k] = PB[victim, k]
         stamp[piece] = 0
-        hn, e_next, e_poly, ne = _enlist(PB, piece, state, hk, hi, hn, cell_head, e_next, e_poly,
-                                         ne, gx0, gy0, cell, nx, ny)
-    return (X, A, S, PV, F, PB, state, stamp, stack, order, hk, hi, dist, cut, e_next, e_poly,
-            nv, hn, sp, ne)
+        heap, grid = _enlist(PB, piece, state, heap, grid)
+    return batch, PB, (state, stamp, stack, order), heap, grid, cutting, nv, sp
+
+
+@inline_kernel
+def _room_after_split(levels, child, victim, npoly, S, max_m, scratch):
+    """Room for the pieces npoly and npoly + 1 of ``victim`` in the lists of the levels and
+    in ``child``, which remembers its first piece, and pair-test scratch rows (ring, spare)
+    for their vertices. Returns the levels, child, the largest polygon and the scratch."""
+    levels = (grow(levels[0], npoly + 2), grow(levels[1], npoly + 2), grow(levels[2], npoly + 2))
+    child = grow(child, npoly + 2)
+    child[victim] = npoly
+    for piece in range(npoly, npoly + 2):
+        if S[piece + 1] - S[piece] > max_m:
+            max_m = S[piece + 1] - S[piece]
+            scratch = (np.empty((4 * max_m, 3)), np.empty((4 * max_m, 3)))
+    return levels, child, max_m, scratch
 
 
 @kernel
@@ -442,24 +636,26 @@ def _regrid(PB, state, npoly, e_next, e_poly):
 # ---- the depth-sort -------------------------------------------------------------------------
 
 @kernel
-def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, cell, nx, ny):
-    """Scripts 10.3.2-10.3.6 over flat arrays; see the module docstring for the list.
+def _depth_sort(batch, first_grid, tol, limits):
+    """Scripts 10.3.2-10.3.6 over the flat batch (X, A, S, PV, FACE); see the module
+    docstring for the list. ``first_grid`` = (x0, y0, cell, nx, ny), ``tol`` = (eps, vtol),
+    ``limits`` = (max_splits, max_work).
 
     Returns the grown arrays, the counts, the output order and the counters
     (pair tests, splits, moves, unresolved cycles, degenerate polygons, work, and 1 when
     the work passed ``max_work``, 2 when a split past ``max_splits`` was needed: the sort
     stopped).
     """
-    n0 = len(S) - 1
-    nv = X.shape[0]
+    eps = tol[0]
+    max_splits, max_work = limits
+    n0 = len(batch[2]) - 1
+    nv = batch[0].shape[0]
     npoly = n0
-    Xg, Ag, Sg, PVg, Fg = batch_with_room(X, A, S, PV, FACE)
+    Xg, Ag, Sg, PVg, Fg = batch_with_room(batch[0], batch[1], batch[2], batch[3], batch[4])
     cap = Fg.shape[0]
     PB = np.empty((cap, PLANE_BOX_WIDTH))
     state = np.empty(cap, np.int64)
     stamp = np.zeros(cap, np.int64)
-    hk = np.empty(cap)
-    hi = np.empty(cap, np.int64)
     stack = np.empty(cap, np.int64)
     order = np.empty(cap, np.int64)
     cand = np.empty(64, np.int64)
@@ -467,177 +663,59 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
     # the list of each stack level's polygon (and of the heap's head, level 0): its
     # candidates not yet known to be painted safely before it, pool[lvl_cur:lvl_hi]
     pool = np.empty(256, np.int64)
-    lvl_poly = -np.ones(cap, np.int64)
-    lvl_cur = np.zeros(cap, np.int64)
-    lvl_hi = np.zeros(cap, np.int64)
+    levels = (-np.ones(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap, np.int64))
     # the first of the two pieces of each split polygon
     child = -np.ones(cap, np.int64)
     max_m = 3
     for f in range(n0):
-        max_m = max(max_m, S[f + 1] - S[f])
-    ring = np.empty((4 * max_m, 3))
-    spare = np.empty((4 * max_m, 3))
-    dist = np.empty(8, np.float64)
-    cut = np.empty(8, np.int64)
-    cell_head = -np.ones(nx * ny, np.int64)
-    e_next = np.empty(4 * n0 + 16, np.int64)
-    e_poly = np.empty(4 * n0 + 16, np.int64)
-    sp = 0
-    tests = 0
-    splits = 0
-    moves = 0
-    unresolved = 0
+        max_m = max(max_m, Sg[f + 1] - Sg[f])
+    scratch = (np.empty((4 * max_m, 3)), np.empty((4 * max_m, 3)))
+    cutting = (np.empty(8, np.float64), np.empty(8, np.int64))
+    gx0, gy0, cell, nx, ny = first_grid
+    grid = (gx0, gy0, cell, nx, ny, -np.ones(nx * ny, np.int64), np.empty(4 * n0 + 16, np.int64),
+            np.empty(4 * n0 + 16, np.int64), 0)
+    (hk, hi, hn), n_out, grid = _presort((Xg, Sg, PVg), n0, PB, state, order,
+                                         (np.empty(cap), np.empty(cap, np.int64), 0), grid)
+    n_degenerate = n_out
+    sp = query = tests = splits = moves = unresolved = 0
     # grid entries visited or made, candidates and pair tests: past max_work the sort gives
     # up (over budget)
     work = 0
     over_budget = 0
-
-    hn, n_out, e_next, e_poly, ne = _presort(Xg, Sg, PVg, n0, PB, state, hk, hi, order,
-                                             cell_head, e_next, e_poly, gx0, gy0, cell, nx, ny)
-    n_degenerate = n_out
-    query = 0
-    # the steps taken for every head are written out in the loop: as sub-kernels, counting
-    # references to the arrays they take cost a few percent of the sort, and so did walking
-    # the grid's cells apart from the tests that filter the candidates
     regrid_at = 2 * n0
     while True:
         if work > max_work:
             over_budget = 1
             break
         if npoly >= regrid_at:
-            gx0, gy0, cell, nx, ny, cell_head, e_next, e_poly, ne = _regrid(
-                PB, state, npoly, e_next, e_poly)
-            work += ne
+            grid = _regrid(PB, state, npoly, grid[6], grid[7])
+            work += grid[8]
             regrid_at = 2 * npoly
-        # the head of the list: the top of the stack of moved polygons, else the heap's minimum
-        while sp > 0 and state[stack[sp - 1]] != _STACK:
-            sp -= 1
-        if sp > 0:
-            p = stack[sp - 1]
-            on_stack = True
-        else:
-            while hn > 0 and state[hi[0]] != _HEAP:
-                hn = _heap_pop(hk, hi, hn)
-            if hn == 0:
-                break
-            p = hi[0]
-            on_stack = False
+        p, on_stack, sp, hn = _head(state, stack, sp, hk, hi, hn)
+        if p < 0:
+            break
         level = sp - 1 if on_stack else 0
+        pair = (Xg, Sg, PVg, PB, scratch[0], scratch[1])
         q = -1
         code = _OK
         q_stacked = False
-        if not (on_stack and lvl_poly[level] == p):
-            # a new head's candidates: polygons in the list sharing a grid cell with p, their
-            # boxes overlapping p's and not wholly nearer (eq. 10.3); ``stamp`` marks those
-            # seen for this head. The stacked ones are tested at once (a conflict closes a
-            # cycle: of those the highest on the stack, the shortest cycle); the heap's, in
-            # list order (min z), become p's list
+        if not (on_stack and levels[0][level] == p):
+            # a new head: the stacked candidates are tested at once, the heap's become its list
             query += 1
-            nc = 0
-            i0, i1, j0, j1 = cell_range(PB[p, XMIN], PB[p, XMAX], PB[p, YMIN], PB[p, YMAX], gx0,
-                                        gy0, cell, nx, ny)
-            for j in range(j0, j1 + 1):
-                for i in range(i0, i1 + 1):
-                    c = j * nx + i
-                    prev = -1
-                    en = cell_head[c]
-                    while en >= 0:
-                        q = e_poly[en]
-                        nxt = e_next[en]
-                        work += 1
-                        if state[q] == _DEAD or state[q] == _OUT:
-                            # a split or painted polygon never comes back: unlink its entry, so
-                            # that a query costs the cell's live polygons, not all it ever held
-                            if prev < 0:
-                                cell_head[c] = nxt
-                            else:
-                                e_next[prev] = nxt
-                            en = nxt
-                            continue
-                        prev = en
-                        en = nxt
-                        if q == p or stamp[q] == query:
-                            continue
-                        stamp[q] = query
-                        if PB[p, ZMAX] <= PB[q, ZMIN] + eps:
-                            continue
-                        if PB[p, XMAX] <= PB[q, XMIN] + eps or PB[q, XMAX] <= PB[p, XMIN] + eps:
-                            continue
-                        if PB[p, YMAX] <= PB[q, YMIN] + eps or PB[q, YMAX] <= PB[p, YMIN] + eps:
-                            continue
-                        cand = grow_ints(cand, nc + 1)
-                        cand[nc] = q
-                        nc += 1
-            q = -1
-            q_level = -1
-            n_heap = 0
-            zkey = grow_floats(zkey, nc)
-            for k in range(nc):
-                r = cand[k]
-                if state[r] != _STACK:
-                    cand[n_heap] = r
-                    zkey[n_heap] = PB[r, ZMIN]
-                    n_heap += 1
-                    continue
-                tests += 1
-                r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
-                if r_code == _OK:
-                    continue
-                r_level = sp - 1
-                while stack[r_level] != r:
-                    r_level -= 1
-                work += sp - r_level
-                if r_level > q_level:
-                    q, code, q_stacked, q_level = r, r_code, True, r_level
-            work += nc
-            lo = lvl_hi[level - 1] if level > 0 else 0
-            pool = grow_ints(pool, lo + n_heap)
-            if q >= 0:
-                lvl_poly[level] = -1
-            else:
-                by_z = np.argsort(zkey[:n_heap])
-                for k in range(n_heap):
-                    pool[lo + k] = cand[by_z[k]]
-                lvl_poly[level] = p
-                lvl_cur[level] = lo
-                lvl_hi[level] = lo + n_heap
+            cand, nc, visited = _candidates(PB, state, stamp, query, p, grid, cand, eps)
+            q, code, n_heap, zkey, n_tests, walked = _stacked_conflict(pair, p, cand, nc, zkey,
+                                                                       state, stack, sp, tol)
+            q_stacked = q >= 0
+            tests += n_tests
+            work += visited + walked + nc
+            pool = _open_list(pool, levels, level, p, q, cand, zkey, n_heap)
         if q < 0:
-            # the first of p's list that it conflicts with. Those before it leave the list: p
-            # does not cover them, nor ever will, nor their pieces; when p is the head again
-            # (what was moved above it painted) the list goes on from there. Nothing stacked
-            # below p has changed meanwhile, and a split polygon stands for its two pieces.
-            cur = lvl_cur[level]
-            top = lvl_hi[level]
-            while cur < top:
-                r = pool[cur]
-                work += 1
-                if state[r] == _DEAD:
-                    pool = grow_ints(pool, top + 1)
-                    pool[cur] = child[r]
-                    pool[top] = child[r] + 1
-                    top += 1
-                    continue
-                if state[r] == _OUT:
-                    cur += 1
-                    continue
-                tests += 1
-                r_code = _depth_test(Xg, Sg, PVg, PB, p, r, eps, vtol, ring, spare)
-                if r_code != _OK:
-                    q, code = r, r_code
-                    break
-                cur += 1
-            lvl_cur[level] = cur
-            lvl_hi[level] = top
+            q, code, pool, n_tests, walked = _first_conflict(pair, p, pool, levels, level, state,
+                                                             child, tol)
+            tests += n_tests
+            work += walked
         if q >= 0 and code == _MOVE and not q_stacked:
-            # Script 10.3.5: q must be painted before p, so it goes on the stack above p
-            if not on_stack:
-                state[p] = _STACK
-                stack[sp] = p
-                sp += 1
-            state[q] = _STACK
-            stack[sp] = q
-            lvl_poly[sp] = -1
-            sp += 1
+            sp = _move_above(state, stack, levels[0], sp, p, on_stack, q)
             moves += 1
             continue
         # q cannot simply move: a cycle (q already moved) or two planes cutting each other,
@@ -663,21 +741,15 @@ def _depth_sort(X, A, S, PV, FACE, eps, vtol, max_splits, max_work, gx0, gy0, ce
             if on_stack:
                 sp -= 1
             continue
-        (Xg, Ag, Sg, PVg, Fg, PB, state, stamp, stack, order, hk, hi, dist, cut, e_next, e_poly,
-         nv, hn, sp, ne) = _split_victim(Xg, Ag, Sg, PVg, Fg, PB, state, stamp, stack, order, hk,
-                                         hi, dist, cut, cell_head, e_next, e_poly, victim, knife,
-                                         p, nv, npoly, hn, sp, ne, eps, gx0, gy0, cell, nx, ny)
+        batch_g, PB, lists, heap, grid, cutting, nv, sp = _split_victim(
+            (Xg, Ag, Sg, PVg, Fg), PB, (state, stamp, stack, order), (hk, hi, hn), grid, cutting,
+            victim, knife, p, (nv, npoly, sp), eps)
+        Xg, Ag, Sg, PVg, Fg = batch_g
+        state, stamp, stack, order = lists
+        hk, hi, hn = heap
         splits += 1
-        lvl_poly = grow_ints(lvl_poly, npoly + 2)
-        lvl_cur = grow_ints(lvl_cur, npoly + 2)
-        lvl_hi = grow_ints(lvl_hi, npoly + 2)
-        child = grow_ints(child, npoly + 2)
-        child[victim] = npoly
-        for piece in range(npoly, npoly + 2):
-            if Sg[piece + 1] - Sg[piece] > max_m:
-                max_m = Sg[piece + 1] - Sg[piece]
-                ring = np.empty((4 * max_m, 3))
-                spare = np.empty((4 * max_m, 3))
+        levels, child, max_m, scratch = _room_after_split(levels, child, victim, npoly, Sg, max_m,
+                                                          scratch)
         npoly += 2
 
     counters = np.array([tests, splits, moves, unresolved, n_degenerate, work, over_budget],
@@ -764,8 +836,8 @@ def depth_sort(polys: Polys, eps: float = TOL.npc_on_plane, max_splits: int | No
     xyzw[:, :2] /= scale
     gx0, gy0, cell, nx, ny = _grid(xyzw[polys.vert, :2], polys.start)
     X, A, S, PV, F, order, counters = _depth_sort(
-        xyzw, *flat_arrays(polys), float(eps), TOL.edge_on, int(max_splits),
-        int(min(max_work, 2 ** 62)), gx0, gy0, cell, nx, ny)
+        (xyzw, *flat_arrays(polys)), (gx0, gy0, cell, nx, ny), (float(eps), TOL.edge_on),
+        (int(max_splits), int(min(max_work, 2 ** 62))))
     tests, splits, moves, unresolved, degenerate, work, over = (int(c) for c in counters)
     if over == 1:
         raise WorkLimitError(

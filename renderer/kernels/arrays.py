@@ -1,8 +1,8 @@
 """Growable storage for kernels that append: polygons split by planes, lists of candidates.
 
 A numba kernel cannot resize an array in place, but it may rebind a local to a larger copy:
-``a = grow_ints(a, n + 1)`` before ``a[n] = x``. Each grow function returns ``a`` itself when
-it already has ``need`` rows, else a copy with at least twice the rows (plus 16, so that
+``a = grow(a, n + 1)`` before ``a[n] = x``. ``grow`` returns ``a`` itself when it already
+has ``need`` rows, else a copy with at least twice the rows (plus 16, so that
 small arrays do not grow one row at a time), the first rows copied: appending n items costs
 O(n) in all.
 
@@ -19,43 +19,18 @@ from ..runtime.jit import inline_kernel, kernel
 
 
 @kernel
-def grow_rows(a, need):
-    """(n, C) float64 ``a``, or a copy with at least ``need`` rows, the first n copied."""
+def grow(a, need):
+    """``a`` (n rows of any width and type), or a copy of it with at least ``need`` rows,
+    the first n copied."""
     if need <= a.shape[0]:
         return a
-    b = np.empty((max(need, 2 * a.shape[0] + 16), a.shape[1]), np.float64)
+    b = np.empty((max(need, 2 * a.shape[0] + 16),) + a.shape[1:], a.dtype)
     b[:a.shape[0]] = a
     return b
 
 
-@kernel
-def grow_int_rows(a, need):
-    """(n, C) int64 ``a``, or a copy with at least ``need`` rows, the first n copied."""
-    if need <= a.shape[0]:
-        return a
-    b = np.empty((max(need, 2 * a.shape[0] + 16), a.shape[1]), np.int64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@kernel
-def grow_ints(a, need):
-    """(n,) int64 ``a``, or a copy with at least ``need`` items, the first n copied."""
-    if need <= a.shape[0]:
-        return a
-    b = np.empty(max(need, 2 * a.shape[0] + 16), np.int64)
-    b[:a.shape[0]] = a
-    return b
-
-
-@kernel
-def grow_floats(a, need):
-    """(n,) float64 ``a``, or a copy with at least ``need`` items, the first n copied."""
-    if need <= a.shape[0]:
-        return a
-    b = np.empty(max(need, 2 * a.shape[0] + 16), np.float64)
-    b[:a.shape[0]] = a
-    return b
+#: the names the kernels of the stages grow their arrays by: all ``grow``
+grow_rows = grow_int_rows = grow_ints = grow_floats = grow
 
 
 @kernel
@@ -80,13 +55,15 @@ def batch_with_room(X, A, S, PV, F):
 
 
 @inline_kernel
-def room_for_pieces(X, A, S, PV, F, nv, npoly, n_cut, cut_verts):
-    """The batch grown for ``n_cut`` polygons of ``cut_verts`` vertices in all to be split
-    after the first ``npoly`` polygons and ``nv`` vertices: splitting an m-gon appends two
-    polygons, at most two vertices and at most 2 m + 4 indices (``geometry.split_by_plane``)."""
-    X = grow_rows(X, nv + cut_verts + 2 * n_cut)
-    A = grow_rows(A, nv + cut_verts + 2 * n_cut)
-    S = grow_ints(S, npoly + 2 * n_cut + 1)
-    PV = grow_ints(PV, S[npoly] + 2 * cut_verts + 4 * n_cut)
-    F = grow_ints(F, npoly + 2 * n_cut)
+def room_for_pieces(batch, nv, npoly, n_cut, cut_verts):
+    """The batch (X, A, S, PV, F) grown for ``n_cut`` polygons of ``cut_verts`` vertices in
+    all to be split after the first ``npoly`` polygons and ``nv`` vertices: splitting an
+    m-gon appends two polygons, at most two vertices and at most 2 m + 4 indices
+    (``geometry.split_by_plane``)."""
+    X, A, S, PV, F = batch
+    X = grow(X, nv + cut_verts + 2 * n_cut)
+    A = grow(A, nv + cut_verts + 2 * n_cut)
+    S = grow(S, npoly + 2 * n_cut + 1)
+    PV = grow(PV, S[npoly] + 2 * cut_verts + 4 * n_cut)
+    F = grow(F, npoly + 2 * n_cut)
     return X, A, S, PV, F

@@ -326,18 +326,22 @@ def edge_cut(X, va, vb, di, dj):
 
 
 @kernel
-def split_by_plane(X, A, S, PV, F, f, a, b, c, d, eps, nv, npoly, dist, cut):
-    """Cut convex polygon f by the plane (a, b, c, d) (Fig. 10.25).
+def split_by_plane(batch, f, plane, eps, nv, npoly, scratch):
+    """Cut convex polygon f of the batch (X, A, S, PV, F) by the plane (a, b, c, d)
+    (Fig. 10.25).
 
     Appends the piece above the plane as polygon ``npoly`` and the piece below it as
     ``npoly + 1``, each keeping f's orientation and face id; vertices within eps of the plane
     belong to both pieces, and a crossing edge (ends farther than eps on opposite sides) gets
     one new vertex, row ``nv`` on, shared by both. Capacity for 2 more vertices, 2 polygons
-    and 2 m + 4 indices must be there (``arrays.room_for_pieces``), and (m,) scratch arrays
-    ``dist`` (float64) and ``cut`` (int64). Returns the new vertex count. Positions are
+    and 2 m + 4 indices must be there (``arrays.room_for_pieces``), and the scratch arrays
+    (dist, cut), (m,) float64 and int64. Returns the new vertex count. Positions are
     interpolated linearly in the batch's space, attributes with the projective weight of the
     last column (clip w), which is 1 in world space.
     """
+    X, A, S, PV, F = batch
+    a, b, c, d = plane
+    dist, cut = scratch
     s, e = S[f], S[f + 1]
     m = e - s
     K = A.shape[1]
