@@ -237,7 +237,8 @@ def test_warmup_counts_what_its_renders_reach_not_what_the_cache_holds(monkeypat
     called = warmup.called_here()
     assert "renderer.hsr.bsp._build" in called
     reached = warmup.reached(called)
-    assert {"renderer.kernels.arrays.grow_ints", "renderer.kernels.geometry.split_by_plane"} <= reached
+    assert {"renderer.kernels.arrays.grow",
+            "renderer.kernels.geometry.split_by_plane"} <= reached
     # the count does not depend on what the cache holds
     counts = []
     for cached in (0, 1):
