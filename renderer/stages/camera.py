@@ -118,8 +118,10 @@ def axis_angle(r: np.ndarray) -> np.ndarray:
     """(4,) axis x, y, z and angle of a (3, 3) rotation matrix."""
     r = np.asarray(r, float)
     cos = max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0))
-    angle = math.acos(cos)
     skew = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    # |skew| = 2 sin(angle): the arc tangent of the two keeps small angles exact, where the
+    # arc cosine of a cosine near 1 loses half the digits
+    angle = math.atan2(np.linalg.norm(skew) / 2.0, (np.trace(r) - 1.0) / 2.0)
     if np.linalg.norm(skew) > 1e-9 and angle < math.pi - 1e-6:
         axis = skew / np.linalg.norm(skew)
     elif angle < 1e-9:
