@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels.arrays import grow_ints, grow_rows
+from ..kernels.arrays import grow
 from ..model.derived import derived
 from ..kernels.grid import cell_range, grid_insert, grid_over, xy_boxes
 from ..runtime.jit import kernel
@@ -190,16 +190,70 @@ def hide(seg: np.ndarray, dev_xyz: np.ndarray, start: np.ndarray, vert: np.ndarr
 
 @kernel
 def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
+    """Each segment of ``seg`` cut into its visible and hidden pieces by the polygons
+    (CSR ``P``, ``S``) whose projection strictly holds it where their plane is nearer."""
+    grid = (gx0, gy0, cell, nx, ny)
+    plane, head, e_next, e_poly = _polygon_planes(P, S, box, ok, grid)
+    n = S.shape[0] - 1
+    stamp = -np.ones(n, np.int64)
+    lo = np.empty(64)
+    hi = np.empty(64)
+    out = (np.empty(seg.shape[0] + 16, np.int64), np.empty((seg.shape[0] + 16, 2)),
+           np.empty(seg.shape[0] + 16, np.int64))
+    npieces = 0
+    for s_ in range(seg.shape[0]):
+        a = (seg[s_, 0, 0], seg[s_, 0, 1], seg[s_, 0, 2])
+        b = (seg[s_, 1, 0], seg[s_, 1, 1], seg[s_, 1, 2])
+        length = np.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2)
+        steps = int(length / cell) + 1
+        nh = 0
+        for st in range(steps):
+            u0 = st / steps
+            u1 = (st + 1) / steps
+            x0 = a[0] + u0 * (b[0] - a[0])
+            x1 = a[0] + u1 * (b[0] - a[0])
+            y0 = a[1] + u0 * (b[1] - a[1])
+            y1 = a[1] + u1 * (b[1] - a[1])
+            i0, i1, j0, j1 = cell_range(min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1),
+                                        gx0, gy0, cell, nx, ny)
+            for cy_ in range(j0, j1 + 1):
+                for cx_ in range(i0, i1 + 1):
+                    en = head[cy_ * nx + cx_]
+                    while en >= 0:
+                        f = e_poly[en]
+                        en = e_next[en]
+                        if stamp[f] == s_:
+                            continue
+                        stamp[f] = s_
+                        if (box[f, 1] < min(a[0], b[0]) or box[f, 0] > max(a[0], b[0])
+                                or box[f, 3] < min(a[1], b[1]) or box[f, 2] > max(a[1], b[1])):
+                            continue
+                        t0, t1 = _hidden_part(f, a, b, P, S, plane, eps_xy, eps_z)
+                        if t0 >= t1:
+                            continue
+                        if nh == lo.shape[0]:
+                            lo = grow(lo, 2 * nh)
+                            hi = grow(hi, 2 * nh)
+                        lo[nh] = t0
+                        hi[nh] = t1
+                        nh += 1
+        out, npieces = _pieces(s_, lo, hi, nh, out, npieces)
+    out_seg, out_t, out_h = out
+    return out_seg[:npieces], out_t[:npieces], out_h[:npieces] == 1
+
+
+@kernel
+def _polygon_planes(P, S, box, ok, grid):
+    """Each polygon's plane z = pa x + pb y + pc and orientation, (F, 4), and the grid of
+    their boxes (head, next, polygon); a polygon seen edge-on covers nothing (``ok``
+    cleared)."""
+    gx0, gy0, cell, nx, ny = grid
     n = S.shape[0] - 1
     head = -np.ones(nx * ny, np.int64)
     e_next = np.empty(4 * n + 16, np.int64)
     e_poly = np.empty(4 * n + 16, np.int64)
     ne = 0
-    # each polygon's plane (z = pa x + pb y + pc) and orientation
-    pa = np.zeros(n)
-    pb = np.zeros(n)
-    pc = np.zeros(n)
-    orient = np.zeros(n)
+    plane = np.zeros((n, 4))
     for f in range(n):
         if not ok[f]:
             continue
@@ -225,131 +279,97 @@ def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
         cx /= m
         cy /= m
         cz /= m
-        pa[f] = -nxx / nzz
-        pb[f] = -nyy / nzz
-        pc[f] = cz - pa[f] * cx - pb[f] * cy
-        orient[f] = 1.0 if nzz > 0.0 else -1.0  # nzz: twice the signed area
+        plane[f, 0] = -nxx / nzz
+        plane[f, 1] = -nyy / nzz
+        plane[f, 2] = cz - plane[f, 0] * cx - plane[f, 1] * cy
+        plane[f, 3] = 1.0 if nzz > 0.0 else -1.0  # nzz: twice the signed area
         i0, i1, j0, j1 = cell_range(box[f, 0], box[f, 1], box[f, 2], box[f, 3], gx0, gy0,
                                     cell, nx, ny)
         e_next, e_poly, ne = grid_insert(head, e_next, e_poly, ne, f, i0, i1, j0, j1, nx)
-    stamp = -np.ones(n, np.int64)
-    lo = np.empty(64)
-    hi = np.empty(64)
-    out_seg = np.empty(seg.shape[0] + 16, np.int64)
-    out_t = np.empty((seg.shape[0] + 16, 2))
-    out_h = np.empty(seg.shape[0] + 16, np.int64)
-    npieces = 0
-    for s_ in range(seg.shape[0]):
-        ax, ay, az = seg[s_, 0, 0], seg[s_, 0, 1], seg[s_, 0, 2]
-        bx, by, bz = seg[s_, 1, 0], seg[s_, 1, 1], seg[s_, 1, 2]
-        length = np.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
-        steps = int(length / cell) + 1
-        nh = 0
-        for st in range(steps):
-            u0 = st / steps
-            u1 = (st + 1) / steps
-            x0 = ax + u0 * (bx - ax)
-            x1 = ax + u1 * (bx - ax)
-            y0 = ay + u0 * (by - ay)
-            y1 = ay + u1 * (by - ay)
-            i0, i1, j0, j1 = cell_range(min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1),
-                                        gx0, gy0, cell, nx, ny)
-            for cy_ in range(j0, j1 + 1):
-                for cx_ in range(i0, i1 + 1):
-                    en = head[cy_ * nx + cx_]
-                    while en >= 0:
-                        f = e_poly[en]
-                        en = e_next[en]
-                        if stamp[f] == s_:
-                            continue
-                        stamp[f] = s_
-                        if (box[f, 1] < min(ax, bx) or box[f, 0] > max(ax, bx)
-                                or box[f, 3] < min(ay, by) or box[f, 2] > max(ay, by)):
-                            continue
-                        # Cyrus-Beck: the parameters inside every edge's half-plane
-                        t0 = 0.0
-                        t1 = 1.0
-                        s, e = S[f], S[f + 1]
-                        for k in range(s, e):
-                            q = k + 1 if k + 1 < e else s
-                            ex = P[q, 0] - P[k, 0]
-                            ey = P[q, 1] - P[k, 1]
-                            el = np.sqrt(ex * ex + ey * ey)
-                            if el == 0.0:
-                                continue
-                            # distance inside (left of the edge for orient 1)
-                            da = orient[f] * (ex * (ay - P[k, 1]) - ey * (ax - P[k, 0])) / el
-                            db = orient[f] * (ex * (by - P[k, 1]) - ey * (bx - P[k, 0])) / el
-                            da -= eps_xy
-                            db -= eps_xy
-                            if da <= 0.0 and db <= 0.0:
-                                t0 = 1.0
-                                t1 = 0.0
-                                break
-                            if da < 0.0:
-                                t0 = max(t0, da / (da - db))
-                            elif db < 0.0:
-                                t1 = min(t1, da / (da - db))
-                            if t0 >= t1:
-                                break
-                        if t0 >= t1:
-                            continue
-                        # the polygon is nearer (larger z) than the segment where g > 0
-                        ga = pa[f] * ax + pb[f] * ay + pc[f] - az - eps_z
-                        gb = pa[f] * bx + pb[f] * by + pc[f] - bz - eps_z
-                        if ga <= 0.0 and gb <= 0.0:
-                            continue
-                        if ga < 0.0:
-                            t0 = max(t0, ga / (ga - gb))
-                        elif gb < 0.0:
-                            t1 = min(t1, ga / (ga - gb))
-                        if t0 >= t1:
-                            continue
-                        if nh == lo.shape[0]:
-                            lo2 = np.empty(2 * nh)
-                            hi2 = np.empty(2 * nh)
-                            lo2[:nh] = lo
-                            hi2[:nh] = hi
-                            lo = lo2
-                            hi = hi2
-                        lo[nh] = t0
-                        hi[nh] = t1
-                        nh += 1
-        # the union of the hidden intervals, and the visible rest
-        need = npieces + 2 * nh + 1
-        if need > out_seg.shape[0]:
-            out_seg = grow_ints(out_seg, need)
-            out_h = grow_ints(out_h, need)
-            out_t = grow_rows(out_t, need)
-        order = np.argsort(lo[:nh])
-        t = 0.0
-        k = 0
-        while k < nh:
-            a = lo[order[k]]
-            b = hi[order[k]]
+    return plane, head, e_next, e_poly
+
+
+@kernel
+def _hidden_part(f, a, b, P, S, plane, eps_xy, eps_z):
+    """The parameters (t0, t1) of the segment a -> b that polygon ``f`` hides (none when
+    t0 >= t1): inside each of its edges' half-planes (Cyrus-Beck), then where its plane is
+    nearer (larger z) than the segment."""
+    ax, ay, az = a
+    bx, by, bz = b
+    t0 = 0.0
+    t1 = 1.0
+    s, e = S[f], S[f + 1]
+    orient = plane[f, 3]
+    for k in range(s, e):
+        q = k + 1 if k + 1 < e else s
+        ex = P[q, 0] - P[k, 0]
+        ey = P[q, 1] - P[k, 1]
+        el = np.sqrt(ex * ex + ey * ey)
+        if el == 0.0:
+            continue
+        # distance inside (left of the edge for orient 1)
+        da = orient * (ex * (ay - P[k, 1]) - ey * (ax - P[k, 0])) / el
+        db = orient * (ex * (by - P[k, 1]) - ey * (bx - P[k, 0])) / el
+        da -= eps_xy
+        db -= eps_xy
+        if da <= 0.0 and db <= 0.0:
+            return 1.0, 0.0
+        if da < 0.0:
+            t0 = max(t0, da / (da - db))
+        elif db < 0.0:
+            t1 = min(t1, da / (da - db))
+        if t0 >= t1:
+            return t0, t1
+    ga = plane[f, 0] * ax + plane[f, 1] * ay + plane[f, 2] - az - eps_z
+    gb = plane[f, 0] * bx + plane[f, 1] * by + plane[f, 2] - bz - eps_z
+    if ga <= 0.0 and gb <= 0.0:
+        return 1.0, 0.0
+    if ga < 0.0:
+        t0 = max(t0, ga / (ga - gb))
+    elif gb < 0.0:
+        t1 = min(t1, ga / (ga - gb))
+    return t0, t1
+
+
+@kernel
+def _pieces(s_, lo, hi, nh, out, npieces):
+    """Segment ``s_``'s pieces after ``npieces`` in ``out`` (segment, (t0, t1), hidden): the
+    union of its hidden intervals ``lo``/``hi`` and the visible rest."""
+    out_seg, out_t, out_h = out
+    need = npieces + 2 * nh + 1
+    if need > out_seg.shape[0]:
+        out_seg = grow(out_seg, need)
+        out_h = grow(out_h, need)
+        out_t = grow(out_t, need)
+    order = np.argsort(lo[:nh])
+    t = 0.0
+    k = 0
+    while k < nh:
+        a = lo[order[k]]
+        b = hi[order[k]]
+        k += 1
+        while k < nh and lo[order[k]] <= b:
+            b = max(b, hi[order[k]])
             k += 1
-            while k < nh and lo[order[k]] <= b:
-                b = max(b, hi[order[k]])
-                k += 1
-            if a > t:
-                out_seg[npieces] = s_
-                out_t[npieces, 0] = t
-                out_t[npieces, 1] = a
-                out_h[npieces] = 0
-                npieces += 1
-            out_seg[npieces] = s_
-            out_t[npieces, 0] = a
-            out_t[npieces, 1] = b
-            out_h[npieces] = 1
-            npieces += 1
-            t = b
-        if t < 1.0:
+        if a > t:
             out_seg[npieces] = s_
             out_t[npieces, 0] = t
-            out_t[npieces, 1] = 1.0
+            out_t[npieces, 1] = a
             out_h[npieces] = 0
             npieces += 1
-    return out_seg[:npieces], out_t[:npieces], out_h[:npieces] == 1
+        out_seg[npieces] = s_
+        out_t[npieces, 0] = a
+        out_t[npieces, 1] = b
+        out_h[npieces] = 1
+        npieces += 1
+        t = b
+    if t < 1.0:
+        out_seg[npieces] = s_
+        out_t[npieces, 0] = t
+        out_t[npieces, 1] = 1.0
+        out_h[npieces] = 0
+        npieces += 1
+    return (out_seg, out_t, out_h), npieces
 
 
 def view_edges(scene, joints, clip_from_world, planes, workstation, polys) -> EdgeSegments:

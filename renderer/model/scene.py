@@ -272,6 +272,10 @@ class Scene:
         """(F, 3) unit external normals of the faces (Newell; zero for a degenerate face)."""
         return _unit_normals(self)
 
+    def point_range(self) -> tuple:
+        """(lo, hi) (3,) corners of the box of every vertex, used by faces or not."""
+        return point_range(self)
+
     @property
     def closed_if_known(self) -> bool | None:
         """``closed`` if it is already known, else None (reading ``closed`` decides it)."""

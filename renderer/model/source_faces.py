@@ -20,7 +20,6 @@ import numpy as np
 
 from ..runtime.jit import kernel, parallel_kernel, prange
 from .derived import derived
-from .scene import point_range
 
 
 def runs(face_polygon: np.ndarray) -> np.ndarray:
@@ -144,7 +143,7 @@ def _per_polygon(scene):
     run = (runs(scene.face_polygon) if scene.face_polygon is not None
            else np.arange(scene.n_faces + 1, dtype=np.int64))
     pts = np.ascontiguousarray(scene.positions, np.float64)
-    lo, hi = point_range(scene)
+    lo, hi = scene.point_range()
     half = float(np.max(hi - lo)) / 2.0
     point = np.empty((len(run) - 1, 3))
     normal = np.empty((len(run) - 1, 3))
