@@ -99,6 +99,14 @@ def _put_hex(out, n, rgba8):
 
 
 @inline_kernel
+def _put_pair(out, n, x, y):
+    """``x y``: two integers and the space between them."""
+    n = _put_int(out, n, x)
+    out[n] = 32
+    return _put_int(out, n + 1, y)
+
+
+@inline_kernel
 def _put_int(out, n, value):
     """The decimal digits of ``value`` at out[n:]. Returns the new length."""
     if value < 0:
@@ -148,10 +156,7 @@ def _path_text(rgba8, seams, opacities, opacity_start, step, ring_start, path_st
                 elif v > a:
                     out[n] = 32
                     n += 1
-                n = _put_int(out, n, step[v, 0])
-                out[n] = 32
-                n += 1
-                n = _put_int(out, n, step[v, 1])
+                n = _put_pair(out, n, step[v, 0], step[v, 1])
             if b - a == 1:
                 out[n] = 108
                 n += 1
@@ -211,10 +216,7 @@ def _polyline_text(step, start):
             if wrote:
                 out[n] = 32
                 n += 1
-            n = _put_int(out, n, step[v, 0])
-            out[n] = 32
-            n += 1
-            n = _put_int(out, n, step[v, 1])
+            n = _put_pair(out, n, step[v, 0], step[v, 1])
             wrote = True
         if not wrote:
             # a line shorter than the grid: a dot, which the round cap draws

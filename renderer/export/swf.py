@@ -224,18 +224,7 @@ def _encode_lines(pts, start, out):
         if k == 0:
             pos = _put(out, pos, 1, 1)                      # LineStyle 1
         for v in range(a, b - 1):
-            dx = pts[v + 1, 0] - pts[v, 0]
-            dy = pts[v + 1, 1] - pts[v, 1]
-            longest = max(abs(dx), abs(dy))
-            n = (longest + 65534) // 65535 if longest > 65535 else 1
-            sx = 0
-            sy = 0
-            for i in range(1, n + 1):
-                tx = (dx * i) // n
-                ty = (dy * i) // n
-                pos = _edge(out, pos, tx - sx, ty - sy)
-                sx = tx
-                sy = ty
+            pos = _long_edge(out, pos, pts[v + 1, 0] - pts[v, 0], pts[v + 1, 1] - pts[v, 1])
     pos = _put(out, pos, 0, 6)                              # EndShapeRecord
     return (pos + 7) >> 3
 
@@ -272,6 +261,23 @@ def _sbits(v):
         u >>= 1
         n += 1
     return n
+
+
+@kernel
+def _long_edge(out, pos, dx, dy):
+    """An edge of any length as StraightEdgeRecords of at most 65535 twips each (the
+    longest delta a record's 16 + 2 bits hold), the pieces' ends on the integer grid."""
+    longest = max(abs(dx), abs(dy))
+    n = (longest + 65534) // 65535 if longest > 65535 else 1
+    sx = 0
+    sy = 0
+    for i in range(1, n + 1):
+        tx = (dx * i) // n
+        ty = (dy * i) // n
+        pos = _edge(out, pos, tx - sx, ty - sy)
+        sx = tx
+        sy = ty
+    return pos
 
 
 @kernel
@@ -332,17 +338,6 @@ def _encode_records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits,
         prev_line = line
         for k in range(a, b):
             nxt = k + 1 if k + 1 < b else a
-            dx = pts[nxt, 0] - pts[k, 0]
-            dy = pts[nxt, 1] - pts[k, 1]
-            longest = max(abs(dx), abs(dy))
-            n = (longest + 65534) // 65535 if longest > 65535 else 1
-            sx = 0
-            sy = 0
-            for i in range(1, n + 1):
-                tx = (dx * i) // n
-                ty = (dy * i) // n
-                pos = _edge(out, pos, tx - sx, ty - sy)
-                sx = tx
-                sy = ty
+            pos = _long_edge(out, pos, pts[nxt, 0] - pts[k, 0], pts[nxt, 1] - pts[k, 1])
     pos = _put(out, pos, 0, 6)                               # EndShapeRecord
     return (pos + 7) >> 3

@@ -50,21 +50,9 @@ import numpy as np
 from ..kernels.arrays import batch_with_room, grow, room_for_pieces
 from ..model.batch import Polys, flat_arrays, grown_batch
 from ..errors import WorkLimitError
-from ..kernels.geometry import (
-    PLANE_BOX_WIDTH,
-    XMAX,
-    XMIN,
-    YMAX,
-    YMIN,
-    ZMAX,
-    ZMIN,
-    edge_cut,
-    newell_normals,
-    normalised_points,
-    plane_box,
-    power_of_two_extent,
-    split_by_plane,
-)
+from ..kernels.geometry import PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN
+from ..kernels.geometry import (edge_cut, newell_normals, normalised_points, plane_box,
+                                power_of_two_extent, split_by_plane)
 from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 from .seams import close_t_junctions

@@ -63,23 +63,9 @@ import numpy as np
 from ..kernels.arrays import batch_with_room, grow, room_for_pieces
 from ..model.batch import Polys, flat_arrays, grown_batch, select_csr
 from ..errors import RenderError, WorkLimitError
-from ..kernels.geometry import (
-    PLANE_A,
-    PLANE_B,
-    PLANE_BOX_WIDTH,
-    PLANE_C,
-    PLANE_D,
-    XMAX,
-    XMIN,
-    YMAX,
-    YMIN,
-    ZMAX,
-    ZMIN,
-    overlap_xy,
-    plane_box,
-    power_of_two_extent,
-    split_by_plane,
-)
+from ..kernels.geometry import PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE_D
+from ..kernels.geometry import XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN
+from ..kernels.geometry import overlap_xy, plane_box, power_of_two_extent, split_by_plane
 from ..kernels.grid import cell_range, grid_insert, grid_over, grid_shape, xy_boxes
 from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL

@@ -32,7 +32,7 @@ import numpy as np
 from ..kernels.arrays import grow
 from ..model.derived import derived
 from ..kernels.grid import cell_range, grid_insert, grid_over, xy_boxes
-from ..runtime.jit import kernel
+from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 
 
@@ -310,24 +310,24 @@ def _hidden_part(f, a, b, P, S, plane, eps_xy, eps_z):
         # distance inside (left of the edge for orient 1)
         da = orient * (ex * (ay - P[k, 1]) - ey * (ax - P[k, 0])) / el
         db = orient * (ex * (by - P[k, 1]) - ey * (bx - P[k, 0])) / el
-        da -= eps_xy
-        db -= eps_xy
-        if da <= 0.0 and db <= 0.0:
-            return 1.0, 0.0
-        if da < 0.0:
-            t0 = max(t0, da / (da - db))
-        elif db < 0.0:
-            t1 = min(t1, da / (da - db))
+        t0, t1 = _where_positive(t0, t1, da - eps_xy, db - eps_xy)
         if t0 >= t1:
             return t0, t1
     ga = plane[f, 0] * ax + plane[f, 1] * ay + plane[f, 2] - az - eps_z
     gb = plane[f, 0] * bx + plane[f, 1] * by + plane[f, 2] - bz - eps_z
-    if ga <= 0.0 and gb <= 0.0:
+    return _where_positive(t0, t1, ga, gb)
+
+
+@inline_kernel
+def _where_positive(t0, t1, da, db):
+    """(t0, t1) narrowed to where the function linear from ``da`` at 0 to ``db`` at 1 is
+    positive (empty, t0 >= t1, where it is nowhere)."""
+    if da <= 0.0 and db <= 0.0:
         return 1.0, 0.0
-    if ga < 0.0:
-        t0 = max(t0, ga / (ga - gb))
-    elif gb < 0.0:
-        t1 = min(t1, ga / (ga - gb))
+    if da < 0.0:
+        t0 = max(t0, da / (da - db))
+    elif db < 0.0:
+        t1 = min(t1, da / (da - db))
     return t0, t1
 
 

@@ -182,19 +182,12 @@ def _merge_masked(s, r, idx, tri_face):
     looked for behind it where it is dropped."""
     frame = r.frame
     xyzw, tri_r, init, key = _peel_setup(s, r, frame, idx)
-    init = init.copy()
-    ceiling = np.full(init.shape, np.inf, np.float32)
+    depth_range = {"init": init.copy(), "ceiling": np.full(init.shape, np.inf, np.float32)}
     colour, uv, dev = vertex_columns(r)
     float_depth = frame.depth.dtype == np.float32
-    for layer in range(MAX_MASK_LAYERS + 1):
-        fr = _raster(s, r, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
-        hit = fr.tri_id >= 0
-        if not hit.any():
-            break
-        if layer == MAX_MASK_LAYERS:
-            raise RenderError(f"more than {MAX_MASK_LAYERS} alpha-masked surfaces are cut away "
-                              "in front of one another at one pixel")
-        ids = np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
+    for fr, hit, ids in _layers(s, r, xyzw, tri_r, idx, depth_range, MAX_MASK_LAYERS,
+                                f"more than {MAX_MASK_LAYERS} alpha-masked surfaces are cut "
+                                "away in front of one another at one pixel"):
         kept = shade.mask_kept(ids, fr.bary, r.tri, tri_face, r.polys, s.lighting, colour,
                                uv, dev)
         won = hit & kept
@@ -210,8 +203,8 @@ def _merge_masked(s, r, idx, tri_face):
                 frame.depth[won] = np.round(np.clip(depth[won], 0.0, 1.0)
                                             * raster.DEPTH24).astype(np.int32)
             # nothing behind a kept sample is looked for again
-            init = np.where(won, fr.depth, init).astype(np.float32)
-        ceiling = np.where(hit, fr.depth, ceiling).astype(np.float32)
+            depth_range["init"] = np.where(won, fr.depth, depth_range["init"]).astype(
+                np.float32)
 
 
 def vertex_columns(r):
@@ -391,26 +384,37 @@ def outlines(s, r, tri_face, front, joints) -> np.ndarray:
                             s.line_width * s.ssaa, rays, s.ssaa)
 
 
+def _layers(s, r, xyzw, tri_r, idx, depth_range: dict, limit: int, too_many: str):
+    """The layers of the raster triangles ``idx`` (as ``_peel_setup`` gives them), front
+    to back: each nearest sample behind ``depth_range["ceiling"]`` and in front of
+    ``depth_range["init"]`` (which the caller may move between layers), as (frame, hit,
+    ids of the raster triangles seen); RenderError ``too_many`` past ``limit`` layers."""
+    for layer in range(limit + 1):
+        fr = _raster(s, r, xyzw, tri_r, True, depth_init=depth_range["init"],
+                     depth_ceiling=depth_range["ceiling"])
+        hit = fr.tri_id >= 0
+        if not hit.any():
+            return
+        if layer == limit:
+            raise RenderError(too_many)
+        yield fr, hit, np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
+        depth_range["ceiling"] = np.where(hit, fr.depth, depth_range["ceiling"]).astype(
+            np.float32)
+
+
 def _blend_layers(s, r, opaque: np.ndarray, surf, front, tri_face, background) -> np.ndarray:
     """The transparent triangles ``r.see_through`` peeled front to back over ``opaque``."""
     frame, polys = r.frame, r.polys
     idx = r.see_through
     xyzw, tri_r, init, _ = _peel_setup(s, r, frame, idx)
-    ceiling = np.full(init.shape, np.inf, np.float32)
+    depth_range = {"init": init, "ceiling": np.full(init.shape, np.inf, np.float32)}
     acc = np.zeros(opaque.shape, np.float32)
-    for layer in range(MAX_LAYERS + 1):
-        fr = _raster(s, r, xyzw, tri_r, True, depth_init=init, depth_ceiling=ceiling)
-        hit = fr.tri_id >= 0
-        if not hit.any():
-            break
-        if layer == MAX_LAYERS:
-            raise RenderError(f"more than {MAX_LAYERS} transparent surfaces overlap at one "
-                              "pixel; make some of them opaque")
-        ids = np.where(hit, idx[np.maximum(fr.tri_id, 0)], -1).astype(np.int32)
+    for fr, hit, ids in _layers(s, r, xyzw, tri_r, idx, depth_range, MAX_LAYERS,
+                                f"more than {MAX_LAYERS} transparent surfaces overlap at one "
+                                "pixel; make some of them opaque"):
         pic, alpha = shade.resolve(ids, fr.bary, r.tri, tri_face, front, polys, s.lighting,
                                    surf, background)
         _under(acc, pic, alpha, hit)
-        ceiling = np.where(hit, fr.depth, ceiling).astype(np.float32)
     out = np.empty_like(opaque)
     _over(acc, opaque, out)
     return out
