@@ -11,7 +11,7 @@ from PIL import Image
 import client_tools as ct
 from vrender.cli.main import main
 
-MODELS = Path("/work/shared/models")
+MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"  # as conftest.py
 SCENES = {"house": ["house"], "jewel": ["jewel"],
           "teapot": [str(MODELS / "utah-teapot" / "teapot.obj"), "--edges"]}
 VIEWS = ["isometric", "cabinet", "dimetric"]
