@@ -217,12 +217,20 @@ def test_a_buffer_url_is_refused_without_any_request(tmp_path):
 def test_an_absurd_size_is_refused_before_anything_is_allocated(tmp_path):
     """The refusal says how much memory the frame buffers would take (hundreds of GiB),
     and the process never grows beyond an ordinary start."""
-    p = subprocess.Popen([str(RENDER), "house", "--size", "100000x100000", "-o",
-                          str(tmp_path / "big.png")], stderr=subprocess.PIPE)
-    err = p.stderr.read().decode()
-    _, status, usage = os.wait4(p.pid, 0)
-    p.returncode = os.waitstatus_to_exitcode(status)
-    assert p.returncode == 1
+    # Linux folds a parent's resident size at fork into its child's peak, which survives the
+    # exec: the render is started from a small launcher, not from this (large) test process
+    launcher = ("import os, subprocess, sys\n"
+                "p = subprocess.Popen(sys.argv[1:], stderr=subprocess.PIPE)\n"
+                "err = p.stderr.read()\n"
+                "_, status, usage = os.wait4(p.pid, 0)\n"
+                "sys.stderr.buffer.write(err)\n"
+                "print(os.waitstatus_to_exitcode(status), usage.ru_maxrss)\n")
+    run = subprocess.run([sys.executable, "-c", launcher, str(RENDER), "house", "--size",
+                          "100000x100000", "-o", str(tmp_path / "big.png")],
+                         capture_output=True, text=True, timeout=300)
+    err = run.stderr
+    returncode, maxrss = (int(v) for v in run.stdout.split())
+    assert returncode == 1
     assert "would need about 335.3 GiB of frame buffers" in err
-    assert usage.ru_maxrss * 1024 < 400 * 2 ** 20  # Linux reports KiB
+    assert maxrss * 1024 < 400 * 2 ** 20  # Linux reports KiB
     assert list(tmp_path.iterdir()) == []
