@@ -1,6 +1,6 @@
 """Golden images of the vector drawings, as a third-party client draws them: the SVG of the
 house in three views and of the jewel (fills, and the visible edges computed in object
-space), rasterised by resvg and compared with ``golden/drawings/`` by ``render diff``'s
+space), rasterised by resvg and compared with ``tests/golden_drawings/`` by ``render diff``'s
 comparison (renderer/jobs/compare.py). ``--golden-update`` writes them again."""
 from pathlib import Path
 
@@ -12,7 +12,7 @@ from vrender.renderer.export.output import write_atomic
 from vrender.renderer.jobs.compare import Tolerance, check_file
 
 ROOT = Path(__file__).resolve().parents[1]
-GOLDEN = ROOT / "golden" / "drawings"
+GOLDEN = ROOT / "tests" / "golden_drawings"  # not golden/: those are the manifest's jobs
 RESULTS = ROOT / "build" / "golden-results" / "drawings"
 DRAWINGS = [("house", "isometric"), ("house", "cabinet"), ("house", "twopoints"),
             ("house", "isometric", "--lines-only", "--hidden-lines", "dashed"),

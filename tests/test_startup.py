@@ -311,7 +311,10 @@ def test_other_environments_are_rebuilt_as_numba_rebuilds_them():
 
 LINKED = """
 import numpy as np
+import vrender
 from vrender.renderer.runtime.jit import kernel
+
+vrender.tune_process()  # the loading replacements, as the render command has them
 
 @kernel
 def step(x):
@@ -320,7 +323,7 @@ def step(x):
 
 
 def test_a_kernel_compiled_after_cached_code_loads_links_against_it(tmp_path):
-    """Cached code is loaded without its bitcode parsed (renderer/runtime/jit.py); a compilation
+    """Cached code is loaded without its bitcode parsed (renderer/runtime/patches.py); a compilation
     that calls it afterwards in the same process parses and links it, and runs right."""
     (tmp_path / "linked_steps.py").write_text(LINKED)
     use = ("import sys, numba\n"
