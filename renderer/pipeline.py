@@ -33,7 +33,6 @@ from __future__ import annotations
 import time
 import warnings
 from collections import Counter
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -154,9 +153,17 @@ class Flow:
     picture: object = None
 
     def __getattr__(self, name):
-        if name == "setup":  # not made yet (a copy being built)
+        if name == "setup" or name.startswith("__"):  # not made yet (a copy being built)
             raise AttributeError(name)
         return getattr(self.setup, name)
+
+    def adding(self, products: dict) -> "Flow":
+        """This flow with ``products`` (fields of it) added or replaced: a new Flow, made
+        without the dataclass's checks (a stage's products are per frame)."""
+        flow = object.__new__(Flow)
+        flow.__dict__.update(self.__dict__)
+        flow.__dict__.update(products)
+        return flow
 
     @property
     def frame(self):
@@ -310,7 +317,7 @@ def run(work: Flow, stage_list: list[Stage]) -> Flow:
         products = dict(products or {})
         flow.stats.update(products.pop("stats", {}))
         assert set(products) <= set(stage.gives), (stage.name, sorted(products))
-        flow = dataclasses.replace(flow, **products)
+        flow = flow.adding(products)
         STAGE_RUNS[stage.name] += 1
         for hook in STAGE_HOOKS:
             hook(flow, stage)
