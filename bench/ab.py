@@ -3,8 +3,8 @@
 
     python bench/ab.py --before ../other/.venv/bin/python [--rounds 5]
 
-Each round runs, for this checkout and then the other (their own interpreters, each in a
-fresh process tuned as the render command is), the warm frames of the 10k and 1M torus
+Each round runs, for this checkout and the other in turn, each first in every other round
+(their own interpreters, each in a fresh process tuned as the render command is), the warm frames of the 10k and 1M torus
 knots of ../shared/bench/scenes.py at 1920x1080 (flat, flat with outlines, Gouraud, Phong;
 median of 5 re-renders after one warm-up), and the whole `render` process of the house and
 of the 1M mesh. Prints one table of medians over the rounds and the ratio now / before.
@@ -94,7 +94,9 @@ def main():
     sides = {"now": now, "before": a.before}
     rows: dict = {}
     for r in range(a.rounds):
-        for side, python in sides.items():
+        # the two sides in turn, each first in every other round
+        order = list(sides.items()) if r % 2 == 0 else list(sides.items())[::-1]
+        for side, python in order:
             render = os.path.join(os.path.dirname(python), "render")
             for key, value in frames(python, paths).items():
                 rows.setdefault(f"warm frame {key}", {}).setdefault(side, []).append(value)
