@@ -11,12 +11,12 @@ pipeline stops (``pipeline.stages``):
   painter's order of an object-space backend);
 - ``Need.WORLD``: the world scene itself and the view model (3D formats).
 
-The command line's ``--format`` choices, the lookup of a format by extension and the default
-hidden-surface backend of a format and the options it refuses all come from here; a new
-format is an entry here and a
-module beside this one with ``write(products, options, exporter) -> bytes`` (``products`` is
-a list: one per frame of a movie, one for a plain picture). The writer module is imported only
-when something is written in its format.
+The command line's ``--format`` choices, the lookup of a format by extension
+(``format_for``), a format's default hidden-surface backend and the options it refuses all
+come from here; a new format is an entry here and a module beside this one with
+``write(products, options, exporter) -> bytes`` (``products`` is a list: one per frame of a
+movie, one for a plain picture). The writer module is imported only when something is
+written in its format.
 """
 from __future__ import annotations
 
