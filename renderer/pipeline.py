@@ -171,10 +171,6 @@ class Flow:
         return None if self.raster is None else self.raster.frame
 
 
-#: the set-up of one render on its way through the stages (what ``prepare`` returns is a
-#: Flow with no products yet, so that ``run`` can take either)
-Work = Flow
-
 
 @dataclass(frozen=True)
 class Stage:
