@@ -167,6 +167,16 @@ RULES: tuple[Rule, ...] = (
          lambda o: o.lines_only and o.edges is False and o.hidden_lines == "none",
          lambda o: "--lines-only with --no-edges and no --hidden-lines would draw nothing: "
                    "drop --no-edges, or add --hidden-lines"),
+    Rule("vector_textures", lambda o: o.vector_textures is not None and (
+        o.lines_only or o.fill is not None),
+         lambda o: ("--lines-only draws no fills" if o.lines_only else
+                    "--fill gives every polygon one colour")
+         + ", so --vector-textures would do nothing: drop one of them"),
+    Rule("vector_textures",
+         lambda o: o.vector_textures == "image" and str(o.vector) == "painter",
+         lambda o: "--vector painter draws a textured face in its texture's mean colour "
+                   "(images are drawn over the visible fragments): drop --vector-textures "
+                   "image, or --vector painter"),
     Rule("fill", lambda o: o.lines_only and o.fill is not None,
          lambda o: "--lines-only draws no fills, so --fill would do nothing: give one of "
                    "them"),

@@ -397,6 +397,11 @@ OPTIONS: tuple[Option, ...] = (
            "boundary, the smallest file); 'painter' every surviving polygon back to front, "
            "which translucent fills need [default: fragments, painter when a fill is "
            "translucent].", "vector", show_default=False),
+    Option("vector_textures", "--vector-textures", choice(("image", "mean")), None,
+           "SVG, PDF, SWF: 'image' draws a textured face with its texture (an image of its "
+           "texels clipped to its visible fragments, multiplied by its light); 'mean' fills "
+           "it with its texture's mean colour over the face, for small files [default: "
+           "image].", "vector", show_default=False),
     Option("fill", "--fill", colour, None, "One fill colour (with alpha) for every polygon of "
            "a vector output instead of the shaded colours (FILLCOLOR of Script 10.8.7).",
            "vector", show_default=False),

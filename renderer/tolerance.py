@@ -133,9 +133,10 @@ class Tolerances:
     # ---- edges of a drawing (hsr/edges.py), device pixels and NPC depth ---------------------
 
     #: A point of an edge within this many pixels of a polygon's edge line is on its boundary,
-    #: not inside it: the faces beside an edge, whose boundary it is (to the rounding of
-    #: the projection, ~1e-12 pixels), never hide it; far below what a file keeps (a tenth
-    #: of a pixel).
+    #: which hides it as the inside does (where the plane is nearer): an edge seen along the
+    #: cut between two pieces of one occluding face lies on both pieces' boundaries (to the
+    #: rounding of the projection, ~1e-12 pixels); far below what a file keeps (a tenth of
+    #: a pixel).
     edge_on_line: float = 1e-6
 
     #: A polygon hides a point of an edge when its plane is nearer there by more than this
@@ -143,11 +144,24 @@ class Tolerances:
     #: coplanar faces at its depth along it.
     edge_depth: float = 1e-9
 
+    #: A face whose projection's area is below this times its perimeter squared (NPC) is
+    #: seen edge-on, turning neither side to the viewer: a sliver a billionth of its size
+    #: wide, the rounding of a face exactly along the line of sight (an isometric view of a
+    #: box's rim), whose sign says nothing.
+    face_edge_on: float = 1e-9
+
     #: Pieces of an edge shorter than this many pixels are dropped: the rounding where an
     #: edge enters a face that hides it at one of its ends (a piece of about
     #: ``edge_on_line`` over the sine of their angle), a thousandth of a pixel at most,
     #: below every file's grid.
     edge_piece: float = 1e-3
+
+    # ---- textures of a drawing (export/textures.py), device pixels --------------------------
+
+    #: A perspective view's texture image is split into tiles until each tile's affine
+    #: placement is within this many pixels of the texture's true (projective) place
+    #: everywhere on it: a third of a pixel, below what the clients' anti-aliasing shows.
+    vector_texture_error: float = 1.0 / 3.0
 
 
 TOL = Tolerances()

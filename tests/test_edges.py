@@ -252,3 +252,56 @@ def test_png_lines_only_is_the_outlines_over_the_background(tmp_path):
     assert np.array_equal(lines[dark], plain[dark])
     assert np.all(lines[~dark][:, :3] > 128)
     assert (lines[~dark][:, :3].sum(axis=1) == 765).mean() > 0.95
+
+
+def test_an_edge_seen_along_the_cut_between_two_pieces_of_an_occluder_is_hidden():
+    """A square made of two triangles stands in front of a far triangle whose long edge (a
+    boundary) lies exactly behind the square's diagonal cut: the cut is no line of the
+    drawing, and the far edge is hidden along all of it, not drawn through the square."""
+    near = [(0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]
+    far = [(0, 0, 0), (1, 0, 0), (1, 1, 0)]
+    v = np.array(near + far, float)
+    scene = scene_from(v, [(0, 1, 2), (0, 2, 3), (4, 5, 6)])
+    _, pieces = pieces_by_edge(scene, view="orthoz", cull=False)
+    diagonal = pieces[(4, 6)]
+    assert diagonal and all(h for h, _ in diagonal), diagonal
+    assert (0, 2) not in pieces      # the near square's cut, within the crease angle
+
+
+def test_a_box_seen_along_an_axis_is_outlined_by_its_front_faces_edges():
+    """Looking down z, a box's four side faces are seen edge-on: their edges with the front
+    face are the outline of the picture, drawn whole and visible (a contour), and the back
+    face's edges behind them are hidden."""
+    cube = cube_scene()
+    w, pieces = pieces_by_edge(cube, view="orthoz")
+    h = np.column_stack([cube.positions, np.ones(8)]) @ w.viewing.clip_from_world.T
+    depth = h[:, 2] / h[:, 3]
+    near = set(np.flatnonzero(depth > np.median(depth)).tolist())
+    outline_edges = [k for k in pieces if set(k) <= near]
+    assert len(outline_edges) == 4
+    for key in outline_edges:
+        assert not any(hidden for hidden, _ in pieces[key]), (key, pieces[key])
+        assert sum(length for _, length in pieces[key]) > 50
+
+
+def test_the_jewels_outline_is_drawn_where_its_faces_are_seen_edge_on():
+    """In the isometric view the jewel's green solid shows faces exactly edge-on along its
+    outline: every outline pixel of the picture (lines only) lies within 2 pixels of a
+    visible piece of the drawing's edges."""
+    from vrender.renderer.load import load_scene
+
+    jewel = load_scene("jewel")
+    options = dict(view="isometric", lines_only=True)
+    w = edge_work(jewel, **options)
+    seg = hidden_lines.segments(w.setup, w.polys, w.workstation)
+    shown = pipeline.render(jewel, render_options(size=(300, 300), **options)).rgba
+    ink = shown[..., :3].astype(int).sum(axis=2) < 3 * 128
+    drawn = np.zeros_like(ink)
+    for (a, b), hidden in zip(seg.xy, seg.hidden):
+        if hidden:
+            continue
+        for t in np.linspace(0, 1, int(np.hypot(*(b - a)) * 4) + 2):
+            x, y = (a + t * (b - a)).astype(int)
+            drawn[max(y - 2, 0):y + 3, max(x - 2, 0):x + 3] = True
+    assert ink.sum() > 500
+    assert (ink & ~drawn).sum() <= 0.002 * ink.sum()

@@ -124,7 +124,7 @@ def test_gouraud_is_one_colour_per_path_the_mean_of_its_vertices_and_says_so():
     assert sides and all(pic.rgba[i, 1] == 0 and 0 < pic.rgba[i, 0] < 1 for i in sides)
 
 
-def test_textures_are_drawn_in_their_materials_diffuse_colour_and_say_so():
+def test_a_see_through_texture_is_drawn_in_its_mean_colour_and_says_so():
     v, f = box()
     tex = Texture(image=np.zeros((2, 2, 4), np.uint8))
     scene = scene_from(v, f).replace(materials=(Material(diffuse=(0.2, 0.4, 0.6), texture=tex),))

@@ -42,7 +42,7 @@ class Refusal:
 
 def _set(o, name) -> bool:
     """Whether option ``name`` asks for something (given, or on)."""
-    if name in ("vector", "fill", "hsr"):
+    if name in ("vector", "fill", "hsr", "vector_textures"):
         return getattr(o, name) is not None
     if name == "hidden_lines":
         return str(o.hidden_lines) != "none"
@@ -56,7 +56,7 @@ _3D_ONLY = Refusal(("embed_textures",), "--embed-textures applies to VRML and X3
 #: a picture of pixels: the options that shape vector or 3D outputs
 PICTURE_REFUSES = (
     _3D_ONLY,
-    Refusal(("vector", "fill", "vrml_ortho", "swf_compress"),
+    Refusal(("vector", "fill", "vector_textures", "vrml_ortho", "swf_compress"),
             "{flags} cannot apply to {a} picture (they shape vector or 3D outputs: SVG, PDF, "
             "SWF, VRML, X3D)", _set),
 )
@@ -87,8 +87,8 @@ def _world_refuses(viewpoint: str) -> tuple:
         ("vrml_ortho",), "--vrml-ortho applies to .wrl files only ({a} file " + viewpoint + ")",
         _set),) if viewpoint else ()) + (
         # VRML's lines have no width (the edges' colour is --line-color's)
-        Refusal(("vector", "fill", "line_width", "hidden_lines", "lines_only", "hsr",
-                 "hsr_budget", "seed", "depth_bits"),
+        Refusal(("vector", "fill", "vector_textures", "line_width", "hidden_lines",
+                 "lines_only", "hsr", "hsr_budget", "seed", "depth_bits"),
                 "{flags} cannot apply to {a} file, which holds the scene itself, not a picture",
                 _set),
         Refusal(("clip",), "--clip cannot be expressed in {a} file (its viewpoints have no "

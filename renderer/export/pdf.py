@@ -7,7 +7,8 @@ page once (``0.1 0 0 -0.1 0 H cm``: tenths of a pixel, y down) so that every coo
 an integer, then fills each path with the non-zero rule (``f``) or fills and strokes it
 (``B``, round joins); opaque paths without outlines get a thin stroke in their
 own colour (``paths.SEAM_WIDTH``), so that no background shows between adjacent ones. The drawing's edges (``picture.lines``) follow, one stroked path
-(``S``) per line style, hidden lines with a dash pattern (``d``). No dates, and the file ID is a digest of the content: the same picture
+(``S``) per line style, hidden lines with a dash pattern (``d``). A textured path's images
+(``export/textures.py``) are image XObjects drawn over the fills, clipped to the path. No dates, and the file ID is a digest of the content: the same picture
 gives the same bytes.
 """
 from __future__ import annotations
@@ -78,6 +79,10 @@ def encode(picture) -> bytes:
             fill += f"{_rgb(rgba8)} RG "
             op = "B"
         ops.append(fill + " ".join(rings[ps[p]:ps[p + 1]]) + f" {op}")
+    images = []
+    if picture.textures:
+        ops.append(f"/{state(255, 255)} gs")
+        images = _texture_images(picture, ops)
     for line_set in picture.lines:
         if line_set.n_lines:
             level = np.clip(np.rint(np.asarray(line_set.rgba) * 255), 0, 255).astype(int)
@@ -85,14 +90,17 @@ def encode(picture) -> bytes:
     content = zlib.compress("\n".join(ops).encode("ascii"), 9)
     gstates = " ".join(f"/{name} << /ca {fa / 255:.4f} /CA {sa / 255:.4f} >>"
                        for (fa, sa), name in states.items())
+    # the images are the objects after the content stream
+    xobjects = (" /XObject << " + " ".join(f"/I{k} {5 + k} 0 R" for k in range(len(images)))
+                + " >>") if images else ""
     objects = [
         b"<< /Type /Catalog /Pages 2 0 R >>",
         b"<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
         (f"<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {w} {h}] /Contents 4 0 R "
-         f"/Resources << /ExtGState << {gstates} >> >> >>").encode("ascii"),
+         f"/Resources << /ExtGState << {gstates} >>{xobjects} >> >>").encode("ascii"),
         f"<< /Length {len(content)} /Filter /FlateDecode >>\nstream\n".encode("ascii")
         + content + b"\nendstream",
-    ]
+    ] + images
     out = [b"%PDF-1.4\n%\xe2\xe3\xcf\xd3\n"]
     offsets = []
     size = len(out[0])
@@ -107,6 +115,46 @@ def encode(picture) -> bytes:
     trailer = (f"trailer\n<< /Size {len(objects) + 1} /Root 1 0 R /ID [<{digest}> <{digest}>] "
                f">>\nstartxref\n{size}\n%%EOF\n")
     return b"".join(out) + "".join(xref).encode("ascii") + trailer.encode("ascii")
+
+
+def _texture_images(picture, ops: list) -> list:
+    """The textured paths' images (``textures.TextureImages``) as image XObjects (Flate
+    RGB, interpolated), and their operators appended to ``ops``: per textured path ``q``,
+    its shape as the clip (``W n``), per image ``q <map> cm /Ik Do Q``, ``Q``. They come
+    after the fills, which stay under them as their seams' closure."""
+    layer = picture.textures
+    ints = fixed(layer.clip_xy, PER_PIXEL)
+    rs, ps = picture.ring_start, picture.path_start
+    paths, first = layer.runs()
+    last = np.append(first[1:], len(layer))
+    bodies = []
+    for i, p in enumerate(paths.tolist()):
+        shape = []
+        for r in range(ps[p], ps[p + 1]):
+            pts = [f"{x} {y}" for x, y in ints[rs[r]:rs[r + 1]].tolist()]
+            shape.append(f"{pts[0]} m {' l '.join(pts[1:])} l h")
+        ops.append("q " + " ".join(shape) + " W n")
+        for k in range(first[i], last[i]):
+            w, h = (int(v) for v in layer.size[k])
+            m = layer.matrix[k] * PER_PIXEL
+            # the unit square of image space (its first row at the top) to the image's place
+            nums = (m[0, 0] * w, m[1, 0] * w, -m[0, 1] * h, -m[1, 1] * h,
+                    m[0, 1] * h + m[0, 2], m[1, 1] * h + m[1, 2])
+            own = ""
+            if np.isfinite(layer.triangle[k, 0, 0]):
+                # the image's own triangle, on the page
+                tri = layer.triangle[k] @ m[:, :2].T + m[:, 2]
+                pts = [f"{x:.1f} {y:.1f}" for x, y in tri.tolist()]
+                own = f"q {pts[0]} m {pts[1]} l {pts[2]} l h W n "
+            ops.append(own + "q " + " ".join(f"{v:.4f}".rstrip("0").rstrip(".") for v in nums)
+                       + f" cm /I{len(bodies)} Do Q" + (" Q" if own else ""))
+            data = zlib.compress(np.ascontiguousarray(layer.image(k)[..., :3]).tobytes(), 6)
+            bodies.append((f"<< /Type /XObject /Subtype /Image /Width {w} /Height {h} "
+                           "/ColorSpace /DeviceRGB /BitsPerComponent 8 /Interpolate true "
+                           f"/Filter /FlateDecode /Length {len(data)} >>\nstream\n"
+                           ).encode("ascii") + data + b"\nendstream")
+        ops.append("Q")
+    return bodies
 
 
 def _lines(line_set, level, gs: str) -> str:

@@ -13,6 +13,9 @@ the same picture gives the same bytes.
 """
 from __future__ import annotations
 
+import base64
+import io
+
 import numpy as np
 
 from ..runtime.jit import inline_kernel, kernel
@@ -31,8 +34,9 @@ def write(products, options, exporter) -> bytes:
 def encode(picture) -> bytes:
     """The bytes of an SVG document drawing ``picture`` (a vector.VectorPicture)."""
     w, h = picture.width, picture.height
+    xlink = ' xmlns:xlink="http://www.w3.org/1999/xlink"' if picture.textures else ""
     out = ['<?xml version="1.0" encoding="UTF-8"?>\n',
-           f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
+           f'<svg xmlns="http://www.w3.org/2000/svg"{xlink} width="{w}" height="{h}" '
            f'viewBox="0 0 {w * PER_PIXEL} {h * PER_PIXEL}">\n']
     bg = picture.background
     if bg[3] > 0:
@@ -52,6 +56,8 @@ def encode(picture) -> bytes:
         out.append("<g>\n")
     out.append(_paths(picture))
     out.append("</g>\n")
+    if picture.textures:
+        out.append(_texture_images(picture))
     out += [_lines(line_set) for line_set in picture.lines if line_set.n_lines]
     out.append("</svg>\n")
     return b"".join(o if isinstance(o, bytes) else o.encode("ascii") for o in out)
@@ -68,6 +74,91 @@ def _paths(picture) -> bytes:
                       seam_width(picture) is not None, _OPACITY, _OPACITY_START, step,
                       np.ascontiguousarray(rs, np.int64),
                       np.ascontiguousarray(picture.path_start, np.int64)).tobytes()
+
+
+def _texture_images(picture) -> bytes:
+    """The textured paths' images (``textures.TextureImages``): each textured path's shape
+    as a ``<clipPath>``, then per path a group clipped to it holding its images, each a PNG
+    placed by its affine map (clipped to its own triangle where it has one). They come after the fills, which stay under them as their
+    seams' closure."""
+    layer = picture.textures
+    paths, first = layer.runs()
+    last = np.append(first[1:], len(layer))
+    shapes = _subpicture_paths(picture, paths, layer.clip_xy)
+    out = [b"<defs>\n"]
+    for p, shape in zip(paths.tolist(), shapes):
+        out.append(f'<clipPath id="c{p}">'.encode("ascii") + shape + b"</clipPath>\n")
+    # an image's own triangle, in its pixels (the image's transform places it)
+    own = np.flatnonzero(np.isfinite(layer.triangle[:, 0, 0]))
+    for k in own.tolist():
+        (ax, ay), (bx, by), (cx, cy) = (_number3(c) for c in layer.triangle[k])
+        out.append(f'<clipPath id="s{k}"><path d="M{ax} {ay}L{bx} {by}L{cx} {cy}z"/>'
+                   '</clipPath>\n'.encode("ascii"))
+    out.append(b"</defs>\n")
+    for i, p in enumerate(paths.tolist()):
+        out.append(f'<g clip-path="url(#c{p})">'.encode("ascii"))
+        for k in range(first[i], last[i]):
+            w, h = (int(v) for v in layer.size[k])
+            m = layer.matrix[k] * PER_PIXEL
+            nums = " ".join([_number6(m[0, 0]), _number6(m[1, 0]), _number6(m[0, 1]),
+                             _number6(m[1, 1]), _number(m[0, 2]), _number(m[1, 2])])
+            clip = (f' clip-path="url(#s{k})"' if np.isfinite(layer.triangle[k, 0, 0])
+                    else "")
+            out.append(f'<image width="{w}" height="{h}" preserveAspectRatio="none" '
+                       f'transform="matrix({nums})"{clip} xlink:href="data:image/png;base64,'
+                       .encode("ascii") + base64.b64encode(png_bytes(layer.image(k)))
+                       + b'"/>')
+        out.append(b"</g>\n")
+    return b"".join(out)
+
+
+def _number3(point) -> tuple:
+    """A point of an image's own clip, in its pixels, to a thousandth."""
+    return tuple(f"{c:.3f}".rstrip("0").rstrip(".") for c in point)
+
+
+def _number6(value: float) -> str:
+    """A coefficient of an image's map, to a millionth."""
+    text = f"{value:.6f}".rstrip("0").rstrip(".")
+    return "0" if text in ("", "-0") else text
+
+
+def _subpicture_paths(picture, paths, xy) -> list:
+    """The ``<path>`` elements (without their newlines) of the picture's paths ``paths``,
+    their points ``xy`` (the picture's, or moved)."""
+    ints = fixed(xy, PER_PIXEL)
+    ps, rs = picture.path_start, picture.ring_start
+    ring_lo, ring_hi = ps[paths], ps[paths + 1]
+    n_rings = ring_hi - ring_lo
+    rings = np.repeat(ring_lo, n_rings) + np.arange(n_rings.sum()) - np.repeat(
+        np.cumsum(n_rings) - n_rings, n_rings)
+    lens = rs[rings + 1] - rs[rings]
+    pts = np.repeat(rs[rings], lens) + np.arange(lens.sum()) - np.repeat(
+        np.cumsum(lens) - lens, lens)
+    sub = ints[pts]
+    ring_start = np.zeros(len(rings) + 1, np.int64)
+    np.cumsum(lens, out=ring_start[1:])
+    path_start = np.zeros(len(paths) + 1, np.int64)
+    np.cumsum(n_rings, out=path_start[1:])
+    step = np.empty_like(sub)
+    step[1:] = sub[1:] - sub[:-1]
+    step[ring_start[:-1]] = sub[ring_start[:-1]]
+    black = np.zeros((len(paths), 4), np.int64)
+    black[:, 3] = 255
+    text = _path_text(black, False, _OPACITY, _OPACITY_START, step, ring_start,
+                      path_start).tobytes()
+    return text.split(b"\n")[:-1]
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """An (h, w, 4) uint8 image as PNG bytes (RGB when it is opaque everywhere)."""
+    from PIL import Image
+
+    rgb = bool((image[..., 3] == 255).all())
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image[..., :3] if rgb else image),
+                    "RGB" if rgb else "RGBA").save(buf, "PNG")
+    return buf.getvalue()
 
 
 #: ``opacity(level)`` of every 8-bit level, as ASCII: level a is

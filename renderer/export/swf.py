@@ -16,6 +16,11 @@ each ring fills with FillStyle1 and leaves FillStyle0 empty, holes included. Edg
 StraightEdgeRecords with the fewest bits for their deltas (general, horizontal or vertical),
 encoded by a numba kernel into one bit stream.
 
+A textured path's image (``export/textures.py``) is a part of a DefineBitsLossless2 bitmap
+(the images are packed into few) and a clipped bitmap fill of the path's rings, in shapes over the fills; the triangles of a face
+in a perspective view are each a bitmap fill of its own triangle, under a mask (ClipDepth)
+of the path's rings.
+
 The drawing's edges (``picture.lines``) are one more shape per line style over the fills,
 with one LINESTYLE and no fill; a dashed style is written as its dashes (SWF has no dash
 patterns).
@@ -48,7 +53,9 @@ MAX_STYLES = 32767
 MAX_DELTA = 65535
 
 END, SHOW_FRAME, SET_BACKGROUND_COLOR, PLACE_OBJECT2, REMOVE_OBJECT2 = 0, 1, 9, 26, 28
-DEFINE_SHAPE3, FILE_ATTRIBUTES = 32, 69
+DEFINE_SHAPE3, DEFINE_BITS_LOSSLESS2, FILE_ATTRIBUTES = 32, 36, 69
+#: FillStyleType of a clipped bitmap fill, smoothed
+CLIPPED_BITMAP = 0x41
 
 
 def write(products, options, exporter) -> bytes:
@@ -71,7 +78,14 @@ def encode(pictures: list, frame_rate: float = DEFAULT_FRAME_RATE, compress: boo
     body.append(tag(SET_BACKGROUND_COLOR, bg.tobytes()))
     next_id, placed = 1, 0
     for picture in pictures:
-        shapes = list(_shapes(picture))
+        bitmaps, packed = _bitmaps(picture)
+        if next_id + len(bitmaps) > MAX_ID + 1:
+            raise RenderError(f"a SWF movie holds at most {MAX_ID:,} characters; use "
+                              "--vector-textures mean or fewer views")
+        for k, payload in enumerate(bitmaps):
+            body.append(tag(DEFINE_BITS_LOSSLESS2, struct.pack("<H", next_id + k) + payload))
+        shapes = list(_shapes(picture, (next_id, packed)))
+        next_id += len(bitmaps)
         if len(shapes) > MAX_ID:
             raise RenderError(f"a SWF frame holds at most {MAX_ID:,} shapes, this picture "
                               f"has {len(shapes):,} polygons; use --vector fragments")
@@ -80,9 +94,18 @@ def encode(pictures: list, frame_rate: float = DEFAULT_FRAME_RATE, compress: boo
                               "views or --vector fragments")
         body += [tag(REMOVE_OBJECT2, struct.pack("<H", d)) for d in range(1, placed + 1)]
         for depth, shape in enumerate(shapes, start=1):
+            masks = 0
+            if isinstance(shape, tuple):
+                shape, masks = shape
             body.append(tag(DEFINE_SHAPE3, struct.pack("<H", next_id) + shape))
-            # HasMatrix | HasCharacter; the identity MATRIX is one zero byte
-            body.append(tag(PLACE_OBJECT2, struct.pack("<BHH", 0x06, depth, next_id) + b"\0"))
+            if masks:
+                # a mask: HasClipDepth | HasMatrix | HasCharacter, clipping the next shapes
+                body.append(tag(PLACE_OBJECT2, struct.pack("<BHH", 0x46, depth, next_id)
+                                + b"\0" + struct.pack("<H", depth + masks)))
+            else:
+                # HasMatrix | HasCharacter; the identity MATRIX is one zero byte
+                body.append(tag(PLACE_OBJECT2, struct.pack("<BHH", 0x06, depth, next_id)
+                                + b"\0"))
             next_id += 1
         placed = len(shapes)
         body.append(tag(SHOW_FRAME, b""))
@@ -123,8 +146,165 @@ def _style_array(count: int) -> bytes:
     return struct.pack("<B", count) if count < 255 else struct.pack("<BH", 255, count)
 
 
-def _shapes(picture):
-    """The SHAPEWITHSTYLE bodies (after the shape id) of one picture's shapes."""
+#: the side of the bitmaps a picture's texture images are packed into (players keep few
+#: bitmaps well: Ruffle in a browser fails to register thousands)
+ATLAS_SIDE = 2048
+
+
+def _atlases(layer) -> tuple:
+    """The picture's texture images packed into few bitmaps (shelves of ``ATLAS_SIDE``
+    pixels, a pixel of gap between images): (list of (h, w, 4) uint8 bitmaps, (K,) bitmap
+    of each image, (K, 2) its top-left corner there). An image larger than a bitmap's
+    side is a bitmap of its own."""
+    k_all = len(layer)
+    size = layer.size
+    order = np.lexsort((-size[:, 0], -size[:, 1]))          # tall first
+    where = np.zeros((k_all, 2), np.int64)
+    which = np.zeros(k_all, np.int64)
+    shapes, x, y, shelf, current = [], 0, 0, 0, -1
+    for k in order.tolist():
+        w, h = int(size[k, 0]), int(size[k, 1])
+        if w + 1 > ATLAS_SIDE or h + 1 > ATLAS_SIDE:
+            shapes.append((h, w))
+            which[k] = len(shapes) - 1
+            continue
+        if current < 0 or x + w + 1 > ATLAS_SIDE:
+            x, y, shelf = 0, y + shelf, 0
+        if current < 0 or y + h + 1 > ATLAS_SIDE:
+            shapes.append([0, 0])
+            current, x, y, shelf = len(shapes) - 1, 0, 0, 0
+        where[k] = (x, y)
+        which[k] = current
+        shapes[current][0] = max(shapes[current][0], y + h + 1)
+        shapes[current][1] = max(shapes[current][1], x + w + 1)
+        x, shelf = x + w + 1, max(shelf, h + 1)
+    bitmaps = [np.zeros((h, w, 4), np.uint8) for h, w in shapes]
+    for k in range(k_all):
+        w, h = int(size[k, 0]), int(size[k, 1])
+        x0, y0 = where[k]
+        bitmaps[which[k]][y0:y0 + h, x0:x0 + w] = layer.image(k)
+    return bitmaps, which, where
+
+
+def _bitmaps(picture) -> tuple:
+    """The DefineBitsLossless2 payloads (after the character id) of the picture's texture
+    images, packed (``_atlases``): 32-bit ARGB (format 5), zlib-compressed; and each
+    image's bitmap and place there."""
+    layer = picture.textures
+    if not layer:
+        return [], None
+    bitmaps, which, where = _atlases(layer)
+    out = []
+    for image in bitmaps:
+        h, w = image.shape[:2]
+        argb = np.ascontiguousarray(image[..., [3, 0, 1, 2]])
+        out.append(struct.pack("<BHH", 5, w, h) + zlib.compress(argb.tobytes(), 6))
+    return out, (which, where)
+
+
+def matrix(a: float, b: float, c: float, d: float, tx: int, ty: int) -> bytes:
+    """A MATRIX record of x' = a x + c y + tx, y' = b x + d y + ty (a, b, c, d as 16.16
+    fixed-point numbers, tx and ty in twips), padded to a byte."""
+    fixed16 = [int(round(v * 65536)) for v in (a, d, b, c)]
+    fields = []
+    for pair in (fixed16[:2], fixed16[2:]):     # HasScale, then HasRotate
+        n = signed_bits(*pair)
+        if n > 31:
+            raise RenderError("a SWF bitmap is scaled past what its MATRIX holds "
+                              "(16,384 twips a pixel); use --vector-textures mean")
+        fields += [(1, 1), (n, 5), (pair[0], n), (pair[1], n)]
+    n = signed_bits(tx, ty)
+    fields += [(n, 5), (tx, n), (ty, n)]
+    bits, total = 0, 0
+    for value, width in fields:
+        bits = (bits << width) | (value & ((1 << width) - 1))
+        total += width
+    nbytes = (total + 7) // 8
+    return (bits << (8 * nbytes - total)).to_bytes(nbytes, "big")
+
+
+def _texture_shapes(picture, bitmaps):
+    """The SHAPEWITHSTYLE bodies of the picture's texture images: an image of a whole face
+    is a clipped bitmap fill (its map to the drawing in twips) of its path's rings moved
+    out by half a seam (``textures.TextureImages.clip_xy``), at most ``MAX_STYLES`` a
+    shape; the images of a face drawn as triangles (a perspective view) are each a bitmap
+    fill of its own triangle, under a mask of the path's rings: the mask comes as
+    (body, number of shapes it clips)."""
+    layer = picture.textures
+    if not layer:
+        return
+    pts_all = fixed(layer.clip_xy, TWIPS)
+    own = np.isfinite(layer.triangle[:, 0, 0])
+    whole = np.flatnonzero(~own)
+    for lo in range(0, len(whole), MAX_STYLES):
+        ks = whole[lo:lo + MAX_STYLES]
+        pts, ring_start, n_rings = _path_rings(picture, pts_all, layer.path[ks])
+        ring_fill = np.repeat(np.arange(1, len(ks) + 1), n_rings).astype(np.int64)
+        yield _filled(pts, ring_start, ring_fill,
+                      [_bitmap_fill(layer, k, bitmaps) for k in ks.tolist()])
+    split = np.flatnonzero(own)
+    paths, first = _runs(layer.path[split])
+    last = np.append(first[1:], len(split))
+    for p, a, b in zip(paths.tolist(), first.tolist(), last.tolist()):
+        pts, ring_start, n_rings = _path_rings(picture, pts_all, np.array([p]))
+        mask = _filled(pts, ring_start, np.ones(len(ring_start) - 1, np.int64),
+                       [b"\0\0\0\0\xff"])
+        yield mask, b - a
+        for k in split[a:b].tolist():
+            m = layer.matrix[k]
+            tri = fixed(layer.triangle[k] @ m[:, :2].T + m[:, 2], TWIPS)
+            yield _filled(tri, np.array([0, 3], np.int64), np.ones(1, np.int64),
+                          [_bitmap_fill(layer, k, bitmaps)])
+
+
+def _runs(path) -> tuple:
+    """The paths of consecutive runs of ``path`` and where each run starts."""
+    first = np.flatnonzero(np.r_[True, path[1:] != path[:-1]]) if len(path) else path
+    return path[first], first
+
+
+def _bitmap_fill(layer, k: int, bitmaps) -> bytes:
+    """The FILLSTYLE of image k: a clipped bitmap fill of its packed bitmap (``bitmaps``:
+    the first bitmap's id and ``_bitmaps``'s places), its map to the drawing in twips."""
+    first_bitmap, (which, where) = bitmaps
+    m = layer.matrix[k].copy()
+    # the bitmap's pixels to the image's: less the image's corner in the bitmap
+    m[:, 2] -= m[:, :2] @ where[k]
+    m *= TWIPS
+    return struct.pack("<BH", CLIPPED_BITMAP, first_bitmap + int(which[k])) + matrix(
+        m[0, 0], m[1, 0], m[0, 1], m[1, 1], int(round(m[0, 2])), int(round(m[1, 2])))
+
+
+def _path_rings(picture, pts_all, paths):
+    """The points (twips) of the rings of ``paths``, their CSR offsets and each path's ring
+    count."""
+    ps, rs = picture.path_start, picture.ring_start
+    n_rings = ps[paths + 1] - ps[paths]
+    rings = np.repeat(ps[paths], n_rings) + np.arange(n_rings.sum()) - np.repeat(
+        np.cumsum(n_rings) - n_rings, n_rings)
+    lens = rs[rings + 1] - rs[rings]
+    pts = pts_all[np.repeat(rs[rings], lens) + np.arange(lens.sum()) - np.repeat(
+        np.cumsum(lens) - lens, lens)]
+    ring_start = np.zeros(len(rings) + 1, np.int64)
+    np.cumsum(lens, out=ring_start[1:])
+    return pts, ring_start, n_rings
+
+
+def _filled(pts, ring_start, ring_fill, fill_styles: list) -> bytes:
+    """A SHAPEWITHSTYLE body of rings filled with the given FILLSTYLEs (ring r with style
+    ring_fill[r], from 1), no lines."""
+    fill_bits = max(1, int(len(fill_styles)).bit_length())
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    bounds = rect(int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
+    records = _records(np.ascontiguousarray(pts), ring_start, ring_fill,
+                       np.zeros(len(ring_fill), np.int64), fill_bits, 0)
+    return (bounds + _style_array(len(fill_styles)) + b"".join(fill_styles)
+            + _style_array(0) + bytes([fill_bits << 4]) + records)
+
+
+def _shapes(picture, bitmaps=(1, None)):
+    """The SHAPEWITHSTYLE bodies (after the shape id) of one picture's shapes: its fills,
+    its texture images (``bitmaps``: their bitmaps' first id and places), its lines."""
     pts = fixed(picture.xy, TWIPS)
     rgba8 = picture.rgba8()
     ps, rs = picture.path_start, picture.ring_start
@@ -175,6 +355,7 @@ def _shapes(picture):
         bounds = rect(int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
         records = _records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits)
         yield bounds + fills + lines + bytes([(fill_bits << 4) | line_bits]) + records
+    yield from _texture_shapes(picture, bitmaps)
     for line_set in picture.lines:
         if line_set.n_lines:
             yield _line_shape(line_set)

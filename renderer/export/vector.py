@@ -69,6 +69,8 @@ class VectorPicture:
     painter: bool
     stats: dict = field(default_factory=dict, compare=False)
     lines: tuple = ()
+    #: the images drawn over textured paths (``textures.TextureImages``), None for none
+    textures: object = None
 
     @property
     def n_paths(self) -> int:
@@ -120,10 +122,14 @@ class VectorStyle:
     background: tuple
     stroke: tuple | None
     stroke_width: float
+    #: ``--vector-textures``: 'image' draws a textured face with its texture, 'mean' fills
+    #: it with the texture's mean colour over the face
+    textures: str = "image"
 
     @classmethod
     def of(cls, options) -> "VectorStyle":
-        return cls(tuple(options.background), outline(options), float(options.line_width))
+        return cls(tuple(options.background), outline(options), float(options.line_width),
+                   str(getattr(options, "vector_textures", None) or "image"))
 
 
 def _style(options) -> VectorStyle:
@@ -169,36 +175,28 @@ def face_alpha(scene) -> np.ndarray:
     return 1.0 - transparency[scene.face_material]
 
 
-def _glTF_faces(scene, lighting, polys):
-    """The faces' flat colours where glTF's rules reach past one colour per material: the
-    base colour times the mean of its texture over each textured face, the emissive
-    colour times its texture's mean, sRGB-encoded for a scene in linear light. Returns
-    (F0, 3) colours, lit, or None when nothing of that kind is in the scene."""
+def _glTF_faces(scene, lighting, polys, textured):
+    """The faces' flat colours where one colour per material is not the picture: the base
+    colour times the mean of its texture over each textured face (glTF's rule; the texture
+    of a material that does not modulate replaces its diffuse colour, VRML's), the
+    emissive colour times its texture's mean, sRGB-encoded for a scene in linear light.
+    ``textured`` is ``_texture_means``'s. Returns (F0, 3) colours, lit, or None when
+    nothing of that kind is in the scene."""
     from dataclasses import replace
 
-    from ..shading import attributes, shade
+    from ..shading import shade
     from ..kernels.srgb import encode
 
-    modulating = [k for k, m in enumerate(scene.materials) if m.modulate]
-    textured = [k for k in modulating if any(t is not None
-                                             for t in scene.materials[k].textures())]
-    if not textured and not scene.linear:
+    face_tex, means, emissive_mean = textured
+    if face_tex is None and not scene.linear:
         return None
     base = lighting.face_base
-    emissive_mean = None
-    if textured:
-        atlas, index = attributes.scene_textures(scene)
-        uv = attributes.texture_coordinates(scene)
-        on = np.zeros(len(scene.materials), bool)
-        on[textured] = True
-        face_on = on[scene.face_material]
-        tex = np.where(face_on, index[scene.face_material, 0], -1)
-        means = texture_means(atlas, tex, uv, scene)
+    if face_tex is not None:
         base = base.copy()
-        base[:, :3] *= means[:, :3]
-        etex = np.where(face_on, index[scene.face_material, 1], -1)
-        if (etex >= 0).any():
-            emissive_mean = texture_means(atlas, etex, uv, scene)[:, :3]
+        modulate = np.array([m.modulate for m in scene.materials], bool)[scene.face_material]
+        on = face_tex >= 0
+        base[:, :3] = np.where((on & modulate)[:, None], base[:, :3] * means[:, :3],
+                               np.where(on[:, None], means[:, :3], base[:, :3]))
     lit_lighting = replace(lighting, face_rgb=np.ascontiguousarray(base[:, :3]),
                            coloured=True, face_base=base)
     rgb = np.asarray(shade.light_faces(polys.faces, lit_lighting), np.float64)
@@ -207,6 +205,41 @@ def _glTF_faces(scene, lighting, polys):
         unlit = lighting.mats[scene.face_material, 13] != 0.0
         rgb = np.where(unlit[:, None], rgb, np.clip(rgb + e * (emissive_mean - 1.0), 0, 1))
     return encode(rgb) if scene.linear else rgb
+
+
+def _texture_means(scene):
+    """The base colour texture of each scene face ((F0,) int64 index into the scene's packed
+    textures, ``attributes.scene_textures``, -1 for none), its (F0, 4) mean over the face
+    (in the scene's light), and the (F0, 3) mean of its emissive texture for glTF (or
+    None); (None, None, None) when no face is textured."""
+    from ..shading import attributes
+
+    if not any(t is not None for m in scene.materials for t in m.textures()):
+        return None, None, None
+    atlas, index = attributes.scene_textures(scene)
+    uv = attributes.texture_coordinates(scene)
+    face_tex = index[scene.face_material, 0]
+    means = texture_means(atlas, face_tex, uv, scene)
+    emissive_mean = None
+    modulate = np.array([m.modulate for m in scene.materials], bool)[scene.face_material]
+    etex = np.where(modulate, index[scene.face_material, 1], -1)
+    if (etex >= 0).any():
+        emissive_mean = texture_means(atlas, etex, uv, scene)[:, :3]
+    return face_tex, means, emissive_mean
+
+
+def imaged(scene, face_tex) -> np.ndarray:
+    """(F0,) int64 ``face_tex`` where a face's texture can be drawn as an image over its
+    fill (an opaque material and texture: not glTF's MASK, nothing see-through), -1
+    elsewhere."""
+    from ..shading import attributes
+
+    atlas, _ = attributes.scene_textures(scene)
+    opaque = np.array([m.alpha_mode != "MASK" and (m.alpha_mode == "OPAQUE"
+                                                   or m.transparency == 0.0)
+                       for m in scene.materials], bool)[scene.face_material]
+    clear = np.append(atlas.has_alpha, False)[face_tex]
+    return np.where(opaque & ~clear & (face_tex >= 0), face_tex, -1)
 
 
 def texture_means(atlas, face_tex, uv, scene) -> np.ndarray:
@@ -221,23 +254,30 @@ def _smooth_name(options) -> str:
     return "Phong" if str(options.shading) == "phong" else "Gouraud"
 
 
-def _warn_approximations(scene, faces: np.ndarray, gouraud: bool, options, exporter_name):
+def _warn_approximations(scene, faces: np.ndarray, gouraud: bool, options, exporter_name,
+                         images=None):
+    """Say what a vector picture of scene faces ``faces`` draws approximately; ``images``:
+    (F0,) the faces whose textures are drawn as images (``imaged``), None for none."""
     if options.fill is not None:
         return
     name = exporter_name.upper()
+    drawn = images is not None and (images[faces] >= 0).any()
     if gouraud:
         warnings.warn(f"{name}: {_smooth_name(options)} shading is drawn with one "
                       "colour per path, its face's flat colour (for colours per vertex the "
-                      "lit mean of its vertices' colours)", ApproximationWarning, stacklevel=3)
+                      "lit mean of its vertices' colours)" + (
+                          "; a textured face's image is multiplied by its face's mean "
+                          "light, so the light's gradient over it was flattened"
+                          if drawn else ""), ApproximationWarning, stacklevel=3)
     used = set(np.unique(scene.face_material[faces]).tolist())
     mats = [scene.materials[k] for k in sorted(used)]
-    if any(m.texture is not None and not m.modulate for m in mats):
-        warnings.warn(f"{name}: textures are drawn as their material's diffuse colour",
-                      ApproximationWarning, stacklevel=3)
+    as_mean = [m for k, m in zip(sorted(used), mats) if m.texture is not None and not (
+        images is not None and (images[faces][scene.face_material[faces] == k] >= 0).all())]
     gltf = []
-    if any(m.modulate and (m.texture is not None or m.emissive_texture is not None)
-           for m in mats):
+    if as_mean:
         gltf.append("textures as their mean colour over each face")
+    if any(m.modulate and m.emissive_texture is not None for m in mats):
+        gltf.append("emissive textures as their mean colour over each face")
     if any(m.alpha_mode == "MASK" for m in mats):
         gltf.append("alpha-masked (MASK) faces whole, without their cut-outs")
     if any(m.alpha_mode == "BLEND" and m.modulate and m.texture is not None
@@ -334,26 +374,49 @@ def _picture(xy, ring_start, path_start, rgba, face, width, height, options, pai
 
 def colour(setup, polys, frags, workstation, stats: dict) -> VectorPicture:
     """The ``colour`` stage: the vector picture of a render (``pipeline.Setup``) whose last
-    stage left the visible fragments ``frags`` (with the drawing's edges as its lines), or
-    else the ordered device ``polys``."""
+    stage left the visible fragments ``frags`` (with the drawing's edges as its lines, and
+    with ``--vector-textures image`` its textured paths' images, ``textures``), or else the
+    ordered device ``polys``."""
+    from dataclasses import replace
+
     from ..shading import shade
     from ..enums import Shading
 
     scene = setup.scene
     # any smooth shading is one colour per path in a vector file
     gouraud = setup.shading in (Shading.GOURAUD, Shading.PHONG)
-    face_rgb = _glTF_faces(scene, setup.lighting, polys)
+    textured = _texture_means(scene)
+    face_rgb = _glTF_faces(scene, setup.lighting, polys, textured)
     if face_rgb is None:
         face_rgb = shade.light_faces(polys.faces, setup.lighting)
     alpha = face_alpha(scene)
     width, height = setup.size
     style, name = setup.vector_style, setup.format_name
     if frags is not None:
+        images = None
+        if style.textures == "image" and setup.fill is None and textured[0] is not None \
+                and not setup.lines_only:
+            images = imaged(scene, textured[0])
         rgba = path_colours(frags.face, face_rgb, alpha, setup.fill)
-        _warn_approximations(scene, frags.face, gouraud, setup, name)
+        _warn_approximations(scene, frags.face, gouraud, setup, name, images)
         if setup.lines_only:
             frags, rgba = _no_fragments(frags), rgba[:0]
         picture = from_fragments(frags, rgba, width, height, style, stats)
+        if images is not None:
+            from .textures import texture_images
+
+            layer = texture_images(setup, workstation, picture, images, textured[1])
+            if layer is not None:
+                stats["texture_images"] = {"images": len(layer),
+                                           "pixels": int(layer.start[-1]),
+                                           "worst_pixels": round(layer.worst, 3)}
+                if layer.worst > 1.0:
+                    warnings.warn(f"{name.upper()}: a texture image is placed up to "
+                                  f"{layer.worst:.1f} pixels off its place (a perspective "
+                                  "view bends a texture's map, which its triangles follow "
+                                  "only so far)",
+                                  ApproximationWarning, stacklevel=2)
+                picture = replace(picture, textures=layer)
         return drawn_lines(setup, polys, workstation, picture, stats)
     rgba = path_colours(polys.face, face_rgb, alpha, setup.fill)
     _warn_approximations(scene, polys.face, gouraud, setup, name)

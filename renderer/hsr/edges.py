@@ -6,7 +6,8 @@ matched by position) is a line of the drawing when
 
 - it is a boundary: one face has it (the surface ends there), or more than two do;
 - it is a crease: its two faces meet at more than the crease angle (``--crease``, 45 deg);
-- it is a contour: one face turns its front to the viewer and the other its back.
+- it is a contour: one face turns its front to the viewer and the other its back, or is
+  seen edge-on (a face seen edge-on shows the outline its neighbours meet at).
 
 So a dense mesh's drawing carries its contour and its creases, not the edges of its
 tessellation, which meet within the crease angle with one side towards the viewer.
@@ -14,8 +15,11 @@ tessellation, which meet within the crease angle with one side towards the viewe
 Each such edge is clipped to the view volume in clip coordinates (the planes the view
 clips at), then, in device coordinates (pixels in x and y, NPC depth in z, larger nearer),
 split where the polygons of the view hide it: a point of the edge is hidden where it lies
-strictly inside a polygon's projection (by more than ``TOL.edge_on_line`` pixels) and that
-polygon's plane is nearer there (by more than ``TOL.edge_depth``). Along a segment both are
+inside a polygon's projection or on its boundary (within ``TOL.edge_on_line`` pixels) and
+that polygon's plane is nearer there (by more than ``TOL.edge_depth``). The edge's own faces,
+in whose planes it lies, are never nearer; an edge that runs along an occluder's boundary
+in the picture is hidden, for there either the occluder's own line is drawn or, on the cut
+between two pieces of one face (an isometric view lines such edges up), nothing is. Along a segment both are
 linear in its parameter, so a convex polygon hides one interval of it (Cyrus-Beck), and
 the hidden part is the union of those intervals: exact, and independent of the order the
 backend gives (the polygons are the batch after culling, the pieces of the depth-sort's
@@ -105,43 +109,54 @@ def _scene_edges(scene, vid_id: int, vid: np.ndarray) -> tuple:
     return out, vid
 
 
-def front_faces(scene, clip_from_world: np.ndarray) -> np.ndarray:
-    """(F,) bool: the faces whose projection turns counter-clockwise in NPC (their front
-    towards the viewer, as the cull stage decides it); faces with a corner behind the eye
-    count as front."""
+def facing(scene, clip_from_world: np.ndarray) -> np.ndarray:
+    """(F,) int8 the side each face turns to the viewer: 1 its front (its projection turns
+    counter-clockwise in NPC, as the cull stage decides it; or a corner is behind the eye),
+    -1 its back, 0 neither: seen edge-on (its projection narrower than
+    ``TOL.face_edge_on`` of its size), where its edges with a front face are the outline
+    of the picture as a contour's are."""
     h = np.column_stack([scene.positions, np.ones(len(scene.positions))]) @ np.asarray(
         clip_from_world, np.float64).T
-    out = np.empty(scene.n_faces, np.bool_)
-    _front(np.ascontiguousarray(h), np.asarray(scene.poly_start, np.int64),
-           np.ascontiguousarray(scene.poly_vert, np.int64), out)
+    out = np.empty(scene.n_faces, np.int8)
+    _facing(np.ascontiguousarray(h), np.asarray(scene.poly_start, np.int64),
+            np.ascontiguousarray(scene.poly_vert, np.int64), float(TOL.face_edge_on), out)
     return out
 
 
 @kernel
-def _front(h, start, vert, out):
+def _facing(h, start, vert, edge_on, out):
     for f in range(len(start) - 1):
         s, e = start[f], start[f + 1]
         behind = False
         area = 0.0
+        perimeter = 0.0
         for k in range(s, e):
             p, q = vert[k], vert[k + 1 if k + 1 < e else s]
-            if h[p, 3] <= 0.0:
+            if h[p, 3] <= 0.0 or h[q, 3] <= 0.0:
                 behind = True
                 break
-            area += (h[p, 0] / h[p, 3]) * (h[q, 1] / h[q, 3]) \
-                - (h[q, 0] / h[q, 3]) * (h[p, 1] / h[p, 3])
-        out[f] = behind or area > 0.0
+            px, py = h[p, 0] / h[p, 3], h[p, 1] / h[p, 3]
+            qx, qy = h[q, 0] / h[q, 3], h[q, 1] / h[q, 3]
+            area += px * qy - qx * py
+            perimeter += np.sqrt((qx - px) ** 2 + (qy - py) ** 2)
+        if behind or area > edge_on * perimeter * perimeter:
+            out[f] = 1
+        elif area < -edge_on * perimeter * perimeter:
+            out[f] = -1
+        else:
+            out[f] = 0
 
 
 def drawn_edges(edges: SceneEdges, plane: np.ndarray, cos_edge: float,
-                front: np.ndarray) -> np.ndarray:
-    """(E,) bool: the edges that are lines of the drawing (boundaries, creases, contours).
-    ``plane``: the faces' unit normals in its first three columns (``outline.Joints``)."""
+                side: np.ndarray) -> np.ndarray:
+    """(E,) bool: the edges that are lines of the drawing (boundaries, creases, contours:
+    faces turning different sides to the viewer, ``facing``). ``plane``: the faces' unit
+    normals in its first three columns (``outline.Joints``)."""
     two = edges.f1 >= 0
     g = np.where(two, edges.f1, 0)
     cosine = np.einsum("ij,ij->i", plane[edges.f0, :3], plane[g, :3])
     crease = cosine < cos_edge
-    contour = front[edges.f0] != front[g]
+    contour = side[edges.f0] != side[g]
     return ~two | crease | contour
 
 
@@ -193,7 +208,7 @@ def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
     """Each segment of ``seg`` cut into its visible and hidden pieces by the polygons
     (CSR ``P``, ``S``) whose projection strictly holds it where their plane is nearer."""
     grid = (gx0, gy0, cell, nx, ny)
-    plane, head, e_next, e_poly = _polygon_planes(P, S, box, ok, grid)
+    plane, head, e_next, e_poly = _polygon_planes(P, S, box, ok, grid, eps_xy)
     n = S.shape[0] - 1
     stamp = -np.ones(n, np.int64)
     lo = np.empty(64)
@@ -243,10 +258,10 @@ def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
 
 
 @kernel
-def _polygon_planes(P, S, box, ok, grid):
+def _polygon_planes(P, S, box, ok, grid, eps_xy):
     """Each polygon's plane z = pa x + pb y + pc and orientation, (F, 4), and the grid of
-    their boxes (head, next, polygon); a polygon seen edge-on covers nothing (``ok``
-    cleared)."""
+    their boxes (head, next, polygon); a polygon seen edge-on (narrower than ``eps_xy``)
+    covers nothing (``ok`` cleared)."""
     gx0, gy0, cell, nx, ny = grid
     n = S.shape[0] - 1
     head = -np.ones(nx * ny, np.int64)
@@ -264,17 +279,21 @@ def _polygon_planes(P, S, box, ok, grid):
         cx = 0.0
         cy = 0.0
         cz = 0.0
+        perimeter = 0.0
         for k in range(s, e):
             q = k + 1 if k + 1 < e else s
             nxx += (P[k, 1] - P[q, 1]) * (P[k, 2] + P[q, 2])
             nyy += (P[k, 2] - P[q, 2]) * (P[k, 0] + P[q, 0])
             nzz += (P[k, 0] - P[q, 0]) * (P[k, 1] + P[q, 1])
+            perimeter += np.sqrt((P[q, 0] - P[k, 0]) ** 2 + (P[q, 1] - P[k, 1]) ** 2)
             cx += P[k, 0]
             cy += P[k, 1]
             cz += P[k, 2]
         m = e - s
-        if nzz == 0.0 or m < 3:
-            ok[f] = False  # seen edge-on: it covers nothing
+        # seen edge-on (narrower than the boundary's tolerance: nzz is twice the area): it
+        # covers nothing, and its plane is not a plane of the picture
+        if abs(nzz) <= 2.0 * eps_xy * perimeter or m < 3:
+            ok[f] = False
             continue
         cx /= m
         cy /= m
@@ -292,8 +311,8 @@ def _polygon_planes(P, S, box, ok, grid):
 @kernel
 def _hidden_part(f, a, b, P, S, plane, eps_xy, eps_z):
     """The parameters (t0, t1) of the segment a -> b that polygon ``f`` hides (none when
-    t0 >= t1): inside each of its edges' half-planes (Cyrus-Beck), then where its plane is
-    nearer (larger z) than the segment."""
+    t0 >= t1): inside each of its edges' half-planes or on its line (Cyrus-Beck), then
+    where its plane is nearer (larger z) than the segment."""
     ax, ay, az = a
     bx, by, bz = b
     t0 = 0.0
@@ -307,10 +326,10 @@ def _hidden_part(f, a, b, P, S, plane, eps_xy, eps_z):
         el = np.sqrt(ex * ex + ey * ey)
         if el == 0.0:
             continue
-        # distance inside (left of the edge for orient 1)
+        # distance inside (left of the edge for orient 1); on the edge counts as inside
         da = orient * (ex * (ay - P[k, 1]) - ey * (ax - P[k, 0])) / el
         db = orient * (ex * (by - P[k, 1]) - ey * (bx - P[k, 0])) / el
-        t0, t1 = _where_positive(t0, t1, da - eps_xy, db - eps_xy)
+        t0, t1 = _where_positive(t0, t1, da + eps_xy, db + eps_xy)
         if t0 >= t1:
             return t0, t1
     ga = plane[f, 0] * ax + plane[f, 1] * ay + plane[f, 2] - az - eps_z
@@ -382,8 +401,8 @@ def view_edges(scene, joints, clip_from_world, planes, workstation, polys) -> Ed
     from ..stages.project import to_device
 
     edges = scene_edges(scene, joints.vid)
-    front = front_faces(scene, clip_from_world)
-    drawn = np.flatnonzero(drawn_edges(edges, joints.plane, joints.cos_edge, front))
+    side = facing(scene, clip_from_world)
+    drawn = np.flatnonzero(drawn_edges(edges, joints.plane, joints.cos_edge, side))
     seg, keep = clipped_segments(scene.positions, edges.a[drawn], edges.b[drawn],
                                  clip_from_world, planes, workstation)
     device = to_device(polys, workstation) if polys.space == "npc" else polys

@@ -227,10 +227,26 @@ def _nearest(texels, levels, lv, s, t, rs, rt, weight, acc):
 def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     """acc[0:4] = the filtered RGBA of texture ``tex`` at (s, t), with the derivatives of
     (s, t) along the pixel's x and y (before the texture transform) choosing the level."""
-    m0, m1, m2 = table[tex, 4], table[tex, 5], table[tex, 6]
-    m3, m4, m5 = table[tex, 7], table[tex, 8], table[tex, 9]
-    ss = m0 * s + m1 * t + m2
-    tt = m3 * s + m4 * t + m5
+    m0, m1 = table[tex, 4], table[tex, 5]
+    m3, m4 = table[tex, 7], table[tex, 8]
+    ss = m0 * s + m1 * t + table[tex, 6]
+    tt = m3 * s + m4 * t + table[tex, 9]
+    first = int(table[tex, 0])
+    w0 = levels[first, 1]
+    h0 = levels[first, 2]
+    ax = (m0 * dsdx + m1 * dtdx) * w0
+    ay = (m3 * dsdx + m4 * dtdx) * h0
+    bx = (m0 * dsdy + m1 * dtdy) * w0
+    by = (m3 * dsdy + m4 * dtdy) * h0
+    rho = max(math.sqrt(ax * ax + ay * ay), math.sqrt(bx * bx + by * by))
+    sample_transformed(texels, levels, table, tex, ss, tt, rho, acc)
+
+
+@kernel
+def sample_transformed(texels, levels, table, tex, ss, tt, rho, acc):
+    """acc[0:4] = the filtered RGBA of texture ``tex`` at (ss, tt), coordinates after its
+    transform, where a sample spans ``rho`` texels of its first level (choosing the
+    mipmap level: magnified up to 1)."""
     rs = table[tex, 2] != 0.0
     rt = table[tex, 3] != 0.0
     if not rs:
@@ -243,13 +259,6 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
         tt = tt - math.floor(tt)
     first = int(table[tex, 0])
     n_levels = int(table[tex, 1])
-    w0 = levels[first, 1]
-    h0 = levels[first, 2]
-    ax = (m0 * dsdx + m1 * dtdx) * w0
-    ay = (m3 * dsdx + m4 * dtdx) * h0
-    bx = (m0 * dsdy + m1 * dtdy) * w0
-    by = (m3 * dsdy + m4 * dtdy) * h0
-    rho = max(math.sqrt(ax * ax + ay * ay), math.sqrt(bx * bx + by * by))
     for c in range(5):
         acc[c] = 0.0
     # the filters VRML's textures always have (bilinear, trilinear) call _bilinear directly
