@@ -16,7 +16,8 @@ pixel at the target's distance.
 
 Each program runs as a whole process: one untimed run first (our kernels compile at first
 use), then the median of ``--rounds``. Both SVGs are rasterised by resvg (``RESVG`` or
-build/clients) into ``--out`` to be looked at side by side.
+build/clients) into ``--out`` to be looked at side by side; the table counts the pixels each
+darkens (ours lines-only against ln's) and those where the two differ.
 
 Output: a markdown table on stdout and bench/results/ln-<time>.json.
 """
@@ -153,7 +154,18 @@ def run_case(name: str, ln: str, out: Path, size: int, rounds: int) -> dict:
     for svg in out.glob(f"{name}-*.svg"):
         subprocess.run([tool, "--background", "white", str(svg), str(svg.with_suffix(".png"))],
                        check=True)
+    ours_ink = ink(out / f"{name}-ours-lines_only.png")
+    for paths in ("triangles", "features"):
+        theirs = ink(out / f"{name}-ln-{paths}.png")
+        row[f"ln_{paths}"]["pixels"] = {"ours": int(ours_ink.sum()), "ln": int(theirs.sum()),
+                                        "differing": int((ours_ink ^ theirs).sum())}
     return row
+
+
+def ink(png: Path) -> np.ndarray:
+    """The pixels a drawing darkens (grey below one half)."""
+    from PIL import Image
+    return np.asarray(Image.open(png).convert("L")) < 128
 
 
 def report(rows, size: int) -> str:
@@ -163,8 +175,8 @@ def report(rows, size: int) -> str:
            "processes, median seconds\n",
            "| scene | triangles | ours filled bytes | ours lines-only bytes | ln bytes | "
            "ln / lines-only | ln polylines | ln points | ours filled s | ours lines-only s | "
-           "ln s |",
-           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+           "ln s | dark px ours / ln / differing |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         for paths in ("triangles", "features"):
             lnr = r[f"ln_{paths}"]
@@ -173,7 +185,8 @@ def report(rows, size: int) -> str:
                        f"{lnr['bytes']:,} | {lnr['bytes'] / r['lines_only']['bytes']:.2f}x | "
                        f"{lnr['polylines']:,} | {lnr['points']:,} | "
                        f"{r['filled']['seconds']:.2f} | {r['lines_only']['seconds']:.2f} | "
-                       f"{lnr['seconds']:.2f} |")
+                       f"{lnr['seconds']:.2f} | {lnr['pixels']['ours']:,} / "
+                       f"{lnr['pixels']['ln']:,} / {lnr['pixels']['differing']:,} |")
     out.append("\nours lines-only: " + "; ".join(
         f"{r['case']} {r['lines_only']['elements']:,} path elements, "
         f"{r['lines_only']['subpaths']:,} subpaths, {r['lines_only']['numbers']:,} numbers"
