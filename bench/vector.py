@@ -23,6 +23,7 @@ venv (``bash bench/setup-peers.sh``), in a subprocess per mesh, one round for me
 ``--lines``: each case's SVG with the drawing's edges against the one without (the fills
 alone, as the SVG was before it had lines), time and bytes, and the house's ``render`` as a
 whole process with and without.
+fogleman/ln's hidden-line drawing of the same scenes is compared by bench/ln_compare.py.
 
 Output: a markdown table on stdout and bench/results/vector-<time>.json.
 """
