@@ -45,6 +45,7 @@ PLACEHOLDERS = {
     "model.glb": "khronos-box-vertex-colors/BoxVertexColors.glb",
     "bunny.obj": "stanford-bunny/stanford-bunny.obj",
     "spot.obj": "spot/spot_quadrangulated.obj",
+    "Duck.glb": "khronos-duck/Duck.glb",
 }
 #: the files a command reads, by extension (a scene, a texture, a view or light file)
 INPUTS = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off", ".toml", ".json", ".png", ".jpg")

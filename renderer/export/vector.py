@@ -17,10 +17,12 @@ Two kinds of picture (``--vector``):
 
 Colours: flat shading gives each scene face one colour (``shade.light_faces``), alpha
 ``1 - transparency`` of its material; ``--fill`` (FILLCOLOR of Script 10.8.7) replaces them
-all. A vector fill is one colour, so two things are approximated, and each says so with a
-warning when it happens: Gouraud and Phong shading fill each path with its face's flat colour
-(for colours per vertex the lit mean of its vertices' colours, as flat shading gives it),
-and a textured material fills with its diffuse colour. Outlines
+all. A vector fill is one colour, so Gouraud and Phong shading fill each path with its
+face's flat colour (for colours per vertex the lit mean of its vertices' colours, as flat
+shading gives it), and say so. A textured face fills with its texture's lit mean over it;
+with ``--vector-textures image`` (the default, over the visible fragments) the picture also
+holds images of its texels (``textures.TextureImages``), which its writers draw over the
+fills, clipped to each path. Outlines
 (``--line-color``, ``--line-width``, LINECOLOR and LINESIZE of Script 10.8.7) are drawn when
 a line option is given (or ``--edges`` is on, where the options have it); a translucent fill
 of exact fragments would show the background where the hidden polygons are, so fragments
