@@ -25,6 +25,10 @@ alone, as the SVG was before it had lines), time and bytes, and the house's ``re
 whole process with and without.
 fogleman/ln's hidden-line drawing of the same scenes is compared by bench/ln_compare.py.
 
+``--textures``: the textured models (the Duck, the milk truck, spot with its texture) as
+whole ``render`` processes, SVG, PDF and SWF with their textures' images (the default) and
+with ``--vector-textures mean``, each against the PNG: seconds, bytes, and the model file.
+
 Output: a markdown table on stdout and bench/results/vector-<time>.json.
 """
 from __future__ import annotations
@@ -170,8 +174,13 @@ def main():
                     help="the drawing's edges: each case's SVG with lines (--edges) against "
                          "the one without (--no-edges, the fills alone as before), and the "
                          "house as whole processes")
+    ap.add_argument("--textures", action="store_true",
+                    help="textured models: SVG, PDF, SWF with images and with mean colours, "
+                         "as whole processes")
     args = ap.parse_args()
     size = tuple(int(v) for v in args.size.split("x"))
+    if args.textures:
+        return textures_bench(args.rounds, args.size if args.size != "512x512" else None)
     if args.lines:
         return lines_bench(args.cases.split(","), size, args.rounds)
     rows = []
@@ -232,6 +241,47 @@ def lines_bench(cases, size, rounds):
     lines.append(f"\nhouse as a whole process (render house -o h.svg): with {proc['lines']:.3f} s,"
                  f" without (--no-edges) {proc['fills']:.3f} s, "
                  f"{proc['lines'] / proc['fills']:.2f}x")
+    print("\n".join(lines))
+
+
+TEXTURED = {
+    "duck": [str(SHARED / "models" / "khronos-duck" / "Duck.glb")],
+    "milk-truck": [str(ROOT / "tests" / "models" / "khronos-cesium-milk-truck"
+                       / "CesiumMilkTruck.glb")],
+    "spot": [str(SHARED / "models" / "spot" / "spot_triangulated.obj"), "--texture",
+             str(SHARED / "models" / "spot" / "spot_texture.png")],
+}
+
+
+def textures_bench(rounds, size):
+    """Each textured model's ``render`` as a whole process (median of ``rounds`` after one):
+    PNG, and SVG, PDF, SWF with images and with ``--vector-textures mean``; bytes."""
+    render = str(ROOT / ".venv" / "bin" / "render")
+    sized = ["--size", size] if size else []
+    lines = ["Textured models, default view and size, whole `render` processes (median of "
+             f"{rounds} after one), seconds and bytes\n",
+             "| model | file bytes | PNG s | format | images s | images bytes | mean s | "
+             "mean bytes | images / mean bytes |",
+             "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
+    with tempfile.TemporaryDirectory() as tmp:
+        def run(args, out):
+            times = []
+            for _ in range(rounds + 1):
+                t = time.perf_counter()
+                subprocess.run([render, *args, *sized, "-q", "-o", str(out)], check=True)
+                times.append(time.perf_counter() - t)
+            return statistics.median(times[1:]), out.stat().st_size
+        for name, args in TEXTURED.items():
+            png_s, _ = run(args, Path(tmp) / "p.png")
+            model = Path(args[0]).stat().st_size
+            for fmt in ("svg", "pdf", "swf"):
+                img_s, img_b = run(args, Path(tmp) / f"i.{fmt}")
+                mean_s, mean_b = run([*args, "--vector-textures", "mean"],
+                                     Path(tmp) / f"m.{fmt}")
+                lines.append(f"| {name} | {model:,} | {png_s:.2f} | {fmt.upper()} | "
+                             f"{img_s:.2f} | {img_b:,} | {mean_s:.2f} | {mean_b:,} | "
+                             f"{img_b / mean_b:.1f}x |")
+                print(lines[-1], file=sys.stderr, flush=True)
     print("\n".join(lines))
 
 
