@@ -48,3 +48,19 @@ def opacity(level: int) -> str:
     """An 8-bit alpha as a short decimal in 0..1 ('.5', '1')."""
     text = f"{level / 255.0:.3f}".rstrip("0").rstrip(".")
     return text[1:] if text.startswith("0.") else text
+
+
+def path_rings(picture, paths: np.ndarray) -> tuple:
+    """The rings of a vector picture's paths ``paths``, gathered: (M,) indices of their
+    points into ``picture.xy`` (ring by ring, path by path), the rings' CSR offsets into
+    them, and each path's ring count."""
+    ps, rs = picture.path_start, picture.ring_start
+    n_rings = ps[paths + 1] - ps[paths]
+    rings = np.repeat(ps[paths], n_rings) + np.arange(n_rings.sum()) - np.repeat(
+        np.cumsum(n_rings) - n_rings, n_rings)
+    lens = rs[rings + 1] - rs[rings]
+    points = np.repeat(rs[rings], lens) + np.arange(lens.sum()) - np.repeat(
+        np.cumsum(lens) - lens, lens)
+    ring_start = np.zeros(len(rings) + 1, np.int64)
+    np.cumsum(lens, out=ring_start[1:])
+    return points, ring_start, n_rings

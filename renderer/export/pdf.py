@@ -8,8 +8,8 @@ an integer, then fills each path with the non-zero rule (``f``) or fills and str
 (``B``, round joins); opaque paths without outlines get a thin stroke in their
 own colour (``paths.SEAM_WIDTH``), so that no background shows between adjacent ones. The drawing's edges (``picture.lines``) follow, one stroked path
 (``S``) per line style, hidden lines with a dash pattern (``d``). A textured path's images
-(``export/textures.py``) are image XObjects drawn over the fills, clipped to the path. No dates, and the file ID is a digest of the content: the same picture
-gives the same bytes.
+(``export/textures.py``) are image XObjects drawn over the fills, clipped to the path. No
+dates, and the file ID is a digest of the content: the same picture gives the same bytes.
 """
 from __future__ import annotations
 

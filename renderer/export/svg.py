@@ -19,7 +19,7 @@ import io
 import numpy as np
 
 from ..runtime.jit import inline_kernel, kernel
-from .paths import fixed, hex_colour, opacity, seam_width
+from .paths import fixed, hex_colour, opacity, path_rings, seam_width
 
 #: viewBox units per pixel
 PER_PIXEL = 10
@@ -79,8 +79,8 @@ def _paths(picture) -> bytes:
 def _texture_images(picture) -> bytes:
     """The textured paths' images (``textures.TextureImages``): each textured path's shape
     as a ``<clipPath>``, then per path a group clipped to it holding its images, each a PNG
-    placed by its affine map (clipped to its own triangle where it has one). They come after the fills, which stay under them as their
-    seams' closure."""
+    placed by its affine map (clipped to its own triangle where it has one). They come
+    after the fills, which stay under them as their seams' closure."""
     layer = picture.textures
     paths, first = layer.runs()
     last = np.append(first[1:], len(layer))
@@ -126,18 +126,8 @@ def _number6(value: float) -> str:
 def _subpicture_paths(picture, paths, xy) -> list:
     """The ``<path>`` elements (without their newlines) of the picture's paths ``paths``,
     their points ``xy`` (the picture's, or moved)."""
-    ints = fixed(xy, PER_PIXEL)
-    ps, rs = picture.path_start, picture.ring_start
-    ring_lo, ring_hi = ps[paths], ps[paths + 1]
-    n_rings = ring_hi - ring_lo
-    rings = np.repeat(ring_lo, n_rings) + np.arange(n_rings.sum()) - np.repeat(
-        np.cumsum(n_rings) - n_rings, n_rings)
-    lens = rs[rings + 1] - rs[rings]
-    pts = np.repeat(rs[rings], lens) + np.arange(lens.sum()) - np.repeat(
-        np.cumsum(lens) - lens, lens)
-    sub = ints[pts]
-    ring_start = np.zeros(len(rings) + 1, np.int64)
-    np.cumsum(lens, out=ring_start[1:])
+    points, ring_start, n_rings = path_rings(picture, paths)
+    sub = fixed(xy, PER_PIXEL)[points]
     path_start = np.zeros(len(paths) + 1, np.int64)
     np.cumsum(n_rings, out=path_start[1:])
     step = np.empty_like(sub)

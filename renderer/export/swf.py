@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import RenderError
 from ..runtime.jit import kernel
-from .paths import fixed, seam_width
+from .paths import fixed, path_rings, seam_width
 
 VERSION = 10
 TWIPS = 20
@@ -278,16 +278,8 @@ def _bitmap_fill(layer, k: int, bitmaps) -> bytes:
 def _path_rings(picture, pts_all, paths):
     """The points (twips) of the rings of ``paths``, their CSR offsets and each path's ring
     count."""
-    ps, rs = picture.path_start, picture.ring_start
-    n_rings = ps[paths + 1] - ps[paths]
-    rings = np.repeat(ps[paths], n_rings) + np.arange(n_rings.sum()) - np.repeat(
-        np.cumsum(n_rings) - n_rings, n_rings)
-    lens = rs[rings + 1] - rs[rings]
-    pts = pts_all[np.repeat(rs[rings], lens) + np.arange(lens.sum()) - np.repeat(
-        np.cumsum(lens) - lens, lens)]
-    ring_start = np.zeros(len(rings) + 1, np.int64)
-    np.cumsum(lens, out=ring_start[1:])
-    return pts, ring_start, n_rings
+    points, ring_start, n_rings = path_rings(picture, paths)
+    return pts_all[points], ring_start, n_rings
 
 
 def _filled(pts, ring_start, ring_fill, fill_styles: list) -> bytes:
