@@ -174,3 +174,18 @@ def test_a_triangle_cut_into_level_squared_triangles_covers_it_once(level):
     areas = np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) / 2
     assert np.allclose(areas, 0.5 / level ** 2)
     assert np.isclose(areas.sum(), 0.5)
+
+
+@pytest.mark.parametrize("fmt", ["svg", "pdf", "swf"])
+def test_the_same_textured_drawing_is_the_same_bytes(fmt):
+    from pathlib import Path
+
+    from vrender.renderer.load import load_scene
+
+    duck = Path(__file__).resolve().parents[2] / "shared" / "models" / "khronos-duck"
+    options = render_options(format=fmt, size=SIZE, view="twopoints")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ApproximationWarning)
+        first, _ = pipeline.export(load_scene(str(duck / "Duck.glb")), options)
+        again, _ = pipeline.export(load_scene(str(duck / "Duck.glb")), options)
+    assert first == again and len(first) > 10_000
