@@ -68,6 +68,8 @@ EXERCISES = (
     Exercise("texturedhouse, PDF in perspective (texture triangles)", "texturedhouse",
              {"format": "pdf", "view": "twopoints"}),
     Exercise("texturedhouse, SWF with bitmap fills", "texturedhouse", {"format": "swf"}),
+    Exercise("textured OBJ, a face whose texture coordinates meet in a line, SVG",
+             "strip.obj", {"format": "svg"}),
     Exercise("house, SWF movie", "house", {"format": "swf", "view": "isometric,cabinet"}),
     Exercise("house, VRML97", "house", {"format": "vrml"}),
     Exercise("house, X3D", "house", {"format": "x3d"}),
@@ -143,6 +145,24 @@ f 1 5 8 4
 
 # two squares that cut each other beside a third that shares an edge with one of them: the
 # backends split them, and the cut vertex on the shared edge is a T-junction to close
+#: a textured square: one triangle mapped onto the texture, one whose two corners share
+#: texture coordinates (a strip of the texels along a line in a vector drawing)
+_STRIP_OBJ = """\
+mtllib strip.mtl
+usemtl checker
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0.5 0.2
+vt 0.5 0.9
+f 1/1 2/2 3/3
+f 1/4 3/4 4/5
+"""
+
 _CROSSED_OBJ = """\
 v -1 -1 0
 v 1 -1 0
@@ -260,9 +280,16 @@ def _write_files(folder: str) -> None:
                        ("crossed.obj", _CROSSED_OBJ),
                        ("translucent.mtl", "newmtl glass\nKd 0.2 0.6 0.9\nd 0.5\n"
                                           "newmtl solid\nKd 0.8 0.3 0.2\n"),
-                       ("features.gltf", _features_gltf())):
+                       ("features.gltf", _features_gltf()), ("strip.obj", _STRIP_OBJ),
+                       ("strip.mtl", "newmtl checker\nKd 1 1 1\nmap_Kd strip.png\n")):
         with open(os.path.join(folder, name), "w") as fh:
             fh.write(text)
+    import numpy as np
+    from PIL import Image
+
+    checker = (np.indices((8, 8)).sum(axis=0) % 2 * 200 + 30).astype(np.uint8)
+    Image.fromarray(np.stack([checker] * 3, axis=2), "RGB").save(
+        os.path.join(folder, "strip.png"))
     box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
     for ext in ("ply", "stl", "off", "glb"):
         box.export(os.path.join(folder, f"box.{ext}"))
