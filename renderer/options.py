@@ -325,6 +325,10 @@ OPTIONS: tuple[Option, ...] = (
            "Supersampling factor per axis (antialiasing).", "picture"),
     Option("depth_bits", "--depth-bits", choice((24, 32)), 32,
            "z-buffer: 32 = float32, 24 = 24-bit integers.", "picture"),
+    Option("threads", "--threads", number(1, 1024, integer=True), None,
+           "Threads a render's kernels use, at most as many as numba has (NUMBA_NUM_THREADS, "
+           "the machine's cores by default); the picture does not depend on it [default: "
+           "all of them].", "picture", show_default=False),
     # shading
     Option("shading", "--shading", enum_choice(Shading), Shading.AUTO,
            "auto: flat, or Gouraud where the scene gives normals or colours per vertex "

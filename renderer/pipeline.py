@@ -130,6 +130,8 @@ class Setup:
     lights: tuple
     headlight: bool
     vrml_ortho: bool
+    #: --threads: how many threads the kernels use (None: numba's count)
+    threads: int | None = None
     #: the output format's name, and how a vector picture is drawn (None for the others)
     format_name: str = "png"
     vector_style: object = None
@@ -258,7 +260,7 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
         headlight=bool(options.headlight if options.headlight is not None
                        else not file_lights),
         vrml_ortho=bool(options.vrml_ortho), format_name=options.exporter.name,
-        vector_style=style)
+        vector_style=style, threads=options.threads)
     stats = {"seconds": {}, "triangles_in": scene.n_triangles(),
              "polygons_in": scene.n_faces, "view": vm.name, "shading": shading.value}
     if scene is not source:
@@ -304,6 +306,13 @@ def stages(work: Flow, need: Need = Need.RASTER) -> list[Stage]:
 def run(work: Flow, stage_list: list[Stage]) -> Flow:
     """The stages run in turn, each on the products it takes, timing each one; the flow
     with every stage's products."""
+    from .runtime.jit import thread_count
+
+    with thread_count(work.setup.threads):
+        return _run(work, stage_list)
+
+
+def _run(work: Flow, stage_list: list[Stage]) -> Flow:
     flow = work
     seconds = flow.stats["seconds"]
     flow.stats["stages"] = [s.name for s in stage_list]

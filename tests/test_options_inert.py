@@ -110,6 +110,7 @@ ACTS = {
     "frame": "fit or window",
     "transparent": "the background's alpha (in a format without alpha: refused above)",
     "ssaa": "supersamples (in a vector or 3D file: refused above)",
+    "threads": "how many threads the kernels use (never what they draw)",
     "up_axis": "turns the scene",
     "explode": "moves the parts (explode_parts without it: refused above)",
     "explode_parts": "says what --explode moves",

@@ -71,3 +71,42 @@ def test_one_and_two_threads_give_the_same_pictures(digests):
 def test_every_render_of_the_comparison_ran(digests):
     assert sorted(digests[1]) == ["house-flat", "house-gouraud", "house-phong", "soup-flat",
                                   "soup-gouraud", "torus-svg-cabinet", "torus-svg-isometric"]
+
+
+def test_the_threads_option_sets_the_count_for_the_render_only_and_changes_no_byte():
+    """``--threads`` (the API's ``threads=``) replaces NUMBA_NUM_THREADS for one render: the
+    kernels run on that many threads, the caller's count is back afterwards, and the
+    picture is the same as with every thread."""
+    import numba
+    import numpy as np
+
+    import vrender
+    from vrender.renderer import pipeline
+    from vrender.renderer.options import render_options
+
+    seen = []
+    hook = lambda flow, stage: seen.append(numba.get_num_threads())  # noqa: E731
+    pipeline.STAGE_HOOKS.append(hook)
+    try:
+        before = numba.get_num_threads()
+        house = vrender.load("house")
+        one = vrender.render(house, shading="gouraud", size=(320, 240), threads=1)
+        assert set(seen) == {1}
+        assert numba.get_num_threads() == before
+        every = vrender.render(house, shading="gouraud", size=(320, 240))
+        assert np.array_equal(one, every)
+        data, _ = pipeline.export(vrender.load("torus"),
+                                  render_options(format="svg", size=(320, 240), threads=1))
+        again, _ = pipeline.export(vrender.load("torus"),
+                                   render_options(format="svg", size=(320, 240)))
+        assert data == again
+    finally:
+        pipeline.STAGE_HOOKS.remove(hook)
+
+
+def test_a_batch_output_is_not_made_from_its_thread_count():
+    from vrender.renderer.jobs.state import job_key
+    from vrender.renderer.options import render_options
+
+    assert job_key("house", render_options(threads=1)) == job_key("house", render_options())
+    assert job_key("house", render_options(ssaa=2)) != job_key("house", render_options())

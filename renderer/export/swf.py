@@ -17,9 +17,9 @@ StraightEdgeRecords with the fewest bits for their deltas (general, horizontal o
 encoded by a numba kernel into one bit stream.
 
 A textured path's image (``export/textures.py``) is a part of a DefineBitsLossless2 bitmap
-(the images are packed into few) and a clipped bitmap fill of the path's rings, in shapes over the fills; the triangles of a face
-in a perspective view are each a bitmap fill of its own triangle, under a mask (ClipDepth)
-of the path's rings.
+(the images are packed into few) and a clipped bitmap fill of the path's rings, in shapes
+over the fills; the triangles of a face in a perspective view are each a bitmap fill of its
+own triangle, under a mask (ClipDepth) of the path's rings.
 
 The drawing's edges (``picture.lines``) are one more shape per line style over the fills,
 with one LINESTYLE and no fill; a dashed style is written as its dashes (SWF has no dash

@@ -29,8 +29,10 @@ BYTE_SHAPING = ("numpy", "numba", "PIL", "trimesh")
 
 def job_key(scene_identity: str, options) -> str:
     """sha256 over what shapes an output besides the scene's files."""
+    # the number of threads changes how fast, never what (tests/test_threads.py)
+    shaping = {k: v for k, v in options.as_dict().items() if k != "threads"}
     payload = {"renderer": __version__, "code": code_digest(), "libraries": library_versions(),
-               "scene": scene_identity, "options": options.as_dict(),
+               "scene": scene_identity, "options": shaping,
                "view_model": options.view_model.describe(), "format": options.exporter.name}
     text = json.dumps(payload, sort_keys=True, default=_plain)
     return hashlib.sha256(text.encode()).hexdigest()

@@ -84,6 +84,22 @@ def _listed(decorator):
     return make
 
 
+@contextlib.contextmanager
+def thread_count(threads):
+    """Within the block, the parallel kernels of this thread use ``threads`` threads (at
+    most numba's NUMBA_NUM_THREADS; None: unchanged). The kernels split their work into
+    blocks that do not depend on the count, so the results do not either."""
+    if threads is None:
+        yield
+        return
+    before = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
 kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy"))
 parallel_kernel = _listed(numba.njit(cache=True, nogil=True, fastmath=False, parallel=True,
                                      error_model="numpy"))
