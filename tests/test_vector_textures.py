@@ -5,7 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from scenes_for_tests import box, scene_from
 from vrender.renderer import pipeline
@@ -47,6 +47,9 @@ def _picture(scene, **options):
 @settings(max_examples=25, deadline=None)
 @given(angle=st.floats(0, 2 * np.pi), scale=st.floats(0.3, 2.5),
        shift=st.tuples(st.floats(-3, 3), st.floats(-3, 3)))
+# a face whose texture's "mean" (one texel: nearest filters) has a channel at 0: the light
+# is not the lit mean over the mean
+@example(angle=1.0, scale=2.25, shift=(0.5, 0.0))
 def test_in_a_parallel_view_each_image_shows_the_pictures_texel_under_every_point(angle,
                                                                                   scale,
                                                                                   shift):

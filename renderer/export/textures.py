@@ -4,7 +4,7 @@ A textured path (the visible fragments of one textured face) keeps its fill, the
 colour of its texture over the face, which closes the seams between paths; over it, clipped
 to the path moved out by half a seam (so that no seam opens between two images), goes an
 image of the face's texture: the texels of the face's box in texture space (its crop),
-multiplied by the face's light, placed by the affine map of texture space to the drawing.
+lit as the face is, placed by the affine map of texture space to the drawing.
 
 Texture space is that of the texture's first level after its transform: u = s' W, v =
 (1 - t') H for (s', t') the transformed coordinates of an image W x H. On a planar face the
@@ -19,10 +19,11 @@ within ``TOL.vector_texture_error`` pixels of the homography over it.
 A crop samples the texture with the picture's own filter (``texture.sample_transformed``):
 one image pixel per texel where a texel covers a device pixel or more, else one per a few
 texels (along u and along v apart), filtered from the mipmap level of that size, so an
-image holds its texels or about one pixel per device pixel. The light is the path's lit
-colour over the texture's unlit mean over the face, applied in the scene's light (linear
-for glTF) and encoded as the PNG encodes its pixels: exact for flat shading, the face's
-mean light for Gouraud and Phong.
+image holds its texels or about one pixel per device pixel. A texel t is lit as A t + B,
+the face's light (``vector.texel_light``: its diffuse and ambient terms scale the colour,
+its specular and emissive ones add), in the scene's light (linear for glTF), and encoded
+as the PNG encodes its pixels: exact for flat shading, the face's mean light for Gouraud
+and Phong.
 """
 from __future__ import annotations
 
@@ -110,11 +111,12 @@ class _Corners(NamedTuple):
     size0: np.ndarray
 
 
-def texture_images(setup, workstation, picture, face_tex, means):
-    """The ``TextureImages`` of a ``vector.VectorPicture``'s paths (their scene faces and lit
-    mean colours ``picture.face`` and ``picture.rgba``) whose face's base colour texture is
-    ``face_tex[face]`` (an index into ``attributes.scene_textures``'s atlas, -1 for none)
-    with mean ``means[face]``, or None when no path can be drawn so. A face whose texture
+def texture_images(setup, workstation, picture, face_tex, light):
+    """The ``TextureImages`` of a ``vector.VectorPicture``'s paths (their scene faces
+    ``picture.face``) whose face's base colour texture is ``face_tex[face]`` (an index into
+    ``attributes.scene_textures``'s atlas, -1 for none), lit as ``light`` says (A, B: the
+    face's colour of its texel t is A t + B, ``vector.texel_light``), or None when no path
+    can be drawn so. A face whose texture
     coordinates meet in a line (or a point) is a strip of the texels along it; a face with
     a corner behind the eye keeps its mean colour."""
     from ..shading import attributes
@@ -173,10 +175,12 @@ def texture_images(setup, workstation, picture, face_tex, means):
            np.ascontiguousarray(step_k), w_img, h_img, offset[:len(k)], c.size0, texels)
     _strips(atlas.texels, atlas.levels, atlas.table, c.tex[s_k], s_uv0, s_uvd, s_margin,
             s_span, s_rows, offset[len(k):], c.size0, texels)
-    light = _lights(scene, picture.rgba[paths], means[faces])[every[order]]
+    repeat = size[:, 0] * size[:, 1]
+    face_of = faces[every[order]]
     return TextureImages(
         path=paths[every[order]], size=size, start=img_start,
-        rgba=_lit(scene, texels, np.repeat(light, size[:, 0] * size[:, 1], axis=0)),
+        rgba=_lit(scene, texels, np.repeat(light[0][face_of], repeat, axis=0),
+                  np.repeat(light[1][face_of], repeat, axis=0)),
         matrix=np.concatenate([_placements(fit_of, origin_u, origin_v, step_k),
                                s_matrix])[order],
         triangle=np.concatenate([triangle, np.full((len(s_k), 3, 2), np.nan)])[order],
@@ -317,10 +321,10 @@ def _triangle_draws(c: _Corners, homography, split, level, step):
                                    t_err, t_tri))
 
 
-def _lit(scene, texels, light) -> np.ndarray:
-    """(N, 4) uint8 opaque pixels: ``texels`` (in the scene's light) times ``light``,
-    encoded as the picture encodes them."""
-    rgb = texels[:, :3] * light
+def _lit(scene, texels, scale, offset) -> np.ndarray:
+    """(N, 4) uint8 opaque pixels: ``texels`` (in the scene's light) lit, ``scale`` times
+    them plus ``offset``, encoded as the picture encodes them."""
+    rgb = texels[:, :3] * scale + offset
     if scene.linear:
         from ..kernels.srgb import encode
 
@@ -591,17 +595,6 @@ def _placements(fit, u0, v0, step) -> np.ndarray:
     out[:, :, 1] = fit[:, :, 1] * step[:, 1:2]
     out[:, :, 2] = fit[:, :, 0] * u0[:, None] + fit[:, :, 1] * v0[:, None] + fit[:, :, 2]
     return out
-
-
-def _lights(scene, path_rgba, means) -> np.ndarray:
-    """(K, 3) what each path's texels are multiplied by, in the scene's light: the path's
-    lit colour over its texture's mean (the face's light times its base colour factor)."""
-    from ..kernels.srgb import decode
-
-    lit = np.asarray(path_rgba, np.float64)[:, :3]
-    lit = decode(lit) if scene.linear else lit
-    mean = np.asarray(means, np.float64)[:, :3]
-    return np.where(mean > 1e-6, lit / np.maximum(mean, 1e-6), lit)
 
 
 @kernel

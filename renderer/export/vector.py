@@ -184,21 +184,42 @@ def _glTF_faces(scene, lighting, polys, textured):
     emissive colour times its texture's mean, sRGB-encoded for a scene in linear light.
     ``textured`` is ``_texture_means``'s. Returns (F0, 3) colours, lit, or None when
     nothing of that kind is in the scene."""
+    from ..kernels.srgb import encode
+
+    face_tex, means, _ = textured
+    if face_tex is None and not scene.linear:
+        return None
+    rgb = _lit_faces(scene, lighting, polys, textured,
+                     means[:, :3] if face_tex is not None else None)
+    return encode(rgb) if scene.linear else rgb
+
+
+def texel_light(scene, lighting, polys, textured) -> tuple:
+    """What a textured face's lit colour is of its texel t (the texture's colour, in the
+    scene's light): A t + B per channel, ((F0, 3) A, (F0, 3) B), from the face lit with a
+    texel of 0 and of 1 (the light is affine in the colour: its diffuse and ambient terms
+    scale it, its specular and emissive ones add to it)."""
+    face_tex = textured[0]
+    zero = _lit_faces(scene, lighting, polys, textured, np.zeros((len(face_tex), 3)))
+    one = _lit_faces(scene, lighting, polys, textured, np.ones((len(face_tex), 3)))
+    return one - zero, zero
+
+
+def _lit_faces(scene, lighting, polys, textured, texel) -> np.ndarray:
+    """(F0, 3) the faces lit flat, in the scene's light, a textured face's texture being
+    ``texel`` over it ((F0, 3); None: no face is textured)."""
     from dataclasses import replace
 
     from ..shading import shade
-    from ..kernels.srgb import encode
 
-    face_tex, means, emissive_mean = textured
-    if face_tex is None and not scene.linear:
-        return None
+    face_tex, _, emissive_mean = textured
     base = lighting.face_base
-    if face_tex is not None:
+    if texel is not None:
         base = base.copy()
         modulate = np.array([m.modulate for m in scene.materials], bool)[scene.face_material]
         on = face_tex >= 0
-        base[:, :3] = np.where((on & modulate)[:, None], base[:, :3] * means[:, :3],
-                               np.where(on[:, None], means[:, :3], base[:, :3]))
+        base[:, :3] = np.where((on & modulate)[:, None], base[:, :3] * texel,
+                               np.where(on[:, None], texel, base[:, :3]))
     lit_lighting = replace(lighting, face_rgb=np.ascontiguousarray(base[:, :3]),
                            coloured=True, face_base=base)
     rgb = np.asarray(shade.light_faces(polys.faces, lit_lighting), np.float64)
@@ -206,7 +227,7 @@ def _glTF_faces(scene, lighting, polys, textured):
         e = lighting.mats[scene.face_material, 7:10]
         unlit = lighting.mats[scene.face_material, 13] != 0.0
         rgb = np.where(unlit[:, None], rgb, np.clip(rgb + e * (emissive_mean - 1.0), 0, 1))
-    return encode(rgb) if scene.linear else rgb
+    return rgb
 
 
 def _texture_means(scene):
@@ -407,7 +428,8 @@ def colour(setup, polys, frags, workstation, stats: dict) -> VectorPicture:
         if images is not None:
             from .textures import texture_images
 
-            layer = texture_images(setup, workstation, picture, images, textured[1])
+            layer = texture_images(setup, workstation, picture, images,
+                                   texel_light(scene, setup.lighting, polys, textured))
             if layer is not None:
                 stats["texture_images"] = {"images": len(layer),
                                            "pixels": int(layer.start[-1]),
