@@ -19,13 +19,13 @@ inside a polygon's projection or on its boundary (within ``TOL.edge_on_line`` pi
 that polygon's plane is nearer there (by more than ``TOL.edge_depth``). The edge's own faces,
 in whose planes it lies, are never nearer; an edge that runs along an occluder's boundary
 in the picture is hidden, for there either the occluder's own line is drawn or, on the cut
-between two pieces of one face (an isometric view lines such edges up), nothing is. Along a segment both are
-linear in its parameter, so a convex polygon hides one interval of it (Cyrus-Beck), and
-the hidden part is the union of those intervals: exact, and independent of the order the
-backend gives (the polygons are the batch after culling, the pieces of the depth-sort's
-or the BSP tree's splits tiling the same faces). The faces the edge belongs to have it on
-their boundary and never hide it. Polygons are found through a uniform grid over their
-boxes, each segment looking up the cells along its length.
+between two pieces of one face (an isometric view lines such edges up), nothing is. Along
+a segment both are linear in its parameter, so a convex polygon hides one interval of it
+(Cyrus-Beck), and the hidden part is the union of those intervals: exact, and independent
+of the order the backend gives (the polygons are the batch after culling, the pieces of the
+depth-sort's or the BSP tree's splits tiling the same faces). A polygon seen edge-on covers
+nothing. Polygons are found through a uniform grid over their boxes, each segment looking
+up the cells along its length.
 """
 from __future__ import annotations
 
