@@ -73,9 +73,10 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
             + struct.pack(">I", zlib.crc32(data, zlib.crc32(kind))))
 
 
-def png_bytes(pixels: np.ndarray) -> bytes:
+def png_bytes(pixels: np.ndarray, level: int = PNG_ZLIB_LEVEL) -> bytes:
     """A PNG file of an (H, W, 3) RGB or (H, W, 4) RGBA uint8 picture: 8 bits per channel,
-    not interlaced, every row Up-filtered, one zlib stream cut into IDAT chunks."""
+    not interlaced, every row Up-filtered, one zlib stream (at zlib's ``level``) cut into
+    IDAT chunks."""
     pixels = np.asarray(pixels)
     h, w, channels = pixels.shape
     if pixels.dtype != np.uint8 or channels not in (3, 4) or h == 0 or w == 0:
@@ -86,7 +87,7 @@ def png_bytes(pixels: np.ndarray) -> bytes:
     filtered[:, 0] = 2                       # filter type Up on every row
     filtered[0, 1:] = rows[0]                # above the first row is zero
     np.subtract(rows[1:], rows[:-1], out=filtered[1:, 1:])   # modulo 256, as PNG wants
-    stream = zlib.compress(filtered.data, PNG_ZLIB_LEVEL)
+    stream = zlib.compress(filtered.data, level)
     colour_type = 2 if channels == 3 else 6
     parts = [_PNG_SIGNATURE,
              _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour_type, 0, 0, 0))]

@@ -14,15 +14,18 @@ the same picture gives the same bytes.
 from __future__ import annotations
 
 import base64
-import io
 
 import numpy as np
 
 from ..runtime.jit import inline_kernel, kernel
 from .paths import fixed, hex_colour, opacity, path_rings, seam_width
+from .png import png_bytes
 
 #: viewBox units per pixel
 PER_PIXEL = 10
+#: zlib's level for the texture images a drawing embeds (opaque RGB): its default, as a
+#: drawing is written once and kept, where a frame's PNG takes the fastest
+IMAGE_ZLIB_LEVEL = 6
 
 
 def write(products, options, exporter) -> bytes:
@@ -106,7 +109,8 @@ def _texture_images(picture) -> bytes:
                     else "")
             out.append(f'<image width="{w}" height="{h}" preserveAspectRatio="none" '
                        f'transform="matrix({nums})"{clip} xlink:href="data:image/png;base64,'
-                       .encode("ascii") + base64.b64encode(png_bytes(layer.image(k)))
+                       .encode("ascii") + base64.b64encode(
+                           png_bytes(layer.image(k)[..., :3], level=IMAGE_ZLIB_LEVEL))
                        + b'"/>')
         out.append(b"</g>\n")
     return b"".join(out)
@@ -138,17 +142,6 @@ def _subpicture_paths(picture, paths, xy) -> list:
     text = _path_text(black, False, _OPACITY, _OPACITY_START, step, ring_start,
                       path_start).tobytes()
     return text.split(b"\n")[:-1]
-
-
-def png_bytes(image: np.ndarray) -> bytes:
-    """An (h, w, 4) uint8 image as PNG bytes (RGB when it is opaque everywhere)."""
-    from PIL import Image
-
-    rgb = bool((image[..., 3] == 255).all())
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image[..., :3] if rgb else image),
-                    "RGB" if rgb else "RGBA").save(buf, "PNG")
-    return buf.getvalue()
 
 
 #: ``opacity(level)`` of every 8-bit level, as ASCII: level a is

@@ -40,6 +40,7 @@ import numpy as np
 from ..errors import RenderError
 from ..runtime.jit import kernel
 from .paths import fixed, path_rings, seam_width
+from .textures import runs
 
 VERSION = 10
 TWIPS = 20
@@ -243,7 +244,7 @@ def _texture_shapes(picture, bitmaps):
         yield _filled(pts, ring_start, ring_fill,
                       [_bitmap_fill(layer, k, bitmaps) for k in ks.tolist()])
     split = np.flatnonzero(own)
-    paths, first = _runs(layer.path[split])
+    paths, first = runs(layer.path[split])
     last = np.append(first[1:], len(split))
     for p, a, b in zip(paths.tolist(), first.tolist(), last.tolist()):
         pts, ring_start, n_rings = _path_rings(picture, pts_all, np.array([p]))
@@ -255,12 +256,6 @@ def _texture_shapes(picture, bitmaps):
             tri = fixed(layer.triangle[k] @ m[:, :2].T + m[:, 2], TWIPS)
             yield _filled(tri, np.array([0, 3], np.int64), np.ones(1, np.int64),
                           [_bitmap_fill(layer, k, bitmaps)])
-
-
-def _runs(path) -> tuple:
-    """The paths of consecutive runs of ``path`` and where each run starts."""
-    first = np.flatnonzero(np.r_[True, path[1:] != path[:-1]]) if len(path) else path
-    return path[first], first
 
 
 def _bitmap_fill(layer, k: int, bitmaps) -> bytes:

@@ -91,8 +91,14 @@ class TextureImages:
     def runs(self) -> tuple:
         """The paths in drawing order and where the images of each start (a path's images
         are consecutive)."""
-        first = np.flatnonzero(np.r_[True, self.path[1:] != self.path[:-1]])
-        return self.path[first], first
+        return runs(self.path)
+
+
+def runs(path: np.ndarray) -> tuple:
+    """The values of the runs of equal consecutive values of ``path`` and where each run
+    starts."""
+    first = np.flatnonzero(np.r_[True, path[1:] != path[:-1]]) if len(path) else path
+    return path[first], first
 
 
 class _Corners(NamedTuple):
