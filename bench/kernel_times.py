@@ -1,8 +1,8 @@
 #!/usr/bin/env python
-"""Per kernel, what one command spends on it: loading it from numba's cache, or compiling it.
+"""Per kernel, what one command spends on it: loading it from the kernels' cache, or compiling it.
 
     .venv/bin/python bench/kernel_times.py house -o /tmp/house.png
-    NUMBA_CACHE_DIR=$(mktemp -d) .venv/bin/python bench/kernel_times.py house -o /tmp/house.png
+    VRENDER_KERNEL_CACHE=$(mktemp -d) .venv/bin/python bench/kernel_times.py house -o /tmp/house.png
 
 Runs ``render ARGS`` in this process. A kernel loaded from the cache is timed around its
 dispatcher's cache load (the first load of a process also pays numba's own start: its
@@ -15,7 +15,7 @@ import time
 
 from numba.core import event
 
-from vrender.renderer.runtime import jit
+from vrender.renderer.runtime import cache, jit
 
 loads = {}       # kernel -> seconds
 compiles = {}    # kernel -> seconds (exclusive of our other kernels)
@@ -27,25 +27,19 @@ def _name(dispatcher):
     return f"{f.__module__.removeprefix('vrender.')}.{f.__qualname__}"
 
 
-_wrap = jit._load_without_refresh
+_load = cache.KernelCache.load_overload
 
 
-def _timed_loads(dispatcher):
-    _wrap(dispatcher)
-    cache = dispatcher._cache
-    load = cache.load_overload
-
-    def timed(sig, target_context):
-        t = time.perf_counter()
-        try:
-            return load(sig, target_context)
-        finally:
-            loads[_name(dispatcher)] = loads.get(_name(dispatcher), 0.0) + time.perf_counter() - t
-
-    cache.load_overload = timed
+def _timed_load(self, sig, target_context):
+    t = time.perf_counter()
+    try:
+        return _load(self, sig, target_context)
+    finally:
+        name = f"{self._py_func.__module__.removeprefix('vrender.')}.{self._py_func.__qualname__}"
+        loads[name] = loads.get(name, 0.0) + time.perf_counter() - t
 
 
-jit._load_without_refresh = _timed_loads
+cache.KernelCache.load_overload = _timed_load
 
 
 class _Compiles(event.Listener):

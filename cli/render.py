@@ -253,6 +253,14 @@ def warmup(as_list: bool, as_json: bool, workers: int) -> int:
                                                                   err=True))
         click.echo(f"render: warmup: done in {time.perf_counter() - t:.1f} s", err=True)
     table = kernels()
+    if not as_list:
+        from vrender.renderer.runtime import cache
+
+        read, written = cache.roots()
+        removed = cache.prune()
+        click.echo(f"render: warmup: kernels for {cache.target()} in {written or read[0]}"
+                   + (f" ({removed} folders of older sources removed)" if removed else ""),
+                   err=True)
     missing = [k for k in table if k.kind != "inline" and not k.cached]
     if as_json:
         click.echo(json.dumps([k.__dict__ for k in table], indent=1))

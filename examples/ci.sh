@@ -5,17 +5,18 @@
 #
 #   MANIFEST=renders.toml GOLDEN=golden REPORTS=build sh ci.sh
 #
-# Cache the folder $NUMBA_CACHE_DIR between runs (keyed by the Python and vrender versions
-# and the runner's CPU): the kernels are then loaded in seconds instead of compiled.
+# Cache the folder $VRENDER_KERNEL_CACHE between runs (keyed by the runner's OS, the Python
+# and vrender versions): the kernels are then loaded in seconds instead of compiled. They are
+# compiled for x86-64-v3, so any runner with AVX2 loads them.
 set -eu
 
 MANIFEST=${MANIFEST:-renders.toml}
 GOLDEN=${GOLDEN:-golden}
 REPORTS=${REPORTS:-build}
-NUMBA_CACHE_DIR=${NUMBA_CACHE_DIR:-$PWD/.cache/numba}
-export NUMBA_CACHE_DIR
+VRENDER_KERNEL_CACHE=${VRENDER_KERNEL_CACHE:-$PWD/.cache/vrender-kernels}
+export VRENDER_KERNEL_CACHE
 
-mkdir -p "$REPORTS" "$NUMBA_CACHE_DIR"
+mkdir -p "$REPORTS" "$VRENDER_KERNEL_CACHE"
 # compiles every kernel into the cache once; with the cache restored, loads them
 render warmup
 status=0

@@ -12,4 +12,4 @@ can be asked to do; ``export`` registers the output formats. ARCHITECTURE.md map
 wings: runtime, kernels, model, stages, hsr, shading, load, export, jobs.
 """
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"

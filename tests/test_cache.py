@@ -18,7 +18,8 @@ def install_copy(dest: Path) -> Path:
     """Lay the package out as a wheel would, without any compiled-kernel cache."""
     for src, rel in LAYOUT.items():
         shutil.copytree(ROOT / src, dest / rel,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+                        ignore=shutil.ignore_patterns("__pycache__", "compiled", "*.nbi",
+                                                      "*.nbc"))
     return dest
 
 
@@ -56,8 +57,8 @@ def test_read_only_install_falls_back_to_a_user_cache(tmp_path):
         p = subprocess.run(cmd, env=env, cwd=work, capture_output=True, timeout=900)
         times.append(time.perf_counter() - t)
         assert p.returncode == 0, p.stderr.decode()
-    assert not list(site.rglob("*.nbi")), "the read-only package folder was written to"
-    cached = list((home / ".cache").rglob("*.nbi"))
+    assert not list(site.rglob("*.nbc")), "the read-only package folder was written to"
+    cached = list((home / ".cache").rglob("*.nbc"))
     assert cached, "no kernel cache was written under the user's cache folder"
     assert (work / "first.png").read_bytes() == (work / "second.png").read_bytes()
     # the second start loads instead of compiling
@@ -139,7 +140,7 @@ def test_make_j16_on_a_cold_cache_gives_the_bytes_of_renders_one_by_one(tmp_path
     env["NUMBA_CACHE_DIR"] = str(cache)
     together = make(tmp_path, 16, "together", env, compiles=True)
     assert len(together) == 16
-    assert list(cache.rglob("*.nbi")), "the kernels were not cached"
+    assert list(cache.rglob("*.nbc")), "the kernels were not cached"
     alone = make(tmp_path, 1, "alone", env)
     assert together == alone
     frozen = make(tmp_path, 16, "frozen", env, wrap=lambda cmd: read_only(cmd, cache))

@@ -2,7 +2,6 @@
 the shell, as a user's project would run them."""
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
 import subprocess
@@ -75,16 +74,13 @@ def test_the_worked_makefile_makes_every_picture_and_remakes_only_what_changed(t
 
 
 def cache_copy(dest: Path) -> Path:
-    """The kernels' cache (beside the package) laid out as NUMBA_CACHE_DIR lays it out, so
-    that the CI script finds a restored cache, as it would in CI."""
-    package = Path(vrender.__file__).resolve().parents[1]
-    for index in package.rglob("__pycache__/*.nbi"):
-        source = index.parent.parent
-        folder = dest / f"{source.name}_{hashlib.sha1(str(source).encode()).hexdigest()}"
-        folder.mkdir(parents=True, exist_ok=True)
-        for f in index.parent.iterdir():
-            if f.suffix in (".nbi", ".nbc", ".bin") and not (folder / f.name).exists():
-                shutil.copy2(f, folder / f.name)
+    """The kernels' folder (the package's own) copied, as a CI job restores it."""
+    from vrender.renderer.runtime import cache
+
+    source = Path(cache.PACKAGE_FOLDER)
+    if source.is_dir():
+        shutil.copytree(source, dest)
+    dest.mkdir(exist_ok=True)
     return dest
 
 
@@ -94,7 +90,7 @@ def test_the_ci_script_checks_the_goldens_and_leaves_both_reports(tmp_path):
     (project / "renders.toml").write_text('scenes = ["house", "jewel"]\nsize = "64x48"\n'
                                           'output = "out/{scene}.png"\n')
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
-               NUMBA_CACHE_DIR=str(cache_copy(tmp_path / "restored-cache")))
+               VRENDER_KERNEL_CACHE=str(cache_copy(tmp_path / "restored-cache")))
     update = subprocess.run(["render", "batch", "renders.toml", "--check", "golden", "--update",
                              "-q"], cwd=project, env=env, capture_output=True, text=True,
                             timeout=600)
@@ -120,4 +116,4 @@ def test_the_ci_script_checks_the_goldens_and_leaves_both_reports(tmp_path):
     assert "1 of 2 outputs differ" in report.read_text()
     assert "ci: JUnit report build/junit.xml" in done.stdout
     # the kernels came from (and went to) the cache folder the job keeps
-    assert any(Path(env["NUMBA_CACHE_DIR"]).rglob("*.nbi"))
+    assert any(Path(env["VRENDER_KERNEL_CACHE"]).rglob("*.nbc"))

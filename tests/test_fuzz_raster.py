@@ -41,13 +41,14 @@ PAD = 8
 
 def raster_padded(xyzw, tri, width, height, depth_test, bits, bary):
     """``rasterize`` with its kernel given buffers larger than the viewport, so that what
-    it writes outside the width x height corner shows: the kernel is wrapped for the call,
-    each (height, width, ...) frame buffer handed to it swapped for a padded one, whatever
-    the kernel's other arguments are. Returns the frame and the padding of each buffer."""
-    kernel = raster._raster
+    it writes outside the width x height corner shows: the runner of the kernel's parts is
+    wrapped for the call, each (height, width, ...) frame buffer handed to it swapped for a
+    padded one, whatever the kernel's other arguments are. Returns the frame and the
+    padding of each buffer."""
+    runner = raster.over_parts
     margins = []
 
-    def padded(*args):
+    def padded(kernel, parts, *args):
         args = list(args)
         swaps = []
         for i, a in enumerate(args):
@@ -62,19 +63,19 @@ def raster_padded(xyzw, tri, width, height, depth_test, bits, bary):
                 big[:height, :width] = a
                 swaps.append((a, big, fill))
                 args[i] = big
-        kernel(*args)
+        runner(kernel, parts, *args)
         for a, big, fill in swaps:
             a[...] = big[:height, :width]
             outside = np.ones(big.shape[:2], bool)
             outside[:height, :width] = False
             margins.append((big[outside], fill))
 
-    raster._raster = padded
+    raster.over_parts = padded
     try:
         frame = raster.rasterize(xyzw, tri, width, height, depth_test=depth_test,
                                  depth_bits=bits, want_bary=bary, threads=2)
     finally:
-        raster._raster = kernel
+        raster.over_parts = runner
     return frame, margins
 
 

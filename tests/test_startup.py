@@ -208,7 +208,7 @@ def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
 RUNTIME_FROM = """
 import sys
 from vrender.renderer.runtime import patches as jit
-jit._runtime_file = lambda codegen: sys.argv[1]
+jit._runtime_paths = lambda codegen: ([sys.argv[1]], sys.argv[1])
 if sys.argv[2] == "must-load":
     def refuse(ctx):
         raise SystemExit("the runtime was compiled, not loaded")

@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.arrays import grow_ints, grow_rows
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.blocks import over_range
+from ..runtime.jit import inline_kernel, kernel
 
 #: outcome of ``convex_rests`` for a polygon: nothing left, one convex piece, more pieces
 HIDDEN, ONE_PIECE, PIECES = 0, 1, 2
@@ -238,7 +239,6 @@ def _rest_of(P, S, i, occluders, limits, scratch):
 _EXTRA_POINTS = 8
 
 
-@parallel_kernel
 def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
     """Each polygon i of ``todo`` minus the union of its occluders, as convex pieces.
 
@@ -250,9 +250,22 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
     ONE_PIECE). Runs of polygons go to the threads; the result does not depend on how many.
     """
     T = todo.shape[0]
+    slot = _rest_slots(S, todo, occ_start, occ)
     outcome = np.empty(T, np.int64)
     n_points = np.zeros(T, np.int64)
-    # room for each rest: a cut adds at most one point to a convex piece
+    slots = np.empty((slot[T], 2))
+    n_runs = min(T, 64)
+    over_range(_rests_of_runs, n_runs, P, S, todo, occ_start, occ, eps, thin, max_pieces,
+               slot, n_runs, outcome, n_points, slots, min_block=1)
+    out, out_start = _gather_rests(slot, n_points, slots)
+    return outcome, out, out_start
+
+
+@kernel
+def _rest_slots(S, todo, occ_start, occ):
+    """(T + 1,) offsets of room for each rest: a cut adds at most one point to a convex
+    piece."""
+    T = todo.shape[0]
     slot = np.zeros(T + 1, np.int64)
     for t in range(T):
         i = todo[t]
@@ -261,9 +274,16 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
         for e in range(occ_start[i], occ_start[i + 1]):
             room += S[occ[e] + 1] - S[occ[e]]
         slot[t + 1] = slot[t] + min(room, 2 * m + _EXTRA_POINTS)
-    slots = np.empty((slot[T], 2))
-    n_runs = min(T, 64)
-    for r in prange(n_runs):
+    return slot
+
+
+@kernel
+def _rests_of_runs(P, S, todo, occ_start, occ, eps, thin, max_pieces, slot, n_runs, outcome,
+                   n_points, slots, lo, hi):
+    """The rests of the polygons of runs lo..hi-1 (of ``n_runs``), one-piece rests into
+    their slots."""
+    T = todo.shape[0]
+    for r in range(lo, hi):
         scratch = _scratch()
         for t in range(r * T // n_runs, (r + 1) * T // n_runs):
             kind, piece, _, scratch = _rest_of(P, S, todo[t], (occ_start, occ),
@@ -278,6 +298,12 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
                 for v in range(m):
                     slots[slot[t] + v, 0] = buf[pstart[piece] + v, 0]
                     slots[slot[t] + v, 1] = buf[pstart[piece] + v, 1]
+
+
+@kernel
+def _gather_rests(slot, n_points, slots):
+    """The one-piece rests from their slots as CSR: (M, 2) points, (T + 1,) offsets."""
+    T = n_points.shape[0]
     out_start = np.zeros(T + 1, np.int64)
     for t in range(T):
         out_start[t + 1] = out_start[t] + n_points[t]
@@ -286,7 +312,7 @@ def convex_rests(P, S, todo, occ_start, occ, eps, thin, max_pieces):
         for v in range(n_points[t]):
             out[out_start[t] + v, 0] = slots[slot[t] + v, 0]
             out[out_start[t] + v, 1] = slots[slot[t] + v, 1]
-    return outcome, out, out_start
+    return out, out_start
 
 
 @kernel

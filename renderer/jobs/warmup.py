@@ -330,15 +330,11 @@ def byte_compile() -> list[str]:
 
 
 def cached_signatures(dispatcher) -> int | None:
-    """How many signatures numba's on-disk cache holds for ``dispatcher`` and its current
-    source (None when the dispatcher has no cache). Reads the cache's index file, the
-    ``.nbi`` beside the ``.nbc`` data files: an index of another numba version or of an
-    older source counts as empty, as numba itself takes it."""
-    cache = getattr(dispatcher, "_cache", None)
-    index = getattr(cache, "_cache_file", None)
-    if index is None:
-        return None
-    return len(index._load_index())
+    """How many signatures the kernels' cache (``runtime/cache.py``) holds for ``dispatcher``
+    and its current source (None when the dispatcher has no cache): files of another numba
+    or of another content of the sources are in other folders, and do not count."""
+    files = getattr(getattr(dispatcher, "_cache", None), "files", None)
+    return None if files is None else len(files())
 
 
 @dataclass(frozen=True)

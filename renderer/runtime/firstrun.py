@@ -31,9 +31,16 @@ def notify(say: Callable[[str], None] | None) -> None:
 
 def message(backend: str = "zbuffer") -> str:
     """The notice's one line, with the measured first-run figure of ``backend``."""
+    import sys
+
     seconds = FIRST_RUN_SECONDS.get(backend, max(FIRST_RUN_SECONDS.values()))
-    return (f"compiling the renderer's kernels for this machine (first run: about "
+    text = (f"compiling the renderer's kernels for this machine (first run: about "
             f"{seconds} s, once; 'render warmup' compiles them all ahead of time)")
+    cache = sys.modules.get(__name__.rsplit(".", 1)[0] + ".cache")
+    reason = getattr(cache, "HOST_REASON", None)
+    if reason:
+        text += f"; for this CPU only, not {cache.BASELINE}: {reason}"
+    return text
 
 
 def compiling(kernel_name: str) -> None:

@@ -8,7 +8,6 @@ later numba may rename or remove; ``PATCHES`` lists them, ``missing()`` says whi
 whose names are missing is left out, numba then doing as it does.
 """
 import os
-import threading
 from dataclasses import dataclass
 from typing import Callable
 
@@ -79,50 +78,19 @@ def _cached_code_loaded_as_machine_code() -> None:
 
 
 
-def _runtime_file(codegen) -> str:
-    """Where the runtime's machine code for ``codegen`` is kept: the folder numba caches this
-    module's kernels in, under a name keyed by what the code depends on (numba's and
-    llvmlite's versions, the target machine's triple, CPU and features, numba's NRT debugging
-    settings)."""
+def _runtime_name(codegen) -> str:
+    """The file name of the runtime's machine code for ``codegen``, keyed by what the code
+    depends on (numba's and llvmlite's versions, the target machine's triple, CPU and
+    features, numba's NRT debugging settings); it is kept in the kernels' folders
+    (``cache.roots``)."""
     import hashlib
 
     import llvmlite
-    from numba.core import caching, config
+    from numba.core import config
 
     key = repr((numba.__version__, llvmlite.__version__, codegen.magic_tuple(),
                 config.DEBUG_NRT, config.DEBUG_NRT_STACK_LIMIT, config.MACHINE_BITS))
-    folder = caching.CompileResultCacheImpl(_runtime_file).locator.get_cache_path()
-    return os.path.join(folder, f"nrt-{hashlib.sha256(key.encode()).hexdigest()[:16]}.bin")
-
-
-def _load_runtime(path: str, codegen):
-    """The runtime's library kept at ``path``, or None when its digest does not match."""
-    import hashlib
-    import pickle
-
-    with open(path, "rb") as f:
-        digest, payload = f.read(32), f.read()
-    if hashlib.sha256(payload).digest() != digest:
-        return None
-    return codegen.unserialize_library(pickle.loads(payload))
-
-
-def _store_runtime(path: str, library) -> None:
-    """Keep ``library`` at ``path``, whole or not at all (a render started beside this one
-    reads either no file or a complete one)."""
-    import hashlib
-    import pickle
-
-    payload = pickle.dumps(library.serialize_using_object_code(), protocol=4)
-    temp = f"{path}.{os.getpid()}-{threading.get_ident()}.tmp"
-    try:
-        with open(temp, "xb") as f:
-            f.write(hashlib.sha256(payload).digest() + payload)
-        os.replace(temp, path)
-    except BaseException:
-        if os.path.exists(temp):
-            os.unlink(temp)
-        raise
+    return f"nrt-{hashlib.sha256(key.encode()).hexdigest()[:16]}.bin"
 
 
 def _compile_runtime(ctx):
@@ -137,25 +105,45 @@ def _compile_runtime(ctx):
     return library
 
 
+def _runtime_paths(codegen) -> tuple[list[str], str | None]:
+    """(the files the runtime's machine code for ``codegen`` is read from, in order; the
+    one it is written to, None when no folder can be): in the kernels' folders."""
+    from . import cache
+
+    name = _runtime_name(codegen)
+    read, written = cache.roots()
+    return ([os.path.join(f, name) for f in read],
+            None if written is None else os.path.join(written, name))
+
+
 def _runtime_library(ctx):
-    """numba's runtime (NRT) functions for ``ctx``: loaded from the kernel cache, or compiled
-    and kept there. A file that is missing, of another key or damaged is compiled again."""
+    """numba's runtime (NRT) functions for ``ctx``: loaded from the kernels' folders, or
+    compiled and kept there. A file that is missing, damaged or of another numba is compiled
+    again."""
+    import pickle
+
+    from . import cache
+
     try:
         codegen = ctx.codegen()
-        path = _runtime_file(codegen)
-    except Exception:       # no cache folder numba could use: compile, as numba does
+        read, written = _runtime_paths(codegen)
+    except Exception:       # no folder to use: compile, as numba does
         return _compile_runtime(ctx)
-    try:
-        library = _load_runtime(path, codegen)
-        if library is not None:
-            return library
-    except Exception:       # missing, cut short, or pickled by another numba
-        pass
+    for path in read:
+        payload = cache.read_whole(path)
+        if payload is None:
+            continue
+        try:
+            return codegen.unserialize_library(pickle.loads(payload))
+        except Exception:   # pickled by another numba
+            continue
     library = _compile_runtime(ctx)
-    try:
-        _store_runtime(path, library)
-    except OSError:         # a read-only cache folder: the next process compiles again
-        pass
+    if written is not None:
+        try:
+            cache.write_whole(written, pickle.dumps(library.serialize_using_object_code(),
+                                                    protocol=4))
+        except OSError:     # a full or read-only folder: the next process compiles again
+            pass
     return library
 
 
@@ -166,13 +154,11 @@ def _runtime_from_cache() -> None:
     source, so the code depends only on what ``_runtime_file`` keys it by. Where numba lacks
     the functions used here, the runtime is left as numba makes it."""
     try:
-        from numba.core import caching
         from numba.core.runtime import nrtdynmod
     except ImportError:
         return
     if not all((hasattr(nrtdynmod, "compile_nrt_functions"),
-                hasattr(nrtdynmod, "create_nrt_module"),
-                hasattr(caching, "CompileResultCacheImpl"))):
+                hasattr(nrtdynmod, "create_nrt_module"))):
         return
     nrtdynmod.compile_nrt_functions = _runtime_library
 
@@ -247,8 +233,7 @@ PATCHES = (
         _cached_code_loaded_as_machine_code),
     Patch("numba's runtime kept as machine code", (
         "numba.core.runtime.nrtdynmod.compile_nrt_functions",
-        "numba.core.runtime.nrtdynmod.create_nrt_module",
-        "numba.core.caching.CompileResultCacheImpl"),
+        "numba.core.runtime.nrtdynmod.create_nrt_module"),
         _runtime_from_cache),
     Patch("environments of numba's modules without importing them", (
         "numba.core.environment._rebuild_env",

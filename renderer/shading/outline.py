@@ -40,7 +40,8 @@ import numpy as np
 
 from ..kernels.geometry import coincident_ids, face_centroids
 from ..model.derived import derived
-from ..runtime.jit import inline_kernel, parallel_kernel, prange
+from ..runtime.blocks import ROWS, over_range
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 from ..tolerance import TOL
 
@@ -236,11 +237,11 @@ def _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane, cos_vertex, c
     return apart or d < cos_edge
 
 
-@parallel_kernel
+@kernel
 def _mark(ids, depth, tri_face, front, start, vid, plane, rays, cos_vertex, cos_edge, reach,
-          mark):
+          mark, lo, hi):
     H, W = ids.shape
-    for y in prange(H):
+    for y in range(lo, hi):
         rp = np.empty(6)
         rq = np.empty(6)
         for x in range(W):
@@ -276,12 +277,12 @@ def _mark(ids, depth, tri_face, front, start, vid, plane, rays, cos_vertex, cos_
                 break
 
 
-@parallel_kernel
-def _widen(mark, radius, out):
+@kernel
+def _widen(mark, radius, out, lo, hi):
     H, W = mark.shape
     r = int(math.ceil(radius))
     r2 = radius * radius + 1e-9
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             hit = 0.0
             for dy in range(-r, r + 1):
@@ -302,7 +303,7 @@ def _widen(mark, radius, out):
 
 def widen(mark: np.ndarray, radius: float, out: np.ndarray) -> None:
     """Marks (H, W) uint8 widened by a disc of ``radius`` samples into ``out`` (0 or 1)."""
-    _widen(mark, float(radius), out)
+    over_range(_widen, mark.shape[0], mark, float(radius), out, min_block=ROWS)
 
 
 def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
@@ -311,27 +312,27 @@ def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
     of sight (``sample_rays``); ``samples_per_pixel``: the supersampling factor, so that
     depth gaps are measured at the scale of a pixel, not of a sample."""
     mark = np.empty(ids.shape, np.uint8)
-    _mark(ids, depth, np.ascontiguousarray(tri_face, np.int64), front, joints.start,
-          joints.vid, joints.plane, np.ascontiguousarray(rays, np.float64),
-          joints.cos_vertex, joints.cos_edge,
-          float(TOL.outline_depth_gap * samples_per_pixel), mark)
+    over_range(_mark, ids.shape[0], ids, depth, np.ascontiguousarray(tri_face, np.int64),
+               front, joints.start, joints.vid, joints.plane,
+               np.ascontiguousarray(rays, np.float64), joints.cos_vertex, joints.cos_edge,
+               float(TOL.outline_depth_gap * samples_per_pixel), mark, min_block=ROWS)
     out = np.empty(ids.shape, np.float32)
     radius = (float(width_samples) - 1.0) / 2.0
     if radius < 0.5:
         out[:] = mark
     else:
-        _widen(mark, radius, out)
+        over_range(_widen, mark.shape[0], mark, radius, out, min_block=ROWS)
     return out
 
 
-@parallel_kernel
-def _draw(picture, cov, colour, scale, eight_bit):
+@kernel
+def _draw(picture, cov, colour, scale, eight_bit, lo, hi):
     """Each sample over ``colour`` by its coverage times the colour's alpha k: c (1 - k) +
     target k, the target the colour (the alpha: full) in the picture's units ``scale`` (1
     for a float picture; 255 for an 8-bit one, rounded and clamped with ``eight_bit``)."""
     H, W = cov.shape
     a = colour[3]
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             k = cov[y, x] * a
             if k > 0.0:
@@ -348,9 +349,11 @@ def _draw(picture, cov, colour, scale, eight_bit):
 
 def draw(picture: np.ndarray, cov: np.ndarray, colour) -> None:
     """Lay lines of ``colour`` (RGBA) over a float picture where ``cov`` says."""
-    _draw(picture, cov, np.asarray(colour, np.float64), 1.0, False)
+    over_range(_draw, cov.shape[0], picture, cov, np.asarray(colour, np.float64), 1.0, False,
+               min_block=ROWS)
 
 
 def draw8(picture: np.ndarray, cov: np.ndarray, colour) -> None:
     """Lay lines of ``colour`` (RGBA) over an 8-bit picture where ``cov`` says."""
-    _draw(picture, cov, np.asarray(colour, np.float64), 255.0, True)
+    over_range(_draw, cov.shape[0], picture, cov, np.asarray(colour, np.float64), 255.0, True,
+               min_block=ROWS)

@@ -42,7 +42,8 @@ from .illumination import (
     view_vector,
 )
 from .illumination import needs_positions
-from ..runtime.jit import inline_kernel, parallel_kernel, prange
+from ..runtime.blocks import ROWS, over_range
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from .texture import sample
 
 FLAT, GOURAUD, PHONG, UNLIT = 0, 1, 2, 3
@@ -402,12 +403,12 @@ def _background(out, y, x, colour):
         out[y, x, c] = colour[c]
 
 
-@parallel_kernel
-def _resolve_flat(ids, tri_face, face_rgb, background, out):
+@kernel
+def _resolve_flat(ids, tri_face, face_rgb, background, out, lo, hi):
     """Each sample its face's colour (a row of ``face_rgb``), or the background's: twin of
     ``_paint_flat8``: same rule, for a float picture (supersampled, outlined, blended)."""
     H, W = ids.shape
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             t = ids[y, x]
             if t < 0:
@@ -419,11 +420,11 @@ def _resolve_flat(ids, tri_face, face_rgb, background, out):
                 out[y, x, 3] = 1.0
 
 
-@parallel_kernel
-def _mark_seen(ids, tri_face, seen):
+@kernel
+def _mark_seen(ids, tri_face, seen, lo, hi):
     """seen[f]: face f is seen at some sample of the visibility buffer."""
     H, W = ids.shape
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             t = ids[y, x]
             if t >= 0:
@@ -434,7 +435,7 @@ def seen_faces(ids, tri_face, n_faces: int) -> np.ndarray:
     """(S,) int64 scene faces seen at some pixel of the (H, W) int32 visibility buffer
     ``ids``, in increasing order; ``tri_face`` (T,) int64 is each raster triangle's face."""
     seen = np.zeros(n_faces, np.bool_)
-    _mark_seen(ids, tri_face, seen)
+    over_range(_mark_seen, ids.shape[0], ids, tri_face, seen, min_block=ROWS)
     return np.flatnonzero(seen)
 
 
@@ -478,22 +479,27 @@ def srgb_level(value):
     return np.uint8(k)
 
 
-@parallel_kernel
-def _paint_flat8(ids, tri_face, faces, face_rgb, background, face8, face32, out32):
-    """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), then each pixel its
-    face's four bytes or the background's, four bytes at a time (``face32`` and ``out32``
-    are views of ``face8`` and of the picture as one uint32 per pixel): twin of
-    ``_resolve_flat`` and ``_quantise``: the same rule and rounding, for an 8-bit picture of
-    one sample per pixel."""
-    for i in prange(len(faces)):
+@kernel
+def _face_bytes(faces, face_rgb, face8):
+    """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), opaque."""
+    for i in range(len(faces)):
         for c in range(4):
             face8[faces[i], c] = _to8(face_rgb[i, c] if c < 3 else 1.0)
+
+
+@kernel
+def _paint_flat8(ids, tri_face, background, face32, out32, lo, hi):
+    """Each pixel of rows lo..hi-1 its face's four bytes (``_face_bytes``) or the
+    background's, four bytes at a time (``face32`` and ``out32`` are views of the faces'
+    bytes and of the picture as one uint32 per pixel): twin of ``_resolve_flat`` and
+    ``_quantise``: the same rule and rounding, for an 8-bit picture of one sample per
+    pixel."""
     bg8 = np.empty(4, np.uint8)
     for c in range(4):
         bg8[c] = _to8(background[c])
     bg32 = bg8.view(np.uint32)[0]
-    H, W = ids.shape
-    for y in prange(H):
+    W = ids.shape[1]
+    for y in range(lo, hi):
         for x in range(W):
             t = ids[y, x]
             out32[y, x] = bg32 if t < 0 else face32[tri_face[t]]
@@ -503,9 +509,10 @@ def _flat8(ids, tri_face, faces, face_rgb, n_faces, background) -> np.ndarray:
     out = np.empty(ids.shape + (4,), np.uint8)
     # only the rows of the faces seen are written, and only those are read
     face8 = np.empty((n_faces, 4), np.uint8)
-    _paint_flat8(ids, tri_face, faces, np.ascontiguousarray(face_rgb, dtype=np.float32),
-                 np.asarray(background, np.float32), face8,
-                 face8.view(np.uint32).reshape(n_faces), out.view(np.uint32).reshape(ids.shape))
+    _face_bytes(faces, np.ascontiguousarray(face_rgb, dtype=np.float32), face8)
+    over_range(_paint_flat8, ids.shape[0], ids, tri_face, np.asarray(background, np.float32),
+               face8.view(np.uint32).reshape(n_faces), out.view(np.uint32).reshape(ids.shape),
+               min_block=ROWS)
     return out
 
 
@@ -537,9 +544,9 @@ def flat_picture8(ids, tri_face, faces: FaceTable, lighting: Lighting,
 def resolve_flat(ids, tri_face, face_rgb, background) -> np.ndarray:
     """(H, W, 4) float32 picture: each pixel takes its face's colour."""
     out = np.empty(ids.shape + (4,), np.float32)
-    _resolve_flat(ids, np.ascontiguousarray(tri_face, dtype=np.int64),
-                  np.ascontiguousarray(face_rgb, dtype=np.float32),
-                  np.asarray(background, np.float32), out)
+    over_range(_resolve_flat, ids.shape[0], ids, np.ascontiguousarray(tri_face, dtype=np.int64),
+               np.ascontiguousarray(face_rgb, dtype=np.float32),
+               np.asarray(background, np.float32), out, min_block=ROWS)
     return out
 
 
@@ -568,8 +575,9 @@ def _rgb8(r, g, b, encode):
     return _to8(np.float32(r)), _to8(np.float32(g)), _to8(np.float32(b))
 
 
-@parallel_kernel
-def _resolve_gouraud(ids, bary, tri, lit, back, front, background, eight_bit, encode, out):
+@kernel
+def _resolve_gouraud(ids, bary, tri, lit, back, front, background, eight_bit, encode, out,
+                     lo, hi):
     """The picture of vertex colours interpolated (``_gouraud_at``): a float picture, or
     with ``eight_bit`` an 8-bit picture of one sample per pixel in one pass, each sample
     the same float32 colour rounded as ``_quantise`` rounds it (sRGB-encoded first with
@@ -579,7 +587,7 @@ def _resolve_gouraud(ids, bary, tri, lit, back, front, background, eight_bit, en
     bg = np.empty(4, out.dtype)
     for c in range(4):
         bg[c] = _to8(background[c]) if eight_bit else background[c]
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             t = ids[y, x]
             if t < 0:
@@ -600,20 +608,22 @@ def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background,
     sample per pixel: ``to_rgba8(resolve_gouraud(...))`` without the float picture (with
     ``encode``, the colours are linear light and the background the display's)."""
     out = np.empty(ids.shape + (4,), np.uint8)
-    _resolve_gouraud(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
-                     np.ascontiguousarray(vlight.lit, np.float32),
-                     np.ascontiguousarray(vlight.back, np.float32), front,
-                     np.asarray(background, np.float32), True, bool(encode), out)
+    over_range(_resolve_gouraud, ids.shape[0], ids, bary,
+               np.ascontiguousarray(tri, dtype=np.int64),
+               np.ascontiguousarray(vlight.lit, np.float32),
+               np.ascontiguousarray(vlight.back, np.float32), front,
+               np.asarray(background, np.float32), True, bool(encode), out, min_block=ROWS)
     return out
 
 
 def resolve_gouraud(ids, bary, tri, vlight: VertexLight, front, background) -> np.ndarray:
     """(H, W, 4) float32 picture from lit colours per vertex of the raster triangles."""
     out = np.empty(ids.shape + (4,), np.float32)
-    _resolve_gouraud(ids, bary, np.ascontiguousarray(tri, dtype=np.int64),
-                     np.ascontiguousarray(vlight.lit, np.float32),
-                     np.ascontiguousarray(vlight.back, np.float32), front,
-                     np.asarray(background, np.float32), False, False, out)
+    over_range(_resolve_gouraud, ids.shape[0], ids, bary,
+               np.ascontiguousarray(tri, dtype=np.int64),
+               np.ascontiguousarray(vlight.lit, np.float32),
+               np.ascontiguousarray(vlight.back, np.float32), front,
+               np.asarray(background, np.float32), False, False, out, min_block=ROWS)
     return out
 
 
@@ -789,9 +799,9 @@ def _emissive_texel(mats, m, cols, atlas, corners, weights, x, y, acc, px):
         px[c] += mats[m, 7 + c] * (acc[c] - 1.0)
 
 
-@parallel_kernel
+@kernel
 def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_sided,
-             background, out):
+             background, out, lo, hi):
     """The general resolve: textures, Phong, colours per vertex, transparency (twin of the
     fast paths ``_resolve_flat``, ``_paint_flat8`` and ``_resolve_gouraud``: the same
     rules, for what they do not draw).
@@ -811,7 +821,7 @@ def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_s
     have_colour = cols.colour.shape[0] > 0
     have_uv = cols.uv.shape[0] > 0
     two = lit.vback.shape[0] > 0
-    for y in prange(H):
+    for y in range(lo, hi):
         f6 = np.empty(6)
         acc = np.empty(5)
         px = np.empty(3)
@@ -848,12 +858,12 @@ def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_s
             alpha_out[y, x] = alpha
 
 
-@parallel_kernel
-def _mask_kept(samples, face_material, mats, cols, atlas, kept):
+@kernel
+def _mask_kept(samples, face_material, mats, cols, atlas, kept, lo, hi):
     """kept[y, x]: the sample's alpha (``_base_at``) reaches its material's cutoff."""
     ids, bary, tri, tri_face, _ = samples
     H, W = ids.shape
-    for y in prange(H):
+    for y in range(lo, hi):
         acc = np.empty(5)
         for x in range(W):
             t = ids[y, x]
@@ -880,10 +890,12 @@ def mask_kept(ids, bary, tri, tri_face, polys: Polys, lighting: Lighting, colour
     mask (glTF's MASK: alpha >= alphaCutoff)."""
     kept = np.empty(ids.shape, np.bool_)
     none = np.zeros((0, 3))
-    _mask_kept(Samples(ids, bary, np.ascontiguousarray(tri, np.int64),
+    over_range(_mask_kept, ids.shape[0],
+               Samples(ids, bary, np.ascontiguousarray(tri, np.int64),
                        np.ascontiguousarray(tri_face, np.int64), np.zeros(0, np.bool_)),
                polys.faces.material.astype(np.int64), lighting.mats,
-               Columns(colour, uv, dev, none, none), _atlas_arrays(lighting.atlas), kept)
+               Columns(colour, uv, dev, none, none), _atlas_arrays(lighting.atlas), kept,
+               min_block=ROWS)
     return kept
 
 
@@ -898,11 +910,11 @@ def _screen_depth(bary, tri, xyzw, t, y, x):
                       / total) if total != 0.0 else np.float32(xyzw[i0, 2])
 
 
-@parallel_kernel
-def _npc_depth(ids, bary, tri, xyzw, out):
+@kernel
+def _npc_depth(ids, bary, tri, xyzw, out, lo, hi):
     """The NPC depth of every sample (``_screen_depth``), -inf where there is none."""
     H, W = ids.shape
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             t = ids[y, x]
             out[y, x] = np.float32(-np.inf) if t < 0 else _screen_depth(bary, tri, xyzw, t,
@@ -913,8 +925,8 @@ def npc_depth(ids, bary, tri, xyzw) -> np.ndarray:
     """(H, W) float32 NPC depth of each sample of raster triangle ``ids`` (-inf for none)
     from its perspective-correct barycentrics."""
     out = np.empty(ids.shape, np.float32)
-    _npc_depth(ids, bary, np.ascontiguousarray(tri, np.int64),
-               np.ascontiguousarray(xyzw, np.float64), out)
+    over_range(_npc_depth, ids.shape[0], ids, bary, np.ascontiguousarray(tri, np.int64),
+               np.ascontiguousarray(xyzw, np.float64), out, min_block=ROWS)
     return out
 
 
@@ -942,25 +954,26 @@ def resolve(ids, bary, tri, tri_face, front, polys: Polys, lighting: Lighting,
     if bary is None:
         bary = np.zeros(ids.shape + (2,), np.float32)
     v = surface.vlight
-    _resolve(Samples(ids, bary, np.ascontiguousarray(tri, np.int64),
-                     np.ascontiguousarray(tri_face, np.int64), front),
-             polys.faces.material.astype(np.int64), lighting.mats, surface.mode,
-             LitSurface(surface.face_lit, surface.face_fac, v.lit, v.back, v.factors,
-                        v.factors_back),
-             Columns(surface.colour, surface.uv, surface.dev, surface.normals, surface.world),
-             _atlas_arrays(lighting.atlas),
-             Lights(lighting.lights, lighting.eye, lighting.spec_mode), lighting.two_sided,
-             np.asarray(background, np.float64), (out, alpha))
+    over_range(_resolve, ids.shape[0],
+               Samples(ids, bary, np.ascontiguousarray(tri, np.int64),
+                       np.ascontiguousarray(tri_face, np.int64), front),
+               polys.faces.material.astype(np.int64), lighting.mats, surface.mode,
+               LitSurface(surface.face_lit, surface.face_fac, v.lit, v.back, v.factors,
+                          v.factors_back),
+               Columns(surface.colour, surface.uv, surface.dev, surface.normals, surface.world),
+               _atlas_arrays(lighting.atlas),
+               Lights(lighting.lights, lighting.eye, lighting.spec_mode), lighting.two_sided,
+               np.asarray(background, np.float64), (out, alpha), min_block=ROWS)
     return out, alpha
 
 
-@parallel_kernel
-def _quantise(picture, ssaa, encode, out):
+@kernel
+def _quantise(picture, ssaa, encode, out, lo, hi):
     """Average ssaa x ssaa samples per pixel and round to 8 bits; with ``encode`` the
     colours (not the alpha) are linear light, sRGB-encoded after the average."""
     H, W = out.shape[0], out.shape[1]
     inv = 1.0 / (ssaa * ssaa)
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             for c in range(4):
                 acc = 0.0
@@ -980,7 +993,7 @@ def to_rgba8(picture: np.ndarray, ssaa: int = 1, encode: bool = False) -> np.nda
     ``encode`` the picture is linear light (glTF), sRGB-encoded on the way."""
     H, W = picture.shape[0] // ssaa, picture.shape[1] // ssaa
     out = np.empty((H, W, 4), np.uint8)
-    _quantise(picture, ssaa, bool(encode), out)
+    over_range(_quantise, out.shape[0], picture, ssaa, bool(encode), out, min_block=ROWS)
     return out
 
 

@@ -42,7 +42,8 @@ from ..model.derived import derived
 from ..stages import raster
 from ..errors import RenderError
 from .illumination import ALPHA_COLUMN, BLEND, MASK
-from ..runtime.jit import parallel_kernel, prange
+from ..runtime.blocks import ROWS, over_range
+from ..runtime.jit import kernel
 from ..enums import HSR, Shading
 
 @dataclass(frozen=True)
@@ -414,17 +415,17 @@ def _blend_layers(s, r, opaque: np.ndarray, surf, front, tri_face, background) -
                                 "pixel; make some of them opaque"):
         pic, alpha = shade.resolve(ids, fr.bary, r.tri, tri_face, front, polys, s.lighting,
                                    surf, background)
-        _under(acc, pic, alpha, hit)
+        over_range(_under, hit.shape[0], acc, pic, alpha, hit, min_block=ROWS)
     out = np.empty_like(opaque)
-    _over(acc, opaque, out)
+    over_range(_over, acc.shape[0], acc, opaque, out, min_block=ROWS)
     return out
 
 
-@parallel_kernel
-def _under(acc, pic, alpha, hit):
+@kernel
+def _under(acc, pic, alpha, hit, lo, hi):
     """Composite a layer behind what is accumulated (front to back, premultiplied)."""
     H, W = hit.shape
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             if hit[y, x]:
                 k = (1.0 - acc[y, x, 3]) * alpha[y, x]
@@ -433,11 +434,11 @@ def _under(acc, pic, alpha, hit):
                 acc[y, x, 3] += k
 
 
-@parallel_kernel
-def _over(acc, opaque, out):
+@kernel
+def _over(acc, opaque, out, lo, hi):
     """The accumulated transparent layers over the opaque picture (straight alpha out)."""
     H, W = acc.shape[0], acc.shape[1]
-    for y in prange(H):
+    for y in range(lo, hi):
         for x in range(W):
             a = acc[y, x, 3]
             oa = opaque[y, x, 3]

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..runtime.jit import inline_kernel, parallel_kernel, prange
+from ..runtime.blocks import over_parts
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 
 SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
@@ -209,93 +210,92 @@ def _perspective_bary(e, s, q, j, swapped):
     return np.float32(l1 / total), np.float32(l2 / total)
 
 
-@parallel_kernel
-def _raster(snapped, ids, zbuf_f, zbuf_i, bary, ceiling, mode, parts):
-    """Every triangle into the rows its thread owns: edge functions, spans, the depth test
-    and the perspective-correct barycentrics (the module's docstring)."""
+@kernel
+def _raster(snapped, ids, zbuf_f, zbuf_i, bary, ceiling, mode, parts, part):
+    """Every triangle into the rows thread ``part`` owns: edge functions, spans, the depth
+    test and the perspective-correct barycentrics (the module's docstring)."""
     fx, fy, xyzw, tri, rows = snapped
     width, height, depth_test, int_depth, want_bary, use_ceiling, clear = mode
     nparts, block_owner = parts
-    for part in prange(nparts):
-        if clear:
-            _clear_owned_rows(part, block_owner, width, height, int_depth, ids, zbuf_f,
-                              zbuf_i)
-        for t in range(len(tri)):
-            # rows first, from the compact per-triangle array: most triangles are skipped by
-            # the threads that do not own their rows without touching their vertices
-            ymin = np.int64(rows[t, 0])
-            ymax = np.int64(rows[t, 1])
-            if ymin > ymax or not _owns_a_row(part, ymin, ymax, nparts, block_owner):
+    if clear:
+        _clear_owned_rows(part, block_owner, width, height, int_depth, ids, zbuf_f,
+                          zbuf_i)
+    for t in range(len(tri)):
+        # rows first, from the compact per-triangle array: most triangles are skipped by
+        # the threads that do not own their rows without touching their vertices
+        ymin = np.int64(rows[t, 0])
+        ymax = np.int64(rows[t, 1])
+        if ymin > ymax or not _owns_a_row(part, ymin, ymax, nparts, block_owner):
+            continue
+        i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
+        x0, y0 = np.int64(fx[i0]), np.int64(fy[i0])
+        x1, y1 = np.int64(fx[i1]), np.int64(fy[i1])
+        x2, y2 = np.int64(fx[i2]), np.int64(fy[i2])
+        area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        if area2 == 0:
+            continue
+        swapped = area2 < 0
+        if swapped:
+            # make the edge functions positive inside whatever the winding on screen
+            i1, i2 = i2, i1
+            x1, y1, x2, y2 = x2, y2, x1, y1
+        # pixels whose centres (px + 1/2) fall in the bounding box
+        xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
+        xmax = min((max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
+        if xmin > xmax:
+            continue
+        # edge k goes from vertex k+1 to k+2 and is opposite vertex k
+        a_0, b_0, c_0, t_0 = _edge_function(x1, y1, x2, y2)
+        a_1, b_1, c_1, t_1 = _edge_function(x2, y2, x0, y0)
+        a_2, b_2, c_2, t_2 = _edge_function(x0, y0, x1, y1)
+        tie = (t_0, t_1, t_2)
+        s = (a_0 * ONE, a_1 * ONE, a_2 * ONE)
+        z0 = xyzw[i0, 2]
+        fx0, fy0, dzdx, dzdy = _depth_plane(x0, y0, x1, y1, x2, y2, z0, xyzw[i1, 2],
+                                            xyzw[i2, 2])
+        q = (1.0, 1.0, 1.0)
+        if want_bary:
+            q = (1.0 / xyzw[i0, 3], 1.0 / xyzw[i1, 3], 1.0 / xyzw[i2, 3])
+        px0 = (xmin << SUBPIXEL_BITS) + HALF
+        for iy in range(ymin, ymax + 1):
+            if block_owner[iy >> BLOCK_SHIFT] != part:
                 continue
-            i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
-            x0, y0 = np.int64(fx[i0]), np.int64(fy[i0])
-            x1, y1 = np.int64(fx[i1]), np.int64(fy[i1])
-            x2, y2 = np.int64(fx[i2]), np.int64(fy[i2])
-            area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-            if area2 == 0:
+            py = (iy << SUBPIXEL_BITS) + HALF
+            e = (a_0 * px0 + b_0 * py + c_0, a_1 * px0 + b_1 * py + c_1,
+                 a_2 * px0 + b_2 * py + c_2)
+            if xmax - xmin < NARROW:
+                lo, hi = _span_by_centres(e, s, tie, xmax - xmin)
+            else:
+                lo, hi = _span_exact(e, s, tie, xmax - xmin)
+            if lo > hi:
                 continue
-            swapped = area2 < 0
-            if swapped:
-                # make the edge functions positive inside whatever the winding on screen
-                i1, i2 = i2, i1
-                x1, y1, x2, y2 = x2, y2, x1, y1
-            # pixels whose centres (px + 1/2) fall in the bounding box
-            xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
-            xmax = min((max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
-            if xmin > xmax:
-                continue
-            # edge k goes from vertex k+1 to k+2 and is opposite vertex k
-            a_0, b_0, c_0, t_0 = _edge_function(x1, y1, x2, y2)
-            a_1, b_1, c_1, t_1 = _edge_function(x2, y2, x0, y0)
-            a_2, b_2, c_2, t_2 = _edge_function(x0, y0, x1, y1)
-            tie = (t_0, t_1, t_2)
-            s = (a_0 * ONE, a_1 * ONE, a_2 * ONE)
-            z0 = xyzw[i0, 2]
-            fx0, fy0, dzdx, dzdy = _depth_plane(x0, y0, x1, y1, x2, y2, z0, xyzw[i1, 2],
-                                                xyzw[i2, 2])
-            q = (1.0, 1.0, 1.0)
-            if want_bary:
-                q = (1.0 / xyzw[i0, 3], 1.0 / xyzw[i1, 3], 1.0 / xyzw[i2, 3])
-            px0 = (xmin << SUBPIXEL_BITS) + HALF
-            for iy in range(ymin, ymax + 1):
-                if block_owner[iy >> BLOCK_SHIFT] != part:
-                    continue
-                py = (iy << SUBPIXEL_BITS) + HALF
-                e = (a_0 * px0 + b_0 * py + c_0, a_1 * px0 + b_1 * py + c_1,
-                     a_2 * px0 + b_2 * py + c_2)
-                if xmax - xmin < NARROW:
-                    lo, hi = _span_by_centres(e, s, tie, xmax - xmin)
-                else:
-                    lo, hi = _span_exact(e, s, tie, xmax - xmin)
-                if lo > hi:
-                    continue
-                zz = z0 + dzdx * (xmin + lo + 0.5 - fx0) + dzdy * (iy + 0.5 - fy0)
-                for j in range(lo, hi + 1):
-                    ix = xmin + j
-                    if depth_test:
-                        if int_depth:
-                            zc = min(max(zz, 0.0), 1.0)
-                            zi = np.int32(zc * DEPTH24 + 0.5)
-                            if zi <= zbuf_i[iy, ix]:
-                                zz += dzdx
-                                continue
-                            zbuf_i[iy, ix] = zi
-                        else:
-                            zf = np.float32(zz)
-                            if zf <= zbuf_f[iy, ix] or (use_ceiling and
-                                                         zf >= ceiling[iy, ix]):
-                                zz += dzdx
-                                continue
-                            zbuf_f[iy, ix] = zf
-                    elif int_depth:
-                        zbuf_i[iy, ix] = np.int32(min(max(zz, 0.0), 1.0) * DEPTH24 + 0.5)
+            zz = z0 + dzdx * (xmin + lo + 0.5 - fx0) + dzdy * (iy + 0.5 - fy0)
+            for j in range(lo, hi + 1):
+                ix = xmin + j
+                if depth_test:
+                    if int_depth:
+                        zc = min(max(zz, 0.0), 1.0)
+                        zi = np.int32(zc * DEPTH24 + 0.5)
+                        if zi <= zbuf_i[iy, ix]:
+                            zz += dzdx
+                            continue
+                        zbuf_i[iy, ix] = zi
                     else:
-                        zbuf_f[iy, ix] = np.float32(zz)
-                    ids[iy, ix] = t
-                    if want_bary:
-                        bary[iy, ix, 0], bary[iy, ix, 1] = _perspective_bary(e, s, q, j,
-                                                                             swapped)
-                    zz += dzdx
+                        zf = np.float32(zz)
+                        if zf <= zbuf_f[iy, ix] or (use_ceiling and
+                                                     zf >= ceiling[iy, ix]):
+                            zz += dzdx
+                            continue
+                        zbuf_f[iy, ix] = zf
+                elif int_depth:
+                    zbuf_i[iy, ix] = np.int32(min(max(zz, 0.0), 1.0) * DEPTH24 + 0.5)
+                else:
+                    zbuf_f[iy, ix] = np.float32(zz)
+                ids[iy, ix] = t
+                if want_bary:
+                    bary[iy, ix, 0], bary[iy, ix, 1] = _perspective_bary(e, s, q, j,
+                                                                         swapped)
+                zz += dzdx
 
 
 def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
@@ -359,9 +359,9 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     _rows(fx, fy, tri, width, height, rows)
     # the thread that owns each block of rows (a table: no division per row)
     block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)
-    _raster(Snapped(fx, fy, xyzw, tri, rows), ids, zbuf_f, zbuf_i, bary, ceiling,
-            RasterMode(int(width), int(height), bool(depth_test), int_depth,
-                       bool(want_bary), use_ceiling, clear),
-            Parts(nparts, block_owner))
+    over_parts(_raster, nparts, Snapped(fx, fy, xyzw, tri, rows), ids, zbuf_f, zbuf_i, bary,
+               ceiling, RasterMode(int(width), int(height), bool(depth_test), int_depth,
+                                   bool(want_bary), use_ceiling, clear),
+               Parts(nparts, block_owner))
     return Frame(tri_id=ids, depth=zbuf_i if int_depth else zbuf_f,
                  bary=bary if want_bary else None)

@@ -1,0 +1,114 @@
+"""Serial kernels run over blocks by the render's own small thread pool.
+
+A kernel compiled with numba's ``parallel=True`` costs three to four times the compile time
+of the same loop compiled serially (bench/README.md "First run"): each ``prange`` becomes a
+separately compiled function and passes over the whole kernel. Where the work splits into
+independent blocks (rows of the picture, ranges of faces, the raster's row owners), the
+kernel is serial and ``nogil``, takes its block's bounds, and ``over_range`` / ``over_parts``
+run the blocks on a pool of threads, the calling thread among them: the kernels run at once
+on the cores, since they release the GIL.
+
+The blocks depend only on the size of the work, never on the number of threads, and their
+results come back in block order: a kernel's output is the same with one thread or many.
+The number of threads is numba's (``numba.get_num_threads()``, which ``--threads`` sets for
+a render, ``jit.thread_count``).
+"""
+from __future__ import annotations
+
+import itertools
+import queue
+import threading
+
+import numba
+
+#: at most this many blocks per call: enough for two to eight cores to share uneven work
+#: (rows where the model is, faces of different sizes), few enough that dispatching them
+#: stays far below a kernel's own time
+MAX_BLOCKS = 32
+
+#: the fewest rows of a picture in a block (a block of faces or vertices: 4096)
+ROWS = 8
+
+_tasks: queue.SimpleQueue = queue.SimpleQueue()
+_helpers: list = []
+_helpers_lock = threading.Lock()
+
+
+class _Share(threading.Event):
+    """Set when a helper's share of a call is done; ``error``: what it raised, if anything."""
+
+    error: BaseException | None = None
+
+
+def _helper() -> None:
+    while True:
+        work, share = _tasks.get()
+        try:
+            work()
+        except BaseException as e:  # noqa: BLE001 - handed to the caller, raised there
+            share.error = e
+        finally:
+            share.set()
+
+
+def _enough_helpers(n: int) -> None:
+    """At least ``n`` helper threads: daemons, which never keep a process alive."""
+    with _helpers_lock:
+        while len(_helpers) < n:
+            t = threading.Thread(target=_helper, name=f"vrender-kernel-{len(_helpers)}",
+                                 daemon=True)
+            t.start()
+            _helpers.append(t)
+
+
+def bounds(n: int, min_block: int) -> list[tuple[int, int]]:
+    """[lo, hi) blocks covering 0..n, of at least ``min_block`` items (but one when n is
+    smaller) and at most ``MAX_BLOCKS`` of them: a function of n alone."""
+    count = max(1, min(MAX_BLOCKS, n // max(1, min_block)))
+    edges = [n * i // count for i in range(count + 1)]
+    return [(edges[i], edges[i + 1]) for i in range(count)]
+
+
+def _run(tasks: list, call) -> list:
+    """``call(task)`` for every task, on this thread and helpers (numba's thread count in
+    all), each taking the next task left; the results in task order."""
+    threads = min(numba.get_num_threads(), len(tasks))
+    if threads <= 1:
+        return [call(task) for task in tasks]
+    out = [None] * len(tasks)
+    counter = itertools.count()
+
+    def work():
+        for i in counter:
+            if i >= len(tasks):
+                return
+            out[i] = call(tasks[i])
+
+    _enough_helpers(threads - 1)
+    shares = [_Share() for _ in range(threads - 1)]
+    for share in shares:
+        _tasks.put((work, share))
+    try:
+        work()
+    finally:
+        for share in shares:
+            share.wait()
+    for share in shares:
+        if share.error is not None:
+            raise share.error
+    return out
+
+
+def over_range(kernel, n: int, *args, min_block: int = 4096) -> list:
+    """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``; their results,
+    in block order. For the rows of a picture: a loop over a block of faces or vertices
+    stays a ``prange``, since numba cannot know that its index is never negative, and the
+    wrap-around it then adds at each array access keeps LLVM from vectorising the loop
+    (bench/README.md "First run")."""
+    return _run(bounds(n, min_block), lambda b: kernel(*args, b[0], b[1]))
+
+
+def over_parts(kernel, parts: int, *args) -> list:
+    """``kernel(*args, part)`` for part = 0 .. parts-1 (the kernel divides the work by
+    ``part`` itself, as the raster's row owners); their results, in part order."""
+    return _run(list(range(parts)), lambda part: kernel(*args, part))
