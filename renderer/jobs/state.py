@@ -107,6 +107,16 @@ def _on_audit(event, args):
     files.append(os.fspath(target))
 
 
+def _kernel_folders() -> set:
+    """The folders compiled kernels are read from (``runtime/cache.py``): what the renderer
+    is made of, not files the scene was made from."""
+    from ..runtime import cache
+
+    folders = {cache.PACKAGE_FOLDER, cache.user_folder()} | (
+        {cache.override()} if cache.override() else set())
+    return {os.path.realpath(f) + os.sep for f in folders}
+
+
 @contextmanager
 def opened_files():
     """Collect the data files opened inside the block (the list it yields is filled as the
@@ -125,7 +135,7 @@ def opened_files():
         # first kernel: not a file the scene was made from)
         system = tuple({os.path.realpath(p) + os.sep for p in
                         (sys.prefix, sys.base_prefix, sys.exec_prefix)}
-                       | {"/proc/", "/sys/", "/dev/"})
+                       | {"/proc/", "/sys/", "/dev/"} | _kernel_folders())
         for f in files:
             real = os.path.realpath(f)
             if real.endswith((".py", ".pyc", ".so", ".pth")) or "__pycache__" in real \
