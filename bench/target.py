@@ -2,7 +2,7 @@
 """Warm frames of kernels compiled for the baseline CPU (x86-64-v3, what the cache and the
 wheels carry) against kernels compiled for this machine's own CPU, in one run.
 
-    .venv/bin/python bench/target.py                 # about 5 minutes on 2 cores
+    .venv/bin/python bench/target.py                 # a few minutes on 2 cores
     .venv/bin/python bench/target.py --rounds 3 --triangles 1000000
 
 Each target renders in fresh processes (rounds interleaved: baseline, host, baseline, ...):
