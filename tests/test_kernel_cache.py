@@ -13,10 +13,9 @@ import pytest
 
 from vrender.renderer.runtime import cache, jit, patches  # noqa: F401 (jit chooses the target)
 
-from test_cache import render_cmd
+from test_cache import LAYOUT, render_cmd
 
 ROOT = Path(__file__).resolve().parents[1]
-LAYOUT = {"cli": "vrender/cli", "renderer": "vrender/renderer", "scenes": "vrender/scenes"}
 COMPILING = "render: compiling the renderer's kernels"
 
 
@@ -27,12 +26,24 @@ def site_with_cache(dest: Path) -> Path:
     return dest
 
 
+def without_our_settings() -> dict:
+    """This process's environment without numba's and vrender's variables."""
+    return {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "VRENDER_"))}
+
+
 def clean_env(home: Path) -> dict:
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("NUMBA_", "VRENDER_"))}
+    env = without_our_settings()
     env.update(HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"))
     home.mkdir(exist_ok=True)
     return env
+
+
+def fresh_python(code: str) -> list[str]:
+    """The lines ``code`` prints in a fresh interpreter without our settings."""
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=300, env=without_our_settings())
+    assert p.returncode == 0, p.stderr
+    return p.stdout.strip().splitlines()
 
 
 def render_house(site: Path, out: Path, env: dict):
@@ -87,11 +98,7 @@ def test_a_cpu_without_the_baseline_s_features_compiles_for_itself_and_says_so()
             "import llvmlite.binding as ll\n"
             "print(jit.TARGET == ll.get_host_cpu_name(), cache.HOST_REASON)\n"
             "print(firstrun.message())\n")
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "VRENDER_"))}
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       timeout=300, env=env)
-    assert p.returncode == 0, p.stderr
-    first, notice = p.stdout.strip().splitlines()
+    first, notice = fresh_python(code)
     assert first.startswith("True this CPU lacks avx2")
     assert "for this CPU only, not x86-64-v3: this CPU lacks avx2" in notice
 
@@ -117,14 +124,8 @@ def test_a_source_s_key_is_its_content_and_its_imports_not_its_time(tmp_path):
         first = cache.source_digest(a)
     # a kernel module's digest covers the runtime that compiles and caches it
     raster = os.path.join(os.path.dirname(cache.__file__), "..", "stages", "raster.py")
-    seen, todo = set(), [os.path.normpath(raster)]
-    while todo:
-        p = todo.pop()
-        if p not in seen:
-            seen.add(p)
-            todo.extend(cache._file_facts(p)[1])
-    assert {"jit.py", "cache.py", "blocks.py", "firstrun.py"} <= {os.path.basename(p)
-                                                                    for p in seen}
+    assert {"jit.py", "cache.py", "blocks.py", "firstrun.py"} <= {
+        os.path.basename(p) for p in cache.source_files(raster)}
     moved = tmp_path / "elsewhere"
     shutil.copytree(tmp_path / "pkg", moved)
     cache.source_digest.cache_clear()
@@ -214,8 +215,7 @@ def test_a_wheel_carries_its_kernels_into_a_fresh_environment(tmp_path):
     build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
                             str(wheels), str(ROOT)],
                            capture_output=True, text=True, timeout=1800,
-                           env={k: v for k, v in os.environ.items()
-                                if not k.startswith(("NUMBA_", "VRENDER_"))})
+                           env=without_our_settings())
     assert build.returncode == 0, build.stderr
     (wheel,) = wheels.glob("vrender-*.whl")
     import zipfile
@@ -259,8 +259,4 @@ def test_the_target_survives_numba_reading_its_environment_again():
             "os.environ['NUMBA_OPT'] = '3'\n"
             "config.reload_config()\n"
             "print(cache.target())\n")
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "VRENDER_"))}
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       timeout=300, env=env)
-    assert p.returncode == 0, p.stderr
-    assert p.stdout.strip() == (jit.TARGET if cache.HOST_REASON else "x86-64-v3")
+    assert fresh_python(code) == [jit.TARGET if cache.HOST_REASON else "x86-64-v3"]

@@ -231,16 +231,22 @@ def _file_facts(path: str) -> tuple[bytes, tuple]:
                                                                                    "replace")))
 
 
-@functools.lru_cache(maxsize=None)
-def source_digest(path: str) -> str:
-    """sha256 of ``path``'s content and of every package file it imports, transitively."""
-    seen, todo, h = set(), [os.path.normpath(path)], hashlib.sha256()
+def source_files(path: str) -> list[str]:
+    """``path`` and every package file it imports, transitively, sorted."""
+    seen, todo = set(), [os.path.normpath(path)]
     while todo:
         p = todo.pop()
         if p not in seen:
             seen.add(p)
             todo.extend(_file_facts(p)[1])
-    for p in sorted(seen):
+    return sorted(seen)
+
+
+@functools.lru_cache(maxsize=None)
+def source_digest(path: str) -> str:
+    """sha256 of ``path``'s content and of every package file it imports, transitively."""
+    h = hashlib.sha256()
+    for p in source_files(path):
         h.update(_file_facts(p)[0])
         # the name a file is imported under is part of what it means, not its folder
         h.update(os.path.relpath(p, os.path.dirname(path)).encode())
