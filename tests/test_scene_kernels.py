@@ -120,6 +120,67 @@ def test_coincident_ids_group_as_merge_coincident_does(mesh, decimals):
     assert np.array_equal(ids[:, None] == ids[None, :], ranks[:, None] == ranks[None, :])
 
 
+@SETTINGS
+@given(st.integers(0, 6), st.lists(st.integers(-4, 4), min_size=3, max_size=60),
+       st.lists(st.sampled_from([0.0, 0.5, -0.5, 0.4999999, 0.5000001, 1e-3]), min_size=3,
+                max_size=60))
+def test_coincident_ids_round_as_numpy_rounds_at_the_quantum_edges(decimals, ks, fracs):
+    """Coordinates on and beside the halves of the quantum 10^-decimals, and signed zeros:
+    equal ids exactly where numpy's rounded rows (with -0.0 as 0.0) are equal, numbered in
+    order of first appearance."""
+    n = min(len(ks), len(fracs)) // 3 * 3
+    q = 10.0 ** -decimals
+    pts = ((np.array(ks[:n], float) + np.array(fracs[:n])) * q).reshape(-1, 3)
+    pts = np.vstack([pts, -pts[::-1] * 0.0, pts[:1]])
+    ids, n_ids = g.coincident_ids(pts, decimals)
+    rounded = np.round(pts, decimals) + 0.0
+    rows = [tuple(r) for r in rounded]
+    first = {}
+    expected = [first.setdefault(r, len(first)) for r in rows]
+    assert n_ids == len(first)
+    assert ids.tolist() == expected
+
+
+@SETTINGS
+@given(st.lists(st.integers(0, 9), max_size=80), st.integers(10, 14))
+def test_grouping_by_key_is_a_stable_sort_with_every_key_a_run(keys, n_keys):
+    from vrender.renderer.kernels.csr import group_by_key
+
+    keys = np.array(keys, np.int64)
+    order, start = group_by_key(keys, n_keys)
+    assert np.array_equal(order, np.argsort(keys, kind="stable"))
+    assert np.array_equal(np.diff(start), np.bincount(keys, minlength=n_keys))
+    with pytest.raises(ValueError):
+        group_by_key(np.array([0, n_keys]), n_keys)
+
+
+@SETTINGS
+@given(meshes(), st.sampled_from([0.0, 30.0, 45.0, 90.0, 180.0]))
+def test_crease_normals_are_the_crease_angle_rule(mesh, crease):
+    """Each corner's normal: the sum of the area-weighted normals of the faces at its
+    position (rounded as coincident vertices are) whose unit normals meet its own face's
+    within the crease angle, its own face always among them, made unit; the face's own unit
+    normal when that sum is zero."""
+    from vrender.renderer.shading.normals import crease_normals
+
+    pts, start, vert = mesh
+    out = crease_normals(pts, start, vert, crease)
+    fn = g.newell_normals(g.normalised_points(pts), start, vert)
+    length = np.linalg.norm(fn, axis=1)
+    unit = np.divide(fn, length[:, None], out=np.zeros_like(fn), where=length[:, None] > 0)
+    face_of = np.repeat(np.arange(len(start) - 1), np.diff(start))
+    place = [tuple(r) for r in np.round(pts, TOL.coincident_decimals) + 0.0]
+    cos_crease = math.cos(min(math.radians(crease) + ANGLE_TOLERANCE, math.pi))
+    for k in range(len(vert)):
+        f = face_of[k]
+        at = [h for j, h in enumerate(face_of) if place[vert[j]] == place[vert[k]]]
+        total = sum((fn[h] for h in at if h == f or unit[f] @ unit[h] >= cos_crease),
+                    np.zeros(3))
+        size = math.sqrt(total @ total)
+        expected = total / size if size > 0 else unit[f]
+        np.testing.assert_allclose(out[k], expected, rtol=0, atol=1e-12)
+
+
 # ---- make_scene's one-pass checks ---------------------------------------------------------
 
 @SETTINGS

@@ -1,5 +1,6 @@
 """Polygons as CSR arrays (offsets ``start`` of F + 1, corner indices ``vert``): counting
-their fan triangles, keeping some of them, gathering others in a given order."""
+their fan triangles, keeping some of them, gathering others in a given order; and entries
+grouped by an integer key into the same form."""
 from __future__ import annotations
 
 import numpy as np
@@ -66,3 +67,37 @@ def compact_csr(start: np.ndarray, vert: np.ndarray, keep: np.ndarray):
     out_vert = np.empty(int(out_start[-1]), np.int64)
     _compact(start, vert, keep, new_index, out_start, out_vert)
     return out_start, out_vert
+
+
+@kernel
+def _group_by_key(keys, order, start):
+    """A stable counting sort: ``order[start[k]:start[k + 1]]`` the positions of the entries
+    whose key is k, in their order (``start`` zeroed by the caller). False, before any
+    grouping, when a key is outside the offsets' range."""
+    n_keys = len(start) - 1
+    for i in range(len(keys)):
+        k = keys[i]
+        if k < 0 or k >= n_keys:
+            return False
+        start[k + 1] += 1
+    for k in range(len(start) - 1):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    for i in range(len(keys)):
+        k = keys[i]
+        order[fill[k]] = i
+        fill[k] += 1
+    return True
+
+
+def group_by_key(keys: np.ndarray, n_keys: int):
+    """((N,) int64 order, (n_keys + 1,) int64 offsets): the entries of ``keys`` (integers in
+    0..n_keys-1) grouped by key in ascending order, each group in the entries' order, in
+    linear time (what a stable argsort and the runs of equal keys give, with the empty
+    groups kept)."""
+    keys = np.ascontiguousarray(keys, np.int64)
+    order = np.empty(len(keys), np.int64)
+    start = np.zeros(n_keys + 1, np.int64)
+    if not _group_by_key(keys, order, start):
+        raise ValueError(f"a key is outside 0..{n_keys - 1}")
+    return order, start

@@ -693,16 +693,21 @@ def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray | None = N
 
 
 @kernel
-def _hash_points(bits, table, out):
-    """Id of every row of ``bits`` (V, 3) int64 (the coordinates' bit patterns), equal for
-    equal rows, numbered in order of first appearance (open addressing, linear probing)."""
+def _hash_rounded(points, scale, table, out):
+    """Id of every row of ``points`` (V, 3), equal for rows equal once rounded to
+    1/``scale`` (numpy's ``round``: rint(x * scale) / scale, with -0.0 taken as 0.0),
+    numbered in order of first appearance (open addressing on the rounded values' bit
+    patterns, linear probing)."""
     mask = len(table) - 1
     table[:] = -1
+    here = np.empty(3)
+    here_bits = here.view(np.int64)
     n = 0
-    for v in range(bits.shape[0]):
+    for v in range(points.shape[0]):
         h = np.uint64(14695981039346656037)
         for j in range(3):
-            h = (h ^ np.uint64(bits[v, j])) * np.uint64(1099511628211)
+            here[j] = np.rint(points[v, j] * scale) / scale + 0.0
+            h = (h ^ np.uint64(here_bits[j])) * np.uint64(1099511628211)
         h ^= h >> np.uint64(29)
         slot = np.int64(h & np.uint64(mask))
         while True:
@@ -712,8 +717,11 @@ def _hash_points(bits, table, out):
                 out[v] = n
                 n += 1
                 break
-            if bits[u, 0] == bits[v, 0] and bits[u, 1] == bits[v, 1] and \
-                    bits[u, 2] == bits[v, 2]:
+            same = True
+            for j in range(3):
+                if np.rint(points[u, j] * scale) / scale + 0.0 != here[j]:
+                    same = False
+            if same:
                 out[v] = out[u]
                 break
             slot = (slot + 1) & mask
@@ -725,14 +733,12 @@ def coincident_ids(positions: np.ndarray,
     """((V,) int64 id per vertex, number of ids): vertices at the same position rounded to
     ``decimals`` decimals share one id, as with ``merge_coincident``, found by hashing in
     linear time (ids in order of first appearance, not of position)."""
-    q = np.round(np.asarray(positions, np.float64).reshape(-1, 3), decimals)
-    np.add(q, 0.0, out=q)  # -0.0 == 0.0
-    bits = np.ascontiguousarray(q).view(np.int64).reshape(-1, 3)
-    size = 1 << max(4, int(2 * len(bits)).bit_length())
-    out = np.empty(len(bits), np.int64)
+    points = np.ascontiguousarray(np.asarray(positions, np.float64).reshape(-1, 3))
+    size = 1 << max(4, int(2 * len(points)).bit_length())
+    out = np.empty(len(points), np.int64)
     # the table holds vertex numbers: four bytes each while they fit, half the cache lines
-    table = np.empty(size, np.int32 if len(bits) < 2 ** 31 else np.int64)
-    n = _hash_points(bits, table, out)
+    table = np.empty(size, np.int32 if len(points) < 2 ** 31 else np.int64)
+    n = _hash_rounded(points, 10.0 ** decimals, table, out)
     return out, int(n)
 
 

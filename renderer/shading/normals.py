@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels.geometry import merge_coincident, newell_normals, normalised_points
+from ..kernels.csr import group_by_key
+from ..kernels.geometry import coincident_ids, newell_normal_about, point_box
 from ..model.derived import derived
 from ..runtime.jit import kernel, parallel_kernel, prange
 
@@ -31,6 +32,21 @@ DEFAULT_CREASE_DEGREES = 45.0
 #: faces meeting at the crease angle itself count as within it (the rule says "at most"):
 #: the steps of a tessellated circle meet at exactly that angle, give or take rounding
 ANGLE_TOLERANCE = 1e-6
+
+
+@parallel_kernel
+def _face_normals(points, centre, half, start, vert, fn, unit):
+    """Per face its Newell normal ``fn`` on the points moved by -centre and divided by
+    ``half`` (``normalised_points``' numbers, without its copy), and ``unit``, that normal
+    of unit length (zero for a degenerate face)."""
+    for f in prange(len(start) - 1):
+        nx, ny, nz = newell_normal_about(points, vert, start[f], start[f + 1], centre, half)
+        fn[f, 0], fn[f, 1], fn[f, 2] = nx, ny, nz
+        length = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if length > 0.0:
+            unit[f, 0], unit[f, 1], unit[f, 2] = nx / length, ny / length, nz / length
+        else:
+            unit[f, 0], unit[f, 1], unit[f, 2] = 0.0, 0.0, 0.0
 
 
 @parallel_kernel
@@ -57,23 +73,20 @@ def _crease(fn, unit, face_of, corner_vid, order, group_start, cos_crease, out):
                 out[k, 0], out[k, 1], out[k, 2] = unit[f, 0], unit[f, 1], unit[f, 2]
 
 
-def _groups(keys: np.ndarray):
-    """Corners ordered by key, and the CSR offsets of the runs of equal keys."""
-    order = np.argsort(keys, kind="stable")
-    sk = keys[order]
-    cut = np.flatnonzero(np.diff(sk)) + 1
-    start = np.concatenate([[0], cut, [len(sk)]]).astype(np.int64)
-    return order.astype(np.int64), start
-
-
 def crease_normals(positions, poly_start, poly_vert, crease_degrees: float) -> np.ndarray:
     """(N, 3) unit normal of every corner (``poly_vert``'s entries) by the creaseAngle rule."""
-    fn = newell_normals(normalised_points(positions), poly_start, poly_vert)
-    length = np.linalg.norm(fn, axis=1, keepdims=True)
-    unit = np.divide(fn, length, out=np.zeros_like(fn), where=length > 0)
+    positions = np.ascontiguousarray(positions, np.float64)
+    n_faces = len(poly_start) - 1
+    fn, unit = np.empty((n_faces, 3)), np.empty((n_faces, 3))
+    lo, hi = point_box(positions)[:2] if len(positions) else (np.zeros(3), np.zeros(3))
+    half = float(np.max(hi - lo)) / 2.0
+    _face_normals(positions, (lo + hi) / 2.0, half if half > 0 else 1.0,
+                  np.ascontiguousarray(poly_start, np.int64),
+                  np.ascontiguousarray(poly_vert, np.int64), fn, unit)
     face_of = np.repeat(np.arange(len(poly_start) - 1), np.diff(poly_start)).astype(np.int64)
-    vid = merge_coincident(positions)[poly_vert].astype(np.int64)
-    order, start = _groups(vid)
+    ids, n_ids = coincident_ids(positions)
+    vid = ids[poly_vert]
+    order, start = group_by_key(vid, n_ids)
     out = np.empty((len(poly_vert), 3))
     cos_crease = math.cos(min(math.radians(float(crease_degrees)) + ANGLE_TOLERANCE, math.pi))
     _crease(fn, unit, face_of, vid, order, start, cos_crease, out)
@@ -113,7 +126,7 @@ def split_corners(poly_vert: np.ndarray, values: np.ndarray):
     (N, K) float64: returns (new poly_vert (N,), the scene vertex of each new vertex (V',),
     one corner of each new vertex (V',))."""
     poly_vert = np.asarray(poly_vert, np.int64)
-    order, start = _groups(poly_vert)
+    order, start = group_by_key(poly_vert, int(poly_vert.max()) + 1 if len(poly_vert) else 0)
     new_vertex = np.empty(len(poly_vert), np.int64)
     rep = np.empty(len(poly_vert), np.int64)
     n = _split(order, start, poly_vert, np.ascontiguousarray(values, np.float64), new_vertex,
@@ -167,14 +180,16 @@ def _shading_mesh(scene, normals: bool, crease: float | None, by_material: bool,
             corner_n = crease_normals(scene.positions, scene.poly_start, scene.poly_vert,
                                       DEFAULT_CREASE_DEGREES if crease is None else crease)
             columns.append(corner_n)
-    if by_material and len(np.unique(scene.face_material)) > 1:
+    material = scene.face_material
+    if by_material and len(material) and material.min() != material.max():
         face_of = np.repeat(np.arange(scene.n_faces), np.diff(scene.poly_start))
         columns.append(scene.face_material[face_of][:, None].astype(np.float64))
     if not columns:
         mesh = ShadingMesh(scene.positions, scene.poly_vert, None,
                            None if corner_n is None else np.asarray(scene.vertex_normals))
     else:
-        new_vert, source, rep = split_corners(scene.poly_vert, np.column_stack(columns))
+        values = columns[0] if len(columns) == 1 else np.column_stack(columns)
+        new_vert, source, rep = split_corners(scene.poly_vert, values)
         mesh = ShadingMesh(scene.positions[source], new_vert, source,
                            None if corner_n is None else corner_n[rep])
     return mesh

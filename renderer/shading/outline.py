@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels.geometry import coincident_ids, face_centroids
+from ..kernels.geometry import coincident_ids
 from ..model.derived import derived
 from ..runtime.blocks import ROWS, over_range
 from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
@@ -82,7 +82,9 @@ def _joints(scene, crease: float) -> Joints:
     angle = math.radians(crease) + ANGLE_TOLERANCE
     plane = np.empty((scene.n_faces, 4))
     _planes(np.ascontiguousarray(scene.unit_normals(), np.float64),
-            face_centroids(scene.positions, scene.poly_start, scene.poly_vert), plane)
+            np.ascontiguousarray(scene.positions, np.float64),
+            np.ascontiguousarray(scene.poly_start, np.int64),
+            np.ascontiguousarray(scene.poly_vert, np.int64), plane)
     return Joints(
         start=np.ascontiguousarray(scene.poly_start, np.int64),
         vid=np.ascontiguousarray(vid, np.int64), plane=plane,
@@ -90,13 +92,22 @@ def _joints(scene, crease: float) -> Joints:
 
 
 @parallel_kernel
-def _planes(unit, centre, out):
-    """Each face's plane through its centre."""
+def _planes(unit, points, start, vert, out):
+    """Each face's plane through its centre (the mean of its vertices, summed in order then
+    divided, as ``face_centroids`` takes it)."""
     for f in prange(len(out)):
+        s, e = start[f], start[f + 1]
+        v = vert[s]
+        cx, cy, cz = points[v, 0], points[v, 1], points[v, 2]
+        for k in range(s + 1, e):
+            v = vert[k]
+            cx += points[v, 0]
+            cy += points[v, 1]
+            cz += points[v, 2]
+        cx, cy, cz = cx / (e - s), cy / (e - s), cz / (e - s)
         for c in range(3):
             out[f, c] = unit[f, c]
-        out[f, 3] = (unit[f, 0] * centre[f, 0] + unit[f, 1] * centre[f, 1]
-                     + unit[f, 2] * centre[f, 2])
+        out[f, 3] = unit[f, 0] * cx + unit[f, 1] * cy + unit[f, 2] * cz
 
 
 @inline_kernel
