@@ -75,6 +75,14 @@ def _crease(fn, unit, face_of, corner_vid, order, group_start, cos_crease, out):
 
 def crease_normals(positions, poly_start, poly_vert, crease_degrees: float) -> np.ndarray:
     """(N, 3) unit normal of every corner (``poly_vert``'s entries) by the creaseAngle rule."""
+    return _crease_normals(positions, poly_start, poly_vert, crease_degrees)[0]
+
+
+def _crease_normals(positions, poly_start, poly_vert, crease_degrees: float):
+    """``crease_normals``, and the corners grouped by vertex (``group_by_key``'s order and
+    offsets) when no two vertices share a position, else None: the corners were grouped by
+    position, which is then by vertex (coincident ids are numbered in order of first
+    appearance, so each vertex is its own id)."""
     positions = np.ascontiguousarray(positions, np.float64)
     n_faces = len(poly_start) - 1
     fn, unit = np.empty((n_faces, 3)), np.empty((n_faces, 3))
@@ -90,7 +98,7 @@ def crease_normals(positions, poly_start, poly_vert, crease_degrees: float) -> n
     out = np.empty((len(poly_vert), 3))
     cos_crease = math.cos(min(math.radians(float(crease_degrees)) + ANGLE_TOLERANCE, math.pi))
     _crease(fn, unit, face_of, vid, order, start, cos_crease, out)
-    return out
+    return out, ((order, start) if n_ids == len(positions) else None)
 
 
 @kernel
@@ -121,12 +129,15 @@ def _split(order, start, corner_vertex, values, new_vertex, source):
     return n_new
 
 
-def split_corners(poly_vert: np.ndarray, values: np.ndarray):
+def split_corners(poly_vert: np.ndarray, values: np.ndarray, groups=None):
     """New vertex numbers for the corners so that each new vertex has one row of ``values``
     (N, K) float64: returns (new poly_vert (N,), the scene vertex of each new vertex (V',),
-    one corner of each new vertex (V',))."""
+    one corner of each new vertex (V',)). ``groups``: the corners grouped by vertex
+    (``group_by_key(poly_vert, ...)``) when they are known."""
     poly_vert = np.asarray(poly_vert, np.int64)
-    order, start = group_by_key(poly_vert, int(poly_vert.max()) + 1 if len(poly_vert) else 0)
+    if groups is None:
+        groups = group_by_key(poly_vert, int(poly_vert.max()) + 1 if len(poly_vert) else 0)
+    order, start = groups
     new_vertex = np.empty(len(poly_vert), np.int64)
     rep = np.empty(len(poly_vert), np.int64)
     n = _split(order, start, poly_vert, np.ascontiguousarray(values, np.float64), new_vertex,
@@ -172,13 +183,14 @@ def shading_mesh(scene, *, normals: bool, crease: float | None, by_material: boo
 def _shading_mesh(scene, normals: bool, crease: float | None, by_material: bool,
                   use_file: bool):
     columns = []
-    corner_n = None
+    corner_n = groups = None
     if normals:
         if use_file:
             corner_n = scene.vertex_normals[scene.poly_vert]
         else:
-            corner_n = crease_normals(scene.positions, scene.poly_start, scene.poly_vert,
-                                      DEFAULT_CREASE_DEGREES if crease is None else crease)
+            corner_n, groups = _crease_normals(
+                scene.positions, scene.poly_start, scene.poly_vert,
+                DEFAULT_CREASE_DEGREES if crease is None else crease)
             columns.append(corner_n)
     material = scene.face_material
     if by_material and len(material) and material.min() != material.max():
@@ -189,7 +201,7 @@ def _shading_mesh(scene, normals: bool, crease: float | None, by_material: bool,
                            None if corner_n is None else np.asarray(scene.vertex_normals))
     else:
         values = columns[0] if len(columns) == 1 else np.column_stack(columns)
-        new_vert, source, rep = split_corners(scene.poly_vert, values)
+        new_vert, source, rep = split_corners(scene.poly_vert, values, groups)
         mesh = ShadingMesh(scene.positions[source], new_vert, source,
                            None if corner_n is None else corner_n[rep])
     return mesh
