@@ -34,10 +34,17 @@ class build_py_with_kernels(build_py):
     """build_py, then the kernels compiled into the built package."""
 
     def run(self):
+        # absolute: the warm-up runs from the build folder, where a relative path (as
+        # build_lib is) would name another folder inside it
+        build_lib = os.path.abspath(self.build_lib)
+        if not self.editable_mode:
+            # a build folder left by an earlier build would hand its files (a module since
+            # removed, kernels of other sources) to this wheel
+            shutil.rmtree(build_lib, ignore_errors=True)
         super().run()
         if self.editable_mode or os.environ.get("VRENDER_BUILD_KERNELS", "1") == "0":
             return
-        compiled = os.path.join(self.build_lib, "vrender", "renderer", "compiled")
+        compiled = os.path.join(build_lib, "vrender", "renderer", "compiled")
         shutil.rmtree(compiled, ignore_errors=True)
         checkout = os.path.join(HERE, "renderer", "compiled")
         if os.path.isdir(checkout):
@@ -45,13 +52,13 @@ class build_py_with_kernels(build_py):
             shutil.copytree(checkout, compiled, ignore=shutil.ignore_patterns("*.tmp"))
         env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE")}
         env["VRENDER_KERNEL_CACHE"] = compiled
-        done = subprocess.run([sys.executable, "-c", WARMUP, self.build_lib], env=env,
-                              cwd=self.build_lib, stdout=subprocess.PIPE, text=True, check=True)
+        done = subprocess.run([sys.executable, "-c", WARMUP, build_lib], env=env,
+                              cwd=build_lib, stdout=subprocess.PIPE, text=True, check=True)
         tag = done.stdout.strip().splitlines()[-1]
         for entry in os.listdir(compiled):      # other numbas', other targets' folders
             if entry != tag:
                 shutil.rmtree(os.path.join(compiled, entry))
-        for folder, dirs, _ in os.walk(self.build_lib):  # the warm-up's bytecode: pip's own
+        for folder, dirs, _ in os.walk(build_lib):  # the warm-up's bytecode: pip's own
             if "__pycache__" in dirs:
                 dirs.remove("__pycache__")
                 shutil.rmtree(os.path.join(folder, "__pycache__"))

@@ -208,9 +208,16 @@ def test_a_cache_of_another_numba_is_not_read(tmp_path):
 def test_a_wheel_carries_its_kernels_into_a_fresh_environment(tmp_path):
     """`pip wheel .` builds a wheel holding the compiled kernels (in pip's isolated build
     environment, which resolves the numba and llvmlite pinned in pyproject.toml; the
-    checkout's kernels for the same sources are loaded there, the others compiled);
+    checkout's kernels for the same sources are loaded there, none compiled again);
     installed into a fresh venv with a fresh HOME, its first `render house` compiles
     nothing and draws the README's picture."""
+    # the checkout's kernels complete for its sources (quick when they are)
+    warm = subprocess.run([sys.executable, "-m", "vrender.cli.main", "warmup"],
+                          capture_output=True, text=True, timeout=1800, cwd=tmp_path,
+                          env=without_our_settings())
+    assert warm.returncode == 0, warm.stderr
+    checkout = {p.relative_to(ROOT / "renderer").as_posix()
+                for p in (ROOT / "renderer" / "compiled" / cache.tag()).rglob("*.nbc")}
     wheels = tmp_path / "wheels"
     build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
                             str(wheels), str(ROOT)],
@@ -221,8 +228,13 @@ def test_a_wheel_carries_its_kernels_into_a_fresh_environment(tmp_path):
     import zipfile
 
     names = zipfile.ZipFile(wheel).namelist()
-    assert any(n.startswith("vrender/renderer/compiled/") and n.endswith(".nbc")
-               for n in names)
+    kernels = {n.removeprefix("vrender/renderer/") for n in names if n.endswith(".nbc")}
+    assert kernels and all(n.startswith("vrender/renderer/compiled/" + cache.tag() + "/")
+                           for n in names if n.endswith((".nbc", ".bin")))
+    # the build loaded the checkout's kernels: it compiled none of its own
+    assert kernels <= checkout, sorted(kernels - checkout)[:5]
+    assert {n.split("/")[0] for n in names} == {"vrender", wheel.name.split("-")[0] + "-"
+                                                + wheel.name.split("-")[1] + ".dist-info"}
     assert not any("__pycache__" in n for n in names)
     venv = tmp_path / "fresh venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
