@@ -153,6 +153,47 @@ def test_the_face_checks_read_nothing_outside_and_report_what_is(mesh, shift, wh
     assert not bad[np.diff(start) < 0].any()
 
 
+@SETTINGS
+@given(meshes(), st.integers(-2, 2))
+def test_the_pass_over_triangles_answers_as_the_pass_over_faces(mesh, shift):
+    """check_faces of triangles (which reads no offsets) gives what its pass over CSR faces
+    gives for the same triangles, a corner out of range or negative included."""
+    pts, _, vert = mesh
+    vert = vert[:len(vert) - len(vert) % 3].copy()
+    if shift:
+        vert[len(vert) // 2] = len(pts) - 1 + shift if shift > 0 else shift
+    start = np.arange(0, len(vert) + 1, 3)
+    lo, hi, _ = g.point_box(pts)
+    by_triangles = g.check_faces(pts, start, vert, lo, hi, triangles=True)
+    by_faces = g.check_faces(pts, start, vert, lo, hi)
+    assert by_triangles[:3] == by_faces[:3]
+    assert np.array_equal(by_triangles[3], by_faces[3])
+
+
+def test_the_triangle_test_answers_as_the_whole_sum_of_squares():
+    """``degenerate_triangle`` decides most faces by the square of one component: its
+    answers are those of the test on the sum of all three squares, at a bound that cuts
+    through the faces' areas and at bounds equal to a face's own."""
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(60, 3))
+    pts[:20, 2] = 0.0  # faces in the plane z = 0, and faces across it
+    tri = rng.integers(0, 60, size=(3000, 3))
+    tri[:400] = rng.integers(0, 20, size=(400, 3))
+    a, b, d = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    u, w = b - a, d - a
+    unit = 0.37
+    n = np.stack([(u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1]) * unit,
+                  (u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2]) * unit,
+                  (u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]) * unit], axis=1)
+    sums = n[:, 0] * n[:, 0] + n[:, 1] * n[:, 1] + n[:, 2] * n[:, 2]
+    repeated = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0])
+    for bound in [float(np.sqrt(np.median(sums)))] + [float(np.sqrt(x)) for x in sums[:40]]:
+        expected = repeated | (sums <= bound * bound)
+        got = [g.degenerate_triangle(pts, int(x), int(y), int(z), unit, bound)
+               for x, y, z in tri]
+        assert np.array_equal(got, expected)
+
+
 def test_point_box_finds_the_first_point_that_is_not_finite():
     pts = np.zeros((1000, 3))
     pts[700, 2] = np.nan

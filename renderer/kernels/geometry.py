@@ -451,54 +451,65 @@ def point_box(points: np.ndarray):
     return lo.min(axis=0), hi.max(axis=0), int(found.min()) if len(found) else -1
 
 
+@inline_kernel
+def degenerate_triangle(points, a, b, d, per_area_unit, min_area2):
+    """Whether the triangle of points a, b, d is degenerate: a corner repeated, or twice its
+    area times ``per_area_unit`` at most ``min_area2``; False when a corner is not a row of
+    ``points`` (its caller refuses the scene for that). Twice the area is the length of the
+    cross product of two sides, which needs no centre (differences of points) and a third
+    of Newell's products; it is scaled to area units before squaring, where the square of a
+    tiny scene's area would underflow."""
+    n = np.uint64(points.shape[0])
+    # unsigned: one comparison each (a negative index is a huge unsigned one), and rows
+    # read without the wrap-around a signed index would need
+    i, j, k = np.uint64(a), np.uint64(b), np.uint64(d)
+    if not ((i < n) & (j < n) & (k < n)):
+        return False
+    if (i == j) | (j == k) | (k == i):
+        return True
+    ux, uy = points[j, 0] - points[i, 0], points[j, 1] - points[i, 1]
+    wx, wy = points[k, 0] - points[i, 0], points[k, 1] - points[i, 1]
+    nz = (ux * wy - uy * wx) * per_area_unit
+    limit = min_area2 * min_area2
+    # the z component alone decides most faces: the sum of the three squares below is at
+    # least its square (a sum of non-negative numbers never rounds below one of them, and
+    # a NaN fails the comparison), so the answer is the one the whole sum gives
+    if nz * nz > limit:
+        return False
+    uz, wz = points[j, 2] - points[i, 2], points[k, 2] - points[i, 2]
+    nx = (uy * wz - uz * wy) * per_area_unit
+    ny = (uz * wx - ux * wz) * per_area_unit
+    return nx * nx + ny * ny + nz * nz <= limit
+
+
 @parallel_kernel
-def _check_faces(points, centre, per_area_unit, min_area2, triangles, start, vert, low, high,
-                 small, bad):
+def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, high, small,
+                 bad):
     """One pass over CSR faces. Per chunk c: ``low[c]``, ``high[c]`` the smallest and largest
     vertex index and ``small[c]`` the smallest face size. ``bad[f]``: face f is degenerate,
     twice its area (Newell, on the points moved by -centre) times ``per_area_unit`` at most
     ``min_area2`` or a vertex repeated next to itself; False for a face whose offsets leave
-    ``vert`` or whose indices leave the points (the caller refuses those first). Triangles
-    take the cross product of two sides for Newell's sum: the same vector, fewer roundings.
-    ``triangles``: every face is a triangle, face f at ``vert[3f:3f + 3]`` (``start`` is not
-    read)."""
+    ``vert`` or whose indices leave the points (the caller refuses those first). A triangle
+    is tested by ``degenerate_triangle``: Newell's vector with fewer roundings."""
     n_chunks = low.shape[0]
     n_faces = len(start) - 1
     step = (n_faces + n_chunks - 1) // n_chunks
     n_points = points.shape[0]
-    n_unsigned = np.uint64(n_points)
     for c in prange(n_chunks):
         lo_index = np.iinfo(np.int64).max
         hi_index = np.iinfo(np.int64).min
         smallest = np.iinfo(np.int64).max
         for f in range(c * step, min((c + 1) * step, n_faces)):
-            if triangles:
-                s, e = 3 * f, 3 * f + 3
-            else:
-                s, e = start[f], start[f + 1]
+            s, e = start[f], start[f + 1]
             smallest = min(smallest, e - s)
             bad[f] = False
             if s < 0 or e > len(vert) or e <= s:
                 continue
             if e - s == 3:
-                # a triangle: twice its area is the cross product of two sides, which needs
-                # no centre (differences of points) and a third of Newell's products
                 a, b, d = vert[s], vert[s + 1], vert[s + 2]
                 lo_index = min(lo_index, a, b, d)
                 hi_index = max(hi_index, a, b, d)
-                # one unsigned comparison each: a negative index is a huge unsigned one
-                if not ((np.uint64(a) < n_unsigned) & (np.uint64(b) < n_unsigned)
-                        & (np.uint64(d) < n_unsigned)):
-                    continue
-                ux, uy, uz = (points[b, 0] - points[a, 0], points[b, 1] - points[a, 1],
-                              points[b, 2] - points[a, 2])
-                wx, wy, wz = (points[d, 0] - points[a, 0], points[d, 1] - points[a, 1],
-                              points[d, 2] - points[a, 2])
-                nx = (uy * wz - uz * wy) * per_area_unit
-                ny = (uz * wx - ux * wz) * per_area_unit
-                nz = (ux * wy - uy * wx) * per_area_unit
-                bad[f] = (a == b) | (b == d) | (d == a) | (
-                    nx * nx + ny * ny + nz * nz <= min_area2 * min_area2)
+                bad[f] = degenerate_triangle(points, a, b, d, per_area_unit, min_area2)
                 continue
             inside = True
             for k in range(s, e):
@@ -518,6 +529,35 @@ def _check_faces(points, centre, per_area_unit, min_area2, triangles, start, ver
         low[c], high[c], small[c] = lo_index, hi_index, smallest
 
 
+@parallel_kernel
+def _check_triangles(points, per_area_unit, min_area2, vert, low, high, bad):
+    """``_check_faces`` of triangles, face f the corners ``vert[3f:3f + 3]``: the same
+    answers without reading offsets or sizes, nor asking of each face whether it is one."""
+    n_chunks = low.shape[0]
+    n_faces = len(vert) // 3
+    step = (n_faces + n_chunks - 1) // n_chunks
+    for c in prange(n_chunks):
+        lo_index = np.iinfo(np.int64).max
+        hi_index = np.iinfo(np.int64).min
+        for f in range(c * step, min((c + 1) * step, n_faces)):
+            a, b, d = vert[3 * f], vert[3 * f + 1], vert[3 * f + 2]
+            lo_index = min(lo_index, min(a, min(b, d)))
+            hi_index = max(hi_index, max(a, max(b, d)))
+            bad[f] = degenerate_triangle(points, a, b, d, per_area_unit, min_area2)
+        low[c], high[c] = lo_index, hi_index
+
+
+def area_unit_factor(n_points: int, lo: np.ndarray, hi: np.ndarray) -> float:
+    """What ``check_faces`` multiplies twice a face's area by: one over half the box's
+    extent squared (a scene of no extent, or none of its points, takes 1)."""
+    half = float(np.max(hi - lo)) / 2.0 if n_points else 0.0
+    half = half if half > 0 else 1.0
+    # a scene too small or too large for areas (make_scene refuses it after these checks)
+    # has its square underflow or overflow: its flags are then meaningless, not an error
+    area_unit = half * half
+    return 1.0 / area_unit if area_unit > 0 else np.inf
+
+
 def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.ndarray,
                 hi: np.ndarray, triangles: bool = False):
     """(smallest vertex index, largest vertex index, smallest face size, (F,) bool
@@ -525,27 +565,27 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
     known (``point_box``), in one pass over the faces and no copy of the points.
 
     The faces' areas are taken about the box's centre (where Newell's sums lose least) in
-    units of half the extent squared, which is the test on ``normalised_points`` up to
-    rounding; coordinates within +-MAX_COORDINATE and extents above MIN_EXTENT
-    (``scene.make_scene``) keep the products in range. The degenerate flags hold only for
-    faces whose offsets and indices are in range: a caller refuses the others first.
-    ``triangles``: the faces are the triangles ``vert[3f:3f + 3]``, whatever ``start`` says
-    (it is not read).
+    units of half the extent squared (``area_unit_factor``), which is the test on
+    ``normalised_points`` up to rounding; coordinates within +-MAX_COORDINATE and extents
+    above MIN_EXTENT (``scene.make_scene``) keep the products in range. The degenerate flags
+    hold only for faces whose offsets and indices are in range: a caller refuses the others
+    first. ``triangles``: the faces are the triangles ``vert[3f:3f + 3]``, whatever
+    ``start`` says (it is not read).
     """
     n_chunks = 8
-    half = float(np.max(hi - lo)) / 2.0 if len(points) else 0.0
-    half = half if half > 0 else 1.0
-    # a scene too small or too large for areas (make_scene refuses it after these checks)
-    # has its square underflow or overflow: its flags are then meaningless, not an error
-    area_unit = half * half
+    points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+    per_area_unit = area_unit_factor(len(points), lo, hi)
+    vert = np.ascontiguousarray(vert, dtype=np.int64)
     low, high, small = (np.empty(n_chunks, np.int64) for _ in range(3))
+    if triangles:
+        bad = np.empty(len(vert) // 3, np.bool_)
+        _check_triangles(points, per_area_unit, TOL.degenerate_area, vert, low, high, bad)
+        smallest = 3 if len(bad) else np.iinfo(np.int64).max
+        return int(low.min()), int(high.max()), smallest, bad
     bad = np.empty(len(start) - 1, np.bool_)
-    _check_faces(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3),
-                 np.asarray((lo + hi) / 2.0, np.float64),
-                 1.0 / area_unit if area_unit > 0 else np.inf, TOL.degenerate_area,
-                 bool(triangles),
-                 np.ascontiguousarray(start, dtype=np.int64),
-                 np.ascontiguousarray(vert, dtype=np.int64), low, high, small, bad)
+    _check_faces(points, np.asarray((lo + hi) / 2.0, np.float64), per_area_unit,
+                 TOL.degenerate_area, np.ascontiguousarray(start, dtype=np.int64), vert,
+                 low, high, small, bad)
     return int(low.min()), int(high.max()), int(small.min()), bad
 
 
