@@ -15,7 +15,8 @@ import vrender
 from gltf_files import Gltf
 from vrender.cli.main import main
 from vrender.renderer.errors import RenderWarning, SceneError
-from vrender.renderer.load import load_scene
+from vrender.renderer.kernels import geometry
+from vrender.renderer.load import gltf, load_scene
 from vrender.renderer.load.gltf_accessors import AccessorError, Accessors, normalised
 from vrender.renderer.options import RenderOptions
 from vrender.renderer.pipeline import render
@@ -230,6 +231,89 @@ def test_morph_targets_are_drawn_at_their_default_weights(tmp_path):
     g.node(mesh=0)
     g.gltf(tmp_path / "morph.gltf")
     np.testing.assert_allclose(load(tmp_path / "morph.gltf").bounds()[1], [1.5, 1.5, 0])
+
+
+# ---- the scene's arrays, measured as they are written ---------------------------------------
+
+def every_placement(path) -> None:
+    """A file of the ways a primitive is placed: moved, mirrored, flattened, placed twice,
+    with and without normals, as a strip and a fan, with 8-, 16- and 32-bit indices,
+    degenerate triangles, zero and minus zero at the box's lowest z, and a mesh large enough
+    to be placed by every thread, its points across several of the box's chunks."""
+    g = Gltf()
+
+    def grid(n, dtype):
+        xs, ys = np.meshgrid(np.linspace(-1, 1, n), np.linspace(0, 2, n))
+        p = np.stack([xs.ravel(), ys.ravel(), np.zeros(n * n)], 1).astype(np.float32)
+        p[::3, 2] = -0.0
+        q = np.arange(n * n).reshape(n, n)
+        a, b, c, d = q[:-1, :-1].ravel(), q[:-1, 1:].ravel(), q[1:, 1:].ravel(), \
+            q[1:, :-1].ravel()
+        tri = np.stack([a, b, c, a, c, d], 1)
+        tri[::50, 1] = tri[::50, 0]  # a corner repeated: degenerate
+        return p, tri.astype(dtype).ravel()
+
+    prims = []
+    for k, (n, dtype) in enumerate([(9, np.uint8), (40, np.uint16), (260, np.uint32)]):
+        p, index = grid(n, dtype)
+        attrs = {"POSITION": g.accessor(p)}
+        if k != 1:
+            attrs["NORMAL"] = g.accessor(np.tile(np.float32([[0, 0, 1]]), (len(p), 1)))
+        prims.append({"attributes": attrs, "indices": g.accessor(index),
+                      "material": g.material(name=f"m{k}")})
+    p, _ = grid(4, np.uint16)
+    strip = g.accessor(np.array([0, 1, 4, 5, 8, 9, 9, 10, 13, 14], np.uint16))
+    fan = g.accessor(np.array([5, 6, 10, 9, 8], np.uint16))
+    position = g.accessor(p)
+    small, large = g.mesh(*prims[:2]), g.mesh(prims[2])
+    ribbons = g.mesh({"attributes": {"POSITION": position}, "indices": strip, "mode": 5},
+                     {"attributes": {"POSITION": position}, "indices": fan, "mode": 6})
+    g.node(mesh=large, scale=[-1, 1, 1], name="mirrored")
+    g.node(mesh=small, translation=[3, 0, 0], name="small")
+    g.node(mesh=ribbons, rotation=[0, 0, 0.7071068, 0.7071068])
+    g.node(mesh=large, matrix=[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1], name="flat")
+    # last, unmoved: the box's last chunk holds both zeros, and keeps the first it met
+    g.node(mesh=small, name="small")
+    g.glb(path)
+
+
+def test_what_the_reader_measures_as_it_writes_is_what_make_scene_measures(tmp_path, models,
+                                                                           monkeypatch):
+    """The box, the corners' range, the degenerate faces and the materials the reader hands
+    make_scene (``Measured``) are the numbers of make_scene's own passes over the arrays, to
+    the bit (a bound of zero keeps its sign), and make the same scene."""
+    every_placement(tmp_path / "placements.glb")
+    make_scene = gltf.make_scene
+    measured_scenes = []
+
+    def measuring(name, positions, poly_start, poly_vert, face_material, materials, *,
+                  measured, **extra):
+        lo, hi, first_bad = geometry.point_box(positions)
+        assert [a.tobytes() for a in measured.point_box[:2]] == [lo.tobytes(), hi.tobytes()]
+        assert measured.point_box[2] == first_bad
+        low, high, smallest, bad = geometry.check_faces(positions, poly_start, poly_vert, lo,
+                                                        hi)
+        assert measured.faces[:3] == (low, high, smallest)
+        assert np.array_equal(measured.faces[3], bad)
+        assert measured.materials == (face_material.min(), face_material.max())
+        scene = make_scene(name, positions, poly_start, poly_vert, face_material, materials,
+                           measured=measured, **extra)
+        again = make_scene(name, positions, poly_start, poly_vert, face_material, materials,
+                           **extra)
+        for key in ("positions", "poly_start", "poly_vert", "face_material", "part_start",
+                    "vertex_normals"):
+            assert np.array_equal(getattr(scene, key), getattr(again, key)), key
+        measured_scenes.append((name, lo, bad.sum()))
+        return scene
+
+    monkeypatch.setattr(gltf, "make_scene", measuring)
+    for path in (tmp_path / "placements.glb",
+                 models / "khronos-negative-scale-test" / "NegativeScaleTest.glb",
+                 models / "khronos-metal-rough-spheres-no-textures"
+                 / "MetalRoughSpheresNoTextures.glb"):
+        load(path)
+    (_, lo, dropped), *_ = measured_scenes
+    assert len(measured_scenes) == 3 and lo[2] == 0.0 and dropped > 0
 
 
 # ---- base colour, sets, samplers ---------------------------------------------------------

@@ -418,6 +418,12 @@ def overlap_xy(X, S, PV, p, q, eps):
 
 # ---- whole-scene checks (``scene.make_scene``), one pass each over flat arrays -------------
 
+#: the chunks a box of points is folded over (``point_box``): the same eight for a loader
+#: that folds its points into the box as it writes them (``load/gltf.py``), so that the two
+#: boxes agree to the bit, the sign of a zero bound included
+BOX_CHUNKS = 8
+
+
 @parallel_kernel
 def _point_ranges(points, lo, hi, bad):
     """Row c of lo, hi: the box of chunk c of the (V, 3) points; bad[c]: the first point of
@@ -440,15 +446,27 @@ def _point_ranges(points, lo, hi, bad):
                 hi[c, j] = max(hi[c, j], x)
 
 
+def box_chunks():
+    """(lo, hi, bad): the (BOX_CHUNKS, 3) bounds and (BOX_CHUNKS,) first non-finite points
+    of an empty box's chunks, for a kernel that folds points into them in order (the first
+    row of chunk c of V points is c * ceil(V / BOX_CHUNKS), as ``point_box`` splits them)."""
+    lo = np.full((BOX_CHUNKS, 3), np.inf)
+    return lo, -lo, np.full(BOX_CHUNKS, -1, np.int64)
+
+
+def combined_box(lo: np.ndarray, hi: np.ndarray, bad: np.ndarray):
+    """``point_box``'s answer from the chunks' bounds and first non-finite points."""
+    found = bad[bad >= 0]
+    return lo.min(axis=0), hi.max(axis=0), int(found.min()) if len(found) else -1
+
+
 def point_box(points: np.ndarray):
     """((3,) min, (3,) max, first non-finite point or -1) of (V, 3) float64 points, in one
     pass (the box of the finite coordinates)."""
-    n_chunks = 8
-    lo, hi = np.empty((n_chunks, 3)), np.empty((n_chunks, 3))
-    bad = np.empty(n_chunks, np.int64)
+    lo, hi = np.empty((BOX_CHUNKS, 3)), np.empty((BOX_CHUNKS, 3))
+    bad = np.empty(BOX_CHUNKS, np.int64)
     _point_ranges(points, lo, hi, bad)
-    found = bad[bad >= 0]
-    return lo.min(axis=0), hi.max(axis=0), int(found.min()) if len(found) else -1
+    return combined_box(lo, hi, bad)
 
 
 @inline_kernel

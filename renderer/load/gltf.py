@@ -16,6 +16,11 @@ normalised integers) and every TEXCOORD_n, read by ``gltf_accessors`` (sparse, n
 quantised, strided), with the mesh's morph targets at their default weights. Skins are drawn
 in their bind pose.
 
+The scene's arrays are written by two kernels per primitive, points first (``_place``),
+then triangles (``_corners``), which measure on the way what ``make_scene`` checks of them
+(the box of the points, the degenerate triangles) and hand it over (``scene.Measured``):
+make_scene then reads none of them again.
+
 Materials follow ``gltf_material``; the scene's colours are linear light (``Scene.linear``).
 An extension the file requires and this reader does not implement is refused in one line
 naming it.
@@ -33,7 +38,8 @@ import numpy as np
 from ..kernels import geometry
 from ..errors import SceneError
 from ..runtime.jit import parallel_kernel, prange
-from ..model.scene import SceneWarning, make_scene, unique_part_names
+from ..model.scene import Measured, SceneWarning, make_scene, unique_part_names
+from ..tolerance import TOL
 from . import gltf_material
 from .gltf_accessors import AccessorError, Accessors
 
@@ -198,17 +204,19 @@ def triangles(mode: int, index: np.ndarray) -> np.ndarray:
 
 
 class Primitive:
-    """One primitive's vertices and triangles in the mesh's own coordinates."""
+    """One primitive's vertices and triangles in the mesh's own coordinates; ``corners``:
+    the smallest and largest vertex its triangles name."""
 
-    __slots__ = ("positions", "normals", "colors", "uv", "tri", "material")
+    __slots__ = ("positions", "normals", "colors", "uv", "tri", "material", "corners")
 
-    def __init__(self, positions, normals, colors, uv, tri, material):
+    def __init__(self, positions, normals, colors, uv, tri, material, corners):
         self.positions = positions
         self.normals = normals
         self.colors = colors
         self.uv = uv
         self.tri = tri
         self.material = material
+        self.corners = corners
 
 
 def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what: str):
@@ -280,12 +288,16 @@ def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what
     else:
         index = np.arange(n, dtype=np.uint32 if n < 1 << 32 else np.int64)
     tri = triangles(mode, index)
-    if len(tri) and int(tri.max()) >= n:
+    highest = int(tri.max()) if len(tri) else -1
+    if highest >= n:
         f = int(np.argmax((tri >= n).any(axis=1)))
         v = int(tri[f][tri[f] >= n][0])
         raise SceneError(None, f"{what}: face {f} (counting from 0) refers to vertex {v}, "
                                f"but the {n} vertices are numbered 0 to {n - 1}")
-    return Primitive(positions, normals, colors, uv, tri, prim.get("material"))
+    # and the smallest, for make_scene's check of the scene's corners (``Measured``)
+    lowest = int(tri.min()) if len(tri) else 0
+    return Primitive(positions, normals, colors, uv, tri, prim.get("material"),
+                     (lowest, highest))
 
 
 def mesh_weights(mesh: dict, node: dict):
@@ -300,33 +312,85 @@ def mesh_weights(mesh: dict, node: dict):
 
 
 @parallel_kernel
-def _place(points, normals, linear, shift, normal_map, moved, out_points, out_normals):
-    """A primitive's points (and normals, when ``normals`` has rows) into the scene's rows:
-    p' = L p + t, n' = n L^-1 (the inverse transpose, on row vectors) scaled to unit
-    length, (0, 0, 1) for a zero normal; as they are, converted, when not ``moved``."""
+def _place(points, normals, linear, shift, normal_map, moved, first, out_points, out_normals,
+           box_lo, box_hi, box_bad):
+    """A primitive's points (and normals, when ``normals`` has rows) into the scene's rows
+    from ``first`` on: p' = L p + t, n' = n L^-1 (the inverse transpose, on row vectors)
+    scaled to unit length, (0, 0, 1) for a zero normal; as they are, converted, when not
+    ``moved``. Each placed point is folded into the box of the scene's points as it is
+    written: chunk c of ``box_lo``, ``box_hi`` (bounds) and ``box_bad`` (the first point
+    with a coordinate that is not finite) is that of the scene's rows ``point_box`` puts in
+    its chunk c, folded in the same order, so that the box is the same to the bit."""
+    n = points.shape[0]
+    n_chunks = box_lo.shape[0]
+    step = (out_points.shape[0] + n_chunks - 1) // n_chunks
+    if n == 0 or step == 0:
+        return
     have_normals = normals.shape[0] > 0
-    for i in prange(points.shape[0]):
-        x, y, z = np.float64(points[i, 0]), np.float64(points[i, 1]), np.float64(points[i, 2])
-        if moved:
-            for r in range(3):
-                out_points[i, r] = linear[r, 0] * x + linear[r, 1] * y + linear[r, 2] * z \
-                    + shift[r]
-        else:
-            out_points[i, 0], out_points[i, 1], out_points[i, 2] = x, y, z
-        if have_normals:
-            a, b, c = (np.float64(normals[i, 0]), np.float64(normals[i, 1]),
-                       np.float64(normals[i, 2]))
+    for c in prange(first // step, (first + n - 1) // step + 1):
+        x0, y0, z0 = box_lo[c, 0], box_lo[c, 1], box_lo[c, 2]
+        x1, y1, z1 = box_hi[c, 0], box_hi[c, 1], box_hi[c, 2]
+        bad = box_bad[c]
+        for v in range(max(c * step, first), min((c + 1) * step, first + n)):
+            i = v - first
+            x, y, z = (np.float64(points[i, 0]), np.float64(points[i, 1]),
+                       np.float64(points[i, 2]))
             if moved:
-                a, b, c = (a * normal_map[0, 0] + b * normal_map[1, 0] + c * normal_map[2, 0],
-                           a * normal_map[0, 1] + b * normal_map[1, 1] + c * normal_map[2, 1],
-                           a * normal_map[0, 2] + b * normal_map[1, 2] + c * normal_map[2, 2])
-            length = math.sqrt(a * a + b * b + c * c)
-            if length > 0.0 and np.isfinite(length):
-                out_normals[i, 0], out_normals[i, 1], out_normals[i, 2] = (a / length,
-                                                                            b / length,
-                                                                            c / length)
-            else:
-                out_normals[i, 0], out_normals[i, 1], out_normals[i, 2] = 0.0, 0.0, 1.0
+                x, y, z = (linear[0, 0] * x + linear[0, 1] * y + linear[0, 2] * z + shift[0],
+                           linear[1, 0] * x + linear[1, 1] * y + linear[1, 2] * z + shift[1],
+                           linear[2, 0] * x + linear[2, 1] * y + linear[2, 2] * z + shift[2])
+            out_points[v, 0], out_points[v, 1], out_points[v, 2] = x, y, z
+            # point_box's fold: a coordinate that is not finite marks the point, and is
+            # left out of the bounds
+            if np.isfinite(x):
+                x0, x1 = min(x0, x), max(x1, x)
+            elif bad < 0:
+                bad = v
+            if np.isfinite(y):
+                y0, y1 = min(y0, y), max(y1, y)
+            elif bad < 0:
+                bad = v
+            if np.isfinite(z):
+                z0, z1 = min(z0, z), max(z1, z)
+            elif bad < 0:
+                bad = v
+            if have_normals:
+                a, b, d = (np.float64(normals[i, 0]), np.float64(normals[i, 1]),
+                           np.float64(normals[i, 2]))
+                if moved:
+                    a, b, d = (
+                        a * normal_map[0, 0] + b * normal_map[1, 0] + d * normal_map[2, 0],
+                        a * normal_map[0, 1] + b * normal_map[1, 1] + d * normal_map[2, 1],
+                        a * normal_map[0, 2] + b * normal_map[1, 2] + d * normal_map[2, 2])
+                length = math.sqrt(a * a + b * b + d * d)
+                if length > 0.0 and np.isfinite(length):
+                    out_normals[v, 0], out_normals[v, 1], out_normals[v, 2] = (a / length,
+                                                                                b / length,
+                                                                                d / length)
+                else:
+                    out_normals[v, 0], out_normals[v, 1], out_normals[v, 2] = 0.0, 0.0, 1.0
+        box_lo[c, 0], box_lo[c, 1], box_lo[c, 2] = x0, y0, z0
+        box_hi[c, 0], box_hi[c, 1], box_hi[c, 2] = x1, y1, z1
+        box_bad[c] = bad
+
+
+@parallel_kernel
+def _corners(tri, mirrored, first_vertex, first_face, material, points, per_area_unit,
+             min_area2, corners, poly_start, face_material, degenerate):
+    """A primitive's triangles into the scene's faces from ``first_face`` on, numbered from
+    its first point ``first_vertex`` (reversed when ``mirrored``): their corners, offsets
+    and ``material``, and which are degenerate (``check_faces``'s test on the scene's placed
+    ``points``), found as they are written."""
+    for t in prange(tri.shape[0]):
+        a = first_vertex + np.int64(tri[t, 2 if mirrored else 0])
+        b = first_vertex + np.int64(tri[t, 1])
+        d = first_vertex + np.int64(tri[t, 0 if mirrored else 2])
+        f = first_face + t
+        corners[3 * f], corners[3 * f + 1], corners[3 * f + 2] = a, b, d
+        poly_start[f] = 3 * f
+        face_material[f] = material
+        degenerate[f] = geometry.degenerate_triangle(points, a, b, d, per_area_unit,
+                                                      min_area2)
 
 
 # ---- the scene -----------------------------------------------------------------------------
@@ -388,13 +452,44 @@ def _load(path: Path, doc: dict, bin_chunk, folder: Path):
 
 
 def _assemble(path: Path, parts: list, mats) -> "Scene":
-    """One scene of the placed primitives: positions, faces, attributes, parts."""
+    """One scene of the placed primitives: positions, faces, attributes, parts, with what
+    ``make_scene`` checks of them measured as they are written."""
+    prims = [prim for _, _, placed in parts for prim in placed]
+    materials, material_index, n_sets = _materials(prims, mats)
+    placements = [_placement(world) for _, world, _ in parts]
+    # the points first: the faces' areas are measured in units of the whole scene's box
+    positions, normals, colors, uv, box = _place_points(parts, placements, n_sets)
+    lo, hi, first_bad = geometry.combined_box(*box)
+    corners, poly_start, face_material, degenerate, part_start = _write_faces(
+        parts, placements, material_index, positions, normals,
+        geometry.area_unit_factor(len(positions), lo, hi))
+    # the corners' range from the primitives' own, each moved by its first point
+    firsts = np.cumsum([0] + [len(p.positions) for p in prims[:-1]])
+    used = [material_index[p.material] for p in prims]
+    measured = Measured(
+        point_box=(lo, hi, first_bad),
+        faces=(min(int(v0) + p.corners[0] for v0, p in zip(firsts, prims)),
+               max(int(v0) + p.corners[1] for v0, p in zip(firsts, prims)), 3, degenerate),
+        materials=(min(used), max(used)))
+    message = gltf_material.approximation_warning(path, materials)
+    notes = ()
+    if message:
+        warnings.warn(message, SceneWarning, stacklevel=4)
+        notes = (message,)
+
+    return make_scene(path.stem, positions, poly_start, corners, face_material,
+                      tuple(materials), source=str(path), vertex_colors=colors,
+                      vertex_normals=normals, uv=uv, part_start=part_start,
+                      part_names=unique_part_names([name for name, _, _ in parts]),
+                      notes=notes, linear=True, measured=measured)
+
+
+def _materials(prims: list, mats):
+    """(the scene's materials in order of first use, their index by the file's material,
+    the texture coordinate sets their textures read)."""
     materials, material_index = [], {}
-    prims = [(world, prim) for _, world, placed in parts for prim in placed]
-    any_normals = any(p.normals is not None for _, p in prims)
-    any_colors = any(p.colors is not None for _, p in prims)
     used_sets = set()
-    for _, p in prims:
+    for p in prims:
         mat = mats.get(p.material)
         if p.material not in material_index:
             material_index[p.material] = len(materials)
@@ -402,58 +497,91 @@ def _assemble(path: Path, parts: list, mats) -> "Scene":
         for t in mat.textures():
             if t is not None:
                 used_sets.add(t.uv_set)
-    n_sets = max(used_sets) + 1 if used_sets else 0
-    V = sum(len(p.positions) for _, p in prims)
-    F = sum(len(p.tri) for _, p in prims)
+    return materials, material_index, max(used_sets) + 1 if used_sets else 0
+
+
+def _place_points(parts: list, placements: list, n_sets: int):
+    """(positions, normals, colours, uv, the chunks of the points' box) of the scene: every
+    primitive's rows placed by its node, one after the other."""
+    prims = [prim for _, _, placed in parts for prim in placed]
+    any_normals = any(p.normals is not None for p in prims)
+    any_colors = any(p.colors is not None for p in prims)
+    V = sum(len(p.positions) for p in prims)
     positions = np.empty((V, 3))
-    corners = np.empty((F, 3), np.int64)
-    face_material = np.empty(F, np.int32)
     normals = np.empty((V, 3)) if any_normals else None
     colors = np.empty((V, 4), np.float32) if any_colors else None
     uv = np.zeros((V, 2 * n_sets)) if n_sets else None
-    part_sizes = []
-    v0 = f0 = 0
-    for name, world, placed in parts:
-        faces_before = f0
-        linear = np.ascontiguousarray(world[:3, :3])
-        shift = np.ascontiguousarray(world[:3, 3])
-        moved = not (np.array_equal(linear, np.eye(3)) and not shift.any())
-        mirrored = np.linalg.det(linear) < 0
-        try:
-            normal_map = np.linalg.inv(linear) if moved else _IDENTITY
-        except np.linalg.LinAlgError:
-            normal_map = False  # a flattening node: the normals are made from the faces
+    box = geometry.box_chunks()
+    v0 = 0
+    for (_, _, placed), (linear, shift, moved, _, normal_map) in zip(parts, placements):
         for prim in placed:
-            n, t = len(prim.positions), len(prim.tri)
-            block = positions[v0:v0 + n]
+            n = len(prim.positions)
             given = any_normals and prim.normals is not None and normal_map is not False
             _place(prim.positions, prim.normals if given else _NO_NORMALS, linear, shift,
-                   normal_map if given and moved else _IDENTITY, moved, block,
-                   normals[v0:v0 + n] if given else _NO_NORMALS_OUT)
-            tri = prim.tri[:, ::-1] if mirrored else prim.tri
-            np.add(tri, np.int64(v0), out=corners[f0:f0 + t])
-            face_material[f0:f0 + t] = material_index[prim.material]
-            if any_normals and not given:
-                normals[v0:v0 + n] = geometry.vertex_normals(
-                    block, np.arange(0, 3 * t + 1, 3), corners[f0:f0 + t].reshape(-1) - v0)
+                   normal_map if given and moved else _IDENTITY, moved, v0, positions,
+                   normals if given else _NO_NORMALS_OUT, *box)
             if any_colors:
                 colors[v0:v0 + n] = 1.0 if prim.colors is None else prim.colors
             for s, values in prim.uv.items():
                 if s < n_sets:
                     uv[v0:v0 + n, 2 * s:2 * s + 2] = values
             v0 += n
-            f0 += t
-        part_sizes.append(f0 - faces_before)
-    part_start = np.zeros(len(part_sizes) + 1, np.int64)
-    np.cumsum(part_sizes, out=part_start[1:])
-    message = gltf_material.approximation_warning(path, materials)
-    notes = ()
-    if message:
-        warnings.warn(message, SceneWarning, stacklevel=4)
-        notes = (message,)
+    return positions, normals, colors, uv, box
 
-    return make_scene(path.stem, positions, None, corners.reshape(-1), face_material,
-                      tuple(materials), source=str(path), vertex_colors=colors,
-                      vertex_normals=normals, uv=uv, part_start=part_start,
-                      part_names=unique_part_names([name for name, _, _ in parts]),
-                      notes=notes, linear=True)
+
+def _write_faces(parts: list, placements: list, material_index: dict, positions, normals,
+                 per_area_unit: float):
+    """(corners, offsets, face materials, degenerate faces, part offsets) of the scene's
+    triangles, each primitive's after the one before; the normals of a primitive that has
+    none, or whose node flattens it, made from its faces."""
+    F = sum(len(prim.tri) for _, _, placed in parts for prim in placed)
+    corners = np.empty(3 * F, np.int64)
+    poly_start = np.empty(F + 1, np.int64)
+    poly_start[F] = 3 * F
+    face_material = np.empty(F, np.int32)
+    degenerate = np.empty(F, np.bool_)
+    part_start = np.zeros(len(parts) + 1, np.int64)
+    v0 = f0 = 0
+    for k, ((_, _, placed), (_, _, _, mirrored, normal_map)) in enumerate(zip(parts,
+                                                                                placements)):
+        for prim in placed:
+            n, t = len(prim.positions), len(prim.tri)
+            _corners(_index_rows(prim.tri), mirrored, v0, f0, material_index[prim.material],
+                     positions, per_area_unit, TOL.degenerate_area, corners, poly_start,
+                     face_material, degenerate)
+            if normals is not None and (prim.normals is None or normal_map is False):
+                normals[v0:v0 + n] = geometry.vertex_normals(
+                    positions[v0:v0 + n], np.arange(0, 3 * t + 1, 3),
+                    corners[3 * f0:3 * (f0 + t)] - v0)
+            v0 += n
+            f0 += t
+        part_start[k + 1] = f0
+    return corners, poly_start, face_material, degenerate, part_start
+
+
+def _placement(world: np.ndarray):
+    """(linear part, shift, moved, mirrored, normal map) of a node's world matrix: the map
+    of its normals is the inverse of the linear part (``_place`` applies it to row vectors,
+    which is the inverse transpose), False for a flattening node, whose normals are made
+    from the faces."""
+    linear = np.ascontiguousarray(world[:3, :3])
+    shift = np.ascontiguousarray(world[:3, 3])
+    moved = not (np.array_equal(linear, np.eye(3)) and not shift.any())
+    mirrored = bool(np.linalg.det(linear) < 0)
+    try:
+        normal_map = np.linalg.inv(linear) if moved else _IDENTITY
+    except np.linalg.LinAlgError:
+        normal_map = False  # a flattening node
+    return linear, shift, moved, mirrored, normal_map
+
+
+def _index_rows(tri: np.ndarray) -> np.ndarray:
+    """A primitive's (T, 3) triangles as ``_corners`` reads them: read-only C-ordered rows
+    of 16-, 32- or 64-bit integers, the types the warm-up's files compile it for (bytes,
+    which are rare and small, widened; a file's views are read-only, and a strip's or a
+    sparse accessor's arrays are given as they are)."""
+    if tri.dtype == np.uint8:
+        tri = tri.astype(np.uint16)
+    rows = np.ascontiguousarray(tri).view()
+    rows.flags.writeable = False
+    return rows

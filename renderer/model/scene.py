@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -341,14 +342,34 @@ def point_range(scene: Scene) -> tuple:
     return tuple(point_box(np.ascontiguousarray(scene.positions, np.float64))[:2])
 
 
+class Measured(NamedTuple):
+    """What ``make_scene``'s checks read off a scene's arrays, measured by a reader while it
+    wrote them, so that they are not read again: the same numbers the passes would give.
+
+    point_box : ``geometry.point_box(positions)``, (lo, hi, first non-finite point or -1).
+    faces : ``geometry.check_faces`` of the faces over those points and that box, (smallest
+        vertex index, largest, smallest face size, (F,) bool degenerate faces).
+    materials : (smallest, largest) of ``face_material``.
+    """
+
+    point_box: tuple
+    faces: tuple
+    materials: tuple
+
+
 def make_scene(name, positions, poly_start, poly_vert, face_material=None, materials=None,
-               *, source=None, check_closed=True, **extra) -> Scene:
+               *, source=None, check_closed=True, measured: Measured | None = None,
+               **extra) -> Scene:
     """Validate raw arrays and build a Scene. ``poly_start`` None: every face is a triangle,
     face f the corners ``poly_vert[3f:3f + 3]`` (what the mesh readers give).
 
     Raises SceneError (naming ``source``) for non-finite coordinates, out-of-range or negative
     indices, faces with fewer than three vertices and scenes without faces. Zero-area and
     repeated-vertex faces are dropped with a warning when others remain.
+
+    ``measured``: what the checks measure of the arrays, when the reader measured it as it
+    wrote them (``Measured``); every check is then made on its figures, with the same
+    messages, and the arrays are read only to name an offender. None: measured here.
     """
     from ..kernels.geometry import check_faces, point_box
 
@@ -369,10 +390,16 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     # one pass over the points and one over the faces find whether anything is wrong (and
     # which faces are degenerate); only then is the first offender looked for, so that the
     # message names it
-    lo, hi, first_bad = point_box(positions) if len(positions) else (np.zeros(3),
-                                                                      np.zeros(3), -1)
-    low, high, smallest, bad = check_faces(positions, poly_start, poly_vert, lo, hi,
-                                           triangles)
+    if measured is not None:
+        lo, hi, first_bad = measured.point_box
+        low, high, smallest, bad = measured.faces
+        if len(bad) != n_faces:  # a reader's mistake, not the file's
+            raise ValueError(f"measured {len(bad)} faces of {n_faces}")
+    else:
+        lo, hi, first_bad = point_box(positions) if len(positions) else (np.zeros(3),
+                                                                          np.zeros(3), -1)
+        low, high, smallest, bad = check_faces(positions, poly_start, poly_vert, lo, hi,
+                                               triangles)
     if poly_start[0] != 0 or poly_start[-1] != len(poly_vert) or smallest < 0:
         raise SceneError(where, "inconsistent face offsets")
     # vertices are named by their 0-based index here: the loaders of 1-based formats (OBJ)
@@ -412,7 +439,9 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     if len(face_material) != n_faces:
         raise SceneError(where, f"{len(face_material)} face materials for {n_faces} faces")
     # the kernels index the material table by these without bounds checks
-    if n_faces and (face_material.min() < 0 or face_material.max() >= len(materials)):
+    first_material, last_material = measured.materials if measured is not None else (
+        (face_material.min(), face_material.max()) if n_faces else (0, 0))
+    if n_faces and (first_material < 0 or last_material >= len(materials)):
         f = int(np.argmax((face_material < 0) | (face_material >= len(materials))))
         raise SceneError(where, f"face {f} (counting from 0) has material "
                                 f"{int(face_material[f])}, but there are {len(materials)}")
