@@ -37,7 +37,7 @@ import numpy as np
 
 from ..kernels import geometry
 from ..errors import SceneError
-from ..runtime.jit import parallel_kernel, prange
+from ..runtime.jit import parallel_kernel, prange, thread_count
 from ..model.scene import Measured, SceneWarning, make_scene, unique_part_names
 from ..tolerance import TOL
 from . import gltf_material
@@ -68,6 +68,10 @@ MAX_NODE_VISITS = 1 << 20
 _IDENTITY = np.eye(3)
 _NO_NORMALS = np.zeros((0, 3), np.float32)
 _NO_NORMALS_OUT = np.zeros((0, 3))
+#: a scene whose primitives all have fewer points and triangles than this is placed by this
+#: thread alone: a parallel loop's start costs more than so small a share, and waits for a
+#: second core that other work may hold, once per primitive of a scene of many small meshes
+SHARED_ROWS = 1 << 16
 
 
 def check_required(path, doc: dict) -> None:
@@ -457,12 +461,14 @@ def _assemble(path: Path, parts: list, mats) -> "Scene":
     prims = [prim for _, _, placed in parts for prim in placed]
     materials, material_index, n_sets = _materials(prims, mats)
     placements = [_placement(world) for _, world, _ in parts]
-    # the points first: the faces' areas are measured in units of the whole scene's box
-    positions, normals, colors, uv, box = _place_points(parts, placements, n_sets)
-    lo, hi, first_bad = geometry.combined_box(*box)
-    corners, poly_start, face_material, degenerate, part_start = _write_faces(
-        parts, placements, material_index, positions, normals,
-        geometry.area_unit_factor(len(positions), lo, hi))
+    largest = max(max(len(p.positions), len(p.tri)) for p in prims)
+    with thread_count(None if largest >= SHARED_ROWS else 1):
+        # the points first: the faces' areas are measured in units of the whole scene's box
+        positions, normals, colors, uv, box = _place_points(parts, placements, n_sets)
+        lo, hi, first_bad = geometry.combined_box(*box)
+        corners, poly_start, face_material, degenerate, part_start = _write_faces(
+            parts, placements, material_index, positions, normals,
+            geometry.area_unit_factor(len(positions), lo, hi))
     # the corners' range from the primitives' own, each moved by its first point
     firsts = np.cumsum([0] + [len(p.positions) for p in prims[:-1]])
     used = [material_index[p.material] for p in prims]
