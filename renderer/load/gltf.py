@@ -37,7 +37,7 @@ import numpy as np
 
 from ..kernels import geometry
 from ..errors import SceneError
-from ..runtime.jit import parallel_kernel, prange, thread_count
+from ..runtime.jit import kernel, parallel_kernel, prange, thread_count
 from ..model.scene import Measured, SceneWarning, make_scene, unique_part_names
 from ..tolerance import TOL
 from . import gltf_material
@@ -291,17 +291,16 @@ def read_primitive(acc: Accessors, mesh: dict, p: int, prim: dict, weights, what
         index = acc.indices(prim["indices"])
     else:
         index = np.arange(n, dtype=np.uint32 if n < 1 << 32 else np.int64)
-    tri = triangles(mode, index)
-    highest = int(tri.max()) if len(tri) else -1
+    tri = _index_rows(triangles(mode, index))
+    # the smallest too, for make_scene's check of the scene's corners (``Measured``)
+    lowest, highest = _index_range(tri.reshape(-1)) if len(tri) else (0, -1)
     if highest >= n:
         f = int(np.argmax((tri >= n).any(axis=1)))
         v = int(tri[f][tri[f] >= n][0])
         raise SceneError(None, f"{what}: face {f} (counting from 0) refers to vertex {v}, "
                                f"but the {n} vertices are numbered 0 to {n - 1}")
-    # and the smallest, for make_scene's check of the scene's corners (``Measured``)
-    lowest = int(tri.min()) if len(tri) else 0
     return Primitive(positions, normals, colors, uv, tri, prim.get("material"),
-                     (lowest, highest))
+                     (int(lowest), int(highest)))
 
 
 def mesh_weights(mesh: dict, node: dict):
@@ -313,6 +312,17 @@ def mesh_weights(mesh: dict, node: dict):
                                           not isinstance(x, bool) for x in w):
         raise ValueError(f"morph weights {str(w)[:40]} are not numbers")
     return tuple(float(x) for x in w) if any(w) else None
+
+
+@kernel
+def _index_range(index):
+    """(smallest, largest) of a primitive's vertex indices: one pass, which LLVM vectorises
+    (a flat loop from 0), where numpy's min and max make two."""
+    lowest = highest = index[0]
+    for i in range(index.shape[0]):
+        lowest = min(lowest, index[i])
+        highest = max(highest, index[i])
+    return lowest, highest
 
 
 @parallel_kernel
@@ -552,7 +562,7 @@ def _write_faces(parts: list, placements: list, material_index: dict, positions,
                                                                                 placements)):
         for prim in placed:
             n, t = len(prim.positions), len(prim.tri)
-            _corners(_index_rows(prim.tri), mirrored, v0, f0, material_index[prim.material],
+            _corners(prim.tri, mirrored, v0, f0, material_index[prim.material],
                      positions, per_area_unit, TOL.degenerate_area, corners, poly_start,
                      face_material, degenerate)
             if normals is not None and (prim.normals is None or normal_map is False):
@@ -582,8 +592,8 @@ def _placement(world: np.ndarray):
 
 
 def _index_rows(tri: np.ndarray) -> np.ndarray:
-    """A primitive's (T, 3) triangles as ``_corners`` reads them: read-only C-ordered rows
-    of 16-, 32- or 64-bit integers, the types the warm-up's files compile it for (bytes,
+    """A primitive's (T, 3) triangles as the kernels read them: read-only C-ordered rows of
+    16-, 32- or 64-bit integers, the types the warm-up's files compile them for (bytes,
     which are rare and small, widened; a file's views are read-only, and a strip's or a
     sparse accessor's arrays are given as they are)."""
     if tri.dtype == np.uint8:
