@@ -16,7 +16,7 @@ from scenes_for_tests import box, scene_from, uv_sphere
 from vrender.renderer.kernels import geometry as g
 from vrender.renderer.shading import outline
 from vrender.renderer.shading.normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
-from vrender.renderer.model.scene import MIN_EXTENT
+from vrender.renderer.model.scene import MIN_EXTENT, make_scene
 from vrender.renderer.tolerance import TOL
 
 SETTINGS = settings(max_examples=naive.examples(40), deadline=None,
@@ -192,6 +192,25 @@ def test_the_triangle_test_answers_as_the_whole_sum_of_squares():
         got = [g.degenerate_triangle(pts, int(x), int(y), int(z), unit, bound)
                for x, y, z in tri]
         assert np.array_equal(got, expected)
+
+
+def test_dropped_faces_move_each_part_back_by_those_dropped_before_it():
+    """After make_scene drops degenerate faces, each part's offset counts the kept faces
+    before it: parts wholly dropped, empty parts and the first and last faces included."""
+    rng = np.random.default_rng(4)
+    F = 300
+    tri = np.arange(3 * F).reshape(F, 3)
+    dropped = rng.random(F) < 0.3
+    dropped[[0, 1, F - 1]] = True
+    dropped[100:120] = True  # a part of its own below
+    tri[dropped, 1] = tri[dropped, 0]  # a repeated corner: degenerate
+    part_start = np.array([0, 2, 2, 50, 100, 120, 121, 250, F - 1, F])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = make_scene("parts", rng.normal(size=(3 * F, 3)), None, tri.reshape(-1),
+                           part_start=part_start)
+    assert scene.part_start.tolist() == [int((~dropped[:p]).sum()) for p in part_start]
+    assert scene.n_faces == int((~dropped).sum())
 
 
 def test_point_box_finds_the_first_point_that_is_not_finite():

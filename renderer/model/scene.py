@@ -371,6 +371,7 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
     wrote them (``Measured``); every check is then made on its figures, with the same
     messages, and the arrays are read only to name an offender. None: measured here.
     """
+    from ..kernels.csr import compact_csr
     from ..kernels.geometry import check_faces, point_box
 
     where = source or name
@@ -465,7 +466,7 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
         warnings.warn(msg, SceneWarning, stacklevel=2)
         notes.append(msg)
         keep = ~bad
-        poly_start, poly_vert, kept_idx = select_faces(poly_start, poly_vert, keep)
+        poly_start, poly_vert = compact_csr(poly_start, poly_vert, keep)
         face_material = face_material[keep]
         if extra.get("face_colors") is not None:
             extra["face_colors"] = extra["face_colors"][keep]
@@ -475,9 +476,11 @@ def make_scene(name, positions, poly_start, poly_vert, face_material=None, mater
             extra["face_polygon"] = renumbered(extra["face_polygon"][keep])
         part_start = extra.get("part_start")
         if part_start is not None:
-            # part offsets count kept faces only
-            csum = np.concatenate([[0], np.cumsum(keep)])
-            extra["part_start"] = csum[np.asarray(part_start, np.int64)]
+            # part offsets count kept faces only: each moves back by the dropped faces
+            # before it (a search among the few dropped, not a count over every face)
+            part_start = np.asarray(part_start, np.int64)
+            extra["part_start"] = part_start - np.searchsorted(np.flatnonzero(bad),
+                                                               part_start)
     part_start = extra.pop("part_start", None)
     if part_start is None:
         part_start = np.array([0, len(poly_start) - 1], np.int64)
