@@ -16,7 +16,7 @@ from scenes_for_tests import box, scene_from, uv_sphere
 from vrender.renderer.kernels import geometry as g
 from vrender.renderer.shading import outline
 from vrender.renderer.shading.normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
-from vrender.renderer.model.scene import MIN_EXTENT
+from vrender.renderer.model.scene import MIN_EXTENT, make_scene
 from vrender.renderer.tolerance import TOL
 
 SETTINGS = settings(max_examples=naive.examples(40), deadline=None,
@@ -212,6 +212,66 @@ def test_the_face_checks_read_nothing_outside_and_report_what_is(mesh, shift, wh
     else:  # a face runs backwards, or the last one past the end
         assert smallest < 0 or start[-1] != len(vert)
     assert not bad[np.diff(start) < 0].any()
+
+
+@SETTINGS
+@given(meshes(), st.integers(-2, 2))
+def test_the_pass_over_triangles_answers_as_the_pass_over_faces(mesh, shift):
+    """check_faces of triangles (which reads no offsets) gives what its pass over CSR faces
+    gives for the same triangles, a corner out of range or negative included."""
+    pts, _, vert = mesh
+    vert = vert[:len(vert) - len(vert) % 3].copy()
+    if shift:
+        vert[len(vert) // 2] = len(pts) - 1 + shift if shift > 0 else shift
+    start = np.arange(0, len(vert) + 1, 3)
+    lo, hi, _ = g.point_box(pts)
+    by_triangles = g.check_faces(pts, start, vert, lo, hi, triangles=True)
+    by_faces = g.check_faces(pts, start, vert, lo, hi)
+    assert by_triangles[:3] == by_faces[:3]
+    assert np.array_equal(by_triangles[3], by_faces[3])
+
+
+def test_the_triangle_test_answers_as_the_whole_sum_of_squares():
+    """``degenerate_triangle`` decides most faces by the square of one component: its
+    answers are those of the test on the sum of all three squares, at a bound that cuts
+    through the faces' areas and at bounds equal to a face's own."""
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(60, 3))
+    pts[:20, 2] = 0.0  # faces in the plane z = 0, and faces across it
+    tri = rng.integers(0, 60, size=(3000, 3))
+    tri[:400] = rng.integers(0, 20, size=(400, 3))
+    a, b, d = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    u, w = b - a, d - a
+    unit = 0.37
+    n = np.stack([(u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1]) * unit,
+                  (u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2]) * unit,
+                  (u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]) * unit], axis=1)
+    sums = n[:, 0] * n[:, 0] + n[:, 1] * n[:, 1] + n[:, 2] * n[:, 2]
+    repeated = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0])
+    for bound in [float(np.sqrt(np.median(sums)))] + [float(np.sqrt(x)) for x in sums[:40]]:
+        expected = repeated | (sums <= bound * bound)
+        got = [g.degenerate_triangle(pts, int(x), int(y), int(z), unit, bound)
+               for x, y, z in tri]
+        assert np.array_equal(got, expected)
+
+
+def test_dropped_faces_move_each_part_back_by_those_dropped_before_it():
+    """After make_scene drops degenerate faces, each part's offset counts the kept faces
+    before it: parts wholly dropped, empty parts and the first and last faces included."""
+    rng = np.random.default_rng(4)
+    F = 300
+    tri = np.arange(3 * F).reshape(F, 3)
+    dropped = rng.random(F) < 0.3
+    dropped[[0, 1, F - 1]] = True
+    dropped[100:120] = True  # a part of its own below
+    tri[dropped, 1] = tri[dropped, 0]  # a repeated corner: degenerate
+    part_start = np.array([0, 2, 2, 50, 100, 120, 121, 250, F - 1, F])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = make_scene("parts", rng.normal(size=(3 * F, 3)), None, tri.reshape(-1),
+                           part_start=part_start)
+    assert scene.part_start.tolist() == [int((~dropped[:p]).sum()) for p in part_start]
+    assert scene.n_faces == int((~dropped).sum())
 
 
 def test_point_box_finds_the_first_point_that_is_not_finite():
