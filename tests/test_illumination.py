@@ -286,3 +286,32 @@ def test_gouraud_straight_to_8_bits_is_the_float_picture_rounded(monkeypatch, na
     slow = vrender.render(scene, size=(240, 180), **options)
     assert calls and slow.stats["shading"] == "gouraud"
     assert np.array_equal(fast, np.asarray(slow))
+
+
+def test_lighting_many_points_turns_each_to_the_viewer_and_ignores_the_thread_count():
+    """``light_points`` over many blocks of points: with ``side`` 0 each point is lit on the
+    side its normal turns to the viewer (``facing``: the front), and one thread or every
+    thread gives the same numbers."""
+    from vrender.renderer.runtime.jit import thread_count
+    from vrender.renderer.shading.illumination import light_points, material_table
+
+    rng = np.random.default_rng(5)
+    n = 50_000  # a dozen blocks
+    normals = rng.normal(size=(n, 3))
+    points = rng.uniform(-1, 1, (n, 3))
+    mats = material_table([WHITE_MATTE], [-1])
+    light = np.zeros((1, 19))
+    light[0, :10] = (1, 1, 1, 1, 0, 0, 0, 0.5, 2.0, 3.0)  # a point light
+    light[0, 13:15] = (np.inf, 1.0)
+    eye = np.array([0.0, 0.0, 5.0, 1.0])
+    args = (normals, points, np.zeros((0, 3)), np.zeros(1, np.int32), mats, light, eye)
+    with thread_count(1):
+        one = light_points(*args, side=0, spec_mode=0)
+    every = light_points(*args, side=0, spec_mode=0)
+    towards_eye = np.einsum("ij,ij->i", normals, eye[:3] - points) >= 0
+    assert np.array_equal(one[2], towards_eye)
+    for a, b in zip(one, every):
+        assert np.array_equal(a, b)
+    front = light_points(*args, side=1, spec_mode=0)[0]
+    back = light_points(*args, side=-1, spec_mode=0)[0]
+    assert np.array_equal(one[0], np.where(towards_eye[:, None], front, back))

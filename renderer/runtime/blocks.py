@@ -12,6 +12,17 @@ The blocks depend only on the size of the work, never on the number of threads, 
 results come back in block order: a kernel's output is the same with one thread or many.
 The number of threads is numba's (``numba.get_num_threads()``, which ``--threads`` sets for
 a render, ``jit.thread_count``).
+
+Two kinds of bounds: ``over_range`` passes Python ints (int64 in the kernel), for the rows of
+a picture, whose kernels compute neighbours' rows (``y - 1``) and whose inner loops run from
+0; ``over_items`` passes unsigned ones (``np.uintp``), for blocks of faces, vertices or
+points. A loop ``for i in range(lo, hi)`` with a signed ``lo`` makes numba wrap a negative
+``i`` around at every ``a[i]``, and that select keeps LLVM from vectorising the loop
+(bench/README.md "Compiled kernels that travel, and serial kernels over blocks"); with
+unsigned bounds ``i`` is unsigned and the wrap-around is gone. Arithmetic on such an index
+is the kernel's to type deliberately: ``i + 1`` is int64 (an index again, checked), but
+``i`` and an int64 array value mixed in one expression can be float64, which numba refuses
+as an index (loudly); cast with ``np.intp(i)`` where signed arithmetic is meant.
 """
 from __future__ import annotations
 
@@ -20,14 +31,18 @@ import queue
 import threading
 
 import numba
+import numpy as np
 
 #: at most this many blocks per call: enough for two to eight cores to share uneven work
 #: (rows where the model is, faces of different sizes), few enough that dispatching them
 #: stays far below a kernel's own time
 MAX_BLOCKS = 32
 
-#: the fewest rows of a picture in a block (a block of faces or vertices: 4096)
+#: the fewest rows of a picture in a block
 ROWS = 8
+#: the fewest faces, vertices or points in a block: a block's dispatch (some microseconds)
+#: stays far below its work, and a small scene is one block on the calling thread
+ITEMS = 4096
 
 _tasks: queue.SimpleQueue = queue.SimpleQueue()
 _helpers: list = []
@@ -99,13 +114,19 @@ def _run(tasks: list, call) -> list:
     return out
 
 
-def over_range(kernel, n: int, *args, min_block: int = 4096) -> list:
-    """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``; their results,
-    in block order. For the rows of a picture: a loop over a block of faces or vertices
-    stays a ``prange``, since numba cannot know that its index is never negative, and the
-    wrap-around it then adds at each array access keeps LLVM from vectorising the loop
-    (bench/README.md "First run")."""
+def over_range(kernel, n: int, *args, min_block: int = ROWS) -> list:
+    """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``, ``lo`` and
+    ``hi`` Python ints: for the rows of a picture. Their results, in block order."""
     return _run(bounds(n, min_block), lambda b: kernel(*args, b[0], b[1]))
+
+
+def over_items(kernel, n: int, *args, min_block: int = ITEMS) -> list:
+    """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``, ``lo`` and
+    ``hi`` unsigned (``np.uintp``): for blocks of faces, vertices or points, whose loops
+    ``for i in range(lo, hi)`` then index without a wrap-around (the module's docstring).
+    Their results, in block order."""
+    return _run(bounds(n, min_block),
+                lambda b: kernel(*args, np.uintp(b[0]), np.uintp(b[1])))
 
 
 def over_parts(kernel, parts: int, *args) -> list:

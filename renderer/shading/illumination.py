@@ -28,7 +28,8 @@ from collections import namedtuple
 
 import numpy as np
 
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import inline_kernel, kernel
 
 #: columns of the material table (``material_table``): VRML's fields, the packed texture,
 #: then glTF's: unlit (1 or 0), the alpha mode (``ALPHA_CODES``), the alpha cutoff,
@@ -108,7 +109,10 @@ def _specular_cosine(n, lx, ly, lz, v, ndl, spec_mode):
     return rx * vx + ry * vy + rz * vz
 
 
-@kernel
+# ``illuminate``, ``view_vector`` and ``colour_of`` are inlined into the loops that call them
+# once per point or pixel: called as kernels of their own from a serial loop, the calls cost
+# as much as the lighting (1M points: 118 ms against 64 ms inlined, one thread)
+@inline_kernel
 def illuminate(n, p, v, ka, exponent, lights, spec_mode):
     """The factors of eq. 10.11 at one point: (D_r, D_g, D_b, S_r, S_g, S_b), D multiplying
     OD and S multiplying OS. n and v are (x, y, z) unit vectors; p the point (world)."""
@@ -142,7 +146,7 @@ def unit(x, y, z):
     return x, y, z
 
 
-@kernel
+@inline_kernel
 def view_vector(eye, px, py, pz):
     """Unit vector from p towards the eye (a homogeneous point: w = 0 is a direction)."""
     if eye[3] == 0.0:
@@ -163,7 +167,7 @@ def shade_colour(od_r, od_g, od_b, mat, m, f, out, c0):
     out[c0 + 2] = mat[m, 9] + od_b * f[2] + mat[m, 6] * f[5]
 
 
-@kernel
+@inline_kernel
 def colour_of(od_r, od_g, od_b, mat, m, d0, d1, d2, s0, s1, s2):
     """OE + OD D + OS S from the factors of ``illuminate``, as three numbers."""
     return (mat[m, 7] + od_r * d0 + mat[m, 4] * s0, mat[m, 8] + od_g * d1 + mat[m, 5] * s1,
@@ -202,35 +206,37 @@ def _lit_colour(pts, j, mats, m, f):
     return r, g, b, f
 
 
-@parallel_kernel
-def _light_points(pts, mats, lights, side, clamp, out):
-    """Light every point: ``out.lit`` (n, 3) the colour (clamped to 0..1 with ``clamp``),
-    ``out.factors`` (n, 6) D and S (when it has rows). side: +1 the front, -1 the back, 0
-    the side towards the viewer (``out.facing``: the front). Without ``pts.points`` rows the
-    lighting does not depend on the position (directional lights, a viewer at infinity);
-    without ``pts.base`` rows the base colour is the material's diffuse colour. With
-    ``pts.only`` rows, output i is point only[i]."""
+@kernel
+def _light_points(pts, mats, lights, side, clamp, out, lo, hi):
+    """Light points lo..hi-1 (a block of ``over_items``): ``out.lit`` (n, 3) the colour
+    (clamped to 0..1 with ``clamp``), ``out.factors`` (n, 6) D and S (when it has rows).
+    side: +1 the front, -1 the back, 0 the side towards the viewer (``out.facing``: the
+    front). Without ``pts.points`` rows the lighting does not depend on the position
+    (directional lights, a viewer at infinity); without ``pts.base`` rows the base colour is
+    the material's diffuse colour. With ``pts.only`` rows, output i is point only[i]."""
     normals, points, _, material, only = pts
     lit, factors, facing = out
+    # the lights' fields taken out of their tuple once, not at each point
+    table, eye, spec_mode = lights
     have_points = points.shape[0] > 0
     want = factors.shape[0] > 0
     some = only.shape[0] > 0
-    for i in prange(lit.shape[0]):
+    for i in range(lo, hi):
         j = only[i] if some else np.int64(i)
         m = material[j] if material.shape[0] > 1 else material[0]
         nx, ny, nz = unit(normals[j, 0], normals[j, 1], normals[j, 2])
         px = py = pz = 0.0
         if have_points:
             px, py, pz = points[j, 0], points[j, 1], points[j, 2]
-        v = view_vector(lights.eye, px, py, pz)
+        v = view_vector(eye, px, py, pz)
         flip = side < 0
         if side == 0:
             flip = (nx * v[0] + ny * v[1] + nz * v[2]) < 0.0
             facing[i] = not flip
         if flip:
             nx, ny, nz = -nx, -ny, -nz
-        f = illuminate((nx, ny, nz), (px, py, pz), v, mats[m, 3], mats[m, 10], lights.table,
-                       lights.spec_mode)
+        f = illuminate((nx, ny, nz), (px, py, pz), v, mats[m, 3], mats[m, 10], table,
+                       spec_mode)
         r, g, b, f = _lit_colour(pts, j, mats, m, f)
         if clamp:
             r, g, b = min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
@@ -262,9 +268,9 @@ def light_points(normals, points, base, material, mats, lights, eye, *, side, sp
     factors = np.empty((n if want_factors else 0, 6))
     facing = np.ones(n, np.bool_)
     if n:
-        _light_points(Points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
-                             np.asarray(base, np.float64), np.asarray(material, np.int32),
-                             only),
-                      mats, Lights(lights, np.asarray(eye, np.float64), int(spec_mode)),
-                      int(side), bool(clamp32), LitPoints(lit, factors, facing))
+        over_items(_light_points, n,
+                   Points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
+                          np.asarray(base, np.float64), np.asarray(material, np.int32), only),
+                   mats, Lights(lights, np.asarray(eye, np.float64), int(spec_mode)),
+                   int(side), bool(clamp32), LitPoints(lit, factors, facing))
     return lit, factors, facing
