@@ -15,7 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.batch import Polys
-from ..runtime.jit import inline_kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 
 #: polygons per chunk of the two passes (large enough that a chunk's set-up is nothing,
 #: small enough that two threads get many chunks each)
@@ -74,20 +75,22 @@ def _signed_area2(xyzw, start, vert, out):
         out[f] = _area2(xyzw, vert, start[f], start[f + 1])
 
 
-@parallel_kernel
-def _decide(xyzw, start, vert, back_faces, one_sided, face, keep, counts):
-    """keep[f]: polygon f is kept (1), dropped (0) or not finite (2); counts[c] = (polygons
-    kept, their vertices, polygons not finite) of chunk c. Back faces are dropped when
-    ``back_faces``, or when ``one_sided`` (per scene face; empty for none) says so of the
-    polygon's scene face ``face[f]``."""
-    F = len(start) - 1
-    for f in prange(F):
-        keep[f] = _verdict(_area2(xyzw, vert, start[f], start[f + 1]),
-                           _culls(back_faces, one_sided, face, f))
-    for c in prange(counts.shape[0]):
+@kernel
+def _decide(xyzw, start, vert, back_faces, one_sided, face, keep, counts, lo, hi):
+    """Chunks lo..hi-1 of the batch (a block of ``over_items``): keep[f] for each polygon f
+    of them, kept (1), dropped (0) or not finite (2); counts[c] = (polygons kept, their
+    vertices, polygons not finite) of chunk c. Back faces are dropped when ``back_faces``,
+    or when ``one_sided`` (per scene face; empty for none) says so of the polygon's scene
+    face ``face[f]``."""
+    F = np.uintp(len(start) - 1)
+    size = np.uintp(CHUNK)
+    for c in range(lo, hi):
         n_keep = n_vert = n_bad = 0
-        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
-            k = keep[f]
+        # unsigned polygon indices, as the chunks': no wrap-around at each access
+        for f in range(c * size, min(F, c * size + size)):
+            k = _verdict(_area2(xyzw, vert, start[f], start[f + 1]),
+                         _culls(back_faces, one_sided, face, f))
+            keep[f] = k
             if k == 1:
                 n_keep += 1
                 n_vert += start[f + 1] - start[f]
@@ -188,7 +191,9 @@ def cull(polys: Polys, back_faces: bool, one_sided=None) -> tuple[Polys, dict]:
         _decide_triangles(xyzw, vert.reshape(F, 3), bool(back_faces), one_sided, decide_face,
                           keep, counts)
     else:
-        _decide(xyzw, start, vert, bool(back_faces), one_sided, decide_face, keep, counts)
+        # blocks of whole chunks: each block decides its polygons and counts its chunks
+        over_items(_decide, len(counts), xyzw, start, vert, bool(back_faces), one_sided,
+                   decide_face, keep, counts, min_block=1)
     n_keep = int(counts[:, 0].sum())
     stats = {"polygons_in": F, "culled": F - n_keep, "not_finite": int(counts[:, 2].sum())}
     if n_keep == F:
