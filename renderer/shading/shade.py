@@ -42,7 +42,7 @@ from .illumination import (
     view_vector,
 )
 from .illumination import needs_positions
-from ..runtime.blocks import ROWS, over_range
+from ..runtime.blocks import ROWS, over_items, over_range
 from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from .texture import sample
 
@@ -118,19 +118,19 @@ class Lighting:
         return 1.0 - self.mats[:, 11]
 
 
-@parallel_kernel
+@kernel
 def _face_base(mats, face_material, face_colors, vertex_colors, vertex_means, start, vert,
-               base):
-    """Row f of ``base``: face f's material colour and opacity, or its own colour when
-    ``face_colors`` has rows; when ``vertex_colors`` has rows, the mean of its vertices'
-    colours in place of the RGB (times it, for a material that modulates: glTF), and their
-    mean alpha times the opacity (the means of its source face's vertices when
-    ``vertex_means`` has rows, one per face)."""
+               base, lo, hi):
+    """Rows lo..hi-1 of ``base`` (a block of faces of ``over_items``), row f: face f's
+    material colour and opacity, or its own colour when ``face_colors`` has rows; when
+    ``vertex_colors`` has rows, the mean of its vertices' colours in place of the RGB (times
+    it, for a material that modulates: glTF), and their mean alpha times the opacity (the
+    means of its source face's vertices when ``vertex_means`` has rows, one per face)."""
     per_face = face_colors.shape[0] > 0
     per_vertex = vertex_colors.shape[0] > 0
     means = vertex_means.shape[0] > 0
     with_alpha = vertex_colors.shape[1] == 4
-    for f in prange(len(start) - 1):
+    for f in range(lo, hi):
         m = face_material[f]
         if per_face:
             r, g, b, a = (np.float64(face_colors[f, 0]), np.float64(face_colors[f, 1]),
@@ -175,7 +175,8 @@ def face_base_colours(scene) -> np.ndarray:
     means = (source_faces.vertex_colour_means(scene, vertex_colors)
              if len(vertex_colors) else None)
     base = np.empty((scene.n_faces, 4))
-    _face_base(mats, np.ascontiguousarray(scene.face_material, np.int32),
+    over_items(_face_base, scene.n_faces, mats,
+               np.ascontiguousarray(scene.face_material, np.int32),
                np.ascontiguousarray(face_colors, np.float32),
                np.ascontiguousarray(vertex_colors, np.float32),
                np.zeros((0, 4)) if means is None else means,
@@ -360,11 +361,12 @@ def carried_vertex_light(polys: Polys) -> VertexLight | None:
                        block(FACTOR_BACK_COLUMNS, np.float64))
 
 
-@parallel_kernel
-def _front(xyzw, tri, tri_face, normal, world_from_clip, eye, out):
-    """out[t]: the face of raster triangle t turns its normal towards the eye."""
+@kernel
+def _front(xyzw, tri, tri_face, normal, world_from_clip, eye, out, lo, hi):
+    """out[t] for raster triangles lo..hi-1 (a block of ``over_items``): the face of
+    triangle t turns its normal towards the eye."""
     m = world_from_clip
-    for t in prange(len(tri)):
+    for t in range(lo, hi):
         # one point of the face decides: it is planar (a corner of the raster triangle,
         # which lies in that plane, brought back to world coordinates)
         v = tri[t, 0]
@@ -386,11 +388,11 @@ def front_facing(polys: Polys, tri: np.ndarray, tri_face: np.ndarray,
     the face's plane, never from the triangle's own winding: a sliver that a split or the
     snapping leaves has no orientation to trust."""
     out = np.empty(len(tri), np.bool_)
-    _front(np.ascontiguousarray(polys.xyzw, np.float64), np.ascontiguousarray(tri, np.int64),
-           np.ascontiguousarray(tri_face, np.int64),
-           np.ascontiguousarray(polys.faces.normal, np.float64),
-           np.ascontiguousarray(np.linalg.inv(clip_from_world)),
-           np.ascontiguousarray(eye, np.float64), out)
+    over_items(_front, len(tri), np.ascontiguousarray(polys.xyzw, np.float64),
+               np.ascontiguousarray(tri, np.int64), np.ascontiguousarray(tri_face, np.int64),
+               np.ascontiguousarray(polys.faces.normal, np.float64),
+               np.ascontiguousarray(np.linalg.inv(clip_from_world)),
+               np.ascontiguousarray(eye, np.float64), out)
     return out
 
 
