@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..runtime.blocks import over_parts
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items, over_parts
+from ..runtime.jit import inline_kernel, kernel
 
 SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
@@ -52,12 +52,13 @@ class Frame:
     bary: np.ndarray | None
 
 
-@parallel_kernel
-def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite):
-    """Device coordinates (x_dev = ox + sx x, y_dev = oy - sy y) on the fixed-point grid;
-    returns the number of vertices with a coordinate that is not finite."""
+@kernel
+def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite, lo, hi):
+    """Device coordinates (x_dev = ox + sx x, y_dev = oy - sy y) of vertices lo..hi-1 (a
+    block of ``over_items``) on the fixed-point grid; returns the number of them with a
+    coordinate that is not finite."""
     n_bad = 0
-    for i in prange(len(xyzw)):
+    for i in range(lo, hi):
         ok = (np.isfinite(xyzw[i, 0]) and np.isfinite(xyzw[i, 1])
               and np.isfinite(xyzw[i, 2]) and np.isfinite(xyzw[i, 3]))
         finite[i] = ok
@@ -69,11 +70,12 @@ def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite):
     return n_bad
 
 
-@parallel_kernel
-def _rows(fx, fy, tri, width, height, rows):
-    """Rows of pixel centres each triangle's bounding box spans (min > max: none, also when
-    the box holds no column of centres: most slivers are dropped here, once)."""
-    for t in prange(len(tri)):
+@kernel
+def _rows(fx, fy, tri, width, height, rows, lo, hi):
+    """Rows of pixel centres the bounding box of each triangle lo..hi-1 (a block of
+    ``over_items``) spans (min > max: none, also when the box holds no column of centres:
+    most slivers are dropped here, once)."""
+    for t in range(lo, hi):
         i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
         x0, x1, x2 = np.int64(fx[i0]), np.int64(fx[i1]), np.int64(fx[i2])
         xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
@@ -321,10 +323,10 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
     finite = np.empty(V, np.bool_)
     xyzw = np.ascontiguousarray(xyzw, dtype=np.float64)
     ws = workstation
-    if ws is None:
-        n_bad = _snap(xyzw, 1.0, -1.0, 0.0, 0.0, fx, fy, finite)
-    else:
-        n_bad = _snap(xyzw, ws.scale_x, ws.scale_y, ws.offset_x, ws.offset_y, fx, fy, finite)
+    sx, sy, ox, oy = ((1.0, -1.0, 0.0, 0.0) if ws is None else
+                      (ws.scale_x, ws.scale_y, ws.offset_x, ws.offset_y))
+    n_bad = sum(over_items(_snap, V, xyzw, float(sx), float(sy), float(ox), float(oy), fx, fy,
+                           finite))
     int_depth = depth_bits == 24
     # the kernel clears the buffers (background id, farthest depth) unless the depth starts
     # from depth_init
@@ -356,7 +358,7 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
         tri = tri.copy()
         tri[~finite[tri].all(axis=1)] = 0
     rows = np.empty((len(tri), 2), np.int32)
-    _rows(fx, fy, tri, width, height, rows)
+    over_items(_rows, len(tri), fx, fy, tri, int(width), int(height), rows)
     # the thread that owns each block of rows (a table: no division per row)
     block_owner = (np.arange((height >> BLOCK_SHIFT) + 1) % nparts).astype(np.int64)
     over_parts(_raster, nparts, Snapped(fx, fy, xyzw, tri, rows), ids, zbuf_f, zbuf_i, bary,
