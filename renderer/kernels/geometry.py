@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..runtime.blocks import over_items
 from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 
@@ -194,10 +195,11 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], dtype=np.int64)
 
 
-@parallel_kernel
-def _fan(start, vert, tri, poly):
+@kernel
+def _fan(start, vert, tri, poly, lo, hi):
+    """The fans of polygons lo..hi-1 (a block of ``over_items``), from their first vertex."""
     # polygon f's triangles start at start[f] - 2 f: no prefix sums needed
-    for f in prange(len(start) - 1):
+    for f in range(lo, hi):
         s = start[f]
         t = s - start[0] - 2 * f
         for k in range(s + 1, start[f + 1] - 1):
@@ -219,7 +221,7 @@ def fan_triangles(start: np.ndarray, vert: np.ndarray):
         return vert.reshape(-1, 3), np.arange(n_tri, dtype=np.int64)
     tri = np.empty((max(n_tri, 0), 3), np.int64)
     poly = np.empty(max(n_tri, 0), np.int64)
-    _fan(start, vert, tri, poly)
+    over_items(_fan, len(start) - 1, start, vert, tri, poly)
     return tri, poly
 
 
@@ -245,43 +247,38 @@ def merge_coincident(positions: np.ndarray,
     return out
 
 
-@parallel_kernel
+@kernel
 def _used_bounds(points, vert, lo, hi):
-    """Row c of lo and hi: the bounds of chunk c of ``vert`` (the caller combines them)."""
-    n_chunks = lo.shape[0]
-    step = (len(vert) + n_chunks - 1) // n_chunks
-    for c in prange(n_chunks):
-        x0 = y0 = z0 = np.inf
-        x1 = y1 = z1 = -np.inf
-        for k in range(c * step, min((c + 1) * step, len(vert))):
-            v = vert[k]
-            x, y, z = points[v, 0], points[v, 1], points[v, 2]
-            # comparisons, so that a NaN is passed over
-            if x < x0:
-                x0 = x
-            if x > x1:
-                x1 = x
-            if y < y0:
-                y0 = y
-            if y > y1:
-                y1 = y
-            if z < z0:
-                z0 = z
-            if z > z1:
-                z1 = z
-        lo[c, 0], lo[c, 1], lo[c, 2] = x0, y0, z0
-        hi[c, 0], hi[c, 1], hi[c, 2] = x1, y1, z1
+    """(x min, y min, z min, x max, y max, z max) of the points vert[lo:hi] (a block of
+    ``over_items``; the caller combines the blocks')."""
+    x0 = y0 = z0 = np.inf
+    x1 = y1 = z1 = -np.inf
+    for k in range(lo, hi):
+        v = vert[k]
+        x, y, z = points[v, 0], points[v, 1], points[v, 2]
+        # comparisons, so that a NaN is passed over
+        if x < x0:
+            x0 = x
+        if x > x1:
+            x1 = x
+        if y < y0:
+            y0 = y
+        if y > y1:
+            y1 = y
+        if z < z0:
+            z0 = z
+        if z > z1:
+            z1 = z
+    return x0, y0, z0, x1, y1, z1
 
 
 def used_bounds(points: np.ndarray, vert: np.ndarray) -> np.ndarray:
     """(2, 3) min and max over the vertices that polygons use (the first 3 columns)."""
     if len(vert) == 0:
         return np.zeros((2, 3))
-    n_chunks = 8
-    lo = np.empty((n_chunks, 3))
-    hi = np.empty((n_chunks, 3))
-    _used_bounds(np.ascontiguousarray(points), np.ascontiguousarray(vert), lo, hi)
-    return np.array([lo.min(axis=0), hi.max(axis=0)])
+    blocks = np.array(over_items(_used_bounds, len(vert), np.ascontiguousarray(points),
+                                 np.ascontiguousarray(vert)))
+    return np.array([blocks[:, :3].min(axis=0), blocks[:, 3:].max(axis=0)])
 
 
 # ---- planes, boxes and splits in a flat batch (the hidden-surface kernels) ------------------
@@ -549,13 +546,16 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
     return int(low.min()), int(high.max()), int(small.min()), bad
 
 
-@parallel_kernel
-def _unit_newell(points, centre, half, start, vert, unit):
-    """Unit Newell normal of each face (zero for a degenerate one) of the points moved by
-    -centre and divided by ``half`` (``normalised_points`` without its copy), scaled as
-    ``unit_vectors`` scales: by the largest component first, so that nothing underflows."""
-    for f in prange(len(start) - 1):
-        nx, ny, nz = newell_normal_about(points, vert, start[f], start[f + 1], centre, half)
+@kernel
+def _unit_newell(points, centre, half, start, vert, unit, lo, hi):
+    """Unit Newell normal of each face lo..hi-1 (a block of ``over_items``; zero for a
+    degenerate one) of the points moved by -centre and divided by ``half``
+    (``normalised_points`` without its copy), scaled as ``unit_vectors`` scales: by the
+    largest component first, so that nothing underflows."""
+    # the centre as three numbers: read once, not again after each row written
+    c = (centre[0], centre[1], centre[2])
+    for f in range(lo, hi):
+        nx, ny, nz = newell_normal_about(points, vert, start[f], start[f + 1], c, half)
         big = max(abs(nx), abs(ny), abs(nz))
         if big > 0.0:
             nx, ny, nz = nx / big, ny / big, nz / big
@@ -578,9 +578,9 @@ def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
         return unit
     lo, hi = box if box is not None else point_box(pts)[:2]
     half = float(np.max(hi - lo)) / 2.0
-    _unit_newell(pts, (lo + hi) / 2.0, half if half > 0 else 1.0,
-                 np.ascontiguousarray(start, dtype=np.int64),
-                 np.ascontiguousarray(vert, dtype=np.int64), unit)
+    over_items(_unit_newell, len(unit), pts, (lo + hi) / 2.0, half if half > 0 else 1.0,
+               np.ascontiguousarray(start, dtype=np.int64),
+               np.ascontiguousarray(vert, dtype=np.int64), unit)
     return unit
 
 
