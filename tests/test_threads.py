@@ -110,3 +110,24 @@ def test_a_batch_output_is_not_made_from_its_thread_count():
 
     assert job_key("house", render_options(threads=1)) == job_key("house", render_options())
     assert job_key("house", render_options(ssaa=2)) != job_key("house", render_options())
+
+
+def test_blocks_of_items_are_unsigned_cover_the_items_and_do_not_depend_on_threads():
+    """``over_items`` hands each block its bounds as np.uintp (a kernel's loop index is then
+    unsigned), the blocks cover 0..n in order, and they are the same on any thread count."""
+    import numpy as np
+
+    from vrender.renderer.runtime.blocks import over_items
+    from vrender.renderer.runtime.jit import thread_count
+
+    def seen(lo, hi):
+        assert type(lo) is np.uintp and type(hi) is np.uintp
+        return int(lo), int(hi)
+
+    for n in (0, 1, 4095, 4096, 100_000, 10_000_000):
+        with thread_count(1):
+            one = over_items(seen, n)
+        every = over_items(seen, n)
+        assert one == every
+        assert one[0][0] == 0 and one[-1][1] == n
+        assert all(a[1] == b[0] for a, b in zip(one, one[1:]))

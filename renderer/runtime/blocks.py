@@ -23,6 +23,15 @@ unsigned bounds ``i`` is unsigned and the wrap-around is gone. Arithmetic on suc
 is the kernel's to type deliberately: ``i + 1`` is int64 (an index again, checked), but
 ``i`` and an int64 array value mixed in one expression can be float64, which numba refuses
 as an index (loudly); cast with ``np.intp(i)`` where signed arithmetic is meant.
+
+What a serial loop lacks beside a ``prange``'s body, and how the kernels make up for it
+(bench/README.md "Serial kernels over blocks of items"): numba tells LLVM that a prange
+body's arrays do not overlap, and nothing of the kind for a kernel. A loop that writes a row
+and then reads a small input again (a matrix, a centre, its own output) reloads it at every
+item: the kernels take such values into locals once, and keep what they compute as numbers
+rather than reading it back from their output. A helper called once per item is an inline
+step (``inline_kernel``): a call of a separately compiled kernel inside the loop can cost as
+much as the work itself.
 """
 from __future__ import annotations
 

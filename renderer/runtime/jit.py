@@ -1,12 +1,14 @@
 """The one place numba's flags are chosen: ``kernel``, ``parallel_kernel`` and
 ``inline_kernel``.
 
-A kernel over the rows of a picture, or over parts that divide the work themselves (the
-raster's row owners), is serial and ``nogil`` and runs over the render's own threads
-(``blocks.py``): a fraction of the compile time numba's ``parallel=True`` costs for the
-same loop, at the same speed. A loop over faces or vertices stays a ``prange`` of a
-``parallel_kernel``: serial over a block, its index is not known to be non-negative and
-LLVM does not vectorise it (bench/README.md "First run").
+A kernel over the rows of a picture, over parts that divide the work themselves (the
+raster's row owners) or over blocks of faces, vertices or points is serial and ``nogil`` and
+runs over the render's own threads (``blocks.py``): a fraction of the compile time numba's
+``parallel=True`` costs for the same loop, at the same speed. A block of items comes with
+unsigned bounds (``blocks.over_items``): with a signed index numba wraps a negative one
+around at each access, and LLVM does not vectorise the loop (bench/README.md "Compiled
+kernels that travel, and serial kernels over blocks"). ``parallel_kernel`` is left to the
+loops not moved to blocks yet.
 
 Every kernel is cached, so that a second run does not pay the JIT: ``cache.py`` keeps the
 compiled code under a key of its source's content, numba's version and a named baseline CPU,
