@@ -7,10 +7,11 @@ at a million items, in one run.
 Each round runs, for this checkout and the other in turn (each first in every other round;
 their own interpreters, each in a fresh process tuned as the render command is), every
 kernel below on the 1M-triangle torus knot of ../shared/bench/scenes.py (a grid of 1M quads
-for the polygon kernels: culling's decisions, the fan): one warm-up call, then the median of
-7. A kernel is called through its module's wrapper where it has one, else directly, or over
-blocks when the checkout's kernel is serial (``blocks.over_items``). Prints one table of
-medians over the rounds and the ratio now / before. ``--threads``: NUMBA_NUM_THREADS.
+for the polygon kernels: culling's decisions, the fan): one warm-up call, then the fastest
+of 9. A kernel is called through its module's wrapper where it has one, else directly, or
+over blocks when the checkout's kernel is serial (``blocks.over_items``). Prints one table:
+each side's fastest round and their ratio, and the ratio of the medians over the rounds.
+``--threads``: NUMBA_NUM_THREADS.
 """
 import argparse
 import json
@@ -107,11 +108,12 @@ for name, run in work.items():
         continue
     run()
     times = []
-    for _ in range(7):
+    for _ in range(9):
         t = time.perf_counter()
         run()
         times.append(time.perf_counter() - t)
-    out[name] = statistics.median(times)
+    # the fastest call: the one others' load on the machine disturbed least
+    out[name] = min(times)
 print(json.dumps(out))
 """
 
@@ -143,11 +145,13 @@ def main():
             for key, value in times(python, a.threads, a.only).items():
                 rows.setdefault(key, {}).setdefault(side, []).append(value)
         print(f"round {r + 1}/{a.rounds} done", file=sys.stderr, flush=True)
-    print("| kernel | now ms | before ms | now / before |")
-    print("|---|---:|---:|---:|")
+    print("| kernel | now ms | before ms | now / before | of the medians |")
+    print("|---|---:|---:|---:|---:|")
     for label, by in rows.items():
-        n, b = statistics.median(by["now"]), statistics.median(by["before"])
-        print(f"| {label} | {1e3 * n:.2f} | {1e3 * b:.2f} | {n / b:.2f}x |")
+        # the fastest round of each side (others' load only ever adds), then the medians'
+        n, b = min(by["now"]), min(by["before"])
+        ratio = statistics.median(by["now"]) / statistics.median(by["before"])
+        print(f"| {label} | {1e3 * n:.2f} | {1e3 * b:.2f} | {n / b:.2f}x | {ratio:.2f}x |")
 
 
 if __name__ == "__main__":

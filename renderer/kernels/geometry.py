@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..runtime.blocks import over_items
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 
 # ---- Newell normals -------------------------------------------------------------------------
@@ -195,7 +195,7 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], dtype=np.int64)
 
 
-@kernel
+@items_kernel
 def _fan(start, vert, tri, poly, lo, hi):
     """The fans of polygons lo..hi-1 (a block of ``over_items``), from their first vertex."""
     # polygon f's triangles start at start[f] - 2 f: no prefix sums needed
@@ -247,7 +247,7 @@ def merge_coincident(positions: np.ndarray,
     return out
 
 
-@kernel
+@items_kernel
 def _used_bounds(points, vert, lo, hi):
     """(x min, y min, z min, x max, y max, z max) of the points vert[lo:hi] (a block of
     ``over_items``; the caller combines the blocks')."""
@@ -546,7 +546,7 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
     return int(low.min()), int(high.max()), int(small.min()), bad
 
 
-@kernel
+@items_kernel
 def _unit_newell(points, centre, half, start, vert, unit, lo, hi):
     """Unit Newell normal of each face lo..hi-1 (a block of ``over_items``; zero for a
     degenerate one) of the points moved by -centre and divided by ``half``

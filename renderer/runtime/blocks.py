@@ -20,18 +20,20 @@ points. A loop ``for i in range(lo, hi)`` with a signed ``lo`` makes numba wrap 
 ``i`` around at every ``a[i]``, and that select keeps LLVM from vectorising the loop
 (bench/README.md "Compiled kernels that travel, and serial kernels over blocks"); with
 unsigned bounds ``i`` is unsigned and the wrap-around is gone. Arithmetic on such an index
-is the kernel's to type deliberately: ``i + 1`` is int64 (an index again, checked), but
-``i`` and an int64 array value mixed in one expression can be float64, which numba refuses
-as an index (loudly); cast with ``np.intp(i)`` where signed arithmetic is meant.
+is the kernel's to type deliberately (numba 0.68): ``i + 1`` or ``i * n`` is int64 (a signed
+index again, wrapped around), ``min``/``max`` of ``i`` and an int64, or a variable that is
+``i`` on one branch and an int64 on another, is float64, which numba refuses as an index
+(loudly): keep both sides unsigned (``np.uintp(n)``, ``c * size`` with ``size`` a uintp), or
+cast with ``np.int64(i)`` where signed is meant.
 
-What a serial loop lacks beside a ``prange``'s body, and how the kernels make up for it
-(bench/README.md "Serial kernels over blocks of items"): numba tells LLVM that a prange
-body's arrays do not overlap, and nothing of the kind for a kernel. A loop that writes a row
-and then reads a small input again (a matrix, a centre, its own output) reloads it at every
-item: the kernels take such values into locals once, and keep what they compute as numbers
-rather than reading it back from their output. A helper called once per item is an inline
-step (``inline_kernel``): a call of a separately compiled kernel inside the loop can cost as
-much as the work itself.
+What a serial loop pays that a ``prange``'s body does not (bench/README.md "Serial kernels
+over blocks of items"): numba counts a reference up and down, two atomic operations, each
+time an inline step takes an array or a tuple of arrays, at every item; a kernel over items
+that allocates nothing is therefore an ``items_kernel``, compiled without reference counting.
+A helper called once per item is an inline step (``inline_kernel``): a call of a separately
+compiled kernel inside the loop can cost as much as the work itself. And a loop keeps what it
+computes as numbers rather than reading it back from its output, and takes a small input's
+values (a centre, the lights' fields) into locals once.
 """
 from __future__ import annotations
 

@@ -29,7 +29,7 @@ from collections import namedtuple
 import numpy as np
 
 from ..runtime.blocks import over_items
-from ..runtime.jit import inline_kernel, kernel
+from ..runtime.jit import inline_kernel, items_kernel, kernel
 
 #: columns of the material table (``material_table``): VRML's fields, the packed texture,
 #: then glTF's: unlit (1 or 0), the alpha mode (``ALPHA_CODES``), the alpha cutoff,
@@ -206,7 +206,7 @@ def _lit_colour(pts, j, mats, m, f):
     return r, g, b, f
 
 
-@kernel
+@items_kernel
 def _light_points(pts, mats, lights, side, clamp, out, lo, hi):
     """Light points lo..hi-1 (a block of ``over_items``): ``out.lit`` (n, 3) the colour
     (clamped to 0..1 with ``clamp``), ``out.factors`` (n, 6) D and S (when it has rows).

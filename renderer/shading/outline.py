@@ -41,7 +41,7 @@ import numpy as np
 from ..kernels.geometry import coincident_ids
 from ..model.derived import derived
 from ..runtime.blocks import ROWS, over_items, over_range
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 from ..tolerance import TOL
 
@@ -91,7 +91,7 @@ def _joints(scene, crease: float) -> Joints:
         cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
 
 
-@kernel
+@items_kernel
 def _planes(unit, points, start, vert, out, lo, hi):
     """The plane of each face lo..hi-1 (a block of ``over_items``) through its centre (the
     mean of its vertices, summed in order then divided, as ``face_centroids`` takes it)."""

@@ -43,7 +43,7 @@ from .illumination import (
 )
 from .illumination import needs_positions
 from ..runtime.blocks import ROWS, over_items, over_range
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
 from .texture import sample
 
 FLAT, GOURAUD, PHONG, UNLIT = 0, 1, 2, 3
@@ -118,7 +118,7 @@ class Lighting:
         return 1.0 - self.mats[:, 11]
 
 
-@kernel
+@items_kernel
 def _face_base(mats, face_material, face_colors, vertex_colors, vertex_means, start, vert,
                base, lo, hi):
     """Rows lo..hi-1 of ``base`` (a block of faces of ``over_items``), row f: face f's
@@ -361,7 +361,7 @@ def carried_vertex_light(polys: Polys) -> VertexLight | None:
                        block(FACTOR_BACK_COLUMNS, np.float64))
 
 
-@kernel
+@items_kernel
 def _front(xyzw, tri, tri_face, normal, world_from_clip, eye, out, lo, hi):
     """out[t] for raster triangles lo..hi-1 (a block of ``over_items``): the face of
     triangle t turns its normal towards the eye."""

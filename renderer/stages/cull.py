@@ -16,7 +16,7 @@ import numpy as np
 
 from ..model.batch import Polys
 from ..runtime.blocks import over_items
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel, parallel_kernel, prange
 
 #: polygons per chunk of the two passes (large enough that a chunk's set-up is nothing,
 #: small enough that two threads get many chunks each)
@@ -75,7 +75,7 @@ def _signed_area2(xyzw, start, vert, out):
         out[f] = _area2(xyzw, vert, start[f], start[f + 1])
 
 
-@kernel
+@items_kernel
 def _decide(xyzw, start, vert, back_faces, one_sided, face, keep, counts, lo, hi):
     """Chunks lo..hi-1 of the batch (a block of ``over_items``): keep[f] for each polygon f
     of them, kept (1), dropped (0) or not finite (2); counts[c] = (polygons kept, their

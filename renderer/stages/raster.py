@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 from ..runtime.blocks import over_items, over_parts
-from ..runtime.jit import inline_kernel, kernel
+from ..runtime.jit import inline_kernel, items_kernel, kernel
 
 SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
@@ -52,7 +52,7 @@ class Frame:
     bary: np.ndarray | None
 
 
-@kernel
+@items_kernel
 def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite, lo, hi):
     """Device coordinates (x_dev = ox + sx x, y_dev = oy - sy y) of vertices lo..hi-1 (a
     block of ``over_items``) on the fixed-point grid; returns the number of them with a
@@ -70,7 +70,7 @@ def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite, lo, hi):
     return n_bad
 
 
-@kernel
+@items_kernel
 def _rows(fx, fy, tri, width, height, rows, lo, hi):
     """Rows of pixel centres the bounding box of each triangle lo..hi-1 (a block of
     ``over_items``) spans (min > max: none, also when the box holds no column of centres:

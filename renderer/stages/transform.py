@@ -7,10 +7,10 @@ import numpy as np
 from ..model.batch import Polys
 from .clip import PLANES, outcode
 from ..runtime.blocks import over_items
-from ..runtime.jit import kernel
+from ..runtime.jit import items_kernel
 
 
-@kernel
+@items_kernel
 def _to_clip(positions, m, planes, mask, out, codes, lo, hi):
     """Each vertex lo..hi-1 (a block of ``over_items``) times the clip-from-world matrix m,
     and its outcode (``clip.outcode``)."""
