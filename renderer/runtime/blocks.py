@@ -37,6 +37,7 @@ values (a centre, the lights' fields) into locals once.
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import queue
 import threading
@@ -87,12 +88,21 @@ def _enough_helpers(n: int) -> None:
             _helpers.append(t)
 
 
-def bounds(n: int, min_block: int) -> list[tuple[int, int]]:
+@functools.lru_cache(maxsize=256)
+def bounds(n: int, min_block: int) -> tuple[tuple[int, int], ...]:
     """[lo, hi) blocks covering 0..n, of at least ``min_block`` items (but one when n is
-    smaller) and at most ``MAX_BLOCKS`` of them: a function of n alone."""
+    smaller) and at most ``MAX_BLOCKS`` of them: a function of n alone. Kept per size (a
+    scene's sizes come back every frame; making them anew cost more than a small kernel's
+    block)."""
     count = max(1, min(MAX_BLOCKS, n // max(1, min_block)))
     edges = [n * i // count for i in range(count + 1)]
-    return [(edges[i], edges[i + 1]) for i in range(count)]
+    return tuple((edges[i], edges[i + 1]) for i in range(count))
+
+
+@functools.lru_cache(maxsize=256)
+def _unsigned_bounds(n: int, min_block: int) -> tuple[tuple[np.uintp, np.uintp], ...]:
+    """``bounds`` as np.uintp pairs, kept per size as they are."""
+    return tuple((np.uintp(lo), np.uintp(hi)) for lo, hi in bounds(n, min_block))
 
 
 def _run(tasks: list, call) -> list:
@@ -128,7 +138,7 @@ def _run(tasks: list, call) -> list:
 def over_range(kernel, n: int, *args, min_block: int = ROWS) -> list:
     """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``, ``lo`` and
     ``hi`` Python ints: for the rows of a picture. Their results, in block order."""
-    return _run(bounds(n, min_block), lambda b: kernel(*args, b[0], b[1]))
+    return _run(bounds(int(n), int(min_block)), lambda b: kernel(*args, b[0], b[1]))
 
 
 def over_items(kernel, n: int, *args, min_block: int = ITEMS) -> list:
@@ -136,8 +146,8 @@ def over_items(kernel, n: int, *args, min_block: int = ITEMS) -> list:
     ``hi`` unsigned (``np.uintp``): for blocks of faces, vertices or points, whose loops
     ``for i in range(lo, hi)`` then index without a wrap-around (the module's docstring).
     Their results, in block order."""
-    return _run(bounds(n, min_block),
-                lambda b: kernel(*args, np.uintp(b[0]), np.uintp(b[1])))
+    return _run(_unsigned_bounds(int(n), int(min_block)),
+                lambda b: kernel(*args, b[0], b[1]))
 
 
 def over_parts(kernel, parts: int, *args) -> list:
