@@ -12,22 +12,49 @@ The blocks depend only on the size of the work, never on the number of threads, 
 results come back in block order: a kernel's output is the same with one thread or many.
 The number of threads is numba's (``numba.get_num_threads()``, which ``--threads`` sets for
 a render, ``jit.thread_count``).
+
+Two kinds of bounds: ``over_range`` passes Python ints (int64 in the kernel), for the rows of
+a picture, whose kernels compute neighbours' rows (``y - 1``) and whose inner loops run from
+0; ``over_items`` passes unsigned ones (``np.uintp``), for blocks of faces, vertices or
+points. A loop ``for i in range(lo, hi)`` with a signed ``lo`` makes numba wrap a negative
+``i`` around at every ``a[i]``, and that select keeps LLVM from vectorising the loop
+(bench/README.md "Compiled kernels that travel, and serial kernels over blocks"); with
+unsigned bounds ``i`` is unsigned and the wrap-around is gone. Arithmetic on such an index
+is the kernel's to type deliberately (numba 0.68): ``i + 1`` or ``i * n`` is int64 (a signed
+index again, wrapped around), ``min``/``max`` of ``i`` and an int64, or a variable that is
+``i`` on one branch and an int64 on another, is float64, which numba refuses as an index
+(loudly): keep both sides unsigned (``np.uintp(n)``, ``c * size`` with ``size`` a uintp), or
+cast with ``np.int64(i)`` where signed is meant.
+
+What a serial loop pays that a ``prange``'s body does not (bench/README.md "Serial kernels
+over blocks of items"): numba counts a reference up and down, two atomic operations, each
+time an inline step takes an array or a tuple of arrays, at every item; a kernel over items
+that allocates nothing is therefore an ``items_kernel``, compiled without reference counting.
+A helper called once per item is an inline step (``inline_kernel``): a call of a separately
+compiled kernel inside the loop can cost as much as the work itself. And a loop keeps what it
+computes as numbers rather than reading it back from its output, and takes a small input's
+values (a centre, the lights' fields) into locals once.
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import queue
 import threading
 
 import numba
+import numpy as np
 
 #: at most this many blocks per call: enough for two to eight cores to share uneven work
 #: (rows where the model is, faces of different sizes), few enough that dispatching them
 #: stays far below a kernel's own time
 MAX_BLOCKS = 32
 
-#: the fewest rows of a picture in a block (a block of faces or vertices: 4096)
+#: the fewest rows of a picture in a block
 ROWS = 8
+#: the fewest faces, vertices or points in a block: a block's dispatch (some microseconds)
+#: stays far below its work, and a small scene is one block on the calling thread
+ITEMS = 4096
 
 _tasks: queue.SimpleQueue = queue.SimpleQueue()
 _helpers: list = []
@@ -61,12 +88,21 @@ def _enough_helpers(n: int) -> None:
             _helpers.append(t)
 
 
-def bounds(n: int, min_block: int) -> list[tuple[int, int]]:
+@functools.lru_cache(maxsize=256)
+def bounds(n: int, min_block: int) -> tuple[tuple[int, int], ...]:
     """[lo, hi) blocks covering 0..n, of at least ``min_block`` items (but one when n is
-    smaller) and at most ``MAX_BLOCKS`` of them: a function of n alone."""
+    smaller) and at most ``MAX_BLOCKS`` of them: a function of n alone. Kept per size (a
+    scene's sizes come back every frame; making them anew cost more than a small kernel's
+    block)."""
     count = max(1, min(MAX_BLOCKS, n // max(1, min_block)))
     edges = [n * i // count for i in range(count + 1)]
-    return [(edges[i], edges[i + 1]) for i in range(count)]
+    return tuple((edges[i], edges[i + 1]) for i in range(count))
+
+
+@functools.lru_cache(maxsize=256)
+def _unsigned_bounds(n: int, min_block: int) -> tuple[tuple[np.uintp, np.uintp], ...]:
+    """``bounds`` as np.uintp pairs, kept per size as they are."""
+    return tuple((np.uintp(lo), np.uintp(hi)) for lo, hi in bounds(n, min_block))
 
 
 def _run(tasks: list, call) -> list:
@@ -99,13 +135,19 @@ def _run(tasks: list, call) -> list:
     return out
 
 
-def over_range(kernel, n: int, *args, min_block: int = 4096) -> list:
-    """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``; their results,
-    in block order. For the rows of a picture: a loop over a block of faces or vertices
-    stays a ``prange``, since numba cannot know that its index is never negative, and the
-    wrap-around it then adds at each array access keeps LLVM from vectorising the loop
-    (bench/README.md "First run")."""
-    return _run(bounds(n, min_block), lambda b: kernel(*args, b[0], b[1]))
+def over_range(kernel, n: int, *args, min_block: int = ROWS) -> list:
+    """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``, ``lo`` and
+    ``hi`` Python ints: for the rows of a picture. Their results, in block order."""
+    return _run(bounds(int(n), int(min_block)), lambda b: kernel(*args, b[0], b[1]))
+
+
+def over_items(kernel, n: int, *args, min_block: int = ITEMS) -> list:
+    """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``, ``lo`` and
+    ``hi`` unsigned (``np.uintp``): for blocks of faces, vertices or points, whose loops
+    ``for i in range(lo, hi)`` then index without a wrap-around (the module's docstring).
+    Their results, in block order."""
+    return _run(_unsigned_bounds(int(n), int(min_block)),
+                lambda b: kernel(*args, b[0], b[1]))
 
 
 def over_parts(kernel, parts: int, *args) -> list:
