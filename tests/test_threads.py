@@ -131,3 +131,32 @@ def test_blocks_of_items_are_unsigned_cover_the_items_and_do_not_depend_on_threa
         assert one == every
         assert one[0][0] == 0 and one[-1][1] == n
         assert all(a[1] == b[0] for a, b in zip(one, one[1:]))
+
+
+
+def test_kernels_over_items_count_no_references():
+    """An ``items_kernel`` is compiled without numba's reference counting (its ``_nrt``
+    option, which numba would refuse loudly were it gone). Culling's decisions compiled as a
+    ``kernel`` count references at every polygon, for the arrays its inline steps take (the
+    cost ``items_kernel`` exists to avoid: when this numba no longer does, the kind can go);
+    as the ``items_kernel`` it is, none."""
+    import numba
+    import numpy as np
+
+    from vrender.renderer.kernels import geometry
+    from vrender.renderer.stages import cull
+
+    def compiled(kind_of):
+        options = {k: v for k, v in kind_of.targetoptions.items()
+                   if k not in ("nopython", "boundscheck")}
+        f = numba.njit(**options)(cull._decide.py_func)
+        F = 5
+        keep, counts = np.empty(F, np.uint8), np.empty((1, 3), np.int64)
+        xyzw = np.random.default_rng(1).normal(size=(3 * F, 4))
+        f(xyzw, np.arange(0, 3 * F + 1, 3), np.arange(3 * F), True, np.zeros(0, np.bool_),
+          np.zeros(0, np.int64), keep, counts, np.uintp(0), np.uintp(1))
+        assert counts[0, 0] + (keep == 0).sum() == F
+        return f.inspect_llvm(f.signatures[0])
+
+    assert "NRT_incref" in compiled(geometry._runs), "a kernel's loop counts no references"
+    assert "NRT_incref" not in compiled(cull._decide)
