@@ -81,6 +81,7 @@ EXERCISES = (
     Exercise("house, projected onto a plane", "house", {"format": "png", "onto": "1,1,1,0"}),
     Exercise("house, cells", "house", kind="cells"),
     Exercise("OBJ with a concave face", "concave.obj", {"format": "png"}),
+    Exercise("OBJ with normals for some faces only", "some_normals.obj", {"format": "png"}),
     Exercise("OBJ with a concave face coloured per vertex, point light", "coloured.obj",
              {"format": "png", "shading": "flat", "lights": "point location=1,1,3"}),
     Exercise("crossed squares, perspective depth-sort (splits, seams)", "crossed.obj",
@@ -115,6 +116,19 @@ v 0 0 1
 v 2 0 1
 f 1 2 3 4 5
 f 1 2 7 6
+"""
+
+
+# a face with normals beside one without: the file's normals are completed from the faces
+_SOME_NORMALS_OBJ = """\
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+vn 0 0 1
+f 1//1 2//1 3//1
+f 1 4 5
 """
 
 
@@ -276,6 +290,7 @@ def _write_files(folder: str) -> None:
     _write_strips(folder)
 
     for name, text in (("concave.obj", _CONCAVE_OBJ), ("coloured.obj", _COLOURED_OBJ),
+                       ("some_normals.obj", _SOME_NORMALS_OBJ),
                        ("translucent.obj", _TRANSLUCENT_OBJ),
                        ("crossed.obj", _CROSSED_OBJ),
                        ("translucent.mtl", "newmtl glass\nKd 0.2 0.6 0.9\nd 0.5\n"

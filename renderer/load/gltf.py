@@ -67,6 +67,7 @@ MODES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES
 MAX_NODE_VISITS = 1 << 20
 _IDENTITY = np.eye(3)
 _NO_NORMALS = np.zeros((0, 3), np.float32)
+_NO_NORMALS.flags.writeable = False
 _NO_NORMALS_OUT = np.zeros((0, 3))
 #: a scene whose primitives all have fewer points and triangles than this is placed by this
 #: thread alone: a parallel loop's start costs more than so small a share, and waits for a
@@ -533,7 +534,10 @@ def _place_points(parts: list, placements: list, n_sets: int):
         for prim in placed:
             n = len(prim.positions)
             given = any_normals and prim.normals is not None and normal_map is not False
-            _place(prim.positions, prim.normals if given else _NO_NORMALS, linear, shift,
+            # read-only views whether the file's or computed (morphs, strided accessors):
+            # one signature of the kernel
+            _place(_read_only(prim.positions),
+                   _read_only(prim.normals) if given else _NO_NORMALS, linear, shift,
                    normal_map if given and moved else _IDENTITY, moved, v0, positions,
                    normals if given else _NO_NORMALS_OUT, *box)
             if any_colors:
@@ -598,6 +602,12 @@ def _index_rows(tri: np.ndarray) -> np.ndarray:
     sparse accessor's arrays are given as they are)."""
     if tri.dtype == np.uint8:
         tri = tri.astype(np.uint16)
-    rows = np.ascontiguousarray(tri).view()
-    rows.flags.writeable = False
-    return rows
+    return _read_only(np.ascontiguousarray(tri))
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a`` (the kernels' one layout for the arrays they only read: a
+    file's views are read-only, arrays computed from them are not)."""
+    view = a.view()
+    view.flags.writeable = False
+    return view

@@ -113,10 +113,13 @@ def contiguous_attr(polys: Polys) -> np.ndarray:
 
 def flat_arrays(polys: Polys) -> tuple:
     """The batch's attributes, CSR offsets, vertex indices and face ids as the splitting
-    kernels take them: (V, K) float64, (F + 1,), (N,) and (F,) int64, C-contiguous."""
+    kernels take them: (V, K) float64, (F + 1,), (N,) and (F,) int64, C-contiguous; the face
+    ids a read-only view, as the scene's own are (``pipeline.face_ids``) and a kernel only
+    reads them: one signature whichever the batch holds."""
+    face = np.ascontiguousarray(polys.face, dtype=np.int64).view()
+    face.flags.writeable = False
     return (contiguous_attr(polys), np.ascontiguousarray(polys.start, dtype=np.int64),
-            np.ascontiguousarray(polys.vert, dtype=np.int64),
-            np.ascontiguousarray(polys.face, dtype=np.int64))
+            np.ascontiguousarray(polys.vert, dtype=np.int64), face)
 
 
 def grown_batch(polys: Polys, X, A, S, PV, F, scale: float, n_scaled: int) -> Polys:

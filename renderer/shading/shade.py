@@ -962,7 +962,10 @@ def resolve(ids, bary, tri, tri_face, front, polys: Polys, lighting: Lighting,
                polys.faces.material.astype(np.int64), lighting.mats, surface.mode,
                LitSurface(surface.face_lit, surface.face_fac, v.lit, v.back, v.factors,
                           v.factors_back),
-               Columns(surface.colour, surface.uv, surface.dev, surface.normals, surface.world),
+               # contiguous, whatever slices the stages handed on: one signature
+               Columns(*(np.ascontiguousarray(c) for c in (surface.colour, surface.uv,
+                                                           surface.dev, surface.normals,
+                                                           surface.world))),
                _atlas_arrays(lighting.atlas),
                Lights(lighting.lights, lighting.eye, lighting.spec_mode), lighting.two_sided,
                np.asarray(background, np.float64), (out, alpha), min_block=ROWS)

@@ -179,6 +179,10 @@ def cull(polys: Polys, back_faces: bool, one_sided=None) -> tuple[Polys, dict]:
     # writable arrays, and the world batch's face ids are the scene's read-only ones)
     decide_face = (np.zeros(0, np.int64) if not len(one_sided) else
                    face if face.flags.writeable else face.copy())
+    # the kept polygons' face ids are read from a read-only view, whichever the batch holds
+    # (the scene's own or a backend's): one signature of the writing kernels
+    face = face.view()
+    face.flags.writeable = False
     F = polys.n_faces
     start = np.ascontiguousarray(polys.start, np.int64)
     vert = np.ascontiguousarray(polys.vert, np.int64)
