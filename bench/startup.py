@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """First run and installation: what a new user pays before each command, in one table.
 
-    .venv/bin/python bench/startup.py                  # everything: 20 minutes or more on 2 cores
+    .venv/bin/python bench/startup.py                  # everything: about 12 minutes on 2 cores
     .venv/bin/python bench/startup.py --skip-install   # the commands and `render warmup`
     .venv/bin/python bench/startup.py --rows house,bsp --skip-warmup --skip-install
 
