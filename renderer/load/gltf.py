@@ -38,6 +38,7 @@ import numpy as np
 from ..kernels import geometry
 from ..errors import SceneError
 from ..runtime.jit import kernel, parallel_kernel, prange, thread_count
+from ..model.batch import read_only
 from ..model.scene import Measured, SceneWarning, make_scene, unique_part_names
 from ..tolerance import TOL
 from . import gltf_material
@@ -66,8 +67,7 @@ MODES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES
 #: nodes a scene graph may hold before it is taken for a cycle
 MAX_NODE_VISITS = 1 << 20
 _IDENTITY = np.eye(3)
-_NO_NORMALS = np.zeros((0, 3), np.float32)
-_NO_NORMALS.flags.writeable = False
+_NO_NORMALS = read_only(np.zeros((0, 3), np.float32))
 _NO_NORMALS_OUT = np.zeros((0, 3))
 #: a scene whose primitives all have fewer points and triangles than this is placed by this
 #: thread alone: a parallel loop's start costs more than so small a share, and waits for a
@@ -536,8 +536,8 @@ def _place_points(parts: list, placements: list, n_sets: int):
             given = any_normals and prim.normals is not None and normal_map is not False
             # read-only views whether the file's or computed (morphs, strided accessors):
             # one signature of the kernel
-            _place(_read_only(prim.positions),
-                   _read_only(prim.normals) if given else _NO_NORMALS, linear, shift,
+            _place(read_only(prim.positions),
+                   read_only(prim.normals) if given else _NO_NORMALS, linear, shift,
                    normal_map if given and moved else _IDENTITY, moved, v0, positions,
                    normals if given else _NO_NORMALS_OUT, *box)
             if any_colors:
@@ -602,12 +602,5 @@ def _index_rows(tri: np.ndarray) -> np.ndarray:
     sparse accessor's arrays are given as they are)."""
     if tri.dtype == np.uint8:
         tri = tri.astype(np.uint16)
-    return _read_only(np.ascontiguousarray(tri))
+    return read_only(np.ascontiguousarray(tri))
 
-
-def _read_only(a: np.ndarray) -> np.ndarray:
-    """A read-only view of ``a`` (the kernels' one layout for the arrays they only read: a
-    file's views are read-only, arrays computed from them are not)."""
-    view = a.view()
-    view.flags.writeable = False
-    return view

@@ -111,15 +111,23 @@ def contiguous_attr(polys: Polys) -> np.ndarray:
     return np.ascontiguousarray(attr.reshape(polys.n_vertices, k))
 
 
+def read_only(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a``: the one layout the kernels are compiled for where they only
+    read an array that is sometimes a file's or the scene's (read-only) and sometimes
+    computed (writable), so that the two do not make two signatures."""
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
 def flat_arrays(polys: Polys) -> tuple:
     """The batch's attributes, CSR offsets, vertex indices and face ids as the splitting
     kernels take them: (V, K) float64, (F + 1,), (N,) and (F,) int64, C-contiguous; the face
     ids a read-only view, as the scene's own are (``pipeline.face_ids``) and a kernel only
     reads them: one signature whichever the batch holds."""
-    face = np.ascontiguousarray(polys.face, dtype=np.int64).view()
-    face.flags.writeable = False
     return (contiguous_attr(polys), np.ascontiguousarray(polys.start, dtype=np.int64),
-            np.ascontiguousarray(polys.vert, dtype=np.int64), face)
+            np.ascontiguousarray(polys.vert, dtype=np.int64),
+            read_only(np.ascontiguousarray(polys.face, dtype=np.int64)))
 
 
 def grown_batch(polys: Polys, X, A, S, PV, F, scale: float, n_scaled: int) -> Polys:

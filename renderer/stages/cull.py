@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.batch import Polys
+from ..model.batch import Polys, read_only
 from ..runtime.blocks import over_items
 from ..runtime.jit import inline_kernel, items_kernel, parallel_kernel, prange
 
@@ -181,8 +181,7 @@ def cull(polys: Polys, back_faces: bool, one_sided=None) -> tuple[Polys, dict]:
                    face if face.flags.writeable else face.copy())
     # the kept polygons' face ids are read from a read-only view, whichever the batch holds
     # (the scene's own or a backend's): one signature of the writing kernels
-    face = face.view()
-    face.flags.writeable = False
+    face = read_only(face)
     F = polys.n_faces
     start = np.ascontiguousarray(polys.start, np.int64)
     vert = np.ascontiguousarray(polys.vert, np.int64)
