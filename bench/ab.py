@@ -1,11 +1,12 @@
 #!/usr/bin/env python
 """Warm frames and whole processes of this checkout against another, in one run.
 
-    python bench/ab.py --before ../other/.venv/bin/python [--rounds 5]
+    python bench/ab.py --before ../other/.venv/bin/python [--rounds 5] [--sizes 10k,1M]
 
 Each round runs, for this checkout and the other in turn, each first in every other round
-(their own interpreters, each in a fresh process tuned as the render command is), the warm frames of the 10k and 1M torus
-knots of ../shared/bench/scenes.py at 1920x1080 (flat, flat with outlines, Gouraud, Phong;
+(their own interpreters, each in a fresh process tuned as the render command is), the warm
+frames of the torus knots of ../shared/bench/scenes.py (``--sizes``: 10k and 1M triangles
+unless told, up to 5M) at 1920x1080 (flat, flat with outlines, Gouraud, Phong;
 median of 5 re-renders after one warm-up), and the whole `render` process of the house and
 of the 1M mesh. Prints one table of medians over the rounds and the ratio now / before.
 """
@@ -41,8 +42,9 @@ print(json.dumps(out))
 """
 
 
-def meshes() -> list:
-    """The 10k and 1M knots as PLY files (bench/results/cache, as bench/run.py writes them)."""
+def meshes(sizes=(10_000, 1_000_000)) -> list:
+    """The knots of these sizes as PLY files (bench/results/cache, as bench/run.py writes
+    them)."""
     sys.path.insert(0, os.path.join(HERE, "..", "..", "shared", "bench"))
     import numpy as np
     import scenes  # ../shared/bench/scenes.py
@@ -50,7 +52,7 @@ def meshes() -> list:
     cache = os.path.join(HERE, "results", "cache")
     os.makedirs(cache, exist_ok=True)
     paths = []
-    for n in (10_000, 1_000_000):
+    for n in sizes:
         path = os.path.join(cache, f"ab-knot-{n}.ply")
         if not os.path.exists(path):
             m = scenes.load("mesh", n)
@@ -88,9 +90,15 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--before", required=True, help="the other checkout's interpreter")
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--sizes", default="10k,1M",
+                    help="the knots' triangles, comma-separated (10k, 100k, 1M, 5M)")
+    ap.add_argument("--no-process", action="store_true",
+                    help="warm frames only, not the whole processes")
     a = ap.parse_args()
     now = sys.executable
-    paths = meshes()
+    sizes = [int(float(t[:-1]) * {"k": 1e3, "M": 1e6}[t[-1]]) if t[-1] in "kM" else int(t)
+             for t in a.sizes.split(",")]
+    paths = meshes(sizes)
     sides = {"now": now, "before": a.before}
     rows: dict = {}
     for r in range(a.rounds):
@@ -100,9 +108,10 @@ def main():
             render = os.path.join(os.path.dirname(python), "render")
             for key, value in frames(python, paths).items():
                 rows.setdefault(f"warm frame {key}", {}).setdefault(side, []).append(value)
-            for label, args in (("process render house", ["house"]),
-                                ("process render 1M mesh", [paths[1], "--view", "isometric",
-                                                            "--size", "1920x1080"])):
+            for label, args in () if a.no_process else (
+                    ("process render house", ["house"]),
+                    (f"process render {a.sizes.split(',')[-1]} mesh",
+                     [paths[-1], "--view", "isometric", "--size", "1920x1080"])):
                 rows.setdefault(label, {}).setdefault(side, []).append(process(render, args))
         print(f"round {r + 1}/{a.rounds} done", file=sys.stderr, flush=True)
     print("| what | now s | before s | now / before |")

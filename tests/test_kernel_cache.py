@@ -79,6 +79,35 @@ def test_the_names_the_cache_relies_on_are_in_this_numba():
     assert [n for n in cache.NEEDS if not patches._resolves(n)] == []
 
 
+def test_the_names_the_kernels_decorators_rely_on_are_in_this_numba():
+    assert [n for n in jit.NEEDS if not patches._resolves(n)] == []
+
+
+def _called_with_constants(replaced: bool) -> int:
+    """How many signatures a helper called with three different constants compiles."""
+    import numba
+    import numpy as np
+
+    helper = numba.njit(lambda out, pos, value, nbits: pos + value + nbits + len(out))
+    if replaced:
+        jit._typed_without_literals(helper)
+
+    @numba.njit
+    def caller(out):
+        return helper(out, 0, 1, 2) + helper(out, 3, 4, 5) + helper(out, len(out), 6, 7)
+
+    assert caller(np.zeros(3)) == (0 + 1 + 2 + 3) + (3 + 4 + 5 + 3) + (3 + 6 + 7 + 3)
+    return len(helper.signatures)
+
+
+def test_a_kernel_called_with_constants_is_compiled_once():
+    """numba compiles a helper once per constant it is called with; the kernels'
+    decorators make that one signature. Should numba stop doing so, the first assertion
+    fails and the replacement can go."""
+    assert _called_with_constants(replaced=False) > 1
+    assert _called_with_constants(replaced=True) == 1
+
+
 def test_kernels_are_compiled_for_the_named_baseline_on_this_machine():
     """This machine (an x86-64 with AVX2, FMA, BMI2) compiles for x86-64-v3, and the
     code generator's target, which keys every kernel, says so."""

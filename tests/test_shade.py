@@ -271,3 +271,56 @@ def test_without_any_light_the_faces_show_their_colours_as_given():
     assert lit.dtype == np.float32 and np.allclose(lit, colours[:, :3], atol=1e-7)
     only = np.array([4, 1], np.int64)
     assert np.array_equal(shade.light_faces(faces, lighting, only=only), lit[only])
+
+
+@given(rows=st.integers(0, 40), width=st.integers(3, 12), data=st.data())
+@settings(max_examples=60, deadline=None)
+def test_a_block_of_a_tables_columns_is_read_in_the_table_itself(rows, width, data):
+    """``batch.table_and_column`` gives the table and the first column of a block of its
+    columns, without a copy; any other layout comes back as a contiguous copy at 0."""
+    table = np.arange(rows * width, dtype=np.float64).reshape(rows, width)
+    k = data.draw(st.integers(1, width))
+    first = data.draw(st.integers(0, width - k))
+    block = table[:, first:first + k]
+    got, col = batch.table_and_column(block)
+    assert np.array_equal(got[:, col:col + k], block)
+    assert got.flags.c_contiguous and got.dtype == np.float64
+    assert not got.flags.writeable
+    if not block.flags.c_contiguous:  # a view of the table's rows, not a copy
+        assert np.shares_memory(got, table) and col == first and got.shape == table.shape
+    picked = table[::2, first:first + k]  # other rows: not a block of the table's rows
+    got, col = batch.table_and_column(picked)
+    assert np.array_equal(got[:, col:col + k], picked) and got.flags.c_contiguous
+
+
+@given(seed=st.integers(0, 2 ** 32 - 1), first=st.integers(0, 5))
+@settings(max_examples=30, deadline=None)
+def test_lighting_columns_of_a_batch_table_equals_lighting_their_copy(seed, first):
+    """Normals and colours handed as columns of a wider table light the points to the
+    same bits as the same numbers handed contiguous."""
+    from vrender.renderer.shading.illumination import light_points
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 300))
+    table = rng.normal(size=(n, first + 8))
+    normals, base = table[:, first:first + 3], np.abs(table[:, first + 3:first + 6])
+    material = rng.integers(0, 2, n).astype(np.int32)
+    from vrender.renderer.shading.illumination import MATERIAL_COLUMNS
+    from vrender.renderer.shading.light import COLUMNS
+
+    mats = np.zeros((2, len(MATERIAL_COLUMNS)))
+    for name, value in (("dr", 0.8), ("dg", 0.6), ("db", 0.4), ("ka", 0.2), ("sr", 0.5),
+                        ("sg", 0.5), ("sb", 0.5)):
+        mats[:, MATERIAL_COLUMNS.index(name)] = value
+    mats[:, MATERIAL_COLUMNS.index("exponent")] = rng.uniform(-1, 40, 2)
+    lights = np.zeros((1, len(COLUMNS)))
+    for c in ("r", "g", "b", "ar", "ag", "ab"):
+        lights[0, COLUMNS.index(c)] = 1.0
+    lights[0, COLUMNS.index("dx"):COLUMNS.index("dz") + 1] = rng.normal(size=3)
+    eye = np.array([0.0, 0.0, 1.0, 0.0])
+    kw = dict(side=1, spec_mode=0, want_factors=True, clamp32=True)
+    a = light_points(normals, np.zeros((0, 3)), base, material, mats, lights, eye, **kw)
+    b = light_points(normals.copy(), np.zeros((0, 3)), base.copy(), material, mats, lights,
+                     eye, **kw)
+    for x, y in zip(a, b):
+        assert x.tobytes() == y.tobytes()

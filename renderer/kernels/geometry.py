@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..runtime.blocks import over_items
+from ..runtime.blocks import ITEMS, over_items
 from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 
@@ -421,18 +421,20 @@ def overlap_xy(X, S, PV, p, q, eps):
 BOX_CHUNKS = 8
 
 
-@parallel_kernel
-def _point_ranges(points, lo, hi, bad):
-    """Row c of lo, hi: the box of chunk c of the (V, 3) points; bad[c]: the first point of
-    the chunk with a coordinate that is not finite, or -1 (the caller combines the chunks)."""
-    n_chunks = lo.shape[0]
-    step = (points.shape[0] + n_chunks - 1) // n_chunks
-    for c in prange(n_chunks):
+@items_kernel
+def _point_ranges(points, lo, hi, bad, first, last):
+    """Rows first..last-1 of lo, hi: the boxes of those chunks of the (V, 3) points (chunk c
+    of ``lo.shape[0]``); bad[c]: the chunk's first point with a coordinate that is not
+    finite, or -1 (the caller combines the chunks)."""
+    n_points = points.shape[0]
+    step = (n_points + lo.shape[0] - 1) // lo.shape[0]
+    for c in range(first, last):
         bad[c] = -1
         for j in range(3):
             lo[c, j] = np.inf
             hi[c, j] = -np.inf
-        for v in range(c * step, min((c + 1) * step, points.shape[0])):
+        c0 = np.int64(c)
+        for v in range(c0 * step, min((c0 + 1) * step, n_points)):
             for j in range(3):
                 x = points[v, j]
                 if not np.isfinite(x):
@@ -462,7 +464,10 @@ def point_box(points: np.ndarray):
     pass (the box of the finite coordinates)."""
     lo, hi = np.empty((BOX_CHUNKS, 3)), np.empty((BOX_CHUNKS, 3))
     bad = np.empty(BOX_CHUNKS, np.int64)
-    _point_ranges(points, lo, hi, bad)
+    # a block of chunks (one for a small set: no dispatch); the chunks, not the blocks,
+    # decide the order the bounds are folded in
+    over_items(_point_ranges, BOX_CHUNKS, points, lo, hi, bad,
+               min_block=1 if len(points) > ITEMS else BOX_CHUNKS)
     return combined_box(lo, hi, bad)
 
 
@@ -497,69 +502,64 @@ def degenerate_triangle(points, a, b, d, per_area_unit, min_area2):
     return nx * nx + ny * ny + nz * nz <= limit
 
 
-@parallel_kernel
-def _check_faces(points, centre, per_area_unit, min_area2, start, vert, low, high, small,
-                 bad):
-    """One pass over CSR faces. Per chunk c: ``low[c]``, ``high[c]`` the smallest and largest
-    vertex index and ``small[c]`` the smallest face size. ``bad[f]``: face f is degenerate,
-    twice its area (Newell, on the points moved by -centre) times ``per_area_unit`` at most
-    ``min_area2`` or a vertex repeated next to itself; False for a face whose offsets leave
-    ``vert`` or whose indices leave the points (the caller refuses those first). A triangle
-    is tested by ``degenerate_triangle``: Newell's vector with fewer roundings."""
-    n_chunks = low.shape[0]
-    n_faces = len(start) - 1
-    step = (n_faces + n_chunks - 1) // n_chunks
+@items_kernel
+def _check_faces(points, centre, per_area_unit, min_area2, start, vert, bad, lo, hi):
+    """One pass over CSR faces lo..hi-1 (a block of ``over_items``): (the smallest vertex
+    index, the largest, the smallest face size) of the block. ``bad[f]``: face f is
+    degenerate, twice its area (Newell, on the points moved by -centre) times
+    ``per_area_unit`` at most ``min_area2`` or a vertex repeated next to itself; False for a
+    face whose offsets leave ``vert`` or whose indices leave the points (the caller refuses
+    those first). A triangle is tested by ``degenerate_triangle``: Newell's vector with
+    fewer roundings."""
     n_points = points.shape[0]
-    for c in prange(n_chunks):
-        lo_index = np.iinfo(np.int64).max
-        hi_index = np.iinfo(np.int64).min
-        smallest = np.iinfo(np.int64).max
-        for f in range(c * step, min((c + 1) * step, n_faces)):
-            s, e = start[f], start[f + 1]
-            smallest = min(smallest, e - s)
-            bad[f] = False
-            if s < 0 or e > len(vert) or e <= s:
-                continue
-            if e - s == 3:
-                a, b, d = vert[s], vert[s + 1], vert[s + 2]
-                lo_index = min(lo_index, a, b, d)
-                hi_index = max(hi_index, a, b, d)
-                bad[f] = degenerate_triangle(points, a, b, d, per_area_unit, min_area2)
-                continue
-            inside = True
-            for k in range(s, e):
-                v = vert[k]
-                lo_index = min(lo_index, v)
-                hi_index = max(hi_index, v)
-                inside &= (v >= 0) & (v < n_points)
-            if not inside:
-                continue
-            repeated = False
-            for k in range(s, e):
-                repeated |= vert[k] == (vert[k + 1] if k + 1 < e else vert[s])
-            nx, ny, nz = newell_normal_about(points, vert, s, e, centre, 1.0)
-            # in area units before squaring: the square of a tiny scene's area would underflow
-            nx, ny, nz = nx * per_area_unit, ny * per_area_unit, nz * per_area_unit
-            bad[f] = repeated or nx * nx + ny * ny + nz * nz <= min_area2 * min_area2
-        low[c], high[c], small[c] = lo_index, hi_index, smallest
-
-
-@parallel_kernel
-def _check_triangles(points, per_area_unit, min_area2, vert, low, high, bad):
-    """``_check_faces`` of triangles, face f the corners ``vert[3f:3f + 3]``: the same
-    answers without reading offsets or sizes, nor asking of each face whether it is one."""
-    n_chunks = low.shape[0]
-    n_faces = len(vert) // 3
-    step = (n_faces + n_chunks - 1) // n_chunks
-    for c in prange(n_chunks):
-        lo_index = np.iinfo(np.int64).max
-        hi_index = np.iinfo(np.int64).min
-        for f in range(c * step, min((c + 1) * step, n_faces)):
-            a, b, d = vert[3 * f], vert[3 * f + 1], vert[3 * f + 2]
-            lo_index = min(lo_index, min(a, min(b, d)))
-            hi_index = max(hi_index, max(a, max(b, d)))
+    c = (centre[0], centre[1], centre[2])
+    lo_index = np.iinfo(np.int64).max
+    hi_index = np.iinfo(np.int64).min
+    smallest = np.iinfo(np.int64).max
+    for f in range(lo, hi):
+        s, e = start[f], start[f + 1]
+        smallest = min(smallest, e - s)
+        bad[f] = False
+        if s < 0 or e > len(vert) or e <= s:
+            continue
+        if e - s == 3:
+            a, b, d = vert[s], vert[s + 1], vert[s + 2]
+            lo_index = min(lo_index, a, b, d)
+            hi_index = max(hi_index, a, b, d)
             bad[f] = degenerate_triangle(points, a, b, d, per_area_unit, min_area2)
-        low[c], high[c] = lo_index, hi_index
+            continue
+        inside = True
+        for k in range(s, e):
+            v = vert[k]
+            lo_index = min(lo_index, v)
+            hi_index = max(hi_index, v)
+            inside &= (v >= 0) & (v < n_points)
+        if not inside:
+            continue
+        repeated = False
+        for k in range(s, e):
+            repeated |= vert[k] == (vert[k + 1] if k + 1 < e else vert[s])
+        nx, ny, nz = newell_normal_about(points, vert, s, e, c, 1.0)
+        # in area units before squaring: the square of a tiny scene's area would underflow
+        nx, ny, nz = nx * per_area_unit, ny * per_area_unit, nz * per_area_unit
+        bad[f] = repeated or nx * nx + ny * ny + nz * nz <= min_area2 * min_area2
+    return lo_index, hi_index, smallest
+
+
+@items_kernel
+def _check_triangles(points, per_area_unit, min_area2, vert, bad, lo, hi):
+    """``_check_faces`` of the triangles lo..hi-1, triangle f the corners
+    ``vert[3f:3f + 3]``: the same answers without reading offsets or sizes, nor asking of
+    each face whether it is one; (the smallest vertex index, the largest) of the block."""
+    lo_index = np.iinfo(np.int64).max
+    hi_index = np.iinfo(np.int64).min
+    three = np.uintp(3)
+    for f in range(lo, hi):
+        a, b, d = vert[three * f], vert[three * f + np.uintp(1)], vert[three * f + np.uintp(2)]
+        lo_index = min(lo_index, min(a, min(b, d)))
+        hi_index = max(hi_index, max(a, max(b, d)))
+        bad[f] = degenerate_triangle(points, a, b, d, per_area_unit, min_area2)
+    return lo_index, hi_index
 
 
 def area_unit_factor(n_points: int, lo: np.ndarray, hi: np.ndarray) -> float:
@@ -587,21 +587,21 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
     first. ``triangles``: the faces are the triangles ``vert[3f:3f + 3]``, whatever
     ``start`` says (it is not read).
     """
-    n_chunks = 8
     points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     per_area_unit = area_unit_factor(len(points), lo, hi)
     vert = np.ascontiguousarray(vert, dtype=np.int64)
-    low, high, small = (np.empty(n_chunks, np.int64) for _ in range(3))
     if triangles:
         bad = np.empty(len(vert) // 3, np.bool_)
-        _check_triangles(points, per_area_unit, TOL.degenerate_area, vert, low, high, bad)
+        blocks = over_items(_check_triangles, len(bad), points, per_area_unit,
+                            TOL.degenerate_area, vert, bad)
         smallest = 3 if len(bad) else np.iinfo(np.int64).max
-        return int(low.min()), int(high.max()), smallest, bad
+        return min(b[0] for b in blocks), max(b[1] for b in blocks), smallest, bad
     bad = np.empty(len(start) - 1, np.bool_)
-    _check_faces(points, np.asarray((lo + hi) / 2.0, np.float64), per_area_unit,
-                 TOL.degenerate_area, np.ascontiguousarray(start, dtype=np.int64), vert,
-                 low, high, small, bad)
-    return int(low.min()), int(high.max()), int(small.min()), bad
+    blocks = over_items(_check_faces, len(bad), points, np.asarray((lo + hi) / 2.0, np.float64),
+                        per_area_unit, TOL.degenerate_area,
+                        np.ascontiguousarray(start, dtype=np.int64), vert, bad)
+    return (min(b[0] for b in blocks), max(b[1] for b in blocks), min(b[2] for b in blocks),
+            bad)
 
 
 @items_kernel

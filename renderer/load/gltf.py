@@ -597,10 +597,12 @@ def _placement(world: np.ndarray):
 
 def _index_rows(tri: np.ndarray) -> np.ndarray:
     """A primitive's (T, 3) triangles as the kernels read them: read-only C-ordered rows of
-    16-, 32- or 64-bit integers, the types the warm-up's files compile them for (bytes,
-    which are rare and small, widened; a file's views are read-only, and a strip's or a
-    sparse accessor's arrays are given as they are)."""
-    if tri.dtype == np.uint8:
-        tri = tri.astype(np.uint16)
+    32-bit unsigned integers, the one type they are compiled for (a file's views are
+    read-only; 8- and 16-bit indices, which a primitive of fewer than 65,536 vertices has,
+    are widened, as are a strip's or a fan's 64-bit triangles of 32-bit indices). Only an
+    index list of 2**32 vertices or more stays 64-bit."""
+    if tri.dtype != np.uint32 and (tri.dtype.itemsize < 4 or not len(tri)
+                                   or int(tri.max()) < 1 << 32):
+        tri = tri.astype(np.uint32)
     return read_only(np.ascontiguousarray(tri))
 

@@ -120,6 +120,30 @@ def read_only(a: np.ndarray) -> np.ndarray:
     return view
 
 
+def table_and_column(a: np.ndarray) -> tuple[np.ndarray, int]:
+    """(T, c): the (n, k) float64 array ``a`` is columns c..c+k-1 of the read-only,
+    C-contiguous (n, K) float64 table T. A block of a table's columns (``Polys.columns``)
+    comes back as a view of its whole rows, without a copy; any other layout as a
+    contiguous copy at column 0. A kernel then has one layout to be compiled for, whichever
+    array it is given."""
+    a = np.asarray(a, np.float64)
+    if a.ndim == 2 and len(a) and not a.flags.c_contiguous:
+        owner = a.base
+        row, item = a.strides
+        if isinstance(owner, np.ndarray) and owner.flags.c_contiguous and item == a.itemsize \
+                and row > 0 and row % item == 0:
+            width = row // item
+            offset = a.__array_interface__["data"][0] - owner.__array_interface__["data"][0]
+            col = (offset // item) % width
+            start = offset - col * item
+            # the rows' first and last bytes inside the memory the array's owner holds
+            if offset % item == 0 and col + a.shape[1] <= width and 0 <= start \
+                    and start + len(a) * row <= owner.nbytes:
+                return read_only(np.ndarray((len(a), width), np.float64, buffer=owner,
+                                            offset=start, strides=(row, item))), int(col)
+    return read_only(np.ascontiguousarray(a)), 0
+
+
 def flat_arrays(polys: Polys) -> tuple:
     """The batch's attributes, CSR offsets, vertex indices and face ids as the splitting
     kernels take them: (V, K) float64, (F + 1,), (N,) and (F,) int64, C-contiguous; the face

@@ -28,7 +28,7 @@ wait for ``vrender.tune_process()``.
 import contextlib
 
 import numba
-from numba.core import event
+from numba.core import event, types
 
 from . import firstrun
 from .cache import KernelCache, choose_target
@@ -40,11 +40,34 @@ TARGET = choose_target()
 KERNELS: list = []
 
 
+#: the numba names the per-kernel replacements below rely on (a test fails when one is gone;
+#: the loading and caching ones are ``patches.PATCHES`` and ``cache.NEEDS``)
+NEEDS = ("numba.core.dispatcher.Dispatcher.enable_caching",  # what sets the ``_cache`` replaced
+         "numba.core.dispatcher.Dispatcher.get_call_template",
+         "numba.core.types.unliteral")
+
+
+def _typed_without_literals(dispatcher) -> None:
+    """A call of ``dispatcher`` from another kernel is typed by its arguments' plain types.
+    numba types a constant argument (``_put(out, pos, 0, 2)``) as a literal and compiles
+    the callee once per constant: twelve signatures of one small helper of the SWF writer.
+    No kernel here reads a constant's value at compile time, so one signature serves them."""
+    template = dispatcher.get_call_template
+
+    def get_call_template(args, kws):
+        return template(tuple(types.unliteral(a) for a in args),
+                        {k: types.unliteral(v) for k, v in kws.items()})
+
+    dispatcher.get_call_template = get_call_template
+
+
 def _listed(decorator):
-    """``decorator``, which also lists the dispatcher it makes in ``KERNELS``."""
+    """``decorator``, which also lists the dispatcher it makes in ``KERNELS``, caches it in
+    ``KernelCache`` and types its calls without literals."""
     def make(f):
         dispatcher = decorator(f)
         dispatcher._cache = KernelCache(f)
+        _typed_without_literals(dispatcher)
         KERNELS.append(dispatcher)
         return dispatcher
     return make

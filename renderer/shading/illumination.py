@@ -28,6 +28,7 @@ from collections import namedtuple
 
 import numpy as np
 
+from ..model.batch import table_and_column
 from ..runtime.blocks import over_items
 from ..runtime.jit import inline_kernel, items_kernel, kernel
 
@@ -174,9 +175,11 @@ def colour_of(od_r, od_g, od_b, mat, m, d0, d1, d2, s0, s1, s2):
             mat[m, 9] + od_b * d2 + mat[m, 6] * s2)
 
 
-#: the points ``_light_points`` lights: normals (n, 3), points (n, 3) or none, base (n, 3)
-#: colours or none, material (n,) or (1,) int32, only (S,) int64 or none
-Points = namedtuple("Points", "normals points base material only")
+#: the points ``_light_points`` lights: normals (n, K) with point j's normal at columns
+#: normal_col..normal_col+2 of row j, points (n, 3) or none, base (n, K) colours or none, at
+#: columns base_col.., material (n,) or (1,) int32, only (S,) int64 or none (a batch's
+#: columns are read in its attribute table: ``batch.table_and_column``)
+Points = namedtuple("Points", "normals normal_col points base base_col material only")
 #: the lights as the kernels read them: table (L, 19) (``light.COLUMNS``), eye (4,) the
 #: homogeneous eye point, spec_mode HALFWAY or REFLECTION
 Lights = namedtuple("Lights", "table eye spec_mode")
@@ -190,16 +193,17 @@ def _lit_colour(pts, j, mats, m, f):
     (its material's diffuse colour without one); the base colour as it is for an unlit
     material (KHR_materials_unlit), whose factors are then zero."""
     have_base = pts.base.shape[0] > 0
+    c = pts.base_col
     if mats[m, 13] != 0.0:
         if have_base:
-            r, g, b = pts.base[j, 0], pts.base[j, 1], pts.base[j, 2]
+            r, g, b = pts.base[j, c], pts.base[j, c + 1], pts.base[j, c + 2]
         else:
             r, g, b = mats[m, 0], mats[m, 1], mats[m, 2]
         return r, g, b, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     d0, d1, d2, s0, s1, s2 = f
     if have_base:
-        r, g, b = colour_of(pts.base[j, 0], pts.base[j, 1], pts.base[j, 2], mats, m, d0, d1,
-                            d2, s0, s1, s2)
+        r, g, b = colour_of(pts.base[j, c], pts.base[j, c + 1], pts.base[j, c + 2], mats, m,
+                            d0, d1, d2, s0, s1, s2)
     else:
         r, g, b = colour_of(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, d0, d1, d2, s0, s1,
                             s2)
@@ -214,7 +218,7 @@ def _light_points(pts, mats, lights, side, clamp, out, lo, hi):
     front). Without ``pts.points`` rows the lighting does not depend on the position
     (directional lights, a viewer at infinity); without ``pts.base`` rows the base colour is
     the material's diffuse colour. With ``pts.only`` rows, output i is point only[i]."""
-    normals, points, _, material, only = pts
+    normals, nc, points, _, _, material, only = pts
     lit, factors, facing = out
     # the lights' fields taken out of their tuple once, not at each point
     table, eye, spec_mode = lights
@@ -224,7 +228,7 @@ def _light_points(pts, mats, lights, side, clamp, out, lo, hi):
     for i in range(lo, hi):
         j = only[i] if some else np.int64(i)
         m = material[j] if material.shape[0] > 1 else material[0]
-        nx, ny, nz = unit(normals[j, 0], normals[j, 1], normals[j, 2])
+        nx, ny, nz = unit(normals[j, nc], normals[j, nc + 1], normals[j, nc + 2])
         px = py = pz = 0.0
         if have_points:
             px, py, pz = points[j, 0], points[j, 1], points[j, 2]
@@ -268,9 +272,11 @@ def light_points(normals, points, base, material, mats, lights, eye, *, side, sp
     factors = np.empty((n if want_factors else 0, 6))
     facing = np.ones(n, np.bool_)
     if n:
+        normals, normal_col = table_and_column(normals)
+        base, base_col = table_and_column(base)
         over_items(_light_points, n,
-                   Points(np.asarray(normals, np.float64), np.asarray(points, np.float64),
-                          np.asarray(base, np.float64), np.asarray(material, np.int32), only),
+                   Points(normals, normal_col, np.ascontiguousarray(points, np.float64), base,
+                          base_col, np.ascontiguousarray(material, np.int32), only),
                    mats, Lights(lights, np.asarray(eye, np.float64), int(spec_mode)),
                    int(side), bool(clamp32), LitPoints(lit, factors, facing))
     return lit, factors, facing

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..model import source_faces
 from ..model.derived import derived
-from ..model.batch import FaceTable, Polys
+from ..model.batch import FaceTable, Polys, read_only
 from .illumination import (
     HALFWAY,
     REFLECTION,
@@ -43,7 +43,7 @@ from .illumination import (
 )
 from .illumination import needs_positions
 from ..runtime.blocks import ROWS, over_items, over_range
-from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel, kernel
 from .texture import sample
 
 FLAT, GOURAUD, PHONG, UNLIT = 0, 1, 2, 3
@@ -222,10 +222,11 @@ def light_faces(faces: FaceTable, lighting: Lighting, factors: bool = False,
     return (lit, fac) if factors else lit
 
 
-@parallel_kernel
-def _vertex_material(start, vert, face, face_material, out):
-    """out[v]: the material of the face of each vertex v of the batch."""
-    for f in prange(len(start) - 1):
+@items_kernel
+def _vertex_material(start, vert, face, face_material, out, lo, hi):
+    """out[v]: the material of the face of each vertex v of the batch's faces lo..hi-1 (a
+    block of ``over_items``; a vertex shared by faces of two blocks has their one material)."""
+    for f in range(lo, hi):
         m = face_material[face[f]]
         for k in range(start[f], start[f + 1]):
             out[vert[k]] = m
@@ -238,14 +239,16 @@ def vertex_materials(polys: Polys) -> np.ndarray:
     if len(mats) and (mats == mats[0]).all():
         return np.array([mats[0]], np.int32)
     out = np.zeros(polys.n_vertices, np.int32)
-    _vertex_material(polys.start, polys.vert, polys.face, polys.faces.material, out)
+    over_items(_vertex_material, polys.n_faces, polys.start, polys.vert, read_only(polys.face),
+               polys.faces.material, out)
     return out
 
 
-@parallel_kernel
-def _unproject(xyzw, m, out):
-    """World coordinates of NPC vertices: back to clip space (times w), then through m."""
-    for i in prange(xyzw.shape[0]):
+@items_kernel
+def _unproject(xyzw, m, out, lo, hi):
+    """World coordinates of NPC vertices lo..hi-1 (a block of ``over_items``): back to clip
+    space (times w), then through m."""
+    for i in range(lo, hi):
         w = xyzw[i, 3]
         x, y, z = xyzw[i, 0] * w, xyzw[i, 1] * w, xyzw[i, 2] * w
         h = m[3, 0] * x + m[3, 1] * y + m[3, 2] * z + m[3, 3] * w
@@ -257,7 +260,7 @@ def world_positions(polys: Polys, clip_from_world: np.ndarray) -> np.ndarray:
     """(V, 3) world coordinates of an NPC batch's vertices (NPC keeps clip w). Vertices no
     raster triangle uses may not be finite (cut from huge polygons); they are never read."""
     out = np.empty((polys.n_vertices, 3))
-    _unproject(np.ascontiguousarray(polys.xyzw, np.float64),
+    over_items(_unproject, len(out), np.ascontiguousarray(polys.xyzw, np.float64),
                np.ascontiguousarray(np.linalg.inv(clip_from_world)), out)
     return out
 
@@ -299,8 +302,10 @@ def light_vertices(polys: Polys, lighting: Lighting, world: np.ndarray,
     if lighting.unlit:
         if len(material) == 1 and "r" not in polys.attr_names:
             material = np.full(polys.n_vertices, material[0], np.int32)
-        return VertexLight(base_colours(polys, lighting, material)[:, :3], empty3, empty6,
-                           empty6)
+        # clamped to float32 as lit colours are (and as the faces' unlit colours are)
+        return VertexLight(np.clip(base_colours(polys, lighting, material)[:, :3], 0.0,
+                                   1.0).astype(np.float32), np.zeros((0, 3), np.float32),
+                           empty6, empty6)
     base = polys.columns("r", "g", "b") if "r" in polys.attr_names else empty3
     modulate = lighting.mats[:, 16] != 0.0
     if len(base) and modulate.any():

@@ -232,7 +232,9 @@ def surface(s, r, front) -> shade.Surface:
     """What ``shade.resolve`` needs for this render's batch."""
     polys, lighting = r.polys, s.lighting
     empty3, empty6 = np.zeros((0, 3)), np.zeros((0, 6))
-    none = shade.VertexLight(empty3, empty3, empty6, empty6)
+    # the colours' type whether or not the vertices are lit: one signature of the kernels
+    none = shade.VertexLight(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.float32),
+                             empty6, empty6)
     colour, uv, dev = vertex_columns(r)
     face_lit, face_fac = np.zeros((0, 3), np.float32), empty6
     normals = world = empty3
