@@ -750,15 +750,15 @@ def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray | None = N
     return bool(ok.all())
 
 
-@kernel
-def _hash_rounded(points, scale, table, out):
+@items_kernel
+def _hash_rounded(points, scale, table, here, out):
     """Id of every row of ``points`` (V, 3), equal for rows equal once rounded to
     1/``scale`` (numpy's ``round``: rint(x * scale) / scale, with -0.0 taken as 0.0),
     numbered in order of first appearance (open addressing on the rounded values' bit
-    patterns, linear probing)."""
+    patterns, linear probing). ``here``: a (3,) float64 scratch row, read as int64 bits."""
     mask = len(table) - 1
-    table[:] = -1
-    here = np.empty(3)
+    for k in range(len(table)):
+        table[k] = -1
     here_bits = here.view(np.int64)
     n = 0
     for v in range(points.shape[0]):
@@ -796,7 +796,7 @@ def coincident_ids(positions: np.ndarray,
     out = np.empty(len(points), np.int64)
     # the table holds vertex numbers: four bytes each while they fit, half the cache lines
     table = np.empty(size, np.int32 if len(points) < 2 ** 31 else np.int64)
-    n = _hash_rounded(points, 10.0 ** decimals, table, out)
+    n = _hash_rounded(points, 10.0 ** decimals, table, np.empty(3), out)
     return out, int(n)
 
 
