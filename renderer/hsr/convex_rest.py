@@ -127,7 +127,9 @@ def _scratch():
             np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64))
 
 
-@inline_kernel
+# compiled once, called by both kernels below, once per polygon (inlined, it was compiled
+# into each of them: half of their compile time)
+@kernel
 def _rest_of(P, S, i, occluders, limits, scratch):
     """Polygon i minus its occluders ``occ[occ_start[i]:occ_start[i + 1]]`` (``occluders``
     = (occ_start, occ); ``limits`` = (eps, thin, max_pieces)): (outcome, the piece left when
