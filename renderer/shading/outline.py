@@ -338,34 +338,36 @@ def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
 
 
 @kernel
-def _draw(picture, cov, colour, scale, eight_bit, lo, hi):
+def _draw(picture8, picture, cov, colour, lo, hi):
     """Each sample over ``colour`` by its coverage times the colour's alpha k: c (1 - k) +
-    target k, the target the colour (the alpha: full) in the picture's units ``scale`` (1
-    for a float picture; 255 for an 8-bit one, rounded and clamped with ``eight_bit``)."""
+    target k, the target the colour (the alpha: full) in the picture's units: of the 8-bit
+    ``picture8`` when it has rows (255, rounded and clamped), else of the float ``picture``
+    (1). Both pictures in one kernel: one compilation serves the two."""
     H, W = cov.shape
     a = colour[3]
+    eight_bit = picture8.shape[0] > 0
+    scale = 255.0 if eight_bit else 1.0
     for y in range(lo, hi):
         for x in range(W):
             k = cov[y, x] * a
             if k > 0.0:
                 for c in range(4):
                     target = colour[c] * scale if c < 3 else scale
-                    v = picture[y, x, c] * (1.0 - k) + target * k
                     if eight_bit:
-                        v += 0.5
-                        picture[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else
-                                                              np.uint8(v))
+                        v = picture8[y, x, c] * (1.0 - k) + target * k + 0.5
+                        picture8[y, x, c] = 0 if v < 0.0 else (255 if v >= 255.0 else
+                                                               np.uint8(v))
                     else:
-                        picture[y, x, c] = v
+                        picture[y, x, c] = picture[y, x, c] * (1.0 - k) + target * k
 
 
 def draw(picture: np.ndarray, cov: np.ndarray, colour) -> None:
     """Lay lines of ``colour`` (RGBA) over a float picture where ``cov`` says."""
-    over_range(_draw, cov.shape[0], picture, cov, np.asarray(colour, np.float64), 1.0, False,
-               min_block=ROWS)
+    over_range(_draw, cov.shape[0], np.empty((0, 0, 4), np.uint8), picture, cov,
+               np.asarray(colour, np.float64), min_block=ROWS)
 
 
 def draw8(picture: np.ndarray, cov: np.ndarray, colour) -> None:
     """Lay lines of ``colour`` (RGBA) over an 8-bit picture where ``cov`` says."""
-    over_range(_draw, cov.shape[0], picture, cov, np.asarray(colour, np.float64), 255.0, True,
-               min_block=ROWS)
+    over_range(_draw, cov.shape[0], picture, np.empty((0, 0, 4), np.float32), cov,
+               np.asarray(colour, np.float64), min_block=ROWS)

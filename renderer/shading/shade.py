@@ -583,30 +583,43 @@ def _rgb8(r, g, b, encode):
 
 
 @kernel
-def _resolve_gouraud(ids, bary, tri, lit, back, front, background, eight_bit, encode, out,
+def _resolve_gouraud(ids, bary, tri, lit, back, front, background, encode, out8, out,
                      lo, hi):
-    """The picture of vertex colours interpolated (``_gouraud_at``): a float picture, or
-    with ``eight_bit`` an 8-bit picture of one sample per pixel in one pass, each sample
-    the same float32 colour rounded as ``_quantise`` rounds it (sRGB-encoded first with
-    ``encode``; the background as it is)."""
+    """The picture of vertex colours interpolated (``_gouraud_at``): a float picture
+    ``out``, or when ``out8`` has rows an 8-bit picture of one sample per pixel in one pass,
+    each sample the same float32 colour rounded as ``_quantise`` rounds it (sRGB-encoded
+    first with ``encode``; the background as it is). Both pictures in one kernel: one
+    compilation serves the two."""
     H, W = ids.shape
     two = back.shape[0] > 0
-    bg = np.empty(4, out.dtype)
+    eight_bit = out8.shape[0] > 0
+    bg8 = np.empty(4, np.uint8)
     for c in range(4):
-        bg[c] = _to8(background[c]) if eight_bit else background[c]
+        bg8[c] = _to8(background[c])
     for y in range(lo, hi):
         for x in range(W):
             t = ids[y, x]
             if t < 0:
-                _background(out, y, x, bg)
+                if eight_bit:
+                    _background(out8, y, x, bg8)
+                else:
+                    _background(out, y, x, background)
                 continue
             r, g, b = _gouraud_at(bary, tri, lit, back, two, front, t, y, x)
             if eight_bit:
-                out[y, x, 0], out[y, x, 1], out[y, x, 2] = _rgb8(r, g, b, encode)
-                out[y, x, 3] = 255
+                out8[y, x, 0], out8[y, x, 1], out8[y, x, 2] = _rgb8(r, g, b, encode)
+                out8[y, x, 3] = 255
             else:
                 out[y, x, 0], out[y, x, 1], out[y, x, 2] = r, g, b
                 out[y, x, 3] = 1.0
+
+
+def _gouraud(ids, bary, tri, vlight: VertexLight, front, background, encode, out8, out):
+    over_range(_resolve_gouraud, ids.shape[0], ids, bary,
+               np.ascontiguousarray(tri, dtype=np.int64),
+               np.ascontiguousarray(vlight.lit, np.float32),
+               np.ascontiguousarray(vlight.back, np.float32), front,
+               np.asarray(background, np.float32), bool(encode), out8, out, min_block=ROWS)
 
 
 def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background,
@@ -614,23 +627,17 @@ def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background,
     """(H, W, 4) uint8 picture from lit colours per vertex of the raster triangles, one
     sample per pixel: ``to_rgba8(resolve_gouraud(...))`` without the float picture (with
     ``encode``, the colours are linear light and the background the display's)."""
-    out = np.empty(ids.shape + (4,), np.uint8)
-    over_range(_resolve_gouraud, ids.shape[0], ids, bary,
-               np.ascontiguousarray(tri, dtype=np.int64),
-               np.ascontiguousarray(vlight.lit, np.float32),
-               np.ascontiguousarray(vlight.back, np.float32), front,
-               np.asarray(background, np.float32), True, bool(encode), out, min_block=ROWS)
-    return out
+    out8 = np.empty(ids.shape + (4,), np.uint8)
+    _gouraud(ids, bary, tri, vlight, front, background, encode, out8,
+             np.empty((0, 0, 4), np.float32))
+    return out8
 
 
 def resolve_gouraud(ids, bary, tri, vlight: VertexLight, front, background) -> np.ndarray:
     """(H, W, 4) float32 picture from lit colours per vertex of the raster triangles."""
     out = np.empty(ids.shape + (4,), np.float32)
-    over_range(_resolve_gouraud, ids.shape[0], ids, bary,
-               np.ascontiguousarray(tri, dtype=np.int64),
-               np.ascontiguousarray(vlight.lit, np.float32),
-               np.ascontiguousarray(vlight.back, np.float32), front,
-               np.asarray(background, np.float32), False, False, out, min_block=ROWS)
+    _gouraud(ids, bary, tri, vlight, front, background, False,
+             np.empty((0, 0, 4), np.uint8), out)
     return out
 
 
