@@ -136,9 +136,15 @@ def normalised_points(points: np.ndarray) -> np.ndarray:
     pts = np.asarray(points, dtype=np.float64)[:, :3]
     if len(pts) == 0:
         return np.zeros((0, 3))
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre, half = normalising_frame(pts.min(axis=0), pts.max(axis=0))
+    return (pts - centre) / half
+
+
+def normalising_frame(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, float]:
+    """(centre, half) of the box lo..hi: ``normalised_points`` moves points by -centre and
+    divides them by half, its largest half-extent (1 for a box of no extent)."""
     half = float(np.max(hi - lo)) / 2.0
-    return (pts - (lo + hi) / 2.0) / (half if half > 0 else 1.0)
+    return (lo + hi) / 2.0, half if half > 0 else 1.0
 
 
 def unit_vectors(v: np.ndarray) -> np.ndarray:
@@ -634,9 +640,8 @@ def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
     if len(pts) == 0:
         unit[:] = 0.0
         return unit
-    lo, hi = box if box is not None else point_box(pts)[:2]
-    half = float(np.max(hi - lo)) / 2.0
-    over_items(_unit_newell, len(unit), pts, (lo + hi) / 2.0, half if half > 0 else 1.0,
+    centre, half = normalising_frame(*(box if box is not None else point_box(pts)[:2]))
+    over_items(_unit_newell, len(unit), pts, centre, half,
                np.ascontiguousarray(start, dtype=np.int64),
                np.ascontiguousarray(vert, dtype=np.int64), unit)
     return unit

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.geometry import normalising_frame
 from ..runtime.jit import kernel, parallel_kernel, prange
 from .derived import derived
 
@@ -143,11 +144,10 @@ def _per_polygon(scene):
     run = (runs(scene.face_polygon) if scene.face_polygon is not None
            else np.arange(scene.n_faces + 1, dtype=np.int64))
     pts = np.ascontiguousarray(scene.positions, np.float64)
-    lo, hi = scene.point_range()
-    half = float(np.max(hi - lo)) / 2.0
+    centre, half = normalising_frame(*scene.point_range())
     point = np.empty((len(run) - 1, 3))
     normal = np.empty((len(run) - 1, 3))
-    _centroids_and_normals(pts, (lo + hi) / 2.0, half if half > 0 else 1.0, start,
+    _centroids_and_normals(pts, centre, half, start,
                            np.ascontiguousarray(scene.poly_vert, np.int64), run, point,
                            normal)
     return (point, normal, run)

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.csr import group_by_key
-from ..kernels.geometry import coincident_ids, newell_normal_about, point_box
+from ..kernels.geometry import (coincident_ids, newell_normal_about, normalising_frame,
+                                point_box)
 from ..model.derived import derived
 from ..runtime.jit import kernel, parallel_kernel, prange
 
@@ -86,9 +87,9 @@ def _crease_normals(positions, poly_start, poly_vert, crease_degrees: float):
     positions = np.ascontiguousarray(positions, np.float64)
     n_faces = len(poly_start) - 1
     fn, unit = np.empty((n_faces, 3)), np.empty((n_faces, 3))
-    lo, hi = point_box(positions)[:2] if len(positions) else (np.zeros(3), np.zeros(3))
-    half = float(np.max(hi - lo)) / 2.0
-    _face_normals(positions, (lo + hi) / 2.0, half if half > 0 else 1.0,
+    centre, half = normalising_frame(*(point_box(positions)[:2] if len(positions) else
+                                       (np.zeros(3), np.zeros(3))))
+    _face_normals(positions, centre, half,
                   np.ascontiguousarray(poly_start, np.int64),
                   np.ascontiguousarray(poly_vert, np.int64), fn, unit)
     face_of = np.repeat(np.arange(len(poly_start) - 1), np.diff(poly_start)).astype(np.int64)
