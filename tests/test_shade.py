@@ -246,6 +246,28 @@ def test_a_face_coloured_per_face_takes_its_own_colour():
     assert np.allclose(base, colours, atol=1e-7)
 
 
+def test_a_lit_face_without_colours_of_its_own_needs_no_base_colour_table(monkeypatch):
+    """Lit flat faces without colours of their own take their colour and opacity from the
+    material table: the (F, 4) base colours are not computed for them (a pass and 32 bytes
+    per face of a first frame), opaque or transparent; they are for faces coloured per face."""
+    from vrender.renderer.pipeline import RenderOptions, render
+
+    asked = []
+    computed = shade.face_base_colours
+    monkeypatch.setattr(shade, "face_base_colours",
+                        lambda scene: asked.append(scene) or computed(scene))
+    colours = np.full((6, 4), 0.5, np.float32)
+    colours[:, 3] = 1.0
+    for transparency, face_colors, needed in ((0.0, None, False), (0.5, None, False),
+                                              (0.0, colours, True)):
+        asked.clear()
+        scene = cube(materials=(Material(name="m", diffuse=(0.5, 0.5, 0.5),
+                                         transparency=transparency),),
+                     face_colors=face_colors)
+        render(scene, RenderOptions(size=(32, 32)))
+        assert bool(asked) is needed
+
+
 @pytest.mark.parametrize("modulate", [False, True])
 def test_a_face_coloured_per_vertex_takes_the_mean_of_its_vertices_colours(modulate):
     """VRML: the vertex colours replace the diffuse colour; glTF: they multiply it."""

@@ -90,6 +90,42 @@ LAYERS = [((0.0, 0.0, 1.0), 1.0, 0.0),   # opaque blue below
           ((0.0, 1.0, 0.0), 0.25, 0.8)]  # a quarter-opaque green on top
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([1.0, 0.999, 0.5, 0.0]),
+                          st.sampled_from(["BLEND", "OPAQUE", "MASK"])), min_size=1, max_size=4),
+       st.lists(st.integers(0, 3), min_size=1, max_size=8), st.booleans())
+def test_a_face_may_be_seen_through_when_its_material_blends_and_is_not_opaque(
+        materials, face_material, coloured):
+    """transparent_faces: the faces of a BLEND material whose opacity (its own, or its
+    colour's alpha) is below one 8-bit level; None when there are none, also when such a
+    material is there but no face has it."""
+    from vrender.renderer.shading import shade
+
+    mats = tuple(Material(name=f"m{k}", diffuse=(0.5, 0.5, 0.5), transparency=1.0 - a,
+                          alpha_mode=mode) for k, (a, mode) in enumerate(materials))
+    fm = np.array([m % len(mats) for m in face_material])
+    n = len(fm)
+    pts = np.array([(x, 0.0, 0.0) for x in range(n + 2)] + [(0.0, 1.0, 0.0)], float)
+    colours = None
+    if coloured:
+        colours = np.full((n, 4), 0.25, np.float32)
+        colours[::2, 3] = 1.0
+    scene = make_scene("faces", pts, np.arange(0, 3 * n + 1, 3),
+                       np.array([(k, k + 1, n + 2) for k in range(n)]).ravel(), fm, mats,
+                       face_colors=colours, closed=False)
+    lighting = shade.Lighting.of(scene, np.zeros((0, 19)), np.array([0.0, 0.0, 1.0, 0.0]),
+                                 two_sided=True)
+    alpha = (colours[:, 3] if coloured
+             else np.array([1.0 - m.transparency for m in mats])[fm])
+    blend = np.array([m.alpha_mode == "BLEND" for m in mats])[fm]
+    expected = (alpha < shade.OPAQUE_ALPHA) & blend
+    got = stage._transparent_faces(scene, False, lighting=lighting)
+    if expected.any():
+        assert got is not None and np.array_equal(got, expected)
+    else:
+        assert got is None
+
+
 @pytest.mark.parametrize("hsr", BACKENDS)
 @pytest.mark.parametrize("order", [(0, 1, 2), (2, 1, 0), (1, 2, 0)])
 def test_transparent_layers_composite_front_to_back_whatever_order_the_scene_lists(hsr,

@@ -221,7 +221,7 @@ def _lit_faces(scene, lighting, polys, textured, texel) -> np.ndarray:
         base[:, :3] = np.where((on & modulate)[:, None], base[:, :3] * texel,
                                np.where(on[:, None], texel, base[:, :3]))
     lit_lighting = replace(lighting, face_rgb=np.ascontiguousarray(base[:, :3]),
-                           coloured=True, face_base=base)
+                           coloured=True, given_base=base)
     rgb = np.asarray(shade.light_faces(polys.faces, lit_lighting), np.float64)
     if emissive_mean is not None and not lighting.unlit:
         e = lighting.mats[scene.face_material, 7:10]

@@ -477,6 +477,11 @@ def point_box(points: np.ndarray):
     return combined_box(lo, hi, bad)
 
 
+#: the starting values of the kernels' smallest and largest index (constants in their code)
+INT64_MAX = np.int64(np.iinfo(np.int64).max)
+INT64_MIN = np.int64(np.iinfo(np.int64).min)
+
+
 @inline_kernel
 def degenerate_triangle(points, a, b, d, per_area_unit, min_area2):
     """Whether the triangle of points a, b, d is degenerate: a corner repeated, or twice its
@@ -519,9 +524,9 @@ def _check_faces(points, centre, per_area_unit, min_area2, start, vert, bad, lo,
     fewer roundings."""
     n_points = points.shape[0]
     c = (centre[0], centre[1], centre[2])
-    lo_index = np.iinfo(np.int64).max
-    hi_index = np.iinfo(np.int64).min
-    smallest = np.iinfo(np.int64).max
+    lo_index = INT64_MAX
+    hi_index = INT64_MIN
+    smallest = INT64_MAX
     for f in range(lo, hi):
         s, e = start[f], start[f + 1]
         smallest = min(smallest, e - s)
@@ -557,8 +562,8 @@ def _check_triangles(points, per_area_unit, min_area2, vert, bad, lo, hi):
     """``_check_faces`` of the triangles lo..hi-1, triangle f the corners
     ``vert[3f:3f + 3]``: the same answers without reading offsets or sizes, nor asking of
     each face whether it is one; (the smallest vertex index, the largest) of the block."""
-    lo_index = np.iinfo(np.int64).max
-    hi_index = np.iinfo(np.int64).min
+    lo_index = INT64_MAX
+    hi_index = INT64_MIN
     three = np.uintp(3)
     for f in range(lo, hi):
         a, b, d = vert[three * f], vert[three * f + np.uintp(1)], vert[three * f + np.uintp(2)]

@@ -60,12 +60,13 @@ class Lighting:
     homogeneous eye point (w = 0: the direction towards a viewer at infinity); two_sided :
     surfaces are lit on the side the viewer sees; spec_mode : HALFWAY or REFLECTION;
     unlit : no light at all (colours as given); atlas : the scene's textures
-    (``texture.Atlas``) or None; face_base : (F0, 4) float64 RGBA base colour of each scene
-    face (the mean of its vertices' colours, or its material's diffuse colour and opacity);
-    face_centre : (F0, 3) float64 centroid of each scene face, or no rows when lighting does
-    not depend on positions (``illumination.needs_positions``); face_rgb : (F0, 3) the RGB
-    of face_base when the scene has colours per face or per vertex (``coloured``), else
-    None (faces are lit from their materials then).
+    (``texture.Atlas``) or None; scene : the scene lit, whose ``face_base_colours`` are
+    ``face_base`` (computed when first read: a face lit from its material needs none);
+    given_base : (F0, 4) base colours that replace them (an export's faces under their
+    textures), or None; face_centre : (F0, 3) float64 centroid of each scene face, or no
+    rows when lighting does not depend on positions (``illumination.needs_positions``);
+    face_rgb : (F0, 3) the RGB of face_base when the scene has colours per face or per
+    vertex (``coloured``), else None (faces are lit from their materials then).
     """
 
     mats: np.ndarray
@@ -75,11 +76,18 @@ class Lighting:
     spec_mode: int
     unlit: bool
     atlas: object
-    face_base: np.ndarray
+    scene: object
     face_centre: np.ndarray
     face_rgb: np.ndarray = None
     coloured: bool = False
     linear: bool = False
+    given_base: np.ndarray = None
+
+    @property
+    def face_base(self) -> np.ndarray:
+        """(F0, 4) float64 RGBA base colour of each scene face: the mean of its vertices'
+        colours, or its material's diffuse colour and opacity (``face_base_colours``)."""
+        return self.given_base if self.given_base is not None else face_base_colours(self.scene)
 
     @classmethod
     def of(cls, scene, lights: np.ndarray, eye, two_sided: bool, spec_mode: int = HALFWAY,
@@ -96,7 +104,7 @@ class Lighting:
                    else np.zeros((0, 3)))
         return cls(mats=mats, lights=lights, eye=eye, two_sided=bool(two_sided),
                    spec_mode=int(spec_mode), unlit=len(lights) == 0, atlas=atlas,
-                   face_base=face_base_colours(scene), face_centre=centres,
+                   scene=scene, face_centre=centres,
                    face_rgb=face_rgb(scene) if coloured else None, coloured=coloured,
                    linear=bool(scene.linear))
 
@@ -487,24 +495,25 @@ def srgb_level(value):
 
 
 @kernel
-def _face_bytes(faces, face_rgb, face8):
-    """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), opaque."""
+def _face_bytes(faces, face_rgb, background, face8):
+    """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), opaque; the
+    background into the last row."""
     for i in range(len(faces)):
-        for c in range(4):
-            face8[faces[i], c] = _to8(face_rgb[i, c] if c < 3 else 1.0)
+        for c in range(3):
+            face8[faces[i], c] = _to8(face_rgb[i, c])
+        face8[faces[i], 3] = 255
+    last = face8.shape[0] - 1
+    for c in range(4):
+        face8[last, c] = _to8(background[c])
 
 
 @kernel
 def _paint_flat8(ids, tri_face, background, face32, out32, lo, hi):
-    """Each pixel of rows lo..hi-1 its face's four bytes (``_face_bytes``) or the
-    background's, four bytes at a time (``face32`` and ``out32`` are views of the faces'
-    bytes and of the picture as one uint32 per pixel): twin of ``_resolve_flat`` and
-    ``_quantise``: the same rule and rounding, for an 8-bit picture of one sample per
-    pixel."""
-    bg8 = np.empty(4, np.uint8)
-    for c in range(4):
-        bg8[c] = _to8(background[c])
-    bg32 = bg8.view(np.uint32)[0]
+    """Each pixel of rows lo..hi-1 its face's four bytes or, where no triangle is, those of
+    row ``background`` of ``face32`` (the faces' bytes and the picture as one uint32 per
+    pixel): twin of ``_resolve_flat`` and ``_quantise``: the same rule and rounding, for an
+    8-bit picture of one sample per pixel."""
+    bg32 = face32[background]
     W = ids.shape[1]
     for y in range(lo, hi):
         for x in range(W):
@@ -514,12 +523,14 @@ def _paint_flat8(ids, tri_face, background, face32, out32, lo, hi):
 
 def _flat8(ids, tri_face, faces, face_rgb, n_faces, background) -> np.ndarray:
     out = np.empty(ids.shape + (4,), np.uint8)
-    # only the rows of the faces seen are written, and only those are read
-    face8 = np.empty((n_faces, 4), np.uint8)
-    _face_bytes(faces, np.ascontiguousarray(face_rgb, dtype=np.float32), face8)
-    over_range(_paint_flat8, ids.shape[0], ids, tri_face, np.asarray(background, np.float32),
-               face8.view(np.uint32).reshape(n_faces), out.view(np.uint32).reshape(ids.shape),
-               min_block=ROWS)
+    # only the rows of the faces seen are written, and only those are read; the last row is
+    # the background's
+    face8 = np.empty((n_faces + 1, 4), np.uint8)
+    _face_bytes(faces, np.ascontiguousarray(face_rgb, dtype=np.float32),
+                np.asarray(background, np.float32), face8)
+    over_range(_paint_flat8, ids.shape[0], ids, tri_face, n_faces,
+               face8.view(np.uint32).reshape(n_faces + 1),
+               out.view(np.uint32).reshape(ids.shape), min_block=ROWS)
     return out
 
 

@@ -92,17 +92,29 @@ def transparent_faces(s) -> np.ndarray | None:
 
 @derived
 def _transparent_faces(scene, textured: bool, lighting) -> np.ndarray | None:
-    alpha = lighting.face_base[:, 3]
-    maybe = alpha < shade.OPAQUE_ALPHA
+    blend = lighting.mats[:, ALPHA_COLUMN] == BLEND
+    clear = np.zeros(len(blend), bool)
+    if textured:
+        tex = lighting.mats[:, 12].astype(np.int64)
+        clear = np.array([t >= 0 and lighting.atlas.has_alpha[t] for t in tex], bool)
+    if not lighting.coloured:
+        # a face without colours of its own has its material's opacity
+        # (``face_base_colours``): decided per material, then looked up per face
+        clear |= lighting.material_alpha() < shade.OPAQUE_ALPHA
+        clear &= blend
+        if not clear.any():
+            return None
+        faces = clear[scene.face_material]
+        return faces if faces.any() else None
+    if not blend.any():
+        return None
+    maybe = lighting.face_base[:, 3] < shade.OPAQUE_ALPHA
     if scene.vertex_colors is not None and np.asarray(scene.vertex_colors).shape[1] == 4:
         low = np.asarray(scene.vertex_colors)[:, 3] < shade.OPAQUE_ALPHA
         if low.any():
             maybe |= np.maximum.reduceat(low[scene.poly_vert], scene.poly_start[:-1]) > 0
-    if textured:
-        tex = lighting.mats[:, 12].astype(np.int64)
-        clear = np.array([t >= 0 and lighting.atlas.has_alpha[t] for t in tex], bool)
-        maybe |= clear[scene.face_material]
-    maybe &= (lighting.mats[:, ALPHA_COLUMN] == BLEND)[scene.face_material]
+    maybe |= clear[scene.face_material]
+    maybe &= blend[scene.face_material]
     return maybe if maybe.any() else None
 
 

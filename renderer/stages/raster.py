@@ -65,8 +65,8 @@ def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite, lo, hi):
         n_bad += 0 if ok else 1
         x = min(max(ox + sx * xyzw[i, 0], -GUARD), GUARD)
         y = min(max(oy - sy * xyzw[i, 1], -GUARD), GUARD)
-        fx[i] = np.int32(np.round(x * ONE)) if ok else 0
-        fy[i] = np.int32(np.round(y * ONE)) if ok else 0
+        fx[i] = np.int32(np.rint(x * ONE)) if ok else 0
+        fy[i] = np.int32(np.rint(y * ONE)) if ok else 0
     return n_bad
 
 
