@@ -83,6 +83,22 @@ def test_newell_normals_are_the_reference_sums(mesh):
 
 
 @SETTINGS
+@given(meshes())
+def test_a_faces_plane_holds_its_unit_normal_and_passes_through_its_centre(mesh):
+    """face_normals_and_planes: the normals of unit_face_normals, and each plane's offset
+    the normal's dot product with the face's centroid (face_centroids), to the bit."""
+    pts, start, vert = mesh
+    unit, plane = g.face_normals_and_planes(pts, start, vert)
+    assert np.array_equal(unit, g.unit_face_normals(pts, start, vert))
+    assert np.array_equal(plane[:, :3], unit)
+    c = g.face_centroids(pts, start, vert)
+    offset = unit[:, 0] * c[:, 0] + unit[:, 1] * c[:, 1] + unit[:, 2] * c[:, 2]
+    assert np.array_equal(plane[:, 3], offset)
+    norms = np.linalg.norm(unit, axis=1)
+    assert np.all((np.abs(norms - 1.0) < 1e-12) | (norms == 0.0))
+
+
+@SETTINGS
 @given(convex_polygons())
 def test_newell_normal_is_twice_the_area_along_the_turning_axis(poly):
     m = len(poly)

@@ -616,15 +616,19 @@ def check_faces(points: np.ndarray, start: np.ndarray, vert: np.ndarray, lo: np.
 
 
 @items_kernel
-def _unit_newell(points, centre, half, start, vert, unit, lo, hi):
+def _unit_newell(points, centre, half, start, vert, unit, plane, lo, hi):
     """Unit Newell normal of each face lo..hi-1 (a block of ``over_items``; zero for a
     degenerate one) of the points moved by -centre and divided by ``half``
     (``normalised_points`` without its copy), scaled as ``unit_vectors`` scales: by the
-    largest component first, so that nothing underflows."""
+    largest component first, so that nothing underflows. When ``plane`` has rows, row f is
+    also face f's plane through its centre: the unit normal n and n . c, c the mean of its
+    vertices (summed in order, then divided, as ``face_centroids`` takes it)."""
     # the centre as three numbers: read once, not again after each row written
     c = (centre[0], centre[1], centre[2])
+    planes = plane.shape[0] > 0
     for f in range(lo, hi):
-        nx, ny, nz = newell_normal_about(points, vert, start[f], start[f + 1], c, half)
+        s, e = start[f], start[f + 1]
+        nx, ny, nz = newell_normal_about(points, vert, s, e, c, half)
         big = max(abs(nx), abs(ny), abs(nz))
         if big > 0.0:
             nx, ny, nz = nx / big, ny / big, nz / big
@@ -632,24 +636,44 @@ def _unit_newell(points, centre, half, start, vert, unit, lo, hi):
         if length > 0.0:
             nx, ny, nz = nx / length, ny / length, nz / length
         unit[f, 0], unit[f, 1], unit[f, 2] = nx, ny, nz
+        if planes:
+            v = vert[s]
+            cx, cy, cz = points[v, 0], points[v, 1], points[v, 2]
+            for k in range(s + 1, e):
+                v = vert[k]
+                cx += points[v, 0]
+                cy += points[v, 1]
+                cz += points[v, 2]
+            cx, cy, cz = cx / (e - s), cy / (e - s), cz / (e - s)
+            plane[f, 0], plane[f, 1], plane[f, 2] = nx, ny, nz
+            plane[f, 3] = nx * cx + ny * cy + nz * cz
+
+
+def face_normals_and_planes(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
+                            box=None, planes: bool = True):
+    """((F, 3) float64 unit Newell normals of CSR polygons (zero for a degenerate one),
+    (F, 4) float64 their planes through the faces' centres, ``plane[f, :3] . x =
+    plane[f, 3]``, or None without ``planes``), in one pass: the normals are the numbers of
+    ``unit_vectors(newell_normals(...))`` on ``normalised_points``, normalising each point
+    as it is read. ``box``: the (lo, hi) of ``point_box(points)`` when it is known."""
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, :3])
+    n = len(start) - 1
+    unit = np.empty((n, 3))
+    plane = np.empty((n if planes else 0, 4))
+    if len(pts) == 0:
+        unit[:] = 0.0
+        plane[:] = 0.0
+        return unit, plane if planes else None
+    centre, half = normalising_frame(*(box if box is not None else point_box(pts)[:2]))
+    over_items(_unit_newell, n, pts, centre, half, np.ascontiguousarray(start, dtype=np.int64),
+               np.ascontiguousarray(vert, dtype=np.int64), unit, plane)
+    return unit, plane if planes else None
 
 
 def unit_face_normals(points: np.ndarray, start: np.ndarray, vert: np.ndarray,
                       box=None) -> np.ndarray:
-    """(F, 3) float64 unit Newell normals of CSR polygons (zero for a degenerate one),
-    computed on ``normalised_points``: the numbers of ``unit_vectors(newell_normals(...))``
-    in one kernel, which normalises each point as it reads it. ``box``: the (lo, hi) of
-    ``point_box(points)`` when it is known."""
-    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64)[:, :3])
-    unit = np.empty((len(start) - 1, 3))
-    if len(pts) == 0:
-        unit[:] = 0.0
-        return unit
-    centre, half = normalising_frame(*(box if box is not None else point_box(pts)[:2]))
-    over_items(_unit_newell, len(unit), pts, centre, half,
-               np.ascontiguousarray(start, dtype=np.int64),
-               np.ascontiguousarray(vert, dtype=np.int64), unit)
-    return unit
+    """(F, 3) float64 unit Newell normals of CSR polygons (``face_normals_and_planes``)."""
+    return face_normals_and_planes(points, start, vert, box, planes=False)[0]
 
 
 # ---- closed and oriented (``scene.is_closed_oriented``) ------------------------------------

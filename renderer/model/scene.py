@@ -271,7 +271,12 @@ class Scene:
 
     def unit_normals(self) -> np.ndarray:
         """(F, 3) unit external normals of the faces (Newell; zero for a degenerate face)."""
-        return _unit_normals(self)
+        return _normals_and_planes(self)[0]
+
+    def face_planes(self) -> np.ndarray:
+        """(F, 4) the faces' planes through their centres (the mean of their vertices):
+        ``plane[f, :3]`` the unit normal, ``plane[f, :3] . x = plane[f, 3]``."""
+        return _normals_and_planes(self)[1]
 
     def point_range(self) -> tuple:
         """(lo, hi) (3,) corners of the box of every vertex, used by faces or not."""
@@ -324,13 +329,14 @@ def _bounds(scene: Scene) -> np.ndarray:
 
 
 @derived
-def _unit_normals(scene: Scene) -> np.ndarray:
-    from ..kernels.geometry import unit_face_normals
+def _normals_and_planes(scene: Scene) -> tuple:
+    from ..kernels.geometry import face_normals_and_planes
 
     # on normalised points: the directions are the same, and tiny or huge scenes do not
-    # underflow or overflow
-    return unit_face_normals(scene.positions, scene.poly_start, scene.poly_vert,
-                             point_range(scene))
+    # underflow or overflow; the planes in the same pass (the outlines' joints read them,
+    # and a picture draws its outlines unless asked not to)
+    return face_normals_and_planes(scene.positions, scene.poly_start, scene.poly_vert,
+                                   point_range(scene))
 
 
 @derived

@@ -40,8 +40,8 @@ import numpy as np
 
 from ..kernels.geometry import coincident_ids
 from ..model.derived import derived
-from ..runtime.blocks import ROWS, over_items, over_range
-from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
+from ..runtime.blocks import ROWS, over_range
+from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 from ..tolerance import TOL
 
@@ -80,35 +80,10 @@ def _joints(scene, crease: float) -> Joints:
     same = n_ids == scene.n_vertices and scene.poly_vert.flags.writeable
     vid = scene.poly_vert if same else ids[scene.poly_vert]
     angle = math.radians(crease) + ANGLE_TOLERANCE
-    plane = np.empty((scene.n_faces, 4))
-    over_items(_planes, scene.n_faces, np.ascontiguousarray(scene.unit_normals(), np.float64),
-               np.ascontiguousarray(scene.positions, np.float64),
-               np.ascontiguousarray(scene.poly_start, np.int64),
-               np.ascontiguousarray(scene.poly_vert, np.int64), plane)
     return Joints(
         start=np.ascontiguousarray(scene.poly_start, np.int64),
-        vid=np.ascontiguousarray(vid, np.int64), plane=plane,
+        vid=np.ascontiguousarray(vid, np.int64), plane=scene.face_planes(),
         cos_vertex=math.cos(min(math.sqrt(2.0) * angle, math.pi)), cos_edge=math.cos(angle))
-
-
-@items_kernel
-def _planes(unit, points, start, vert, out, lo, hi):
-    """The plane of each face lo..hi-1 (a block of ``over_items``) through its centre (the
-    mean of its vertices, summed in order then divided, as ``face_centroids`` takes it)."""
-    for f in range(lo, hi):
-        s, e = start[f], start[f + 1]
-        v = vert[s]
-        cx, cy, cz = points[v, 0], points[v, 1], points[v, 2]
-        for k in range(s + 1, e):
-            v = vert[k]
-            cx += points[v, 0]
-            cy += points[v, 1]
-            cz += points[v, 2]
-        cx, cy, cz = cx / (e - s), cy / (e - s), cz / (e - s)
-        # the normal read once, before the row is written
-        nx, ny, nz = unit[f, 0], unit[f, 1], unit[f, 2]
-        out[f, 0], out[f, 1], out[f, 2] = nx, ny, nz
-        out[f, 3] = nx * cx + ny * cy + nz * cz
 
 
 @inline_kernel
