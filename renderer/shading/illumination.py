@@ -192,21 +192,16 @@ def _lit_colour(pts, j, mats, m, f):
     """OE + OD D + OS S at point j from the factors f of ``illuminate``, OD its base colour
     (its material's diffuse colour without one); the base colour as it is for an unlit
     material (KHR_materials_unlit), whose factors are then zero."""
-    have_base = pts.base.shape[0] > 0
     c = pts.base_col
+    if pts.base.shape[0] > 0:
+        r, g, b = (np.float64(pts.base[j, c]), np.float64(pts.base[j, c + 1]),
+                   np.float64(pts.base[j, c + 2]))
+    else:
+        r, g, b = mats[m, 0], mats[m, 1], mats[m, 2]
     if mats[m, 13] != 0.0:
-        if have_base:
-            r, g, b = pts.base[j, c], pts.base[j, c + 1], pts.base[j, c + 2]
-        else:
-            r, g, b = mats[m, 0], mats[m, 1], mats[m, 2]
         return r, g, b, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     d0, d1, d2, s0, s1, s2 = f
-    if have_base:
-        r, g, b = colour_of(pts.base[j, c], pts.base[j, c + 1], pts.base[j, c + 2], mats, m,
-                            d0, d1, d2, s0, s1, s2)
-    else:
-        r, g, b = colour_of(mats[m, 0], mats[m, 1], mats[m, 2], mats, m, d0, d1, d2, s0, s1,
-                            s2)
+    r, g, b = colour_of(r, g, b, mats, m, d0, d1, d2, s0, s1, s2)
     return r, g, b, f
 
 
