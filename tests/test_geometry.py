@@ -85,8 +85,9 @@ def test_newell_normals_are_the_reference_sums(mesh):
 @SETTINGS
 @given(meshes())
 def test_a_faces_plane_holds_its_unit_normal_and_passes_through_its_centre(mesh):
-    """face_normals_and_planes: the normals of unit_face_normals, and each plane's offset
-    the normal's dot product with the face's centroid (face_centroids), to the bit."""
+    """face_normals_and_planes: the same unit normals whether the planes are asked for or
+    not, and each plane's offset the normal's dot product with the face's centroid
+    (face_centroids), to the bit."""
     pts, start, vert = mesh
     unit, plane = g.face_normals_and_planes(pts, start, vert)
     assert np.array_equal(unit, g.unit_face_normals(pts, start, vert))
