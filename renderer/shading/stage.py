@@ -101,11 +101,7 @@ def _transparent_faces(scene, textured: bool, lighting) -> np.ndarray | None:
         # a face without colours of its own has its material's opacity
         # (``face_base_colours``): decided per material, then looked up per face
         clear |= lighting.material_alpha() < shade.OPAQUE_ALPHA
-        clear &= blend
-        if not clear.any():
-            return None
-        faces = clear[scene.face_material]
-        return faces if faces.any() else None
+        return _faces_of_materials(scene, clear & blend)
     if not blend.any():
         return None
     maybe = lighting.face_base[:, 3] < shade.OPAQUE_ALPHA
@@ -125,9 +121,16 @@ def masked_faces(s) -> np.ndarray | None:
 
 @derived
 def _masked_faces(scene, mats) -> np.ndarray | None:
-    mask = mats[:, ALPHA_COLUMN] == MASK
-    faces = mask[scene.face_material] if mask.any() else None
-    return faces if faces is not None and faces.any() else None
+    return _faces_of_materials(scene, mats[:, ALPHA_COLUMN] == MASK)
+
+
+def _faces_of_materials(scene, chosen: np.ndarray) -> np.ndarray | None:
+    """(F0,) bool of the scene faces whose material is ``chosen`` ((M,) bool), or None when
+    no face's is (the per-face lookup is left out when no material is)."""
+    if not chosen.any():
+        return None
+    faces = chosen[scene.face_material]
+    return faces if faces.any() else None
 
 
 def rasterize(s, polys, workstation) -> Raster:
