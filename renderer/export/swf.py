@@ -38,6 +38,7 @@ import zlib
 import numpy as np
 
 from ..errors import RenderError
+from ..kernels.scalars import larger
 from ..runtime.jit import kernel
 from .paths import fixed, path_rings, seam_width
 from .textures import runs
@@ -385,7 +386,7 @@ def _encode_lines(pts, start, out):
         pos = _put(out, pos, 1 if k == 0 else 0, 1)         # StateLineStyle
         pos = _put(out, pos, 0, 2)                          # StateFillStyle1, 0
         pos = _put(out, pos, 1, 1)                          # StateMoveTo
-        mb = max(2, _sbits(x0), _sbits(y0))
+        mb = larger(2, _sbits(x0), _sbits(y0))
         pos = _put(out, pos, mb, 5)
         pos = _put(out, pos, x0, mb)
         pos = _put(out, pos, y0, mb)
@@ -435,7 +436,7 @@ def _sbits(v):
 def _long_edge(out, pos, dx, dy):
     """An edge of any length as StraightEdgeRecords of at most 65535 twips each (the
     longest delta a record's 16 + 2 bits hold), the pieces' ends on the integer grid."""
-    longest = max(abs(dx), abs(dy))
+    longest = larger(abs(dx), abs(dy))
     n = (longest + 65534) // 65535 if longest > 65535 else 1
     sx = 0
     sy = 0
@@ -453,7 +454,7 @@ def _edge(out, pos, dx, dy):
     """One StraightEdgeRecord (general, or vertical / horizontal when a delta is 0)."""
     if dx == 0 and dy == 0:
         return pos
-    nb = max(2, max(_sbits(dx), _sbits(dy)))
+    nb = larger(2, larger(_sbits(dx), _sbits(dy)))
     pos = _put(out, pos, 3, 2)            # TypeFlag 1 (edge), StraightFlag 1
     pos = _put(out, pos, nb - 2, 4)       # NumBits
     if dx != 0 and dy != 0:
@@ -492,7 +493,7 @@ def _encode_records(pts, ring_start, ring_fill, ring_line, fill_bits, line_bits,
         pos = _put(out, pos, 1, 1)                           # StateMoveTo
         # at least two bits: some readers take a one-bit signed field as unsigned, and
         # would move to +1 where -1 is written
-        mb = max(2, _sbits(x0), _sbits(y0))
+        mb = larger(2, _sbits(x0), _sbits(y0))
         pos = _put(out, pos, mb, 5)
         pos = _put(out, pos, x0, mb)
         pos = _put(out, pos, y0, mb)

@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..kernels.scalars import larger
 from ..runtime.jit import kernel
 from ..shading.texture import sample_transformed
 from ..tolerance import TOL
@@ -614,7 +615,7 @@ def _crops(texels, levels, table, tex, origin_u, origin_v, step, width, height, 
         t = tex[k]
         w0 = size0[t, 0]
         h0 = size0[t, 1]
-        rho = max(step[k, 0], step[k, 1])
+        rho = larger(step[k, 0], step[k, 1])
         for j in range(height[k]):
             v = origin_v[k] + (j + 0.5) * step[k, 1]
             for i in range(width[k]):
@@ -636,7 +637,7 @@ def _strips(texels, levels, table, tex, uv0, uvd, margin, span, rows, offset, si
         w0 = size0[t, 0]
         h0 = size0[t, 1]
         length = math.sqrt(uvd[k, 0] ** 2 + uvd[k, 1] ** 2)
-        rho = max(1.0, length * span[k] / rows[k])
+        rho = larger(1.0, length * span[k] / rows[k])
         for j in range(rows[k]):
             f = (j + 0.5) * span[k] / rows[k] - margin[k]
             u = uv0[k, 0] + f * uvd[k, 0]

@@ -53,6 +53,7 @@ from ..errors import WorkLimitError
 from ..kernels.geometry import PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN
 from ..kernels.geometry import (edge_cut, newell_normals, normalised_points, plane_box,
                                 power_of_two_extent, split_by_plane)
+from ..kernels.scalars import larger, smaller
 from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
 from .seams import close_t_junctions
@@ -111,8 +112,8 @@ def _side_of(plane, LB, i, X, S, PV, q, tol):
     for kv in range(S[q], S[q + 1]):
         v = PV[kv]
         sd = pa * X[v, 0] + pb * X[v, 1] + pc * X[v, 2] + pd
-        hi = max(hi, sd)
-        lo = min(lo, sd)
+        hi = larger(hi, sd)
+        lo = smaller(lo, sd)
     return np.int64(hi > eps) + 2 * np.int64(lo < -eps)
 
 
@@ -143,7 +144,7 @@ def _first_list(PB, keep):
 def _draw_candidates(ids, LB, off, cnt, n_cand, rng):
     """Move n_cand distinct random entries of the list to its front (a partial
     Fisher-Yates shuffle); returns how many there are (at most the list's length)."""
-    nc = min(n_cand, cnt)
+    nc = smaller(n_cand, cnt)
     for c in range(nc):
         j = c + _rand_below(rng, cnt - c)
         ids[off + c], ids[off + j] = ids[off + j], ids[off + c]
@@ -156,7 +157,7 @@ def _draw_candidates(ids, LB, off, cnt, n_cand, rng):
 def _draw_sample(sample, off, cnt, rng):
     """The list positions that score the candidates: all of them, or a random sample when
     the list is longer than ``sample`` (the same for every candidate). Returns its size."""
-    n_sample = min(cnt, sample.shape[0])
+    n_sample = smaller(cnt, sample.shape[0])
     if n_sample < cnt:
         for k in range(n_sample):
             sample[k] = off + _rand_below(rng, cnt)
@@ -192,7 +193,7 @@ def _choose_root(PB, polys, lists, off, cnt, rng, sample, choice, tol):
             scored += 1
             if k & 15 == 15 and best_cost < np.inf:
                 left = abs(above - below) - (n_sample - k)
-                if split_weight * spans + max(left, 0) >= best_cost:
+                if split_weight * spans + larger(left, 0) >= best_cost:
                     break
             i = sample[k]
             q = ids[i]
@@ -416,7 +417,7 @@ def _build(batch, keep, tol, seed, choice, limits):
         node_plane, node_child, node_start = _add_node(node_plane, node_child, node_start, node,
                                                        PB, root, pending[wn, _PARENT],
                                                        pending[wn, _SIDE])
-        max_depth = max(max_depth, depth)
+        max_depth = larger(max_depth, depth)
         if cnt > code.shape[0]:
             code = grow(code, cnt)
         work += cnt

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.arrays import grow_ints, grow_rows
+from ..kernels.scalars import larger, smaller
 from ..runtime.blocks import over_range
 from ..runtime.jit import inline_kernel, kernel
 
@@ -46,7 +47,7 @@ def _append_piece(buf, nb, pstart, plen, npc, src, s, m):
 def _axis_min(pts, s, e, axis):
     lo = np.inf
     for k in range(s, e):
-        lo = min(lo, pts[k, axis])
+        lo = smaller(lo, pts[k, axis])
     return lo
 
 
@@ -54,7 +55,7 @@ def _axis_min(pts, s, e, axis):
 def _axis_max(pts, s, e, axis):
     hi = -np.inf
     for k in range(s, e):
-        hi = max(hi, pts[k, axis])
+        hi = larger(hi, pts[k, axis])
     return hi
 
 
@@ -104,7 +105,7 @@ def _outside_an_edge(A, a0, a1, B, b0, b1, eps):
         scale = 1.0 / np.hypot(ex, ey) if eps > 0.0 else 1.0
         deepest = -np.inf
         for v in range(b0, b1):
-            deepest = max(deepest, (ex * (B[v, 1] - A[k, 1]) - ey * (B[v, 0] - A[k, 0])) * scale)
+            deepest = larger(deepest, (ex * (B[v, 1] - A[k, 1]) - ey * (B[v, 0] - A[k, 0])) * scale)
         if deepest <= eps:
             return True
     return False
@@ -275,7 +276,7 @@ def _rest_slots(S, todo, occ_start, occ):
         room = m
         for e in range(occ_start[i], occ_start[i + 1]):
             room += S[occ[e] + 1] - S[occ[e]]
-        slot[t + 1] = slot[t] + min(room, 2 * m + _EXTRA_POINTS)
+        slot[t + 1] = slot[t] + smaller(room, 2 * m + _EXTRA_POINTS)
     return slot
 
 
@@ -336,7 +337,7 @@ def convex_pieces(P, S, todo, occ_start, occ, eps, thin, max_pieces):
                                     scratch)
         buf, pstart, plen, cur = scratch[0], scratch[1], scratch[2], scratch[3]
         count[t] = n
-        for c in range(max(n, 0)):
+        for c in range(larger(n, 0)):
             piece = cur[c]
             m = plen[piece]
             out = grow_rows(out, n_out + m)

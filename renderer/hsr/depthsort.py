@@ -67,6 +67,7 @@ from ..kernels.geometry import PLANE_A, PLANE_B, PLANE_BOX_WIDTH, PLANE_C, PLANE
 from ..kernels.geometry import XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN
 from ..kernels.geometry import overlap_xy, plane_box, power_of_two_extent, split_by_plane
 from ..kernels.grid import cell_range, grid_insert, grid_over, grid_shape, xy_boxes
+from ..kernels.scalars import larger, smaller
 from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 from .seams import close_t_junctions
@@ -595,16 +596,16 @@ def _regrid(PB, state, npoly, e_next, e_poly):
     for f in range(npoly):
         if state[f] == _HEAP or state[f] == _STACK:
             live += 1
-    size = np.empty(max(live, 1))
+    size = np.empty(larger(live, 1))
     x0 = y0 = np.inf
     x1 = y1 = -np.inf
     k = 0
     for f in range(npoly):
         if state[f] == _HEAP or state[f] == _STACK:
-            size[k] = max(PB[f, XMAX] - PB[f, XMIN], PB[f, YMAX] - PB[f, YMIN])
+            size[k] = larger(PB[f, XMAX] - PB[f, XMIN], PB[f, YMAX] - PB[f, YMIN])
             k += 1
-            x0, x1 = min(x0, PB[f, XMIN]), max(x1, PB[f, XMAX])
-            y0, y1 = min(y0, PB[f, YMIN]), max(y1, PB[f, YMAX])
+            x0, x1 = smaller(x0, PB[f, XMIN]), larger(x1, PB[f, XMAX])
+            y0, y1 = smaller(y0, PB[f, YMIN]), larger(y1, PB[f, YMAX])
     if live == 0:
         return 0.0, 0.0, 1.0, 1, 1, -np.ones(1, np.int64), e_next, e_poly, 0
     cell, nx, ny = grid_shape(x0, y0, x1, y1, np.median(size[:live]), live, 1e-12)
@@ -654,7 +655,7 @@ def _depth_sort(batch, first_grid, tol, limits):
     child = -np.ones(cap, np.int64)
     max_m = 3
     for f in range(n0):
-        max_m = max(max_m, Sg[f + 1] - Sg[f])
+        max_m = larger(max_m, Sg[f + 1] - Sg[f])
     scratch = (np.empty((4 * max_m, 3)), np.empty((4 * max_m, 3)))
     cutting = (np.empty(8, np.float64), np.empty(8, np.int64))
     gx0, gy0, cell, nx, ny = first_grid

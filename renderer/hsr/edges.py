@@ -36,6 +36,7 @@ import numpy as np
 from ..kernels.arrays import grow
 from ..model.derived import derived
 from ..kernels.grid import cell_range, grid_insert, grid_over, xy_boxes
+from ..kernels.scalars import larger, smaller
 from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 
@@ -229,7 +230,7 @@ def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
             x1 = a[0] + u1 * (b[0] - a[0])
             y0 = a[1] + u0 * (b[1] - a[1])
             y1 = a[1] + u1 * (b[1] - a[1])
-            i0, i1, j0, j1 = cell_range(min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1),
+            i0, i1, j0, j1 = cell_range(smaller(x0, x1), larger(x0, x1), smaller(y0, y1), larger(y0, y1),
                                         gx0, gy0, cell, nx, ny)
             for cy_ in range(j0, j1 + 1):
                 for cx_ in range(i0, i1 + 1):
@@ -240,8 +241,8 @@ def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
                         if stamp[f] == s_:
                             continue
                         stamp[f] = s_
-                        if (box[f, 1] < min(a[0], b[0]) or box[f, 0] > max(a[0], b[0])
-                                or box[f, 3] < min(a[1], b[1]) or box[f, 2] > max(a[1], b[1])):
+                        if (box[f, 1] < smaller(a[0], b[0]) or box[f, 0] > larger(a[0], b[0])
+                                or box[f, 3] < smaller(a[1], b[1]) or box[f, 2] > larger(a[1], b[1])):
                             continue
                         t0, t1 = _hidden_part(f, a, b, P, S, plane, eps_xy, eps_z)
                         if t0 >= t1:
@@ -344,9 +345,9 @@ def _where_positive(t0, t1, da, db):
     if da <= 0.0 and db <= 0.0:
         return 1.0, 0.0
     if da < 0.0:
-        t0 = max(t0, da / (da - db))
+        t0 = larger(t0, da / (da - db))
     elif db < 0.0:
-        t1 = min(t1, da / (da - db))
+        t1 = smaller(t1, da / (da - db))
     return t0, t1
 
 
@@ -368,7 +369,7 @@ def _pieces(s_, lo, hi, nh, out, npieces):
         b = hi[order[k]]
         k += 1
         while k < nh and lo[order[k]] <= b:
-            b = max(b, hi[order[k]])
+            b = larger(b, hi[order[k]])
             k += 1
         if a > t:
             out_seg[npieces] = s_

@@ -50,6 +50,7 @@ from ..kernels.arrays import grow_ints
 from ..model.batch import Polys, contiguous_attr
 from ..errors import WorkLimitError
 from ..kernels.grid import cell_range, grid_insert, grid_over, xy_boxes
+from ..kernels.scalars import smaller
 from ..runtime.jit import kernel
 from ..tolerance import TOL
 from .convex_rest import ONE_PIECE, PIECES, convex_apart, convex_pieces, convex_rests
@@ -185,7 +186,7 @@ def _lift(xy, src, X, A, S, PV, z_out, attr_out):
             wa = ((px - x0) * (X[vb, 1] - y0) - (X[vb, 0] - x0) * (py - y0)) / d
             wb = ((X[va, 0] - x0) * (py - y0) - (px - x0) * (X[va, 1] - y0)) / d
             w0 = 1.0 - wa - wb
-            worst = min(w0, min(wa, wb))
+            worst = smaller(w0, smaller(wa, wb))
             if worst > best:
                 best = worst
                 b0, b1, b2 = w0, wa, wb

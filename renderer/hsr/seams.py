@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.arrays import grow_floats, grow_ints
+from ..kernels.scalars import larger, smaller
 from ..runtime.jit import inline_kernel, kernel
 
 # an edge whose box covers more grid cells than this is walked cell block by cell block
@@ -40,7 +41,7 @@ def _slot(i, j, k, mask):
 @inline_kernel
 def _cell(x, lo, h):
     """The grid coordinate of x (cells of side h from lo; below lo counts as cell 0)."""
-    return max(int((x - lo) / h), 0)
+    return larger(int((x - lo) / h), 0)
 
 
 @inline_kernel
@@ -61,7 +62,7 @@ def _grid_of_new(X, first_new, nv, h):
         lo[c] = np.inf
     for w in range(first_new, nv):
         for c in range(3):
-            lo[c] = min(lo[c], X[w, c])
+            lo[c] = smaller(lo[c], X[w, c])
     n_new = nv - first_new
     size = 1
     while size < _SLOTS_PER_VERTEX * n_new:
@@ -120,15 +121,15 @@ def _find(X, S, PV, first_new, nv, eps, h):
             edge_id += 1
             # the cells the edge's box (grown by eps) covers, or for a long edge the blocks
             # of cells around points along it a cell apart
-            i0 = _cell(min(X[u, 0], X[v, 0]) - eps, lo[0], h)
-            i1 = _cell(max(X[u, 0], X[v, 0]) + eps, lo[0], h)
-            j0 = _cell(min(X[u, 1], X[v, 1]) - eps, lo[1], h)
-            j1 = _cell(max(X[u, 1], X[v, 1]) + eps, lo[1], h)
-            k0 = _cell(min(X[u, 2], X[v, 2]) - eps, lo[2], h)
-            k1 = _cell(max(X[u, 2], X[v, 2]) + eps, lo[2], h)
+            i0 = _cell(smaller(X[u, 0], X[v, 0]) - eps, lo[0], h)
+            i1 = _cell(larger(X[u, 0], X[v, 0]) + eps, lo[0], h)
+            j0 = _cell(smaller(X[u, 1], X[v, 1]) - eps, lo[1], h)
+            j1 = _cell(larger(X[u, 1], X[v, 1]) + eps, lo[1], h)
+            k0 = _cell(smaller(X[u, 2], X[v, 2]) - eps, lo[2], h)
+            k1 = _cell(larger(X[u, 2], X[v, 2]) + eps, lo[2], h)
             steps = 0
             if (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1) > _BOX_CELLS:
-                steps = max(i1 - i0, j1 - j0, k1 - k0) + 1
+                steps = larger(i1 - i0, j1 - j0, k1 - k0) + 1
             for step in range(steps + 1):
                 if steps > 0:
                     f = step / steps
@@ -138,9 +139,9 @@ def _find(X, S, PV, first_new, nv, eps, h):
                     a0, a1, b0, b1, c0, c1 = ci - 1, ci + 1, cj - 1, cj + 1, ck - 1, ck + 1
                 else:
                     a0, a1, b0, b1, c0, c1 = i0, i1, j0, j1, k0, k1
-                for ck in range(max(c0, 0), c1 + 1):
-                    for cj in range(max(b0, 0), b1 + 1):
-                        for ci in range(max(a0, 0), a1 + 1):
+                for ck in range(larger(c0, 0), c1 + 1):
+                    for cj in range(larger(b0, 0), b1 + 1):
+                        for ci in range(larger(a0, 0), a1 + 1):
                             q0 = _slot(ci, cj, ck, mask)
                             for q in range(slot_start[q0], slot_start[q0 + 1]):
                                 w = slot_vertex[q]

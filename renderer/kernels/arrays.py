@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scalars import larger
 from ..runtime.jit import inline_kernel, kernel
 
 
@@ -24,7 +25,7 @@ def grow(a, need):
     the first n copied."""
     if need <= a.shape[0]:
         return a
-    b = np.empty((max(need, 2 * a.shape[0] + 16),) + a.shape[1:], a.dtype)
+    b = np.empty((larger(need, 2 * a.shape[0] + 16),) + a.shape[1:], a.dtype)
     b[:a.shape[0]] = a
     return b
 

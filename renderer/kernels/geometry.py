@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scalars import bits_of, larger, smaller
 from ..runtime.blocks import ITEMS, over_items
 from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
@@ -69,12 +70,12 @@ def vertex_sum_and_box(points, vert, s, e):
         cx += x
         cy += y
         cz += z
-        x0 = min(x0, x)
-        x1 = max(x1, x)
-        y0 = min(y0, y)
-        y1 = max(y1, y)
-        z0 = min(z0, z)
-        z1 = max(z1, z)
+        x0 = smaller(x0, x)
+        x1 = larger(x1, x)
+        y0 = smaller(y0, y)
+        y1 = larger(y1, y)
+        z0 = smaller(z0, z)
+        z1 = larger(z1, z)
     return cx, cy, cz, x0, x1, y0, y1, z0, z1
 
 
@@ -310,7 +311,7 @@ def plane_box(X, S, PV, f, out):
     if length > 0.0:
         nx, ny, nz = nx / length, ny / length, nz / length
     out[PLANE_A], out[PLANE_B], out[PLANE_C] = nx, ny, nz
-    out[PLANE_D] = -(nx * cx + ny * cy + nz * cz) / max(e - s, 1)
+    out[PLANE_D] = -(nx * cx + ny * cy + nz * cz) / larger(e - s, 1)
     return length
 
 
@@ -407,13 +408,13 @@ def overlap_xy(X, S, PV, p, q, eps):
             for kk in range(S[p], S[p + 1]):
                 v = PV[kk]
                 t = ax * X[v, 0] + ay * X[v, 1]
-                lo1 = min(lo1, t)
-                hi1 = max(hi1, t)
+                lo1 = smaller(lo1, t)
+                hi1 = larger(hi1, t)
             for kk in range(S[q], S[q + 1]):
                 v = PV[kk]
                 t = ax * X[v, 0] + ay * X[v, 1]
-                lo2 = min(lo2, t)
-                hi2 = max(hi2, t)
+                lo2 = smaller(lo2, t)
+                hi2 = larger(hi2, t)
             if hi1 <= lo2 + eps or hi2 <= lo1 + eps:
                 return False
     return True
@@ -440,15 +441,15 @@ def _point_ranges(points, lo, hi, bad, first, last):
             lo[c, j] = np.inf
             hi[c, j] = -np.inf
         c0 = np.int64(c)
-        for v in range(c0 * step, min((c0 + 1) * step, n_points)):
+        for v in range(c0 * step, smaller((c0 + 1) * step, n_points)):
             for j in range(3):
                 x = points[v, j]
                 if not np.isfinite(x):
                     if bad[c] < 0:
                         bad[c] = v
                     continue
-                lo[c, j] = min(lo[c, j], x)
-                hi[c, j] = max(hi[c, j], x)
+                lo[c, j] = smaller(lo[c, j], x)
+                hi[c, j] = larger(hi[c, j], x)
 
 
 def box_chunks():
@@ -529,21 +530,21 @@ def _check_faces(points, centre, per_area_unit, min_area2, start, vert, bad, lo,
     smallest = INT64_MAX
     for f in range(lo, hi):
         s, e = start[f], start[f + 1]
-        smallest = min(smallest, e - s)
+        smallest = smaller(smallest, e - s)
         bad[f] = False
         if s < 0 or e > len(vert) or e <= s:
             continue
         if e - s == 3:
             a, b, d = vert[s], vert[s + 1], vert[s + 2]
-            lo_index = min(lo_index, a, b, d)
-            hi_index = max(hi_index, a, b, d)
+            lo_index = smaller(lo_index, a, b, d)
+            hi_index = larger(hi_index, a, b, d)
             bad[f] = degenerate_triangle(points, a, b, d, per_area_unit, min_area2)
             continue
         inside = True
         for k in range(s, e):
             v = vert[k]
-            lo_index = min(lo_index, v)
-            hi_index = max(hi_index, v)
+            lo_index = smaller(lo_index, v)
+            hi_index = larger(hi_index, v)
             inside &= (v >= 0) & (v < n_points)
         if not inside:
             continue
@@ -567,8 +568,8 @@ def _check_triangles(points, per_area_unit, min_area2, vert, bad, lo, hi):
     three = np.uintp(3)
     for f in range(lo, hi):
         a, b, d = vert[three * f], vert[three * f + np.uintp(1)], vert[three * f + np.uintp(2)]
-        lo_index = min(lo_index, min(a, min(b, d)))
-        hi_index = max(hi_index, max(a, max(b, d)))
+        lo_index = smaller(lo_index, smaller(a, smaller(b, d)))
+        hi_index = larger(hi_index, larger(a, larger(b, d)))
         bad[f] = degenerate_triangle(points, a, b, d, per_area_unit, min_area2)
     return lo_index, hi_index
 
@@ -629,7 +630,7 @@ def _unit_newell(points, centre, half, start, vert, unit, plane, lo, hi):
     for f in range(lo, hi):
         s, e = start[f], start[f + 1]
         nx, ny, nz = newell_normal_about(points, vert, s, e, c, half)
-        big = max(abs(nx), abs(ny), abs(nz))
+        big = larger(abs(nx), abs(ny), abs(nz))
         if big > 0.0:
             nx, ny, nz = nx / big, ny / big, nz / big
         length = np.sqrt(nx * nx + ny * ny + nz * nz)
@@ -743,7 +744,7 @@ def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
     step = (n_ids + chunks - 1) // chunks
     for c in prange(chunks):
         good = True
-        for a in range(c * step, min((c + 1) * step, n_ids)):
+        for a in range(c * step, smaller((c + 1) * step, n_ids)):
             s, e = offset[a], offset[a + 1]
             if e - s > SCAN_DEGREE:
                 target[s:e].sort()
@@ -751,7 +752,7 @@ def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
         ok[c] = good
     for c in prange(chunks):
         good = True
-        for a in range(c * step, min((c + 1) * step, n_ids)):
+        for a in range(c * step, smaller((c + 1) * step, n_ids)):
             s, e = offset[a], offset[a + 1]
             for i in range(s, e):
                 b = target[i]
@@ -789,17 +790,16 @@ def _hash_rounded(points, scale, table, here, out):
     """Id of every row of ``points`` (V, 3), equal for rows equal once rounded to
     1/``scale`` (numpy's ``round``: rint(x * scale) / scale, with -0.0 taken as 0.0),
     numbered in order of first appearance (open addressing on the rounded values' bit
-    patterns, linear probing). ``here``: a (3,) float64 scratch row, read as int64 bits."""
+    patterns, linear probing). ``here``: a (3,) float64 scratch row."""
     mask = len(table) - 1
     for k in range(len(table)):
         table[k] = -1
-    here_bits = here.view(np.int64)
     n = 0
     for v in range(points.shape[0]):
         h = np.uint64(14695981039346656037)
         for j in range(3):
             here[j] = np.rint(points[v, j] * scale) / scale + 0.0
-            h = (h ^ np.uint64(here_bits[j])) * np.uint64(1099511628211)
+            h = (h ^ bits_of(here[j])) * np.uint64(1099511628211)
         h ^= h >> np.uint64(29)
         slot = np.int64(h & np.uint64(mask))
         while True:

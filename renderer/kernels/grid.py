@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .arrays import grow_ints
+from .scalars import larger, smaller
 from ..runtime.jit import inline_kernel
 
 
@@ -55,8 +56,8 @@ def grid_shape(x0, y0, x1, y1, typical, n, min_span):
     """Cell size and shape (cell, nx, ny) of a grid over n boxes within [x0, x1] x [y0, y1]
     whose typical size is ``typical``: cells about twice a typical box, never more than
     about 4 n of them nor more than 2048 a side."""
-    span = max(x1 - x0, y1 - y0, min_span)
-    cell = max(2.0 * typical, span / max(1.0, np.sqrt(4.0 * n)), span / 2048.0)
+    span = larger(x1 - x0, y1 - y0, min_span)
+    cell = larger(2.0 * typical, span / larger(1.0, np.sqrt(4.0 * n)), span / 2048.0)
     nx = int(np.floor((x1 - x0) / cell)) + 1
     ny = int(np.floor((y1 - y0) / cell)) + 1
     return cell, nx, ny
@@ -65,10 +66,10 @@ def grid_shape(x0, y0, x1, y1, typical, n, min_span):
 @inline_kernel
 def cell_range(xmin, xmax, ymin, ymax, gx0, gy0, cell, nx, ny):
     """Columns i0..i1 and rows j0..j1 of the cells a box meets (clamped to the grid)."""
-    i0 = min(max(int((xmin - gx0) / cell), 0), nx - 1)
-    i1 = min(max(int((xmax - gx0) / cell), 0), nx - 1)
-    j0 = min(max(int((ymin - gy0) / cell), 0), ny - 1)
-    j1 = min(max(int((ymax - gy0) / cell), 0), ny - 1)
+    i0 = smaller(larger(int((xmin - gx0) / cell), 0), nx - 1)
+    i1 = smaller(larger(int((xmax - gx0) / cell), 0), nx - 1)
+    j0 = smaller(larger(int((ymin - gy0) / cell), 0), ny - 1)
+    j1 = smaller(larger(int((ymax - gy0) / cell), 0), ny - 1)
     return i0, i1, j0, j1
 
 

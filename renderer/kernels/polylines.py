@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scalars import smaller
 from ..runtime.jit import kernel
 
 #: points of pieces' ends are matched on a grid this many steps a pixel, finer than any
@@ -135,7 +136,7 @@ def _dashes(xy, start, on, off):
             t = 0.0
             while t < length:
                 left = (on - phase) if phase < on else (period - phase)
-                step = min(left, length - t)
+                step = smaller(left, length - t)
                 if phase < on:
                     # a dash, or the part of one before a corner, as a piece of its own
                     out[n, 0] = ax + dx * t / length

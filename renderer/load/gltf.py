@@ -37,6 +37,7 @@ import numpy as np
 
 from ..kernels import geometry
 from ..errors import SceneError
+from ..kernels.scalars import larger, smaller
 from ..runtime.jit import kernel, parallel_kernel, prange, thread_count
 from ..model.batch import read_only
 from ..model.scene import Measured, SceneWarning, make_scene, unique_part_names
@@ -321,8 +322,8 @@ def _index_range(index):
     (a flat loop from 0), where numpy's min and max make two."""
     lowest = highest = index[0]
     for i in range(index.shape[0]):
-        lowest = min(lowest, index[i])
-        highest = max(highest, index[i])
+        lowest = smaller(lowest, index[i])
+        highest = larger(highest, index[i])
     return lowest, highest
 
 
@@ -346,7 +347,7 @@ def _place(points, normals, linear, shift, normal_map, moved, first, out_points,
         x0, y0, z0 = box_lo[c, 0], box_lo[c, 1], box_lo[c, 2]
         x1, y1, z1 = box_hi[c, 0], box_hi[c, 1], box_hi[c, 2]
         bad = box_bad[c]
-        for v in range(max(c * step, first), min((c + 1) * step, first + n)):
+        for v in range(larger(c * step, first), smaller((c + 1) * step, first + n)):
             i = v - first
             x, y, z = (np.float64(points[i, 0]), np.float64(points[i, 1]),
                        np.float64(points[i, 2]))
@@ -358,15 +359,15 @@ def _place(points, normals, linear, shift, normal_map, moved, first, out_points,
             # point_box's fold: a coordinate that is not finite marks the point, and is
             # left out of the bounds
             if np.isfinite(x):
-                x0, x1 = min(x0, x), max(x1, x)
+                x0, x1 = smaller(x0, x), larger(x1, x)
             elif bad < 0:
                 bad = v
             if np.isfinite(y):
-                y0, y1 = min(y0, y), max(y1, y)
+                y0, y1 = smaller(y0, y), larger(y1, y)
             elif bad < 0:
                 bad = v
             if np.isfinite(z):
-                z0, z1 = min(z0, z), max(z1, z)
+                z0, z1 = smaller(z0, z), larger(z1, z)
             elif bad < 0:
                 bad = v
             if have_normals:

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ..kernels.geometry import newell_normal, vertex_sum_and_box
+from ..kernels.scalars import larger
 from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 
@@ -61,7 +62,7 @@ def _convex_planar(points, start, vert, rel_tol, turn_tol, winding_tol, out):
         cx /= n
         cy /= n
         cz /= n
-        size = max(x1 - x0, max(y1 - y0, z1 - z0))
+        size = larger(x1 - x0, larger(y1 - y0, z1 - z0))
         planar = True
         for k in range(s, e):
             p = vert[k]
@@ -143,7 +144,7 @@ def _ear_clip(points, start, vert, faces, area_tol, tri_start, tri_out):
             p = vert[s + k]
             x[k] = points[p, 0] * ux + points[p, 1] * uy + points[p, 2] * uz
             y[k] = points[p, 0] * vx + points[p, 1] * vy + points[p, 2] * vz
-        span = max(x.max() - x.min(), y.max() - y.min())
+        span = larger(x.max() - x.min(), y.max() - y.min())
         eps = area_tol * span * span
         prv = np.empty(n, np.int64)
         nxt = np.empty(n, np.int64)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.geometry import normalising_frame
+from ..kernels.scalars import larger
 from ..runtime.jit import kernel, parallel_kernel, prange
 from .derived import derived
 
@@ -128,7 +129,7 @@ def _centroids_and_normals(points, centre, half, start, vert, run, out_point, ou
         out_point[i, 0] = centre[0] + px * half
         out_point[i, 1] = centre[1] + py * half
         out_point[i, 2] = centre[2] + pz * half
-        big = max(abs(ax), abs(ay), abs(az))
+        big = larger(abs(ax), abs(ay), abs(az))
         if big > 0.0:
             ax, ay, az = ax / big, ay / big, az / big
             length = np.sqrt(ax * ax + ay * ay + az * az)
@@ -192,7 +193,7 @@ def _polygon_colour_means(colours, start, vert, run, stamp, out):
             for c in range(n):
                 out[i, c] += colours[v, c]
         for c in range(n):
-            out[i, c] /= max(count, 1)
+            out[i, c] /= larger(count, 1)
 
 
 def vertex_colour_means(scene, colours: np.ndarray) -> np.ndarray | None:

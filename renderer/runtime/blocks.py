@@ -21,10 +21,10 @@ points. A loop ``for i in range(lo, hi)`` with a signed ``lo`` makes numba wrap 
 (bench/README.md "Compiled kernels that travel, and serial kernels over blocks"); with
 unsigned bounds ``i`` is unsigned and the wrap-around is gone. Arithmetic on such an index
 is the kernel's to type deliberately (numba 0.68): ``i + 1`` or ``i * n`` is int64 (a signed
-index again, wrapped around), ``min``/``max`` of ``i`` and an int64, or a variable that is
-``i`` on one branch and an int64 on another, is float64, which numba refuses as an index
-(loudly): keep both sides unsigned (``np.uintp(n)``, ``c * size`` with ``size`` a uintp), or
-cast with ``np.int64(i)`` where signed is meant.
+index again, wrapped around), ``smaller``/``larger`` (``min``/``max``) of ``i`` and an
+int64, or a variable that is ``i`` on one branch and an int64 on another, is float64, which
+numba refuses as an index (loudly): keep both sides unsigned (``np.uintp(n)``, ``c * size``
+with ``size`` a uintp), or cast with ``np.int64(i)`` where signed is meant.
 
 What a serial loop pays that a ``prange``'s body does not (bench/README.md "Serial kernels
 over blocks of items"): numba counts a reference up and down, two atomic operations, each

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from ..kernels.polylines import dashes, polylines
+from ..kernels.scalars import larger
 from ..runtime.jit import kernel
 from . import outline
 
@@ -66,7 +67,7 @@ def _mark(xy, start, mark):
         for v in range(start[k], start[k + 1] - 1):
             ax, ay = xy[v, 0], xy[v, 1]
             dx, dy = xy[v + 1, 0] - ax, xy[v + 1, 1] - ay
-            n = int(math.ceil(4.0 * max(abs(dx), abs(dy)))) + 1
+            n = int(math.ceil(4.0 * larger(abs(dx), abs(dy)))) + 1
             for i in range(n + 1):
                 x = int(math.floor(ax + dx * i / n))
                 y = int(math.floor(ay + dy * i / n))

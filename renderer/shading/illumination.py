@@ -28,6 +28,7 @@ from collections import namedtuple
 
 import numpy as np
 
+from ..kernels.scalars import larger, smaller
 from ..model.batch import table_and_column
 from ..runtime.blocks import over_items
 from ..runtime.jit import inline_kernel, items_kernel, kernel
@@ -82,10 +83,10 @@ def _towards_light(lights, i, px, py, pz):
         lx /= d
         ly /= d
         lz /= d
-    att = 1.0 / max(lights[i, 14] + lights[i, 15] * d + lights[i, 16] * d * d, 1.0)
+    att = 1.0 / larger(lights[i, 14] + lights[i, 15] * d + lights[i, 16] * d * d, 1.0)
     if kind == 2:
         cos_s = -(lx * lights[i, 10] + ly * lights[i, 11] + lz * lights[i, 12])
-        angle = math.acos(min(max(cos_s, -1.0), 1.0))
+        angle = math.acos(smaller(larger(cos_s, -1.0), 1.0))
         beam, cutoff = lights[i, 17], lights[i, 18]
         if angle >= cutoff:
             return False, lx, ly, lz, att
@@ -238,7 +239,7 @@ def _light_points(pts, mats, lights, side, clamp, out, lo, hi):
                        spec_mode)
         r, g, b, f = _lit_colour(pts, j, mats, m, f)
         if clamp:
-            r, g, b = min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
+            r, g, b = smaller(larger(r, 0.0), 1.0), smaller(larger(g, 0.0), 1.0), smaller(larger(b, 0.0), 1.0)
         lit[i, 0], lit[i, 1], lit[i, 2] = r, g, b
         if want:
             for c in range(6):

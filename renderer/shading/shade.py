@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels.scalars import larger, smaller
 from ..model import source_faces
 from ..model.derived import derived
 from ..model.batch import FaceTable, Polys, read_only
@@ -581,7 +582,7 @@ def _gouraud_at(bary, tri, lit, back, two, front, t, y, x):
     r = b0 * colours[i0, 0] + b1 * colours[i1, 0] + b2 * colours[i2, 0]
     g = b0 * colours[i0, 1] + b1 * colours[i1, 1] + b2 * colours[i2, 1]
     b = b0 * colours[i0, 2] + b1 * colours[i1, 2] + b2 * colours[i2, 2]
-    return min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
+    return smaller(larger(r, 0.0), 1.0), smaller(larger(g, 0.0), 1.0), smaller(larger(b, 0.0), 1.0)
 
 
 @inline_kernel
@@ -878,7 +879,7 @@ def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_s
             if int(mats[m, 17]) >= 0 and have_uv and mode != 3 and mats[m, 13] == 0.0:
                 _emissive_texel(mats, m, cols, atlas, corners, weights, x, y, acc, px)
             for c in range(3):
-                picture[y, x, c] = min(max(px[c], 0.0), 1.0)
+                picture[y, x, c] = smaller(larger(px[c], 0.0), 1.0)
             picture[y, x, 3] = 1.0
             alpha_out[y, x] = alpha
 

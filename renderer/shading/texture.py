@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from ..kernels.scalars import larger, smaller
 from ..runtime.jit import kernel, parallel_kernel, prange
 from ..model.scene import MAG_FILTERS, MIN_FILTERS
 from ..kernels.srgb import decode as srgb_decode
@@ -181,11 +182,11 @@ def _texel(texels, levels, lv, i, j, rs, rt, out):
     if rs:
         i = i % w
     else:
-        i = min(max(i, 0), w - 1)
+        i = smaller(larger(i, 0), w - 1)
     if rt:
         j = j % h
     else:
-        j = min(max(j, 0), h - 1)
+        j = smaller(larger(j, 0), h - 1)
     k = levels[lv, 0] + j * w + i
     for c in range(4):
         out[c] += out[4] * texels[k, c]
@@ -238,7 +239,7 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     ay = (m3 * dsdx + m4 * dtdx) * h0
     bx = (m0 * dsdy + m1 * dtdy) * w0
     by = (m3 * dsdy + m4 * dtdy) * h0
-    rho = max(math.sqrt(ax * ax + ay * ay), math.sqrt(bx * bx + by * by))
+    rho = larger(math.sqrt(ax * ax + ay * ay), math.sqrt(bx * bx + by * by))
     sample_transformed(texels, levels, table, tex, ss, tt, rho, acc)
 
 
@@ -250,11 +251,11 @@ def sample_transformed(texels, levels, table, tex, ss, tt, rho, acc):
     rs = table[tex, 2] != 0.0
     rt = table[tex, 3] != 0.0
     if not rs:
-        ss = min(max(ss, 0.0), 1.0)
+        ss = smaller(larger(ss, 0.0), 1.0)
     else:
         ss = ss - math.floor(ss)
     if not rt:
-        tt = min(max(tt, 0.0), 1.0)
+        tt = smaller(larger(tt, 0.0), 1.0)
     else:
         tt = tt - math.floor(tt)
     first = int(table[tex, 0])
@@ -273,7 +274,7 @@ def sample_transformed(texels, levels, table, tex, ss, tt, rho, acc):
     if n_levels == 1 or mip < 0.0:
         l0, frac = 0, 0.0
     else:
-        lod = min(math.log2(rho), n_levels - 1.0)
+        lod = smaller(math.log2(rho), n_levels - 1.0)
         if mip == 0.0:
             # the nearest level (OpenGL: the one of lod rounded half down)
             l0, frac = int(math.ceil(lod - 0.5)), 0.0
@@ -325,8 +326,8 @@ def _face_means(texels, levels, table, face_tex, uv, start, vert, out):
             s, t = uv[vert[k], c0], uv[vert[k], c0 + 1]
             ss += s
             tt += t
-            s0, s1 = min(s0, s), max(s1, s)
-            t0, t1 = min(t0, t), max(t1, t)
+            s0, s1 = smaller(s0, s), larger(s1, s)
+            t0, t1 = smaller(t0, t), larger(t1, t)
         n = start[f + 1] - start[f]
         sample(texels, levels, table, tex, ss / n, tt / n, s1 - s0, 0.0, 0.0, t1 - t0, acc)
         for c in range(4):

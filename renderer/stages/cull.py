@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels.scalars import smaller
 from ..model.batch import Polys, read_only
 from ..runtime.blocks import over_items
 from ..runtime.jit import inline_kernel, items_kernel, parallel_kernel, prange
@@ -87,7 +88,7 @@ def _decide(xyzw, start, vert, back_faces, one_sided, face, keep, counts, lo, hi
     for c in range(lo, hi):
         n_keep = n_vert = n_bad = 0
         # unsigned polygon indices, as the chunks': no wrap-around at each access
-        for f in range(c * size, min(F, c * size + size)):
+        for f in range(c * size, smaller(F, c * size + size)):
             k = _verdict(_area2(xyzw, vert, start[f], start[f + 1]),
                          _culls(back_faces, one_sided, face, f))
             keep[f] = k
@@ -111,7 +112,7 @@ def _decide_triangles(xyzw, tri, back_faces, one_sided, face, keep, counts):
                            _culls(back_faces, one_sided, face, f))
     for c in prange(counts.shape[0]):
         n_keep = n_bad = 0
-        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
+        for f in range(c * CHUNK, smaller(F, (c + 1) * CHUNK)):
             k = keep[f]
             n_keep += k == 1
             n_bad += k == 2
@@ -126,7 +127,7 @@ def _write_kept_triangles(tri, face, keep, offsets, out_tri, out_face):
     F = tri.shape[0]
     for c in prange(offsets.shape[0]):
         j = offsets[c, 0]
-        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
+        for f in range(c * CHUNK, smaller(F, (c + 1) * CHUNK)):
             if keep[f] == 1:
                 out_tri[j, 0] = tri[f, 0]
                 out_tri[j, 1] = tri[f, 1]
@@ -141,7 +142,7 @@ def _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face)
     F = len(start) - 1
     for c in prange(offsets.shape[0]):
         j, o = offsets[c, 0], offsets[c, 1]
-        for f in range(c * CHUNK, min(F, (c + 1) * CHUNK)):
+        for f in range(c * CHUNK, smaller(F, (c + 1) * CHUNK)):
             if keep[f] == 1:
                 s, e = start[f], start[f + 1]
                 if e - s == 3:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ..kernels.scalars import larger, smaller
 from ..runtime.blocks import over_items, over_parts
 from ..runtime.jit import inline_kernel, items_kernel, kernel
 
@@ -63,8 +64,8 @@ def _snap(xyzw, sx, sy, ox, oy, fx, fy, finite, lo, hi):
               and np.isfinite(xyzw[i, 2]) and np.isfinite(xyzw[i, 3]))
         finite[i] = ok
         n_bad += 0 if ok else 1
-        x = min(max(ox + sx * xyzw[i, 0], -GUARD), GUARD)
-        y = min(max(oy - sy * xyzw[i, 1], -GUARD), GUARD)
+        x = smaller(larger(ox + sx * xyzw[i, 0], -GUARD), GUARD)
+        y = smaller(larger(oy - sy * xyzw[i, 1], -GUARD), GUARD)
         fx[i] = np.int32(np.rint(x * ONE)) if ok else 0
         fy[i] = np.int32(np.rint(y * ONE)) if ok else 0
     return n_bad
@@ -78,11 +79,11 @@ def _rows(fx, fy, tri, width, height, rows, lo, hi):
     for t in range(lo, hi):
         i0, i1, i2 = tri[t, 0], tri[t, 1], tri[t, 2]
         x0, x1, x2 = np.int64(fx[i0]), np.int64(fx[i1]), np.int64(fx[i2])
-        xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
-        xmax = min((max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
+        xmin = larger((smaller(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
+        xmax = smaller((larger(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
         y0, y1, y2 = np.int64(fy[i0]), np.int64(fy[i1]), np.int64(fy[i2])
-        rows[t, 0] = max((min(y0, y1, y2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
-        rows[t, 1] = min((max(y0, y1, y2) - HALF) >> SUBPIXEL_BITS, height - 1)
+        rows[t, 0] = larger((smaller(y0, y1, y2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
+        rows[t, 1] = smaller((larger(y0, y1, y2) - HALF) >> SUBPIXEL_BITS, height - 1)
         if xmin > xmax:
             rows[t, 0] = 1
             rows[t, 1] = 0
@@ -179,9 +180,9 @@ def _edge_bounds(e, s, tie, lo, hi):
     """lo..hi narrowed to the centres j inside one edge, e + s j >= tie, s = a ONE
     (lo > hi: none, also when the edge is horizontal with the row outside it)."""
     if s > 0:
-        lo = max(lo, -((e - tie) // s))
+        lo = larger(lo, -((e - tie) // s))
     elif s < 0:
-        hi = min(hi, (e - tie) // (-s))
+        hi = smaller(hi, (e - tie) // (-s))
     elif e < tie:
         hi = lo - 1
     return lo, hi
@@ -242,8 +243,8 @@ def _raster(snapped, ids, zbuf_f, zbuf_i, bary, ceiling, mode, parts, part):
             i1, i2 = i2, i1
             x1, y1, x2, y2 = x2, y2, x1, y1
         # pixels whose centres (px + 1/2) fall in the bounding box
-        xmin = max((min(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
-        xmax = min((max(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
+        xmin = larger((smaller(x0, x1, x2) - HALF + ONE - 1) >> SUBPIXEL_BITS, 0)
+        xmax = smaller((larger(x0, x1, x2) - HALF) >> SUBPIXEL_BITS, width - 1)
         if xmin > xmax:
             continue
         # edge k goes from vertex k+1 to k+2 and is opposite vertex k
@@ -276,7 +277,7 @@ def _raster(snapped, ids, zbuf_f, zbuf_i, bary, ceiling, mode, parts, part):
                 ix = xmin + j
                 if depth_test:
                     if int_depth:
-                        zc = min(max(zz, 0.0), 1.0)
+                        zc = smaller(larger(zz, 0.0), 1.0)
                         zi = np.int32(zc * DEPTH24 + 0.5)
                         if zi <= zbuf_i[iy, ix]:
                             zz += dzdx
@@ -290,7 +291,7 @@ def _raster(snapped, ids, zbuf_f, zbuf_i, bary, ceiling, mode, parts, part):
                             continue
                         zbuf_f[iy, ix] = zf
                 elif int_depth:
-                    zbuf_i[iy, ix] = np.int32(min(max(zz, 0.0), 1.0) * DEPTH24 + 0.5)
+                    zbuf_i[iy, ix] = np.int32(smaller(larger(zz, 0.0), 1.0) * DEPTH24 + 0.5)
                 else:
                     zbuf_f[iy, ix] = np.float32(zz)
                 ids[iy, ix] = t
