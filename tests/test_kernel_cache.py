@@ -108,6 +108,46 @@ def test_a_kernel_called_with_constants_is_compiled_once():
     assert _called_with_constants(replaced=True) == 1
 
 
+def _slice_error(replaced: bool) -> tuple[str, list]:
+    """The message of a slice assigned an array of another shape, and the functions numba
+    compiled for the kernel that does it."""
+    import numba
+    import numpy as np
+    from numba.core import event
+
+    def assign(a, b):
+        a[1:] = b
+
+    kernel = numba.njit(assign)
+    if replaced:
+        jit._slice_errors_unformatted(kernel)
+    compiled = []
+
+    class Compiles(event.Listener):
+        def on_start(self, ev):
+            compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+
+        def on_end(self, ev):
+            pass
+
+    with event.install_listener("numba:compile", Compiles()):
+        with pytest.raises(ValueError) as raised:
+            kernel(np.zeros((3, 2, 2)), np.ones((4, 2, 2)))
+    return str(raised.value), compiled
+
+
+def test_a_kernel_s_slice_error_compiles_no_message_formatting():
+    """numba formats the shapes into the message with string functions it compiles in every
+    process (seconds); the kernels' decorators raise its plain message. Should numba stop
+    formatting, the last assertion fails and the replacement can go."""
+    message, compiled = _slice_error(replaced=True)
+    assert message == jit.SLICE_SHAPES_DIFFER
+    assert compiled == ["_slice_error.<locals>.assign"]
+    assert all(k._compiler.compile.__name__ == "compile_unformatted" for k in jit.KERNELS)
+    message, _ = _slice_error(replaced=False)
+    assert message == "cannot assign slice of shape (2, 2, 2) from input of shape (4, 2, 2)"
+
+
 def test_kernels_are_compiled_for_the_named_baseline_on_this_machine():
     """This machine (an x86-64 with AVX2, FMA, BMI2) compiles for x86-64-v3, and the
     code generator's target, which keys every kernel, says so."""

@@ -28,7 +28,9 @@ wait for ``vrender.tune_process()``.
 import contextlib
 
 import numba
-from numba.core import event, types
+from numba.core import cgutils, event, types
+from numba.core.typing import signature
+from numba.extending import intrinsic
 
 from . import firstrun
 from .cache import KernelCache, choose_target
@@ -44,7 +46,11 @@ KERNELS: list = []
 #: the loading and caching ones are ``patches.PATCHES`` and ``cache.NEEDS``)
 NEEDS = ("numba.core.dispatcher.Dispatcher.enable_caching",  # what sets the ``_cache`` replaced
          "numba.core.dispatcher.Dispatcher.get_call_template",
-         "numba.core.types.unliteral")
+         "numba.core.types.unliteral",
+         "numba.core.dispatcher._FunctionCompiler.compile",
+         "numba.np.arrayobj.raise_with_shape_context",
+         "numba.core.callconv.CPUCallConv.return_user_exc",
+         "numba.core.cgutils.if_unlikely")
 
 
 def _typed_without_literals(dispatcher) -> None:
@@ -61,13 +67,54 @@ def _typed_without_literals(dispatcher) -> None:
     dispatcher.get_call_template = get_call_template
 
 
+SLICE_SHAPES_DIFFER = "cannot assign slice from input of different size"
+
+
+@intrinsic
+def _slice_shapes_differ(typingctx, src_shapes, index_shape):
+    """Raise ``ValueError(SLICE_SHAPES_DIFFER)``: numba's message for a slice assigned an
+    array of another shape, as its targets without strings have it."""
+    def codegen(context, builder, sig, args):
+        with cgutils.if_unlikely(builder, cgutils.true_bit):
+            context.call_conv.return_user_exc(builder, ValueError, (SLICE_SHAPES_DIFFER,))
+        return context.get_dummy_value()
+
+    return signature(types.none, src_shapes, index_shape), codegen
+
+
+def _slice_errors_unformatted(dispatcher) -> None:
+    """A slice assigned an array of another shape raises ``ValueError`` without the two
+    shapes in its message. numba formats that message with its string functions, compiled
+    in every process for each number of dimensions met: about 4 s of the first kernel that
+    assigns an array to a slice (bench/README.md "The house's compile at a third"). The
+    message numba would read is swapped only while one of these kernels compiles, under
+    numba's compiler lock, which every compilation holds."""
+    compiler = dispatcher._compiler
+    compile_ = compiler.compile
+
+    def compile_unformatted(args, return_type):
+        from numba.core.compiler_lock import global_compiler_lock
+        from numba.np import arrayobj
+
+        with global_compiler_lock:
+            held = arrayobj.raise_with_shape_context
+            arrayobj.raise_with_shape_context = _slice_shapes_differ
+            try:
+                return compile_(args, return_type)
+            finally:
+                arrayobj.raise_with_shape_context = held
+
+    compiler.compile = compile_unformatted
+
+
 def _listed(decorator):
     """``decorator``, which also lists the dispatcher it makes in ``KERNELS``, caches it in
-    ``KernelCache`` and types its calls without literals."""
+    ``KernelCache``, types its calls without literals and leaves slice errors unformatted."""
     def make(f):
         dispatcher = decorator(f)
         dispatcher._cache = KernelCache(f)
         _typed_without_literals(dispatcher)
+        _slice_errors_unformatted(dispatcher)
         KERNELS.append(dispatcher)
         return dispatcher
     return make
