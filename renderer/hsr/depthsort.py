@@ -68,6 +68,7 @@ from ..kernels.geometry import XMAX, XMIN, YMAX, YMIN, ZMAX, ZMIN
 from ..kernels.geometry import overlap_xy, plane_box, power_of_two_extent, split_by_plane
 from ..kernels.grid import cell_range, grid_insert, grid_over, grid_shape, xy_boxes
 from ..kernels.scalars import larger, smaller
+from ..kernels.sort import median
 from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 from .seams import close_t_junctions
@@ -608,7 +609,7 @@ def _regrid(PB, state, npoly, e_next, e_poly):
             y0, y1 = smaller(y0, PB[f, YMIN]), larger(y1, PB[f, YMAX])
     if live == 0:
         return 0.0, 0.0, 1.0, 1, 1, -np.ones(1, np.int64), e_next, e_poly, 0
-    cell, nx, ny = grid_shape(x0, y0, x1, y1, np.median(size[:live]), live, 1e-12)
+    cell, nx, ny = grid_shape(x0, y0, x1, y1, median(size[:live]), live, 1e-12)
     cell_head = -np.ones(nx * ny, np.int64)
     ne = 0
     for f in range(npoly):

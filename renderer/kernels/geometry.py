@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .scalars import bits_of, larger, smaller
+from .sort import heap_sort
 from ..runtime.blocks import ITEMS, over_items
 from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
 from ..tolerance import TOL
@@ -728,7 +729,13 @@ def _count_in(target, s, e, value):
         for j in range(s, e):
             n += target[j] == value
         return n
-    lo = s + np.searchsorted(target[s:e], value)
+    lo, hi = s, e
+    while lo < hi:  # the first place not below value
+        mid = (lo + hi) >> 1
+        if target[mid] < value:
+            lo = mid + 1
+        else:
+            hi = mid
     hi = lo
     while hi < e and target[hi] == value:
         hi += 1
@@ -747,7 +754,7 @@ def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
         for a in range(c * step, smaller((c + 1) * step, n_ids)):
             s, e = offset[a], offset[a + 1]
             if e - s > SCAN_DEGREE:
-                target[s:e].sort()
+                heap_sort(target, s, e)
         # every vertex of a high degree must be sorted before any chunk reads it
         ok[c] = good
     for c in prange(chunks):
