@@ -55,12 +55,15 @@ def _attributes_read(code) -> set:
     return names
 
 
-def test_no_kernel_sorts_or_searches_with_numbas_quicksort():
+def test_no_kernel_sorts_searches_or_reduces_an_array_with_numbas_functions():
+    """Each compiles a few functions of numba's per element type in every process.
+    ``np.argsort`` stays: it orders equal keys as numba's quicksort does, and the
+    depth-sort's list of polygons and the edges' pieces are in that order."""
     from vrender.renderer.jobs.warmup import kernel_modules
     from vrender.renderer.runtime.jit import KERNELS
 
     kernel_modules()
-    numbas = {"sort", "median", "searchsorted", "partition", "percentile"}
+    numbas = {"sort", "median", "searchsorted", "partition", "percentile", "max", "min"}
     calling = sorted(f"{d.py_func.__module__}.{d.py_func.__qualname__}" for d in KERNELS
                      if numbas & _attributes_read(d.py_func.__code__))
     assert len(KERNELS) > 200 and calling == []

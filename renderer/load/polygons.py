@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ..kernels.geometry import newell_normal, vertex_sum_and_box
-from ..kernels.scalars import larger
+from ..kernels.scalars import larger, smaller
 from ..runtime.jit import inline_kernel, kernel
 from ..tolerance import TOL
 
@@ -140,11 +140,15 @@ def _ear_clip(points, start, vert, faces, area_tol, tri_start, tri_out):
         ux, uy, uz, vx, vy, vz = _plane_basis(nx, ny, nz)
         x = np.empty(n)
         y = np.empty(n)
+        x0 = y0 = np.inf
+        x1 = y1 = -np.inf
         for k in range(n):
             p = vert[s + k]
             x[k] = points[p, 0] * ux + points[p, 1] * uy + points[p, 2] * uz
             y[k] = points[p, 0] * vx + points[p, 1] * vy + points[p, 2] * vz
-        span = larger(x.max() - x.min(), y.max() - y.min())
+            x0, x1 = smaller(x0, x[k]), larger(x1, x[k])
+            y0, y1 = smaller(y0, y[k]), larger(y1, y[k])
+        span = larger(x1 - x0, y1 - y0)
         eps = area_tol * span * span
         prv = np.empty(n, np.int64)
         nxt = np.empty(n, np.int64)

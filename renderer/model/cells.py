@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.geometry import merge_coincident
+from ..kernels.scalars import larger
 from ..runtime.jit import kernel
 from .derived import derived
 from .scene import Scene
@@ -185,7 +186,9 @@ def cells(scene: Scene) -> Cells:
 def _edge_keys(start, node, keys):
     """Per corner: its edge to the next corner of the face, as the undirected key * 2 + the
     direction bit; -1 for an edge from a node to itself."""
-    n = np.int64(node.max()) + 1
+    n = np.int64(0)  # one more than the largest node
+    for k in range(len(node)):
+        n = larger(n, np.int64(node[k]) + 1)
     for f in range(len(start) - 1):
         s, e = start[f], start[f + 1]
         for k in range(s, e):
