@@ -88,7 +88,9 @@ def _slice_errors_unformatted(dispatcher) -> None:
     in every process for each number of dimensions met: about 4 s of the first kernel that
     assigns an array to a slice (bench/README.md "The house's compile at a third"). The
     message numba would read is swapped only while one of these kernels compiles, under
-    numba's compiler lock, which every compilation holds."""
+    numba's compiler lock, which every compilation holds. A function of numba's own that is
+    compiled for one of them meanwhile and assigns a slice keeps the plain message when
+    numba reuses it for other code of the process."""
     compiler = dispatcher._compiler
     compile_ = compiler.compile
 
