@@ -105,7 +105,8 @@ def _outside_an_edge(A, a0, a1, B, b0, b1, eps):
         scale = 1.0 / np.hypot(ex, ey) if eps > 0.0 else 1.0
         deepest = -np.inf
         for v in range(b0, b1):
-            deepest = larger(deepest, (ex * (B[v, 1] - A[k, 1]) - ey * (B[v, 0] - A[k, 0])) * scale)
+            depth = (ex * (B[v, 1] - A[k, 1]) - ey * (B[v, 0] - A[k, 0])) * scale
+            deepest = larger(deepest, depth)
         if deepest <= eps:
             return True
     return False

@@ -230,8 +230,8 @@ def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
             x1 = a[0] + u1 * (b[0] - a[0])
             y0 = a[1] + u0 * (b[1] - a[1])
             y1 = a[1] + u1 * (b[1] - a[1])
-            i0, i1, j0, j1 = cell_range(smaller(x0, x1), larger(x0, x1), smaller(y0, y1), larger(y0, y1),
-                                        gx0, gy0, cell, nx, ny)
+            i0, i1, j0, j1 = cell_range(smaller(x0, x1), larger(x0, x1), smaller(y0, y1),
+                                        larger(y0, y1), gx0, gy0, cell, nx, ny)
             for cy_ in range(j0, j1 + 1):
                 for cx_ in range(i0, i1 + 1):
                     en = head[cy_ * nx + cx_]
@@ -242,7 +242,8 @@ def _hide(seg, P, S, box, ok, gx0, gy0, cell, nx, ny, eps_xy, eps_z):
                             continue
                         stamp[f] = s_
                         if (box[f, 1] < smaller(a[0], b[0]) or box[f, 0] > larger(a[0], b[0])
-                                or box[f, 3] < smaller(a[1], b[1]) or box[f, 2] > larger(a[1], b[1])):
+                                or box[f, 3] < smaller(a[1], b[1])
+                                or box[f, 2] > larger(a[1], b[1])):
                             continue
                         t0, t1 = _hidden_part(f, a, b, P, S, plane, eps_xy, eps_z)
                         if t0 >= t1:

@@ -239,7 +239,9 @@ def _light_points(pts, mats, lights, side, clamp, out, lo, hi):
                        spec_mode)
         r, g, b, f = _lit_colour(pts, j, mats, m, f)
         if clamp:
-            r, g, b = smaller(larger(r, 0.0), 1.0), smaller(larger(g, 0.0), 1.0), smaller(larger(b, 0.0), 1.0)
+            r = smaller(larger(r, 0.0), 1.0)
+            g = smaller(larger(g, 0.0), 1.0)
+            b = smaller(larger(b, 0.0), 1.0)
         lit[i, 0], lit[i, 1], lit[i, 2] = r, g, b
         if want:
             for c in range(6):
