@@ -13,6 +13,7 @@ import pytest
 
 from vrender.renderer.runtime import cache, jit, patches  # noqa: F401 (jit chooses the target)
 
+from kernel_code import compiled
 from test_cache import LAYOUT, render_cmd
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,27 +114,16 @@ def _slice_error(replaced: bool) -> tuple[str, list]:
     compiled for the kernel that does it."""
     import numba
     import numpy as np
-    from numba.core import event
-
     def assign(a, b):
         a[1:] = b
 
     kernel = numba.njit(assign)
     if replaced:
         jit._slice_errors_unformatted(kernel)
-    compiled = []
-
-    class Compiles(event.Listener):
-        def on_start(self, ev):
-            compiled.append(ev.data["dispatcher"].py_func.__qualname__)
-
-        def on_end(self, ev):
-            pass
-
-    with event.install_listener("numba:compile", Compiles()):
+    with compiled() as names:
         with pytest.raises(ValueError) as raised:
             kernel(np.zeros((3, 2, 2)), np.ones((4, 2, 2)))
-    return str(raised.value), compiled
+    return str(raised.value), names
 
 
 def test_a_kernel_s_slice_error_compiles_no_message_formatting():

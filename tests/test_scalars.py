@@ -1,6 +1,5 @@
 """``larger`` and ``smaller`` are numba's ``max`` and ``min`` of numbers, to the bit and to
 the type, and compile nothing of their own; ``bits_of`` is a float's bit pattern."""
-import dis
 import math
 
 import numba
@@ -8,9 +7,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from numba.core import event
 
 import naive
+from kernel_code import compiled, kernels_reading
 from vrender.renderer.kernels.scalars import bits_of, larger, smaller
 
 SETTINGS = settings(max_examples=naive.examples(200), deadline=None)
@@ -63,15 +62,6 @@ def test_a_tie_or_a_nan_keeps_the_earlier_argument_as_python_does():
 
 
 def test_a_kernel_calling_them_compiles_no_function_for_them():
-    seen = []
-
-    class Compiles(event.Listener):
-        def on_start(self, ev):
-            seen.append(ev.data["dispatcher"].py_func.__qualname__)
-
-        def on_end(self, ev):
-            pass
-
     @numba.njit
     def clamp(x, lo, hi):
         return smaller(larger(x, lo), hi)
@@ -80,12 +70,10 @@ def test_a_kernel_calling_them_compiles_no_function_for_them():
     def clamp_builtin(x, lo, hi):
         return min(max(x, lo), hi)
 
-    listener = Compiles()
-    with event.install_listener("numba:compile", listener):
+    with compiled() as seen:
         assert clamp(np.int16(7), np.uint8(1), 3.5) == 3.5
     assert seen == ["test_a_kernel_calling_them_compiles_no_function_for_them.<locals>.clamp"]
-    seen.clear()
-    with event.install_listener("numba:compile", listener):
+    with compiled() as seen:
         clamp_builtin(np.int16(7), np.uint8(1), 3.5)
     assert len(seen) > 1  # the control: numba's own compile a function per argument types
 
@@ -102,20 +90,6 @@ def test_bits_of_is_the_float64s_bit_pattern(x):
     assert _bits.nopython_signatures[0].return_type == numba.types.uint64
 
 
-def _globals_read(code) -> set:
-    """The global (and builtin) names ``code`` and the functions inside it load."""
-    names = {i.argval for i in dis.get_instructions(code) if i.opname == "LOAD_GLOBAL"}
-    for const in code.co_consts:
-        if hasattr(const, "co_code"):
-            names |= _globals_read(const)
-    return names
-
-
 def test_no_kernel_calls_numbas_max_or_min():
-    from vrender.renderer.jobs.warmup import kernel_modules
-    from vrender.renderer.runtime.jit import KERNELS
-
-    kernel_modules()
-    calling = sorted(f"{d.py_func.__module__}.{d.py_func.__qualname__}" for d in KERNELS
-                     if {"max", "min"} & _globals_read(d.py_func.__code__))
-    assert len(KERNELS) > 200 and calling == []
+    n_kernels, calling = kernels_reading({"max", "min"}, ("LOAD_GLOBAL",))
+    assert n_kernels > 200 and calling == []

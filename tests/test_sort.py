@@ -1,6 +1,4 @@
 """The sorting steps of the kernels give numpy's results."""
-import dis
-
 import numba
 import numpy as np
 from hypothesis import given, settings
@@ -8,6 +6,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import naive
+from kernel_code import kernels_reading
 from vrender.renderer.kernels.sort import heap_sort, median
 
 SETTINGS = settings(max_examples=naive.examples(100), deadline=None)
@@ -45,25 +44,10 @@ def test_the_median_of_nothing_is_nan_and_the_input_is_left_as_it_was():
     assert _median(a) == 2.0 and a.tolist() == [3.0, 1.0, 2.0]
 
 
-def _attributes_read(code) -> set:
-    """The attribute and method names ``code`` and the functions inside it read."""
-    names = {i.argval for i in dis.get_instructions(code)
-             if i.opname in ("LOAD_ATTR", "LOAD_METHOD")}
-    for const in code.co_consts:
-        if hasattr(const, "co_code"):
-            names |= _attributes_read(const)
-    return names
-
-
 def test_no_kernel_sorts_searches_or_reduces_an_array_with_numbas_functions():
     """Each compiles a few functions of numba's per element type in every process.
     ``np.argsort`` stays: it orders equal keys as numba's quicksort does, and the
     depth-sort's list of polygons and the edges' pieces are in that order."""
-    from vrender.renderer.jobs.warmup import kernel_modules
-    from vrender.renderer.runtime.jit import KERNELS
-
-    kernel_modules()
     numbas = {"sort", "median", "searchsorted", "partition", "percentile", "max", "min"}
-    calling = sorted(f"{d.py_func.__module__}.{d.py_func.__qualname__}" for d in KERNELS
-                     if numbas & _attributes_read(d.py_func.__code__))
-    assert len(KERNELS) > 200 and calling == []
+    n_kernels, calling = kernels_reading(numbas, ("LOAD_ATTR", "LOAD_METHOD"))
+    assert n_kernels > 200 and calling == []
