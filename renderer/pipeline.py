@@ -48,7 +48,8 @@ from .stages import project, transform
 from .shading import face_colours
 from .shading.choice import choose_shading
 from .model.batch import FaceTable, Polys, from_scene
-from .model.derived import derived
+from .model.derived import ahead, derived
+from .model.scene import coincident_vertices
 from .errors import RenderError, RenderWarning
 from .enums import Need
 from .kernels.geometry import fan_triangles, used_bounds
@@ -201,17 +202,21 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     vm = carried(options.view_model, scene.bounds())
     if vm is not options.view_model:
         options = options.replace(view_model=vm)
+    shading = choose_shading(scene, options)
+    vector = _draws_vectors(options)
+    # outlines by default with flat shading, and in a drawing of lines only
+    edges = (options.edges if options.edges is not None
+             else shading is Shading.FLAT or options.lines_only)
+    _start_joints(scene, options, edges, vector)
     cull_back = scene.closed if options.cull is None else bool(options.cull)
     # glTF's single-sided materials cull their own back faces, unless --no-cull says not to
     one_sided = None if cull_back or options.cull is False else single_sided_faces(scene)
-    shading = choose_shading(scene, options)
     lights = light_mod.render_lights(scene.lights, options)
     if scene.linear:
         from .kernels.srgb import linear_lights
 
         lights = linear_lights(lights)
     lights = light_mod.light_table(lights)
-    vector = _draws_vectors(options)
     # a vector picture fills each path with one colour (``vector``): its textures are never
     # sampled, so they are not packed
     if vector:
@@ -235,9 +240,6 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     spec = shade.REFLECTION if options.specular == "reflection" else shade.HALFWAY
     lighting = shade.Lighting.of(scene, lights, vm.eye_world(), two_sided, spec,
                                  atlas if textured else None, texture_index)
-    # outlines by default with flat shading, and in a drawing of lines only
-    edges = (options.edges if options.edges is not None
-             else shading is Shading.FLAT or options.lines_only)
     file_lights = tuple(scene.lights) + tuple(options.lights or ()) + (
         tuple(options.light_file.lights) if options.light_file is not None else ())
     style = None
@@ -266,6 +268,19 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     if scene is not source:
         stats["operations"] = operations.summary(source, options)
     return Flow(setup=setup, stats=stats)
+
+
+#: a scene of fewer points hashes them in less time than a thread takes to start
+AHEAD_POINTS = 1 << 16
+
+
+def _start_joints(scene, options: RenderOptions, edges, vector: bool) -> None:
+    """The outlines' coincident vertices (a serial hash of every point) made on a thread of
+    their own while this one decides closedness and the faces' normals: a raster picture
+    with outlines reads them in its shade stage."""
+    if (edges and not vector and options.line_color[3] > 0
+            and options.exporter.needs is Need.RASTER and scene.n_vertices >= AHEAD_POINTS):
+        ahead(scene, coincident_vertices)
 
 
 def stages(work: Flow, need: Need = Need.RASTER) -> list[Stage]:

@@ -158,7 +158,8 @@ class _Closedness:
             return None  # the field's default: not known yet
         value = scene.__dict__.get(self.slot)
         if value is None:
-            value = is_closed_oriented(scene.poly_start, scene.poly_vert, scene.positions)
+            value = is_closed_oriented(scene.poly_start, scene.poly_vert, scene.positions,
+                                       lambda: coincident_vertices(scene))
             scene.__dict__[self.slot] = value
         return value
 
@@ -337,6 +338,16 @@ def _normals_and_planes(scene: Scene) -> tuple:
     # and a picture draws its outlines unless asked not to)
     return face_normals_and_planes(scene.positions, scene.poly_start, scene.poly_vert,
                                    point_range(scene))
+
+
+@derived
+def coincident_vertices(scene: Scene) -> tuple:
+    """((V,) int64 id per vertex, number of ids): vertices at one position rounded to
+    ``TOL.coincident_decimals`` share an id (``geometry.coincident_ids``); what the closed
+    test of split vertices and the outlines' joints both read."""
+    from ..kernels.geometry import coincident_ids
+
+    return coincident_ids(scene.positions)
 
 
 @derived
@@ -554,13 +565,14 @@ def select_faces(poly_start, poly_vert, keep):
     return new_start, new_vert, np.flatnonzero(keep)
 
 
-def is_closed_oriented(poly_start, poly_vert, positions=None) -> bool:
+def is_closed_oriented(poly_start, poly_vert, positions=None, coincident=None) -> bool:
     """True when every edge is used exactly twice, once in each direction.
 
     That is a closed surface whose faces all turn the same way, so that back-face culling is
     safe. When the plain test fails, vertices at the same position are merged and the test
     repeated, so that meshes whose vertices are split per face (as glTF exporters do) still
-    count as closed.
+    count as closed. ``coincident``: a function giving ``coincident_ids(positions)``, when
+    it may be known already (``coincident_vertices`` of a scene).
     """
     from ..kernels.geometry import coincident_ids, edges_paired
 
@@ -572,7 +584,7 @@ def is_closed_oriented(poly_start, poly_vert, positions=None) -> bool:
         return True
     if positions is None or len(positions) == 0:
         return False
-    ids, n = coincident_ids(positions)
+    ids, n = coincident_ids(positions) if coincident is None else coincident()
     if n == len(positions):
         return False
     return edges_paired(poly_start, poly_vert, ids)

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels.geometry import coincident_ids
 from ..model.derived import derived
+from ..model.scene import coincident_vertices
 from ..runtime.blocks import ROWS, over_range
 from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
@@ -74,7 +74,7 @@ def smooth_joints(scene, crease_degrees: float | None) -> Joints:
 
 @derived
 def _joints(scene, crease: float) -> Joints:
-    ids, n_ids = coincident_ids(scene.positions)
+    ids, n_ids = coincident_vertices(scene)
     # no two vertices at one place (an indexed mesh): the corners' vertices are their ids
     # (a read-only array would be another signature of the kernels: gathered then too)
     same = n_ids == scene.n_vertices and scene.poly_vert.flags.writeable
