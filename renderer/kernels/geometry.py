@@ -689,11 +689,11 @@ SCAN_DEGREE = 16
 def _out_edges(start, vert, ids, n_ids, offset, target):
     """The directed edges a -> b of every polygon (vertices mapped through ``ids``, or taken
     as they are when ``ids`` is empty), grouped by a: ``target[offset[a]:offset[a + 1]]``
-    (a counting sort). False, before grouping, when an edge is a loop (a == b) or a vertex
-    starts as many edges as it ends, neither of which a closed oriented surface allows, or
-    when an id is outside 0..n_ids-1 (a caller's bound that was wrong)."""
+    (a counting sort). False, before grouping, when an edge is a loop (a == b), which a
+    closed oriented surface does not allow, or when an id is outside 0..n_ids-1 (a caller's
+    bound that was wrong). Each corner starts one edge and ends one, so every vertex starts
+    as many edges as it ends: that needs no count."""
     identity = len(ids) == 0
-    ends = np.zeros(n_ids, np.int64)
     for k in range(n_ids + 1):
         offset[k] = 0
     for f in range(len(start) - 1):
@@ -705,19 +705,20 @@ def _out_edges(start, vert, ids, n_ids, offset, target):
             if a == b or a < 0 or b < 0 or a >= n_ids or b >= n_ids:
                 return False  # a loop, or an id beyond the bound it was given
             offset[a + 1] += 1
-            ends[b] += 1
     for a in range(n_ids):
-        if offset[a + 1] != ends[a]:
-            return False
         offset[a + 1] += offset[a]
-    fill = offset[:-1].copy()
+    # offset[a] is group a's next place while it fills, its end once filled: moved up by one
+    # afterwards, it is where each group starts again (no copy of it to fill from)
     for f in range(len(start) - 1):
         s, e = start[f], start[f + 1]
         for k in range(s, e):
             j = k + 1 if k + 1 < e else s
             a = vert[k] if identity else ids[vert[k]]
-            target[fill[a]] = vert[j] if identity else ids[vert[j]]
-            fill[a] += 1
+            target[offset[a]] = vert[j] if identity else ids[vert[j]]
+            offset[a] += 1
+    for a in range(n_ids, 0, -1):
+        offset[a] = offset[a - 1]
+    offset[0] = 0
     return True
 
 
