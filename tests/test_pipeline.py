@@ -225,33 +225,3 @@ def test_frames_reuse_the_memory_of_the_frame_before():
             faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
         # a 1280x720 frame's buffers are some 2,000 pages: none of them is mapped afresh
         assert min(faults) < 200, (shading, faults)
-
-
-HUGE_PAGE_ADVICE = """
-import sys
-import numpy
-from numpy._core.multiarray import _set_madvise_hugepage
-import vrender
-before = _set_madvise_hugepage(True)  # numpy's own default, restored
-_set_madvise_hugepage(before)
-vrender.tune_process()
-print(before, _set_madvise_hugepage(True))
-"""
-
-
-@pytest.mark.parametrize("asked, advised", [(None, "True False"), ("1", "True True"),
-                                            ("0", "False False")])
-def test_a_tuned_process_asks_for_no_huge_pages_unless_numpy_is_told(asked, advised):
-    """``tune_process`` stops numpy advising huge pages for its large arrays (their first
-    touch waits long on a virtual machine); numpy's own NUMPY_MADVISE_HUGEPAGE, when set,
-    has the last word."""
-    import os
-    import subprocess
-    import sys
-
-    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
-    if asked is not None:
-        env["NUMPY_MADVISE_HUGEPAGE"] = asked
-    out = subprocess.run([sys.executable, "-c", HUGE_PAGE_ADVICE], env=env, check=True,
-                         capture_output=True, text=True, timeout=120).stdout.split()
-    assert " ".join(out) == advised

@@ -70,29 +70,6 @@ def available_memory() -> int | None:
     return max(min(found), 0) if found else None
 
 
-def small_pages_first() -> bool:
-    """Stop numpy advising huge pages for its large arrays (``madvise``), on Linux.
-
-    numpy asks for a huge page under every array of 4 MiB or more. A huge page is a large
-    free block of the machine's memory, often one nothing has touched for long or ever; on
-    a virtual machine whose host backs its memory at first touch, clearing it pays the
-    host's faults for 512 small pages at once, and a frame waits from a few to hundreds of
-    milliseconds for its buffers, by what the machine did before (bench/README.md "Huge
-    pages and the first frame"). Small pages come mostly from memory freed a moment before,
-    at a steady cost per page. What huge pages save later, in fewer misses of the address
-    cache, is some percents of a warm frame of millions of triangles only. Nothing is done
-    where the user set numpy's own NUMPY_MADVISE_HUGEPAGE. Returns whether the advice was
-    turned off."""
-    if "NUMPY_MADVISE_HUGEPAGE" in os.environ or not sys.platform.startswith("linux"):
-        return False
-    try:
-        from numpy._core.multiarray import _set_madvise_hugepage
-    except ImportError:
-        return False
-    _set_madvise_hugepage(False)
-    return True
-
-
 def reuse_freed_buffers() -> bool:
     """Ask glibc's malloc to keep the frame-sized blocks a render frees for the next one.
 

@@ -9,8 +9,6 @@ command, the batch workers and the pytest plugin turn it on, and a script may wi
   another render needs; read when the thread pool starts;
 - glibc's malloc keeps the frame-sized blocks a render frees for the next frame
   (``memory.reuse_freed_buffers``);
-- numpy does not ask for huge pages under its large arrays, whose first touch can wait
-  long on a virtual machine (``memory.small_pages_first``);
 - numba loads cached code through the replacements of ``patches.py``.
 """
 import os
@@ -26,10 +24,9 @@ def tune_process() -> None:
         return
     _ASKED.append(True)
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-    from .memory import small_pages_first, reuse_freed_buffers
+    from .memory import reuse_freed_buffers
 
     reuse_freed_buffers()
-    small_pages_first()
     if "numba" in sys.modules:
         numba_imported()
 
