@@ -105,6 +105,10 @@ EXERCISES = (
     Exercise("glTF materials, VRML97", "features.gltf", {"format": "vrml"}),
 )
 
+#: run beside ``COMMON`` rather than after it: the SVG export's fragments and convex
+#: pieces, the largest share of kernels that a picture of pixels never calls
+BESIDE_COMMON = next(ex for ex in EXERCISES if ex.label == "house, SVG fragments")
+
 #: small files of every format the loaders read, written into a temporary folder
 _CONCAVE_OBJ = """\
 v 0 0 0
@@ -500,20 +504,26 @@ def warm(workers: int = 2, progress: Callable[[str], None] | None = None
         "bytecode not written in " + ", ".join(unwritten) + " (not writable)")
     with tempfile.TemporaryDirectory(prefix="vrender-warmup-") as folder:
         _write_files(folder)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            seconds = run_exercise(COMMON, folder)
-        done.append((COMMON.label, seconds))
-        say(f"[1/{total}] {COMMON.label}: {seconds:.1f} s")
         if workers <= 1:
-            for ex in EXERCISES:
-                done.append((ex.label, run_exercise(ex, folder)))
+            for ex in (COMMON,) + EXERCISES:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    done.append((ex.label, run_exercise(ex, folder)))
                 say(f"[{len(done)}/{total}] {ex.label}: {done[-1][1]:.1f} s")
             return done, called_here()
-        called = called_here()
-        # one exercise per task, so that the progress comes as each one ends
+        # one exercise per task, so that the progress comes as each one ends; the one that
+        # shares least with the others starts beside ``COMMON`` (the core is idle else)
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            futures = [pool.submit(_run_share, [ex], folder) for ex in EXERCISES]
+            futures = [pool.submit(_run_share, [ex], folder) for ex in EXERCISES
+                       if ex is BESIDE_COMMON]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                seconds = run_exercise(COMMON, folder)
+            done.append((COMMON.label, seconds))
+            say(f"[1/{total}] {COMMON.label}: {seconds:.1f} s")
+            called = called_here()
+            futures += [pool.submit(_run_share, [ex], folder) for ex in EXERCISES
+                        if ex is not BESIDE_COMMON]
             for f in futures:
                 ran, theirs = f.result()
                 called |= theirs
