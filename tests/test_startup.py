@@ -178,6 +178,23 @@ def test_warmup_writes_the_bytecode_of_every_module():
         assert os.path.exists(importlib.util.cache_from_source(source)), info.name
 
 
+def test_warmup_runs_every_exercise_once_with_the_ones_sharing_kernels_together():
+    """The pool's tasks hold every exercise once; each group of ``TOGETHER`` (exercises
+    that compile kernels in common) is one task, in its order, and the first task, which
+    starts beside the shared kernels' exercise, is the SVG export's."""
+    from vrender.renderer.jobs import warmup
+
+    labels = [ex.label for ex in warmup.EXERCISES]
+    grouped = [label for group in warmup.TOGETHER for label in group]
+    assert set(grouped) <= set(labels) and len(grouped) == len(set(grouped))
+    shares = warmup.tasks()
+    assert sorted(ex.label for share in shares for ex in share) == sorted(labels)
+    for group in warmup.TOGETHER:
+        assert [[ex.label for ex in share] for share in shares].count(list(group)) == 1
+    assert shares[0][0].label == "house, SVG fragments"
+    assert warmup.COMMON.label not in labels
+
+
 def test_the_jit_engine_says_which_symbols_are_defined_as_numba_does():
     """Symbols of loaded code are looked up in the engine when asked (renderer/runtime/jit.py):
     every symbol a kernel's module defines is found (but its own constants, which nobody

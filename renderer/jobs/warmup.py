@@ -20,7 +20,7 @@ import os
 import pkgutil
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from typing import Callable
@@ -105,9 +105,48 @@ EXERCISES = (
     Exercise("glTF materials, VRML97", "features.gltf", {"format": "vrml"}),
 )
 
-#: run beside ``COMMON`` rather than after it: the SVG export's fragments and convex
-#: pieces, the largest share of kernels that a picture of pixels never calls
-BESIDE_COMMON = next(ex for ex in EXERCISES if ex.label == "house, SVG fragments")
+#: exercises that compile kernels in common, run one after the other in one process: run
+#: at once in two processes, each would compile those kernels (each tuple in its order)
+TOGETHER = (
+    # run beside ``COMMON`` rather than after it (the core is idle else): the SVG export's
+    # fragments and convex pieces, kernels a picture of pixels never calls, then the
+    # depth-sort and the BSP tree, which share its splits
+    ("house, SVG fragments", "house, depth-sort, PNG", "house, BSP tree, PNG",
+     "closed box, BSP tree", "crossed squares, perspective depth-sort (splits, seams)",
+     "crossed squares, perspective BSP tree (splits, seams)",
+     "crossed squares, Gouraud BSP tree (lit vertices carried)"),
+    ("house, Gouraud, 2x2 supersampling", "house, Phong, transparent, float depth",
+     "translucent OBJ, depth peeling"),
+    ("textured", "texturedhouse, BSP tree"),
+    ("texturedhouse, SVG with its texture images",
+     "texturedhouse, PDF in perspective (texture triangles)",
+     "textured OBJ, a face whose texture coordinates meet in a line, SVG",
+     "texturedhouse, SWF with bitmap fills", "house, SWF movie"),
+    ("jewel, exploded cells, section", "house, cells", "OBJ with a concave face",
+     "OBJ with normals for some faces only",
+     "OBJ with a concave face coloured per vertex, point light"),
+    ("GLB", "GLB, info", "glTF materials: mask, blend, unlit, emissive, sets",
+     "glTF materials, Gouraud, painter's mask", "glTF materials, SVG",
+     "glTF materials, VRML97"),
+)
+
+
+def tasks() -> list[list[Exercise]]:
+    """``EXERCISES`` as the pool's tasks: one exercise each, but each group of
+    ``TOGETHER`` one task; the first group first (it runs beside ``COMMON``), the others
+    where their first member is in the list."""
+    by_label = {ex.label: ex for ex in EXERCISES}
+    group_of = {label: group for group in TOGETHER for label in group}
+    out = [[by_label[label] for label in TOGETHER[0]]]
+    placed = set(TOGETHER[0])
+    for ex in EXERCISES:
+        if ex.label in placed:
+            continue
+        group = group_of.get(ex.label, (ex.label,))
+        out.append([by_label[label] for label in group])
+        placed.update(group)
+    return out
+
 
 #: small files of every format the loaders read, written into a temporary folder
 _CONCAVE_OBJ = """\
@@ -492,8 +531,8 @@ def warm(workers: int = 2, progress: Callable[[str], None] | None = None
     """Run ``COMMON`` here, then ``EXERCISES`` over ``workers`` processes (each loads the
     shared kernels from the cache ``COMMON`` filled and compiles its own: two cores compile
     two kernels at once), reporting each exercise to ``progress``. Returns (label, seconds)
-    per exercise, in the order run, and the kernels the exercises' processes had code for
-    (``unreached`` tells the others)."""
+    per exercise, in the order they ended, and the kernels the exercises' processes had
+    code for (``unreached`` tells the others)."""
     import warnings
 
     say = progress or (lambda _line: None)
@@ -511,20 +550,19 @@ def warm(workers: int = 2, progress: Callable[[str], None] | None = None
                     done.append((ex.label, run_exercise(ex, folder)))
                 say(f"[{len(done)}/{total}] {ex.label}: {done[-1][1]:.1f} s")
             return done, called_here()
-        # one exercise per task, so that the progress comes as each one ends; the one that
-        # shares least with the others starts beside ``COMMON`` (the core is idle else)
+        # one exercise per task (or a group that shares kernels), so that the progress
+        # comes as each one ends; the first starts beside ``COMMON``
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            futures = [pool.submit(_run_share, [ex], folder) for ex in EXERCISES
-                       if ex is BESIDE_COMMON]
+            shares = tasks()
+            futures = [pool.submit(_run_share, shares[0], folder)]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 seconds = run_exercise(COMMON, folder)
             done.append((COMMON.label, seconds))
             say(f"[1/{total}] {COMMON.label}: {seconds:.1f} s")
             called = called_here()
-            futures += [pool.submit(_run_share, [ex], folder) for ex in EXERCISES
-                        if ex is not BESIDE_COMMON]
-            for f in futures:
+            futures += [pool.submit(_run_share, share, folder) for share in shares[1:]]
+            for f in as_completed(futures):
                 ran, theirs = f.result()
                 called |= theirs
                 for label, seconds in ran:
