@@ -203,11 +203,10 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
     if vm is not options.view_model:
         options = options.replace(view_model=vm)
     shading = choose_shading(scene, options)
-    vector = _draws_vectors(options)
     # outlines by default with flat shading, and in a drawing of lines only
     edges = (options.edges if options.edges is not None
              else shading is Shading.FLAT or options.lines_only)
-    _start_joints(scene, options, edges, vector)
+    _start_joints(scene, options, edges)
     cull_back = scene.closed if options.cull is None else bool(options.cull)
     # glTF's single-sided materials cull their own back faces, unless --no-cull says not to
     one_sided = None if cull_back or options.cull is False else single_sided_faces(scene)
@@ -217,6 +216,7 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
 
         lights = linear_lights(lights)
     lights = light_mod.light_table(lights)
+    vector = _draws_vectors(options)
     # a vector picture fills each path with one colour (``vector``): its textures are never
     # sampled, so they are not packed
     if vector:
@@ -274,12 +274,12 @@ def prepare(scene, options: RenderOptions = RenderOptions(), front_to_back: bool
 AHEAD_POINTS = 1 << 16
 
 
-def _start_joints(scene, options: RenderOptions, edges, vector: bool) -> None:
+def _start_joints(scene, options: RenderOptions, edges) -> None:
     """The outlines' coincident vertices (a serial hash of every point) made on a thread of
     their own while this one decides closedness and the faces' normals: a raster picture
     with outlines reads them in its shade stage."""
-    if (edges and not vector and options.line_color[3] > 0
-            and options.exporter.needs is Need.RASTER and scene.n_vertices >= AHEAD_POINTS):
+    if (edges and options.line_color[3] > 0 and options.exporter.needs is Need.RASTER
+            and scene.n_vertices >= AHEAD_POINTS):
         ahead(scene, coincident_vertices)
 
 
