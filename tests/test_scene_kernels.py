@@ -283,6 +283,27 @@ def test_point_box_finds_the_first_point_that_is_not_finite():
     assert bad == 401 and hi[0] == 5.0 and np.isfinite(lo).all()
 
 
+
+@SETTINGS
+@given(st.integers(1, 3 * 4096), st.lists(st.tuples(st.integers(0, 3 * 4096 - 1),
+                                                   st.integers(0, 2),
+                                                   st.sampled_from([np.nan, np.inf, -np.inf])),
+                                         max_size=6), st.integers(0, 2 ** 32 - 1))
+def test_the_box_of_points_over_chunks_is_numpys_of_the_finite_coordinates(n, spoiled, seed):
+    """The box folded chunk by chunk on the render's threads is numpy's box of each column's
+    finite values, and the first point with any coordinate not finite is found."""
+    pts = np.random.default_rng(seed).normal(size=(n, 3)) * 10.0 ** np.arange(-1, 2)
+    for row, column, value in spoiled:
+        pts[row % n, column] = value
+    lo, hi, bad = g.point_box(pts)
+    finite = np.isfinite(pts)
+    for c in range(3):
+        column = pts[finite[:, c], c]
+        assert lo[c] == (column.min() if len(column) else np.inf)
+        assert hi[c] == (column.max() if len(column) else -np.inf)
+    rows = np.flatnonzero(~finite.all(axis=1))
+    assert bad == (rows[0] if len(rows) else -1)
+
 @SETTINGS
 @given(meshes())
 def test_degenerate_faces_are_those_of_zero_area_or_a_repeated_corner(mesh):

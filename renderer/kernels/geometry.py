@@ -437,20 +437,25 @@ def _point_ranges(points, lo, hi, bad, first, last):
     n_points = points.shape[0]
     step = (n_points + lo.shape[0] - 1) // lo.shape[0]
     for c in range(first, last):
-        bad[c] = -1
-        for j in range(3):
-            lo[c, j] = np.inf
-            hi[c, j] = -np.inf
+        # the bounds kept as numbers and written once: chunks' rows share cache lines, and
+        # a store per point from each thread would pass those lines between the cores
+        first_bad = np.int64(-1)
+        lo0, lo1, lo2 = np.inf, np.inf, np.inf
+        hi0, hi1, hi2 = -np.inf, -np.inf, -np.inf
         c0 = np.int64(c)
         for v in range(c0 * step, smaller((c0 + 1) * step, n_points)):
-            for j in range(3):
-                x = points[v, j]
-                if not np.isfinite(x):
-                    if bad[c] < 0:
-                        bad[c] = v
-                    continue
-                lo[c, j] = smaller(lo[c, j], x)
-                hi[c, j] = larger(hi[c, j], x)
+            x, y, z = points[v, 0], points[v, 1], points[v, 2]
+            if np.isfinite(x):
+                lo0, hi0 = smaller(lo0, x), larger(hi0, x)
+            if np.isfinite(y):
+                lo1, hi1 = smaller(lo1, y), larger(hi1, y)
+            if np.isfinite(z):
+                lo2, hi2 = smaller(lo2, z), larger(hi2, z)
+            if first_bad < 0 and not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+                first_bad = v
+        lo[c, 0], lo[c, 1], lo[c, 2] = lo0, lo1, lo2
+        hi[c, 0], hi[c, 1], hi[c, 2] = hi0, hi1, hi2
+        bad[c] = first_bad
 
 
 def box_chunks():
