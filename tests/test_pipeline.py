@@ -225,3 +225,52 @@ def test_frames_reuse_the_memory_of_the_frame_before():
             faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
         # a 1280x720 frame's buffers are some 2,000 pages: none of them is mapped afresh
         assert min(faults) < 200, (shading, faults)
+
+
+def test_what_a_scene_computes_once_is_made_without_huge_pages_and_frames_with_them(
+        monkeypatch):
+    """The faces' normals and planes, the closed test and the coincident vertices are
+    computed with numpy's huge-page advice off (``memory.small_pages``); the frame's own
+    stages with it as it was; blocks on two threads nest, and the advice comes back."""
+    import threading
+
+    from numpy._core.multiarray import _set_madvise_hugepage
+
+    from vrender.renderer.kernels import geometry
+    from vrender.renderer.runtime import memory
+
+    def advice():
+        held = _set_madvise_hugepage(True)
+        _set_madvise_hugepage(held)
+        return held
+
+    assert memory.SCENE_ON_SMALL_PAGES  # conftest tunes the process
+    seen = {}
+    for name in ("face_normals_and_planes", "edges_paired", "coincident_ids", "point_box"):
+        def spy(*a, _name=name, _f=getattr(geometry, name), **k):
+            seen.setdefault(_name, set()).add(advice())
+            return _f(*a, **k)
+        monkeypatch.setattr(geometry, name, spy)
+    start = advice()
+    v, f = uv_sphere(8, 16)
+    render(scene_from(v, f), RenderOptions(size=(64, 48)))
+    assert seen["face_normals_and_planes"] == {False}
+    assert seen["edges_paired"] == {False} and seen["coincident_ids"] == {False}
+    assert seen["point_box"] == {start}  # the scene's box, outside those blocks
+    assert advice() == start
+
+    inside, go = threading.Event(), threading.Event()
+
+    def other():
+        with memory.small_pages():
+            inside.set()
+            go.wait(10)
+
+    thread = threading.Thread(target=other)
+    with memory.small_pages():
+        thread.start()
+        inside.wait(10)
+    assert advice() is False  # the other thread's block still holds it off
+    go.set()
+    thread.join()
+    assert advice() == start

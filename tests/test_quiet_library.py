@@ -23,6 +23,19 @@ def audit(event, args):
 
 sys.addaudithook(audit)
 
+from numpy._core import multiarray
+
+advice = []
+_set_advice = multiarray._set_madvise_hugepage
+
+
+def set_advice(enabled):
+    advice.append(bool(enabled))
+    return _set_advice(enabled)
+
+
+multiarray._set_madvise_hugepage = set_advice
+
 import numba
 from numba.core import codegen, environment
 from numba.core.runtime import nrtdynmod
@@ -54,11 +67,12 @@ after = {"environ": dict(os.environ) == before_env,
          "theirs": int(theirs(20)),
          "theirs_loader": type(theirs._cache).__module__.split(".")[0],
          "theirs_load_overload_replaced": "load_overload" in vars(theirs._cache),
-         "shape": list(picture.shape)}
+         "shape": list(picture.shape), "advice": list(advice)}
 vrender.tune_process()
+vrender.render(vrender.load("house"), size="64x48")
 tuned = {"environ": dict(os.environ) == before_env,
          "omp": os.environ.get("OMP_WAIT_POLICY"), "numba": numba_state() == before_numba,
-         "mallopt": list(calls), "theirs": int(theirs(20))}
+         "mallopt": list(calls), "theirs": int(theirs(20)), "advice": list(advice)}
 print(json.dumps({"after": after, "tuned": tuned}))
 """
 
@@ -70,7 +84,8 @@ def probe(tmp_path_factory):
     script.write_text(PROBE)
     # a host whose environment leaves the settings to their defaults, so that a change shows
     env = {k: v for k, v in os.environ.items()
-           if k not in ("OMP_WAIT_POLICY", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_")}
+           if k not in ("OMP_WAIT_POLICY", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_",
+                        "NUMPY_MADVISE_HUGEPAGE")}
     p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                        timeout=600, cwd=folder, env=env)
     assert p.returncode == 0, p.stderr
@@ -94,12 +109,18 @@ def test_importing_and_rendering_change_nothing_in_how_numba_loads_other_functio
     assert not after["theirs_load_overload_replaced"]
 
 
+def test_importing_and_rendering_leave_numpy_s_page_advice_as_it_was(probe):
+    assert probe["after"]["advice"] == []
+
+
 def test_tune_process_is_what_changes_the_process(probe):
     """The probe can see a change: tune_process sets the OpenMP wait policy (unless set),
-    malloc's thresholds and numba's loading replacements."""
+    malloc's thresholds and numba's loading replacements, and a render of a new scene then
+    turns numpy's huge-page advice off for the scene's own data, and back on."""
     tuned = probe["tuned"]
     assert not tuned["environ"] and tuned["omp"] == "PASSIVE"
     assert tuned["mallopt"] == ["mallopt"]
+    assert tuned["advice"][:2] == [False, True] and len(tuned["advice"]) % 2 == 0
     assert not tuned["numba"]
     assert tuned["theirs"] == 41
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..kernels.csr import fan_triangle_count
+from ..runtime.memory import small_pages
 from .derived import derived
 
 #: the largest coordinate accepted: products of two coordinates (areas, plane equations)
@@ -158,8 +159,9 @@ class _Closedness:
             return None  # the field's default: not known yet
         value = scene.__dict__.get(self.slot)
         if value is None:
-            value = is_closed_oriented(scene.poly_start, scene.poly_vert, scene.positions,
-                                       lambda: coincident_vertices(scene))
+            with small_pages():
+                value = is_closed_oriented(scene.poly_start, scene.poly_vert,
+                                           scene.positions, lambda: coincident_vertices(scene))
             scene.__dict__[self.slot] = value
         return value
 
@@ -336,8 +338,9 @@ def _normals_and_planes(scene: Scene) -> tuple:
     # on normalised points: the directions are the same, and tiny or huge scenes do not
     # underflow or overflow; the planes in the same pass (the outlines' joints read them,
     # and a picture draws its outlines unless asked not to)
-    return face_normals_and_planes(scene.positions, scene.poly_start, scene.poly_vert,
-                                   point_range(scene))
+    with small_pages():
+        return face_normals_and_planes(scene.positions, scene.poly_start, scene.poly_vert,
+                                       point_range(scene))
 
 
 @derived
@@ -347,7 +350,8 @@ def coincident_vertices(scene: Scene) -> tuple:
     test of split vertices and the outlines' joints both read."""
     from ..kernels.geometry import coincident_ids
 
-    return coincident_ids(scene.positions)
+    with small_pages():
+        return coincident_ids(scene.positions)
 
 
 @derived

@@ -2,9 +2,11 @@
 and how the freed buffers of one frame are kept for the next."""
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import sys
+import threading
 
 from ..errors import RenderError
 
@@ -68,6 +70,58 @@ def available_memory() -> int | None:
     except (OSError, ValueError):
         pass
     return max(min(found), 0) if found else None
+
+
+#: whether ``small_pages`` turns numpy's huge-page advice off (``tune_process`` sets it)
+SCENE_ON_SMALL_PAGES: list = []
+_advice_lock = threading.Lock()
+#: [how many blocks are within ``small_pages``, numpy's advice before the first of them]
+_advice_held = [0, None]
+
+
+def scene_on_small_pages() -> bool:
+    """Let ``small_pages`` act in this process, on Linux, unless the user set numpy's own
+    NUMPY_MADVISE_HUGEPAGE or numpy lacks the switch. Returns whether it will act."""
+    if "NUMPY_MADVISE_HUGEPAGE" in os.environ or not sys.platform.startswith("linux"):
+        return False
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage  # noqa: F401
+    except ImportError:
+        return False
+    SCENE_ON_SMALL_PAGES[:] = [True]
+    return True
+
+
+@contextlib.contextmanager
+def small_pages():
+    """Within the block, numpy does not advise huge pages under the large arrays it makes.
+
+    For what a scene's first render computes once and keeps (its faces' normals and planes,
+    the closed test's edge lists, the coincident vertices' ids): fresh memory, touched once
+    when written and then read in order by every frame. numpy asks for a huge page under
+    every array of 4 MiB or more, and on a virtual machine whose host backs its memory at
+    first touch, clearing a huge page pays the host's faults for 512 small ones at once:
+    the 5M knot's first frame waited 1.0-1.4 s with the advice against 0.6-0.8 s without,
+    its warm frames the same (bench/README.md "Small pages for what a scene computes once").
+    The frames' own buffers keep the advice: they are reused frame after frame, and read at
+    random. Blocks on several threads nest; the advice comes back when the last one ends.
+    Does nothing unless ``scene_on_small_pages`` was called."""
+    if not SCENE_ON_SMALL_PAGES:
+        yield
+        return
+    from numpy._core.multiarray import _set_madvise_hugepage
+
+    with _advice_lock:
+        if _advice_held[0] == 0:
+            _advice_held[1] = _set_madvise_hugepage(False)
+        _advice_held[0] += 1
+    try:
+        yield
+    finally:
+        with _advice_lock:
+            _advice_held[0] -= 1
+            if _advice_held[0] == 0:
+                _set_madvise_hugepage(_advice_held[1])
 
 
 def reuse_freed_buffers() -> bool:

@@ -9,6 +9,8 @@ command, the batch workers and the pytest plugin turn it on, and a script may wi
   another render needs; read when the thread pool starts;
 - glibc's malloc keeps the frame-sized blocks a render frees for the next frame
   (``memory.reuse_freed_buffers``);
+- what a scene's first render computes once and keeps is made on small pages, whose first
+  touch costs less than a huge page's on a virtual machine (``memory.small_pages``);
 - numba loads cached code through the replacements of ``patches.py``.
 """
 import os
@@ -24,9 +26,10 @@ def tune_process() -> None:
         return
     _ASKED.append(True)
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-    from .memory import reuse_freed_buffers
+    from .memory import reuse_freed_buffers, scene_on_small_pages
 
     reuse_freed_buffers()
+    scene_on_small_pages()
     if "numba" in sys.modules:
         numba_imported()
 
