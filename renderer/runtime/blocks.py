@@ -135,10 +135,16 @@ def _run(tasks: list, call) -> list:
     return out
 
 
-def over_range(kernel, n: int, *args, min_block: int = ROWS) -> list:
+def over_range(kernel, n: int, *args, min_block: int = ROWS, scratch=None) -> list:
     """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``, ``lo`` and
-    ``hi`` Python ints: for the rows of a picture. Their results, in block order."""
-    return _run(bounds(int(n), int(min_block)), lambda b: kernel(*args, b[0], b[1]))
+    ``hi`` Python ints: for the rows of a picture. Their results, in block order.
+    ``scratch``: a function giving a tuple of arrays, made for each block and passed before
+    ``lo``: the working memory of a kernel that allocates nothing (``items_kernel``), whose
+    blocks run at once."""
+    if scratch is None:
+        return _run(bounds(int(n), int(min_block)), lambda b: kernel(*args, b[0], b[1]))
+    return _run(bounds(int(n), int(min_block)),
+                lambda b: kernel(*args, *scratch(), b[0], b[1]))
 
 
 def over_items(kernel, n: int, *args, min_block: int = ITEMS) -> list:

@@ -141,8 +141,9 @@ def thread_count(threads):
 kernel = _listed(numba.njit(cache=False, nogil=True, fastmath=False, error_model="numpy"))
 parallel_kernel = _listed(numba.njit(cache=False, nogil=True, fastmath=False, parallel=True,
                                      error_model="numpy"))
-# A serial kernel over a block of faces, vertices or points (``blocks.over_items``) that
-# allocates nothing: compiled without numba's reference counting. Its loop would otherwise
+# A serial kernel over a block of faces, vertices or points (``blocks.over_items``), or of
+# rows given their working memory (``blocks.over_range``'s scratch), that allocates nothing:
+# compiled without numba's reference counting. Its loop would otherwise
 # count a reference up and down (two atomic operations) for each array an inline step takes,
 # at every item: culling's decisions on 1M quads took 1.5x the prange's time for it alone,
 # which a prange's body does not pay. A kernel made so that allocates or returns an array

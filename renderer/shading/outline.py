@@ -41,7 +41,7 @@ import numpy as np
 from ..model.derived import derived
 from ..model.scene import coincident_vertices
 from ..runtime.blocks import ROWS, over_range
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel, parallel_kernel, prange
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 from ..tolerance import TOL
 
@@ -151,46 +151,63 @@ def _ray_point(rays, k, x, y, c):
     return rays[k, 0, c] + x * rays[k, 1, c] + y * rays[k, 2, c]
 
 
+#: what ``_mark`` keeps of a sample it reads, in a row of its table: the sample's line of
+#: sight (``_ray``: the near point 0:3, the direction 3:6), the parameter where that meets
+#: the plane of the sample's face (6, ``_along``) and the point there (7:10)
+SIGHT = 10
+
+
 @inline_kernel
-def _ray(rays, x, y, out):
-    """out[0:3] the near point and out[3:6] the direction (far minus near) of sample
-    (x, y)'s line of sight, in world coordinates."""
+def _ray(rays, x, y, sight, k):
+    """Row k of ``sight``, 0:3 the near point and 3:6 the direction (far minus near) of
+    sample (x, y)'s line of sight, in world coordinates."""
     wn = _ray_point(rays, 0, x, y, 3)
     wf = _ray_point(rays, 1, x, y, 3)
     for c in range(3):
         near = _ray_point(rays, 0, x, y, c) / wn
-        out[c] = near
-        out[3 + c] = _ray_point(rays, 1, x, y, c) / wf - near
+        sight[k, c] = near
+        sight[k, 3 + c] = _ray_point(rays, 1, x, y, c) / wf - near
 
 
 @inline_kernel
-def _along(ray, plane, f):
-    """The parameter at which a line of sight meets face f's plane (inf when it runs
-    along it)."""
-    den = plane[f, 0] * ray[3] + plane[f, 1] * ray[4] + plane[f, 2] * ray[5]
+def _along(sight, k, plane, f):
+    """The parameter at which line of sight k of ``sight`` meets face f's plane (inf when it
+    runs along it)."""
+    den = plane[f, 0] * sight[k, 3] + plane[f, 1] * sight[k, 4] + plane[f, 2] * sight[k, 5]
     if den == 0.0:
         return np.inf
-    return (plane[f, 3] - (plane[f, 0] * ray[0] + plane[f, 1] * ray[1]
-                           + plane[f, 2] * ray[2])) / den
+    return (plane[f, 3] - (plane[f, 0] * sight[k, 0] + plane[f, 1] * sight[k, 1]
+                           + plane[f, 2] * sight[k, 2])) / den
 
 
 @inline_kernel
-def _apart(rp, rq, f, g, plane, reach):
-    """Whether the surfaces of faces f (seen along line of sight rp) and g (along rq) are
-    apart at the pixel scale: the point of either farther than ``reach`` footprints from the
-    other's plane, the footprint being the distance from f's point to line rq at its depth."""
-    tpf = _along(rp, plane, f)
-    tqg = _along(rq, plane, g)
+def _see(rays, x, y, plane, f, sight, k):
+    """Row k of ``sight`` for sample (x, y), whose face is f (``SIGHT``)."""
+    _ray(rays, np.float64(x), np.float64(y), sight, k)
+    t = _along(sight, k, plane, f)
+    sight[k, 6] = t
+    for c in range(3):
+        sight[k, 7 + c] = sight[k, c] + t * sight[k, 3 + c]
+
+
+@inline_kernel
+def _apart(sight, kp, kq, f, g, plane, reach):
+    """Whether the surfaces of faces f (seen by sample kp of ``sight``) and g (by sample kq)
+    are apart at the pixel scale: the point of either farther than ``reach`` footprints from
+    the other's plane, the footprint being the distance from f's point to kq's line of sight
+    at its depth."""
+    tpf = sight[kp, 6]
+    tqg = sight[kq, 6]
     if not (abs(tpf) < np.inf and abs(tqg) < np.inf):
         return True  # a face seen edge-on: the surface turns away there
     # points at one parameter of two lines of sight lie at one depth (both run from the
-    # near plane to the far one): the footprint is from f's point to rq at tpf
+    # near plane to the far one): the footprint is from f's point to kq's line at tpf
     s2 = 0.0
     hp = hq = 0.0
     for c in range(3):
-        p = rp[c] + tpf * rp[3 + c]
-        q = rq[c] + tqg * rq[3 + c]
-        d = (rq[c] + tpf * rq[3 + c]) - p
+        p = sight[kp, 7 + c]
+        q = sight[kq, 7 + c]
+        d = (sight[kq, c] + tpf * sight[kq, 3 + c]) - p
         s2 += d * d
         hp += plane[g, c] * p
         hq += plane[f, c] * q
@@ -199,10 +216,11 @@ def _apart(rp, rq, f, g, plane, reach):
 
 
 @inline_kernel
-def _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane, cos_vertex, cos_edge,
-               reach):
+def _separated(tp, tq, sight, kp, kq, tri_face, front, start, vid, plane, cos_vertex,
+               cos_edge, reach):
     """Whether a line separates the samples of raster triangles tp and tq (-1: the
-    background), seen along lines of sight rp and rq (the rule of the module's docstring)."""
+    background), seen as samples kp and kq of ``sight`` (the rule of the module's
+    docstring)."""
     if tq < 0:
         return True
     fp, fq = tri_face[tp], tri_face[tq]
@@ -210,7 +228,7 @@ def _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane, cos_vertex, c
         return False
     d = _cosine(fp, fq, plane)
     turned = front[tp] != front[tq]
-    apart = _apart(rp, rq, fp, fq, plane, reach)
+    apart = _apart(sight, kp, kq, fp, fq, plane, reach)
     if not turned and not apart and d >= cos_edge:
         # one smooth surface here, whether the faces are neighbours or not (the vertex
         # test, which reads both faces' corners, is left out: the common case)
@@ -224,13 +242,24 @@ def _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane, cos_vertex, c
     return apart or d < cos_edge
 
 
-@kernel
+@items_kernel
 def _mark(ids, depth, tri_face, front, start, vid, plane, rays, cos_vertex, cos_edge, reach,
-          mark, lo, hi):
+          mark, sight, made, lo, hi):
+    """Rows lo..hi-1 of ``mark``: 1 where a sample is the nearer of a pair of neighbours a
+    line separates (``_separated``). ``sight`` (3 W, ``SIGHT``) and ``made`` (3 W,) are the
+    block's working memory: the samples of rows y - 1, y and y + 1 as ``SIGHT`` keeps them,
+    row r's sample x in row (r % 3) * W + x, made when first read (a sample is read from
+    each of its neighbours, and in a dense mesh nearly every pair of neighbours is
+    compared). Without reference counting: the steps take arrays, at every pair."""
     H, W = ids.shape
+    for x in range(3 * W):
+        made[x] = False
     for y in range(lo, hi):
-        rp = np.empty(6)
-        rq = np.empty(6)
+        if y > lo:
+            # row y + 1's samples take the places of row y - 2's
+            first = ((y + 1) % 3) * W
+            for x in range(W):
+                made[first + x] = False
         for x in range(W):
             tp = ids[y, x]
             mark[y, x] = 0
@@ -238,13 +267,14 @@ def _mark(ids, depth, tri_face, front, start, vid, plane, rays, cos_vertex, cos_
                 continue
             zp = depth[y, x]
             fp = tri_face[tp]
-            have_ray = False
+            kp = (y % 3) * W + x
             for k in range(4):
                 qx = x + (1 if k == 0 else (-1 if k == 1 else 0))
                 qy = y + (1 if k == 2 else (-1 if k == 3 else 0))
                 if qx < 0 or qy < 0 or qx >= W or qy >= H:
                     continue
                 tq = ids[qy, qx]
+                kq = kp
                 if tq >= 0:
                     fq = tri_face[tq]
                     if fq == fp:
@@ -253,18 +283,21 @@ def _mark(ids, depth, tri_face, front, start, vid, plane, rays, cos_vertex, cos_
                     # the nearer side of the pair carries the line (larger z is nearer)
                     if zq > zp or (zq == zp and fq > fp):
                         continue
-                    if not have_ray:
-                        _ray(rays, np.float64(x), np.float64(y), rp)
-                        have_ray = True
-                    _ray(rays, np.float64(qx), np.float64(qy), rq)
-                if not _separated(tp, tq, rp, rq, tri_face, front, start, vid, plane,
+                    if not made[kp]:
+                        _see(rays, x, y, plane, fp, sight, kp)
+                        made[kp] = True
+                    kq = (qy % 3) * W + qx
+                    if not made[kq]:
+                        _see(rays, qx, qy, plane, fq, sight, kq)
+                        made[kq] = True
+                if not _separated(tp, tq, sight, kp, kq, tri_face, front, start, vid, plane,
                                   cos_vertex, cos_edge, reach):
                     continue
                 mark[y, x] = 1
                 break
 
 
-@kernel
+@items_kernel
 def _widen(mark, radius, out, lo, hi):
     H, W = mark.shape
     r = int(math.ceil(radius))
@@ -299,10 +332,12 @@ def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
     of sight (``sample_rays``); ``samples_per_pixel``: the supersampling factor, so that
     depth gaps are measured at the scale of a pixel, not of a sample."""
     mark = np.empty(ids.shape, np.uint8)
+    width = ids.shape[1]
     over_range(_mark, ids.shape[0], ids, depth, np.ascontiguousarray(tri_face, np.int64),
                front, joints.start, joints.vid, joints.plane,
                np.ascontiguousarray(rays, np.float64), joints.cos_vertex, joints.cos_edge,
-               float(TOL.outline_depth_gap * samples_per_pixel), mark, min_block=ROWS)
+               float(TOL.outline_depth_gap * samples_per_pixel), mark, min_block=ROWS,
+               scratch=lambda: (np.empty((3 * width, SIGHT)), np.empty(3 * width, np.bool_)))
     out = np.empty(ids.shape, np.float32)
     radius = (float(width_samples) - 1.0) / 2.0
     if radius < 0.5:
@@ -312,7 +347,7 @@ def coverage(ids, depth, tri_face, front, joints: Joints, width_samples: float,
     return out
 
 
-@kernel
+@items_kernel
 def _draw(picture8, picture, cov, colour, lo, hi):
     """Each sample over ``colour`` by its coverage times the colour's alpha k: c (1 - k) +
     target k, the target the colour (the alpha: full) in the picture's units: of the 8-bit
