@@ -31,7 +31,7 @@ import numpy as np
 from ..kernels.scalars import larger, smaller
 from ..model.batch import table_and_column
 from ..runtime.blocks import over_items
-from ..runtime.jit import inline_kernel, items_kernel, kernel
+from ..runtime.jit import inline_kernel, items_kernel
 
 #: columns of the material table (``material_table``): VRML's fields, the packed texture,
 #: then glTF's: unlit (1 or 0), the alpha mode (``ALPHA_CODES``), the alpha cutoff,
@@ -161,7 +161,7 @@ def view_vector(eye, px, py, pz):
     return 0.0, 0.0, 1.0
 
 
-@kernel
+@items_kernel
 def shade_colour(od_r, od_g, od_b, mat, m, f, out, c0):
     """out[c0:c0+3] = OE + OD D + OS S from the factors f[0:6] of ``illuminate``."""
     out[c0] = mat[m, 7] + od_r * f[0] + mat[m, 4] * f[3]

@@ -44,7 +44,7 @@ from .illumination import (
 )
 from .illumination import needs_positions
 from ..runtime.blocks import ROWS, over_items, over_range
-from ..runtime.jit import inline_kernel, items_kernel, kernel
+from ..runtime.jit import inline_kernel, items_kernel
 from .texture import sample
 
 FLAT, GOURAUD, PHONG, UNLIT = 0, 1, 2, 3
@@ -419,7 +419,7 @@ def _background(out, y, x, colour):
         out[y, x, c] = colour[c]
 
 
-@kernel
+@items_kernel
 def _resolve_flat(ids, tri_face, face_rgb, background, out, lo, hi):
     """Each sample its face's colour (a row of ``face_rgb``), or the background's: twin of
     ``_paint_flat8``: same rule, for a float picture (supersampled, outlined, blended)."""
@@ -436,7 +436,7 @@ def _resolve_flat(ids, tri_face, face_rgb, background, out, lo, hi):
                 out[y, x, 3] = 1.0
 
 
-@kernel
+@items_kernel
 def _mark_seen(ids, tri_face, seen, lo, hi):
     """seen[f]: face f is seen at some sample of the visibility buffer."""
     H, W = ids.shape
@@ -495,7 +495,7 @@ def srgb_level(value):
     return np.uint8(k)
 
 
-@kernel
+@items_kernel
 def _face_bytes(faces, face_rgb, background, face8):
     """Each face in ``faces`` to 8 bits once (its row of ``face_rgb``), opaque; the
     background into the last row."""
@@ -508,7 +508,7 @@ def _face_bytes(faces, face_rgb, background, face8):
         face8[last, c] = _to8(background[c])
 
 
-@kernel
+@items_kernel
 def _paint_flat8(ids, tri_face, background, face32, out32, lo, hi):
     """Each pixel of rows lo..hi-1 its face's four bytes or, where no triangle is, those of
     row ``background`` of ``face32`` (the faces' bytes and the picture as one uint32 per
@@ -594,18 +594,17 @@ def _rgb8(r, g, b, encode):
     return _to8(np.float32(r)), _to8(np.float32(g)), _to8(np.float32(b))
 
 
-@kernel
+@items_kernel
 def _resolve_gouraud(ids, bary, tri, lit, back, front, background, encode, out8, out,
-                     lo, hi):
+                     bg8, lo, hi):
     """The picture of vertex colours interpolated (``_gouraud_at``): a float picture
     ``out``, or when ``out8`` has rows an 8-bit picture of one sample per pixel in one pass,
     each sample the same float32 colour rounded as ``_quantise`` rounds it (sRGB-encoded
     first with ``encode``; the background as it is). Both pictures in one kernel: one
-    compilation serves the two."""
+    compilation serves the two. ``bg8`` (4,) uint8: the block's working memory."""
     H, W = ids.shape
     two = back.shape[0] > 0
     eight_bit = out8.shape[0] > 0
-    bg8 = np.empty(4, np.uint8)
     for c in range(4):
         bg8[c] = _to8(background[c])
     for y in range(lo, hi):
@@ -631,7 +630,8 @@ def _gouraud(ids, bary, tri, vlight: VertexLight, front, background, encode, out
                np.ascontiguousarray(tri, dtype=np.int64),
                np.ascontiguousarray(vlight.lit, np.float32),
                np.ascontiguousarray(vlight.back, np.float32), front,
-               np.asarray(background, np.float32), bool(encode), out8, out, min_block=ROWS)
+               np.asarray(background, np.float32), bool(encode), out8, out, min_block=ROWS,
+               scratch=lambda: (np.empty(4, np.uint8),))
 
 
 def resolve_gouraud8(ids, bary, tri, vlight: VertexLight, front, background,
@@ -825,9 +825,9 @@ def _emissive_texel(mats, m, cols, atlas, corners, weights, x, y, acc, px):
         px[c] += mats[m, 7 + c] * (acc[c] - 1.0)
 
 
-@kernel
+@items_kernel
 def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_sided,
-             background, out, lo, hi):
+             background, out, f6, acc, px, lo, hi):
     """The general resolve: textures, Phong, colours per vertex, transparency (twin of the
     fast paths ``_resolve_flat``, ``_paint_flat8`` and ``_resolve_gouraud``: the same
     rules, for what they do not draw).
@@ -839,7 +839,7 @@ def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_s
     times the emissive colour in place of the emissive colour. ``out``: the picture (H, W,
     4) and the opacity (H, W): 1 for a material whose alpha mode is not BLEND (OPAQUE
     ignores the alpha; the samples of a MASK material that reach shading are those its
-    cutoff kept).
+    cutoff kept). ``f6`` (6,), ``acc`` (5,) and ``px`` (3,): the block's working memory.
     """
     ids, bary, tri, tri_face, front = samples
     picture, alpha_out = out
@@ -848,9 +848,6 @@ def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_s
     have_uv = cols.uv.shape[0] > 0
     two = lit.vback.shape[0] > 0
     for y in range(lo, hi):
-        f6 = np.empty(6)
-        acc = np.empty(5)
-        px = np.empty(3)
         for x in range(W):
             t = ids[y, x]
             if t < 0:
@@ -884,13 +881,13 @@ def _resolve(samples, face_material, mats, mode, lit, cols, atlas, lights, two_s
             alpha_out[y, x] = alpha
 
 
-@kernel
-def _mask_kept(samples, face_material, mats, cols, atlas, kept, lo, hi):
-    """kept[y, x]: the sample's alpha (``_base_at``) reaches its material's cutoff."""
+@items_kernel
+def _mask_kept(samples, face_material, mats, cols, atlas, kept, acc, lo, hi):
+    """kept[y, x]: the sample's alpha (``_base_at``) reaches its material's cutoff.
+    ``acc`` (5,): the block's working memory."""
     ids, bary, tri, tri_face, _ = samples
     H, W = ids.shape
     for y in range(lo, hi):
-        acc = np.empty(5)
         for x in range(W):
             t = ids[y, x]
             if t < 0:
@@ -921,7 +918,7 @@ def mask_kept(ids, bary, tri, tri_face, polys: Polys, lighting: Lighting, colour
                        np.ascontiguousarray(tri_face, np.int64), np.zeros(0, np.bool_)),
                polys.faces.material.astype(np.int64), lighting.mats,
                Columns(colour, uv, dev, none, none), _atlas_arrays(lighting.atlas), kept,
-               min_block=ROWS)
+               min_block=ROWS, scratch=lambda: (np.empty(5),))
     return kept
 
 
@@ -936,7 +933,7 @@ def _screen_depth(bary, tri, xyzw, t, y, x):
                       / total) if total != 0.0 else np.float32(xyzw[i0, 2])
 
 
-@kernel
+@items_kernel
 def _npc_depth(ids, bary, tri, xyzw, out, lo, hi):
     """The NPC depth of every sample (``_screen_depth``), -inf where there is none."""
     H, W = ids.shape
@@ -992,11 +989,12 @@ def resolve(ids, bary, tri, tri_face, front, polys: Polys, lighting: Lighting,
                                                            surface.world))),
                _atlas_arrays(lighting.atlas),
                Lights(lighting.lights, lighting.eye, lighting.spec_mode), lighting.two_sided,
-               np.asarray(background, np.float64), (out, alpha), min_block=ROWS)
+               np.asarray(background, np.float64), (out, alpha), min_block=ROWS,
+               scratch=lambda: (np.empty(6), np.empty(5), np.empty(3)))
     return out, alpha
 
 
-@kernel
+@items_kernel
 def _quantise(picture, ssaa, encode, out, lo, hi):
     """Average ssaa x ssaa samples per pixel and round to 8 bits; with ``encode`` the
     colours (not the alpha) are linear light, sRGB-encoded after the average."""

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from ..kernels.scalars import larger, smaller
-from ..runtime.jit import kernel, parallel_kernel, prange
+from ..runtime.jit import items_kernel, parallel_kernel, prange
 from ..model.scene import MAG_FILTERS, MIN_FILTERS
 from ..kernels.srgb import decode as srgb_decode
 
@@ -174,7 +174,7 @@ class Atlas:
         return len(self.table)
 
 
-@kernel
+@items_kernel
 def _texel(texels, levels, lv, i, j, rs, rt, out):
     """Add texel (column i, row j, from the top) of level lv to out with weight out[4]."""
     w = levels[lv, 1]
@@ -192,7 +192,7 @@ def _texel(texels, levels, lv, i, j, rs, rt, out):
         out[c] += out[4] * texels[k, c]
 
 
-@kernel
+@items_kernel
 def _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc):
     w = levels[lv, 1]
     h = levels[lv, 2]
@@ -214,7 +214,7 @@ def _bilinear(texels, levels, lv, s, t, rs, rt, weight, acc):
     _texel(texels, levels, lv, i0 + 1, j0 + 1, rs, rt, acc)
 
 
-@kernel
+@items_kernel
 def _nearest(texels, levels, lv, s, t, rs, rt, weight, acc):
     """Add level lv's texel nearest to (s, t) to acc with ``weight``."""
     w = levels[lv, 1]
@@ -224,7 +224,7 @@ def _nearest(texels, levels, lv, s, t, rs, rt, weight, acc):
            rs, rt, acc)
 
 
-@kernel
+@items_kernel
 def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     """acc[0:4] = the filtered RGBA of texture ``tex`` at (s, t), with the derivatives of
     (s, t) along the pixel's x and y (before the texture transform) choosing the level."""
@@ -243,7 +243,7 @@ def sample(texels, levels, table, tex, s, t, dsdx, dtdx, dsdy, dtdy, acc):
     sample_transformed(texels, levels, table, tex, ss, tt, rho, acc)
 
 
-@kernel
+@items_kernel
 def sample_transformed(texels, levels, table, tex, ss, tt, rho, acc):
     """acc[0:4] = the filtered RGBA of texture ``tex`` at (ss, tt), coordinates after its
     transform, where a sample spans ``rho`` texels of its first level (choosing the

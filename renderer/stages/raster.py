@@ -27,7 +27,7 @@ import numpy as np
 
 from ..kernels.scalars import larger, smaller
 from ..runtime.blocks import over_items, over_parts
-from ..runtime.jit import inline_kernel, items_kernel, kernel
+from ..runtime.jit import inline_kernel, items_kernel
 
 SUBPIXEL_BITS = 8
 ONE = 1 << SUBPIXEL_BITS
@@ -213,7 +213,7 @@ def _perspective_bary(e, s, q, j, swapped):
     return np.float32(l1 / total), np.float32(l2 / total)
 
 
-@kernel
+@items_kernel
 def _raster(snapped, ids, zbuf_f, zbuf_i, bary, ceiling, mode, parts, part):
     """Every triangle into the rows thread ``part`` owns: edge functions, spans, the depth
     test and the perspective-correct barycentrics (the module's docstring)."""
