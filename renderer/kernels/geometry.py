@@ -445,13 +445,14 @@ def _point_ranges(points, lo, hi, bad, first, last):
         c0 = np.int64(c)
         for v in range(c0 * step, smaller((c0 + 1) * step, n_points)):
             x, y, z = points[v, 0], points[v, 1], points[v, 2]
-            if np.isfinite(x):
+            fx, fy, fz = np.isfinite(x), np.isfinite(y), np.isfinite(z)
+            if fx:
                 lo0, hi0 = smaller(lo0, x), larger(hi0, x)
-            if np.isfinite(y):
+            if fy:
                 lo1, hi1 = smaller(lo1, y), larger(hi1, y)
-            if np.isfinite(z):
+            if fz:
                 lo2, hi2 = smaller(lo2, z), larger(hi2, z)
-            if first_bad < 0 and not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+            if first_bad < 0 and not (fx and fy and fz):
                 first_bad = v
         lo[c, 0], lo[c, 1], lo[c, 2] = lo0, lo1, lo2
         hi[c, 0], hi[c, 1], hi[c, 2] = hi0, hi1, hi2

@@ -141,10 +141,10 @@ def over_range(kernel, n: int, *args, min_block: int = ROWS, scratch=None) -> li
     ``scratch``: a function giving a tuple of arrays, made for each block and passed before
     ``lo``: the working memory of a kernel that allocates nothing (``items_kernel``), whose
     blocks run at once."""
+    blocks = bounds(int(n), int(min_block))
     if scratch is None:
-        return _run(bounds(int(n), int(min_block)), lambda b: kernel(*args, b[0], b[1]))
-    return _run(bounds(int(n), int(min_block)),
-                lambda b: kernel(*args, *scratch(), b[0], b[1]))
+        return _run(blocks, lambda b: kernel(*args, b[0], b[1]))
+    return _run(blocks, lambda b: kernel(*args, *scratch(), b[0], b[1]))
 
 
 def over_items(kernel, n: int, *args, min_block: int = ITEMS) -> list:
