@@ -131,7 +131,7 @@ def test_each_numba_replacement_finds_the_names_it_relies_on():
     from vrender.renderer.runtime import patches
 
     assert patches.missing() == {}
-    assert len(patches.PATCHES) == 3
+    assert len(patches.PATCHES) == 4
 
 
 def test_the_render_command_applies_every_replacement(tmp_path):
@@ -143,4 +143,4 @@ def test_the_render_command_applies_every_replacement(tmp_path):
     p = subprocess.run([sys.executable, "-c", script, str(tmp_path / "h.png")],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.split() == ["3", "0"]
+    assert p.stdout.split() == ["4", "0"]

@@ -326,6 +326,67 @@ def test_other_environments_are_rebuilt_as_numba_rebuilds_them():
         environment._rebuild_env("numba.tests.no_such_module_y", [1.5], "test-env-consts")
 
 
+ARRAY_TYPES = r"""
+import json, sys
+import numpy as np
+import vrender; vrender.tune_process()
+import vrender.renderer.runtime.jit
+from numba.core import errors
+from numba.core.typing import typeof
+
+base = np.arange(2 * 3 * 4 * 5, dtype=np.float64).reshape(2, 3, 4, 5)
+arrays = [np.zeros(0), np.zeros(7, np.uint8), np.ones((3, 4), np.int32), np.ones((3, 4)).T,
+          base, base[:, ::2], base[..., 1], np.asfortranarray(base),
+          np.zeros(5, np.complex128), np.zeros(3, np.bool_), np.zeros((), np.int64),
+          np.zeros(4, [("x", np.float32), ("y", np.int16)])]
+frozen = [a.copy(order="K") for a in arrays]
+for a in frozen:
+    a.flags.writeable = False
+arrays += frozen
+def types_of():
+    return [str(typeof.typeof(a, typeof.Purpose.argument)) for a in arrays]
+try:
+    typeof.typeof(np.zeros(2, "V4"), typeof.Purpose.argument)
+    unsupported = None
+except errors.NumbaValueError as e:
+    unsupported = str(e)
+ours = types_of()
+had_ma = "numpy.ma" in sys.modules
+import numpy.ma
+numba_s = [str(typeof._typeof_ndarray(a, typeof.Purpose.argument)) for a in arrays]
+try:
+    typeof.typeof(np.ma.masked_array([1.0, 2.0]), typeof.Purpose.argument)
+    masked = None
+except errors.NumbaTypeError as e:
+    masked = str(e)
+print(json.dumps([had_ma, ours, numba_s, types_of(), unsupported, masked]))
+"""
+
+
+def test_arrays_are_typed_as_numba_types_them_without_importing_numpy_ma():
+    """numba's type of an array asks whether it is a masked array, which imports numpy.ma
+    for every command (renderer/runtime/patches.py). Before numpy.ma is imported, every
+    array gets the type numba gives it: dtype, dimensions, layout and read-only flag, and
+    an unsupported dtype the same error; after, masked arrays are refused as numba refuses
+    them."""
+    p = subprocess.run([sys.executable, "-c", ARRAY_TYPES], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    had_ma, ours, numba_s, after, unsupported, masked = json.loads(p.stdout)
+    assert not had_ma
+    assert ours == numba_s == after
+    assert {"readonly array(float64, 4d, F)", "array(float64, 4d, A)",
+            "array(float64, 2d, F)"} <= set(ours)
+    assert unsupported and "Unsupported array dtype" in unsupported
+    assert masked and "MaskedArray" in masked
+
+
+def test_a_render_does_not_import_numpy_ma(tmp_path):
+    status, modules = modules_after(tmp_path, "house", "--size", "64x48", "-o", "h.png")
+    assert status == 0
+    assert "numpy.ma" not in modules
+
+
 LINKED = """
 import numpy as np
 import vrender

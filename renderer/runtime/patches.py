@@ -203,6 +203,41 @@ def _environments_without_numba_s_modules() -> None:
     environment._rebuild_env = rebuild_env
 
 
+def _arrays_typed_without_importing_numpy_ma() -> None:
+    """Type an array argument without importing ``numpy.ma`` while no masked array can exist.
+
+    numba's type of an array first asks whether it is one of ``numpy.ma``'s masked arrays,
+    which it refuses. numpy imports ``numpy.ma`` at its first mention, so the first array
+    any kernel of a process is given imports it: 8-26 ms of every command, for a module no
+    render uses (bench/README.md "Typing the first array"). While ``numpy.ma`` is not
+    imported, no masked array exists and the question has its answer; once it is imported,
+    numba's own function answers every call. Where numba's function is not the one
+    registered for arrays (another numba, or a registration of someone else's), it is left
+    as it is."""
+    import sys
+
+    import numpy as np
+    from numba.core import errors, types
+    from numba.core.typing import typeof
+    from numba.np import numpy_support
+
+    numba_s = getattr(typeof, "_typeof_ndarray", None)
+    if numba_s is None or typeof.typeof_impl.dispatch(np.ndarray) is not numba_s:
+        return
+
+    def typeof_ndarray(val, c):
+        if "numpy.ma" in sys.modules:
+            return numba_s(val, c)
+        try:
+            dtype = numpy_support.from_dtype(val.dtype)
+        except errors.NumbaNotImplementedError:
+            raise errors.NumbaValueError(f"Unsupported array dtype: {val.dtype}") from None
+        return types.Array(dtype, val.ndim, numpy_support.map_layout(val),
+                           readonly=not val.flags.writeable)
+
+    typeof.typeof_impl.register(np.ndarray)(typeof_ndarray)
+
+
 def _resolves(dotted: str) -> bool:
     """Whether a dotted name (module, then attributes) exists in this numba / llvmlite."""
     import importlib
@@ -240,6 +275,14 @@ PATCHES = (
         "numba.core.environment.Environment._memo",
         "numba.core.environment.lookup_environment"),
         _environments_without_numba_s_modules),
+    Patch("arrays typed without importing numpy.ma", (
+        "numba.core.typing.typeof.typeof_impl",
+        "numba.core.typing.typeof._typeof_ndarray",
+        "numba.np.numpy_support.from_dtype",
+        "numba.np.numpy_support.map_layout",
+        "numba.core.errors.NumbaNotImplementedError",
+        "numba.core.errors.NumbaValueError"),
+        _arrays_typed_without_importing_numpy_ma),
 )
 
 #: the names of the patches applied in this process
