@@ -513,7 +513,8 @@ def targets(res) -> list:
         ks = res["kernels"]
         own = [k for k in ks if k["kind"] != "inline"]
         out.append(f"- {len(ks)} jitted functions: {len(own)} compiled on their own "
-                   f"({sum(k['kind'] == 'parallel' for k in ks)} parallel=True), "
+                   f"({sum(k['kind'] == 'parallel' for k in ks)} parallel=True, "
+                   f"{sum(k['kind'] == 'items' for k in ks)} without reference counts), "
                    f"{len(ks) - len(own)} inlined; {sum(k['cached'] or 0 for k in own)} "
                    f"signatures in the cache after the warm-up.")
     return out

@@ -271,7 +271,7 @@ def warmup(as_list: bool, as_json: bool, workers: int) -> int:
             click.echo(f"{k.module + '.' + k.name:<{width}}  {k.kind:<8}  cached {cached}")
         compiled = [k for k in table if k.kind != "inline"]
         click.echo(f"{len(table)} kernels: {len(compiled)} compiled on their own "
-                   f"({sum(k.kind == 'parallel' for k in table)} parallel), "
+                   f"({sum(k.kind == 'items' for k in table)} without reference counts), "
                    f"{len(table) - len(compiled)} inlined into their callers; "
                    f"{len(compiled) - len(missing)} in the cache, {len(missing)} not")
     if not as_list:

@@ -128,7 +128,7 @@ def test_warmup_list_shows_every_kernel_with_its_kind(capfd):
     assert "renderer.stages.raster._raster" in names
     assert {"renderer.hsr.bsp", "renderer.hsr.depthsort", "renderer.shading.texture",
             "renderer.load.polygons"} <= {k["module"] for k in table}
-    assert {k["kind"] for k in table} == {"serial", "parallel", "inline"}
+    assert {k["kind"] for k in table} == {"serial", "items", "inline"}
     for k in table:
         assert k["cached"] is None or k["cached"] >= 0
 

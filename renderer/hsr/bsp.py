@@ -54,7 +54,8 @@ from ..kernels.geometry import PLANE_BOX_WIDTH, XMAX, XMIN, YMAX, YMIN, ZMAX, ZM
 from ..kernels.geometry import (edge_cut, newell_normals, normalised_points, plane_box,
                                 power_of_two_extent, split_by_plane)
 from ..kernels.scalars import larger, smaller
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import inline_kernel, items_kernel, kernel
 from ..tolerance import TOL
 from .seams import close_t_junctions
 
@@ -494,15 +495,16 @@ def _build(batch, keep, tol, seed, choice, limits):
             org[:nv - nv0].copy(), org_w[:nv - nv0].copy())
 
 
-@parallel_kernel
-def _facing_eye(node_plane, node_start, facing, eye, eye_side, keep):
+@items_kernel
+def _facing_eye(node_plane, node_start, facing, eye, eye_side, keep, lo, hi):
     """Back-face culling inside the traversal: keep[p] is False for a polygon that clearly
     faces away from the eye. A node's polygons lie in its plane, each facing the way of the
     plane's normal (facing +1) or against it (-1), so one plane test decides them all; near
     the plane (within ``eye_side`` of the size of the test's terms: rounding) and for
-    degenerate pieces (facing 0) the polygon is kept for the culling stage to decide."""
+    degenerate pieces (facing 0) the polygon is kept for the culling stage to decide.
+    Nodes lo..hi-1 (a block of ``over_items``)."""
     ax, ay, az = abs(eye[0]), abs(eye[1]), abs(eye[2])
-    for v in prange(len(node_start) - 1):
+    for v in range(lo, hi):
         side = (node_plane[v, 0] * eye[0] + node_plane[v, 1] * eye[1]
                 + node_plane[v, 2] * eye[2] + node_plane[v, 3] * eye[3])
         tol = eye_side * (ax + ay + az + abs(node_plane[v, 3] * eye[3]))
@@ -566,12 +568,12 @@ def _place(node_plane, node_child, own_p, own_v, sub_p, sub_v, eye, front_to_bac
             pos_v[second] = b_v + own_v[v]
 
 
-@parallel_kernel
+@items_kernel
 def _emit(node_start, start, vert, face, keep, pos_p, pos_v, front_to_back, out_start,
-          out_vert, out_face):
+          out_vert, out_face, lo, hi):
     """Copy each node's kept polygons to the slots ``_place`` gave it (reversed inside a
-    node front-to-back)."""
-    for v in prange(len(node_start) - 1):
+    node front-to-back), for nodes lo..hi-1 (a block of ``over_items``)."""
+    for v in range(lo, hi):
         s, e = node_start[v], node_start[v + 1]
         i, o = pos_p[v], pos_v[v]
         for k in range(e - s):
@@ -751,7 +753,8 @@ class BSPTree:
         n_nodes = len(self.node_plane)
         if cull_back:
             keep = np.empty(p.n_faces, np.bool_)
-            _facing_eye(self.node_plane, self.node_start, self.facing, eye, TOL.eye_side, keep)
+            over_items(_facing_eye, len(self.node_start) - 1, self.node_plane,
+                       self.node_start, self.facing, eye, TOL.eye_side, keep)
             sizes = self._sizes(keep)
         else:
             # every polygon: the same for every eye, counted once
@@ -770,8 +773,8 @@ class BSPTree:
         out_start[-1] = n_vert
         out_vert = np.empty(n_vert, np.int64)
         out_face = np.empty(n_out, np.int64)
-        _emit(self.node_start, p.start, p.vert, p.face, keep, pos_p, pos_v,
-              bool(front_to_back), out_start, out_vert, out_face)
+        over_items(_emit, len(self.node_start) - 1, self.node_start, p.start, p.vert, p.face,
+                   keep, pos_p, pos_v, bool(front_to_back), out_start, out_vert, out_face)
         result = p.replace(start=out_start, vert=out_vert, face=out_face)
         self.stats["order_seconds"] = time.perf_counter() - t0
         self.stats["culled_in_traversal"] = p.n_faces - n_out

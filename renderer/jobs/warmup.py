@@ -397,8 +397,9 @@ def cached_signatures(dispatcher) -> int | None:
 
 @dataclass(frozen=True)
 class KernelInfo:
-    """One jitted function: ``module.name``, its kind (parallel, serial, or inlined into its
-    callers), the signatures compiled in this process and those in the on-disk cache."""
+    """One jitted function: ``module.name``, its kind (serial; items, serial without
+    reference counts; or inline, inlined into its callers), the signatures compiled in this
+    process and those in the on-disk cache."""
 
     module: str
     name: str
@@ -416,7 +417,7 @@ def kernels() -> list[KernelInfo]:
     for d in KERNELS:
         opts = d.targetoptions
         kind = ("inline" if opts.get("inline") == "always"
-                else "parallel" if opts.get("parallel") else "serial")
+                else "items" if opts.get("_nrt") is False else "serial")
         out.append(KernelInfo(d.py_func.__module__.removeprefix("vrender."),
                               d.py_func.__qualname__, kind, len(d.signatures),
                               cached_signatures(d)))

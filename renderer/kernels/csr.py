@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..runtime.jit import kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import items_kernel, kernel
 
 
 def fan_triangle_count(start: np.ndarray) -> int:
@@ -15,9 +16,10 @@ def fan_triangle_count(start: np.ndarray) -> int:
     return int(start[-1] - start[0]) - 2 * n if n > 0 else 0
 
 
-@parallel_kernel
-def _gather(start, vert, idx, out_start, out_vert):
-    for i in prange(len(idx)):
+@items_kernel
+def _gather(start, vert, idx, out_start, out_vert, lo, hi):
+    """Polygons idx[lo:hi] (a block of ``over_items``) to their places in the output."""
+    for i in range(lo, hi):
         f = idx[i]
         o = out_start[i] - start[f]
         for k in range(start[f], start[f + 1]):
@@ -30,7 +32,7 @@ def select_csr(start: np.ndarray, vert: np.ndarray, idx: np.ndarray):
     out_start = np.zeros(len(idx) + 1, np.int64)
     np.cumsum(start[idx + 1] - start[idx], out=out_start[1:])
     out_vert = np.empty(int(out_start[-1]), np.int64)
-    _gather(start, vert, idx, out_start, out_vert)
+    over_items(_gather, len(idx), start, vert, idx, out_start, out_vert)
     return out_start, out_vert
 
 
@@ -49,9 +51,10 @@ def _compact_offsets(start, keep, new_index, out_start):
     return j
 
 
-@parallel_kernel
-def _compact(start, vert, keep, new_index, out_start, out_vert):
-    for f in prange(len(keep)):
+@items_kernel
+def _compact(start, vert, keep, new_index, out_start, out_vert, lo, hi):
+    """The kept polygons of lo..hi-1 (a block of ``over_items``) to their new places."""
+    for f in range(lo, hi):
         if keep[f]:
             o = out_start[new_index[f]]
             for k in range(start[f], start[f + 1]):
@@ -65,7 +68,7 @@ def compact_csr(start: np.ndarray, vert: np.ndarray, keep: np.ndarray):
     new_index = np.empty(len(keep), np.int64)
     _compact_offsets(start, keep, new_index, out_start)
     out_vert = np.empty(int(out_start[-1]), np.int64)
-    _compact(start, vert, keep, new_index, out_start, out_vert)
+    over_items(_compact, len(keep), start, vert, keep, new_index, out_start, out_vert)
     return out_start, out_vert
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from .scalars import bits_of, larger, smaller
 from .sort import heap_sort
 from ..runtime.blocks import ITEMS, over_items
-from ..runtime.jit import inline_kernel, items_kernel, kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel, kernel
 from ..tolerance import TOL
 
 # ---- Newell normals -------------------------------------------------------------------------
@@ -749,33 +749,30 @@ def _count_in(target, s, e, value):
     return hi - lo
 
 
-@parallel_kernel
-def _each_edge_once_each_way(offset, target, n_ids, chunks, ok):
-    """ok[c]: every edge a -> b from the vertices of chunk c has exactly one edge b -> a.
+@items_kernel
+def _sort_long_groups(offset, target, lo, hi):
+    """The groups of vertices lo..hi-1 (a block of ``over_items``) longer than SCAN_DEGREE
+    sorted in place, for ``_count_in`` to search."""
+    for a in range(lo, hi):
+        s, e = offset[a], offset[a + 1]
+        if e - s > SCAN_DEGREE:
+            heap_sort(target, s, e)
+
+
+@items_kernel
+def _each_edge_once_each_way(offset, target, lo, hi):
+    """Every edge a -> b from the vertices lo..hi-1 (a block of ``over_items``, once every
+    long group is sorted) has exactly one edge b -> a.
 
     That every edge appears once is implied, so it is not counted: an edge a -> b listed k
     times leaves its way back b -> a, if there is one, with k edges a -> b to count."""
-    step = (n_ids + chunks - 1) // chunks
-    for c in prange(chunks):
-        good = True
-        for a in range(c * step, smaller((c + 1) * step, n_ids)):
-            s, e = offset[a], offset[a + 1]
-            if e - s > SCAN_DEGREE:
-                heap_sort(target, s, e)
-        # every vertex of a high degree must be sorted before any chunk reads it
-        ok[c] = good
-    for c in prange(chunks):
-        good = True
-        for a in range(c * step, smaller((c + 1) * step, n_ids)):
-            s, e = offset[a], offset[a + 1]
-            for i in range(s, e):
-                b = target[i]
-                if _count_in(target, offset[b], offset[b + 1], a) != 1:
-                    good = False
-                    break
-            if not good:
-                break
-        ok[c] = good
+    for a in range(lo, hi):
+        s, e = offset[a], offset[a + 1]
+        for i in range(s, e):
+            b = target[i]
+            if _count_in(target, offset[b], offset[b + 1], np.int64(a)) != 1:
+                return False
+    return True
 
 
 def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray | None = None,
@@ -793,10 +790,9 @@ def edges_paired(start: np.ndarray, vert: np.ndarray, ids: np.ndarray | None = N
     target = np.empty(len(vert), np.int32 if n_ids < 2 ** 31 else np.int64)
     if not _out_edges(start, vert, ids, n_ids, offset, target):
         return False
-    chunks = 64
-    ok = np.empty(chunks, np.bool_)
-    _each_edge_once_each_way(offset, target, n_ids, chunks, ok)
-    return bool(ok.all())
+    # every long group is sorted before any block reads it
+    over_items(_sort_long_groups, n_ids, offset, target)
+    return all(over_items(_each_edge_once_each_way, n_ids, offset, target))
 
 
 @items_kernel
@@ -850,9 +846,10 @@ def coincident_ids(positions: np.ndarray,
 
 # ---- per-face and per-corner tables of a scene ---------------------------------------------
 
-@parallel_kernel
-def _centroids(points, start, vert, out):
-    for f in prange(len(start) - 1):
+@items_kernel
+def _centroids(points, start, vert, out, lo, hi):
+    """Polygons lo..hi-1 (a block of ``over_items``): the mean of their vertices."""
+    for f in range(lo, hi):
         s, e = start[f], start[f + 1]
         for j in range(3):
             # summed in order, then divided: the same numbers on every machine and thread count
@@ -865,15 +862,17 @@ def _centroids(points, start, vert, out):
 def face_centroids(points: np.ndarray, start: np.ndarray, vert: np.ndarray) -> np.ndarray:
     """(F, 3) float64 mean of each polygon's vertices."""
     out = np.empty((len(start) - 1, 3))
-    _centroids(np.ascontiguousarray(np.asarray(points)[:, :3], dtype=np.float64),
+    over_items(_centroids, len(out),
+               np.ascontiguousarray(np.asarray(points)[:, :3], dtype=np.float64),
                np.ascontiguousarray(start, dtype=np.int64),
                np.ascontiguousarray(vert, dtype=np.int64), out)
     return out
 
 
-@parallel_kernel
-def _corner_faces(start, out):
-    for f in prange(len(start) - 1):
+@items_kernel
+def _corner_faces(start, out, lo, hi):
+    """Polygons lo..hi-1 (a block of ``over_items``): each corner's polygon."""
+    for f in range(lo, hi):
         for k in range(start[f], start[f + 1]):
             out[k] = f
 
@@ -883,7 +882,7 @@ def corner_faces(start: np.ndarray) -> np.ndarray:
     start = np.ascontiguousarray(start, dtype=np.int64)
     out = np.empty(int(start[-1] - start[0]) if len(start) else 0, np.int64)
     if len(start) > 1 and start[0] == 0:
-        _corner_faces(start, out)
+        over_items(_corner_faces, len(start) - 1, start, out)
     else:
         out[:] = np.repeat(np.arange(len(start) - 1), np.diff(start))
     return out

@@ -38,7 +38,8 @@ import numpy as np
 from ..kernels import geometry
 from ..errors import SceneError
 from ..kernels.scalars import larger, smaller
-from ..runtime.jit import kernel, parallel_kernel, prange, thread_count
+from ..runtime.blocks import over_items
+from ..runtime.jit import items_kernel, kernel, thread_count
 from ..model.batch import read_only
 from ..model.scene import Measured, SceneWarning, make_scene, unique_part_names
 from ..tolerance import TOL
@@ -327,23 +328,25 @@ def _index_range(index):
     return lowest, highest
 
 
-@parallel_kernel
+@items_kernel
 def _place(points, normals, linear, shift, normal_map, moved, first, out_points, out_normals,
-           box_lo, box_hi, box_bad):
+           box_lo, box_hi, box_bad, lo, hi):
     """A primitive's points (and normals, when ``normals`` has rows) into the scene's rows
     from ``first`` on: p' = L p + t, n' = n L^-1 (the inverse transpose, on row vectors)
     scaled to unit length, (0, 0, 1) for a zero normal; as they are, converted, when not
     ``moved``. Each placed point is folded into the box of the scene's points as it is
     written: chunk c of ``box_lo``, ``box_hi`` (bounds) and ``box_bad`` (the first point
     with a coordinate that is not finite) is that of the scene's rows ``point_box`` puts in
-    its chunk c, folded in the same order, so that the box is the same to the bit."""
+    its chunk c, folded in the same order, so that the box is the same to the bit. Chunks
+    lo..hi-1 of those the primitive's rows fall in (a block of ``over_items``)."""
     n = points.shape[0]
     n_chunks = box_lo.shape[0]
     step = (out_points.shape[0] + n_chunks - 1) // n_chunks
     if n == 0 or step == 0:
         return
     have_normals = normals.shape[0] > 0
-    for c in prange(first // step, (first + n - 1) // step + 1):
+    for k in range(lo, hi):
+        c = first // step + np.int64(k)
         x0, y0, z0 = box_lo[c, 0], box_lo[c, 1], box_lo[c, 2]
         x1, y1, z1 = box_hi[c, 0], box_hi[c, 1], box_hi[c, 2]
         bad = box_bad[c]
@@ -390,18 +393,18 @@ def _place(points, normals, linear, shift, normal_map, moved, first, out_points,
         box_bad[c] = bad
 
 
-@parallel_kernel
+@items_kernel
 def _corners(tri, mirrored, first_vertex, first_face, material, points, per_area_unit,
-             min_area2, corners, poly_start, face_material, degenerate):
-    """A primitive's triangles into the scene's faces from ``first_face`` on, numbered from
-    its first point ``first_vertex`` (reversed when ``mirrored``): their corners, offsets
-    and ``material``, and which are degenerate (``check_faces``'s test on the scene's placed
-    ``points``), found as they are written."""
-    for t in prange(tri.shape[0]):
+             min_area2, corners, poly_start, face_material, degenerate, lo, hi):
+    """A primitive's triangles lo..hi-1 (a block of ``over_items``) into the scene's faces
+    from ``first_face`` on, numbered from its first point ``first_vertex`` (reversed when
+    ``mirrored``): their corners, offsets and ``material``, and which are degenerate
+    (``check_faces``'s test on the scene's placed ``points``), found as they are written."""
+    for t in range(lo, hi):
         a = first_vertex + np.int64(tri[t, 2 if mirrored else 0])
         b = first_vertex + np.int64(tri[t, 1])
         d = first_vertex + np.int64(tri[t, 0 if mirrored else 2])
-        f = first_face + t
+        f = first_face + np.int64(t)
         corners[3 * f], corners[3 * f + 1], corners[3 * f + 2] = a, b, d
         poly_start[f] = 3 * f
         face_material[f] = material
@@ -537,10 +540,11 @@ def _place_points(parts: list, placements: list, n_sets: int):
             given = any_normals and prim.normals is not None and normal_map is not False
             # read-only views whether the file's or computed (morphs, strided accessors):
             # one signature of the kernel
-            _place(read_only(prim.positions),
-                   read_only(prim.normals) if given else _NO_NORMALS, linear, shift,
-                   normal_map if given and moved else _IDENTITY, moved, v0, positions,
-                   normals if given else _NO_NORMALS_OUT, *box)
+            over_items(_place, _chunks_of_rows(v0, n, len(positions), len(box[0])),
+                       read_only(prim.positions),
+                       read_only(prim.normals) if given else _NO_NORMALS, linear, shift,
+                       normal_map if given and moved else _IDENTITY, moved, v0, positions,
+                       normals if given else _NO_NORMALS_OUT, *box, min_block=1)
             if any_colors:
                 colors[v0:v0 + n] = 1.0 if prim.colors is None else prim.colors
             for s, values in prim.uv.items():
@@ -548,6 +552,13 @@ def _place_points(parts: list, placements: list, n_sets: int):
                     uv[v0:v0 + n, 2 * s:2 * s + 2] = values
             v0 += n
     return positions, normals, colors, uv, box
+
+
+def _chunks_of_rows(first: int, n: int, rows: int, n_chunks: int) -> int:
+    """How many of the box's ``n_chunks`` chunks of ``rows`` rows (``point_box``'s) the
+    rows first..first+n-1 fall in: the blocks of ``_place``."""
+    step = (rows + n_chunks - 1) // n_chunks
+    return 0 if n == 0 or step == 0 else (first + n - 1) // step - first // step + 1
 
 
 def _write_faces(parts: list, placements: list, material_index: dict, positions, normals,
@@ -567,9 +578,9 @@ def _write_faces(parts: list, placements: list, material_index: dict, positions,
                                                                                 placements)):
         for prim in placed:
             n, t = len(prim.positions), len(prim.tri)
-            _corners(prim.tri, mirrored, v0, f0, material_index[prim.material],
-                     positions, per_area_unit, TOL.degenerate_area, corners, poly_start,
-                     face_material, degenerate)
+            over_items(_corners, t, prim.tri, mirrored, v0, f0, material_index[prim.material],
+                       positions, per_area_unit, TOL.degenerate_area, corners, poly_start,
+                       face_material, degenerate)
             if normals is not None and (prim.normals is None or normal_map is False):
                 normals[v0:v0 + n] = geometry.vertex_normals(
                     positions[v0:v0 + n], np.arange(0, 3 * t + 1, 3),

@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import inline_kernel, items_kernel, kernel
 from ..model.scene import Material, make_scene
 
 #: PLY's scalar types as numpy's (without the byte order)
@@ -455,7 +456,7 @@ def _triangles(data: bytes, face, offset: int):
         # unaligned views of the records' fields: the kernel reads them where they lie
         counts = np.ndarray((len(face),), np.uint8, data, offset + count_at, (stride,))
         corners = np.ndarray((len(face), 3), np.int32, data, offset + index_at, (stride, 4))
-        others = _triangle_records(counts, corners, poly_vert)
+        others = sum(over_items(_triangle_records, len(face), counts, corners, poly_vert))
         if item.kind == "u" and others == 0 and (poly_vert < 0).any():
             others = None  # indices from 2^31, read as int32: decoded again below
     else:
@@ -466,12 +467,13 @@ def _triangles(data: bytes, face, offset: int):
     return poly_vert if others == 0 else None
 
 
-@parallel_kernel
-def _triangle_records(counts, corners, vert):
-    """The (F, 3) ``corners`` of the face records of a binary PLY into ``vert``, row after
-    row; returns how many of the records' ``counts`` are not 3."""
+@items_kernel
+def _triangle_records(counts, corners, vert, lo, hi):
+    """The (F, 3) ``corners`` of face records lo..hi-1 of a binary PLY (a block of
+    ``over_items``) into ``vert``, row after row; returns how many of their ``counts`` are
+    not 3."""
     others = 0
-    for f in prange(corners.shape[0]):
+    for f in range(lo, hi):
         others += counts[f] != 3
         vert[3 * f] = corners[f, 0]
         vert[3 * f + 1] = corners[f, 1]

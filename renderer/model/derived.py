@@ -53,10 +53,9 @@ class _Pending:
 
 def ahead(scene, accessor, *params) -> None:
     """Start making ``accessor(scene, *params)`` on a thread of its own, unless it is kept
-    or on its way already; the first read of it waits for it. For a value that a serial
-    kernel makes and a later stage reads: the thread runs beside this one's work. Not for
-    one that calls a ``parallel=True`` kernel: numba's workqueue threading layer runs one
-    parallel region at a time, and aborts the process when two threads start one each."""
+    or on its way already; the first read of it waits for it. For a value that serial
+    kernels make (on that thread, or over the render's blocks, whose pool serves several
+    callers at once) and a later stage reads: the thread runs beside this one's work."""
     key = (accessor,) + params if params else accessor
     cache = scene.cache
     if key in cache:

@@ -20,7 +20,8 @@ import numpy as np
 
 from ..kernels.geometry import normalising_frame
 from ..kernels.scalars import larger
-from ..runtime.jit import kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import items_kernel, kernel
 from .derived import derived
 
 
@@ -78,14 +79,16 @@ def polygon_counts(scene, face_start: np.ndarray) -> np.ndarray:
 
 # ---- what flat shading lights a face with --------------------------------------------------
 
-@parallel_kernel
-def _centroids_and_normals(points, centre, half, start, vert, run, out_point, out_normal):
+@items_kernel
+def _centroids_and_normals(points, centre, half, start, vert, run, out_point, out_normal, lo,
+                           hi):
     """Area centroid and unit normal of each source face (cells run[i]:run[i + 1]), on the
     points moved by -centre and divided by ``half`` (where products neither underflow nor
     overflow), the centroid moved back: each cell fanned from its first corner, the
     triangles weighted by their areas; the normal the sum of their area vectors. A face of
-    no area takes the mean of its corners and a zero normal."""
-    for i in prange(len(run) - 1):
+    no area takes the mean of its corners and a zero normal. Faces lo..hi-1 (a block of
+    ``over_items``)."""
+    for i in range(lo, hi):
         ax = ay = az = 0.0
         wx = wy = wz = 0.0
         total = 0.0
@@ -148,9 +151,8 @@ def _per_polygon(scene):
     centre, half = normalising_frame(*scene.point_range())
     point = np.empty((len(run) - 1, 3))
     normal = np.empty((len(run) - 1, 3))
-    _centroids_and_normals(pts, centre, half, start,
-                           np.ascontiguousarray(scene.poly_vert, np.int64), run, point,
-                           normal)
+    over_items(_centroids_and_normals, len(run) - 1, pts, centre, half, start,
+               np.ascontiguousarray(scene.poly_vert, np.int64), run, point, normal)
     return (point, normal, run)
 
 

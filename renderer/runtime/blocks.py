@@ -147,13 +147,15 @@ def over_range(kernel, n: int, *args, min_block: int = ROWS, scratch=None) -> li
     return _run(blocks, lambda b: kernel(*args, *scratch(), b[0], b[1]))
 
 
-def over_items(kernel, n: int, *args, min_block: int = ITEMS) -> list:
+def over_items(kernel, n: int, *args, min_block: int = ITEMS, scratch=None) -> list:
     """``kernel(*args, lo, hi)`` for the blocks of ``bounds(n, min_block)``, ``lo`` and
     ``hi`` unsigned (``np.uintp``): for blocks of faces, vertices or points, whose loops
     ``for i in range(lo, hi)`` then index without a wrap-around (the module's docstring).
-    Their results, in block order."""
-    return _run(_unsigned_bounds(int(n), int(min_block)),
-                lambda b: kernel(*args, b[0], b[1]))
+    Their results, in block order. ``scratch``: as ``over_range``'s."""
+    blocks = _unsigned_bounds(int(n), int(min_block))
+    if scratch is None:
+        return _run(blocks, lambda b: kernel(*args, b[0], b[1]))
+    return _run(blocks, lambda b: kernel(*args, *scratch(), b[0], b[1]))
 
 
 def over_parts(kernel, parts: int, *args) -> list:

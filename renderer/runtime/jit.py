@@ -1,15 +1,15 @@
-"""The one place numba's flags are chosen: ``kernel``, ``items_kernel``, ``parallel_kernel``
-and ``inline_kernel``.
+"""The one place numba's flags are chosen: ``kernel``, ``items_kernel`` and
+``inline_kernel``.
 
 A kernel over the rows of a picture, over parts that divide the work themselves (the
 raster's row owners) or over blocks of faces, vertices or points is serial and ``nogil`` and
 runs over the render's own threads (``blocks.py``): a fraction of the compile time numba's
-``parallel=True`` costs for the same loop, at the same speed. A block of items comes with
+``parallel=True`` costs for the same loop, at the same speed, so no kernel here is compiled
+with it (bench/README.md "No parallel=True kernel left"). A block of items comes with
 unsigned bounds (``blocks.over_items``): with a signed index numba wraps a negative one
 around at each access, and LLVM does not vectorise the loop (bench/README.md "Compiled
 kernels that travel, and serial kernels over blocks"), and such a kernel that allocates
-nothing is an ``items_kernel``, without reference counting (below). ``parallel_kernel`` is
-left to the loops not moved to blocks yet.
+nothing is an ``items_kernel``, without reference counting (below).
 
 Every kernel is cached, so that a second run does not pay the JIT: ``cache.py`` keeps the
 compiled code under a key of its source's content, numba's version and a named baseline CPU,
@@ -139,15 +139,13 @@ def thread_count(threads):
 
 
 kernel = _listed(numba.njit(cache=False, nogil=True, fastmath=False, error_model="numpy"))
-parallel_kernel = _listed(numba.njit(cache=False, nogil=True, fastmath=False, parallel=True,
-                                     error_model="numpy"))
 # A serial kernel over a block of faces, vertices or points (``blocks.over_items``), or of
 # rows given their working memory (``blocks.over_range``'s scratch), that allocates nothing:
-# compiled without numba's reference counting. Its loop would otherwise
-# count a reference up and down (two atomic operations) for each array an inline step takes,
-# at every item: culling's decisions on 1M quads took 1.5x the prange's time for it alone,
-# which a prange's body does not pay. A kernel made so that allocates or returns an array
-# fails to compile, loudly (numba's "NRT required but not enabled").
+# compiled without numba's reference counting. Its loop would otherwise count a reference
+# up and down (two atomic operations) for each array an inline step takes, at every item:
+# culling's decisions on 1M quads took 1.5x numba's parallel loop's time for it alone, which
+# that loop's body does not pay. A kernel made so that allocates or returns an array fails
+# to compile, loudly (numba's "NRT required but not enabled").
 items_kernel = _listed(numba.njit(cache=False, nogil=True, fastmath=False, error_model="numpy",
                                   _nrt=False))
 # The named steps of a long kernel: numba inlines them into their caller before compiling
@@ -157,7 +155,6 @@ items_kernel = _listed(numba.njit(cache=False, nogil=True, fastmath=False, error
 # (bench/README.md "Figures behind the code's choices").
 inline_kernel = _listed(numba.njit(cache=False, nogil=True, fastmath=False,
                                    error_model="numpy", inline="always"))
-prange = numba.prange
 
 
 class _Compiles(event.Listener):

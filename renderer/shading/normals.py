@@ -23,7 +23,8 @@ from ..kernels.csr import group_by_key
 from ..kernels.geometry import (coincident_ids, newell_normal_about, normalising_frame,
                                 point_box)
 from ..model.derived import derived
-from ..runtime.jit import kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import items_kernel, kernel
 
 #: the crease angle of normals made here (and of outlines) when none is given: smooth
 #: across the steps of a tessellated curved surface (a circle in 12 steps turns by 30
@@ -35,12 +36,12 @@ DEFAULT_CREASE_DEGREES = 45.0
 ANGLE_TOLERANCE = 1e-6
 
 
-@parallel_kernel
-def _face_normals(points, centre, half, start, vert, fn, unit):
-    """Per face its Newell normal ``fn`` on the points moved by -centre and divided by
-    ``half`` (``normalised_points``' numbers, without its copy), and ``unit``, that normal
-    of unit length (zero for a degenerate face)."""
-    for f in prange(len(start) - 1):
+@items_kernel
+def _face_normals(points, centre, half, start, vert, fn, unit, lo, hi):
+    """Per face of lo..hi-1 (a block of ``over_items``) its Newell normal ``fn`` on the
+    points moved by -centre and divided by ``half`` (``normalised_points``' numbers, without
+    its copy), and ``unit``, that normal of unit length (zero for a degenerate face)."""
+    for f in range(lo, hi):
         nx, ny, nz = newell_normal_about(points, vert, start[f], start[f + 1], centre, half)
         fn[f, 0], fn[f, 1], fn[f, 2] = nx, ny, nz
         length = math.sqrt(nx * nx + ny * ny + nz * nz)
@@ -50,17 +51,18 @@ def _face_normals(points, centre, half, start, vert, fn, unit):
             unit[f, 0], unit[f, 1], unit[f, 2] = 0.0, 0.0, 0.0
 
 
-@parallel_kernel
-def _crease(fn, unit, face_of, corner_vid, order, group_start, cos_crease, out):
-    """For each corner, the sum of the area-weighted normals of the faces at its vertex
-    within the crease angle of its own face."""
-    for g in prange(len(group_start) - 1):
-        lo, hi = group_start[g], group_start[g + 1]
-        for a in range(lo, hi):
+@items_kernel
+def _crease(fn, unit, face_of, corner_vid, order, group_start, cos_crease, out, lo, hi):
+    """For each corner at the vertices lo..hi-1 (a block of ``over_items``), the sum of the
+    area-weighted normals of the faces at its vertex within the crease angle of its own
+    face."""
+    for g in range(lo, hi):
+        s, e = group_start[g], group_start[g + 1]
+        for a in range(s, e):
             k = order[a]
             f = face_of[k]
             sx = sy = sz = 0.0
-            for b in range(lo, hi):
+            for b in range(s, e):
                 h = face_of[order[b]]
                 d = unit[f, 0] * unit[h, 0] + unit[f, 1] * unit[h, 1] + unit[f, 2] * unit[h, 2]
                 if h == f or d >= cos_crease:
@@ -89,16 +91,16 @@ def _crease_normals(positions, poly_start, poly_vert, crease_degrees: float):
     fn, unit = np.empty((n_faces, 3)), np.empty((n_faces, 3))
     centre, half = normalising_frame(*(point_box(positions)[:2] if len(positions) else
                                        (np.zeros(3), np.zeros(3))))
-    _face_normals(positions, centre, half,
-                  np.ascontiguousarray(poly_start, np.int64),
-                  np.ascontiguousarray(poly_vert, np.int64), fn, unit)
+    over_items(_face_normals, n_faces, positions, centre, half,
+               np.ascontiguousarray(poly_start, np.int64),
+               np.ascontiguousarray(poly_vert, np.int64), fn, unit)
     face_of = np.repeat(np.arange(len(poly_start) - 1), np.diff(poly_start)).astype(np.int64)
     ids, n_ids = coincident_ids(positions)
     vid = ids[poly_vert]
     order, start = group_by_key(vid, n_ids)
     out = np.empty((len(poly_vert), 3))
     cos_crease = math.cos(min(math.radians(float(crease_degrees)) + ANGLE_TOLERANCE, math.pi))
-    _crease(fn, unit, face_of, vid, order, start, cos_crease, out)
+    over_items(_crease, len(start) - 1, fn, unit, face_of, vid, order, start, cos_crease, out)
     return out, ((order, start) if n_ids == len(positions) else None)
 
 

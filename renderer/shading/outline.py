@@ -40,8 +40,8 @@ import numpy as np
 
 from ..model.derived import derived
 from ..model.scene import coincident_vertices
-from ..runtime.blocks import ROWS, over_range
-from ..runtime.jit import inline_kernel, items_kernel, parallel_kernel, prange
+from ..runtime.blocks import ROWS, over_items, over_range
+from ..runtime.jit import inline_kernel, items_kernel
 from .normals import ANGLE_TOLERANCE, DEFAULT_CREASE_DEGREES
 from ..tolerance import TOL
 
@@ -111,9 +111,10 @@ def _joined(shared, d, cos_vertex, cos_edge):
     return shared > 0 and d >= cos_vertex and (shared == 1 or d >= cos_edge)
 
 
-@parallel_kernel
-def _continues_pairs(f, g, start, vid, plane, cos_vertex, cos_edge, out):
-    for k in prange(len(f)):
+@items_kernel
+def _continues_pairs(f, g, start, vid, plane, cos_vertex, cos_edge, out, lo, hi):
+    """Pairs lo..hi-1 (a block of ``over_items``): whether face g[k] continues f[k]."""
+    for k in range(lo, hi):
         out[k] = _joined(_shared_corners(f[k], g[k], start, vid), _cosine(f[k], g[k], plane),
                          cos_vertex, cos_edge)
 
@@ -122,8 +123,8 @@ def continues(joints: Joints, f: np.ndarray, g: np.ndarray) -> np.ndarray:
     """(n,) bool: face g[k] continues face f[k] smoothly (for tests and tools)."""
     f = np.ascontiguousarray(f, np.int64)
     out = np.empty(len(f), np.bool_)
-    _continues_pairs(f, np.ascontiguousarray(g, np.int64), joints.start, joints.vid,
-                     joints.plane, joints.cos_vertex, joints.cos_edge, out)
+    over_items(_continues_pairs, len(f), f, np.ascontiguousarray(g, np.int64), joints.start,
+               joints.vid, joints.plane, joints.cos_vertex, joints.cos_edge, out)
     return out
 
 

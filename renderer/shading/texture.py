@@ -28,7 +28,8 @@ import math
 import numpy as np
 
 from ..kernels.scalars import larger, smaller
-from ..runtime.jit import items_kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import items_kernel
 from ..model.scene import MAG_FILTERS, MIN_FILTERS
 from ..kernels.srgb import decode as srgb_decode
 
@@ -292,10 +293,10 @@ def sample_transformed(texels, levels, table, tex, ss, tt, rho, acc):
             _nearest(texels, levels, first + l0 + 1, ss, tt, rs, rt, frac, acc)
 
 
-@parallel_kernel
-def _sample_many(texels, levels, table, tex, st, out):
-    for k in prange(st.shape[0]):
-        acc = np.empty(5)
+@items_kernel
+def _sample_many(texels, levels, table, tex, st, out, acc, lo, hi):
+    """Points lo..hi-1 (a block of ``over_items``; ``acc`` its working memory of 5)."""
+    for k in range(lo, hi):
         sample(texels, levels, table, tex, st[k, 0], st[k, 1], 0.0, 0.0, 0.0, 0.0, acc)
         for c in range(4):
             out[k, c] = acc[c]
@@ -305,19 +306,19 @@ def sample_points(atlas: Atlas, tex: int, st: np.ndarray) -> np.ndarray:
     """(n, 4) bilinear RGBA of texture ``tex`` at (n, 2) texture coordinates (level 0)."""
     st = np.ascontiguousarray(st, np.float64).reshape(-1, 2)
     out = np.empty((len(st), 4))
-    _sample_many(atlas.texels, atlas.levels, atlas.table, int(tex), st, out)
+    over_items(_sample_many, len(st), atlas.texels, atlas.levels, atlas.table, int(tex), st,
+               out, scratch=lambda: (np.empty(5),))
     return out
 
 
-@parallel_kernel
-def _face_means(texels, levels, table, face_tex, uv, start, vert, out):
-    """out[f] = texture face_tex[f]'s mean over face f (``face_means``); untouched where
-    face_tex[f] < 0."""
-    for f in prange(len(start) - 1):
+@items_kernel
+def _face_means(texels, levels, table, face_tex, uv, start, vert, out, acc, lo, hi):
+    """out[f] = texture face_tex[f]'s mean over face f of lo..hi-1 (``face_means``; a block
+    of ``over_items``, ``acc`` its working memory of 5); untouched where face_tex[f] < 0."""
+    for f in range(lo, hi):
         tex = face_tex[f]
         if tex < 0:
             continue
-        acc = np.empty(5)
         c0 = 2 * int(table[tex, 15])
         s0 = t0 = 1e300
         s1 = t1 = -1e300
@@ -340,8 +341,8 @@ def face_means(atlas: Atlas, face_tex: np.ndarray, uv: np.ndarray, start: np.nda
     face: sampled at the centre of its texture coordinates from the mipmap level whose
     texels are as large as their extent, the colour one fill gives a textured face."""
     out = np.ones((len(start) - 1, 4))
-    _face_means(atlas.texels, atlas.levels, atlas.table, np.ascontiguousarray(face_tex,
-                                                                               np.int64),
-                np.ascontiguousarray(uv, np.float64), np.ascontiguousarray(start, np.int64),
-                np.ascontiguousarray(vert, np.int64), out)
+    over_items(_face_means, len(start) - 1, atlas.texels, atlas.levels, atlas.table,
+               np.ascontiguousarray(face_tex, np.int64), np.ascontiguousarray(uv, np.float64),
+               np.ascontiguousarray(start, np.int64), np.ascontiguousarray(vert, np.int64),
+               out, scratch=lambda: (np.empty(5),))
     return out

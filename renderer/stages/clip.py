@@ -16,7 +16,8 @@ import numpy as np
 
 from ..kernels.arrays import grow_floats, grow_rows
 from ..model.batch import Polys
-from ..runtime.jit import inline_kernel, kernel, parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import inline_kernel, items_kernel, kernel
 
 LEFT, RIGHT, BOTTOM, TOP, FAR, NEAR = 1, 2, 4, 8, 16, 32
 SIDES = LEFT | RIGHT | BOTTOM | TOP
@@ -45,17 +46,18 @@ def outcode(planes, mask, x, y, z, w):
     return code
 
 
-@parallel_kernel
-def _outcodes(xyzw, planes, mask, out):
-    """The outcode of every vertex (``outcode``)."""
-    for i in prange(len(xyzw)):
+@items_kernel
+def _outcodes(xyzw, planes, mask, out, lo, hi):
+    """The outcode of vertices lo..hi-1 (``outcode``; a block of ``over_items``)."""
+    for i in range(lo, hi):
         out[i] = outcode(planes, mask, xyzw[i, 0], xyzw[i, 1], xyzw[i, 2], xyzw[i, 3])
 
 
-@parallel_kernel
-def _classify(codes, start, vert, status, out_or):
-    """Per polygon: 0 all inside, 1 outside one plane, 2 crossing (with the OR of codes)."""
-    for f in prange(len(start) - 1):
+@items_kernel
+def _classify(codes, start, vert, status, out_or, lo, hi):
+    """Per polygon of lo..hi-1 (a block of ``over_items``): 0 all inside, 1 outside one
+    plane, 2 crossing (with the OR of codes)."""
+    for f in range(lo, hi):
         a = 0xFF
         o = 0
         for k in range(start[f], start[f + 1]):
@@ -169,7 +171,7 @@ def _assemble(start, vert, sizes, clipped_of, clipped_start, base, out_start, ou
 def outcodes(polys: Polys, mask: int = ALL, planes: np.ndarray = PLANES) -> np.ndarray:
     """(V,) int32 outcodes of the vertices against the planes in ``mask``."""
     out = np.empty(polys.n_vertices, np.int32)
-    _outcodes(np.ascontiguousarray(polys.xyzw), planes, mask, out)
+    over_items(_outcodes, len(out), np.ascontiguousarray(polys.xyzw), planes, mask, out)
     return out
 
 
@@ -198,7 +200,7 @@ def clip(polys: Polys, mask: int = ALL, codes: np.ndarray | None = None,
         return polys, {"polygons_in": F, "outside": 0, "clipped": 0, "polygons_out": F}
     status = np.empty(F, np.int8)
     c_or = np.empty(F, np.int32)
-    _classify(codes, polys.start, polys.vert, status, c_or)
+    over_items(_classify, F, codes, polys.start, polys.vert, status, c_or)
     if not status.any():
         # nothing outside, nothing to cut: the common case
         return polys, {"polygons_in": F, "outside": 0, "clipped": 0, "polygons_out": F}

@@ -17,7 +17,7 @@ import numpy as np
 from ..kernels.scalars import smaller
 from ..model.batch import Polys, read_only
 from ..runtime.blocks import over_items
-from ..runtime.jit import inline_kernel, items_kernel, parallel_kernel, prange
+from ..runtime.jit import inline_kernel, items_kernel
 
 #: polygons per chunk of the two passes (large enough that a chunk's set-up is nothing,
 #: small enough that two threads get many chunks each)
@@ -70,9 +70,10 @@ def _area2(xyzw, vert, s, e):
     return acc
 
 
-@parallel_kernel
-def _signed_area2(xyzw, start, vert, out):
-    for f in prange(len(start) - 1):
+@items_kernel
+def _signed_area2(xyzw, start, vert, out, lo, hi):
+    """Polygons lo..hi-1 (a block of ``over_items``): twice their signed xy area."""
+    for f in range(lo, hi):
         out[f] = _area2(xyzw, vert, start[f], start[f + 1])
 
 
@@ -102,18 +103,18 @@ def _decide(xyzw, start, vert, back_faces, one_sided, face, keep, counts, lo, hi
         counts[c, 2] = n_bad
 
 
-@parallel_kernel
-def _decide_triangles(xyzw, tri, back_faces, one_sided, face, keep, counts):
+@items_kernel
+def _decide_triangles(xyzw, tri, back_faces, one_sided, face, keep, counts, lo, hi):
     """``_decide`` for a batch of triangles only: no offsets to read (half the memory
     traffic of the general pass on a large mesh)."""
-    F = tri.shape[0]
-    for f in prange(F):
-        keep[f] = _verdict(_triangle_area2(xyzw, tri[f, 0], tri[f, 1], tri[f, 2]),
-                           _culls(back_faces, one_sided, face, f))
-    for c in prange(counts.shape[0]):
+    F = np.uintp(tri.shape[0])
+    size = np.uintp(CHUNK)
+    for c in range(lo, hi):
         n_keep = n_bad = 0
-        for f in range(c * CHUNK, smaller(F, (c + 1) * CHUNK)):
-            k = keep[f]
+        for f in range(c * size, smaller(F, c * size + size)):
+            k = _verdict(_triangle_area2(xyzw, tri[f, 0], tri[f, 1], tri[f, 2]),
+                         _culls(back_faces, one_sided, face, f))
+            keep[f] = k
             n_keep += k == 1
             n_bad += k == 2
         counts[c, 0] = n_keep
@@ -121,13 +122,14 @@ def _decide_triangles(xyzw, tri, back_faces, one_sided, face, keep, counts):
         counts[c, 2] = n_bad
 
 
-@parallel_kernel
-def _write_kept_triangles(tri, face, keep, offsets, out_tri, out_face):
+@items_kernel
+def _write_kept_triangles(tri, face, keep, offsets, out_tri, out_face, lo, hi):
     """``_write_kept`` for a batch of triangles only."""
-    F = tri.shape[0]
-    for c in prange(offsets.shape[0]):
+    F = np.uintp(tri.shape[0])
+    size = np.uintp(CHUNK)
+    for c in range(lo, hi):
         j = offsets[c, 0]
-        for f in range(c * CHUNK, smaller(F, (c + 1) * CHUNK)):
+        for f in range(c * size, smaller(F, c * size + size)):
             if keep[f] == 1:
                 out_tri[j, 0] = tri[f, 0]
                 out_tri[j, 1] = tri[f, 1]
@@ -136,13 +138,15 @@ def _write_kept_triangles(tri, face, keep, offsets, out_tri, out_face):
                 j += 1
 
 
-@parallel_kernel
-def _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face):
-    """The kept polygons of each chunk from its offsets (polygons, vertices) on."""
-    F = len(start) - 1
-    for c in prange(offsets.shape[0]):
+@items_kernel
+def _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face, lo, hi):
+    """The kept polygons of chunks lo..hi-1 (a block of ``over_items``) from their offsets
+    (polygons, vertices) on."""
+    F = np.uintp(len(start) - 1)
+    size = np.uintp(CHUNK)
+    for c in range(lo, hi):
         j, o = offsets[c, 0], offsets[c, 1]
-        for f in range(c * CHUNK, smaller(F, (c + 1) * CHUNK)):
+        for f in range(c * size, smaller(F, c * size + size)):
             if keep[f] == 1:
                 s, e = start[f], start[f + 1]
                 if e - s == 3:
@@ -162,7 +166,8 @@ def _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face)
 def signed_areas(polys: Polys) -> np.ndarray:
     """(F,) twice the signed xy area: the z component of the Newell normal in NPC."""
     out = np.empty(polys.n_faces)
-    _signed_area2(np.ascontiguousarray(polys.xyzw), polys.start, polys.vert, out)
+    over_items(_signed_area2, polys.n_faces, np.ascontiguousarray(polys.xyzw), polys.start,
+               polys.vert, out)
     return out
 
 
@@ -192,8 +197,8 @@ def cull(polys: Polys, back_faces: bool, one_sided=None) -> tuple[Polys, dict]:
     # every polygon has three vertices or more, so 3 F of them means triangles only
     triangles = len(vert) == 3 * F
     if triangles:
-        _decide_triangles(xyzw, vert.reshape(F, 3), bool(back_faces), one_sided, decide_face,
-                          keep, counts)
+        over_items(_decide_triangles, len(counts), xyzw, vert.reshape(F, 3), bool(back_faces),
+                   one_sided, decide_face, keep, counts, min_block=1)
     else:
         # blocks of whole chunks: each block decides its polygons and counts its chunks
         over_items(_decide, len(counts), xyzw, start, vert, bool(back_faces), one_sided,
@@ -207,12 +212,14 @@ def cull(polys: Polys, back_faces: bool, one_sided=None) -> tuple[Polys, dict]:
     if triangles:
         out_tri = np.empty((n_keep, 3), np.int64)
         out_face = np.empty(n_keep, np.int64)
-        _write_kept_triangles(vert.reshape(F, 3), face, keep, offsets, out_tri, out_face)
+        over_items(_write_kept_triangles, len(offsets), vert.reshape(F, 3), face, keep,
+                   offsets, out_tri, out_face, min_block=1)
         return polys.replace(start=np.arange(0, 3 * n_keep + 1, 3, dtype=np.int64),
                              vert=out_tri.reshape(-1), face=out_face), stats
     out_start = np.empty(n_keep + 1, np.int64)
     out_start[0] = 0
     out_vert = np.empty(int(counts[:, 1].sum()), np.int64)
     out_face = np.empty(n_keep, np.int64)
-    _write_kept(start, vert, face, keep, offsets, out_start, out_vert, out_face)
+    over_items(_write_kept, len(offsets), start, vert, face, keep, offsets, out_start,
+               out_vert, out_face, min_block=1)
     return polys.replace(start=out_start, vert=out_vert, face=out_face), stats

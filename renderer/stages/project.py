@@ -12,12 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.batch import Polys
-from ..runtime.jit import parallel_kernel, prange
+from ..runtime.blocks import over_items
+from ..runtime.jit import items_kernel
 
 
-@parallel_kernel
-def _divide(xyzw, out):
-    for i in prange(len(xyzw)):
+@items_kernel
+def _divide(xyzw, out, lo, hi):
+    """Vertices lo..hi-1 (a block of ``over_items``): (x/w, y/w, z/w, w)."""
+    for i in range(lo, hi):
         w = xyzw[i, 3]
         out[i, 0] = xyzw[i, 0] / w
         out[i, 1] = xyzw[i, 1] / w
@@ -39,7 +41,7 @@ def to_npc(polys: Polys, in_place: bool = False, unit_w: bool = False) -> Polys:
         return polys.replace(space="npc")
     xyzw = np.ascontiguousarray(polys.xyzw)
     out = xyzw if in_place and xyzw.flags.writeable else np.empty_like(xyzw)
-    _divide(xyzw, out)
+    over_items(_divide, len(xyzw), xyzw, out)
     return polys.replace(xyzw=out, space="npc")
 
 
