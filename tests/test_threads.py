@@ -133,6 +133,40 @@ def test_blocks_of_items_are_unsigned_cover_the_items_and_do_not_depend_on_threa
         assert all(a[1] == b[0] for a, b in zip(one, one[1:]))
 
 
+def test_each_block_of_items_gets_working_memory_of_its_own():
+    """``over_items(..., scratch=)`` makes the working memory for each block and passes it
+    before the bounds: no two blocks (on any thread) share it."""
+    import numpy as np
+
+    from vrender.renderer.runtime.blocks import over_items
+
+    made = []
+
+    def scratch():
+        made.append(np.zeros(2))
+        return (made[-1],)
+
+    def block(acc, lo, hi):
+        acc[0] += 1
+        acc[1] = hi - lo
+        return id(acc), int(lo), int(hi)
+
+    ran = over_items(block, 100_000, scratch=scratch)
+    assert len(made) == len(ran) > 1
+    assert len({r[0] for r in ran}) == len(ran)
+    assert all(a[0] == 1 for a in made) and sum(a[1] for a in made) == 100_000
+
+
+def test_no_kernel_is_compiled_with_numba_s_parallel_loops():
+    """Every loop runs over the render's blocks: numba's ``parallel=True`` costs three to
+    four times a serial kernel's compile (renderer/runtime/jit.py)."""
+    from vrender.renderer.jobs.warmup import kernel_modules
+    from vrender.renderer.runtime import jit
+
+    kernel_modules()
+    assert len(jit.KERNELS) > 100
+    assert [k.py_func.__qualname__ for k in jit.KERNELS if k.targetoptions.get("parallel")] == []
+
 
 def test_kernels_over_items_count_no_references():
     """An ``items_kernel`` is compiled without numba's reference counting (its ``_nrt``
