@@ -84,6 +84,12 @@ def test_the_names_the_kernels_decorators_rely_on_are_in_this_numba():
     assert [n for n in jit.NEEDS if not patches._resolves(n)] == []
 
 
+def test_the_names_the_blocks_thread_count_relies_on_are_in_this_numba():
+    from vrender.renderer.runtime import blocks
+
+    assert [n for n in blocks.NEEDS if not patches._resolves(n)] == []
+
+
 def _called_with_constants(replaced: bool) -> int:
     """How many signatures a helper called with three different constants compiles."""
     import numba

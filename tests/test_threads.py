@@ -168,6 +168,20 @@ def test_no_kernel_is_compiled_with_numba_s_parallel_loops():
     assert [k.py_func.__qualname__ for k in jit.KERNELS if k.targetoptions.get("parallel")] == []
 
 
+def test_a_render_starts_none_of_numba_s_own_threads(tmp_path):
+    """No kernel has numba's parallel loops, so a render (its blocks on two threads) reads
+    the thread count without starting numba's threading layer; ``--threads`` still sets it."""
+    script = ("import sys\n"
+              "from vrender.cli.main import main\n"
+              "code = main(['house', '--size', '64x48', '-o', sys.argv[1]])\n"
+              "from numba.np.ufunc import parallel\n"
+              "print(code, parallel._is_initialized)\n")
+    p = subprocess.run([sys.executable, "-c", script, str(tmp_path / "h.png")],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["0", "False"]
+
+
 def test_kernels_over_items_count_no_references():
     """An ``items_kernel`` is compiled without numba's reference counting (its ``_nrt``
     option, which numba would refuse loudly were it gone). Culling's decisions compiled as a

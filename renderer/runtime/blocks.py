@@ -11,7 +11,8 @@ on the cores, since they release the GIL.
 The blocks depend only on the size of the work, never on the number of threads, and their
 results come back in block order: a kernel's output is the same with one thread or many.
 The number of threads is numba's (``numba.get_num_threads()``, which ``--threads`` sets for
-a render, ``jit.thread_count``).
+a render, ``jit.thread_count``), read by ``thread_count`` without starting numba's own
+threads, which no kernel here uses.
 
 Two kinds of bounds: ``over_range`` passes Python ints (int64 in the kernel), for the rows of
 a picture, whose kernels compute neighbours' rows (``y - 1``) and whose inner loops run from
@@ -55,6 +56,22 @@ ROWS = 8
 #: the fewest faces, vertices or points in a block: a block's dispatch (some microseconds)
 #: stays far below its work, and a small scene is one block on the calling thread
 ITEMS = 4096
+
+#: the numba names ``thread_count`` relies on (a test fails when one is gone)
+NEEDS = ("numba.np.ufunc.parallel._is_initialized", "numba.config.NUMBA_NUM_THREADS")
+
+
+def thread_count() -> int:
+    """The calling thread's number of threads for blocks: numba's. Until something sets it,
+    that is ``NUMBA_NUM_THREADS``, read here without ``numba.get_num_threads()``, which
+    would first start numba's threading layer (its library and its idle threads, some 10 ms
+    of every command) for parallel loops no kernel has."""
+    from numba.np.ufunc import parallel
+
+    if getattr(parallel, "_is_initialized", True):
+        return numba.get_num_threads()
+    return numba.config.NUMBA_NUM_THREADS
+
 
 _tasks: queue.SimpleQueue = queue.SimpleQueue()
 _helpers: list = []
@@ -108,7 +125,7 @@ def _unsigned_bounds(n: int, min_block: int) -> tuple[tuple[np.uintp, np.uintp],
 def _run(tasks: list, call) -> list:
     """``call(task)`` for every task, on this thread and helpers (numba's thread count in
     all), each taking the next task left; the results in task order."""
-    threads = min(numba.get_num_threads(), len(tasks))
+    threads = min(thread_count(), len(tasks))
     if threads <= 1:
         return [call(task) for task in tasks]
     out = [None] * len(tasks)
@@ -141,10 +158,7 @@ def over_range(kernel, n: int, *args, min_block: int = ROWS, scratch=None) -> li
     ``scratch``: a function giving a tuple of arrays, made for each block and passed before
     ``lo``: the working memory of a kernel that allocates nothing (``items_kernel``), whose
     blocks run at once."""
-    blocks = bounds(int(n), int(min_block))
-    if scratch is None:
-        return _run(blocks, lambda b: kernel(*args, b[0], b[1]))
-    return _run(blocks, lambda b: kernel(*args, *scratch(), b[0], b[1]))
+    return _over(bounds(int(n), int(min_block)), kernel, args, scratch)
 
 
 def over_items(kernel, n: int, *args, min_block: int = ITEMS, scratch=None) -> list:
@@ -152,7 +166,11 @@ def over_items(kernel, n: int, *args, min_block: int = ITEMS, scratch=None) -> l
     ``hi`` unsigned (``np.uintp``): for blocks of faces, vertices or points, whose loops
     ``for i in range(lo, hi)`` then index without a wrap-around (the module's docstring).
     Their results, in block order. ``scratch``: as ``over_range``'s."""
-    blocks = _unsigned_bounds(int(n), int(min_block))
+    return _over(_unsigned_bounds(int(n), int(min_block)), kernel, args, scratch)
+
+
+def _over(blocks, kernel, args, scratch) -> list:
+    """``kernel(*args, [*scratch(),] lo, hi)`` for each (lo, hi) of ``blocks``."""
     if scratch is None:
         return _run(blocks, lambda b: kernel(*args, b[0], b[1]))
     return _run(blocks, lambda b: kernel(*args, *scratch(), b[0], b[1]))

@@ -22,11 +22,10 @@ from __future__ import annotations
 from collections import namedtuple
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from ..kernels.scalars import larger, smaller
-from ..runtime.blocks import over_items, over_parts
+from ..runtime.blocks import over_items, over_parts, thread_count
 from ..runtime.jit import inline_kernel, items_kernel
 
 SUBPIXEL_BITS = 8
@@ -350,7 +349,7 @@ def rasterize(xyzw: np.ndarray, tri: np.ndarray, width: int, height: int, *,
                                                                       np.int32)
     # written wherever a triangle is seen, and read nowhere else
     bary = np.empty((height, width, 2) if want_bary else (1, 1, 2), np.float32)
-    nparts = threads or numba.get_num_threads()
+    nparts = threads or thread_count()
     tri = np.ascontiguousarray(tri, dtype=np.int64).reshape(-1, 3)
     if n_bad:
         # a triangle with a NaN or infinite vertex covers nothing (such a vertex has no
